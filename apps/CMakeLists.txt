@@ -1,0 +1,10 @@
+# Thin mains that compose components, one folder each.
+add_subdirectory(demo)
+add_subdirectory(frame_check)
+add_subdirectory(puma_sim)
+add_subdirectory(alter_adapter)
+add_subdirectory(record)
+add_subdirectory(replay)
+add_subdirectory(mcap_tool)
+add_subdirectory(vision_offline)
+add_subdirectory(path_tool)

@@ -1,0 +1,1 @@
+# apps/alter_adapter: declared here.

@@ -1,0 +1,1 @@
+# apps/frame_check: declared here.

@@ -1,0 +1,1 @@
+# apps/mcap_tool: declared here.

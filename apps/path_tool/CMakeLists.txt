@@ -1,0 +1,1 @@
+# apps/path_tool: declared here.

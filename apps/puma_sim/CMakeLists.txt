@@ -1,0 +1,1 @@
+# apps/puma_sim: declared here.

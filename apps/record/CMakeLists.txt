@@ -1,0 +1,1 @@
+# apps/record: declared here.

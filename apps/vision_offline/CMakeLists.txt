@@ -1,0 +1,1 @@
+# apps/vision_offline: declared here.

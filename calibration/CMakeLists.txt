@@ -1,0 +1,1 @@
+# Offline calibration tools (one folder each, library + thin app).

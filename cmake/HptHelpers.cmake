@@ -1,0 +1,95 @@
+# Target helpers for HumanPT. Every library, component, app and test is declared through one of
+# these functions, so that warnings, the C++ standard, include layout and aliases are the same
+# everywhere, and a misspelt argument fails at configure time.
+
+include_guard(GLOBAL)
+include(GoogleTest OPTIONAL)
+
+# The project's warning set, linked PRIVATE into every target (never a global flag).
+add_library(hpt_warnings INTERFACE)
+target_compile_options(hpt_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wnon-virtual-dtor -Woverloaded-virtual)
+add_library(hpt::warnings ALIAS hpt_warnings)
+
+function(_hpt_fail_on_unparsed prefix)
+  if(${prefix}_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "unknown arguments: ${${prefix}_UNPARSED_ARGUMENTS}")
+  endif()
+endfunction()
+
+# hpt_add_library(NAME <name> SOURCES <files...> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...] [INCLUDE_DIR <dir>])
+# Creates target hpt_<name> with alias hpt::<name>. Public headers live in <dir>/include/hpt/<name>/
+# (INCLUDE_DIR defaults to ${CMAKE_CURRENT_SOURCE_DIR}/include).
+function(hpt_add_library)
+  cmake_parse_arguments(ARG "" "NAME;INCLUDE_DIR" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  if(NOT ARG_NAME OR NOT ARG_SOURCES)
+    message(FATAL_ERROR "hpt_add_library needs NAME and SOURCES")
+  endif()
+  if(NOT ARG_INCLUDE_DIR)
+    set(ARG_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/include")
+  endif()
+  add_library(hpt_${ARG_NAME} STATIC ${ARG_SOURCES})
+  add_library(hpt::${ARG_NAME} ALIAS hpt_${ARG_NAME})
+  target_include_directories(hpt_${ARG_NAME} PUBLIC "${ARG_INCLUDE_DIR}")
+  target_compile_features(hpt_${ARG_NAME} PUBLIC cxx_std_20)
+  set_target_properties(hpt_${ARG_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+  target_link_libraries(hpt_${ARG_NAME} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE hpt::warnings ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# hpt_add_component(NAME ...): a component library (algorithm + config + DDS shell). Same arguments
+# as hpt_add_library; it always links hpt::framework publicly.
+function(hpt_add_component)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  hpt_add_library(NAME ${ARG_NAME} SOURCES ${ARG_SOURCES}
+    PUBLIC_DEPS hpt::framework ${ARG_PUBLIC_DEPS} PRIVATE_DEPS ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# hpt_add_app(NAME <name> SOURCES <files...> [DEPS ...]): an executable named hpt_<name>, placed in
+# ${CMAKE_BINARY_DIR}/bin.
+function(hpt_add_app)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  add_executable(hpt_${ARG_NAME} ${ARG_SOURCES})
+  target_compile_features(hpt_${ARG_NAME} PRIVATE cxx_std_20)
+  set_target_properties(hpt_${ARG_NAME} PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin" CXX_EXTENSIONS OFF)
+  target_link_libraries(hpt_${ARG_NAME} PRIVATE hpt::warnings ${ARG_DEPS})
+endfunction()
+
+# hpt_add_test(NAME <name> SOURCES <files...> [DEPS ...] [LABELS ...] [TIMEOUT <s>] [SERIAL])
+# A GoogleTest executable whose tests are discovered into CTest before they run. SERIAL marks
+# tests that must not run beside others (system tests that pace bytes on a pseudo-terminal).
+function(hpt_add_test)
+  cmake_parse_arguments(ARG "SERIAL" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
+  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt::testing GTest::gtest GTest::gmock
+    GTest::gtest_main ${ARG_DEPS})
+  set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+    ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1;HPT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HPT_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  if(ARG_SERIAL)
+    list(APPEND props RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+endfunction()
+
+# hpt_add_benchmark(NAME <name> SOURCES <files...> [DEPS ...]): a Google Benchmark program under
+# ${CMAKE_BINARY_DIR}/bench. Benchmarks are never registered as tests.
+function(hpt_add_benchmark)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  if(NOT HPT_BUILD_BENCHMARKS)
+    return()
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
+  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
+  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings benchmark::benchmark ${ARG_DEPS})
+endfunction()

@@ -1,0 +1,12 @@
+# Floors, from the ground up: core; models and framework; the components.
+add_subdirectory(core)
+add_subdirectory(models)
+add_subdirectory(framework)
+add_subdirectory(psvs_grabber)
+add_subdirectory(blob_extractor)
+add_subdirectory(triangulator)
+add_subdirectory(tob_tracker)
+add_subdirectory(pbvs_controller)
+add_subdirectory(puma_alter)
+add_subdirectory(path_store)
+add_subdirectory(recorder)

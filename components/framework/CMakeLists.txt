@@ -1,0 +1,1 @@
+# components/framework: targets are declared here with hpt_add_library / hpt_add_component.

@@ -1,0 +1,2 @@
+add_subdirectory(vision)
+add_subdirectory(robot)

@@ -1,0 +1,1 @@
+# hpt::robot_models: declared here.

@@ -1,0 +1,1 @@
+# hpt::vision_models: declared here.

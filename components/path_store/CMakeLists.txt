@@ -1,0 +1,1 @@
+# components/path_store: targets are declared here with hpt_add_library / hpt_add_component.

@@ -1,0 +1,1 @@
+# components/psvs_grabber: targets are declared here with hpt_add_library / hpt_add_component.

@@ -1,0 +1,1 @@
+# components/tob_tracker: targets are declared here with hpt_add_library / hpt_add_component.

@@ -1,0 +1,1 @@
+# tests/component/framework: declared here.

@@ -1,0 +1,1 @@
+# tests/component/recorder: declared here.

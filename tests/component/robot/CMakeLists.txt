@@ -1,0 +1,1 @@
+# tests/component/robot: declared here.

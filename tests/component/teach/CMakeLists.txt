@@ -1,0 +1,1 @@
+# tests/component/teach: declared here.

@@ -1,0 +1,1 @@
+# tests/component/vision: declared here.

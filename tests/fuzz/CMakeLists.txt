@@ -1,0 +1,1 @@
+# libFuzzer targets (HPT_BUILD_FUZZERS, clang).

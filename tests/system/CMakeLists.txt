@@ -1,0 +1,5 @@
+# System tests: processes, pseudo-terminals, network namespaces, independent readers.
+add_subdirectory(framework)
+add_subdirectory(robot)
+add_subdirectory(recorder)
+add_subdirectory(teach)

@@ -1,0 +1,1 @@
+# tests/system/framework: declared here.

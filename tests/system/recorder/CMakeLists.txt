@@ -1,0 +1,1 @@
+# tests/system/recorder: declared here.

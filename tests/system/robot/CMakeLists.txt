@@ -1,0 +1,1 @@
+# tests/system/robot: declared here.

@@ -1,0 +1,29 @@
+#pragma once
+/// @file
+/// Where tests find their data and put their output.
+
+#include <filesystem>
+#include <string>
+
+namespace hpt::testing {
+
+/// The source tree (HPT_SOURCE_DIR, set by CTest; falls back to the compile-time path).
+std::filesystem::path SourceDir();
+
+/// The build tree (HPT_BINARY_DIR).
+std::filesystem::path BinaryDir();
+
+/// `../shared/data` beside the source tree: the independently computed fixtures.
+std::filesystem::path SharedDataDir();
+
+/// A fresh, empty folder for this test (under the build tree), named after the running test.
+std::filesystem::path MakeTempDir();
+
+/// A DDS domain id for this test process (from its pid, 10..209), so that tests running at the
+/// same time never see each other's participants.
+int UniqueDomainId();
+
+/// A suffix for topic names unique to this process ("_p12345").
+std::string UniqueTopicSuffix();
+
+}  // namespace hpt::testing

@@ -1,0 +1,39 @@
+#include "hpt/testing/env.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+
+namespace hpt::testing {
+
+namespace {
+std::filesystem::path FromEnv(const char* name, const char* fallback) {
+  const char* v = std::getenv(name);
+  return std::filesystem::path(v != nullptr && *v != '\0' ? v : fallback);
+}
+}  // namespace
+
+std::filesystem::path SourceDir() { return FromEnv("HPT_SOURCE_DIR", HPT_TESTING_SOURCE_DIR); }
+std::filesystem::path BinaryDir() { return FromEnv("HPT_BINARY_DIR", HPT_TESTING_BINARY_DIR); }
+std::filesystem::path SharedDataDir() { return SourceDir().parent_path() / "shared" / "data"; }
+
+std::filesystem::path MakeTempDir() {
+  std::string name = "test";
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info()) {
+    name = std::string(info->test_suite_name()) + "." + info->name();
+  }
+  for (char& c : name) {
+    if (c == '/') c = '_';
+  }
+  const auto dir = BinaryDir() / "test_output" / (name + "." + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+int UniqueDomainId() { return 10 + static_cast<int>(getpid() % 200); }
+
+std::string UniqueTopicSuffix() { return "_p" + std::to_string(getpid()); }
+
+}  // namespace hpt::testing

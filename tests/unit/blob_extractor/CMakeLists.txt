@@ -1,0 +1,1 @@
+# tests/unit/blob_extractor: declared here.

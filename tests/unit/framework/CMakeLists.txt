@@ -1,0 +1,1 @@
+# tests/unit/framework: declared here.

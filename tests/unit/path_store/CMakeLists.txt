@@ -1,0 +1,1 @@
+# tests/unit/path_store: declared here.

@@ -1,0 +1,1 @@
+# tests/unit/pbvs_controller: declared here.

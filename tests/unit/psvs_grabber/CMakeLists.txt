@@ -1,0 +1,1 @@
+# tests/unit/psvs_grabber: declared here.

@@ -1,0 +1,1 @@
+# tests/unit/tob_tracker: declared here.

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs the Debian packages HumanPT builds and tests with; does nothing when all are present.
+# Usage: tools/setup.sh [--with-test-tools]   (the flag also installs the npm test tools)
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev libcli11-dev
+  libzstd-dev liblz4-dev zstd
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
+  iproute2 nodejs npm
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#packages[@]} Debian packages present"
+fi
+
+if [ "${1:-}" = "--with-test-tools" ]; then
+  here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+  js="$here/tests/system/mcap_js"
+  if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/@mcap/core" ]; then
+    echo "setup: installing the npm test tools in $js"
+    (cd "$js" && npm install --no-audit --no-fund --loglevel=error)
+  fi
+fi
