@@ -93,3 +93,20 @@ function(hpt_add_benchmark)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
   target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings benchmark::benchmark ${ARG_DEPS})
 endfunction()
+
+# hpt_add_fuzzer(NAME <name> SOURCES <files...> [DEPS ...]): a libFuzzer target (clang only,
+# HPT_BUILD_FUZZERS=ON), built with address and undefined-behaviour sanitizers into
+# ${CMAKE_BINARY_DIR}/fuzz. tools/run_fuzzers.sh builds and runs every one for a bounded count.
+function(hpt_add_fuzzer)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  if(NOT HPT_BUILD_FUZZERS)
+    return()
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
+  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/fuzz")
+  target_compile_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+  target_link_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings ${ARG_DEPS})
+endfunction()
