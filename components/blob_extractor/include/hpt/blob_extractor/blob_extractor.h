@@ -1,0 +1,130 @@
+#pragma once
+/// @file
+/// The blob extractor: the paper's section 4, steps 2-4 (threshold T, optional row mask,
+/// optional inversion, a seed on the cross template of Figure 6, propagation of the seed over its
+/// shape inside a small window, the centroid as the mean of the shape's pixels), plus a
+/// grey-weighted centroid and tracking in windows around the last positions.
+///
+/// Pixel coordinates: u = column, v = row, the centre of pixel (0, 0) at (0, 0) (as OpenCV).
+///
+/// Algorithm (one image):
+///  1. Rows are scanned with a vectorised threshold test. Only every (2h+1)-th row is scanned
+///     (h = cross half-length): a seed's vertical arm covers 2h+1 consecutive "on" rows, so every
+///     shape that holds a seed meets a scanned row. Masked rows are never scanned nor entered.
+///  2. An unvisited "on" pixel of a scanned row starts a 4-connected flood fill bounded by a
+///     window_px square centred on it. While filling, the cross template is evaluated on the
+///     shape's pixels (only on them, and only until one passes): the first passing pixel is the
+///     seed. Shapes without a seed (noise specks, thin glints and scratches), shapes outside the
+///     area limits and shapes reaching the window's edge, the image border or a masked row are
+///     rejected (a shape leaving the window is still filled to its end, so that no remnant of a
+///     large bright area is taken for a blob).
+///  3. Binary centroid = mean of the shape's pixel coordinates (the paper's). Grey-weighted
+///     centroid = weighted mean with w = max(0, g - b), b per GreyBackground.
+///  4. Tracking: if the previous image gave >= expected_blobs blobs, only windows around their
+///     predicted centres are searched; the blob nearest the prediction is kept. If any expected
+///     blob is missing, the whole image is searched again (fallback) and its result returned.
+///
+/// No allocation after construction: a uint16 "visited" stamp map of the image's size (cleared
+/// only when the stamp wraps), a fill stack and the fixed-capacity output are preallocated.
+/// Not thread-safe: one extractor per image stream.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "hpt/blob_extractor/blob_extractor_config.h"
+#include "hpt/core/expected.h"
+
+namespace hpt::blob_extractor {
+
+/// A borrowed, read-only mono8 image. The pointer must stay valid during Extract().
+struct ImageView {
+  const std::uint8_t* data = nullptr;  ///< Row 0, column 0.
+  int width_px = 0;                    ///< Columns.
+  int height_px = 0;                   ///< Rows.
+  int stride_bytes = 0;                ///< Bytes from one row to the next (>= width_px).
+};
+
+/// One accepted shape.
+struct Blob {
+  double u_px = 0.0;       ///< Binary centroid (mean of the shape's pixel columns), px.
+  double v_px = 0.0;       ///< Binary centroid row, px.
+  double u_grey_px = 0.0;  ///< Grey-weighted centroid column, px.
+  double v_grey_px = 0.0;  ///< Grey-weighted centroid row, px.
+  int area_px = 0;         ///< Pixels in the shape.
+  int peak_dn = 0;         ///< Brightest pixel of the shape, DN (after inversion).
+  int u_min_px = 0;        ///< Bounding box, inclusive, px.
+  int v_min_px = 0;
+  int u_max_px = 0;
+  int v_max_px = 0;
+  int seed_u_px = 0;       ///< The seed (a pixel centred on a full cross).
+  int seed_v_px = 0;
+  bool tracked = false;    ///< Found in its tracking window (false: from a full search).
+};
+
+/// Capacity of a BlobSet (as the wire type's sequence<Blob, 16>).
+constexpr int kMaxBlobs = 16;
+
+/// The blobs of one image: fixed capacity, no allocation.
+struct BlobSet {
+  std::array<Blob, kMaxBlobs> blobs{};
+  int count = 0;           ///< Valid entries of `blobs`.
+  bool overflow = false;   ///< More than kMaxBlobs shapes were accepted; the extra ones dropped.
+  bool tracking = false;   ///< The result came from tracking windows alone.
+  bool fell_back = false;  ///< Tracking was tried, a blob was missing, a full search followed.
+  int rejected_no_seed = 0;    ///< Shapes without a full cross (specks, thin glints).
+  int rejected_area = 0;       ///< Shapes outside [min_area_px, max_area_px].
+  int rejected_truncated = 0;  ///< Shapes reaching the propagation window's edge, the image
+                               ///< border or a masked row (their centroid would be biased).
+};
+
+/// Finds light blobs in mono8 images. Built only through Create().
+class BlobExtractor {
+ public:
+  /// Validates `config` (kInvalidConfig naming each bad field) and preallocates.
+  static Expected<std::unique_ptr<BlobExtractor>> Create(const BlobExtractorConfig& config);
+
+  /// Extracts the blobs of `image` into `out` (overwritten). Errors (kInvalidArgument, message
+  /// naming the value): null data, zero size, a size other than the configured one, a stride
+  /// smaller than the width. On error `out` is emptied and the tracking state is kept.
+  /// Never throws, never allocates.
+  Status Extract(const ImageView& image, BlobSet* out);
+
+  /// Forgets the previous blobs: the next image gets a full search.
+  void ResetTracking();
+
+  const BlobExtractorConfig& config() const { return config_; }
+
+ private:
+  explicit BlobExtractor(const BlobExtractorConfig& config);
+
+  void FullSearch(const ImageView& img, BlobSet* out);
+  bool TrackSearch(const ImageView& img, BlobSet* out);
+  /// Scans rows [v0, v1) and columns [u0, u1) for shapes; calls `on_blob(const Blob&)` for each
+  /// accepted one.
+  template <typename OnBlob>
+  void ScanRegion(const ImageView& img, int u0, int u1, int v0, int v1, BlobSet* stats, OnBlob&& on_blob);
+  /// First "on" column in [u, u1) of row v, or u1.
+  int NextOnInRow(const std::uint8_t* row, int u, int u1) const;
+  /// Fills the shape containing (u, v); false when rejected (reason counted in `stats`).
+  bool FillShape(const ImageView& img, int u, int v, BlobSet* stats, Blob* blob);
+  void GreyCentroid(const ImageView& img, Blob* blob) const;
+  bool IsOn(const ImageView& img, int u, int v) const;
+  void NextStamp();
+
+  BlobExtractorConfig config_;
+  int row_low_ = 0;   // first unmasked row
+  int row_high_ = 0;  // one past the last unmasked row
+  std::uint8_t on_level_ = 0;
+  std::vector<std::uint16_t> visited_;   // stamp per pixel
+  std::uint16_t stamp_ = 0;
+  std::vector<std::int32_t> stack_;      // fill stack of pixel indices (one image's worth)
+  BlobSet previous_{};                   // last image's blobs (for tracking)
+  std::array<Blob, 2 * kMaxBlobs> pool_{};       // tracking candidates of the current image
+  std::array<bool, 2 * kMaxBlobs> pool_used_{};
+  std::array<double, kMaxBlobs * 2> velocity_{};  // per previous blob: du, dv per image, px
+  bool has_velocity_ = false;
+};
+
+}  // namespace hpt::blob_extractor

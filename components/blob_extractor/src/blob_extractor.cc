@@ -1,0 +1,333 @@
+#include "hpt/blob_extractor/blob_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace hpt::blob_extractor {
+namespace {
+
+// Grey value after the optional inversion.
+inline int Grey(std::uint8_t g, bool invert) { return invert ? 255 - g : g; }
+
+}  // namespace
+
+Expected<std::unique_ptr<BlobExtractor>> BlobExtractor::Create(const BlobExtractorConfig& config) {
+  HPT_TRY(config.Validate());
+  return std::unique_ptr<BlobExtractor>(new BlobExtractor(config));
+}
+
+BlobExtractor::BlobExtractor(const BlobExtractorConfig& config)
+    : config_(config),
+      row_low_(config.mask_row_low_px),
+      row_high_(config.height_px - config.mask_row_high_px),
+      // With inversion "on" means 255 - g >= T, i.e. g <= 255 - T.
+      on_level_(static_cast<std::uint8_t>(config.invert ? 255 - config.threshold_dn : config.threshold_dn)),
+      visited_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px), 0),
+      stack_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px)) {}
+
+void BlobExtractor::ResetTracking() {
+  previous_.count = 0;
+  has_velocity_ = false;
+}
+
+void BlobExtractor::NextStamp() {
+  if (stamp_ == std::numeric_limits<std::uint16_t>::max()) {
+    // Wrap: every 65535 images the map is cleared once, so old stamps never alias.
+    std::fill(visited_.begin(), visited_.end(), std::uint16_t{0});
+    stamp_ = 0;
+  }
+  ++stamp_;
+}
+
+bool BlobExtractor::IsOn(const ImageView& img, int u, int v) const {
+  if (u < 0 || u >= img.width_px || v < row_low_ || v >= row_high_) return false;
+  const std::uint8_t g = img.data[static_cast<std::ptrdiff_t>(v) * img.stride_bytes + u];
+  return config_.invert ? g <= on_level_ : g >= on_level_;
+}
+
+int BlobExtractor::NextOnInRow(const std::uint8_t* row, int u, int u1) const {
+#if defined(__SSE2__)
+  // 16 pixels per step: x >= T  <=>  max(x, T) == x;  x <= L  <=>  min(x, L) == x.
+  const __m128i level = _mm_set1_epi8(static_cast<char>(on_level_));
+  for (; u + 16 <= u1; u += 16) {
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + u));
+    const __m128i bound = config_.invert ? _mm_min_epu8(x, level) : _mm_max_epu8(x, level);
+    const int mask = _mm_movemask_epi8(_mm_cmpeq_epi8(bound, x));
+    if (mask != 0) return u + __builtin_ctz(static_cast<unsigned>(mask));
+  }
+#endif
+  for (; u < u1; ++u) {
+    if (config_.invert ? row[u] <= on_level_ : row[u] >= on_level_) return u;
+  }
+  return u1;
+}
+
+bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, BlobSet* stats, Blob* blob) {
+  const int w = img.width_px;
+  const int half = config_.window_px / 2;
+  const int wu0 = u_start - half, wu1 = wu0 + config_.window_px;  // window [wu0, wu1) x [wv0, wv1)
+  const int wv0 = v_start - half, wv1 = wv0 + config_.window_px;
+  const int h = CrossHalf(config_.cross);
+  const bool invert = config_.invert;
+  const int level = config_.threshold_dn;
+
+  std::int64_t n = 0, su = 0, sv = 0;
+  double sw = 0.0, swu = 0.0, swv = 0.0;
+  int peak = 0, umin = u_start, umax = u_start, vmin = v_start, vmax = v_start;
+  bool truncated = false, seeded = false;
+  int seed_u = 0, seed_v = 0;
+
+  std::size_t top = 0;
+  const std::int32_t start = v_start * w + u_start;
+  visited_[static_cast<std::size_t>(start)] = stamp_;
+  stack_[top++] = start;
+  while (top > 0) {
+    const std::int32_t p = stack_[--top];
+    const int v = p / w, u = p - v * w;
+    const int g = Grey(img.data[static_cast<std::ptrdiff_t>(v) * img.stride_bytes + u], invert);
+    ++n;
+    su += u;
+    sv += v;
+    // Grey weights for GreyBackground::kThreshold: w = g - T >= 0 on the shape.
+    const double wgt = static_cast<double>(g - level);
+    sw += wgt;
+    swu += wgt * u;
+    swv += wgt * v;
+    peak = std::max(peak, g);
+    umin = std::min(umin, u);
+    umax = std::max(umax, u);
+    vmin = std::min(vmin, v);
+    vmax = std::max(vmax, v);
+    if (!seeded) {
+      // The cross template of Figure 6, evaluated only on the shape's own pixels.
+      bool full = true;
+      for (int k = 1; k <= h && full; ++k) {
+        full = IsOn(img, u - k, v) && IsOn(img, u + k, v) && IsOn(img, u, v - k) && IsOn(img, u, v + k);
+      }
+      if (full) {
+        seeded = true;
+        seed_u = u;
+        seed_v = v;
+      }
+    }
+    // 4-connected neighbours.
+    const int nu[4] = {u - 1, u + 1, u, u};
+    const int nv[4] = {v, v, v - 1, v + 1};
+    for (int k = 0; k < 4; ++k) {
+      const int a = nu[k], b = nv[k];
+      if (a < 0 || a >= w || b < row_low_ || b >= row_high_) {
+        truncated = true;  // the shape touches the image border or a masked row
+        continue;
+      }
+      if (!IsOn(img, a, b)) continue;
+      // A shape leaving the propagation window is rejected, but still filled to its end so that
+      // no remnant of it is taken for a blob later.
+      if (a < wu0 || a >= wu1 || b < wv0 || b >= wv1) truncated = true;
+      const std::int32_t q = b * w + a;
+      if (visited_[static_cast<std::size_t>(q)] == stamp_) continue;
+      visited_[static_cast<std::size_t>(q)] = stamp_;
+      stack_[top++] = q;
+    }
+  }
+
+  if (!seeded) {
+    ++stats->rejected_no_seed;
+    return false;
+  }
+  if (truncated) {
+    ++stats->rejected_truncated;
+    return false;
+  }
+  if (n < config_.min_area_px || n > config_.max_area_px) {
+    ++stats->rejected_area;
+    return false;
+  }
+  const double inv_n = 1.0 / static_cast<double>(n);
+  blob->u_px = static_cast<double>(su) * inv_n;
+  blob->v_px = static_cast<double>(sv) * inv_n;
+  blob->area_px = static_cast<int>(n);
+  blob->peak_dn = peak;
+  blob->u_min_px = umin;
+  blob->u_max_px = umax;
+  blob->v_min_px = vmin;
+  blob->v_max_px = vmax;
+  blob->seed_u_px = seed_u;
+  blob->seed_v_px = seed_v;
+  blob->tracked = false;
+  if (config_.grey_background == GreyBackground::kThreshold && sw > 0.0) {
+    blob->u_grey_px = swu / sw;
+    blob->v_grey_px = swv / sw;
+  } else {
+    blob->u_grey_px = blob->u_px;
+    blob->v_grey_px = blob->v_px;
+    if (config_.grey_background == GreyBackground::kLocalBorderMean) GreyCentroid(img, blob);
+  }
+  return true;
+}
+
+void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
+  // GreyBackground::kLocalBorderMean: b = mean of the grown box's border pixels + floor.
+  const int m = config_.grey_margin_px;
+  const int u0 = std::max(0, blob->u_min_px - m), u1 = std::min(img.width_px - 1, blob->u_max_px + m);
+  const int v0 = std::max(row_low_, blob->v_min_px - m), v1 = std::min(row_high_ - 1, blob->v_max_px + m);
+  const bool invert = config_.invert;
+  auto at = [&](int u, int v) {
+    return Grey(img.data[static_cast<std::ptrdiff_t>(v) * img.stride_bytes + u], invert);
+  };
+  double border = 0.0;
+  int count = 0;
+  for (int u = u0; u <= u1; ++u) {
+    border += at(u, v0) + at(u, v1);
+    count += 2;
+  }
+  for (int v = v0 + 1; v < v1; ++v) {
+    border += at(u0, v) + at(u1, v);
+    count += 2;
+  }
+  const double b = border / count + config_.grey_floor_dn;
+  double sw = 0.0, swu = 0.0, swv = 0.0;
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const double wgt = at(u, v) - b;
+      if (wgt <= 0.0) continue;
+      sw += wgt;
+      swu += wgt * u;
+      swv += wgt * v;
+    }
+  }
+  if (sw > 0.0) {
+    blob->u_grey_px = swu / sw;
+    blob->v_grey_px = swv / sw;
+  }
+}
+
+template <typename OnBlob>
+void BlobExtractor::ScanRegion(const ImageView& img, int u0, int u1, int v0, int v1, BlobSet* stats,
+                               OnBlob&& on_blob) {
+  u0 = std::max(u0, 0);
+  u1 = std::min(u1, img.width_px);
+  v0 = std::max(v0, row_low_);
+  v1 = std::min(v1, row_high_);
+  if (u0 >= u1 || v0 >= v1) return;
+  // A seed's vertical arm spans 2h+1 on rows, so scanning every (2h+1)-th row meets every
+  // seeded shape.
+  const int step = 2 * CrossHalf(config_.cross) + 1;
+  const int w = img.width_px;
+  for (int v = v0 + CrossHalf(config_.cross); v < v1 + step - 1; v += step) {
+    const int vr = std::min(v, v1 - 1);
+    const std::uint8_t* row = img.data + static_cast<std::ptrdiff_t>(vr) * img.stride_bytes;
+    const std::uint16_t* vis = visited_.data() + static_cast<std::ptrdiff_t>(vr) * w;
+    for (int u = NextOnInRow(row, u0, u1); u < u1; u = NextOnInRow(row, u + 1, u1)) {
+      if (vis[u] == stamp_) continue;
+      Blob blob;
+      if (FillShape(img, u, vr, stats, &blob)) on_blob(blob);
+    }
+    if (vr == v1 - 1) break;
+  }
+}
+
+void BlobExtractor::FullSearch(const ImageView& img, BlobSet* out) {
+  ScanRegion(img, 0, img.width_px, 0, img.height_px, out, [out](const Blob& b) {
+    if (out->count < kMaxBlobs) {
+      out->blobs[static_cast<std::size_t>(out->count++)] = b;
+    } else {
+      out->overflow = true;
+    }
+  });
+}
+
+bool BlobExtractor::TrackSearch(const ImageView& img, BlobSet* out) {
+  int pool_count = 0;
+  pool_used_.fill(false);
+  for (int i = 0; i < previous_.count; ++i) {
+    const Blob& last = previous_.blobs[static_cast<std::size_t>(i)];
+    double pu = last.u_px, pv = last.v_px;
+    if (config_.predict_velocity && has_velocity_) {
+      pu += velocity_[static_cast<std::size_t>(2 * i)];
+      pv += velocity_[static_cast<std::size_t>(2 * i + 1)];
+    }
+    const int hu = config_.track_margin_px + (last.u_max_px - last.u_min_px) / 2 + 1;
+    const int hv = config_.track_margin_px + (last.v_max_px - last.v_min_px) / 2 + 1;
+    const int cu = static_cast<int>(std::lround(pu)), cv = static_cast<int>(std::lround(pv));
+    ScanRegion(img, cu - hu, cu + hu + 1, cv - hv, cv + hv + 1, out, [&](const Blob& b) {
+      if (pool_count < static_cast<int>(pool_.size())) pool_[static_cast<std::size_t>(pool_count++)] = b;
+    });
+    // The nearest unused candidate whose centre lies in this window (candidates found by earlier
+    // windows count too: neighbouring windows may overlap).
+    int best = -1;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < pool_count; ++k) {
+      const Blob& c = pool_[static_cast<std::size_t>(k)];
+      if (pool_used_[static_cast<std::size_t>(k)]) continue;
+      if (std::abs(c.u_px - pu) > hu || std::abs(c.v_px - pv) > hv) continue;
+      const double d2 = (c.u_px - pu) * (c.u_px - pu) + (c.v_px - pv) * (c.v_px - pv);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = k;
+      }
+    }
+    if (best < 0) return false;  // an expected blob is missing
+    pool_used_[static_cast<std::size_t>(best)] = true;
+    Blob b = pool_[static_cast<std::size_t>(best)];
+    b.tracked = true;
+    out->blobs[static_cast<std::size_t>(out->count++)] = b;
+  }
+  return true;
+}
+
+Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
+  *out = BlobSet{};
+  if (image.data == nullptr) {
+    return MakeError(ErrorCode::kInvalidArgument, "blob extractor: image data is null (empty frame)");
+  }
+  if (image.width_px <= 0 || image.height_px <= 0) {
+    return MakeError(ErrorCode::kInvalidArgument, "blob extractor: image is empty (" +
+                                                      std::to_string(image.width_px) + "x" +
+                                                      std::to_string(image.height_px) + ")");
+  }
+  if (image.width_px != config_.width_px || image.height_px != config_.height_px) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "blob extractor: image is " + std::to_string(image.width_px) + "x" +
+                         std::to_string(image.height_px) + " but width_px x height_px is configured as " +
+                         std::to_string(config_.width_px) + "x" + std::to_string(config_.height_px));
+  }
+  if (image.stride_bytes < image.width_px) {
+    return MakeError(ErrorCode::kInvalidArgument, "blob extractor: stride_bytes " +
+                                                      std::to_string(image.stride_bytes) +
+                                                      " is smaller than the width " +
+                                                      std::to_string(image.width_px));
+  }
+
+  NextStamp();
+  bool tracked = false;
+  if (config_.tracking && previous_.count >= config_.expected_blobs) {
+    tracked = TrackSearch(image, out);
+    if (!tracked) {
+      *out = BlobSet{};
+      out->fell_back = true;
+      NextStamp();
+    }
+  }
+  if (tracked) {
+    out->tracking = true;
+    for (int i = 0; i < out->count; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      velocity_[2 * k] = out->blobs[k].u_px - previous_.blobs[k].u_px;
+      velocity_[2 * k + 1] = out->blobs[k].v_px - previous_.blobs[k].v_px;
+    }
+    has_velocity_ = true;
+  } else {
+    FullSearch(image, out);
+    has_velocity_ = false;
+  }
+  previous_ = *out;
+  return Ok();
+}
+
+}  // namespace hpt::blob_extractor
