@@ -1,1 +1,2 @@
-# tests/unit/calibration: declared here.
+hpt_add_test(NAME calib_zhang_test SOURCES zhang_test.cc
+  DEPS hpt::calib_camera hpt::calib_synthetic opencv_calib3d LABELS unit)

@@ -1,0 +1,4 @@
+hpt_add_library(NAME calib_camera
+  SOURCES src/pinhole_camera.cc src/zhang.cc
+  PUBLIC_DEPS hpt::core Eigen3::Eigen
+  PRIVATE_DEPS Ceres::ceres)

@@ -1,0 +1,91 @@
+#pragma once
+/// @file
+/// Zhang camera calibration from views of a planar board (Z. Zhang, "A flexible new technique for
+/// camera calibration", IEEE TPAMI 22(11), 2000; the paper's section 2 uses it for the real
+/// camera of the PSVS).
+///
+/// Pipeline: (1) a normalised DLT homography per view (Hartley's normalisation); (2) the
+/// closed-form intrinsics from the homographies (Zhang 2000, sec. 3.1, with pixel coordinates
+/// pre-scaled so that B is well conditioned; zero skew imposed as an extra equation unless skew
+/// is estimated); (3) per-view extrinsics from H (sec. 3.1, projected onto SO(3)); (4) a Ceres
+/// Levenberg-Marquardt refinement of the intrinsics, distortion and all view poses (angle-axis)
+/// minimising the sum of squared 2-D reprojection distances, optionally under a robust loss;
+/// (5) outlier flagging and optional rejection followed by a plain least-squares re-solve;
+/// (6) parameter covariance from ceres::Covariance scaled by the residual variance
+/// sigma^2 = SSR / (M - P) (M scalar residuals, P free parameters), so the reported standard
+/// deviations follow from the data, not from an assumed noise level.
+///
+/// Frames: board frame B (points on z = 0, any length unit, typically mm); camera frame C as in
+/// pinhole_camera.h. Each view's pose is X_C_B (board in camera).
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "hpt/calib/pinhole_camera.h"
+#include "hpt/core/expected.h"
+#include "hpt/core/pose.h"
+
+namespace hpt::calib {
+
+/// One view of the board: corresponding board points (z = 0) and image points.
+struct BoardView {
+  std::vector<Eigen::Vector3d> board_points;  ///< Points in the board frame, z = 0 (mm).
+  std::vector<Eigen::Vector2d> image_points;  ///< Their observed pixels (px).
+};
+
+/// Robust loss applied to each point's 2-D residual during the first solve.
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// Options of CalibrateZhang.
+struct ZhangOptions {
+  bool estimate_skew = false;            ///< Estimate Zhang's gamma (false: fixed at 0, OpenCV).
+  std::array<bool, 5> fix_distortion{};  ///< Per coefficient k1,k2,p1,p2,k3: hold at initial value.
+  std::array<double, 5> initial_distortion{};  ///< Start (and fixed) values of the distortion.
+  RobustLoss loss = RobustLoss::kNone;   ///< Robust loss for the first solve.
+  double loss_scale_px = 1.0;            ///< Scale of the robust loss, px (> 0).
+  double outlier_threshold_sigma = 4.0;  ///< Points with |r| > this x robust sigma are flagged.
+  bool reject_outliers = false;          ///< Drop flagged points and re-solve without robust loss.
+  bool compute_covariance = true;        ///< Run ceres::Covariance for the standard deviations.
+  int max_iterations = 200;              ///< Levenberg-Marquardt iteration cap.
+  int num_threads = 1;                   ///< Threads for Ceres.
+};
+
+/// Result of CalibrateZhang. Standard deviations are 1-sigma, scaled by the residual variance.
+struct ZhangResult {
+  PinholeCamera camera;                 ///< Estimated intrinsics and distortion.
+  std::vector<Pose> X_C_B;              ///< Per view: board pose in the camera frame (mm).
+  double rms_px = 0.0;                  ///< sqrt(sum |r|^2 / N) over inlier points (OpenCV's RMS).
+  double sigma_px = 0.0;                ///< sqrt(SSR / (M - P)): per-coordinate noise estimate.
+  std::vector<double> view_rms_px;      ///< Per view RMS over its inlier points.
+  std::vector<std::vector<Eigen::Vector2d>> residuals_px;  ///< Per view, per point: projected - observed.
+  std::vector<std::vector<bool>> outlier;  ///< Per view, per point: flagged as outlier.
+  int num_outliers = 0;                 ///< Number of flagged points.
+  int num_residuals = 0;                ///< M: scalar residuals in the final solve.
+  int num_parameters = 0;               ///< P: free parameters in the final solve.
+  std::array<double, 5> intrinsics_std{};  ///< 1-sigma of [fx, fy, cx, cy, skew] (0 when fixed).
+  std::array<double, 5> distortion_std{};  ///< 1-sigma of [k1, k2, p1, p2, k3] (0 when fixed).
+  Eigen::Matrix<double, 10, 10> covariance = Eigen::Matrix<double, 10, 10>::Zero();  ///< [intr; dist].
+  bool covariance_valid = false;        ///< False if ceres::Covariance failed (rank deficient).
+  int iterations = 0;                   ///< Solver iterations (both solves).
+  std::string solver_summary;           ///< Ceres BriefReport of the final solve.
+};
+
+/// Estimates the homography H (image ~ H * [X, Y, 1]) of one view by the normalised DLT.
+/// Errors: kInvalidArgument with fewer than 4 points or mismatched sizes.
+Expected<Eigen::Matrix3d> EstimateHomography(const BoardView& view);
+
+/// The closed-form start (Zhang 2000, sec. 3.1): intrinsics (distortion zero) and per-view poses.
+/// Needs >= 3 views (>= 2 with zero skew). Errors: kInvalidArgument (too few views/points),
+/// kNotConverged (degenerate view set: B not positive definite).
+Expected<ZhangResult> ClosedFormZhang(const std::vector<BoardView>& views, int width_px,
+                                      int height_px, bool estimate_skew);
+
+/// Full calibration (closed form then Ceres refinement). Errors: those of ClosedFormZhang,
+/// kInvalidConfig for bad options, kNotConverged if the solver reports failure.
+Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int width_px,
+                                     int height_px, const ZhangOptions& options = {});
+
+}  // namespace hpt::calib
