@@ -1,1 +1,2 @@
-# tests/component/framework: declared here.
+hpt_add_test(NAME framework_component_test SOURCES wire_types_test.cc locators_test.cc
+  DEPS hpt::framework LABELS component TIMEOUT 60)

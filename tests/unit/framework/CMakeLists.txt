@@ -1,1 +1,1 @@
-# tests/unit/framework: declared here.
+hpt_add_test(NAME framework_unit_test SOURCES participant_config_test.cc DEPS hpt::framework LABELS unit)

@@ -1,0 +1,181 @@
+#pragma once
+/// @file
+/// The DDS participant of a process and its transport profiles (DESIGN.md section 6).
+///
+/// One participant per process: apps create it from a ParticipantConfig and hand it to every
+/// component they compose. Profiles:
+///  - `shm`: shared memory only. Sends nothing on any network interface. Tests and one-host runs.
+///  - `loopback`: UDPv4 bound to 127.0.0.1 only, unicast discovery to 127.0.0.1 (no multicast).
+///  - `lan`: UDPv4 on the named interface addresses with unicast peers, or as a client of a Fast
+///    DDS discovery server (fastdds-tools). The only profile that leaves the host, and only to the
+///    configured addresses.
+/// Builtin transports are always off, so no profile sends multicast discovery. The environment
+/// variable SKIP_DEFAULT_XML_FILE is set to 1 before Fast DDS is first used, so a stray
+/// DEFAULT_FASTRTPS_PROFILES.xml in the working directory is never loaded.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <typeindex>
+#include <vector>
+
+#include "hpt/core/config.h"
+#include "hpt/core/expected.h"
+#include "hpt/core/time.h"
+#include "hpt/framework/topics.h"
+
+namespace hpt::framework {
+
+/// Transport profile names as in config files: "shm", "loopback", "lan".
+enum class TransportProfile { kShm, kLoopback, kLan };
+std::span<const EnumName<TransportProfile>> EnumNames(TransportProfile);
+
+/// Settings of the `lan` profile.
+struct LanConfig {
+  /// IPv4 addresses of this host's interfaces to use (whitelist); at least one.
+  std::vector<std::string> interfaces;
+  /// Unicast discovery peers, IPv4 addresses (ports are the RTPS well-known ones).
+  std::vector<std::string> peers;
+  /// "ip:port" of a Fast DDS discovery server to join as a client; empty = peer-to-peer.
+  std::string discovery_server;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("interfaces", &interfaces);
+    a->Visit("peers", &peers);
+    a->Visit("discovery_server", &discovery_server);
+  }
+  Status Validate() const;
+};
+
+/// How a participant is made.
+struct ParticipantConfig {
+  /// DDS domain id, [0, 232].
+  int domain_id = 0;
+  /// Participant name, shown by discovery tools.
+  std::string name = "hpt";
+  /// Transport profile.
+  TransportProfile transport = TransportProfile::kShm;
+  /// Shared-memory segment size, MiB, [1, 1024]: must hold several of the largest samples.
+  int shm_segment_mib = 32;
+  /// Deliver between endpoints of this process without a transport (Fast DDS intraprocess).
+  /// Library-wide: the first participant of a process decides. Tests turn it off so that
+  /// samples really cross shared memory.
+  bool intraprocess = true;
+  /// `lan` settings (ignored by other profiles).
+  LanConfig lan;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("domain_id", &domain_id);
+    a->Visit("name", &name);
+    a->Visit("transport", &transport);
+    a->Visit("shm_segment_mib", &shm_segment_mib);
+    a->Visit("intraprocess", &intraprocess);
+    a->Visit("lan", &lan);
+  }
+  Status Validate() const;
+};
+
+/// What a subscriber learns about a sample besides its data.
+struct SampleMeta {
+  TimeNs source_timestamp_ns = 0;     ///< writer's wall-clock write time (Unix ns)
+  TimeNs reception_timestamp_ns = 0;  ///< reader's wall-clock reception time (Unix ns)
+  std::uint64_t writer_seq = 0;       ///< the writer's RTPS sequence number
+};
+
+/// Data sharing (zero-copy between processes of one host) for an endpoint.
+enum class DataSharing {
+  kProfileDefault,  ///< on (automatic) for `shm`, off for `loopback` and `lan`
+  kAuto,            ///< Fast DDS decides: on for plain types on one host
+  kOff,             ///< always through the transport
+};
+
+/// Options of a writer or reader beyond its topic's QoS kind.
+struct EndpointOptions {
+  DataSharing data_sharing = DataSharing::kProfileDefault;
+  /// History depth override (0 = the QoS kind's default).
+  int depth = 0;
+};
+
+/// A remote endpoint seen by discovery (for tools: recorder, doctor).
+struct DiscoveredEndpoint {
+  std::string topic_name;
+  std::string type_name;
+  bool is_writer = true;
+  bool reliable = false;
+  bool transient_local = false;
+  std::string participant_name;
+};
+
+namespace internal {
+class ParticipantImpl;
+class WriterImpl;
+class ReaderImpl;
+struct TypeEntry;
+/// The registry entry of a wire type (aborts for a type that is not registered: a bug).
+const TypeEntry& LookupType(std::type_index type);
+}  // namespace internal
+
+template <typename T>
+class Publisher;
+template <typename T>
+class Subscriber;
+
+/// A DDS domain participant. Thread-safe. Owns the DDS publisher, subscriber and topics;
+/// endpoints keep it alive. Teardown follows Fast DDS's order: endpoints, then topics, the
+/// publisher and subscriber, then the participant.
+class Participant : public std::enable_shared_from_this<Participant> {
+ public:
+  /// Creates the participant. Errors: invalid config (names the field), Fast DDS refusing the
+  /// participant (names the profile and domain).
+  static Expected<std::shared_ptr<Participant>> Create(const ParticipantConfig& config);
+
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// A typed writer on `topic`. T is a wire type from idl/ (hpt::msg::...).
+  template <typename T>
+  Expected<std::unique_ptr<Publisher<T>>> CreatePublisher(const Topic& topic, const EndpointOptions& options = {});
+
+  /// A typed reader on `topic`; `handler` runs on a Fast DDS listener thread for every valid
+  /// sample, with a reference valid only during the call (zero-copy for plain types).
+  template <typename T>
+  Expected<std::unique_ptr<Subscriber<T>>> CreateSubscriber(
+      const Topic& topic, std::function<void(const T&, const SampleMeta&)> handler,
+      const EndpointOptions& options = {});
+
+  const ParticipantConfig& config() const { return config_; }
+
+  /// Every locator announced by the remote participants and endpoints discovered so far
+  /// (metatraffic and default, unicast and multicast), each as "<role> UDPv4:[127.0.0.1]:7412"
+  /// or "<role> SHM:[...]:port". Two participants of one profile see each other's.
+  std::vector<std::string> DiscoveredLocators() const;
+
+  /// Remote endpoints discovered so far.
+  std::vector<DiscoveredEndpoint> DiscoveredEndpoints() const;
+
+  /// Calls `observer` (from a Fast DDS thread) for each remote endpoint discovered from now on,
+  /// after replaying those already known. One observer; a new one replaces the old.
+  void SetEndpointObserver(std::function<void(const DiscoveredEndpoint&)> observer);
+
+  /// Waits until `count` remote participants are discovered or `timeout_ns` passes.
+  bool WaitForParticipants(int count, TimeNs timeout_ns) const;
+
+  internal::ParticipantImpl& impl() { return *impl_; }
+
+ private:
+  Participant(ParticipantConfig config, std::unique_ptr<internal::ParticipantImpl> impl);
+  ParticipantConfig config_;
+  std::unique_ptr<internal::ParticipantImpl> impl_;
+};
+
+/// Reads a ParticipantConfig from a YAML file (see config/ for examples).
+Expected<ParticipantConfig> LoadParticipantConfig(const std::string& path);
+
+}  // namespace hpt::framework
+
+#include "hpt/framework/endpoints.h"  // IWYU pragma: export

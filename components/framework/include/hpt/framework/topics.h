@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// Every HumanPT topic, its wire type and its QoS kind, in one place (DESIGN.md sections 4 and 6).
+/// Components name topics through these constants, never through string literals.
+
+#include <string>
+#include <string_view>
+
+namespace hpt::framework {
+
+/// QoS presets, one per kind of stream (see qos in participant.cc for the exact policies).
+enum class QosKind {
+  kSensor,    ///< images, blobs, points, TOB state: best effort, keep last 4, volatile
+  kState,     ///< robot state every cycle: reliable, keep last 8, volatile, 100 ms deadline
+  kCommand,   ///< screws and set points: reliable, keep last 1, volatile, 100 ms deadline
+  kPath,      ///< path points: reliable, transient local, keep last 100000 (a late reader gets the path)
+  kSettings,  ///< live settings: reliable, transient local, keep last 1
+  kEvent,     ///< status, commands between tools, truth: reliable, keep last 64, volatile
+};
+
+/// The policies behind a QoS kind (also what raw endpoints take directly).
+struct RawQos {
+  bool reliable = true;         ///< RELIABLE, else BEST_EFFORT
+  bool transient_local = false; ///< TRANSIENT_LOCAL, else VOLATILE
+  int depth = 64;               ///< KEEP_LAST depth (also the resource limit)
+  /// The preset of a QoS kind.
+  static RawQos FromKind(QosKind kind);
+};
+
+/// A topic: its DDS name and QoS kind. The wire type is the template argument of the endpoint.
+struct Topic {
+  std::string name;
+  QosKind qos = QosKind::kEvent;
+
+  /// The same topic with `suffix` appended to its name (tests isolate themselves this way).
+  Topic WithSuffix(std::string_view suffix) const { return Topic{name + std::string(suffix), qos}; }
+};
+
+/// The project's topics. Names start with "hpt/" so that tools can tell HumanPT topics apart.
+namespace topics {
+// Vision chain (client PC).
+inline const Topic kComplexImageVga{"hpt/vision/complex_image_vga", QosKind::kSensor};    ///< msg::ComplexImageVga
+inline const Topic kComplexImageSxga{"hpt/vision/complex_image_sxga", QosKind::kSensor};  ///< msg::ComplexImageSxga
+inline const Topic kBlobs{"hpt/vision/blobs", QosKind::kSensor};                          ///< msg::BlobSet
+inline const Topic kStereoPoints{"hpt/vision/points", QosKind::kSensor};                  ///< msg::StereoPoints
+inline const Topic kTobState{"hpt/vision/tob_state", QosKind::kSensor};                   ///< msg::TobState
+// Robot (server PC).
+inline const Topic kRobotState{"hpt/robot/state", QosKind::kState};                       ///< msg::RobotState
+inline const Topic kFlangeScrew{"hpt/robot/screw", QosKind::kCommand};                    ///< msg::FlangeScrew
+inline const Topic kPathSetPoint{"hpt/robot/set_point", QosKind::kCommand};               ///< msg::PathSetPoint
+// Teaching.
+inline const Topic kPathPoint{"hpt/teach/path_point", QosKind::kPath};                    ///< msg::PathPoint
+inline const Topic kControllerStatus{"hpt/teach/controller_status", QosKind::kEvent};     ///< msg::ControllerStatus
+inline const Topic kControllerSettings{"hpt/teach/controller_settings", QosKind::kSettings};  ///< msg::ControllerSettings
+// Simulation and tools.
+inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                           ///< msg::SimTruth
+inline const Topic kRecorderCommand{"hpt/tools/recorder_command", QosKind::kEvent};       ///< msg::RecorderCommand
+inline const Topic kFrameReport{"hpt/tools/frame_report", QosKind::kEvent};               ///< msg::FrameReport
+}  // namespace topics
+
+}  // namespace hpt::framework

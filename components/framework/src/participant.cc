@@ -1,0 +1,339 @@
+#include "internal.h"  // first: see the note on include order there
+#include "hpt/framework/participant.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <arpa/inet.h>
+
+#include <cstdlib>
+#include <sstream>
+
+
+namespace hpt::framework {
+
+namespace rtps = eprosima::fastrtps::rtps;
+using eprosima::fastrtps::rtps::IPLocator;
+using internal::dds::DomainParticipantFactory;
+
+std::span<const EnumName<TransportProfile>> EnumNames(TransportProfile) {
+  static constexpr EnumName<TransportProfile> kNames[] = {
+      {TransportProfile::kShm, "shm"}, {TransportProfile::kLoopback, "loopback"}, {TransportProfile::kLan, "lan"}};
+  return kNames;
+}
+
+namespace {
+
+bool IsIpv4(const std::string& s) {
+  in_addr a{};
+  return inet_pton(AF_INET, s.c_str(), &a) == 1;
+}
+
+rtps::Locator_t UdpLocator(const std::string& ip, std::uint32_t port) {
+  rtps::Locator_t l;
+  l.kind = LOCATOR_KIND_UDPv4;
+  IPLocator::setIPv4(l, ip);
+  l.port = port;
+  return l;
+}
+
+// Fast DDS reads SKIP_DEFAULT_XML_FILE when its profile manager first loads; set it before that,
+// and configure the library (intraprocess delivery) once per process.
+void PrepareLibraryOnce(const ParticipantConfig& config) {
+  static std::once_flag once;
+  std::call_once(once, [&] {
+    setenv("SKIP_DEFAULT_XML_FILE", "1", 1);
+    eprosima::fastrtps::LibrarySettingsAttributes lib;
+    lib.intraprocess_delivery =
+        config.intraprocess ? eprosima::fastrtps::INTRAPROCESS_FULL : eprosima::fastrtps::INTRAPROCESS_OFF;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
+    internal::RegisterAllTypeObjects();
+  });
+}
+
+}  // namespace
+
+Status LanConfig::Validate() const {
+  ConfigProblems p;
+  for (std::size_t i = 0; i < interfaces.size(); ++i) {
+    p.Check(IsIpv4(interfaces[i]), "interfaces[" + std::to_string(i) + "]", "'" + interfaces[i] + "' is not an IPv4 address");
+  }
+  for (std::size_t i = 0; i < peers.size(); ++i) {
+    p.Check(IsIpv4(peers[i]), "peers[" + std::to_string(i) + "]", "'" + peers[i] + "' is not an IPv4 address");
+  }
+  if (!discovery_server.empty()) {
+    const auto colon = discovery_server.rfind(':');
+    const bool ok = colon != std::string::npos && IsIpv4(discovery_server.substr(0, colon)) &&
+                    std::atoi(discovery_server.c_str() + colon + 1) > 0;
+    p.Check(ok, "discovery_server", "'" + discovery_server + "' is not of the form ip:port");
+  }
+  return p.ToStatus("lan");
+}
+
+Status ParticipantConfig::Validate() const {
+  ConfigProblems p;
+  p.Check(domain_id >= 0 && domain_id <= 232, "domain_id", ValueToString(domain_id) + " is outside [0, 232]");
+  p.Check(!name.empty(), "name", "must not be empty");
+  p.Check(shm_segment_mib >= 1 && shm_segment_mib <= 1024, "shm_segment_mib",
+          ValueToString(shm_segment_mib) + " is outside [1, 1024]");
+  if (transport == TransportProfile::kLan) {
+    p.Check(!lan.interfaces.empty(), "lan.interfaces", "the lan profile needs at least one interface address");
+    p.Check(!lan.peers.empty() || !lan.discovery_server.empty(), "lan.peers",
+            "the lan profile needs unicast peers or a discovery_server (multicast is never used)");
+    p.Merge("lan", lan.Validate());
+  }
+  return p.ToStatus("participant config");
+}
+
+Expected<ParticipantConfig> LoadParticipantConfig(const std::string& path) { return LoadConfig<ParticipantConfig>(path); }
+
+namespace internal {
+
+std::string LocatorToString(const rtps::Locator_t& l) {
+  std::ostringstream os;
+  switch (l.kind) {
+    case LOCATOR_KIND_UDPv4: os << "UDPv4:[" << IPLocator::ip_to_string(l) << "]:" << l.port; break;
+    case LOCATOR_KIND_UDPv6: os << "UDPv6:[" << IPLocator::ip_to_string(l) << "]:" << l.port; break;
+    case LOCATOR_KIND_SHM: os << "SHM:[" << IPLocator::ip_to_string(l) << "]:" << l.port; break;
+    case LOCATOR_KIND_TCPv4: os << "TCPv4:[" << IPLocator::ip_to_string(l) << "]:" << l.port; break;
+    default: os << "kind" << l.kind << ":" << l.port; break;
+  }
+  return os.str();
+}
+
+ParticipantImpl::~ParticipantImpl() {
+  if (participant_ == nullptr) return;
+  // Fast DDS's order: endpoints (already gone with their handles), topics, publisher and
+  // subscriber, then the participant itself.
+  participant_->set_listener(nullptr);
+  {
+    std::lock_guard<std::mutex> lock(topics_mutex_);
+    for (auto& [name, slot] : topics_) participant_->delete_topic(slot.topic);
+    topics_.clear();
+  }
+  if (publisher_ != nullptr) participant_->delete_publisher(publisher_);
+  if (subscriber_ != nullptr) participant_->delete_subscriber(subscriber_);
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+Status ParticipantImpl::Init(const ParticipantConfig& config) {
+  dds::DomainParticipantQos qos;
+  qos.name(config.name);
+  auto& transport = qos.transport();
+  transport.use_builtin_transports = false;
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.avoid_builtin_multicast = true;
+  const char* profile = "shm";
+
+  switch (config.transport) {
+    case TransportProfile::kShm: {
+      auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+      shm->segment_size(static_cast<std::uint32_t>(config.shm_segment_mib) * 1024u * 1024u);
+      transport.user_transports.push_back(shm);
+      break;
+    }
+    case TransportProfile::kLoopback: {
+      profile = "loopback";
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      udp->interfaceWhiteList.push_back("127.0.0.1");
+      transport.user_transports.push_back(udp);
+      // Unicast everything to 127.0.0.1: metatraffic, initial peers (the well-known ports of
+      // participant ids 0..N are probed when no port is given), and the default locator.
+      builtin.metatrafficUnicastLocatorList.push_back(UdpLocator("127.0.0.1", 0));
+      builtin.initialPeersList.push_back(UdpLocator("127.0.0.1", 0));
+      qos.wire_protocol().default_unicast_locator_list.push_back(UdpLocator("127.0.0.1", 0));
+      break;
+    }
+    case TransportProfile::kLan: {
+      profile = "lan";
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      for (const auto& ip : config.lan.interfaces) udp->interfaceWhiteList.push_back(ip);
+      transport.user_transports.push_back(udp);
+      for (const auto& ip : config.lan.interfaces) {
+        builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
+        qos.wire_protocol().default_unicast_locator_list.push_back(UdpLocator(ip, 0));
+      }
+      for (const auto& ip : config.lan.peers) builtin.initialPeersList.push_back(UdpLocator(ip, 0));
+      if (!config.lan.discovery_server.empty()) {
+        const auto colon = config.lan.discovery_server.rfind(':');
+        eprosima::fastdds::rtps::RemoteServerAttributes server;
+        server.ReadguidPrefix(eprosima::fastdds::rtps::DEFAULT_ROS2_SERVER_GUIDPREFIX);
+        server.metatrafficUnicastLocatorList.push_back(
+            UdpLocator(config.lan.discovery_server.substr(0, colon),
+                       static_cast<std::uint32_t>(std::atoi(config.lan.discovery_server.c_str() + colon + 1))));
+        builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+        builtin.discovery_config.m_DiscoveryServers.push_back(server);
+      }
+      break;
+    }
+  }
+
+  participant_ = DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<dds::DomainId_t>(config.domain_id), qos, this, dds::StatusMask::none());
+  if (participant_ == nullptr) {
+    return MakeError(ErrorCode::kUnavailable, std::string("Fast DDS refused a participant with the '") + profile +
+                                                  "' profile on domain " + std::to_string(config.domain_id));
+  }
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    return MakeError(ErrorCode::kInternal, "Fast DDS refused the publisher or subscriber of participant " + config.name);
+  }
+  return Ok();
+}
+
+Expected<dds::Topic*> ParticipantImpl::AcquireTopic(const std::string& topic_name, dds::TypeSupport type) {
+  std::lock_guard<std::mutex> lock(topics_mutex_);
+  const std::string type_name = type.get_type_name();
+  auto it = topics_.find(topic_name);
+  if (it != topics_.end()) {
+    if (it->second.type_name != type_name) {
+      return MakeError(ErrorCode::kInvalidArgument, "topic " + topic_name + " is already used with type " +
+                                                        it->second.type_name + ", not " + type_name);
+    }
+    ++it->second.users;
+    return it->second.topic;
+  }
+  if (!registered_types_.count(type_name)) {
+    if (type.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      return MakeError(ErrorCode::kInvalidArgument, "type " + type_name + " cannot be registered (another type has this name)");
+    }
+    registered_types_.insert(type_name);
+  }
+  dds::Topic* topic = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) {
+    return MakeError(ErrorCode::kInvalidArgument, "Fast DDS refused topic " + topic_name + " of type " + type_name);
+  }
+  topics_[topic_name] = TopicSlot{topic, type_name, 1};
+  return topic;
+}
+
+void ParticipantImpl::ReleaseTopic(const std::string& topic_name) {
+  std::lock_guard<std::mutex> lock(topics_mutex_);
+  auto it = topics_.find(topic_name);
+  if (it == topics_.end()) return;
+  if (--it->second.users == 0) {
+    participant_->delete_topic(it->second.topic);
+    topics_.erase(it);
+  }
+}
+
+void ParticipantImpl::Note(const DiscoveredEndpoint& e) {
+  std::function<void(const DiscoveredEndpoint&)> observer;
+  {
+    std::lock_guard<std::mutex> lock(discovery_mutex_);
+    endpoints_.push_back(e);
+    observer = observer_;
+  }
+  if (observer) observer(e);
+}
+
+void ParticipantImpl::on_participant_discovery(dds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) {
+  std::lock_guard<std::mutex> lock(discovery_mutex_);
+  std::ostringstream guid;
+  guid << info.info.m_guid;
+  if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
+    remote_participants_.insert(guid.str());
+    for (const auto& l : info.info.metatraffic_locators.unicast) discovered_locators_.insert("metatraffic unicast " + LocatorToString(l));
+    for (const auto& l : info.info.metatraffic_locators.multicast) discovered_locators_.insert("metatraffic multicast " + LocatorToString(l));
+    for (const auto& l : info.info.default_locators.unicast) discovered_locators_.insert("default unicast " + LocatorToString(l));
+    for (const auto& l : info.info.default_locators.multicast) discovered_locators_.insert("default multicast " + LocatorToString(l));
+  } else if (info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT ||
+             info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT) {
+    remote_participants_.erase(guid.str());
+  }
+  discovery_cv_.notify_all();
+}
+
+void ParticipantImpl::on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) {
+  if (info.status != rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) return;
+  {
+    std::lock_guard<std::mutex> lock(discovery_mutex_);
+    for (const auto& l : info.info.remote_locators().unicast) discovered_locators_.insert("writer unicast " + LocatorToString(l));
+    for (const auto& l : info.info.remote_locators().multicast) discovered_locators_.insert("writer multicast " + LocatorToString(l));
+  }
+  DiscoveredEndpoint e;
+  e.topic_name = info.info.topicName().to_string();
+  e.type_name = info.info.typeName().to_string();
+  e.is_writer = true;
+  e.reliable = info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS;
+  e.transient_local = info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  Note(e);
+}
+
+void ParticipantImpl::on_subscriber_discovery(dds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) {
+  if (info.status != rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+  {
+    std::lock_guard<std::mutex> lock(discovery_mutex_);
+    for (const auto& l : info.info.remote_locators().unicast) discovered_locators_.insert("reader unicast " + LocatorToString(l));
+    for (const auto& l : info.info.remote_locators().multicast) discovered_locators_.insert("reader multicast " + LocatorToString(l));
+  }
+  DiscoveredEndpoint e;
+  e.topic_name = info.info.topicName().to_string();
+  e.type_name = info.info.typeName().to_string();
+  e.is_writer = false;
+  e.reliable = info.info.m_qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS;
+  e.transient_local = info.info.m_qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  Note(e);
+}
+
+std::vector<std::string> ParticipantImpl::DiscoveredLocators() const {
+  std::lock_guard<std::mutex> lock(discovery_mutex_);
+  return {discovered_locators_.begin(), discovered_locators_.end()};
+}
+
+std::vector<DiscoveredEndpoint> ParticipantImpl::DiscoveredEndpoints() const {
+  std::lock_guard<std::mutex> lock(discovery_mutex_);
+  return endpoints_;
+}
+
+void ParticipantImpl::SetEndpointObserver(std::function<void(const DiscoveredEndpoint&)> observer) {
+  std::vector<DiscoveredEndpoint> known;
+  {
+    std::lock_guard<std::mutex> lock(discovery_mutex_);
+    observer_ = observer;
+    known = endpoints_;
+  }
+  if (observer) {
+    for (const auto& e : known) observer(e);
+  }
+}
+
+bool ParticipantImpl::WaitForParticipants(int count, TimeNs timeout_ns) const {
+  std::unique_lock<std::mutex> lock(discovery_mutex_);
+  return discovery_cv_.wait_for(lock, std::chrono::nanoseconds(timeout_ns),
+                                [&] { return static_cast<int>(remote_participants_.size()) >= count; });
+}
+
+}  // namespace internal
+
+Participant::Participant(ParticipantConfig config, std::unique_ptr<internal::ParticipantImpl> impl)
+    : config_(std::move(config)), impl_(std::move(impl)) {}
+
+Participant::~Participant() = default;
+
+Expected<std::shared_ptr<Participant>> Participant::Create(const ParticipantConfig& config) {
+  HPT_TRY(config.Validate());
+  PrepareLibraryOnce(config);
+  auto impl = std::make_unique<internal::ParticipantImpl>();
+  HPT_TRY(impl->Init(config));
+  return std::shared_ptr<Participant>(new Participant(config, std::move(impl)));
+}
+
+std::vector<std::string> Participant::DiscoveredLocators() const { return impl_->DiscoveredLocators(); }
+std::vector<DiscoveredEndpoint> Participant::DiscoveredEndpoints() const { return impl_->DiscoveredEndpoints(); }
+void Participant::SetEndpointObserver(std::function<void(const DiscoveredEndpoint&)> observer) {
+  impl_->SetEndpointObserver(std::move(observer));
+}
+bool Participant::WaitForParticipants(int count, TimeNs timeout_ns) const {
+  return impl_->WaitForParticipants(count, timeout_ns);
+}
+
+}  // namespace hpt::framework
