@@ -1,1 +1,40 @@
-# components/recorder: targets are declared here with hpt_add_library / hpt_add_component.
+# hpt::recorder: the MCAP writer, reader and recovery (no DDS), with the project's IDL embedded so
+# that every recording carries its schemas. The record/replay DDS shells live in apps/record and
+# apps/replay and use this library.
+
+set(HPT_RECORDER_IDL_FILES common vision robot teach sim system)
+set(idl_paths "")
+foreach(idl IN LISTS HPT_RECORDER_IDL_FILES)
+  list(APPEND idl_paths "${HPT_IDL_DIR}/${idl}.idl")
+endforeach()
+set(embedded "${CMAKE_CURRENT_BINARY_DIR}/gen/idl_sources.cc")
+add_custom_command(
+  OUTPUT "${embedded}"
+  COMMAND "${CMAKE_COMMAND}" "-DFILES=${idl_paths}" "-DOUTPUT=${embedded}"
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_idl.cmake"
+  DEPENDS ${idl_paths} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_idl.cmake"
+  COMMENT "Embedding idl/*.idl into hpt::recorder"
+  VERBATIM)
+
+set(HPT_RECORDER_SOURCES
+  src/crc32.cc src/mcap_format.cc src/records.cc src/mcap_writer.cc src/mcap_reader.cc
+  src/mcap_recovery.cc src/idl_schema.cc)
+list(TRANSFORM HPT_RECORDER_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+
+hpt_add_library(NAME recorder
+  SOURCES ${HPT_RECORDER_SOURCES} "${embedded}"
+  PUBLIC_DEPS hpt::core
+  PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LZ4)
+target_include_directories(hpt_recorder PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+
+# The reader again, instrumented for libFuzzer (tests/fuzz/CMakeLists.txt: fuzz_mcap_reader), so
+# that coverage guidance reaches the parsing code and not only the fuzz entry point.
+if(HPT_BUILD_FUZZERS)
+  add_library(hpt_recorder_fuzzable STATIC ${HPT_RECORDER_SOURCES} "${embedded}")
+  add_library(hpt::recorder_fuzzable ALIAS hpt_recorder_fuzzable)
+  target_include_directories(hpt_recorder_fuzzable PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+    PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+  target_compile_features(hpt_recorder_fuzzable PUBLIC cxx_std_20)
+  target_compile_options(hpt_recorder_fuzzable PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_libraries(hpt_recorder_fuzzable PUBLIC hpt::core PRIVATE hpt::warnings PkgConfig::ZSTD PkgConfig::LZ4)
+endif()
