@@ -1,1 +1,4 @@
-# components/pbvs_controller: targets are declared here with hpt_add_library / hpt_add_component.
+# The PBVS controller's algorithm and config (no DDS).
+hpt_add_library(NAME pbvs_controller
+  SOURCES src/pbvs_controller.cc src/pbvs_config.cc
+  PUBLIC_DEPS hpt::core)

@@ -1,1 +1,1 @@
-# tests/unit/pbvs_controller: declared here.
+hpt_add_test(NAME pbvs_controller_unit_test SOURCES pbvs_controller_test.cc DEPS hpt::pbvs_controller LABELS unit)

@@ -1,0 +1,94 @@
+#pragma once
+/// @file
+/// Configuration of the PBVS controller (the paper's section 5 and the GUI of Figure 5:
+/// "Zcamera-offset", the X/Y/Z and yaw/pitch/roll offsets, "Stop on Current Location").
+
+#include <Eigen/Core>
+#include <span>
+
+#include "hpt/core/config.h"
+#include "hpt/core/expected.h"
+
+namespace hpt::pbvs_controller {
+
+/// The rotation part of the error E_F.
+enum class RotationError {
+  /// The SO(3) logarithm of R_F_G * R_F_D^T: a rotation vector in F (exact for any angle).
+  kSo3Log,
+  /// The paper's difference of yaw, pitch and roll of X_FG and X_FD, valid for small angles
+  /// (section 5, [43]); mapped to an angular velocity through the Z-Y-X rate Jacobian.
+  kEulerDifference,
+};
+std::span<const EnumName<RotationError>> EnumNames(RotationError);
+
+/// 6x6 gain matrix K: V_F = K * E_F; rows/columns (x, y, z, rx, ry, rz); 1/s.
+using Gain = Eigen::Matrix<double, 6, 6>;
+
+/// Every knob of the controller.
+struct PbvsConfig {
+  /// Distance of the desired point D along C's z axis, mm > 0 (the paper's 600).
+  double zcamera_offset_mm = 600.0;
+  /// X, Y, Z offsets of D in C, mm (added to (0, 0, zcamera_offset_mm)), finite.
+  Eigen::Vector3d offset_mm = Eigen::Vector3d::Zero();
+  /// Yaw, pitch, roll offsets of D's frame, deg in [-180, 180], applied in D's own frame:
+  /// R_C_D = R_base * Rz(yaw) Ry(pitch) Rx(roll).
+  Eigen::Vector3d offset_deg = Eigen::Vector3d::Zero();
+  /// D's base orientation. true: parallel to C turned half a turn about C's x axis
+  /// (R_base = diag(1, -1, -1)), so that D's z axis faces the camera as the TOB's w does (eq. 7)
+  /// and the zero-offset equilibrium is the TOB square to the optical axis with u along C's x.
+  /// false: exactly parallel to C (R_base = I), as the paper words it.
+  bool desired_faces_camera = true;
+  /// Rotation error form (default: the SO(3) log).
+  RotationError rotation_error = RotationError::kSo3Log;
+  /// Gain K, 1/s; must have a positive diagonal. Default 2/s on every axis.
+  Gain gain_per_s = Gain::Identity() * 2.0;
+  /// Adds p_F_G x w to the linear part so that turning the camera does not sweep the TOB
+  /// sideways (exact decoupling for a still target); false gives the paper's plain V_F = K E_F.
+  bool compensate_rotation = true;
+  /// Robot limits: |v| <= linear_limit_mm_s and |w| <= angular_limit_deg_s (Euclidean norms),
+  /// both > 0 (the paper's 100 mm/s and 60 deg/s). Exceeding either scales the whole screw.
+  double linear_limit_mm_s = 100.0;
+  double angular_limit_deg_s = 60.0;
+  /// Control the rotation when all three sources are seen (false: position only always).
+  bool control_rotation = true;
+  /// Track the position of what one or two sources give (false: treat as lost).
+  bool position_only_allowed = true;
+  /// "Stop on Current Location": when the TOB is lost, stop (true) or return to the initial
+  /// flange pose (false).
+  bool stop_on_current_location = true;
+  /// Gain of the return to the initial location, 1/s > 0, and its arrival tolerances (mm, deg > 0).
+  double return_gain_per_s = 1.0;
+  double return_tolerance_mm = 0.05;
+  double return_tolerance_deg = 0.02;
+  /// A measurement older than this (by its stamp) counts as lost, ms > 0. Between images the last
+  /// measurement is reused, carried to the current flange pose.
+  double max_measurement_age_ms = 100.0;
+  /// Consecutive good measurements needed to re-acquire a lost TOB, >= 1.
+  int reacquire_cycles = 1;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("zcamera_offset_mm", &zcamera_offset_mm);
+    a->Visit("offset_mm", &offset_mm);
+    a->Visit("offset_deg", &offset_deg);
+    a->Visit("desired_faces_camera", &desired_faces_camera);
+    a->Visit("rotation_error", &rotation_error);
+    a->Visit("gain_per_s", &gain_per_s);
+    a->Visit("compensate_rotation", &compensate_rotation);
+    a->Visit("linear_limit_mm_s", &linear_limit_mm_s);
+    a->Visit("angular_limit_deg_s", &angular_limit_deg_s);
+    a->Visit("control_rotation", &control_rotation);
+    a->Visit("position_only_allowed", &position_only_allowed);
+    a->Visit("stop_on_current_location", &stop_on_current_location);
+    a->Visit("return_gain_per_s", &return_gain_per_s);
+    a->Visit("return_tolerance_mm", &return_tolerance_mm);
+    a->Visit("return_tolerance_deg", &return_tolerance_deg);
+    a->Visit("max_measurement_age_ms", &max_measurement_age_ms);
+    a->Visit("reacquire_cycles", &reacquire_cycles);
+  }
+
+  /// Every problem at once, each naming its field and value (kInvalidConfig).
+  Status Validate() const;
+};
+
+}  // namespace hpt::pbvs_controller

@@ -1,0 +1,156 @@
+#include "hpt/pbvs_controller/pbvs_controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hpt/core/state_vector.h"
+
+namespace hpt::pbvs_controller {
+namespace {
+
+double WrapRad(double a) {
+  a = std::remainder(a, 2.0 * kPi);  // (-pi, pi]
+  return a;
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<PbvsController>> PbvsController::Create(const PbvsConfig& config) {
+  HPT_TRY(config.Validate());
+  return std::unique_ptr<PbvsController>(new PbvsController(config));
+}
+
+Status PbvsController::Reconfigure(const PbvsConfig& config) {
+  HPT_TRY(config.Validate());
+  config_ = config;
+  return Ok();
+}
+
+void PbvsController::SetInitialFlangePose(const Pose& X_W_F) { initial_X_W_F_ = X_W_F; }
+
+void PbvsController::Reset() {
+  mode_ = Mode::kIdle;
+  last_.reset();
+  initial_X_W_F_.reset();
+  good_streak_ = 0;
+}
+
+Pose PbvsController::DesiredInCamera() const {
+  const Eigen::Matrix3d R_base =
+      config_.desired_faces_camera ? Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal().toDenseMatrix()
+                                   : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d R_off = RotationFromEulerZYX(
+      DegToRad(config_.offset_deg[0]), DegToRad(config_.offset_deg[1]), DegToRad(config_.offset_deg[2]));
+  const Eigen::Vector3d t = config_.offset_mm + Eigen::Vector3d(0.0, 0.0, config_.zcamera_offset_mm);
+  return MakePose(R_base * R_off, t);
+}
+
+void PbvsController::Limit(ControllerOutput* out) const {
+  const double v = out->screw_f.head<3>().norm();
+  const double w = out->screw_f.tail<3>().norm();
+  double s = 1.0;
+  if (v > config_.linear_limit_mm_s) s = std::min(s, config_.linear_limit_mm_s / v);
+  if (w > config_.angular_limit_deg_s) s = std::min(s, config_.angular_limit_deg_s / w);
+  out->scale = s;
+  out->saturated = s < 1.0;
+  if (out->saturated) out->screw_f *= s;
+}
+
+ControllerOutput PbvsController::Track(const ControllerInput& in, const Pose& X_F_G, bool position_only) {
+  ControllerOutput out;
+  out.X_F_D = in.X_F_C * DesiredInCamera();  // X_F_D = X_F_C * X_C_D
+  const Eigen::Vector3d p_F_G = X_F_G.translation();
+  const Eigen::Vector3d e_p = p_F_G - out.X_F_D.translation();
+  Eigen::Vector3d theta_rad = Eigen::Vector3d::Zero();  // rotation vector in F
+  Eigen::Vector3d err_rot_deg = Eigen::Vector3d::Zero();
+  if (!position_only) {
+    const Eigen::Matrix3d R_F_G = X_F_G.rotation(), R_F_D = out.X_F_D.rotation();
+    if (config_.rotation_error == RotationError::kSo3Log) {
+      theta_rad = RotationLog(R_F_G * R_F_D.transpose());
+      err_rot_deg = theta_rad * (180.0 / kPi);
+    } else {
+      // The paper's E_F: differences of yaw, pitch, roll of X_FG and X_FD.
+      const Eigen::Vector3d a_G = EulerZYXFromRotation(R_F_G), a_D = EulerZYXFromRotation(R_F_D);
+      const Eigen::Vector3d d(WrapRad(a_G[0] - a_D[0]), WrapRad(a_G[1] - a_D[1]), WrapRad(a_G[2] - a_D[2]));
+      // Z-Y-X rate Jacobian at D: w = yaw' z + pitch' Rz(yaw) y + roll' Rz(yaw) Ry(pitch) x.
+      const Eigen::Matrix3d Rz = RotationFromEulerZYX(a_D[0], 0.0, 0.0);
+      const Eigen::Matrix3d Rzy = RotationFromEulerZYX(a_D[0], a_D[1], 0.0);
+      Eigen::Matrix3d J;
+      J.col(0) = Eigen::Vector3d::UnitZ();
+      J.col(1) = Rz * Eigen::Vector3d::UnitY();
+      J.col(2) = Rzy * Eigen::Vector3d::UnitX();
+      theta_rad = J * d;
+      err_rot_deg = d * (180.0 / kPi);
+    }
+  }
+  out.error_f << e_p, err_rot_deg;
+  Vector6d e_ctrl;
+  e_ctrl << e_p, theta_rad * (180.0 / kPi);
+  out.screw_f = config_.gain_per_s * e_ctrl;  // V_F = +K E_F (see the header for the sign)
+  if (position_only) out.screw_f.tail<3>().setZero();
+  if (config_.compensate_rotation) {
+    // v = K_p e_p + p_F_G x w keeps G still in F while the flange turns.
+    const Eigen::Vector3d w_rad = out.screw_f.tail<3>() * (kPi / 180.0);
+    out.screw_f.head<3>() += p_F_G.cross(w_rad);
+  }
+  Limit(&out);
+  out.mode = position_only ? Mode::kPositionOnly : Mode::kTracking;
+  return out;
+}
+
+ControllerOutput PbvsController::Lost(const ControllerInput& in) {
+  ControllerOutput out;
+  out.X_F_D = in.X_F_C * DesiredInCamera();
+  if (mode_ == Mode::kIdle) {
+    out.mode = Mode::kIdle;
+    return out;
+  }
+  if (config_.stop_on_current_location || !initial_X_W_F_) {
+    out.mode = Mode::kLostHold;
+    return out;
+  }
+  // Return to the initial flange pose X_W_I: the error of F to I in F coordinates,
+  // e_p = R_W_F^T (p_W_I - p_W_F) and R_W_F^T R_W_I = Exp(phi); v = k e_p, w = k phi make both decay
+  // (p_W_F' = R_W_F v, R_W_F' = R_W_F [w]x).
+  out.mode = Mode::kLostReturn;
+  const Pose X_F_I = in.X_W_F.inverse() * *initial_X_W_F_;
+  const Eigen::Vector3d e_p = X_F_I.translation();
+  const Eigen::Vector3d phi_deg = RotationLog(X_F_I.rotation()) * (180.0 / kPi);
+  out.error_f << e_p, phi_deg;
+  if (e_p.norm() <= config_.return_tolerance_mm && phi_deg.norm() <= config_.return_tolerance_deg) return out;
+  out.screw_f = config_.return_gain_per_s * out.error_f;
+  Limit(&out);
+  return out;
+}
+
+ControllerOutput PbvsController::Step(const ControllerInput& in) {
+  if (!initial_X_W_F_) initial_X_W_F_ = in.X_W_F;
+  if (in.target_lost) {
+    last_.reset();
+  } else if (in.target) {
+    if (in.target->position_only && !config_.position_only_allowed) {
+      last_.reset();
+    } else {
+      last_ = in.target;
+      ++good_streak_;
+    }
+  }
+  if (last_ && NsToSeconds(in.now_ns - last_->stamp_ns) * 1000.0 > config_.max_measurement_age_ms) last_.reset();
+  if (!last_) good_streak_ = 0;
+
+  const bool was_lost = mode_ == Mode::kLostHold || mode_ == Mode::kLostReturn;
+  ControllerOutput out;
+  if (!last_ || (was_lost && good_streak_ < config_.reacquire_cycles)) {
+    out = Lost(in);
+  } else {
+    // X_F_G now = X_W_F(now)^-1 X_W_F(capture) X_F_C X_C_G: the measurement carried to the
+    // current flange pose.
+    const Pose X_W_F_cap = last_->X_W_F_at_capture.value_or(in.X_W_F);
+    const Pose X_F_G = in.X_W_F.inverse() * X_W_F_cap * in.X_F_C * last_->X_C_G;
+    out = Track(in, X_F_G, last_->position_only || !config_.control_rotation);
+  }
+  mode_ = out.mode;
+  return out;
+}
+
+}  // namespace hpt::pbvs_controller
