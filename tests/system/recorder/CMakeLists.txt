@@ -1,1 +1,39 @@
-# tests/system/recorder: declared here.
+# tests/system/recorder: recordings checked by an independent MCAP reader (the upstream @mcap/core
+# and @foxglove/omgidl-* npm packages, installed in tests/system/mcap_js by
+# `tools/setup.sh --with-test-tools`), and recorder processes killed mid-session.
+
+# The C++ side: writes the synthetic session (zstd, lz4, none) and the expected decoded values.
+add_executable(hpt_recorder_write_session write_session_main.cc ${HPT_RECORDER_TEST_TYPE_SUPPORT})
+target_compile_features(hpt_recorder_write_session PRIVATE cxx_std_20)
+set_target_properties(hpt_recorder_write_session PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+target_link_libraries(hpt_recorder_write_session PRIVATE hpt::warnings hpt::recorder_testing fastrtps)
+
+set(HPT_RECORDER_JS_DIR "${PROJECT_SOURCE_DIR}/tests/system/mcap_js")
+set(HPT_RECORDER_JS_SESSION "${CMAKE_CURRENT_BINARY_DIR}/js_session")
+add_test(NAME recorder_js_write_session COMMAND hpt_recorder_write_session "${HPT_RECORDER_JS_SESSION}")
+set_tests_properties(recorder_js_write_session PROPERTIES
+  FIXTURES_SETUP recorder_js_session LABELS system TIMEOUT 60)
+
+# hpt_recorder_add_node_test(NAME <test> SCRIPT <file.mjs> [ARGS ...]): runs a Node.js script of
+# tests/system/mcap_js after the session fixture. The script exits 77 (reported as skipped) only
+# when the npm packages are not installed; without `node` the test is skipped the same way.
+function(hpt_recorder_add_node_test)
+  cmake_parse_arguments(ARG "" "NAME;SCRIPT" "ARGS" ${ARGN})
+  if(ARG_UNPARSED_ARGUMENTS OR NOT ARG_NAME OR NOT ARG_SCRIPT)
+    message(FATAL_ERROR "hpt_recorder_add_node_test: bad arguments ${ARGN}")
+  endif()
+  find_program(HPT_NODE node)
+  if(HPT_NODE)
+    add_test(NAME ${ARG_NAME} COMMAND "${HPT_NODE}" "${HPT_RECORDER_JS_DIR}/${ARG_SCRIPT}" ${ARG_ARGS})
+  else()
+    add_test(NAME ${ARG_NAME} COMMAND sh -c "echo 'SKIP: node is not installed (tools/setup.sh installs it)'; exit 77")
+  endif()
+  set_tests_properties(${ARG_NAME} PROPERTIES FIXTURES_REQUIRED recorder_js_session LABELS system
+    SKIP_RETURN_CODE 77 TIMEOUT 120)
+endfunction()
+
+hpt_recorder_add_node_test(NAME recorder_js_independent_reader SCRIPT check_recording.mjs
+  ARGS "${HPT_RECORDER_JS_SESSION}/expected.json"
+       "${HPT_RECORDER_JS_SESSION}/session_none.mcap"
+       "${HPT_RECORDER_JS_SESSION}/session_lz4.mcap"
+       "${HPT_RECORDER_JS_SESSION}/session_zstd.mcap")
