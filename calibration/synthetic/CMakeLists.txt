@@ -1,4 +1,4 @@
 hpt_add_library(NAME calib_synthetic
-  SOURCES src/synthetic_board.cc src/synthetic_hand_eye.cc
-  PUBLIC_DEPS hpt::calib_camera opencv_core
+  SOURCES src/synthetic_board.cc src/synthetic_hand_eye.cc src/synthetic_pivot.cc
+  PUBLIC_DEPS hpt::calib_camera hpt::calib_pivot opencv_core
   PRIVATE_DEPS opencv_imgproc)

@@ -2,3 +2,5 @@ hpt_add_test(NAME calib_zhang_test SOURCES zhang_test.cc
   DEPS hpt::calib_camera hpt::calib_synthetic opencv_calib3d LABELS unit)
 hpt_add_test(NAME calib_hand_eye_test SOURCES hand_eye_test.cc
   DEPS hpt::calib_hand_eye hpt::calib_synthetic LABELS unit)
+hpt_add_test(NAME calib_pivot_test SOURCES pivot_test.cc
+  DEPS hpt::calib_pivot hpt::calib_synthetic LABELS unit)

@@ -45,7 +45,7 @@ struct PivotOptions {
   std::vector<Eigen::Vector3d> sources_G;   ///< Source centres in G (mm), needed with sources_W.
   double min_orientation_spread_deg = 15.0; ///< Gate: largest angle of a station from the mean orientation.
   double max_tip_scatter_mm = 5.0;          ///< Gate: RMS pivot residual of the inliers must stay below.
-  double outlier_threshold = 3.5;           ///< Reject a station if its residual > this x robust scale.
+  double outlier_threshold = 4.0;           ///< Reject a station if its residual > this x robust scale.
   double min_outlier_residual_mm = 0.5;     ///< ... and > this (no rejection inside the noise floor).
   bool reject_outliers = true;              ///< Drop slipped stations.
   bool refine = true;                       ///< Run the Ceres refinement.
