@@ -1,0 +1,108 @@
+#pragma once
+/// @file
+/// The adapter's link driver: the serial device, DDCMP and the ALTER adapter algorithm in one
+/// loop (the thread the DDS shell or apps/alter_adapter runs). It opens the device, brings DDCMP
+/// up (STRT until STACK, then ACK), answers every STATUS with the cycle's CORRECTION, asks with a
+/// REP when a STATUS shows its previous CORRECTION unacknowledged, restarts DDCMP when the link
+/// fails, and reopens the device after the line went away. On Stop it sends LEAVE and waits for
+/// a STATUS out of ALTER (or leave_timeout_ms) before closing.
+///
+/// Threads: Run() in one thread; SetScrew/SetSetPoint/Stop/Stats from any thread.
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hpt/puma_alter/alter_adapter.h"
+#include "hpt/puma_alter/ddcmp_link.h"
+#include "hpt/puma_alter/serial_port.h"
+
+namespace hpt::puma_alter {
+
+/// The link driver's configuration.
+struct AdapterLinkConfig {
+  std::string device = "/dev/ttyS0";   ///< serial device (or the emulator's link path)
+  AdapterConfig adapter;
+  DdcmpLinkConfig ddcmp;
+  double reconnect_interval_ms = 100;  ///< retry period while the device is gone, ms, > 0
+  double leave_timeout_ms = 500;       ///< wait for the controller to leave ALTER on Stop, ms, >= 0
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("device", &device);
+    a->Visit("adapter", &adapter);
+    a->Visit("ddcmp", &ddcmp);
+    a->Visit("reconnect_interval_ms", &reconnect_interval_ms);
+    a->Visit("leave_timeout_ms", &leave_timeout_ms);
+  }
+  Status Validate() const;
+};
+
+/// Counters of the driver.
+struct AdapterLinkStats {
+  std::uint64_t statuses = 0;         ///< STATUS messages answered
+  std::uint64_t statuses_skipped = 0; ///< older STATUS in a batch, not answered
+  std::uint64_t commands_used = 0;
+  std::uint64_t stale_commands = 0;   ///< cycles whose command was too old (zero correction sent)
+  std::uint64_t reconnects = 0;       ///< device reopened after the line went away
+  std::uint64_t link_starts = 0;      ///< DDCMP start-ups begun
+  std::uint64_t naks_sent = 0;
+  std::uint64_t reps_sent = 0;
+  std::uint64_t retransmissions = 0;
+  std::uint64_t decode_errors = 0;    ///< bad STATUS payloads
+  bool link_up = false;
+  bool in_alter = false;
+  std::string last_error;             ///< the last device error (line went away, reopen failed)
+};
+
+/// Per-cycle timing, for benchmarks: STATUS reception time and the adapter's processing time
+/// (from the read that completed STATUS to the CORRECTION handed to the device).
+struct AdapterCycleTiming {
+  TimeNs status_rx_ns = 0;
+  TimeNs processing_ns = 0;
+};
+
+/// The driver.
+class AdapterLink {
+ public:
+  /// Validates the configuration (kInvalidConfig) and opens the device (the serial errors of
+  /// serial_port.h: missing device, permission, not a tty, unsupported baud rate).
+  static Expected<std::unique_ptr<AdapterLink>> Open(const AdapterLinkConfig& config);
+
+  /// Runs until Stop(); leaves ALTER cleanly before returning.
+  void Run();
+  /// Asks Run() to leave ALTER and return.
+  void Stop() { stop_.store(true); }
+
+  void SetScrew(ScrewCommand cmd);        ///< received_ns is set here if 0
+  void SetSetPoint(SetPointCommand cmd);  ///< received_ns is set here if 0
+
+  /// Called in the Run() thread for every STATUS (before the CORRECTION is written).
+  void SetStateCallback(std::function<void(const RobotStateSample&)> cb) { on_state_ = std::move(cb); }
+  /// Called in the Run() thread after each CORRECTION is written.
+  void SetTimingCallback(std::function<void(const AdapterCycleTiming&)> cb) { on_timing_ = std::move(cb); }
+
+  AdapterLinkStats Stats() const;
+
+ private:
+  AdapterLink(const AdapterLinkConfig& config, AlterAdapter adapter, SerialPort port);
+  void StartLink(TimeNs now);
+  bool Reconnect();
+  void HandleBatch(const std::vector<std::vector<std::uint8_t>>& payloads, TimeNs rx_ns, std::vector<std::uint8_t>* tx);
+
+  AdapterLinkConfig config_;
+  AlterAdapter adapter_;
+  SerialPort port_;
+  DdcmpLink link_;
+  DdcmpStreamDecoder decoder_;
+  std::atomic<bool> stop_{false};
+  bool last_in_alter_ = false;
+  mutable std::mutex mu_;  // guards adapter_ commands and stats_
+  AdapterLinkStats stats_;
+  std::function<void(const RobotStateSample&)> on_state_;
+  std::function<void(const AdapterCycleTiming&)> on_timing_;
+};
+
+}  // namespace hpt::puma_alter

@@ -1,0 +1,128 @@
+#pragma once
+/// @file
+/// The server-PC side of ALTER, as a plain algorithm (no I/O, no threads, no DDS): every STATUS
+/// becomes a robot state sample and the cycle's CORRECTION.
+///
+/// Inputs: the latest commanded flange screw (v in mm/s, w in deg/s, in the flange frame F or in
+/// W) or the latest path set point (an absolute X_W_T or X_W_F target), each stamped with the
+/// time the adapter received it on its own monotonic clock. Outputs per STATUS: a
+/// RobotStateSample stamped at the STATUS reception, and a CORRECTION echoing the STATUS cycle.
+/// Before any command arrives, and whenever the latest one is older than max_command_age_ms at
+/// the STATUS reception (default: one cycle), the correction is zero: the arm never moves on a
+/// stale command.
+///
+/// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
+/// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
+/// world-frame screw; a set point gives the world-mode correction from the STATUS pose to the
+/// target. Both are scaled (direction kept) to step_margin times the per-cycle limits, so the
+/// controller never has to clamp. Incremental mode throughout.
+
+#include <optional>
+
+#include "hpt/core/config.h"
+#include "hpt/core/time.h"
+#include "hpt/puma_alter/alter.h"
+#include "hpt/puma_alter/alter_profile.h"
+
+namespace hpt::puma_alter {
+
+/// Robot state flag bits, the same values as hpt::msg::kRobot* in idl/robot.idl.
+constexpr std::uint32_t kStateInAlter = 1;
+constexpr std::uint32_t kStateArmPower = 2;
+constexpr std::uint32_t kStateError = 4;
+constexpr std::uint32_t kStateLimitHit = 8;
+constexpr std::uint32_t kStateLinkUp = 16;
+
+/// The adapter's configuration.
+struct AdapterConfig {
+  AlterProfileConfig profile;
+  double max_command_age_ms = 28.0;  ///< a command older than this at STATUS is stale, ms, > 0
+  double step_margin = 0.99;         ///< fraction of the per-cycle limits used, (0, 1]
+  bool auto_enter = true;            ///< send ENTER while the controller is not in ALTER
+  /// X_F_T, the tool (torch tip) in the flange frame, for X_W_T set points: x, y, z (mm), yaw,
+  /// pitch, roll (deg).
+  std::array<double, 6> tool_f_t{0, 0, 0, 0, 0, 0};
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("profile", &profile);
+    a->Visit("max_command_age_ms", &max_command_age_ms);
+    a->Visit("step_margin", &step_margin);
+    a->Visit("auto_enter", &auto_enter);
+    a->Visit("tool_f_t", &tool_f_t);
+  }
+  Status Validate() const;
+};
+
+/// A commanded screw (the PBVS output V_F).
+struct ScrewCommand {
+  bool world_frame = false;                              ///< false: F, true: W
+  Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero();      ///< linear velocity, mm/s
+  Eigen::Vector3d w_deg_s = Eigen::Vector3d::Zero();     ///< angular velocity, deg/s
+  TimeNs received_ns = 0;                                ///< adapter clock, at reception
+};
+
+/// A path set point.
+struct SetPointCommand {
+  bool is_tool = true;            ///< true: X_W_T (converted with tool_f_t), false: X_W_F
+  Pose X_W_target = Pose::Identity();
+  std::uint32_t index = 0;        ///< path point index
+  TimeNs received_ns = 0;
+};
+
+/// The robot state of one cycle (what the DDS shell publishes as hpt::msg::RobotState).
+struct RobotStateSample {
+  TimeNs stamp_ns = 0;          ///< STATUS reception, adapter clock
+  std::uint64_t seq = 0;        ///< samples since start
+  std::uint32_t cycle = 0;      ///< controller cycle, unwrapped from 16 bits
+  std::uint32_t flags = 0;      ///< kState* bits
+  std::uint32_t missed_cycles = 0;  ///< consecutive misses reported by the controller
+  std::uint32_t total_missed = 0;   ///< misses seen since ALTER was entered (sum of new misses)
+  std::array<double, 6> joints_deg{};
+  StateVector w_f;              ///< X_W_F
+};
+
+/// What one STATUS produced.
+struct AdapterCycle {
+  RobotStateSample state;
+  AlterCorrection correction;
+  bool command_used = false;   ///< a fresh command shaped the correction
+  bool stale_command = false;  ///< a command existed but was too old
+};
+
+/// The adapter algorithm.
+class AlterAdapter {
+ public:
+  static Expected<AlterAdapter> Create(const AdapterConfig& config);
+
+  /// Latest screw wins (replaces a set point).
+  void SetScrew(const ScrewCommand& cmd);
+  /// Latest set point wins (replaces a screw).
+  void SetSetPoint(const SetPointCommand& cmd);
+  /// From now on every correction carries LEAVE.
+  void RequestLeave() { leave_requested_ = true; }
+  bool leave_requested() const { return leave_requested_; }
+  /// Forget commands and the cycle counter (the line was re-established).
+  void Reset();
+
+  /// One STATUS received at `received_ns`.
+  AdapterCycle OnStatus(const AlterStatus& status, TimeNs received_ns, bool link_up);
+
+  const AdapterConfig& config() const { return config_; }
+
+ private:
+  explicit AlterAdapter(const AdapterConfig& config);
+  AdapterConfig config_;
+  Pose X_F_T_;
+  std::optional<ScrewCommand> screw_;
+  std::optional<SetPointCommand> set_point_;
+  bool leave_requested_ = false;
+  bool have_cycle_ = false;
+  std::uint16_t last_cycle16_ = 0;
+  std::uint32_t cycle32_ = 0;
+  std::uint64_t seq_ = 0;
+  std::uint32_t total_missed_ = 0;
+  std::uint8_t last_missed_ = 0;
+};
+
+}  // namespace hpt::puma_alter

@@ -1,0 +1,145 @@
+#pragma once
+/// @file
+/// The PUMA controller end of the ALTER link on a pseudo-terminal (the library behind
+/// apps/puma_sim, also run in-process by the system tests).
+///
+/// It opens a pty master (posix_openpt), keeps the slave open itself so that a host closing
+/// and reopening the device never hangs the master up, optionally links the slave at a chosen
+/// path, answers DDCMP start-up, and then runs the ALTER cycle on an absolute grid
+/// t_k = t_0 + k * cycle_ms of CLOCK_MONOTONIC (every wait is computed from that grid, so lateness
+/// never accumulates): at t_k it ends cycle k-1 (AlterController::EndCycle with the CORRECTION
+/// that arrived by deadline_{k-1}, see alter_profile.h) and starts STATUS k.
+///
+/// Line model: output bytes leave at the configured rate (each byte is written to the pty when its
+/// 10 bit times have elapsed); input bytes are stamped with the time they would have finished
+/// arriving at that rate (arrival_i = max(read time, arrival_{i-1}) + char time). A STATUS that
+/// cannot start within `max_status_delay_ms` of t_k because the line is still busy is skipped.
+///
+/// Faults (config or InjectFault): a bad data CRC in STATUS k, a dropped STATUS, a delayed STATUS,
+/// garbage bytes before STATUS, dropped CORRECTIONs (the controller ignores the next n), and a
+/// line hang-up (the pty is closed for a while and a new one is linked at the same path).
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "hpt/core/config.h"
+#include "hpt/puma_alter/alter_controller.h"
+#include "hpt/puma_alter/ddcmp_link.h"
+
+namespace hpt::puma_alter {
+
+/// Kinds of injected fault.
+enum class FaultKind { kBadCrc, kDropStatus, kDelayStatus, kGarbage, kDropCorrection, kHangUp };
+std::span<const EnumName<FaultKind>> EnumNames(FaultKind);
+
+/// One fault, applied at the STATUS of `cycle` (counted from the first STATUS after start-up).
+struct FaultSpec {
+  FaultKind kind = FaultKind::kBadCrc;
+  std::int64_t cycle = 0;   ///< ALTER cycle at which it happens, >= 0
+  int count = 1;            ///< kDropCorrection: how many corrections in a row, >= 1
+  double delay_ms = 10.0;   ///< kDelayStatus: extra delay, ms, >= 0
+  int garbage_bytes = 16;   ///< kGarbage: how many random bytes, >= 1
+  double duration_ms = 400; ///< kHangUp: how long the line stays down, ms, >= 0
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("kind", &kind);
+    a->Visit("cycle", &cycle);
+    a->Visit("count", &count);
+    a->Visit("delay_ms", &delay_ms);
+    a->Visit("garbage_bytes", &garbage_bytes);
+    a->Visit("duration_ms", &duration_ms);
+  }
+  Status Validate() const;
+};
+
+/// The emulator's configuration (YAML: the keys below).
+struct EmulatorConfig {
+  ControllerConfig controller;
+  DdcmpLinkConfig ddcmp;
+  std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
+  bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
+  double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
+  std::vector<FaultSpec> faults;    ///< faults to inject
+  std::uint64_t seed = 1;           ///< garbage bytes generator seed
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("controller", &controller);
+    a->Visit("ddcmp", &ddcmp);
+    a->Visit("link_path", &link_path);
+    a->Visit("pace_line", &pace_line);
+    a->Visit("max_status_delay_ms", &max_status_delay_ms);
+    a->Visit("faults", &faults);
+    a->Visit("seed", &seed);
+  }
+  Status Validate() const;
+};
+
+/// A consistent copy of the emulator's state, for tests and logs.
+struct EmulatorSnapshot {
+  std::int64_t cycle = -1;             ///< last ALTER cycle ended
+  models::PumaJoints joints = models::PumaJoints::Zero();
+  Pose X_W_F = Pose::Identity();       ///< the true flange pose
+  bool link_running = false;
+  bool in_alter = false;
+  bool error = false;
+  int consecutive_missed = 0;
+  std::uint64_t total_missed = 0;      ///< misses since ALTER was last entered
+  std::uint64_t all_missed = 0;        ///< misses since start
+  std::uint64_t moves = 0;             ///< cycles in which the arm moved
+  std::uint64_t refusals = 0;          ///< corrections refused (limits, singularity)
+  std::uint64_t clamps = 0;            ///< corrections clamped to the per-cycle limits
+  std::uint64_t holds = 0;             ///< times the controller held the arm after misses
+  std::uint64_t entries = 0;           ///< times ALTER was entered
+  std::uint64_t statuses_sent = 0;
+  std::uint64_t statuses_skipped = 0;  ///< line still busy at the cycle start
+  std::uint64_t corrections_valid = 0;
+  std::uint64_t corrections_late = 0;  ///< arrived after their deadline
+  std::uint64_t corrections_stale = 0; ///< echoed an older cycle
+  std::uint64_t hangups = 0;
+  std::uint64_t naks_sent = 0;
+  std::uint64_t naks_received = 0;
+  std::uint64_t retransmissions = 0;
+  std::uint64_t link_restarts = 0;     ///< DDCMP start-ups completed
+  std::string last_refusal;
+  std::string slave_path;
+};
+
+/// Called in the emulator thread after every cycle with the cycle's report and the state.
+using CycleObserver = std::function<void(std::int64_t cycle, const CycleReport&, const EmulatorSnapshot&)>;
+
+/// The emulated controller on a pseudo-terminal.
+class PumaEmulator {
+ public:
+  /// Validates, opens the pty and links it. Errors: kInvalidConfig, kIoError (pty, symlink).
+  static Expected<std::unique_ptr<PumaEmulator>> Create(const EmulatorConfig& config);
+  ~PumaEmulator();
+
+  /// The device the host should open (the link path if set, else the slave).
+  std::string device_path() const;
+
+  /// Runs the loop in the calling thread until `stop` becomes true (checked at least every 5 ms).
+  void Run(const std::atomic<bool>& stop);
+
+  /// Schedules a fault (thread-safe); `cycle` < 0 means "at the next cycle".
+  void InjectFault(FaultSpec fault);
+
+  /// Called after each cycle; set before Run.
+  void SetCycleObserver(CycleObserver observer) { observer_ = std::move(observer); }
+
+  /// Thread-safe copy of the state.
+  EmulatorSnapshot Snapshot() const;
+
+ private:
+  explicit PumaEmulator(const EmulatorConfig& config, AlterController controller);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  CycleObserver observer_;
+};
+
+}  // namespace hpt::puma_alter

@@ -1,0 +1,192 @@
+#include "hpt/puma_alter/adapter_link.h"
+
+#include <sys/prctl.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace hpt::puma_alter {
+
+Status AdapterLinkConfig::Validate() const {
+  ConfigProblems p;
+  p.Check(!device.empty(), "device", "must name a serial device");
+  p.Merge("adapter", adapter.Validate());
+  p.Merge("ddcmp", ddcmp.Validate());
+  p.Check(reconnect_interval_ms > 0, "reconnect_interval_ms", ValueToString(reconnect_interval_ms) + " must be > 0");
+  p.Check(leave_timeout_ms >= 0, "leave_timeout_ms", ValueToString(leave_timeout_ms) + " must be >= 0");
+  return p.ToStatus("ALTER adapter link");
+}
+
+Expected<std::unique_ptr<AdapterLink>> AdapterLink::Open(const AdapterLinkConfig& config) {
+  HPT_TRY(config.Validate());
+  HPT_ASSIGN_OR_RETURN(AlterAdapter adapter, AlterAdapter::Create(config.adapter));
+  HPT_ASSIGN_OR_RETURN(SerialPort port, SerialPort::Open(config.device, config.adapter.profile.baud_bps));
+  return std::unique_ptr<AdapterLink>(new AdapterLink(config, std::move(adapter), std::move(port)));
+}
+
+AdapterLink::AdapterLink(const AdapterLinkConfig& config, AlterAdapter adapter, SerialPort port)
+    : config_(config),
+      adapter_(std::move(adapter)),
+      port_(std::move(port)),
+      link_(config.ddcmp),
+      decoder_(static_cast<std::size_t>(config.ddcmp.max_data_bytes)) {}
+
+void AdapterLink::SetScrew(ScrewCommand cmd) {
+  if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
+  std::lock_guard<std::mutex> lock(mu_);
+  adapter_.SetScrew(cmd);
+}
+
+void AdapterLink::SetSetPoint(SetPointCommand cmd) {
+  if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
+  std::lock_guard<std::mutex> lock(mu_);
+  adapter_.SetSetPoint(cmd);
+}
+
+AdapterLinkStats AdapterLink::Stats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return stats_;
+}
+
+void AdapterLink::StartLink(TimeNs now) {
+  std::vector<std::uint8_t> tx;
+  decoder_.Reset();
+  link_.Start(now, &tx);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++stats_.link_starts;
+    adapter_.Reset();
+  }
+  if (Status s = port_.WriteAll(tx, now + 100 * kNsPerMs); !s) {
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.last_error = s.error().message;
+  }
+}
+
+bool AdapterLink::Reconnect() {
+  port_.Close();
+  link_.Halt();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.link_up = false;
+  }
+  const TimeNs period = static_cast<TimeNs>(config_.reconnect_interval_ms * 1e6);
+  TimeNs next = MonotonicNowNs();
+  while (!stop_.load()) {
+    auto port = SerialPort::Open(config_.device, config_.adapter.profile.baud_bps);
+    if (port) {
+      port_ = std::move(*port);
+      std::lock_guard<std::mutex> lock(mu_);
+      ++stats_.reconnects;
+      return true;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stats_.last_error = port.error().message;
+    }
+    next += period;
+    const TimeNs left = next - MonotonicNowNs();
+    if (left > 0) {
+      timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
+      ::nanosleep(&ts, nullptr);
+    }
+  }
+  return false;
+}
+
+void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payloads, TimeNs rx_ns,
+                              std::vector<std::uint8_t>* tx) {
+  // Only the newest STATUS of a batch is answered: the older ones were delayed or retransmitted
+  // and their cycle is already over.
+  const std::vector<std::uint8_t>* newest = nullptr;
+  std::uint64_t older = 0;
+  for (const auto& p : payloads) {
+    if (newest != nullptr) ++older;
+    newest = &p;
+  }
+  if (newest == nullptr) return;
+  auto status = DecodeStatus(*newest);
+  std::lock_guard<std::mutex> lock(mu_);
+  stats_.statuses_skipped += older;
+  if (!status) {
+    ++stats_.decode_errors;
+    stats_.last_error = status.error().message;
+    return;
+  }
+  const AdapterCycle cyc = adapter_.OnStatus(*status, rx_ns, link_.running());
+  ++stats_.statuses;
+  if (cyc.command_used) ++stats_.commands_used;
+  if (cyc.stale_command) ++stats_.stale_commands;
+  stats_.in_alter = status->flags.in_alter;
+  last_in_alter_ = status->flags.in_alter;
+  if (on_state_) on_state_(cyc.state);
+  // A STATUS whose RESP did not cover our last CORRECTION: ask now rather than after the
+  // 3 s reply timer, so that the sequence recovers within a cycle or two.
+  if (link_.unacked() > 0) link_.SendRep(rx_ns, tx);
+  std::vector<std::uint8_t> payload;
+  EncodeCorrection(cyc.correction, &payload);
+  (void)link_.SendData(payload, rx_ns, tx);
+}
+
+void AdapterLink::Run() {
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+  StartLink(MonotonicNowNs());
+  std::uint8_t buf[512];
+  std::vector<DecodeEvent> events;
+  std::vector<std::vector<std::uint8_t>> delivered;
+  std::vector<std::uint8_t> tx;
+  TimeNs leave_deadline = 0;
+  bool leaving = false;
+  const TimeNs cycle_ns = config_.adapter.profile.CycleNs();
+  while (true) {
+    if (stop_.load() && !leaving) {
+      leaving = true;
+      leave_deadline = MonotonicNowNs() + static_cast<TimeNs>(config_.leave_timeout_ms * 1e6);
+      std::lock_guard<std::mutex> lock(mu_);
+      adapter_.RequestLeave();
+    }
+    if (leaving && (!last_in_alter_ || !link_.running() || MonotonicNowNs() >= leave_deadline)) break;
+    TimeNs now = MonotonicNowNs();
+    const TimeNs wake = std::min(now + 5 * kNsPerMs, link_.NextTimerNs());
+    auto n = port_.Read(buf, wake);
+    now = MonotonicNowNs();
+    if (!n) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        stats_.last_error = n.error().message;
+      }
+      if (leaving) break;
+      if (!Reconnect()) break;
+      StartLink(MonotonicNowNs());
+      continue;
+    }
+    tx.clear();
+    delivered.clear();
+    if (*n > 0) {
+      events.clear();
+      decoder_.Feed(std::span<const std::uint8_t>(buf, *n), &events);
+      for (const DecodeEvent& e : events) link_.OnEvent(e, now, &tx, &delivered);
+      HandleBatch(delivered, now, &tx);
+    }
+    link_.Poll(now, &tx);
+    if (link_.state() == DdcmpState::kFailed) {
+      StartLink(now);
+      continue;
+    }
+    if (!tx.empty()) {
+      if (Status s = port_.WriteAll(tx, now + cycle_ns); !s) {
+        std::lock_guard<std::mutex> lock(mu_);
+        stats_.last_error = s.error().message;
+      }
+      if (*n > 0 && !delivered.empty() && on_timing_) on_timing_(AdapterCycleTiming{now, MonotonicNowNs() - now});
+    }
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.link_up = link_.running();
+    stats_.naks_sent = link_.counters().naks_sent;
+    stats_.reps_sent = link_.counters().reps_sent;
+    stats_.retransmissions = link_.counters().retransmissions;
+  }
+  port_.Close();
+}
+
+}  // namespace hpt::puma_alter

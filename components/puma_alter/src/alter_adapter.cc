@@ -1,0 +1,104 @@
+#include "hpt/puma_alter/alter_adapter.h"
+
+namespace hpt::puma_alter {
+
+Status AdapterConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("profile", profile.Validate());
+  p.Check(max_command_age_ms > 0, "max_command_age_ms", ValueToString(max_command_age_ms) + " must be > 0");
+  p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
+  return p.ToStatus("ALTER adapter");
+}
+
+Expected<AlterAdapter> AlterAdapter::Create(const AdapterConfig& config) {
+  HPT_TRY(config.Validate());
+  return AlterAdapter(config);
+}
+
+AlterAdapter::AlterAdapter(const AdapterConfig& config) : config_(config) {
+  const auto& t = config.tool_f_t;
+  X_F_T_ = ToPose(StateVector{t[0], t[1], t[2], t[3], t[4], t[5]});
+}
+
+void AlterAdapter::SetScrew(const ScrewCommand& cmd) {
+  screw_ = cmd;
+  set_point_.reset();
+}
+
+void AlterAdapter::SetSetPoint(const SetPointCommand& cmd) {
+  set_point_ = cmd;
+  screw_.reset();
+}
+
+void AlterAdapter::Reset() {
+  screw_.reset();
+  set_point_.reset();
+  have_cycle_ = false;
+  last_missed_ = 0;
+}
+
+AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bool link_up) {
+  AdapterCycle out;
+  if (!have_cycle_) {
+    cycle32_ = s.cycle;
+    have_cycle_ = true;
+  } else {
+    cycle32_ += static_cast<std::uint16_t>(s.cycle - last_cycle16_);
+  }
+  last_cycle16_ = s.cycle;
+  // Misses: the controller reports the consecutive count; add each rise to the total.
+  if (s.flags.missed > last_missed_) total_missed_ += static_cast<std::uint32_t>(s.flags.missed - last_missed_);
+  last_missed_ = s.flags.missed;
+
+  RobotStateSample& st = out.state;
+  st.stamp_ns = received_ns;
+  st.seq = seq_++;
+  st.cycle = cycle32_;
+  st.flags = (s.flags.in_alter ? kStateInAlter : 0u) | (s.flags.arm_power ? kStateArmPower : 0u) |
+             (s.flags.error ? kStateError : 0u) | (s.flags.limit_hit ? kStateLimitHit : 0u) | (link_up ? kStateLinkUp : 0u);
+  st.missed_cycles = s.flags.missed;
+  st.total_missed = total_missed_;
+  st.joints_deg = s.joints_deg;
+  st.w_f = s.w_f;
+
+  AlterCorrection& c = out.correction;
+  c.cycle = s.cycle;
+  if (leave_requested_) {
+    c.leave = s.flags.in_alter;
+    return out;
+  }
+  if (!s.flags.in_alter) {
+    c.enter = config_.auto_enter;
+    total_missed_ = 0;
+    return out;
+  }
+  const TimeNs max_age = static_cast<TimeNs>(config_.max_command_age_ms * 1e6);
+  const double dt = config_.profile.cycle_ms * 1e-3;
+  const double max_mm = config_.profile.MaxStepMm() * config_.step_margin;
+  const double max_deg = config_.profile.MaxStepDeg() * config_.step_margin;
+  if (screw_) {
+    if (received_ns - screw_->received_ns <= max_age && received_ns >= screw_->received_ns) {
+      c.tool_frame = !screw_->world_frame;
+      c.d_mm = screw_->v_mm_s * dt;
+      c.r_deg = screw_->w_deg_s * dt;
+      out.command_used = true;
+    } else {
+      out.stale_command = true;
+    }
+  } else if (set_point_) {
+    if (received_ns - set_point_->received_ns <= max_age && received_ns >= set_point_->received_ns) {
+      const Pose X_W_F_target = set_point_->is_tool ? set_point_->X_W_target * X_F_T_.inverse() : set_point_->X_W_target;
+      const AlterCorrection to = CorrectionBetween(ToPose(s.w_f), X_W_F_target, /*tool_frame=*/false);
+      c.d_mm = to.d_mm;
+      c.r_deg = to.r_deg;
+      out.command_used = true;
+    } else {
+      out.stale_command = true;
+    }
+  }
+  ClampCorrection(&c, max_mm, max_deg);
+  c = QuantizeCorrection(c);
+  return out;
+}
+
+}  // namespace hpt::puma_alter

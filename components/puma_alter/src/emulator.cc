@@ -1,0 +1,398 @@
+#include "hpt/puma_alter/emulator.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <sys/prctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <limits>
+#include <random>
+
+#include "hpt/puma_alter/serial_port.h"
+
+namespace hpt::puma_alter {
+namespace {
+constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
+constexpr TimeNs kStopCheckNs = 5 * kNsPerMs;
+}  // namespace
+
+std::span<const EnumName<FaultKind>> EnumNames(FaultKind) {
+  static constexpr EnumName<FaultKind> kNames[] = {
+      {FaultKind::kBadCrc, "bad_crc"},         {FaultKind::kDropStatus, "drop_status"},
+      {FaultKind::kDelayStatus, "delay_status"}, {FaultKind::kGarbage, "garbage"},
+      {FaultKind::kDropCorrection, "drop_correction"}, {FaultKind::kHangUp, "hang_up"}};
+  return kNames;
+}
+
+Status FaultSpec::Validate() const {
+  ConfigProblems p;
+  p.Check(cycle >= 0, "cycle", ValueToString(cycle) + " must be >= 0");
+  p.Check(count >= 1, "count", ValueToString(count) + " must be >= 1");
+  p.Check(delay_ms >= 0, "delay_ms", ValueToString(delay_ms) + " must be >= 0");
+  p.Check(garbage_bytes >= 1, "garbage_bytes", ValueToString(garbage_bytes) + " must be >= 1");
+  p.Check(duration_ms >= 0, "duration_ms", ValueToString(duration_ms) + " must be >= 0");
+  return p.ToStatus("fault");
+}
+
+Status EmulatorConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("controller", controller.Validate());
+  p.Merge("ddcmp", ddcmp.Validate());
+  p.Check(max_status_delay_ms >= 0, "max_status_delay_ms", ValueToString(max_status_delay_ms) + " must be >= 0");
+  for (std::size_t i = 0; i < faults.size(); ++i) p.Merge("faults[" + std::to_string(i) + "]", faults[i].Validate());
+  return p.ToStatus("PUMA emulator");
+}
+
+struct PumaEmulator::Impl {
+  struct OutByte {
+    std::uint8_t b;
+    TimeNs due;
+  };
+  struct Arrived {
+    AlterCorrection c;
+    TimeNs arrival;
+  };
+
+  EmulatorConfig cfg;
+  AlterController ctl;
+  DdcmpLink link;
+  DdcmpStreamDecoder decoder;
+  int master = -1;
+  int held_slave = -1;
+  std::string slave_path;
+  TimeNs char_ns = 0;
+  TimeNs tx_free_ns = 0;  // when the output line is free (virtual)
+  TimeNs rx_free_ns = 0;  // when the input line finished its last byte (virtual)
+  std::deque<OutByte> out;
+  std::vector<Arrived> arrived;
+  TimeNs hangup_until_ns = 0;
+  bool line_down = false;
+  int drop_corrections = 0;
+  std::mt19937_64 rng;
+  std::vector<FaultSpec> faults;
+  std::int64_t alter_cycle = 0;      // cycles since start
+  TimeNs status_end_ns = 0;          // end of the STATUS of the running cycle (0: none sent)
+  TimeNs cycle_start_ns = 0;
+  bool status_sent = false;
+  std::uint8_t status_num = 0;
+  bool was_running = false;
+
+  mutable std::mutex mu;  // guards snap and injected
+  EmulatorSnapshot snap;
+  std::vector<FaultSpec> injected;
+
+  Impl(const EmulatorConfig& c, AlterController controller)
+      : cfg(c), ctl(std::move(controller)), link(c.ddcmp), decoder(static_cast<std::size_t>(c.ddcmp.max_data_bytes)), rng(c.seed), faults(c.faults) {
+    char_ns = CharTimeNs(cfg.controller.profile.baud_bps);
+  }
+
+  ~Impl() { CloseLine(); }
+
+  Status OpenLine() {
+    master = ::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (master < 0) return MakeError(ErrorCode::kIoError, std::string("posix_openpt failed: ") + std::strerror(errno));
+    if (::grantpt(master) != 0 || ::unlockpt(master) != 0) {
+      return MakeError(ErrorCode::kIoError, std::string("grantpt/unlockpt failed: ") + std::strerror(errno));
+    }
+    char name[128];
+    if (::ptsname_r(master, name, sizeof(name)) != 0) return MakeError(ErrorCode::kIoError, "ptsname_r failed");
+    slave_path = name;
+    held_slave = ::open(name, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (held_slave < 0) return MakeError(ErrorCode::kIoError, "cannot open pty slave " + slave_path + ": " + std::strerror(errno));
+    termios t{};
+    if (::tcgetattr(held_slave, &t) == 0) {
+      ::cfmakeraw(&t);
+      ::tcsetattr(held_slave, TCSANOW, &t);
+    }
+    if (!cfg.link_path.empty()) {
+      const std::string tmp = cfg.link_path + ".tmp" + std::to_string(::getpid());
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      std::filesystem::create_symlink(slave_path, tmp, ec);
+      if (!ec) std::filesystem::rename(tmp, cfg.link_path, ec);
+      if (ec) return MakeError(ErrorCode::kIoError, "cannot link " + cfg.link_path + " -> " + slave_path + ": " + ec.message());
+    }
+    std::lock_guard<std::mutex> lock(mu);
+    snap.slave_path = slave_path;
+    return Ok();
+  }
+
+  void CloseLine() {
+    if (held_slave >= 0) ::close(held_slave);
+    if (master >= 0) ::close(master);
+    held_slave = master = -1;
+  }
+
+  void Enqueue(const std::vector<std::uint8_t>& bytes, TimeNs now, TimeNs extra_delay = 0) {
+    if (line_down) return;
+    TimeNs t = std::max(now + extra_delay, tx_free_ns);
+    for (std::uint8_t b : bytes) {
+      t += cfg.pace_line ? char_ns : 0;
+      out.push_back(OutByte{b, t});
+    }
+    tx_free_ns = t;
+  }
+
+  void Flush(TimeNs now) {
+    std::uint8_t buf[256];
+    while (!out.empty() && out.front().due <= now) {
+      std::size_t n = 0;
+      while (n < sizeof(buf) && !out.empty() && out.front().due <= now) {
+        buf[n++] = out.front().b;
+        out.pop_front();
+      }
+      if (master >= 0) {
+        // A full tty buffer (nobody reading the slave) drops the bytes, as a UART would.
+        const ssize_t w = ::write(master, buf, n);
+        (void)w;
+      }
+    }
+  }
+
+  void ReadInput(TimeNs now) {
+    if (master < 0) return;
+    std::uint8_t buf[512];
+    std::vector<DecodeEvent> events;
+    std::vector<std::uint8_t> tx;
+    std::vector<std::vector<std::uint8_t>> delivered;
+    for (;;) {
+      const ssize_t n = ::read(master, buf, sizeof(buf));
+      if (n <= 0) break;
+      for (ssize_t i = 0; i < n; ++i) {
+        rx_free_ns = std::max(now, rx_free_ns) + (cfg.pace_line ? char_ns : 0);
+        events.clear();
+        decoder.Push(buf[i], &events);
+        for (const DecodeEvent& e : events) {
+          delivered.clear();
+          link.OnEvent(e, now, &tx, &delivered);
+          for (const auto& payload : delivered) {
+            auto c = DecodeCorrection(payload);
+            if (c) arrived.push_back(Arrived{*c, rx_free_ns});
+          }
+        }
+      }
+    }
+    if (!tx.empty()) Enqueue(tx, now);
+  }
+
+  void TakeInjected() {
+    std::lock_guard<std::mutex> lock(mu);
+    for (FaultSpec f : injected) {
+      if (f.cycle < 0) f.cycle = alter_cycle;
+      faults.push_back(f);
+    }
+    injected.clear();
+  }
+
+  void HangUp(TimeNs now, double duration_ms) {
+    CloseLine();
+    line_down = true;
+    out.clear();
+    link.Halt();
+    decoder.Reset();
+    arrived.clear();
+    hangup_until_ns = now + static_cast<TimeNs>(duration_ms * 1e6);
+    std::lock_guard<std::mutex> lock(mu);
+    ++snap.hangups;
+  }
+
+  // Ends the running cycle and starts the next at t (the grid time).
+  void DoCycle(TimeNs t, TimeNs now, CycleReport* report) {
+    TakeInjected();
+    // 1. End the previous cycle with the correction that arrived by its deadline.
+    std::optional<AlterCorrection> valid;
+    std::uint64_t late = 0, stale = 0;
+    if (status_sent) {
+      const TimeNs deadline = std::min(cycle_start_ns + ctl.config().profile.CycleNs(), status_end_ns + ctl.config().profile.DeadlineNs());
+      const auto echo = static_cast<std::uint16_t>((alter_cycle - 1) & 0xFFFF);
+      for (const Arrived& a : arrived) {
+        if (a.c.cycle != echo) {
+          ++stale;
+        } else if (a.arrival > deadline) {
+          ++late;
+        } else {
+          valid = a.c;
+        }
+      }
+    } else {
+      stale += arrived.size();
+    }
+    arrived.clear();
+    if (valid && drop_corrections > 0) {
+      --drop_corrections;
+      valid.reset();
+    }
+    const bool was_in_alter = ctl.in_alter();
+    *report = ctl.EndCycle(valid);
+    // 2. Faults scheduled for this cycle.
+    bool bad_crc = false, drop = false;
+    TimeNs delay = 0;
+    int garbage = 0;
+    for (auto it = faults.begin(); it != faults.end();) {
+      if (it->cycle != alter_cycle) {
+        ++it;
+        continue;
+      }
+      switch (it->kind) {
+        case FaultKind::kBadCrc: bad_crc = true; break;
+        case FaultKind::kDropStatus: drop = true; break;
+        case FaultKind::kDelayStatus: delay = static_cast<TimeNs>(it->delay_ms * 1e6); break;
+        case FaultKind::kGarbage: garbage = it->garbage_bytes; break;
+        case FaultKind::kDropCorrection: drop_corrections += it->count; break;
+        case FaultKind::kHangUp: HangUp(now, it->duration_ms); break;
+      }
+      it = faults.erase(it);
+    }
+    // 3. STATUS for the new cycle.
+    cycle_start_ns = t;
+    status_sent = false;
+    std::vector<std::uint8_t> tx;
+    bool skipped = false;
+    if (link.running() && !line_down) {
+      // The previous STATUS should have been acknowledged by the host's CORRECTION by now; ask.
+      if (link.unacked() > 0) link.SendRep(now, &tx);
+      if (!tx.empty()) {
+        Enqueue(tx, t);
+        tx.clear();
+      }
+      if (garbage > 0) {
+        std::vector<std::uint8_t> g(static_cast<std::size_t>(garbage));
+        for (auto& b : g) b = static_cast<std::uint8_t>(rng() & 0xFFu);
+        Enqueue(g, t);
+      }
+      const TimeNs start = std::max(t + delay, tx_free_ns);
+      if (start - t > static_cast<TimeNs>(cfg.max_status_delay_ms * 1e6)) {
+        skipped = true;
+      } else {
+        std::vector<std::uint8_t> payload;
+        EncodeStatus(ctl.MakeStatus(static_cast<std::uint16_t>(alter_cycle & 0xFFFF)), &payload);
+        Status s = link.SendData(payload, now, &tx);
+        if (s) {
+          if (bad_crc) tx[8 + 5] ^= 0x5Au;  // a data byte: the data CRC fails, the header is fine
+          if (!drop) Enqueue(tx, t, delay);
+          status_end_ns = std::max(t + delay, tx_free_ns);
+          if (drop) status_end_ns = t + LineTimeNs(static_cast<int>(tx.size()), cfg.controller.profile.baud_bps);
+          status_sent = true;
+        }
+      }
+    }
+    ++alter_cycle;
+    std::lock_guard<std::mutex> lock(mu);
+    snap.cycle = alter_cycle - 1;
+    snap.joints = ctl.joints();
+    snap.X_W_F = ctl.X_W_F();
+    snap.in_alter = ctl.in_alter();
+    snap.error = ctl.error();
+    snap.consecutive_missed = ctl.consecutive_missed();
+    snap.total_missed = ctl.total_missed();
+    if (report->missed) ++snap.all_missed;
+    if (report->moved) ++snap.moves;
+    if (report->refused) {
+      ++snap.refusals;
+      snap.last_refusal = report->refusal;
+    }
+    if (report->clamped) ++snap.clamps;
+    if (report->held) ++snap.holds;
+    if (report->entered) ++snap.entries;
+    if (valid) ++snap.corrections_valid;
+    snap.corrections_late += late;
+    snap.corrections_stale += stale;
+    if (status_sent) ++snap.statuses_sent;
+    if (skipped) ++snap.statuses_skipped;
+    (void)was_in_alter;
+  }
+
+  void UpdateLinkSnapshot() {
+    std::lock_guard<std::mutex> lock(mu);
+    snap.link_running = link.running();
+    snap.naks_sent = link.counters().naks_sent;
+    snap.naks_received = link.counters().naks_received;
+    snap.retransmissions = link.counters().retransmissions;
+  }
+};
+
+PumaEmulator::PumaEmulator(const EmulatorConfig& config, AlterController controller)
+    : impl_(std::make_unique<Impl>(config, std::move(controller))) {}
+
+PumaEmulator::~PumaEmulator() = default;
+
+Expected<std::unique_ptr<PumaEmulator>> PumaEmulator::Create(const EmulatorConfig& config) {
+  HPT_TRY(config.Validate());
+  HPT_ASSIGN_OR_RETURN(AlterController ctl, AlterController::Create(config.controller));
+  std::unique_ptr<PumaEmulator> emu(new PumaEmulator(config, std::move(ctl)));
+  HPT_TRY(emu->impl_->OpenLine());
+  return emu;
+}
+
+std::string PumaEmulator::device_path() const {
+  return impl_->cfg.link_path.empty() ? impl_->slave_path : impl_->cfg.link_path;
+}
+
+void PumaEmulator::InjectFault(FaultSpec fault) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->injected.push_back(fault);
+}
+
+EmulatorSnapshot PumaEmulator::Snapshot() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  return impl_->snap;
+}
+
+void PumaEmulator::Run(const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake on time: the cycle grid is sub-millisecond
+  const TimeNs cycle_ns = m.ctl.config().profile.CycleNs();
+  TimeNs next_cycle = MonotonicNowNs() + cycle_ns;
+  std::uint64_t restarts = 0;
+  while (!stop.load(std::memory_order_relaxed)) {
+    TimeNs now = MonotonicNowNs();
+    if (m.line_down && now >= m.hangup_until_ns) {
+      m.line_down = false;
+      if (Status s = m.OpenLine(); !s) {
+        std::fprintf(stderr, "puma_sim: %s\n", s.error().message.c_str());
+        m.line_down = true;
+        m.hangup_until_ns = now + 100 * kNsPerMs;
+      }
+    }
+    // Input first, so that a CORRECTION read now is judged in the cycle it belongs to.
+    m.ReadInput(now);
+    if (now >= next_cycle) {
+      CycleReport report;
+      m.DoCycle(next_cycle, now, &report);
+      next_cycle += cycle_ns;
+      if (now - next_cycle > 10 * cycle_ns) next_cycle = now + cycle_ns;  // suspended: resume the grid
+      if (observer_) observer_(m.snap.cycle, report, Snapshot());
+    }
+    std::vector<std::uint8_t> tx;
+    m.link.Poll(now, &tx);
+    if (!tx.empty()) m.Enqueue(tx, now);
+    m.Flush(now);
+    if (m.link.running() && !m.was_running) ++restarts;
+    m.was_running = m.link.running();
+    if (!m.link.running()) m.tx_free_ns = std::max(m.tx_free_ns, TimeNs{0});
+    m.UpdateLinkSnapshot();
+    {
+      std::lock_guard<std::mutex> lock(m.mu);
+      m.snap.link_restarts = restarts;
+    }
+    // Sleep until the next absolute event: cycle tick, byte due, link timer, or the stop check.
+    TimeNs wake = std::min(next_cycle, now + kStopCheckNs);
+    if (!m.out.empty()) wake = std::min(wake, m.out.front().due);
+    wake = std::min(wake, m.link.NextTimerNs());
+    if (m.line_down) wake = std::min(wake, m.hangup_until_ns);
+    now = MonotonicNowNs();
+    const TimeNs left = std::max<TimeNs>(0, wake - now);
+    timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
+    pollfd p{m.master, POLLIN, 0};
+    ::ppoll(&p, m.master >= 0 ? 1 : 0, &ts, nullptr);
+  }
+}
+
+}  // namespace hpt::puma_alter
