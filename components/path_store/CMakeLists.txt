@@ -1,1 +1,4 @@
-# components/path_store: targets are declared here with hpt_add_library / hpt_add_component.
+# The path store's algorithms (recording, path files, playback, error statistics; no DDS).
+hpt_add_library(NAME path_store
+  SOURCES src/path.cc src/path_recorder.cc src/path_player.cc src/path_errors.cc
+  PUBLIC_DEPS hpt::core)

@@ -1,0 +1,160 @@
+#include "hpt/path_store/path_recorder.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hpt/core/state_vector.h"
+
+namespace hpt::path_store {
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  const double hi = v[mid];
+  if (v.size() % 2 == 1) return hi;
+  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
+  return 0.5 * (lo + hi);
+}
+
+constexpr double kMadToSigma = 1.4826;  // sigma = 1.4826 MAD for normal data
+
+Eigen::Matrix3d ChordalMean(std::span<const Pose> poses, const std::vector<int>& idx) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (int i : idx) sum += poses[static_cast<std::size_t>(i)].rotation();
+  return NearestRotation(sum);
+}
+
+}  // namespace
+
+std::span<const EnumName<PathFilter>> EnumNames(PathFilter) {
+  static constexpr EnumName<PathFilter> kNames[] = {
+      {PathFilter::kRobustMean, "robust_mean"}, {PathFilter::kMean, "mean"}, {PathFilter::kLastSample, "last_sample"}};
+  return kNames;
+}
+
+std::span<const EnumName<PathOf>> EnumNames(PathOf) {
+  static constexpr EnumName<PathOf> kNames[] = {{PathOf::kG, "G"}, {PathOf::kP, "P"}};
+  return kNames;
+}
+
+Status PathRecorderConfig::Validate() const {
+  ConfigProblems p;
+  p.Check(recording_delay_cycles >= 1 && recording_delay_cycles <= 10000, "recording_delay_cycles",
+          ValueToString(recording_delay_cycles) + " is outside [1, 10000]");
+  p.Check(outlier_sigma > 0.0, "outlier_sigma", ValueToString(outlier_sigma) + " must be > 0");
+  p.Check(gate_floor_mm > 0.0, "gate_floor_mm", ValueToString(gate_floor_mm) + " must be > 0");
+  p.Check(gate_floor_deg > 0.0, "gate_floor_deg", ValueToString(gate_floor_deg) + " must be > 0");
+  return p.ToStatus("path recorder config");
+}
+
+Pose CombinePoses(std::span<const Pose> poses, const PathRecorderConfig& config, std::vector<int>* kept_out) {
+  std::vector<int> idx(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) idx[i] = static_cast<int>(i);
+  if (poses.empty()) {
+    if (kept_out) kept_out->clear();
+    return Pose::Identity();
+  }
+  if (config.filter == PathFilter::kRobustMean && poses.size() >= 3) {
+    // 1. Position gate around the per-axis median.
+    Eigen::Vector3d m;
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double> c;
+      for (const Pose& p : poses) c.push_back(p.translation()[a]);
+      m[a] = Median(c);
+    }
+    std::vector<double> r;
+    for (const Pose& p : poses) r.push_back((p.translation() - m).norm());
+    const double gate = std::max(config.outlier_sigma * kMadToSigma * Median(r), config.gate_floor_mm);
+    std::vector<int> kept;
+    for (int i : idx)
+      if (r[static_cast<std::size_t>(i)] <= gate) kept.push_back(i);
+    idx = kept;
+    // 2. Rotation gate around the chordal mean of those.
+    const Eigen::Matrix3d R0 = ChordalMean(poses, idx);
+    std::vector<double> ang;
+    for (int i : idx) ang.push_back(RadToDeg(RotationAngleBetween(poses[static_cast<std::size_t>(i)].rotation(), R0)));
+    const double agate = std::max(config.outlier_sigma * kMadToSigma * Median(ang), config.gate_floor_deg);
+    kept.clear();
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      if (ang[k] <= agate) kept.push_back(idx[k]);
+    idx = kept;
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int i : idx) mean += poses[static_cast<std::size_t>(i)].translation();
+  mean /= static_cast<double>(idx.size());
+  if (kept_out) *kept_out = idx;
+  return MakePose(ChordalMean(poses, idx), mean);
+}
+
+Expected<std::unique_ptr<PathRecorder>> PathRecorder::Create(const PathRecorderConfig& config) {
+  HPT_TRY(config.Validate());
+  return std::unique_ptr<PathRecorder>(new PathRecorder(config));
+}
+
+PathRecorder::PathRecorder(const PathRecorderConfig& config) : config_(config) {
+  path_.of = config.record_of;
+  window_.reserve(static_cast<std::size_t>(config.recording_delay_cycles));
+}
+
+void PathRecorder::Clear() {
+  path_.points.clear();
+  window_.clear();
+  cycles_in_window_ = 0;
+  t0_ns_.reset();
+  last_rotation_.reset();
+  rejected_ = 0;
+}
+
+std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::optional<TobSample>& sample) {
+  if (!t0_ns_) t0_ns_ = now_ns;
+  if (sample && sample->sources_seen > 0) window_.push_back(*sample);
+  if (++cycles_in_window_ < config_.recording_delay_cycles) return std::nullopt;
+  std::optional<PathPoint> p = CloseWindow();
+  window_.clear();
+  cycles_in_window_ = 0;
+  return p;
+}
+
+std::optional<PathPoint> PathRecorder::CloseWindow() {
+  // Usable frames: full-pose ones; position-only ones only for G, when allowed and when the
+  // window has no full frame.
+  std::vector<const TobSample*> use;
+  for (const TobSample& s : window_)
+    if (!s.position_only) use.push_back(&s);
+  bool position_only = false;
+  if (use.empty() && config_.accept_position_only && config_.record_of == PathOf::kG) {
+    for (const TobSample& s : window_) use.push_back(&s);
+    position_only = true;
+  }
+  if (use.empty()) return std::nullopt;
+  if (config_.filter == PathFilter::kLastSample) use.erase(use.begin(), use.end() - 1);
+
+  std::vector<Pose> poses;
+  for (const TobSample* s : use) poses.push_back(config_.record_of == PathOf::kG ? s->X_W_G : s->X_W_P);
+  std::vector<int> kept;
+  Pose X = CombinePoses(poses, config_, &kept);
+  rejected_ += static_cast<int>(poses.size() - kept.size());
+  if (position_only) X.linear() = last_rotation_.value_or(Eigen::Matrix3d::Identity());
+  last_rotation_ = X.rotation();
+
+  // Time and sources over the frames kept.
+  double t_sum = 0.0;
+  int fewest = 3;
+  for (int i : kept) {
+    const TobSample* s = use[static_cast<std::size_t>(i)];
+    t_sum += NsToSeconds(s->stamp_ns - *t0_ns_);
+    fewest = std::min(fewest, s->sources_seen);
+  }
+  PathPoint p;
+  p.index = static_cast<int>(path_.points.size());
+  p.time_s = t_sum / static_cast<double>(kept.size());
+  p.w = ToStateVector(X);
+  p.sources_seen = fewest;
+  p.frames_used = static_cast<int>(kept.size());
+  path_.points.push_back(p);
+  return p;
+}
+
+}  // namespace hpt::path_store
