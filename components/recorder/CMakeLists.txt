@@ -18,12 +18,12 @@ add_custom_command(
 
 set(HPT_RECORDER_SOURCES
   src/crc32.cc src/mcap_format.cc src/records.cc src/mcap_writer.cc src/mcap_reader.cc
-  src/mcap_recovery.cc src/idl_schema.cc)
+  src/mcap_recovery.cc src/idl_schema.cc src/session_recorder.cc)
 list(TRANSFORM HPT_RECORDER_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
 hpt_add_library(NAME recorder
   SOURCES ${HPT_RECORDER_SOURCES} "${embedded}"
-  PUBLIC_DEPS hpt::core
+  PUBLIC_DEPS hpt::core Threads::Threads
   PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LZ4)
 target_include_directories(hpt_recorder PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 
@@ -36,5 +36,5 @@ if(HPT_BUILD_FUZZERS)
     PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
   target_compile_features(hpt_recorder_fuzzable PUBLIC cxx_std_20)
   target_compile_options(hpt_recorder_fuzzable PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-  target_link_libraries(hpt_recorder_fuzzable PUBLIC hpt::core PRIVATE hpt::warnings PkgConfig::ZSTD PkgConfig::LZ4)
+  target_link_libraries(hpt_recorder_fuzzable PUBLIC hpt::core Threads::Threads PRIVATE hpt::warnings PkgConfig::ZSTD PkgConfig::LZ4)
 endif()

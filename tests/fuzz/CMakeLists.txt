@@ -1,1 +1,2 @@
 # libFuzzer targets (HPT_BUILD_FUZZERS, clang).
+hpt_add_fuzzer(NAME fuzz_mcap_reader SOURCES ../unit/recorder/fuzz_mcap_reader.cc DEPS hpt::recorder_fuzzable)

@@ -451,6 +451,7 @@ Expected<LinearScan> McapReader::ReadLinear(const ReadFilter& filter, const Mess
     if (len > remaining) {
       problem(pos, OpcodeName(op) + " record declares content length " + std::to_string(len) + " but only " +
                        std::to_string(remaining) + " bytes remain: bad record length or file cut short");
+      if (op == static_cast<uint8_t>(Opcode::kChunk)) ++scan.chunks_bad;
       break;
     }
     if (len > options_.max_record_bytes) {
