@@ -4,3 +4,5 @@ hpt_add_test(NAME calib_hand_eye_test SOURCES hand_eye_test.cc
   DEPS hpt::calib_hand_eye hpt::calib_synthetic LABELS unit)
 hpt_add_test(NAME calib_pivot_test SOURCES pivot_test.cc
   DEPS hpt::calib_pivot hpt::calib_synthetic LABELS unit)
+hpt_add_test(NAME calib_corners_test SOURCES corners_test.cc
+  DEPS hpt::calib_corners hpt::calib_synthetic LABELS unit)
