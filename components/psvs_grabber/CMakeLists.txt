@@ -1,1 +1,6 @@
-# components/psvs_grabber: targets are declared here with hpt_add_library / hpt_add_component.
+# hpt::psvs_grabber: image sources for the vision chain. The algorithm layer: the complex-image
+# twin (synthetic PSVS renderer) and the recorded / live sources (image folder, video file, V4L2).
+hpt_add_library(NAME psvs_grabber
+  SOURCES src/complex_image_twin.cc src/frame_source.cc
+  PUBLIC_DEPS hpt::core hpt::vision_models opencv_core
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio)
