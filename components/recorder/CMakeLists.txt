@@ -18,7 +18,7 @@ add_custom_command(
 
 set(HPT_RECORDER_SOURCES
   src/crc32.cc src/mcap_format.cc src/records.cc src/mcap_writer.cc src/mcap_reader.cc
-  src/mcap_recovery.cc src/idl_schema.cc src/session_recorder.cc)
+  src/mcap_recovery.cc src/idl_schema.cc src/session_recorder.cc src/topic_filter.cc src/player.cc)
 list(TRANSFORM HPT_RECORDER_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
 hpt_add_library(NAME recorder

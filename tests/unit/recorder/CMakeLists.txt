@@ -12,6 +12,6 @@ hpt_add_library(NAME recorder_testing
 
 hpt_add_test(NAME recorder_unit_test
   SOURCES crc32_test.cc mcap_roundtrip_test.cc mcap_corruption_test.cc mcap_crash_test.cc idl_schema_test.cc
-          cdr_helper_test.cc session_recorder_test.cc ${HPT_RECORDER_TEST_TYPE_SUPPORT}
+          cdr_helper_test.cc session_recorder_test.cc player_test.cc ${HPT_RECORDER_TEST_TYPE_SUPPORT}
   DEPS hpt::recorder hpt::recorder_testing fastrtps
   LABELS unit)
