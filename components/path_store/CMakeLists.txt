@@ -2,3 +2,7 @@
 hpt_add_library(NAME path_store
   SOURCES src/path.cc src/path_recorder.cc src/path_player.cc src/path_errors.cc
   PUBLIC_DEPS hpt::core)
+# Its DDS shell.
+hpt_add_component(NAME path_store_component
+  SOURCES src/path_store_component.cc
+  PUBLIC_DEPS hpt::path_store)

@@ -1,0 +1,85 @@
+#pragma once
+/// @file
+/// The blob extractor's DDS shell.
+///
+/// @system
+///   input:  msg::ComplexImageVga on topics::kComplexImageVga (640x480 configs), or
+///           msg::ComplexImageSxga on topics::kComplexImageSxga (1280x1024 configs)
+///   output: msg::BlobSet on topics::kBlobs, one per input image, header stamp_ns, seq and
+///           source_id copied from the image
+/// @endsystem
+/// Nothing is published before the first image. An image of the wrong size or encoding gives an
+/// empty BlobSet (the frame is "not seen") and is counted in bad_images(), with the error kept
+/// in last_error(). Images are handled on the middleware's listener thread.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/framework/component.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/vision.h"
+
+namespace hpt::blob_extractor {
+
+/// The component's config: the algorithm's plus the topic suffix.
+struct BlobExtractorComponentConfig {
+  BlobExtractorConfig extractor;
+  /// Appended to every topic name (tests isolate themselves this way); usually empty.
+  std::string topic_suffix;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("extractor", &extractor);
+    a->Visit("topic_suffix", &topic_suffix);
+  }
+  Status Validate() const;
+};
+
+/// Subscribes to complex images, publishes their blobs.
+class BlobExtractorComponent final : public framework::Component {
+ public:
+  /// Validates the config first; the participant must outlive the component.
+  static Expected<std::unique_ptr<BlobExtractorComponent>> Create(
+      const BlobExtractorComponentConfig& config, std::shared_ptr<framework::Participant> participant);
+  ~BlobExtractorComponent() override;
+
+  std::string name() const override { return "blob_extractor"; }
+  /// Creates the publisher and the subscriber.
+  Status Configure() override;
+  /// Starts handling images (images before Activate() are dropped).
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+
+  /// Images handled so far.
+  std::uint64_t images() const { return images_.load(); }
+  /// Images refused (size, encoding).
+  std::uint64_t bad_images() const { return bad_images_.load(); }
+  /// The last refusal's message (empty if none).
+  std::string last_error() const;
+
+ private:
+  BlobExtractorComponent(const BlobExtractorComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                         std::unique_ptr<BlobExtractor> extractor);
+  template <typename Image>
+  void OnImage(const Image& image);
+
+  BlobExtractorComponentConfig config_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<BlobExtractor> extractor_;
+  std::unique_ptr<framework::Publisher<msg::BlobSet>> publisher_;
+  std::unique_ptr<framework::Subscriber<msg::ComplexImageVga>> vga_subscriber_;
+  std::unique_ptr<framework::Subscriber<msg::ComplexImageSxga>> sxga_subscriber_;
+  std::atomic<bool> active_{false};
+  std::atomic<std::uint64_t> images_{0};
+  std::atomic<std::uint64_t> bad_images_{0};
+  mutable std::mutex mutex_;  // the extractor, the output sample, last_error_
+  BlobSet blobs_;
+  msg::BlobSet out_;
+  std::string last_error_;
+};
+
+}  // namespace hpt::blob_extractor

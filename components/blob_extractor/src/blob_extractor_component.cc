@@ -1,0 +1,124 @@
+#include "hpt/blob_extractor/blob_extractor_component.h"
+
+#include <utility>
+
+namespace hpt::blob_extractor {
+
+Status BlobExtractorComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("extractor", extractor.Validate());
+  return p.ToStatus("blob extractor component config");
+}
+
+Expected<std::unique_ptr<BlobExtractorComponent>> BlobExtractorComponent::Create(
+    const BlobExtractorComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "blob_extractor: no participant");
+  HPT_ASSIGN_OR_RETURN(auto extractor, BlobExtractor::Create(config.extractor));
+  return std::unique_ptr<BlobExtractorComponent>(
+      new BlobExtractorComponent(config, std::move(participant), std::move(extractor)));
+}
+
+BlobExtractorComponent::BlobExtractorComponent(const BlobExtractorComponentConfig& config,
+                                               std::shared_ptr<framework::Participant> p,
+                                               std::unique_ptr<BlobExtractor> extractor)
+    : config_(config), participant_(std::move(p)), extractor_(std::move(extractor)) {
+  out_.blobs().reserve(kMaxBlobs);
+}
+
+BlobExtractorComponent::~BlobExtractorComponent() { Shutdown(); }
+
+Status BlobExtractorComponent::Configure() {
+  auto pub = participant_->CreatePublisher<msg::BlobSet>(framework::topics::kBlobs.WithSuffix(config_.topic_suffix));
+  if (!pub) return Unexpected(pub.error());
+  publisher_ = std::move(*pub);
+  const bool sxga = config_.extractor.width_px == 1280 && config_.extractor.height_px == 1024;
+  if (sxga) {
+    auto sub = participant_->CreateSubscriber<msg::ComplexImageSxga>(
+        framework::topics::kComplexImageSxga.WithSuffix(config_.topic_suffix),
+        [this](const msg::ComplexImageSxga& img, const framework::SampleMeta&) { OnImage(img); });
+    if (!sub) return Unexpected(sub.error());
+    sxga_subscriber_ = std::move(*sub);
+  } else {
+    auto sub = participant_->CreateSubscriber<msg::ComplexImageVga>(
+        framework::topics::kComplexImageVga.WithSuffix(config_.topic_suffix),
+        [this](const msg::ComplexImageVga& img, const framework::SampleMeta&) { OnImage(img); });
+    if (!sub) return Unexpected(sub.error());
+    vga_subscriber_ = std::move(*sub);
+  }
+  return Ok();
+}
+
+Status BlobExtractorComponent::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status BlobExtractorComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void BlobExtractorComponent::Shutdown() {
+  active_ = false;
+  // Readers first: their destructor waits for a running handler.
+  vga_subscriber_.reset();
+  sxga_subscriber_.reset();
+  publisher_.reset();
+}
+
+std::string BlobExtractorComponent::last_error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_error_;
+}
+
+template <typename Image>
+void BlobExtractorComponent::OnImage(const Image& image) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++images_;
+  out_.header().stamp_ns(image.header().stamp_ns());
+  out_.header().seq(image.header().seq());
+  out_.header().source_id(image.header().source_id());
+  out_.header().frame_id(0);
+  out_.width(image.width());
+  out_.height(image.height());
+  out_.overflow(false);
+  out_.blobs().clear();
+  Status st = Ok();
+  if (image.encoding() != msg::kEncodingMono8) {
+    st = MakeError(ErrorCode::kInvalidArgument,
+                   "blob_extractor: image seq " + std::to_string(image.header().seq()) + " has encoding " +
+                       std::to_string(image.encoding()) + ", only mono8 (" + std::to_string(msg::kEncodingMono8) +
+                       ") is handled");
+  } else if (static_cast<std::size_t>(image.width()) * image.height() > image.data().size()) {
+    st = MakeError(ErrorCode::kInvalidArgument, "blob_extractor: image seq " + std::to_string(image.header().seq()) +
+                                                    " claims " + std::to_string(image.width()) + "x" +
+                                                    std::to_string(image.height()) + ", more than its buffer");
+  } else {
+    const ImageView view{image.data().data(), static_cast<int>(image.width()), static_cast<int>(image.height()),
+                         static_cast<int>(image.width())};
+    st = extractor_->Extract(view, &blobs_);
+  }
+  if (!st) {
+    ++bad_images_;
+    last_error_ = st.error().message;
+  } else {
+    out_.overflow(blobs_.overflow);
+    for (int i = 0; i < blobs_.count; ++i) {
+      const Blob& b = blobs_.blobs[static_cast<std::size_t>(i)];
+      msg::Blob m;
+      m.u_px(b.u_px);
+      m.v_px(b.v_px);
+      m.u_grey_px(b.u_grey_px);
+      m.v_grey_px(b.v_grey_px);
+      m.area_px(static_cast<std::uint32_t>(b.area_px));
+      m.peak_dn(static_cast<std::uint32_t>(b.peak_dn));
+      m.tracked(b.tracked ? 1u : 0u);
+      out_.blobs().push_back(m);
+    }
+  }
+  if (publisher_) (void)publisher_->Publish(out_);
+}
+
+}  // namespace hpt::blob_extractor

@@ -1,0 +1,100 @@
+#pragma once
+/// @file
+/// The path store's DDS shell: recording while teaching, playback afterwards.
+///
+/// @system
+///   inputs:  msg::TobState on topics::kTobState: each sample is one cycle of the recorder
+///            (kTobLost counts as a cycle without a frame);
+///            msg::ControllerSettings on topics::kControllerSettings: `record` starts and stops
+///            recording, `record_of` and `recording_delay_cycles` set what and how often (a change
+///            of either starts a new path);
+///            msg::RobotState on topics::kRobotState: the cycle clock of playback and the flange
+///            pose it starts from
+///   outputs: msg::PathPoint on topics::kPathPoint (reliable, transient local) per recorded vector;
+///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back
+/// @endsystem
+/// Publishes nothing before recording or playback starts. The component never touches files:
+/// the app saves path() with WritePathText / WritePathCsv and loads a path to play back.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hpt/framework/component.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
+#include "hpt/msg/teach.h"
+#include "hpt/msg/vision.h"
+#include "hpt/path_store/path_player.h"
+#include "hpt/path_store/path_recorder.h"
+
+namespace hpt::path_store {
+
+/// The component's config.
+struct PathStoreComponentConfig {
+  PathRecorderConfig recorder;
+  PlaybackConfig playback;
+  /// Record from Activate() on, without waiting for a settings sample.
+  bool record_on_start = false;
+  /// Appended to every topic name (tests); usually empty.
+  std::string topic_suffix;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("recorder", &recorder);
+    a->Visit("playback", &playback);
+    a->Visit("record_on_start", &record_on_start);
+    a->Visit("topic_suffix", &topic_suffix);
+  }
+  Status Validate() const;
+};
+
+/// Records the taught path and plays paths back.
+class PathStoreComponent final : public framework::Component {
+ public:
+  static Expected<std::unique_ptr<PathStoreComponent>> Create(const PathStoreComponentConfig& config,
+                                                              std::shared_ptr<framework::Participant> participant);
+  ~PathStoreComponent() override;
+
+  std::string name() const override { return "path_store"; }
+  Status Configure() override;
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+
+  /// A copy of the path recorded so far.
+  Path path() const;
+  /// Plays `path` back from the next RobotState on, starting at that cycle's tool pose.
+  /// Errors: an empty path (kInvalidArgument).
+  Status StartPlayback(const Path& path);
+  /// True while set points are being published.
+  bool playing() const;
+  /// TobState samples received.
+  std::uint64_t tob_samples() const { return tob_samples_.load(); }
+
+ private:
+  PathStoreComponent(const PathStoreComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                     std::unique_ptr<PathRecorder> recorder);
+  void OnTob(const msg::TobState& s);
+  void OnSettings(const msg::ControllerSettings& s);
+  void OnRobot(const msg::RobotState& s);
+
+  PathStoreComponentConfig config_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<framework::Publisher<msg::PathPoint>> point_pub_;
+  std::unique_ptr<framework::Publisher<msg::PathSetPoint>> set_point_pub_;
+  std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
+  std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
+  std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
+  std::atomic<bool> active_{false};
+  std::atomic<std::uint64_t> tob_samples_{0};
+  mutable std::mutex mutex_;
+  std::unique_ptr<PathRecorder> recorder_;
+  bool recording_ = false;
+  std::optional<Path> pending_playback_;
+  std::unique_ptr<PathPlayer> player_;
+  std::uint64_t set_point_seq_ = 0;
+};
+
+}  // namespace hpt::path_store

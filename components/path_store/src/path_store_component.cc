@@ -1,0 +1,187 @@
+#include "hpt/path_store/path_store_component.h"
+
+#include <utility>
+
+#include "hpt/core/state_vector.h"
+
+namespace hpt::path_store {
+namespace {
+
+Pose FromMsg(const msg::StateVector& s) {
+  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
+}
+
+msg::StateVector ToMsg(const StateVector& s) {
+  msg::StateVector m;
+  m.x_mm(s.x_mm);
+  m.y_mm(s.y_mm);
+  m.z_mm(s.z_mm);
+  m.yaw_deg(s.yaw_deg);
+  m.pitch_deg(s.pitch_deg);
+  m.roll_deg(s.roll_deg);
+  return m;
+}
+
+}  // namespace
+
+Status PathStoreComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("recorder", recorder.Validate());
+  p.Merge("playback", playback.Validate());
+  return p.ToStatus("path store component config");
+}
+
+Expected<std::unique_ptr<PathStoreComponent>> PathStoreComponent::Create(
+    const PathStoreComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "path_store: no participant");
+  HPT_ASSIGN_OR_RETURN(auto recorder, PathRecorder::Create(config.recorder));
+  return std::unique_ptr<PathStoreComponent>(
+      new PathStoreComponent(config, std::move(participant), std::move(recorder)));
+}
+
+PathStoreComponent::PathStoreComponent(const PathStoreComponentConfig& config,
+                                       std::shared_ptr<framework::Participant> p,
+                                       std::unique_ptr<PathRecorder> recorder)
+    : config_(config), participant_(std::move(p)), recorder_(std::move(recorder)) {}
+
+PathStoreComponent::~PathStoreComponent() { Shutdown(); }
+
+Status PathStoreComponent::Configure() {
+  const std::string& sfx = config_.topic_suffix;
+  auto points = participant_->CreatePublisher<msg::PathPoint>(framework::topics::kPathPoint.WithSuffix(sfx));
+  if (!points) return Unexpected(points.error());
+  point_pub_ = std::move(*points);
+  auto sp = participant_->CreatePublisher<msg::PathSetPoint>(framework::topics::kPathSetPoint.WithSuffix(sfx));
+  if (!sp) return Unexpected(sp.error());
+  set_point_pub_ = std::move(*sp);
+  auto tob = participant_->CreateSubscriber<msg::TobState>(
+      framework::topics::kTobState.WithSuffix(sfx),
+      [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); });
+  if (!tob) return Unexpected(tob.error());
+  tob_sub_ = std::move(*tob);
+  auto settings = participant_->CreateSubscriber<msg::ControllerSettings>(
+      framework::topics::kControllerSettings.WithSuffix(sfx),
+      [this](const msg::ControllerSettings& s, const framework::SampleMeta&) { OnSettings(s); });
+  if (!settings) return Unexpected(settings.error());
+  settings_sub_ = std::move(*settings);
+  auto robot = participant_->CreateSubscriber<msg::RobotState>(
+      framework::topics::kRobotState.WithSuffix(sfx),
+      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
+  if (!robot) return Unexpected(robot.error());
+  robot_sub_ = std::move(*robot);
+  return Ok();
+}
+
+Status PathStoreComponent::Activate() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (config_.record_on_start) recording_ = true;
+  }
+  active_ = true;
+  return Ok();
+}
+
+Status PathStoreComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void PathStoreComponent::Shutdown() {
+  active_ = false;
+  robot_sub_.reset();
+  tob_sub_.reset();
+  settings_sub_.reset();
+  point_pub_.reset();
+  set_point_pub_.reset();
+}
+
+Path PathStoreComponent::path() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return recorder_->path();
+}
+
+Status PathStoreComponent::StartPlayback(const Path& path) {
+  if (path.points.empty()) return MakeError(ErrorCode::kInvalidArgument, "path_store: the path to play back is empty");
+  std::lock_guard<std::mutex> lock(mutex_);
+  pending_playback_ = path;
+  player_.reset();
+  return Ok();
+}
+
+bool PathStoreComponent::playing() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pending_playback_.has_value() || player_ != nullptr;
+}
+
+void PathStoreComponent::OnTob(const msg::TobState& s) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++tob_samples_;
+  if (!recording_) return;
+  std::optional<TobSample> sample;
+  if (s.status() != msg::kTobLost && s.sources_seen() > 0) {
+    TobSample t;
+    t.stamp_ns = s.header().stamp_ns();
+    t.X_W_G = FromMsg(s.w_g());
+    t.X_W_P = FromMsg(s.w_p());
+    t.sources_seen = static_cast<int>(s.sources_seen());
+    t.position_only = s.status() != msg::kTobFull;
+    sample = t;
+  }
+  const auto p = recorder_->AddCycle(s.header().stamp_ns(), sample);
+  if (!p || !point_pub_) return;
+  msg::PathPoint m;
+  m.header().stamp_ns(s.header().stamp_ns());
+  m.header().seq(static_cast<std::uint64_t>(p->index));
+  m.header().frame_id(1);  // W
+  m.index(static_cast<std::uint32_t>(p->index));
+  m.of(config_.recorder.record_of == PathOf::kG ? msg::kPathOfG : msg::kPathOfP);
+  m.sources_seen(static_cast<std::uint32_t>(p->sources_seen));
+  m.frames_used(static_cast<std::uint32_t>(p->frames_used));
+  m.w(ToMsg(p->w));
+  (void)point_pub_->Publish(m);
+}
+
+void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const PathOf of = s.record_of() == msg::kPathOfP ? PathOf::kP : PathOf::kG;
+  const int delay = static_cast<int>(s.recording_delay_cycles());
+  if (of != config_.recorder.record_of || (delay > 0 && delay != config_.recorder.recording_delay_cycles)) {
+    PathRecorderConfig rc = config_.recorder;
+    rc.record_of = of;
+    if (delay > 0) rc.recording_delay_cycles = delay;
+    if (auto r = PathRecorder::Create(rc)) {
+      recorder_ = std::move(*r);
+      config_.recorder = rc;
+    }
+  }
+  recording_ = s.record();
+}
+
+void PathStoreComponent::OnRobot(const msg::RobotState& s) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (pending_playback_) {
+    // Start from the tool's pose of this cycle.
+    const Pose X_W_T = FromMsg(s.w_f()) * config_.playback.X_F_T();
+    auto player = PathPlayer::Create(*pending_playback_, config_.playback, X_W_T);
+    pending_playback_.reset();
+    if (player) player_ = std::move(*player);
+  }
+  if (!player_) return;
+  const auto sp = player_->Next();
+  if (!sp) {
+    player_.reset();
+    return;
+  }
+  msg::PathSetPoint m;
+  m.header().stamp_ns(s.header().stamp_ns());
+  m.header().seq(set_point_seq_++);
+  m.header().frame_id(1);  // W
+  m.index(static_cast<std::uint32_t>(std::max(sp->index, 0)));
+  m.w_t(ToMsg(ToStateVector(sp->X_W_T)));
+  if (set_point_pub_) (void)set_point_pub_->Publish(m);
+}
+
+}  // namespace hpt::path_store

@@ -1,0 +1,100 @@
+#pragma once
+/// @file
+/// The PBVS controller's DDS shell.
+///
+/// @system
+///   inputs:  msg::TobState on topics::kTobState (the latest one is used at the next cycle),
+///            msg::RobotState on topics::kRobotState (each sample is one control cycle: its
+///            stamp is the cycle time, its w_f the current flange pose X_W_F),
+///            msg::ControllerSettings on topics::kControllerSettings (the GUI's live settings:
+///            zcamera offset, X/Y/Z and yaw/pitch/roll offsets, "Stop on Current Location")
+///   outputs: msg::FlangeScrew on topics::kFlangeScrew (frame kScrewFlange; header stamp = the
+///            capture time of the image used, or the cycle time without one) and
+///            msg::ControllerStatus on topics::kControllerStatus, both once per RobotState
+/// @endsystem
+/// Before the first TobState it publishes zero screws in mode kIdle. TobState status kTobFull is
+/// a full measurement, kTobPositionOnly a position, kTobLost a lost TOB. Handlers run on the
+/// middleware's listener threads; the controller is guarded by one mutex.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "hpt/framework/component.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
+#include "hpt/msg/teach.h"
+#include "hpt/msg/vision.h"
+#include "hpt/pbvs_controller/pbvs_controller.h"
+
+namespace hpt::pbvs_controller {
+
+/// The component's config.
+struct PbvsComponentConfig {
+  PbvsConfig controller;
+  /// Hand-eye calibration X_F_C: position mm and yaw, pitch, roll deg (finite).
+  Eigen::Vector3d hand_eye_xyz_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hand_eye_ypr_deg = Eigen::Vector3d::Zero();
+  /// Appended to every topic name (tests); usually empty.
+  std::string topic_suffix;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("controller", &controller);
+    a->Visit("hand_eye_xyz_mm", &hand_eye_xyz_mm);
+    a->Visit("hand_eye_ypr_deg", &hand_eye_ypr_deg);
+    a->Visit("topic_suffix", &topic_suffix);
+  }
+  Status Validate() const;
+  /// X_F_C of the hand-eye fields.
+  Pose X_F_C() const;
+};
+
+/// Subscribes to the TOB and robot states, publishes the flange screw every cycle.
+class PbvsComponent final : public framework::Component {
+ public:
+  static Expected<std::unique_ptr<PbvsComponent>> Create(const PbvsComponentConfig& config,
+                                                         std::shared_ptr<framework::Participant> participant);
+  ~PbvsComponent() override;
+
+  std::string name() const override { return "pbvs_controller"; }
+  Status Configure() override;
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+
+  /// TobState samples received so far.
+  std::uint64_t tob_samples() const { return tob_samples_.load(); }
+  /// Settings samples applied so far (a refused one is not counted; see last_error()).
+  std::uint64_t settings_applied() const { return settings_applied_.load(); }
+  std::string last_error() const;
+
+ private:
+  PbvsComponent(const PbvsComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                std::unique_ptr<PbvsController> controller);
+  void OnTob(const msg::TobState& s);
+  void OnRobot(const msg::RobotState& s);
+  void OnSettings(const msg::ControllerSettings& s);
+
+  PbvsComponentConfig config_;
+  Pose X_F_C_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<PbvsController> controller_;
+  std::unique_ptr<framework::Publisher<msg::FlangeScrew>> screw_pub_;
+  std::unique_ptr<framework::Publisher<msg::ControllerStatus>> status_pub_;
+  std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
+  std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
+  std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
+  std::atomic<bool> active_{false};
+  std::atomic<std::uint64_t> tob_samples_{0};
+  std::atomic<std::uint64_t> settings_applied_{0};
+  mutable std::mutex mutex_;
+  std::optional<Measurement> pending_;
+  bool pending_lost_ = false;
+  std::uint64_t seq_ = 0;
+  std::string last_error_;
+};
+
+}  // namespace hpt::pbvs_controller

@@ -1,0 +1,161 @@
+#include "hpt/pbvs_controller/pbvs_component.h"
+
+#include <utility>
+
+#include "hpt/core/state_vector.h"
+
+namespace hpt::pbvs_controller {
+namespace {
+
+Pose FromMsg(const msg::StateVector& s) {
+  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
+}
+
+}  // namespace
+
+Status PbvsComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("controller", controller.Validate());
+  p.Check(hand_eye_xyz_mm.allFinite(), "hand_eye_xyz_mm", "must be finite");
+  p.Check(hand_eye_ypr_deg.allFinite(), "hand_eye_ypr_deg", "must be finite");
+  return p.ToStatus("pbvs component config");
+}
+
+Pose PbvsComponentConfig::X_F_C() const {
+  return MakePose(RotationFromEulerZYX(DegToRad(hand_eye_ypr_deg[0]), DegToRad(hand_eye_ypr_deg[1]),
+                                       DegToRad(hand_eye_ypr_deg[2])),
+                  hand_eye_xyz_mm);
+}
+
+Expected<std::unique_ptr<PbvsComponent>> PbvsComponent::Create(const PbvsComponentConfig& config,
+                                                               std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "pbvs_controller: no participant");
+  HPT_ASSIGN_OR_RETURN(auto controller, PbvsController::Create(config.controller));
+  return std::unique_ptr<PbvsComponent>(new PbvsComponent(config, std::move(participant), std::move(controller)));
+}
+
+PbvsComponent::PbvsComponent(const PbvsComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                             std::unique_ptr<PbvsController> controller)
+    : config_(config), X_F_C_(config.X_F_C()), participant_(std::move(p)), controller_(std::move(controller)) {}
+
+PbvsComponent::~PbvsComponent() { Shutdown(); }
+
+Status PbvsComponent::Configure() {
+  const std::string& sfx = config_.topic_suffix;
+  auto screw = participant_->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew.WithSuffix(sfx));
+  if (!screw) return Unexpected(screw.error());
+  screw_pub_ = std::move(*screw);
+  auto status = participant_->CreatePublisher<msg::ControllerStatus>(framework::topics::kControllerStatus.WithSuffix(sfx));
+  if (!status) return Unexpected(status.error());
+  status_pub_ = std::move(*status);
+  auto tob = participant_->CreateSubscriber<msg::TobState>(
+      framework::topics::kTobState.WithSuffix(sfx),
+      [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); });
+  if (!tob) return Unexpected(tob.error());
+  tob_sub_ = std::move(*tob);
+  auto settings = participant_->CreateSubscriber<msg::ControllerSettings>(
+      framework::topics::kControllerSettings.WithSuffix(sfx),
+      [this](const msg::ControllerSettings& s, const framework::SampleMeta&) { OnSettings(s); });
+  if (!settings) return Unexpected(settings.error());
+  settings_sub_ = std::move(*settings);
+  auto robot = participant_->CreateSubscriber<msg::RobotState>(
+      framework::topics::kRobotState.WithSuffix(sfx),
+      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
+  if (!robot) return Unexpected(robot.error());
+  robot_sub_ = std::move(*robot);
+  return Ok();
+}
+
+Status PbvsComponent::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status PbvsComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void PbvsComponent::Shutdown() {
+  active_ = false;
+  robot_sub_.reset();
+  tob_sub_.reset();
+  settings_sub_.reset();
+  screw_pub_.reset();
+  status_pub_.reset();
+}
+
+std::string PbvsComponent::last_error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_error_;
+}
+
+void PbvsComponent::OnTob(const msg::TobState& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (s.status() == msg::kTobLost || s.sources_seen() == 0) {
+    pending_.reset();
+    pending_lost_ = true;
+  } else {
+    Measurement m;
+    m.X_C_G = FromMsg(s.c_g());
+    m.position_only = s.status() != msg::kTobFull;
+    m.stamp_ns = s.header().stamp_ns();
+    m.X_W_F_at_capture = FromMsg(s.w_f());
+    pending_ = m;
+    pending_lost_ = false;
+  }
+  ++tob_samples_;
+}
+
+void PbvsComponent::OnSettings(const msg::ControllerSettings& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  PbvsConfig c = controller_->config();
+  c.zcamera_offset_mm = s.zcamera_offset_mm();
+  c.offset_mm = Eigen::Vector3d(s.offset_mm()[0], s.offset_mm()[1], s.offset_mm()[2]);
+  c.offset_deg = Eigen::Vector3d(s.offset_deg()[0], s.offset_deg()[1], s.offset_deg()[2]);
+  c.stop_on_current_location = s.stop_on_current_location();
+  if (Status st = controller_->Reconfigure(c); !st) {
+    last_error_ = st.error().message;
+    return;
+  }
+  ++settings_applied_;
+}
+
+void PbvsComponent::OnRobot(const msg::RobotState& s) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ControllerInput in;
+  in.now_ns = s.header().stamp_ns();
+  in.X_W_F = FromMsg(s.w_f());
+  in.X_F_C = X_F_C_;
+  in.target = pending_;
+  in.target_lost = pending_lost_;
+  const TimeNs image_stamp = pending_ ? pending_->stamp_ns : in.now_ns;
+  pending_.reset();
+  pending_lost_ = false;
+  const ControllerOutput out = controller_->Step(in);
+
+  msg::FlangeScrew screw;
+  screw.header().stamp_ns(image_stamp);
+  screw.header().seq(seq_);
+  screw.header().frame_id(2);  // F
+  screw.frame(msg::kScrewFlange);
+  screw.v_mm_s({out.screw_f[0], out.screw_f[1], out.screw_f[2]});
+  screw.w_deg_s({out.screw_f[3], out.screw_f[4], out.screw_f[5]});
+  msg::ControllerStatus status;
+  status.header().stamp_ns(in.now_ns);
+  status.header().seq(seq_);
+  status.header().frame_id(2);
+  status.mode(static_cast<std::uint32_t>(out.mode));
+  for (std::size_t i = 0; i < 6; ++i) {
+    status.error_f()[i] = out.error_f[static_cast<Eigen::Index>(i)];
+    status.screw_f()[i] = out.screw_f[static_cast<Eigen::Index>(i)];
+  }
+  status.saturated(out.saturated);
+  ++seq_;
+  if (screw_pub_) (void)screw_pub_->Publish(screw);
+  if (status_pub_) (void)status_pub_->Publish(status);
+}
+
+}  // namespace hpt::pbvs_controller

@@ -1,0 +1,314 @@
+// Component tests of the blob extractor, the PBVS controller and the path store over Fast DDS
+// shared memory: the input message in, the expected output out (two participants, intraprocess
+// delivery off, a per-process domain and topic suffix).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <thread>
+
+#include "hpt/blob_extractor/blob_extractor_component.h"
+#include "hpt/core/state_vector.h"
+#include "hpt/path_store/path_store_component.h"
+#include "hpt/pbvs_controller/pbvs_component.h"
+#include "hpt/testing/dds.h"
+#include "synthetic_discs.h"
+
+namespace hpt {
+namespace {
+
+using testing::Collector;
+using testing::kMatchTimeoutNs;
+
+// Waits until `done()` holds or 10 s pass (polling a counter the component exposes).
+bool WaitUntil(const std::function<bool()>& done) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// Best-effort streams (sensor QoS) may drop a sample while the shared-memory ports open: sends
+// `sample` again until `arrived()` holds (up to 20 times, 500 ms each).
+template <typename T>
+bool PublishUntil(framework::Publisher<T>& pub, const T& sample, const std::function<bool()>& arrived) {
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    if (!pub.Publish(sample)) return false;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (arrived()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  return false;
+}
+
+msg::StateVector ToMsg(const Pose& X) {
+  const StateVector s = ToStateVector(X);
+  msg::StateVector m;
+  m.x_mm(s.x_mm);
+  m.y_mm(s.y_mm);
+  m.z_mm(s.z_mm);
+  m.yaw_deg(s.yaw_deg);
+  m.pitch_deg(s.pitch_deg);
+  m.roll_deg(s.roll_deg);
+  return m;
+}
+
+Pose FromMsg(const msg::StateVector& s) {
+  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
+}
+
+struct Harness {
+  std::shared_ptr<framework::Participant> rig = testing::MakeTestParticipant("teach_rig");
+  std::shared_ptr<framework::Participant> node = testing::MakeTestParticipant("teach_node");
+  std::string suffix = testing::UniqueTopicSuffix();
+  framework::Topic T(const framework::Topic& t) const { return t.WithSuffix(suffix); }
+};
+
+TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp) {
+  Harness h;
+  ASSERT_TRUE(h.rig && h.node);
+  blob_extractor::BlobExtractorComponentConfig cfg;
+  cfg.topic_suffix = h.suffix;
+  auto comp = blob_extractor::BlobExtractorComponent::Create(cfg, h.node);
+  ASSERT_TRUE(comp) << comp.error().ToString();
+  ASSERT_TRUE((*comp)->Configure());
+  ASSERT_TRUE((*comp)->Activate());
+
+  Collector<msg::BlobSet> got;
+  auto sub = h.rig->CreateSubscriber<msg::BlobSet>(h.T(framework::topics::kBlobs), got.Handler());
+  auto pub = h.rig->CreatePublisher<msg::ComplexImageVga>(h.T(framework::topics::kComplexImageVga));
+  ASSERT_TRUE(sub && pub);
+  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*sub)->WaitForMatch(1, kMatchTimeoutNs));
+
+  const std::vector<blob_extractor::testing::Disc> discs = {
+      {100.3, 200.7, 6.0}, {150.1, 190.2, 6.5}, {146.8, 240.4, 7.0},
+      {300.6, 200.9, 6.0}, {350.4, 190.1, 6.5}, {347.2, 240.6, 7.0}};
+  const auto pixels = blob_extractor::testing::RenderDiscs(discs, {});
+  auto img = std::make_unique<msg::ComplexImageVga>();
+  img->header().stamp_ns(123'456'789);
+  img->header().seq(7);
+  img->width(640);
+  img->height(480);
+  img->encoding(msg::kEncodingMono8);
+  std::copy(pixels.begin(), pixels.end(), img->data().begin());
+  // Images are best effort: the first one may be dropped while the shared-memory ports open, so
+  // it is sent again (up to 20 times) until a blob set comes back.
+  bool answered = false;
+  for (int attempt = 0; attempt < 20 && !answered; ++attempt) {
+    ASSERT_TRUE((*pub)->Publish(*img));
+    answered = got.WaitFor(1, std::chrono::milliseconds(500));
+  }
+  ASSERT_TRUE(answered) << "no blob set for the image";
+  const msg::BlobSet s = got.samples()[0];
+  EXPECT_EQ(s.header().stamp_ns(), 123'456'789);
+  EXPECT_EQ(s.header().seq(), 7u);
+  EXPECT_EQ(s.width(), 640u);
+  EXPECT_FALSE(s.overflow());
+  ASSERT_EQ(s.blobs().size(), 6u);
+  for (const auto& d : discs) {
+    double best = 1e9;
+    for (const auto& b : s.blobs()) best = std::min(best, std::hypot(b.u_grey_px() - d.u_px, b.v_grey_px() - d.v_px));
+    EXPECT_LT(best, 0.05);
+  }
+
+  // A wrong size: an empty set for that frame, and the reason kept.
+  img->width(320);
+  img->header().seq(8);
+  const std::size_t before = got.samples().size();
+  ASSERT_TRUE((*pub)->Publish(*img));
+  ASSERT_TRUE(got.WaitFor(before + 1));
+  const msg::BlobSet bad = got.samples()[before];
+  EXPECT_EQ(bad.header().seq(), 8u);
+  EXPECT_TRUE(bad.blobs().empty());
+  EXPECT_EQ((*comp)->bad_images(), 1u);
+  EXPECT_NE((*comp)->last_error().find("320x480"), std::string::npos) << (*comp)->last_error();
+  (*comp)->Shutdown();
+}
+
+TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
+  Harness h;
+  ASSERT_TRUE(h.rig && h.node);
+  pbvs_controller::PbvsComponentConfig cfg;
+  cfg.topic_suffix = h.suffix;
+  cfg.hand_eye_xyz_mm = {0.0, 80.0, 120.0};
+  cfg.hand_eye_ypr_deg = {90.0, 5.0, 0.0};
+  auto comp = pbvs_controller::PbvsComponent::Create(cfg, h.node);
+  ASSERT_TRUE(comp) << comp.error().ToString();
+  ASSERT_TRUE((*comp)->Configure());
+  ASSERT_TRUE((*comp)->Activate());
+
+  Collector<msg::FlangeScrew> screws;
+  Collector<msg::ControllerStatus> status;
+  auto screw_sub = h.rig->CreateSubscriber<msg::FlangeScrew>(h.T(framework::topics::kFlangeScrew), screws.Handler());
+  auto status_sub =
+      h.rig->CreateSubscriber<msg::ControllerStatus>(h.T(framework::topics::kControllerStatus), status.Handler());
+  auto tob_pub = h.rig->CreatePublisher<msg::TobState>(h.T(framework::topics::kTobState));
+  auto robot_pub = h.rig->CreatePublisher<msg::RobotState>(h.T(framework::topics::kRobotState));
+  auto settings_pub = h.rig->CreatePublisher<msg::ControllerSettings>(h.T(framework::topics::kControllerSettings));
+  ASSERT_TRUE(screw_sub && status_sub && tob_pub && robot_pub && settings_pub);
+  ASSERT_TRUE((*tob_pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*robot_pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*settings_pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*screw_sub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*status_sub)->WaitForMatch(1, kMatchTimeoutNs));
+
+  // The TOB 12 mm off D sideways and turned by 4 deg.
+  const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
+  const Pose X_C_G = MakePose(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix() *
+                                  RotationFromEulerZYX(DegToRad(4.0), 0.0, 0.0),
+                              Eigen::Vector3d(12.0, 0.0, 600.0));
+  msg::TobState tob;
+  tob.header().stamp_ns(1'000'000'000);
+  tob.status(msg::kTobFull);
+  tob.sources_seen(3);
+  tob.c_g(ToMsg(X_C_G));
+  tob.w_f(ToMsg(X_W_F));
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 1; }));
+  msg::RobotState robot;
+  robot.header().stamp_ns(1'010'000'000);
+  robot.w_f(ToMsg(X_W_F));
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(screws.WaitFor(1));
+  ASSERT_TRUE(status.WaitFor(1));
+
+  // The same cycle through the algorithm directly (the message round trip of the poses is exact
+  // to about 1e-12).
+  auto direct = std::move(pbvs_controller::PbvsController::Create(cfg.controller)).value();
+  pbvs_controller::ControllerInput in;
+  in.now_ns = 1'010'000'000;
+  in.X_W_F = FromMsg(ToMsg(X_W_F));
+  in.X_F_C = cfg.X_F_C();
+  in.target = pbvs_controller::Measurement{FromMsg(ToMsg(X_C_G)), false, 1'000'000'000, FromMsg(ToMsg(X_W_F))};
+  const auto expected = direct->Step(in);
+  const msg::FlangeScrew s = screws.samples()[0];
+  EXPECT_EQ(s.header().stamp_ns(), 1'000'000'000);  // the image's capture time
+  EXPECT_EQ(s.frame(), msg::kScrewFlange);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.v_mm_s()[static_cast<std::size_t>(i)], expected.screw_f[i], 1e-9);
+    EXPECT_NEAR(s.w_deg_s()[static_cast<std::size_t>(i)], expected.screw_f[i + 3], 1e-9);
+  }
+  EXPECT_GT(expected.screw_f.norm(), 1.0);
+  EXPECT_EQ(status.samples()[0].mode(), msg::kControlTracking);
+  EXPECT_NEAR(status.samples()[0].error_f()[0], expected.error_f[0], 1e-9);
+
+  // Lost: zero screw in the very next cycle.
+  tob.status(msg::kTobLost);
+  tob.sources_seen(0);
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 2; }));
+  robot.header().stamp_ns(1'038'000'000);
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(screws.WaitFor(2));
+  ASSERT_TRUE(status.WaitFor(2));
+  const msg::FlangeScrew z = screws.samples()[1];
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(z.v_mm_s()[static_cast<std::size_t>(i)], 0.0);
+    EXPECT_EQ(z.w_deg_s()[static_cast<std::size_t>(i)], 0.0);
+  }
+  EXPECT_EQ(status.samples()[1].mode(), msg::kControlLostHold);
+
+  // Live settings: a zcamera offset of 550 mm makes the same TOB 50 mm too far.
+  msg::ControllerSettings settings;
+  settings.zcamera_offset_mm(550.0);
+  settings.stop_on_current_location(true);
+  ASSERT_TRUE((*settings_pub)->Publish(settings));
+  ASSERT_TRUE(WaitUntil([&] { return (*comp)->settings_applied() >= 1; }));
+  tob.status(msg::kTobFull);
+  tob.sources_seen(3);
+  tob.header().stamp_ns(1'050'000'000);
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 3; }));
+  robot.header().stamp_ns(1'066'000'000);
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(status.WaitFor(3));
+  const msg::ControllerStatus st = status.samples()[2];
+  EXPECT_EQ(st.mode(), msg::kControlTracking);
+  // E_F in F; its norm is what D's move changed: |(12, 0, 50)| mm.
+  const double e = std::sqrt(st.error_f()[0] * st.error_f()[0] + st.error_f()[1] * st.error_f()[1] +
+                             st.error_f()[2] * st.error_f()[2]);
+  EXPECT_NEAR(e, std::hypot(12.0, 50.0), 1e-6);
+  (*comp)->Shutdown();
+}
+
+TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStreamsSetPoints) {
+  Harness h;
+  ASSERT_TRUE(h.rig && h.node);
+  path_store::PathStoreComponentConfig cfg;
+  cfg.topic_suffix = h.suffix;
+  cfg.record_on_start = true;
+  cfg.recorder.record_of = path_store::PathOf::kP;
+  cfg.playback.tool_xyz_mm = {0.0, 0.0, 200.0};
+  auto comp = path_store::PathStoreComponent::Create(cfg, h.node);
+  ASSERT_TRUE(comp) << comp.error().ToString();
+  ASSERT_TRUE((*comp)->Configure());
+  ASSERT_TRUE((*comp)->Activate());
+
+  Collector<msg::PathPoint> points;
+  Collector<msg::PathSetPoint> set_points;
+  auto point_sub = h.rig->CreateSubscriber<msg::PathPoint>(h.T(framework::topics::kPathPoint), points.Handler());
+  auto sp_sub = h.rig->CreateSubscriber<msg::PathSetPoint>(h.T(framework::topics::kPathSetPoint), set_points.Handler());
+  auto tob_pub = h.rig->CreatePublisher<msg::TobState>(h.T(framework::topics::kTobState));
+  auto robot_pub = h.rig->CreatePublisher<msg::RobotState>(h.T(framework::topics::kRobotState));
+  ASSERT_TRUE(point_sub && sp_sub && tob_pub && robot_pub);
+  ASSERT_TRUE((*tob_pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*robot_pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*point_sub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*sp_sub)->WaitForMatch(1, kMatchTimeoutNs));
+
+  // Ten frames of a tip at x = 100 + 0.1 k mm: one vector at the mean, x = 100.45.
+  for (int k = 0; k < 10; ++k) {
+    msg::TobState tob;
+    tob.header().stamp_ns(k * 28 * kNsPerMs);
+    tob.status(msg::kTobFull);
+    tob.sources_seen(3);
+    const Pose X_W_P = MakePose(RotationFromEulerZYX(0.1, 0.0, 3.1), Eigen::Vector3d(100.0 + 0.1 * k, 1300.0, 200.0));
+    tob.w_p(ToMsg(X_W_P));
+    tob.w_g(ToMsg(X_W_P * MakeTranslation(0, 0, 120)));
+    ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= static_cast<std::uint64_t>(k + 1); }));
+  }
+  ASSERT_TRUE(points.WaitFor(1));
+  const msg::PathPoint p = points.samples()[0];
+  EXPECT_EQ(p.index(), 0u);
+  EXPECT_EQ(p.of(), msg::kPathOfP);
+  EXPECT_EQ(p.frames_used(), 10u);
+  EXPECT_EQ(p.sources_seen(), 3u);
+  EXPECT_NEAR(p.w().x_mm(), 100.45, 1e-9);
+  EXPECT_NEAR(p.w().y_mm(), 1300.0, 1e-9);
+  ASSERT_EQ((*comp)->path().points.size(), 1u);
+
+  // Playback of a 2-point path from the current tool pose: set points every RobotState, ending
+  // on the last point.
+  path_store::Path path;
+  path.points.resize(2);
+  path.points[0].w = {100.0, 1300.0, 200.0, 0.0, 0.0, 180.0};
+  path.points[1].w = {105.6, 1300.0, 200.0, 0.0, 0.0, 180.0};  // 5.6 mm at 50 mm/s: 4 cycles
+  const Pose X_W_T0 = ToPose(path.points[0].w);
+  ASSERT_TRUE((*comp)->StartPlayback(path));
+  msg::RobotState robot;
+  robot.w_f(ToMsg(X_W_T0 * cfg.playback.X_F_T().inverse()));  // the tool already on point 0
+  // The start, point 0 (no move: no cycle), then 4 cycles to point 1: 5 set points.
+  constexpr std::size_t kSetPoints = 5;
+  for (std::size_t cycle = 0; cycle < kSetPoints; ++cycle) {
+    robot.header().stamp_ns(static_cast<TimeNs>(cycle) * 28 * kNsPerMs);
+    ASSERT_TRUE((*robot_pub)->Publish(robot));
+    ASSERT_TRUE(set_points.WaitFor(cycle + 1)) << "cycle " << cycle;
+  }
+  robot.header().stamp_ns(static_cast<TimeNs>(kSetPoints) * 28 * kNsPerMs);
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(WaitUntil([&] { return !(*comp)->playing(); }));
+  const auto sps = set_points.samples();
+  ASSERT_EQ(sps.size(), kSetPoints);
+  EXPECT_NEAR(sps.front().w_t().x_mm(), 100.0, 1e-9);
+  EXPECT_NEAR(sps[2].w_t().x_mm(), 100.0 + 5.6 * 2.0 / 4.0, 1e-9);
+  EXPECT_NEAR(sps.back().w_t().x_mm(), 105.6, 1e-9);
+  EXPECT_EQ(sps.back().index(), 1u);
+  (*comp)->Shutdown();
+}
+
+}  // namespace
+}  // namespace hpt
