@@ -281,6 +281,35 @@ bool BlobExtractor::TrackSearch(const ImageView& img, BlobSet* out) {
   return true;
 }
 
+void BlobExtractor::EstimateVelocityAfterFullSearch(const BlobSet& now) {
+  // A full search loses the blobs' identities. When the previous image had as many blobs, each
+  // new blob is paired with its nearest previous one; if the pairing is one-to-one the
+  // displacements become the velocities, so that a fast motion that outran the tracking windows
+  // is predicted in the next image.
+  has_velocity_ = false;
+  if (previous_.count != now.count || now.count == 0) return;
+  std::array<bool, kMaxBlobs> taken{};
+  for (int i = 0; i < now.count; ++i) {
+    const Blob& b = now.blobs[static_cast<std::size_t>(i)];
+    int best = -1;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < previous_.count; ++k) {
+      const Blob& p = previous_.blobs[static_cast<std::size_t>(k)];
+      const double d2 = (b.u_px - p.u_px) * (b.u_px - p.u_px) + (b.v_px - p.v_px) * (b.v_px - p.v_px);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = k;
+      }
+    }
+    if (best < 0 || taken[static_cast<std::size_t>(best)]) return;  // ambiguous: no velocity
+    taken[static_cast<std::size_t>(best)] = true;
+    const Blob& p = previous_.blobs[static_cast<std::size_t>(best)];
+    velocity_[2 * static_cast<std::size_t>(i)] = b.u_px - p.u_px;
+    velocity_[2 * static_cast<std::size_t>(i) + 1] = b.v_px - p.v_px;
+  }
+  has_velocity_ = true;
+}
+
 Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
   *out = BlobSet{};
   if (image.data == nullptr) {
@@ -324,7 +353,7 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
     has_velocity_ = true;
   } else {
     FullSearch(image, out);
-    has_velocity_ = false;
+    EstimateVelocityAfterFullSearch(*out);
   }
   previous_ = *out;
   return Ok();

@@ -338,6 +338,30 @@ TEST(BlobExtractorTest, TrackingFindsMovedBlobsInTheirWindows) {
   }
 }
 
+TEST(BlobExtractorTest, FastMotionIsPredictedAfterOneFallback) {
+  // 25 px per image outruns the windows (12 px margin + half the blob): the first moved image
+  // falls back to a full search, which pairs the blobs with the previous ones; from then on the
+  // constant-velocity prediction keeps them in their windows.
+  auto ex = MakeExtractor();
+  BlobSet s;
+  for (int f = 0; f < 5; ++f) {
+    RenderOptions opt;
+    opt.seed = static_cast<std::uint32_t>(30 + f);
+    ASSERT_TRUE(ex->Extract(View(RenderDiscs(SixDiscs(25.0 * f, 0.0), opt), 640, 480), &s));
+    ASSERT_EQ(s.count, 6) << "image " << f;
+    EXPECT_EQ(s.fell_back, f == 1) << "image " << f;
+    EXPECT_EQ(s.tracking, f >= 2) << "image " << f;
+  }
+  // Without prediction every moved image falls back.
+  BlobExtractorConfig cfg;
+  cfg.predict_velocity = false;
+  auto plain = MakeExtractor(cfg);
+  for (int f = 0; f < 4; ++f) {
+    ASSERT_TRUE(plain->Extract(View(RenderDiscs(SixDiscs(25.0 * f, 0.0), RenderOptions{}), 640, 480), &s));
+    EXPECT_EQ(s.fell_back, f >= 1) << "image " << f;
+  }
+}
+
 TEST(BlobExtractorTest, TrackingFallsBackToAFullSearchWhenABlobIsMissingFromItsWindow) {
   auto ex = MakeExtractor();
   BlobSet s;

@@ -23,6 +23,8 @@
 ///  4. Tracking: if the previous image gave >= expected_blobs blobs, only windows around their
 ///     predicted centres are searched; the blob nearest the prediction is kept. If any expected
 ///     blob is missing, the whole image is searched again (fallback) and its result returned.
+///     Prediction: constant velocity from the last two images (after a full search, from a
+///     one-to-one nearest pairing with the image before, when both have as many blobs).
 ///
 /// No allocation after construction: a uint16 "visited" stamp map of the image's size (cleared
 /// only when the stamp wraps), a fill stack and the fixed-capacity output are preallocated.
@@ -110,6 +112,7 @@ class BlobExtractor {
   /// Fills the shape containing (u, v); false when rejected (reason counted in `stats`).
   bool FillShape(const ImageView& img, int u, int v, BlobSet* stats, Blob* blob);
   void GreyCentroid(const ImageView& img, Blob* blob) const;
+  void EstimateVelocityAfterFullSearch(const BlobSet& now);
   bool IsOn(const ImageView& img, int u, int v) const;
   void NextStamp();
 
