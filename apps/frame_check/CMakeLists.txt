@@ -1,1 +1,1 @@
-# apps/frame_check: declared here.
+hpt_add_app(NAME frame_check SOURCES main.cc DEPS hpt::framework CLI11::CLI11)

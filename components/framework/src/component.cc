@@ -13,19 +13,28 @@ void Executor::Add(std::unique_ptr<Component> component) {
 }
 
 Status Executor::Start() {
-  for (std::size_t i = 0; i < components_.size(); ++i) {
-    Component& c = *components_[i];
-    Status s = c.Configure();
-    if (s) s = c.Activate();
-    if (!s) {
-      for (std::size_t j = 0; j <= i; ++j) {
-        Component& started = *components_[i - j];
-        if (j > 0) (void)started.Deactivate();
-        started.Shutdown();
-      }
-      state_ = LifecycleState::kFinalized;
-      return MakeError(s.error().code, c.name() + ": " + s.error().message);
+  // Configure every component first, then activate them: a producer that waits in Activate()
+  // for its reader finds the reader already configured.
+  std::size_t configured = 0;
+  std::size_t activated = 0;
+  auto fail = [&](const Component& c, const Status& s) -> Status {
+    for (std::size_t j = configured; j-- > 0;) {
+      if (j < activated) (void)components_[j]->Deactivate();
+      components_[j]->Shutdown();
     }
+    state_ = LifecycleState::kFinalized;
+    return MakeError(s.error().code, c.name() + ": " + s.error().message);
+  };
+  for (; configured < components_.size(); ++configured) {
+    Component& c = *components_[configured];
+    if (Status s = c.Configure(); !s) {
+      c.Shutdown();
+      return fail(c, s);
+    }
+  }
+  for (; activated < components_.size(); ++activated) {
+    Component& c = *components_[activated];
+    if (Status s = c.Activate(); !s) return fail(c, s);
   }
   const TimeNs now = clock_.NowNs();
   next_tick_ns_.assign(components_.size(), now);

@@ -1,1 +1,2 @@
-# tests/system/framework: declared here.
+hpt_add_test(NAME framework_system_test SOURCES frame_check_test.cc LABELS system TIMEOUT 120)
+add_dependencies(framework_system_test hpt_frame_check)

@@ -86,7 +86,7 @@ TEST(ExecutorTest, StartsInOrderAndStopsInReverse) {
   std::atomic<bool> stop{false};
   ASSERT_TRUE(ex.Spin(stop));  // returns when both are done
   ex.Stop();
-  EXPECT_EQ(log, (std::vector<std::string>{"a.configure", "a.activate", "b.configure", "b.activate", "b.deactivate",
+  EXPECT_EQ(log, (std::vector<std::string>{"a.configure", "b.configure", "a.activate", "b.activate", "b.deactivate",
                                            "b.shutdown", "a.deactivate", "a.shutdown"}));
 }
 

@@ -52,8 +52,9 @@ class Executor {
   /// Adds a component (before Start).
   void Add(std::unique_ptr<Component> component);
 
-  /// Configure + Activate each in order. On the first error, the ones already started are
-  /// shut down and the error names the component.
+  /// Configures every component in order, then activates every one in order. On the first
+  /// error, those already configured are deactivated (if active) and shut down in reverse order,
+  /// and the error names the component.
   Status Start();
 
   /// Ticks components until `stop` becomes true, every component reports done(), or a Tick

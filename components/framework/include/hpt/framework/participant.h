@@ -60,6 +60,9 @@ struct ParticipantConfig {
   TransportProfile transport = TransportProfile::kShm;
   /// Shared-memory segment size, MiB, [1, 1024]: must hold several of the largest samples.
   int shm_segment_mib = 32;
+  /// UDP socket send and receive buffer, KiB, [64, 65536] (`loopback`, `lan`); the kernel caps
+  /// it at net.core.rmem_max / wmem_max. Large enough for a burst of image fragments.
+  int udp_buffer_kib = 4096;
   /// Deliver between endpoints of this process without a transport (Fast DDS intraprocess).
   /// Library-wide: the first participant of a process decides. Tests turn it off so that
   /// samples really cross shared memory.
@@ -73,6 +76,7 @@ struct ParticipantConfig {
     a->Visit("name", &name);
     a->Visit("transport", &transport);
     a->Visit("shm_segment_mib", &shm_segment_mib);
+    a->Visit("udp_buffer_kib", &udp_buffer_kib);
     a->Visit("intraprocess", &intraprocess);
     a->Visit("lan", &lan);
   }

@@ -1,0 +1,51 @@
+#pragma once
+/// @file
+/// Child processes for system tests: run a program to completion with a timeout, or start it in
+/// the background and wait for it later. Output (stdout and stderr together) is captured.
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace hpt::testing {
+
+/// How a child ended.
+struct ProcessResult {
+  int exit_code = -1;     ///< exit status, or 128 + signal number; -1 if it was killed on timeout
+  bool timed_out = false;
+  std::string output;     ///< stdout and stderr, interleaved
+};
+
+/// A started child process. Destroying it kills the child (SIGKILL) if it still runs.
+class Process {
+ public:
+  /// Starts `argv[0]` (a path) with the given arguments; extra environment entries "K=V".
+  static Process Start(const std::vector<std::string>& argv, const std::vector<std::string>& env = {});
+  Process(Process&& other) noexcept;
+  Process& operator=(Process&&) = delete;
+  ~Process();
+
+  /// Waits for the child to end, at most `timeout`; on timeout it is killed.
+  ProcessResult Wait(std::chrono::milliseconds timeout);
+  /// Sends a signal.
+  void Signal(int sig);
+  pid_t pid() const { return pid_; }
+
+ private:
+  Process(pid_t pid, int out_fd) : pid_(pid), out_fd_(out_fd) {}
+  void Drain(std::string* out, int timeout_ms);
+  pid_t pid_ = -1;
+  int out_fd_ = -1;
+  std::string output_;
+};
+
+/// Start + Wait.
+ProcessResult RunProcess(const std::vector<std::string>& argv, std::chrono::milliseconds timeout,
+                         const std::vector<std::string>& env = {});
+
+/// The path of an app built by this tree (build/<preset>/bin/hpt_<name>).
+std::string AppPath(const std::string& name);
+
+}  // namespace hpt::testing

@@ -1,0 +1,102 @@
+#include "hpt/testing/process.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+#include "hpt/testing/env.h"
+
+namespace hpt::testing {
+
+Process Process::Start(const std::vector<std::string>& argv, const std::vector<std::string>& env) {
+  int pipe_fds[2];
+  if (pipe2(pipe_fds, O_CLOEXEC) != 0) std::abort();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(pipe_fds[1], STDOUT_FILENO);
+    dup2(pipe_fds[1], STDERR_FILENO);
+    for (const auto& kv : env) putenv(const_cast<char*>(kv.c_str()));
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "cannot exec %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  close(pipe_fds[1]);
+  return Process(pid, pipe_fds[0]);
+}
+
+Process::Process(Process&& other) noexcept
+    : pid_(other.pid_), out_fd_(other.out_fd_), output_(std::move(other.output_)) {
+  other.pid_ = -1;
+  other.out_fd_ = -1;
+}
+
+Process::~Process() {
+  if (pid_ > 0) {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+  if (out_fd_ >= 0) close(out_fd_);
+}
+
+void Process::Drain(std::string* out, int timeout_ms) {
+  pollfd p{out_fd_, POLLIN, 0};
+  if (poll(&p, 1, timeout_ms) <= 0) return;
+  char buf[4096];
+  const ssize_t n = read(out_fd_, buf, sizeof(buf));
+  if (n > 0) out->append(buf, static_cast<std::size_t>(n));
+}
+
+void Process::Signal(int sig) {
+  if (pid_ > 0) kill(pid_, sig);
+}
+
+ProcessResult Process::Wait(std::chrono::milliseconds timeout) {
+  ProcessResult r;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (true) {
+    Drain(&output_, 20);
+    const pid_t w = waitpid(pid_, &status, WNOHANG);
+    if (w == pid_) break;
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, &status, 0);
+      r.timed_out = true;
+      break;
+    }
+  }
+  // Whatever is still buffered in the pipe.
+  for (int i = 0; i < 100; ++i) {
+    const std::size_t before = output_.size();
+    Drain(&output_, 0);
+    if (output_.size() == before) break;
+  }
+  pid_ = -1;
+  r.output = output_;
+  if (r.timed_out) {
+    r.exit_code = -1;
+  } else if (WIFEXITED(status)) {
+    r.exit_code = WEXITSTATUS(status);
+  } else if (WIFSIGNALED(status)) {
+    r.exit_code = 128 + WTERMSIG(status);
+  }
+  return r;
+}
+
+ProcessResult RunProcess(const std::vector<std::string>& argv, std::chrono::milliseconds timeout,
+                         const std::vector<std::string>& env) {
+  return Process::Start(argv, env).Wait(timeout);
+}
+
+std::string AppPath(const std::string& name) { return (BinaryDir() / "bin" / ("hpt_" + name)).string(); }
+
+}  // namespace hpt::testing
