@@ -1,6 +1,7 @@
 # Thin mains that compose components, one folder each.
 add_subdirectory(demo)
 add_subdirectory(frame_check)
+add_subdirectory(launch)
 add_subdirectory(puma_sim)
 add_subdirectory(alter_adapter)
 add_subdirectory(record)
