@@ -79,6 +79,8 @@ Status ParticipantConfig::Validate() const {
   ConfigProblems p;
   p.Check(domain_id >= 0 && domain_id <= 232, "domain_id", ValueToString(domain_id) + " is outside [0, 232]");
   p.Check(!name.empty(), "name", "must not be empty");
+  p.Check(max_participants_per_host >= 1 && max_participants_per_host <= 100, "max_participants_per_host",
+          ValueToString(max_participants_per_host) + " is outside [1, 100]");
   p.Check(udp_buffer_kib >= 64 && udp_buffer_kib <= 65536, "udp_buffer_kib",
           ValueToString(udp_buffer_kib) + " is outside [64, 65536]");
   p.Check(shm_segment_mib >= 1 && shm_segment_mib <= 1024, "shm_segment_mib",
@@ -145,6 +147,7 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
       profile = "loopback";
       auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
       udp->interfaceWhiteList.push_back("127.0.0.1");
+      udp->maxInitialPeersRange = static_cast<std::uint32_t>(config.max_participants_per_host);
       udp->sendBufferSize = udp->receiveBufferSize = static_cast<std::uint32_t>(config.udp_buffer_kib) * 1024u;
       transport.user_transports.push_back(udp);
       // Unicast everything to 127.0.0.1: metatraffic, initial peers (the well-known ports of
@@ -158,6 +161,7 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
       profile = "lan";
       auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
       for (const auto& ip : config.lan.interfaces) udp->interfaceWhiteList.push_back(ip);
+      udp->maxInitialPeersRange = static_cast<std::uint32_t>(config.max_participants_per_host);
       udp->sendBufferSize = udp->receiveBufferSize = static_cast<std::uint32_t>(config.udp_buffer_kib) * 1024u;
       transport.user_transports.push_back(udp);
       for (const auto& ip : config.lan.interfaces) {

@@ -1,1 +1,1 @@
-# tests/bench/framework: declared here.
+hpt_add_benchmark(NAME hpt_latency_bench SOURCES latency_bench.cc DEPS hpt::framework)

@@ -60,6 +60,10 @@ struct ParticipantConfig {
   TransportProfile transport = TransportProfile::kShm;
   /// Shared-memory segment size, MiB, [1, 1024]: must hold several of the largest samples.
   int shm_segment_mib = 32;
+  /// Unicast discovery probes the well-known ports of participant ids 0..N-1 on each peer
+  /// address (`loopback`, `lan`), [1, 100]: at least the number of participants on one host
+  /// and domain (each process has one; a test or benchmark process may have several).
+  int max_participants_per_host = 32;
   /// UDP socket send and receive buffer, KiB, [64, 65536] (`loopback`, `lan`); the kernel caps
   /// it at net.core.rmem_max / wmem_max. Large enough for a burst of image fragments.
   int udp_buffer_kib = 4096;
@@ -76,6 +80,7 @@ struct ParticipantConfig {
     a->Visit("name", &name);
     a->Visit("transport", &transport);
     a->Visit("shm_segment_mib", &shm_segment_mib);
+    a->Visit("max_participants_per_host", &max_participants_per_host);
     a->Visit("udp_buffer_kib", &udp_buffer_kib);
     a->Visit("intraprocess", &intraprocess);
     a->Visit("lan", &lan);
