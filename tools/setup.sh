@@ -5,12 +5,12 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git
-  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev libcli11-dev
   libzstd-dev liblz4-dev zstd
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
-  iproute2 nodejs npm
+  iproute2
 )
 
 missing=()
@@ -19,6 +19,11 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# Node.js and npm (for the independent MCAP reader test) may come from another source than
+# Debian's packages (whose nodejs conflicts with a bundled npm): only install them when absent.
+if ! command -v node >/dev/null 2>&1; then missing+=(nodejs); fi
+if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi
 
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
