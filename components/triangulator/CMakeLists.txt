@@ -1,1 +1,5 @@
-# components/triangulator: targets are declared here with hpt_add_library / hpt_add_component.
+# hpt::triangulator: the algorithm layer (pairing on scan lines, undistortion, eq. (4),
+# covariance). The DDS shell comes with the framework.
+hpt_add_library(NAME triangulator
+  SOURCES src/triangulator.cc
+  PUBLIC_DEPS hpt::core hpt::vision_models)

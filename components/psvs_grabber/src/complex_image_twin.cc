@@ -11,8 +11,6 @@ namespace hpt::psvs_grabber {
 
 namespace {
 
-constexpr int kBoundaryPoints = 256;  // polygon vertices of the imaged disc boundary
-
 const models::ParallelCamera& View(const models::PsvsCamera& cam, int view) {
   return view == 0 ? cam.right() : cam.left();
 }
@@ -138,47 +136,18 @@ void ComplexImageTwin::Reseed(std::uint64_t seed) { rng_ = cv::RNG(seed); }
 
 DiscTruth ComplexImageTwin::DiscGeometry(const models::PsvsCamera& camera, int view, const Eigen::Vector3d& centre_C,
                                          const Eigen::Matrix3d& R_C_G, double radius_mm, int width_px, int height_px) {
+  const models::ImagedDisc d = models::ImageDisc(camera, view, centre_C, R_C_G, radius_mm);
   DiscTruth t;
-  const models::ParallelCamera& V = View(camera, view);
-  const Eigen::Vector3d n = R_C_G.col(2);
-  if (!(n.dot(V.centre_mm - centre_C) > 0.0)) return t;  // seen from behind: dark
-  const auto c = V.Project(centre_C);
-  if (!c) return t;
-  t.centre_ideal_px = *c;
-  t.centre_px = camera.Distort(*c);
-  // Green's theorem on the distorted boundary polygon: A = 1/2 sum(x_i y_j - x_j y_i),
-  // centroid = 1/(6A) sum((p_i + p_j)(x_i y_j - x_j y_i)). Coordinates relative to the centre for
-  // numerical accuracy.
-  const Eigen::Vector3d e1 = R_C_G.col(0), e2 = R_C_G.col(1);
-  std::array<Eigen::Vector2d, kBoundaryPoints> poly;
-  double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
-  for (int i = 0; i < kBoundaryPoints; ++i) {
-    const double a = 2.0 * kPi * i / kBoundaryPoints;
-    const auto p = V.Project(centre_C + radius_mm * (std::cos(a) * e1 + std::sin(a) * e2));
-    if (!p) return DiscTruth{};
-    const Eigen::Vector2d d = camera.Distort(*p);
-    poly[static_cast<std::size_t>(i)] = d - t.centre_px;
-    umin = std::min(umin, d.x());
-    umax = std::max(umax, d.x());
-    vmin = std::min(vmin, d.y());
-    vmax = std::max(vmax, d.y());
-  }
-  double area2 = 0.0;
-  Eigen::Vector2d acc = Eigen::Vector2d::Zero();
-  for (int i = 0; i < kBoundaryPoints; ++i) {
-    const Eigen::Vector2d& p = poly[static_cast<std::size_t>(i)];
-    const Eigen::Vector2d& q = poly[static_cast<std::size_t>((i + 1) % kBoundaryPoints)];
-    const double cr = p.x() * q.y() - q.x() * p.y();
-    area2 += cr;
-    acc += (p + q) * cr;
-  }
-  t.area_px2 = std::abs(area2) / 2.0;
-  t.bbox_px = Eigen::Vector4d(umin, vmin, umax, vmax);
-  t.area_centroid_px = t.centre_px + acc / (3.0 * area2);
+  if (!d.visible) return t;
   t.rendered = true;
+  t.centre_px = d.centre_px;
+  t.area_centroid_px = d.area_centroid_px;
+  t.centre_ideal_px = d.centre_ideal_px;
+  t.area_px2 = d.area_px2;
+  t.bbox_px = d.bbox_px;
   constexpr double kMarginPx = 4.0;
-  t.inside_image = umin - kMarginPx >= 0.0 && vmin - kMarginPx >= 0.0 && umax + kMarginPx <= width_px - 1.0 &&
-                   vmax + kMarginPx <= height_px - 1.0;
+  t.inside_image = d.bbox_px[0] - kMarginPx >= 0.0 && d.bbox_px[1] - kMarginPx >= 0.0 &&
+                   d.bbox_px[2] + kMarginPx <= width_px - 1.0 && d.bbox_px[3] + kMarginPx <= height_px - 1.0;
   return t;
 }
 

@@ -39,6 +39,7 @@
 #include "hpt/core/config.h"
 #include "hpt/core/expected.h"
 #include "hpt/core/pose.h"
+#include "hpt/models/disc_imaging.h"
 #include "hpt/models/psvs_camera.h"
 #include "hpt/models/tob_model.h"
 
@@ -155,7 +156,7 @@ class ComplexImageTwin {
 
   /// The exact imaged-disc geometry (no image): projected centre and area centroid in sensor
   /// pixels of a disc of `radius_mm` centred at `centre_C` with unit normal `normal_C`
-  /// (emitting side), seen by view 0 (right) or 1 (left). Used by the tracker's bias model too.
+  /// (emitting side), seen by view 0 (right) or 1 (left) (models::ImageDisc plus the image-bounds flag).
   static DiscTruth DiscGeometry(const models::PsvsCamera& camera, int view, const Eigen::Vector3d& centre_C,
                                 const Eigen::Matrix3d& R_C_G, double radius_mm, int width_px, int height_px);
 
