@@ -1,1 +1,5 @@
-# components/tob_tracker: targets are declared here with hpt_add_library / hpt_add_component.
+# hpt::tob_tracker: the algorithm layer (identification, eqs. (7)-(9), flange-pose interpolation,
+# tilted-disc bias correction, uncertainty). The DDS shell comes with the framework.
+hpt_add_library(NAME tob_tracker
+  SOURCES src/tob_tracker.cc
+  PUBLIC_DEPS hpt::core hpt::vision_models)
