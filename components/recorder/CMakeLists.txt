@@ -38,3 +38,8 @@ if(HPT_BUILD_FUZZERS)
   target_compile_options(hpt_recorder_fuzzable PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
   target_link_libraries(hpt_recorder_fuzzable PUBLIC hpt::core Threads::Threads PRIVATE hpt::warnings PkgConfig::ZSTD PkgConfig::LZ4)
 endif()
+
+# hpt::recorder_dds: the DDS shells of record and replay (raw endpoints of hpt::framework).
+hpt_add_component(NAME recorder_dds
+  SOURCES src/dds_recorder.cc src/dds_replayer.cc
+  PUBLIC_DEPS hpt::recorder)

@@ -12,6 +12,15 @@
 #include "hpt/recorder/idl_schema.h"
 #include "hpt/recorder_testing/cdr.h"
 
+// The generated types' constructors call these TypeObject registrations, whose code hpt::framework
+// compiles. Naming them here makes the linker take them from libhpt_framework.a even when it
+// scans that library before libhpt_msgs.a.
+void registercommonTypes();
+void registervisionTypes();
+void registerrobotTypes();
+void registerteachTypes();
+void registersystemTypes();
+
 namespace hpt::recorder_testing {
 namespace {
 
@@ -142,6 +151,10 @@ msg::StateVector MakeVector(std::mt19937& rng) {
 }  // namespace
 
 SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
+  for (auto* reg : {&registercommonTypes, &registervisionTypes, &registerrobotTypes, &registerteachTypes,
+                    &registersystemTypes}) {
+    reg();
+  }
   SyntheticSession s;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> px(0.0, 640.0);
@@ -157,13 +170,13 @@ SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
   settings.record(false);
   settings.record_of(msg::kPathOfP);
   settings.recording_delay_cycles(10);
-  Add(&s, "hpt/teach/settings", "hpt::msg::ControllerSettings", settings, t0, t0);
+  Add(&s, "hpt/teach/controller_settings", "hpt::msg::ControllerSettings", settings, t0, t0);
 
   msg::RecorderCommand cmd;
   cmd.header(MakeHeader(static_cast<int64_t>(t0 + 1000), 0, 9, 0));
   cmd.command(msg::kRecorderStart);
   cmd.argument("session \"teach-1\".mcap");
-  Add(&s, "hpt/system/recorder_command", "hpt::msg::RecorderCommand", cmd, t0 + 1000, t0 + 900);
+  Add(&s, "hpt/tools/recorder_command", "hpt::msg::RecorderCommand", cmd, t0 + 1000, t0 + 900);
 
   for (int c = 0; c < cycles; ++c) {
     const uint64_t t = t0 + 1'000'000 + static_cast<uint64_t>(c) * cycle_ns;
@@ -178,7 +191,7 @@ SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
       for (size_t i = 0; i < img.data().size(); ++i) {
         img.data()[i] = static_cast<uint8_t>((i * 7 + static_cast<size_t>(c) * 13 + (i / 640) * 3) & 0xFF);
       }
-      Add(&s, "hpt/vision/complex_image", "hpt::msg::ComplexImageVga", img, t + 2'000'000, t);
+      Add(&s, "hpt/vision/complex_image_vga", "hpt::msg::ComplexImageVga", img, t + 2'000'000, t);
     }
     msg::BlobSet blobs;
     blobs.header(MakeHeader(static_cast<int64_t>(t), seq, 1, 0));
@@ -234,7 +247,8 @@ SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
 }
 
 Status WriteSession(const SyntheticSession& session, const std::string& path,
-                    const recorder::McapWriterOptions& options) {
+                    const recorder::McapWriterOptions& options, const std::string& qos,
+                    const std::string& topic_suffix) {
   HPT_ASSIGN_OR_RETURN(auto writer, recorder::McapWriter::Create(path, options));
   HPT_TRY(writer->AddMetadata(session.metadata));
   for (const auto& a : session.attachments) HPT_TRY(writer->AddAttachment(a));
@@ -246,8 +260,8 @@ Status WriteSession(const SyntheticSession& session, const std::string& path,
       HPT_ASSIGN_OR_RETURN(const uint16_t schema,
                            writer->AddSchema(m.type, std::string(recorder::kSchemaEncodingOmgIdl), idl));
       HPT_ASSIGN_OR_RETURN(const uint16_t channel,
-                           writer->AddChannel(m.topic, std::string(recorder::kMessageEncodingCdr), schema,
-                                              {{"dds_type", m.type}, {"qos", "reliability=best_effort;history=keep_last(1)"}}));
+                           writer->AddChannel(m.topic + topic_suffix, std::string(recorder::kMessageEncodingCdr), schema,
+                                              {{"dds_type", m.type}, {"qos", qos}}));
       it = channels.emplace(m.topic, channel).first;
     }
     HPT_TRY(writer->WriteMessage(it->second, m.log_time, m.publish_time, m.cdr));

@@ -34,8 +34,11 @@ struct SyntheticSession {
 /// Builds a session of `cycles` 33 ms vision cycles (an image every 10th cycle) from `seed`.
 SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles);
 
-/// Writes `session` to `path`: schemas from the embedded IDL, one channel per topic, every message.
-Status WriteSession(const SyntheticSession& session, const std::string& path, const recorder::McapWriterOptions& options);
+/// Writes `session` to `path`: schemas from the embedded IDL, one channel per topic (its "qos"
+/// metadata `qos`, its topic name followed by `topic_suffix`), every message.
+Status WriteSession(const SyntheticSession& session, const std::string& path, const recorder::McapWriterOptions& options,
+                    const std::string& qos = "reliability=best_effort;history=keep_last(1)",
+                    const std::string& topic_suffix = "");
 
 /// The expected values as JSON: {"messages":[{"topic","type","sequence","log_time","publish_time","value"}...],
 /// "attachments":[{"name","media_type","size"}], "metadata":{...}}. Canonical form of a value:
