@@ -3,5 +3,5 @@
 # algorithm with its link driver (apps/alter_adapter). No DDS here: the DDS shell is separate.
 hpt_add_library(NAME puma_alter
   SOURCES src/ddcmp.cc src/ddcmp_link.cc src/alter.cc src/alter_profile.cc src/serial_port.cc
-          src/alter_controller.cc src/emulator.cc src/alter_adapter.cc src/adapter_link.cc
+          src/alter_controller.cc src/emulator.cc src/alter_adapter.cc src/adapter_link.cc src/realtime.cc
   PUBLIC_DEPS hpt::core hpt::robot_models Threads::Threads)

@@ -1,5 +1,7 @@
 #include "hpt/puma_alter/adapter_link.h"
 
+#include "hpt/puma_alter/realtime.h"
+
 #include <sys/prctl.h>
 #include <unistd.h>
 
@@ -13,6 +15,7 @@ Status AdapterLinkConfig::Validate() const {
   p.Merge("adapter", adapter.Validate());
   p.Merge("ddcmp", ddcmp.Validate());
   p.Check(reconnect_interval_ms > 0, "reconnect_interval_ms", ValueToString(reconnect_interval_ms) + " must be > 0");
+  p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority", ValueToString(realtime_priority) + " is outside 0..99");
   p.Check(leave_timeout_ms >= 0, "leave_timeout_ms", ValueToString(leave_timeout_ms) + " must be >= 0");
   return p.ToStatus("ALTER adapter link");
 }
@@ -120,9 +123,10 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   stats_.in_alter = status->flags.in_alter;
   last_in_alter_ = status->flags.in_alter;
   if (on_state_) on_state_(cyc.state);
-  // A STATUS whose RESP did not cover our last CORRECTION: ask now rather than after the
-  // 3 s reply timer, so that the sequence recovers within a cycle or two.
-  if (link_.unacked() > 0) link_.SendRep(rx_ns, tx);
+  // Two CORRECTIONs not covered by this STATUS's RESP: one was lost, ask now rather than after
+  // the 3 s reply timer, so that the sequence recovers within a few cycles. (One uncovered
+  // CORRECTION is only late; asking would add traffic to a full line.)
+  if (link_.unacked() >= 2) link_.SendRep(rx_ns, tx);
   std::vector<std::uint8_t> payload;
   EncodeCorrection(cyc.correction, &payload);
   (void)link_.SendData(payload, rx_ns, tx);
@@ -130,6 +134,11 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
 
 void AdapterLink::Run() {
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+  if (config_.realtime_priority > 0) {
+    if (Status s = MakeThreadRealtime(config_.realtime_priority); !s) {
+      std::fprintf(stderr, "alter_adapter: %s\n", s.error().message.c_str());
+    }
+  }
   StartLink(MonotonicNowNs());
   std::uint8_t buf[512];
   std::vector<DecodeEvent> events;

@@ -38,6 +38,7 @@ AlterController::AlterController(const ControllerConfig& config, models::Puma761
   q_ = models::Puma761::FromDegrees(config.initial_joints_deg);
   X_W_F_ = arm_.ForwardKinematics(q_);
   X_nominal_ = X_W_F_;
+  in_alter_ = config.start_in_alter;
 }
 
 AlterStatus AlterController::MakeStatus(std::uint16_t cycle) const {

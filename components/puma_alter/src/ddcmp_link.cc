@@ -74,6 +74,12 @@ void DdcmpLink::ProcessResp(std::uint8_t resp) {
 }
 
 void DdcmpLink::Retransmit(TimeNs now_ns, std::vector<std::uint8_t>* out) {
+  if (config_.drop_unacked_on_nak) {
+    counters_.dropped_unacked += unacked_.size();
+    unacked_.clear();
+    n_ = a_;  // the next message reuses the first unacknowledged number
+    return;
+  }
   for (const Pending& p : unacked_) {
     DataMessage m;
     m.resp = r_;

@@ -15,6 +15,7 @@
 #include <limits>
 #include <random>
 
+#include "hpt/puma_alter/realtime.h"
 #include "hpt/puma_alter/serial_port.h"
 
 namespace hpt::puma_alter {
@@ -45,6 +46,7 @@ Status EmulatorConfig::Validate() const {
   ConfigProblems p;
   p.Merge("controller", controller.Validate());
   p.Merge("ddcmp", ddcmp.Validate());
+  p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority", ValueToString(realtime_priority) + " is outside 0..99");
   p.Check(max_status_delay_ms >= 0, "max_status_delay_ms", ValueToString(max_status_delay_ms) + " must be >= 0");
   for (std::size_t i = 0; i < faults.size(); ++i) p.Merge("faults[" + std::to_string(i) + "]", faults[i].Validate());
   return p.ToStatus("PUMA emulator");
@@ -57,7 +59,8 @@ struct PumaEmulator::Impl {
   };
   struct Arrived {
     AlterCorrection c;
-    TimeNs arrival;
+    TimeNs arrival;  // last byte in, by the line model
+    TimeNs read_ns;  // when the emulator read the first bytes of its batch
   };
 
   EmulatorConfig cfg;
@@ -78,10 +81,6 @@ struct PumaEmulator::Impl {
   std::mt19937_64 rng;
   std::vector<FaultSpec> faults;
   std::int64_t alter_cycle = 0;      // cycles since start
-  TimeNs status_end_ns = 0;          // end of the STATUS of the running cycle (0: none sent)
-  TimeNs cycle_start_ns = 0;
-  bool status_sent = false;
-  std::uint8_t status_num = 0;
   bool was_running = false;
 
   mutable std::mutex mu;  // guards snap and injected
@@ -91,6 +90,9 @@ struct PumaEmulator::Impl {
   Impl(const EmulatorConfig& c, AlterController controller)
       : cfg(c), ctl(std::move(controller)), link(c.ddcmp), decoder(static_cast<std::size_t>(c.ddcmp.max_data_bytes)), rng(c.seed), faults(c.faults) {
     char_ns = CharTimeNs(cfg.controller.profile.baud_bps);
+    snap.joints = ctl.joints();
+    snap.X_W_F = ctl.X_W_F();
+    snap.in_alter = ctl.in_alter();
   }
 
   ~Impl() { CloseLine(); }
@@ -174,7 +176,7 @@ struct PumaEmulator::Impl {
           link.OnEvent(e, now, &tx, &delivered);
           for (const auto& payload : delivered) {
             auto c = DecodeCorrection(payload);
-            if (c) arrived.push_back(Arrived{*c, rx_free_ns});
+            if (c) arrived.push_back(Arrived{*c, rx_free_ns, now});
           }
         }
       }
@@ -197,41 +199,100 @@ struct PumaEmulator::Impl {
     out.clear();
     link.Halt();
     decoder.Reset();
-    arrived.clear();
     hangup_until_ns = now + static_cast<TimeNs>(duration_ms * 1e6);
     std::lock_guard<std::mutex> lock(mu);
     ++snap.hangups;
   }
 
-  // Ends the running cycle and starts the next at t (the grid time).
-  void DoCycle(TimeNs t, TimeNs now, CycleReport* report) {
-    TakeInjected();
-    // 1. End the previous cycle with the correction that arrived by its deadline.
-    std::optional<AlterCorrection> valid;
-    std::uint64_t late = 0, stale = 0;
-    if (status_sent) {
-      const TimeNs deadline = std::min(cycle_start_ns + ctl.config().profile.CycleNs(), status_end_ns + ctl.config().profile.DeadlineNs());
-      const auto echo = static_cast<std::uint16_t>((alter_cycle - 1) & 0xFFFF);
-      for (const Arrived& a : arrived) {
-        if (a.c.cycle != echo) {
+  // A cycle whose CORRECTION is awaited: its echo and deadline.
+  struct Pending {
+    std::int64_t cycle;
+    std::uint16_t echo;
+    TimeNs deadline;
+    TimeNs status_end;
+  };
+  std::deque<Pending> pending;
+
+  // Ends every awaited cycle that can be ended now: with its CORRECTION once that has fully
+  // arrived (by the line model) before the deadline, or as a miss once the deadline passed.
+  // Returns the cycles ended, for the observer.
+  void EvaluateDue(TimeNs now, std::vector<std::pair<std::int64_t, CycleReport>>* ended) {
+    while (!pending.empty()) {
+      const Pending p = pending.front();
+      std::optional<AlterCorrection> valid;
+      bool waiting = false;
+      std::uint64_t late = 0, stale = 0;
+      for (auto it = arrived.begin(); it != arrived.end();) {
+        const bool older = static_cast<std::int16_t>(it->c.cycle - p.echo) < 0;
+        if (older) {
           ++stale;
-        } else if (a.arrival > deadline) {
+          it = arrived.erase(it);
+          continue;
+        }
+        if (it->c.cycle != p.echo) {
+          ++it;
+          continue;
+        }
+        if (it->arrival <= p.deadline && it->arrival > now) {
+          waiting = true;  // still on the line: decide when its last byte is in
+          ++it;
+          continue;
+        }
+        const TimeNs margin = p.deadline - it->arrival;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (snap.margin_count == 0 || margin < snap.min_margin_ns) snap.min_margin_ns = margin;
+          snap.sum_margin_ns += static_cast<double>(margin);
+          ++snap.margin_count;
+          if (margin < 0) {
+            snap.late_log.push_back({p.cycle, margin, it->read_ns - p.status_end});
+            if (snap.late_log.size() > 8) snap.late_log.erase(snap.late_log.begin());
+          }
+        }
+        if (margin < 0) {
           ++late;
         } else {
-          valid = a.c;
+          valid = it->c;
         }
+        it = arrived.erase(it);
       }
-    } else {
-      stale += arrived.size();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        snap.corrections_late += late;
+        snap.corrections_stale += stale;
+      }
+      if (!valid && (waiting || now < p.deadline)) return;
+      pending.pop_front();
+      if (valid && drop_corrections > 0) {
+        --drop_corrections;
+        valid.reset();
+      }
+      const CycleReport report = ctl.EndCycle(valid);
+      std::lock_guard<std::mutex> lock(mu);
+      snap.cycle = p.cycle;
+      snap.joints = ctl.joints();
+      snap.X_W_F = ctl.X_W_F();
+      snap.in_alter = ctl.in_alter();
+      snap.error = ctl.error();
+      snap.consecutive_missed = ctl.consecutive_missed();
+      snap.total_missed = ctl.total_missed();
+      if (report.missed) ++snap.all_missed;
+      if (report.moved) ++snap.moves;
+      if (report.refused) {
+        ++snap.refusals;
+        snap.last_refusal = report.refusal;
+      }
+      if (report.clamped) ++snap.clamps;
+      if (report.held) ++snap.holds;
+      if (report.entered) ++snap.entries;
+      if (valid) ++snap.corrections_valid;
+      ended->emplace_back(p.cycle, report);
     }
-    arrived.clear();
-    if (valid && drop_corrections > 0) {
-      --drop_corrections;
-      valid.reset();
-    }
-    const bool was_in_alter = ctl.in_alter();
-    *report = ctl.EndCycle(valid);
-    // 2. Faults scheduled for this cycle.
+  }
+
+  // Starts cycle k at the grid time t: faults, then STATUS k.
+  void StartCycle(TimeNs t, TimeNs now) {
+    TakeInjected();
     bool bad_crc = false, drop = false;
     TimeNs delay = 0;
     int garbage = 0;
@@ -250,14 +311,14 @@ struct PumaEmulator::Impl {
       }
       it = faults.erase(it);
     }
-    // 3. STATUS for the new cycle.
-    cycle_start_ns = t;
-    status_sent = false;
+    const auto echo = static_cast<std::uint16_t>(alter_cycle & 0xFFFF);
+    bool sent = false, skipped = false;
     std::vector<std::uint8_t> tx;
-    bool skipped = false;
     if (link.running() && !line_down) {
-      // The previous STATUS should have been acknowledged by the host's CORRECTION by now; ask.
-      if (link.unacked() > 0) link.SendRep(now, &tx);
+      // Two STATUS messages without an acknowledgement: one was lost (the host answers every
+      // STATUS it receives), so ask now rather than after the reply timer. One unacknowledged
+      // STATUS only means its CORRECTION is on its way; asking then would load a full line.
+      if (link.unacked() >= 2) link.SendRep(now, &tx);
       if (!tx.empty()) {
         Enqueue(tx, t);
         tx.clear();
@@ -272,41 +333,25 @@ struct PumaEmulator::Impl {
         skipped = true;
       } else {
         std::vector<std::uint8_t> payload;
-        EncodeStatus(ctl.MakeStatus(static_cast<std::uint16_t>(alter_cycle & 0xFFFF)), &payload);
-        Status s = link.SendData(payload, now, &tx);
-        if (s) {
+        EncodeStatus(ctl.MakeStatus(echo), &payload);
+        if (link.SendData(payload, now, &tx)) {
           if (bad_crc) tx[8 + 5] ^= 0x5Au;  // a data byte: the data CRC fails, the header is fine
-          if (!drop) Enqueue(tx, t, delay);
-          status_end_ns = std::max(t + delay, tx_free_ns);
-          if (drop) status_end_ns = t + LineTimeNs(static_cast<int>(tx.size()), cfg.controller.profile.baud_bps);
-          status_sent = true;
+          TimeNs end = start + LineTimeNs(static_cast<int>(tx.size()), cfg.controller.profile.baud_bps);
+          if (!drop) {
+            Enqueue(tx, t, delay);
+            end = tx_free_ns;
+          }
+          pending.push_back(Pending{alter_cycle, echo, end + ctl.config().profile.DeadlineNs(), end});
+          sent = true;
         }
       }
     }
+    // No STATUS this cycle: no exchange is possible, the cycle ends (a miss in ALTER) at once.
+    if (!sent) pending.push_back(Pending{alter_cycle, echo, t, t});
     ++alter_cycle;
     std::lock_guard<std::mutex> lock(mu);
-    snap.cycle = alter_cycle - 1;
-    snap.joints = ctl.joints();
-    snap.X_W_F = ctl.X_W_F();
-    snap.in_alter = ctl.in_alter();
-    snap.error = ctl.error();
-    snap.consecutive_missed = ctl.consecutive_missed();
-    snap.total_missed = ctl.total_missed();
-    if (report->missed) ++snap.all_missed;
-    if (report->moved) ++snap.moves;
-    if (report->refused) {
-      ++snap.refusals;
-      snap.last_refusal = report->refusal;
-    }
-    if (report->clamped) ++snap.clamps;
-    if (report->held) ++snap.holds;
-    if (report->entered) ++snap.entries;
-    if (valid) ++snap.corrections_valid;
-    snap.corrections_late += late;
-    snap.corrections_stale += stale;
-    if (status_sent) ++snap.statuses_sent;
+    if (sent) ++snap.statuses_sent;
     if (skipped) ++snap.statuses_skipped;
-    (void)was_in_alter;
   }
 
   void UpdateLinkSnapshot() {
@@ -315,6 +360,7 @@ struct PumaEmulator::Impl {
     snap.naks_sent = link.counters().naks_sent;
     snap.naks_received = link.counters().naks_received;
     snap.retransmissions = link.counters().retransmissions;
+    snap.unacked_dropped = link.counters().dropped_unacked;
   }
 };
 
@@ -348,9 +394,13 @@ EmulatorSnapshot PumaEmulator::Snapshot() const {
 void PumaEmulator::Run(const std::atomic<bool>& stop) {
   Impl& m = *impl_;
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake on time: the cycle grid is sub-millisecond
+  if (m.cfg.realtime_priority > 0) {
+    if (Status s = MakeThreadRealtime(m.cfg.realtime_priority); !s) std::fprintf(stderr, "puma_sim: %s\n", s.error().message.c_str());
+  }
   const TimeNs cycle_ns = m.ctl.config().profile.CycleNs();
   TimeNs next_cycle = MonotonicNowNs() + cycle_ns;
   std::uint64_t restarts = 0;
+  std::vector<std::pair<std::int64_t, CycleReport>> ended;
   while (!stop.load(std::memory_order_relaxed)) {
     TimeNs now = MonotonicNowNs();
     if (m.line_down && now >= m.hangup_until_ns) {
@@ -363,12 +413,16 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
     }
     // Input first, so that a CORRECTION read now is judged in the cycle it belongs to.
     m.ReadInput(now);
+    ended.clear();
+    m.EvaluateDue(now, &ended);
     if (now >= next_cycle) {
-      CycleReport report;
-      m.DoCycle(next_cycle, now, &report);
+      m.StartCycle(next_cycle, now);
       next_cycle += cycle_ns;
       if (now - next_cycle > 10 * cycle_ns) next_cycle = now + cycle_ns;  // suspended: resume the grid
-      if (observer_) observer_(m.snap.cycle, report, Snapshot());
+    }
+    if (observer_ && !ended.empty()) {
+      const EmulatorSnapshot snap = Snapshot();
+      for (const auto& [cycle, report] : ended) observer_(cycle, report, snap);
     }
     std::vector<std::uint8_t> tx;
     m.link.Poll(now, &tx);
@@ -387,6 +441,8 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
     if (!m.out.empty()) wake = std::min(wake, m.out.front().due);
     wake = std::min(wake, m.link.NextTimerNs());
     if (m.line_down) wake = std::min(wake, m.hangup_until_ns);
+    if (!m.pending.empty()) wake = std::min(wake, m.pending.front().deadline);
+    for (const auto& a : m.arrived) wake = std::min(wake, a.arrival);
     now = MonotonicNowNs();
     const TimeNs left = std::max<TimeNs>(0, wake - now);
     timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};

@@ -1,1 +1,8 @@
-# tests/system/robot: declared here.
+# System tests of the robot link: the controller emulator and the ALTER adapter over a real
+# pseudo-terminal, at the line rates of the profile. SERIAL: they pace bytes in real time.
+hpt_add_test(NAME robot_link_system_test
+  SOURCES robot_link_system_test.cc
+  DEPS hpt::puma_alter
+  LABELS system
+  TIMEOUT 90
+  SERIAL)

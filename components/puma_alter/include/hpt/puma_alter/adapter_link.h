@@ -3,7 +3,7 @@
 /// The adapter's link driver: the serial device, DDCMP and the ALTER adapter algorithm in one
 /// loop (the thread the DDS shell or apps/alter_adapter runs). It opens the device, brings DDCMP
 /// up (STRT until STACK, then ACK), answers every STATUS with the cycle's CORRECTION, asks with a
-/// REP when a STATUS shows its previous CORRECTION unacknowledged, restarts DDCMP when the link
+/// REP when a STATUS shows two CORRECTIONs unacknowledged, restarts DDCMP when the link
 /// fails, and reopens the device after the line went away. On Stop it sends LEAVE and waits for
 /// a STATUS out of ALTER (or leave_timeout_ms) before closing.
 ///
@@ -25,7 +25,10 @@ namespace hpt::puma_alter {
 struct AdapterLinkConfig {
   std::string device = "/dev/ttyS0";   ///< serial device (or the emulator's link path)
   AdapterConfig adapter;
-  DdcmpLinkConfig ddcmp;
+  DdcmpLinkConfig ddcmp = AlterDdcmpDefaults();  ///< latest-value resending
+  /// SCHED_FIFO priority of the Run() thread (1..99), 0 = normal scheduling. Needs
+  /// CAP_SYS_NICE; when refused the loop runs at normal priority and says so once on stderr.
+  int realtime_priority = 0;
   double reconnect_interval_ms = 100;  ///< retry period while the device is gone, ms, > 0
   double leave_timeout_ms = 500;       ///< wait for the controller to leave ALTER on Stop, ms, >= 0
 
@@ -34,6 +37,7 @@ struct AdapterLinkConfig {
     a->Visit("device", &device);
     a->Visit("adapter", &adapter);
     a->Visit("ddcmp", &ddcmp);
+    a->Visit("realtime_priority", &realtime_priority);
     a->Visit("reconnect_interval_ms", &reconnect_interval_ms);
     a->Visit("leave_timeout_ms", &leave_timeout_ms);
   }

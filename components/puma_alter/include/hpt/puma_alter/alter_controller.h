@@ -35,6 +35,9 @@ struct ControllerConfig {
   /// the flange about 0.8 m in front of the base, tool pointing down and forward.
   std::array<double, 6> initial_joints_deg{0.0, 30.0, 60.0, 0.0, 45.0, 0.0};
   bool arm_power = true;  ///< the arm power flag reported in STATUS
+  /// Start in ALTER (as if the VAL program had already executed ALTER), so that misses count
+  /// from the first cycle; otherwise the host enters with an ENTER correction.
+  bool start_in_alter = false;
 
   template <typename A>
   void Serialize(A* a) {
@@ -42,6 +45,7 @@ struct ControllerConfig {
     a->Visit("arm", &arm);
     a->Visit("initial_joints_deg", &initial_joints_deg);
     a->Visit("arm_power", &arm_power);
+    a->Visit("start_in_alter", &start_in_alter);
   }
   Status Validate() const;
 };

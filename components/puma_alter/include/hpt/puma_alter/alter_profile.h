@@ -4,15 +4,19 @@
 /// the controller emulator and the adapter, and the line-time arithmetic that shows which baud
 /// rates can carry one exchange per cycle.
 ///
-/// Timing model: cycle k starts at t_k = t_0 + k * cycle_ms, when the controller starts sending
+/// Timing model (the reference: "every 28 ms the controller sends a STATUS data message; the host
+/// answers with one CORRECTION before the controller's cycle deadline, default 20 ms after
+/// STATUS"): cycle k starts at t_k = t_0 + k * cycle_ms, when the controller starts sending
 /// STATUS k. The CORRECTION answering it counts when its last byte has arrived by
-///   deadline_k = min(t_k + cycle_ms, end of STATUS k + correction_deadline_ms)
-/// (it is applied at the next cycle boundary, so it cannot arrive after it). On an 8N1 line one
-/// byte takes 10 bit times. With the profile's frame sizes (STATUS 10 + 52 = 62 bytes,
-/// CORRECTION 10 + 28 = 38 bytes) one exchange is 100 bytes = 1000 bit times:
-///   38 400 bps: 26.04 ms (STATUS 16.15 ms + CORRECTION 9.90 ms) < 28 ms: fits, 1.96 ms to spare;
-///   19 200 bps: 52.08 ms (STATUS alone 32.29 ms > 28 ms): cannot fit, every cycle is missed.
-
+///   deadline_k = (end of STATUS k on the line) + correction_deadline_ms,
+/// and is applied as soon as it has arrived; otherwise cycle k is a miss. On an 8N1 line one byte
+/// takes 10 bit times; STATUS is 10 + 52 = 62 bytes, CORRECTION 10 + 28 = 38 bytes:
+///   38 400 bps: STATUS 16.15 ms, CORRECTION 9.90 ms, the full exchange 26.04 ms < 28 ms: one
+///               STATUS per cycle fits, and the CORRECTION leaves 10.1 ms of its 20 ms deadline
+///               for the host;
+///   19 200 bps: STATUS alone 32.29 ms > 28 ms (the line cannot carry one STATUS per cycle, so
+///               STATUS messages are skipped) and the CORRECTION 19.79 ms leaves 0.21 ms of the
+///               deadline; the full exchange is 52.08 ms: it does not fit.
 #include "hpt/core/config.h"
 #include "hpt/core/time.h"
 

@@ -28,6 +28,11 @@ struct DdcmpLinkConfig {
   int strt_interval_ms = 200;   ///< STRT repeat interval during start-up, ms, > 0
   int ack_delay_ms = 20;        ///< explicit ACK when no data went out this long after a receipt, ms, >= 0
   int max_data_bytes = 512;     ///< longest payload accepted and sent, bytes, 1..16383
+  /// What a NAK (or a NAK answering a REP) does to the messages it did not acknowledge:
+  /// false (DDCMP): retransmit them all; true (latest value, for ALTER): forget them and reuse
+  /// their numbers for the next messages, whose content is newer anyway. The receiver sees a
+  /// correct DDCMP sequence either way; only stale STATUS/CORRECTION payloads are not resent.
+  bool drop_unacked_on_nak = false;
 
   template <typename A>
   void Serialize(A* a) {
@@ -36,9 +41,17 @@ struct DdcmpLinkConfig {
     a->Visit("strt_interval_ms", &strt_interval_ms);
     a->Visit("ack_delay_ms", &ack_delay_ms);
     a->Visit("max_data_bytes", &max_data_bytes);
+    a->Visit("drop_unacked_on_nak", &drop_unacked_on_nak);
   }
   Status Validate() const;
 };
+
+/// The link settings ALTER uses on both ends: the V+ timers, latest-value resending.
+inline DdcmpLinkConfig AlterDdcmpDefaults() {
+  DdcmpLinkConfig c;
+  c.drop_unacked_on_nak = true;
+  return c;
+}
 
 /// Link states (DDCMP's HALTED, ISTRT, ASTRT, RUNNING, plus FAILED after max_failures).
 enum class DdcmpState { kHalted, kIStrt, kAStrt, kRunning, kFailed };
@@ -54,6 +67,7 @@ struct DdcmpCounters {
   std::uint64_t reps_sent = 0;
   std::uint64_t reps_received = 0;
   std::uint64_t retransmissions = 0;
+  std::uint64_t dropped_unacked = 0;     ///< messages forgotten on NAK (drop_unacked_on_nak)
   std::uint64_t timeouts = 0;
   std::uint64_t restarts = 0;            ///< STRT received while running (peer restarted)
 };

@@ -7,8 +7,8 @@
 /// and reopening the device never hangs the master up, optionally links the slave at a chosen
 /// path, answers DDCMP start-up, and then runs the ALTER cycle on an absolute grid
 /// t_k = t_0 + k * cycle_ms of CLOCK_MONOTONIC (every wait is computed from that grid, so lateness
-/// never accumulates): at t_k it ends cycle k-1 (AlterController::EndCycle with the CORRECTION
-/// that arrived by deadline_{k-1}, see alter_profile.h) and starts STATUS k.
+/// never accumulates): at t_k it starts STATUS k; cycle k ends when its CORRECTION has arrived
+/// before deadline_k (alter_profile.h), or at deadline_k as a miss (AlterController::EndCycle).
 ///
 /// Line model: output bytes leave at the configured rate (each byte is written to the pty when its
 /// 10 bit times have elapsed); input bytes are stamped with the time they would have finished
@@ -36,10 +36,10 @@ namespace hpt::puma_alter {
 enum class FaultKind { kBadCrc, kDropStatus, kDelayStatus, kGarbage, kDropCorrection, kHangUp };
 std::span<const EnumName<FaultKind>> EnumNames(FaultKind);
 
-/// One fault, applied at the STATUS of `cycle` (counted from the first STATUS after start-up).
+/// One fault, applied when cycle `cycle` starts.
 struct FaultSpec {
   FaultKind kind = FaultKind::kBadCrc;
-  std::int64_t cycle = 0;   ///< ALTER cycle at which it happens, >= 0
+  std::int64_t cycle = 0;   ///< cycle (counted from the emulator's start) of the STATUS it hits, >= 0
   int count = 1;            ///< kDropCorrection: how many corrections in a row, >= 1
   double delay_ms = 10.0;   ///< kDelayStatus: extra delay, ms, >= 0
   int garbage_bytes = 16;   ///< kGarbage: how many random bytes, >= 1
@@ -60,7 +60,10 @@ struct FaultSpec {
 /// The emulator's configuration (YAML: the keys below).
 struct EmulatorConfig {
   ControllerConfig controller;
-  DdcmpLinkConfig ddcmp;
+  DdcmpLinkConfig ddcmp = AlterDdcmpDefaults();  ///< latest-value resending
+  /// SCHED_FIFO priority of the Run() thread (1..99), 0 = normal scheduling. Needs
+  /// CAP_SYS_NICE; when refused the loop runs at normal priority and says so once on stderr.
+  int realtime_priority = 0;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
@@ -71,6 +74,7 @@ struct EmulatorConfig {
   void Serialize(A* a) {
     a->Visit("controller", &controller);
     a->Visit("ddcmp", &ddcmp);
+    a->Visit("realtime_priority", &realtime_priority);
     a->Visit("link_path", &link_path);
     a->Visit("pace_line", &pace_line);
     a->Visit("max_status_delay_ms", &max_status_delay_ms);
@@ -102,9 +106,24 @@ struct EmulatorSnapshot {
   std::uint64_t corrections_late = 0;  ///< arrived after their deadline
   std::uint64_t corrections_stale = 0; ///< echoed an older cycle
   std::uint64_t hangups = 0;
+  /// Slack of the CORRECTIONs of their own cycle: deadline minus arrival, ns (min and the sum
+  /// over `margin_count` of them; negative = late).
+  TimeNs min_margin_ns = 0;
+  double sum_margin_ns = 0;
+  std::uint64_t margin_count = 0;
+  /// The last late CORRECTIONs: cycle, slack (negative, ns), and when the emulator read it
+  /// relative to the end of its STATUS (ns): a large value is a delay before the host's answer
+  /// reached the emulator (host or pseudo-terminal scheduling), not line time.
+  struct Late {
+    std::int64_t cycle;
+    TimeNs margin_ns;
+    TimeNs read_after_status_ns;
+  };
+  std::vector<Late> late_log;
   std::uint64_t naks_sent = 0;
   std::uint64_t naks_received = 0;
   std::uint64_t retransmissions = 0;
+  std::uint64_t unacked_dropped = 0;   ///< STATUS forgotten on NAK, their number reused by a newer one
   std::uint64_t link_restarts = 0;     ///< DDCMP start-ups completed
   std::string last_refusal;
   std::string slave_path;
