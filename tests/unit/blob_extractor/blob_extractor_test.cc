@@ -128,6 +128,39 @@ TEST(BlobExtractorTest, SingleDiscYieldsOneBlobAtItsCentre) {
   EXPECT_FALSE(s.overflow);
 }
 
+TEST(BlobExtractorTest, NoiseFreeTiltedDiscsMatchTheirAreaCentroidsToFiveThousandthsOfAPixel) {
+  // Issue 3: with noise off the grey-weighted centroid matches the area centroid to about
+  // 0.005 px. What remains is the 8-bit rounding of the image and the pixel sampling of the blur
+  // tail clipped at grey_floor_dn: 2D RMS <= 0.005 px, no coordinate off by more than 0.008 px.
+  constexpr double kRmsTolPx = 0.005, kMaxTolPx = 0.008;
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> frac(0.0, 1.0), r_px(5.3, 8.9), tilt(0.0, 45.0), angle(0.0, kPi);
+  RenderOptions opt;
+  opt.noise_dn = 0.0;
+  auto ex = MakeExtractor();
+  double worst = 0.0, s2 = 0.0;
+  int n = 0;
+  for (int f = 0; f < 20; ++f) {
+    std::vector<Disc> discs;
+    for (int i = 0; i < 6; ++i)
+      discs.push_back({60.0 + 100.0 * i + frac(rng), 150.0 + 150.0 * (i % 2) + frac(rng), r_px(rng),
+                       std::cos(tilt(rng) * kPi / 180.0), angle(rng)});
+    BlobSet s;
+    ex->ResetTracking();
+    ASSERT_TRUE(ex->Extract(View(RenderDiscs(discs, opt), 640, 480), &s));
+    ASSERT_EQ(s.count, 6);
+    for (const Disc& d : discs) {
+      const Blob* b = Nearest(s, d.u_px, d.v_px);
+      worst = std::max({worst, std::abs(b->u_grey_px - d.u_px), std::abs(b->v_grey_px - d.v_px)});
+      s2 += std::pow(b->u_grey_px - d.u_px, 2) + std::pow(b->v_grey_px - d.v_px, 2);
+      ++n;
+    }
+  }
+  std::printf("noise-free tilted discs: worst coordinate error %.5f px, 2D RMS %.5f px\n", worst, std::sqrt(s2 / n));
+  EXPECT_LE(std::sqrt(s2 / n), kRmsTolPx);
+  EXPECT_LE(worst, kMaxTolPx);
+}
+
 TEST(BlobExtractorTest, SixDiscsYieldSixBlobs) {
   const auto discs = SixDiscs();
   const auto img = RenderDiscs(discs, RenderOptions{});
