@@ -1,0 +1,66 @@
+// hpt_calibrate_camera: Zhang calibration from a folder of board images (see camera_tool.h).
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "hpt/calib/camera_tool.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Zhang camera calibration from chessboard images"};
+  std::string images, out = "camera.yaml", plot = "camera_residuals.png", detector = "template", synth;
+  int cols = 9, rows = 6, views = 15;
+  double square_mm = 25.0;
+  bool robust = false;
+  app.add_option("--images", images, "folder of board images");
+  app.add_option("--out", out, "calibration YAML to write");
+  app.add_option("--plot", plot, "residual plot PNG to write");
+  app.add_option("--detector", detector, "template | opencv | opencv_sb")->check(CLI::IsMember({"template", "opencv", "opencv_sb"}));
+  app.add_option("--cols", cols, "inner corners per row");
+  app.add_option("--rows", rows, "inner corners per column");
+  app.add_option("--square-mm", square_mm, "square size, mm");
+  app.add_flag("--robust", robust, "Cauchy loss, then reject flagged outliers and re-solve");
+  app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
+  app.add_option("--views", views, "views to synthesize");
+  CLI11_PARSE(app, argc, argv);
+
+  hpt::calib::ChessboardSpec board{cols, rows, square_mm};
+  if (!synth.empty()) {
+    hpt::calib::PinholeCamera cam;
+    cam.fx_px = 812.0;
+    cam.fy_px = 798.0;
+    cam.cx_px = 324.5;
+    cam.cy_px = 236.0;
+    cam.distortion = {-0.21, 0.09, 0.0012, -0.0007, 0.0};
+    const auto n = hpt::calib::SynthesizeCameraDataset(synth, cam, board, views, 1, {});
+    if (!n) {
+      std::fprintf(stderr, "error: %s\n", n.error().ToString().c_str());
+      return 1;
+    }
+    std::printf("wrote %d board images and truth.yaml to %s\n", *n, synth.c_str());
+    return 0;
+  }
+  if (images.empty()) {
+    std::fprintf(stderr, "error: --images (or --synthesize) is required\n");
+    return 2;
+  }
+  hpt::calib::CameraToolOptions opt;
+  opt.images_dir = images;
+  opt.board = board;
+  opt.detector = detector == "opencv" ? hpt::calib::CornerDetector::kOpenCv
+                 : detector == "opencv_sb" ? hpt::calib::CornerDetector::kOpenCvSectorBased
+                                           : hpt::calib::CornerDetector::kTemplate;
+  if (robust) {
+    opt.zhang.loss = hpt::calib::RobustLoss::kCauchy;
+    opt.zhang.reject_outliers = true;
+  }
+  opt.out_yaml = out;
+  opt.out_plot = plot;
+  const auto r = hpt::calib::RunCameraCalibration(opt);
+  if (!r) {
+    std::fprintf(stderr, "error: %s\n", r.error().ToString().c_str());
+    return 1;
+  }
+  std::fputs(r->text.c_str(), stdout);
+  return 0;
+}

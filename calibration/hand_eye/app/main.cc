@@ -1,0 +1,55 @@
+// hpt_calibrate_hand_eye: X_F_C and X_W_B from robot poses and board images (see hand_eye_tool.h).
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "hpt/calib/hand_eye_tool.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Hand-eye calibration (AX = YB refined on reprojection error, AX = XB for comparison)"};
+  std::string poses, images = ".", camera = "camera.yaml", out = "hand_eye.yaml", plot = "hand_eye_residuals.png", synth;
+  int cols = 9, rows = 6, stations = 12;
+  double square_mm = 25.0;
+  hpt::calib::HandEyeToolOptions opt;
+  app.add_option("--poses", poses, "station CSV (image,x,y,z,rx,ry,rz or 12 pose numbers)");
+  app.add_option("--images", images, "folder of the images named in the CSV");
+  app.add_option("--camera", camera, "camera calibration YAML (image mode)");
+  app.add_option("--out", out, "hand-eye YAML to write");
+  app.add_option("--plot", plot, "residual plot PNG to write");
+  app.add_option("--cols", cols, "inner corners per row");
+  app.add_option("--rows", rows, "inner corners per column");
+  app.add_option("--square-mm", square_mm, "square size, mm");
+  app.add_option("--robot-rot-sigma", opt.solver.noise.robot_rotation_rad, "robot rotation noise, rad");
+  app.add_option("--robot-trans-sigma", opt.solver.noise.robot_translation, "robot translation noise, mm");
+  app.add_option("--pixel-sigma", opt.solver.noise.pixel_px, "corner noise, px");
+  app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
+  app.add_option("--stations", stations, "stations to synthesize");
+  CLI11_PARSE(app, argc, argv);
+  if (!synth.empty()) {
+    const auto n = hpt::calib::SynthesizeHandEyeDataset(synth, stations, 1);
+    if (!n) {
+      std::fprintf(stderr, "error: %s\n", n.error().ToString().c_str());
+      return 1;
+    }
+    std::printf("wrote %d stations (images, poses.csv, camera.yaml, truth.yaml) to %s\n", *n, synth.c_str());
+    return 0;
+  }
+  if (poses.empty()) {
+    std::fprintf(stderr, "error: --poses (or --synthesize) is required\n");
+    return 2;
+  }
+  opt.poses_csv = poses;
+  opt.images_dir = images;
+  opt.camera_yaml = camera;
+  opt.board = {cols, rows, square_mm};
+  opt.out_yaml = out;
+  opt.out_plot = plot;
+  const auto r = hpt::calib::RunHandEyeCalibration(opt);
+  if (!r) {
+    std::fprintf(stderr, "error: %s\n", r.error().ToString().c_str());
+    return 1;
+  }
+  std::fputs(r->text.c_str(), stdout);
+  return 0;
+}

@@ -1,0 +1,59 @@
+#pragma once
+/// @file
+/// The camera calibration tool behind hpt_calibrate_camera: board images from a folder ->
+/// corners -> Zhang -> YAML (OpenCV FileStorage) + residual plot (PNG) + a one-screen report.
+///
+/// Output YAML keys: image_width, image_height, camera_matrix (3x3), distortion_coefficients
+/// (1x5, k1 k2 p1 p2 k3), intrinsics_std (fx fy cx cy skew, px), distortion_std, rms_px,
+/// sigma_px, num_views, view_names, view_rms_px, views_skipped, num_outliers,
+/// num_residuals, num_parameters, solver_summary, detector, board_cols, board_rows, square_mm.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hpt/calib/chessboard_corners.h"
+#include "hpt/calib/synthetic_board.h"
+#include "hpt/calib/zhang.h"
+#include "hpt/core/expected.h"
+
+namespace hpt::calib {
+
+/// Inputs and outputs of RunCameraCalibration.
+struct CameraToolOptions {
+  std::filesystem::path images_dir;  ///< Folder of board images (all the same size).
+  ChessboardSpec board;              ///< Inner corners and square size.
+  CornerDetector detector = CornerDetector::kTemplate;
+  ZhangOptions zhang;                ///< Solver options.
+  int min_views = 3;                 ///< Fewer usable views is an error.
+  std::filesystem::path out_yaml;    ///< Calibration file to write.
+  std::filesystem::path out_plot;    ///< Residual plot (PNG); empty: none.
+};
+
+/// What a run produced.
+struct CameraToolReport {
+  ZhangResult result;
+  std::vector<std::string> used;     ///< Image names used, in order.
+  std::vector<std::string> skipped;  ///< Image names without a detected board.
+  std::string text;                  ///< The one-screen report.
+};
+
+/// Runs the tool. Errors (nothing is written): kNotFound (no folder), kIoError (an unreadable
+/// image, named), kInvalidArgument (image sizes differ, naming both; fewer than min_views views
+/// with a board, with the skipped count), solver errors; write errors name the file.
+Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options);
+
+/// Renders `num_views` board images through `camera` into `dir` (view_00.png ...) plus
+/// truth.yaml with the true camera; returns the file count. Errors name the path.
+Expected<int> SynthesizeCameraDataset(const std::filesystem::path& dir, const PinholeCamera& camera,
+                                      const ChessboardSpec& board, int num_views, std::uint64_t seed,
+                                      const RenderOptions& render);
+
+/// Writes a PinholeCamera as the camera YAML keys above (for truth files and tests).
+Status WriteCameraYaml(const std::filesystem::path& path, const PinholeCamera& camera);
+
+/// Reads camera_matrix, distortion_coefficients, image_width and image_height from a camera YAML.
+/// kNotFound / kInvalidArgument naming the file and the missing key.
+Expected<PinholeCamera> ReadCameraYaml(const std::filesystem::path& path);
+
+}  // namespace hpt::calib

@@ -1,0 +1,176 @@
+#include "hpt/calib/camera_tool.h"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "hpt/calib/tool_io.h"
+
+namespace hpt::calib {
+namespace {
+
+const char* DetectorName(CornerDetector d) {
+  switch (d) {
+    case CornerDetector::kTemplate: return "template";
+    case CornerDetector::kOpenCv: return "opencv";
+    case CornerDetector::kOpenCvSectorBased: return "opencv_sb";
+  }
+  return "?";
+}
+
+cv::Mat CameraMatrix(const PinholeCamera& c) {
+  cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx_px, c.skew_px, c.cx_px, 0.0, c.fy_px, c.cy_px, 0.0, 0.0, 1.0);
+  return K;
+}
+
+cv::Mat DistortionRow(const std::array<double, 5>& d) {
+  return (cv::Mat_<double>(1, 5) << d[0], d[1], d[2], d[3], d[4]);
+}
+
+void WriteCameraKeys(cv::FileStorage& fs, const PinholeCamera& c) {
+  fs << "image_width" << c.width_px << "image_height" << c.height_px;
+  fs << "camera_matrix" << CameraMatrix(c);
+  fs << "distortion_coefficients" << DistortionRow(c.distortion);
+}
+
+}  // namespace
+
+Status WriteCameraYaml(const std::filesystem::path& path, const PinholeCamera& camera) {
+  return WriteYamlAtomically(path, [&](cv::FileStorage& fs) { WriteCameraKeys(fs, camera); });
+}
+
+Expected<PinholeCamera> ReadCameraYaml(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return MakeError(ErrorCode::kNotFound, "camera file " + path.string() + " does not exist");
+  try {
+    cv::FileStorage fs(path.string(), cv::FileStorage::READ);
+    if (!fs.isOpened()) return MakeError(ErrorCode::kIoError, "camera file " + path.string() + " cannot be parsed");
+    cv::Mat K, D;
+    fs["camera_matrix"] >> K;
+    fs["distortion_coefficients"] >> D;
+    if (K.rows != 3 || K.cols != 3) return MakeError(ErrorCode::kInvalidArgument, path.string() + ": camera_matrix missing or not 3x3");
+    if (D.total() != 5) return MakeError(ErrorCode::kInvalidArgument, path.string() + ": distortion_coefficients missing or not 5 values");
+    PinholeCamera c;
+    c.fx_px = K.at<double>(0, 0);
+    c.skew_px = K.at<double>(0, 1);
+    c.cx_px = K.at<double>(0, 2);
+    c.fy_px = K.at<double>(1, 1);
+    c.cy_px = K.at<double>(1, 2);
+    for (int i = 0; i < 5; ++i) c.distortion[static_cast<size_t>(i)] = D.at<double>(i);
+    c.width_px = static_cast<int>(fs["image_width"]);
+    c.height_px = static_cast<int>(fs["image_height"]);
+    if (c.width_px <= 0 || c.height_px <= 0) return MakeError(ErrorCode::kInvalidArgument, path.string() + ": image_width/image_height missing");
+    return c;
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kIoError, "camera file " + path.string() + ": " + e.what());
+  }
+}
+
+Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options) {
+  HPT_ASSIGN_OR_RETURN(const auto files, ListImages(options.images_dir));
+  CameraToolReport report;
+  std::vector<BoardView> views;
+  cv::Size size;
+  std::string first_name;
+  const auto board_pts = BoardCorners(options.board);
+  CornerOptions co;
+  co.detector = options.detector;
+  co.cols = options.board.cols;
+  co.rows = options.board.rows;
+  for (const auto& f : files) {
+    HPT_ASSIGN_OR_RETURN(const cv::Mat img, ReadGreyImage(f));
+    if (size.area() == 0) {
+      size = img.size();
+      first_name = f.filename().string();
+    } else if (img.size() != size) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "image " + f.filename().string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                           " but " + first_name + " is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+    }
+    HPT_ASSIGN_OR_RETURN(const auto corners, DetectChessboard(img, co));
+    if (!corners) {
+      report.skipped.push_back(f.filename().string());
+      continue;
+    }
+    BoardView v;
+    v.board_points = board_pts;
+    v.image_points = *corners;
+    views.push_back(std::move(v));
+    report.used.push_back(f.filename().string());
+  }
+  if (static_cast<int>(views.size()) < options.min_views) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "camera calibration: board found in " + std::to_string(views.size()) + " of " +
+                         std::to_string(files.size()) + " images (" + std::to_string(report.skipped.size()) +
+                         " skipped), at least " + std::to_string(options.min_views) + " needed");
+  }
+  HPT_ASSIGN_OR_RETURN(report.result, CalibrateZhang(views, size.width, size.height, options.zhang));
+  const ZhangResult& r = report.result;
+
+  std::vector<Eigen::Vector2d> all_res;
+  for (const auto& v : r.residuals_px) all_res.insert(all_res.end(), v.begin(), v.end());
+  if (!options.out_plot.empty()) {
+    const cv::Mat plot = Concatenate({PlotScatter(all_res, 3.0 * r.sigma_px, "reprojection residuals (px), circle 3 sigma"),
+                                      PlotBars(r.view_rms_px, "per-view RMS", "px")});
+    HPT_TRY(WritePngAtomically(options.out_plot, plot));
+  }
+  HPT_TRY(WriteYamlAtomically(options.out_yaml, [&](cv::FileStorage& fs) {
+    WriteCameraKeys(fs, r.camera);
+    fs << "intrinsics_std" << std::vector<double>(r.intrinsics_std.begin(), r.intrinsics_std.end());
+    fs << "distortion_std" << std::vector<double>(r.distortion_std.begin(), r.distortion_std.end());
+    fs << "rms_px" << r.rms_px << "sigma_px" << r.sigma_px;
+    fs << "num_views" << static_cast<int>(views.size());
+    fs << "view_names" << report.used;
+    fs << "view_rms_px" << r.view_rms_px;
+    fs << "views_skipped" << report.skipped;
+    fs << "num_outliers" << r.num_outliers << "num_residuals" << r.num_residuals << "num_parameters" << r.num_parameters;
+    fs << "solver_summary" << r.solver_summary;
+    fs << "detector" << DetectorName(options.detector);
+    fs << "board_cols" << options.board.cols << "board_rows" << options.board.rows << "square_mm" << options.board.square_mm;
+  }));
+
+  char buf[2048];
+  std::snprintf(buf, sizeof(buf),
+                "camera calibration (%s detector): %zu views used, %zu skipped, image %dx%d\n"
+                "  fx %.3f +- %.3f  fy %.3f +- %.3f px\n"
+                "  cx %.3f +- %.3f  cy %.3f +- %.3f px\n"
+                "  k1 %.5f +- %.5f  k2 %.5f +- %.5f  p1 %.6f  p2 %.6f  k3 %.5f\n"
+                "  RMS %.4f px, sigma %.4f px, %d outliers flagged, M %d, P %d\n"
+                "  %s\n  wrote %s%s%s\n",
+                DetectorName(options.detector), views.size(), report.skipped.size(), size.width, size.height,
+                r.camera.fx_px, r.intrinsics_std[0], r.camera.fy_px, r.intrinsics_std[1], r.camera.cx_px,
+                r.intrinsics_std[2], r.camera.cy_px, r.intrinsics_std[3], r.camera.distortion[0], r.distortion_std[0],
+                r.camera.distortion[1], r.distortion_std[1], r.camera.distortion[2], r.camera.distortion[3],
+                r.camera.distortion[4], r.rms_px, r.sigma_px, r.num_outliers, r.num_residuals, r.num_parameters,
+                r.solver_summary.c_str(), options.out_yaml.string().c_str(), options.out_plot.empty() ? "" : ", ",
+                options.out_plot.string().c_str());
+  report.text = buf;
+  return report;
+}
+
+Expected<int> SynthesizeCameraDataset(const std::filesystem::path& dir, const PinholeCamera& camera,
+                                      const ChessboardSpec& board, int num_views, std::uint64_t seed,
+                                      const RenderOptions& render) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return MakeError(ErrorCode::kIoError, "cannot create folder " + dir.string() + ": " + ec.message());
+  std::mt19937_64 rng(seed);
+  RandomViewOptions vo;
+  vo.min_distance_mm = 300.0;
+  vo.max_distance_mm = 420.0;
+  vo.max_tilt_deg = 35.0;
+  const auto poses = RandomBoardPoses(camera, board, num_views, vo, &rng);
+  for (int i = 0; i < num_views; ++i) {
+    RenderOptions ro = render;
+    ro.seed = seed * 1000 + static_cast<std::uint64_t>(i);
+    char name[32];
+    std::snprintf(name, sizeof(name), "view_%02d.png", i);
+    HPT_TRY(WritePngAtomically(dir / name, RenderBoard(camera, board, poses[static_cast<size_t>(i)], ro)));
+  }
+  HPT_TRY(WriteCameraYaml(dir / "truth.yaml", camera));
+  return num_views;
+}
+
+}  // namespace hpt::calib

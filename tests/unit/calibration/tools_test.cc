@@ -1,0 +1,182 @@
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "hpt/calib/camera_tool.h"
+#include "hpt/calib/hand_eye_tool.h"
+#include "hpt/calib/pivot_tool.h"
+#include "hpt/calib/tool_io.h"
+#include "hpt/core/config.h"
+#include "hpt/testing/env.h"
+
+namespace hpt::calib {
+namespace {
+
+namespace fs = std::filesystem;
+
+PinholeCamera SynthCamera() {
+  PinholeCamera c;
+  c.fx_px = 812.0;
+  c.fy_px = 798.0;
+  c.cx_px = 324.5;
+  c.cy_px = 236.0;
+  c.distortion = {-0.21, 0.09, 0.0012, -0.0007, 0.0};
+  return c;
+}
+
+CameraToolOptions CameraOptionsFor(const fs::path& dir) {
+  CameraToolOptions o;
+  o.images_dir = dir / "images";
+  o.out_yaml = dir / "camera.yaml";
+  o.out_plot = dir / "camera.png";
+  return o;
+}
+
+fs::path MakeCameraSet(int views) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  EXPECT_TRUE(SynthesizeCameraDataset(dir / "images", SynthCamera(), {}, views, 5, {}).has_value());
+  fs::remove(dir / "images" / "truth.yaml");
+  return dir;
+}
+
+TEST(CameraToolTest, ARenderedFolderCalibratesAndTheWrittenFileLoadsBackNearTheTruth) {
+  const fs::path dir = MakeCameraSet(8);
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  ASSERT_TRUE(fs::exists(dir / "camera.png"));
+  const auto cam = ReadCameraYaml(dir / "camera.yaml");
+  ASSERT_TRUE(cam.has_value()) << cam.error().ToString();
+  EXPECT_NEAR(cam->fx_px, 812.0, 0.5);
+  EXPECT_NEAR(cam->cy_px, 236.0, 0.5);
+  EXPECT_NEAR(cam->distortion[0], -0.21, 0.01);
+  EXPECT_NE(r->text.find("8 views used"), std::string::npos) << r->text;
+}
+
+TEST(CameraToolTest, AViewWithoutABoardIsSkippedAndCounted) {
+  const fs::path dir = MakeCameraSet(5);
+  cv::imwrite((dir / "images" / "view_99.png").string(), cv::Mat(480, 640, CV_8U, cv::Scalar(128)));
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  ASSERT_EQ(r->skipped.size(), 1u);
+  EXPECT_EQ(r->skipped[0], "view_99.png");
+}
+
+TEST(CameraToolTest, AnUnreadableImageIsNamedAndNothingIsWritten) {
+  const fs::path dir = MakeCameraSet(4);
+  std::ofstream(dir / "images" / "broken.png") << "not a png";
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::kIoError);
+  EXPECT_NE(r.error().message.find("broken.png"), std::string::npos) << r.error().message;
+  EXPECT_FALSE(fs::exists(dir / "camera.yaml"));
+  EXPECT_FALSE(fs::exists(dir / "camera.png"));
+}
+
+TEST(CameraToolTest, MismatchedImageSizesAreRefusedNamingBothImages) {
+  const fs::path dir = MakeCameraSet(4);
+  cv::imwrite((dir / "images" / "view_50.png").string(), cv::Mat(240, 320, CV_8U, cv::Scalar(128)));
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("view_50.png is 320x240"), std::string::npos) << r.error().message;
+  EXPECT_FALSE(fs::exists(dir / "camera.yaml"));
+}
+
+TEST(CameraToolTest, TooFewViewsWithABoardAreRefusedWithTheCounts) {
+  const fs::path dir = MakeCameraSet(2);
+  cv::imwrite((dir / "images" / "view_98.png").string(), cv::Mat(480, 640, CV_8U, cv::Scalar(128)));
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("board found in 2 of 3 images (1 skipped), at least 3"), std::string::npos)
+      << r.error().message;
+  EXPECT_FALSE(fs::exists(dir / "camera.yaml"));
+}
+
+TEST(CameraToolTest, AMissingFolderIsNotFound) {
+  CameraToolOptions o;
+  o.images_dir = "/nonexistent/folder";
+  const auto r = RunCameraCalibration(o);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
+}
+
+TEST(HandEyeToolTest, ARenderedStationSetRecoversTheHandEyeTransform) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(SynthesizeHandEyeDataset(dir, 10, 3).has_value());
+  HandEyeToolOptions o;
+  o.poses_csv = dir / "poses.csv";
+  o.images_dir = dir;
+  o.camera_yaml = dir / "camera.yaml";
+  o.solver.noise.robot_rotation_rad = 0.0005;
+  o.solver.noise.robot_translation = 0.1;
+  o.solver.noise.pixel_px = 0.03;
+  o.out_yaml = dir / "hand_eye.yaml";
+  o.out_plot = dir / "hand_eye.png";
+  const auto r = RunHandEyeCalibration(o);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_LT((r->result.X_F_C.translation() - Eigen::Vector3d(80, -20, 40)).norm(), 0.5);
+  EXPECT_TRUE(fs::exists(dir / "hand_eye.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "hand_eye.png"));
+}
+
+TEST(HandEyeToolTest, ADegeneratePoseSetIsRefusedAndNothingIsWritten) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  // Robot rotating about z only: the hand-eye transform is not determined.
+  std::string csv;
+  for (int i = 0; i < 5; ++i) {
+    const Pose X_W_F = MakePose(RotationExp(Eigen::Vector3d(0, 0, 0.3 * i)), Eigen::Vector3d(100.0 * i, 0, 500));
+    const Pose X_C_B = MakePose(RotationExp(Eigen::Vector3d(0, 0, -0.3 * i)), Eigen::Vector3d(0, 0, 400));
+    csv += FormatPose(X_W_F) + "," + FormatPose(X_C_B) + "\n";
+  }
+  ASSERT_TRUE(WriteFileAtomically(dir / "poses.csv", csv).has_value());
+  HandEyeToolOptions o;
+  o.poses_csv = dir / "poses.csv";
+  o.out_yaml = dir / "hand_eye.yaml";
+  const auto r = RunHandEyeCalibration(o);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("degenerate"), std::string::npos) << r.error().message;
+  EXPECT_FALSE(fs::exists(dir / "hand_eye.yaml"));
+}
+
+TEST(HandEyeToolTest, ABadCsvFieldNamesTheLineAndColumn) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(WriteFileAtomically(dir / "poses.csv", "1,2,3,0,0,0,1,2,3,0,0,0\n1,2,x3,0,0,0,1,2,3,0,0,0\n").has_value());
+  HandEyeToolOptions o;
+  o.poses_csv = dir / "poses.csv";
+  o.out_yaml = dir / "hand_eye.yaml";
+  const auto r = RunHandEyeCalibration(o);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("poses.csv:2: column 3 'x3'"), std::string::npos) << r.error().message;
+}
+
+TEST(PivotToolTest, ASyntheticSetGivesTheTipAndThePapersAveragingBesideIt) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(SynthesizePivotDataset(dir, 100, 4).has_value());
+  PivotToolOptions o;
+  o.poses_csv = dir / "poses.csv";
+  o.pattern_csv = dir / "pattern.csv";
+  o.out_yaml = dir / "pivot.yaml";
+  o.out_plot = dir / "pivot.png";
+  const auto r = RunPivotCalibration(o);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_LT((r->result.p_G_mm - Eigen::Vector3d(1.2, -0.8, -160.0)).norm(), 1.5);
+  ASSERT_TRUE(r->paper.has_value());
+  EXPECT_TRUE(fs::exists(dir / "pivot.yaml"));
+  EXPECT_NE(r->text.find("paper's averaging"), std::string::npos);
+}
+
+TEST(PivotToolTest, TooFewFieldsNameTheLine) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(WriteFileAtomically(dir / "poses.csv", "1,2,3,0,0\n").has_value());
+  PivotToolOptions o;
+  o.poses_csv = dir / "poses.csv";
+  o.out_yaml = dir / "pivot.yaml";
+  const auto r = RunPivotCalibration(o);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("poses.csv:1: 5 fields"), std::string::npos) << r.error().message;
+  EXPECT_FALSE(fs::exists(dir / "pivot.yaml"));
+}
+
+}  // namespace
+}  // namespace hpt::calib
