@@ -1,1 +1,2 @@
-# apps/puma_sim: declared here.
+# hpt_puma_sim: the PUMA controller end of the ALTER link on a pseudo-terminal.
+hpt_add_app(NAME puma_sim SOURCES main.cc DEPS hpt::puma_alter CLI11::CLI11)

@@ -5,3 +5,9 @@ hpt_add_library(NAME puma_alter
   SOURCES src/ddcmp.cc src/ddcmp_link.cc src/alter.cc src/alter_profile.cc src/serial_port.cc
           src/alter_controller.cc src/emulator.cc src/alter_adapter.cc src/adapter_link.cc src/realtime.cc
   PUBLIC_DEPS hpt::core hpt::robot_models Threads::Threads)
+
+# hpt::puma_alter_dds: the thin DDS shell of the adapter (RobotState out, FlangeScrew and
+# PathSetPoint in), kept apart so that the link library and its tests need no DDS.
+hpt_add_component(NAME puma_alter_dds
+  SOURCES src/alter_dds_shell.cc
+  PUBLIC_DEPS hpt::puma_alter)

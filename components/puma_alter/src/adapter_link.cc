@@ -122,7 +122,7 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   if (cyc.stale_command) ++stats_.stale_commands;
   stats_.in_alter = status->flags.in_alter;
   last_in_alter_ = status->flags.in_alter;
-  if (on_state_) on_state_(cyc.state);
+  pending_state_ = cyc.state;
   // Two CORRECTIONs not covered by this STATUS's RESP: one was lost, ask now rather than after
   // the 3 s reply timer, so that the sequence recovers within a few cycles. (One uncovered
   // CORRECTION is only late; asking would add traffic to a full line.)
@@ -188,6 +188,11 @@ void AdapterLink::Run() {
         stats_.last_error = s.error().message;
       }
       if (*n > 0 && !delivered.empty() && on_timing_) on_timing_(AdapterCycleTiming{now, MonotonicNowNs() - now});
+    }
+    // Robot state goes out after the CORRECTION, so that publishing never delays the link.
+    if (pending_state_) {
+      if (on_state_) on_state_(*pending_state_);
+      pending_state_.reset();
     }
     std::lock_guard<std::mutex> lock(mu_);
     stats_.link_up = link_.running();

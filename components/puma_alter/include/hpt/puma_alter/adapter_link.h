@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "hpt/puma_alter/alter_adapter.h"
@@ -83,7 +84,7 @@ class AdapterLink {
   void SetScrew(ScrewCommand cmd);        ///< received_ns is set here if 0
   void SetSetPoint(SetPointCommand cmd);  ///< received_ns is set here if 0
 
-  /// Called in the Run() thread for every STATUS (before the CORRECTION is written).
+  /// Called in the Run() thread for every STATUS answered (after its CORRECTION is written).
   void SetStateCallback(std::function<void(const RobotStateSample&)> cb) { on_state_ = std::move(cb); }
   /// Called in the Run() thread after each CORRECTION is written.
   void SetTimingCallback(std::function<void(const AdapterCycleTiming&)> cb) { on_timing_ = std::move(cb); }
@@ -105,6 +106,7 @@ class AdapterLink {
   bool last_in_alter_ = false;
   mutable std::mutex mu_;  // guards adapter_ commands and stats_
   AdapterLinkStats stats_;
+  std::optional<RobotStateSample> pending_state_;
   std::function<void(const RobotStateSample&)> on_state_;
   std::function<void(const AdapterCycleTiming&)> on_timing_;
 };

@@ -1,0 +1,129 @@
+// hpt_alter_adapter: the server PC. Opens the ALTER serial line, brings DDCMP up, enters ALTER and
+// answers every STATUS; publishes hpt::msg::RobotState and takes hpt::msg::FlangeScrew /
+// hpt::msg::PathSetPoint over DDS, or drives the arm with an internal test pattern.
+//
+//   hpt_puma_sim --link /tmp/puma &
+//   hpt_alter_adapter --device /tmp/puma                      (DDS, shm transport, domain 0)
+//   hpt_alter_adapter --device /tmp/puma --pattern circle --duration-s 10 --no-dds
+//
+// Exit codes: 0 done (ALTER left cleanly), 2 bad command line or config, 3 the device could not be
+// opened (missing, permission, not a tty, unsupported baud rate), 4 DDS set-up failed.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include "hpt/puma_alter/alter_dds_shell.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ALTER adapter: PUMA controller link and its DDS shell"};
+  std::string config_path, device, pattern = "none", participant_path, suffix;
+  int baud = 0, rt_priority = -1;
+  double duration_s = 0, speed_mm_s = 20;
+  bool no_dds = false;
+  app.add_option("--config", config_path, "adapter config (YAML, keys of AdapterLinkConfig)");
+  app.add_option("--device", device, "serial device or the emulator's link path");
+  app.add_option("--baud", baud, "19200 or 38400 (default from the config: 38400)");
+  app.add_option("--pattern", pattern, "internal command source: none, circle (a horizontal circle), line (back and forth)")
+      ->check(CLI::IsMember({"none", "circle", "line"}));
+  app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s");
+  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off)");
+  app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
+  app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
+  app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");
+  CLI11_PARSE(app, argc, argv);
+
+  hpt::puma_alter::AdapterLinkConfig cfg;
+  if (!config_path.empty()) {
+    auto loaded = hpt::LoadConfig<hpt::puma_alter::AdapterLinkConfig>(config_path);
+    if (!loaded) {
+      std::fprintf(stderr, "alter_adapter: %s\n", loaded.error().message.c_str());
+      return 2;
+    }
+    cfg = *loaded;
+  }
+  if (!device.empty()) cfg.device = device;
+  if (baud != 0) cfg.adapter.profile.baud_bps = baud;
+  if (rt_priority >= 0) cfg.realtime_priority = rt_priority;
+  auto link = hpt::puma_alter::AdapterLink::Open(cfg);
+  if (!link) {
+    std::fprintf(stderr, "alter_adapter: %s\n", link.error().message.c_str());
+    return link.error().code == hpt::ErrorCode::kInvalidConfig ? 2 : 3;
+  }
+  std::shared_ptr<hpt::framework::Participant> participant;
+  std::unique_ptr<hpt::puma_alter::AlterDdsShell> shell;
+  if (!no_dds) {
+    hpt::framework::ParticipantConfig pcfg;
+    pcfg.name = "alter_adapter";
+    if (!participant_path.empty()) {
+      auto p = hpt::LoadConfig<hpt::framework::ParticipantConfig>(participant_path);
+      if (!p) {
+        std::fprintf(stderr, "alter_adapter: %s\n", p.error().message.c_str());
+        return 2;
+      }
+      pcfg = *p;
+    }
+    auto p = hpt::framework::Participant::Create(pcfg);
+    if (!p) {
+      std::fprintf(stderr, "alter_adapter: %s\n", p.error().message.c_str());
+      return 4;
+    }
+    participant = *p;
+    auto s = hpt::puma_alter::AlterDdsShell::Create(participant, link->get(), suffix);
+    if (!s) {
+      std::fprintf(stderr, "alter_adapter: %s\n", s.error().message.c_str());
+      return 4;
+    }
+    shell = std::move(*s);
+  }
+  std::printf("alter_adapter: %s at %d bps, %s, pattern %s\n", cfg.device.c_str(), cfg.adapter.profile.baud_bps,
+              no_dds ? "no DDS" : "DDS shell up", pattern.c_str());
+  std::fflush(stdout);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  hpt::puma_alter::AdapterLink* l = link->get();
+  std::thread loop([l] { l->Run(); });
+  const auto start = std::chrono::steady_clock::now();
+  auto next_print = start + std::chrono::seconds(1);
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const auto now = std::chrono::steady_clock::now();
+    const double t = std::chrono::duration<double>(now - start).count();
+    if (duration_s > 0 && t >= duration_s) g_stop = true;
+    if (pattern != "none") {
+      // The test pattern is a world-frame screw, refreshed every 5 ms (fresh for every cycle).
+      hpt::puma_alter::ScrewCommand cmd;
+      cmd.world_frame = true;
+      const double w = 2.0 * hpt::kPi / 8.0;  // one turn or one back-and-forth in 8 s
+      if (pattern == "circle") cmd.v_mm_s = {-speed_mm_s * std::sin(w * t), speed_mm_s * std::cos(w * t), 0.0};
+      else cmd.v_mm_s = {speed_mm_s * (std::sin(w * t) >= 0 ? 1.0 : -1.0), 0.0, 0.0};
+      l->SetScrew(cmd);
+    }
+    if (now >= next_print) {
+      const auto s = l->Stats();
+      std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu stale %llu reconnects %llu NAKs sent %llu%s%s\n",
+                  s.link_up ? "up" : "down", s.in_alter ? "in" : "out", static_cast<unsigned long long>(s.statuses),
+                  static_cast<unsigned long long>(s.commands_used), static_cast<unsigned long long>(s.stale_commands),
+                  static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.naks_sent),
+                  s.last_error.empty() ? "" : " last error: ", s.last_error.c_str());
+      std::fflush(stdout);
+      next_print += std::chrono::seconds(1);
+    }
+  }
+  l->Stop();
+  loop.join();
+  std::printf("alter_adapter: left ALTER, %llu states published\n",
+              static_cast<unsigned long long>(shell ? shell->published() : 0));
+  return 0;
+}

@@ -1,0 +1,151 @@
+// hpt_puma_sim: the PUMA 761 controller's ALTER port on a pseudo-terminal.
+//
+//   hpt_puma_sim --link /tmp/puma                       (38 400 bps, the profile's defaults)
+//   hpt_puma_sim --link /tmp/puma --baud 19200 --fault bad_crc@100 --fault hang_up@300:500
+//   hpt_puma_sim --config sim.yaml --duration-s 30
+//
+// It prints the device the adapter should open, runs the 28 ms ALTER cycle with the arm model,
+// and prints a summary line every second and at the end. Exit codes: 0 done, 2 bad command line
+// or config, 3 the pseudo-terminal could not be made.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include "hpt/puma_alter/emulator.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+// "kind@cycle[:value]": value is duration_ms (hang_up), delay_ms (delay_status), count
+// (drop_correction) or garbage_bytes (garbage).
+hpt::Expected<hpt::puma_alter::FaultSpec> ParseFault(const std::string& text) {
+  using hpt::puma_alter::FaultKind;
+  const auto at = text.find('@');
+  if (at == std::string::npos) {
+    return hpt::MakeError(hpt::ErrorCode::kInvalidArgument, "--fault '" + text + "': expected kind@cycle[:value]");
+  }
+  const std::string kind = text.substr(0, at);
+  hpt::puma_alter::FaultSpec f;
+  bool known = false;
+  for (const auto& e : EnumNames(FaultKind{})) {
+    if (kind == e.name) {
+      f.kind = e.value;
+      known = true;
+    }
+  }
+  if (!known) return hpt::MakeError(hpt::ErrorCode::kInvalidArgument, "--fault '" + text + "': unknown kind '" + kind + "'");
+  std::string rest = text.substr(at + 1);
+  std::string value;
+  if (const auto colon = rest.find(':'); colon != std::string::npos) {
+    value = rest.substr(colon + 1);
+    rest = rest.substr(0, colon);
+  }
+  try {
+    f.cycle = std::stoll(rest);
+    if (!value.empty()) {
+      const double v = std::stod(value);
+      switch (f.kind) {
+        case FaultKind::kHangUp: f.duration_ms = v; break;
+        case FaultKind::kDelayStatus: f.delay_ms = v; break;
+        case FaultKind::kDropCorrection: f.count = static_cast<int>(v); break;
+        case FaultKind::kGarbage: f.garbage_bytes = static_cast<int>(v); break;
+        default: break;
+      }
+    }
+  } catch (const std::exception&) {
+    return hpt::MakeError(hpt::ErrorCode::kInvalidArgument, "--fault '" + text + "': cycle and value must be numbers");
+  }
+  if (hpt::Status s = f.Validate(); !s) return s.error();
+  return f;
+}
+
+void PrintSummary(const hpt::puma_alter::EmulatorSnapshot& s) {
+  const auto sv = hpt::ToStateVector(s.X_W_F);
+  std::printf("puma_sim: cycle %lld link %s alter %s%s missed %llu (in a row %d) holds %llu refusals %llu NAKs %llu/%llu "
+              "flange %s\n",
+              static_cast<long long>(s.cycle), s.link_running ? "up" : "down", s.in_alter ? "in" : "out",
+              s.error ? " ERROR" : "", static_cast<unsigned long long>(s.all_missed), s.consecutive_missed,
+              static_cast<unsigned long long>(s.holds), static_cast<unsigned long long>(s.refusals),
+              static_cast<unsigned long long>(s.naks_sent), static_cast<unsigned long long>(s.naks_received),
+              hpt::ToString(sv, 2).c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"PUMA 761 controller emulator: the ALTER port on a pseudo-terminal"};
+  std::string config_path, link_path;
+  int baud = 0;
+  int rt_priority = -1;
+  double duration_s = 0;
+  bool no_pace = false;
+  std::vector<std::string> faults;
+  app.add_option("--config", config_path, "emulator config (YAML, keys of EmulatorConfig)");
+  app.add_option("--link", link_path, "make PATH a symlink to the pseudo-terminal slave");
+  app.add_option("--baud", baud, "line rate, 19200 or 38400 (default from the config: 38400)");
+  app.add_option("--fault", faults, "inject kind@cycle[:value]: bad_crc, drop_status, delay_status, garbage, "
+                                    "drop_correction, hang_up");
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off)");
+  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
+  app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
+  CLI11_PARSE(app, argc, argv);
+
+  hpt::puma_alter::EmulatorConfig cfg;
+  if (!config_path.empty()) {
+    auto loaded = hpt::LoadConfig<hpt::puma_alter::EmulatorConfig>(config_path);
+    if (!loaded) {
+      std::fprintf(stderr, "puma_sim: %s\n", loaded.error().message.c_str());
+      return 2;
+    }
+    cfg = *loaded;
+  }
+  if (!link_path.empty()) cfg.link_path = link_path;
+  if (baud != 0) cfg.controller.profile.baud_bps = baud;
+  if (rt_priority >= 0) cfg.realtime_priority = rt_priority;
+  if (no_pace) cfg.pace_line = false;
+  for (const auto& f : faults) {
+    auto spec = ParseFault(f);
+    if (!spec) {
+      std::fprintf(stderr, "puma_sim: %s\n", spec.error().message.c_str());
+      return 2;
+    }
+    cfg.faults.push_back(*spec);
+  }
+  if (hpt::Status s = cfg.Validate(); !s) {
+    std::fprintf(stderr, "puma_sim: %s\n", s.error().message.c_str());
+    return 2;
+  }
+  auto emu = hpt::puma_alter::PumaEmulator::Create(cfg);
+  if (!emu) {
+    std::fprintf(stderr, "puma_sim: %s\n", emu.error().message.c_str());
+    return 3;
+  }
+  const auto snap0 = (*emu)->Snapshot();
+  std::printf("puma_sim: controller on %s%s%s, %d bps, cycle %.1f ms\n", snap0.slave_path.c_str(),
+              cfg.link_path.empty() ? "" : ", linked at ", cfg.link_path.c_str(), cfg.controller.profile.baud_bps,
+              cfg.controller.profile.cycle_ms);
+  std::fflush(stdout);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::thread loop([&] { (*emu)->Run(g_stop); });
+  const auto start = std::chrono::steady_clock::now();
+  auto next_print = start + std::chrono::seconds(1);
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const auto now = std::chrono::steady_clock::now();
+    if (duration_s > 0 && now - start >= std::chrono::duration<double>(duration_s)) g_stop = true;
+    if (now >= next_print) {
+      PrintSummary((*emu)->Snapshot());
+      next_print += std::chrono::seconds(1);
+    }
+  }
+  loop.join();
+  PrintSummary((*emu)->Snapshot());
+  return 0;
+}

@@ -1,0 +1,70 @@
+#include "hpt/puma_alter/alter_dds_shell.h"
+
+namespace hpt::puma_alter {
+
+msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id) {
+  msg::RobotState m;
+  m.header().stamp_ns(s.stamp_ns);
+  m.header().seq(s.seq);
+  m.header().source_id(source_id);
+  m.header().frame_id(1);  // W
+  m.cycle(s.cycle);
+  m.flags(s.flags);
+  m.missed_cycles(s.missed_cycles);
+  m.total_missed(s.total_missed);
+  for (std::size_t i = 0; i < 6; ++i) m.joints_deg()[i] = s.joints_deg[i];
+  m.w_f().x_mm(s.w_f.x_mm);
+  m.w_f().y_mm(s.w_f.y_mm);
+  m.w_f().z_mm(s.w_f.z_mm);
+  m.w_f().yaw_deg(s.w_f.yaw_deg);
+  m.w_f().pitch_deg(s.w_f.pitch_deg);
+  m.w_f().roll_deg(s.w_f.roll_deg);
+  return m;
+}
+
+ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns) {
+  ScrewCommand c;
+  c.world_frame = m.frame() == msg::kScrewWorld;
+  c.v_mm_s = Eigen::Vector3d(m.v_mm_s()[0], m.v_mm_s()[1], m.v_mm_s()[2]);
+  c.w_deg_s = Eigen::Vector3d(m.w_deg_s()[0], m.w_deg_s()[1], m.w_deg_s()[2]);
+  c.received_ns = received_ns;
+  return c;
+}
+
+SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns) {
+  SetPointCommand c;
+  c.is_tool = true;
+  c.index = m.index();
+  c.X_W_target = ToPose(StateVector{m.w_t().x_mm(), m.w_t().y_mm(), m.w_t().z_mm(), m.w_t().yaw_deg(),
+                                    m.w_t().pitch_deg(), m.w_t().roll_deg()});
+  c.received_ns = received_ns;
+  return c;
+}
+
+Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<framework::Participant> participant,
+                                                               AdapterLink* link, const std::string& topic_suffix,
+                                                               std::uint32_t source_id) {
+  std::unique_ptr<AlterDdsShell> shell(new AlterDdsShell());
+  shell->participant_ = participant;
+  HPT_ASSIGN_OR_RETURN(shell->state_pub_,
+                       participant->CreatePublisher<msg::RobotState>(framework::topics::kRobotState.WithSuffix(topic_suffix)));
+  HPT_ASSIGN_OR_RETURN(shell->screw_sub_,
+                       participant->CreateSubscriber<msg::FlangeScrew>(
+                           framework::topics::kFlangeScrew.WithSuffix(topic_suffix),
+                           [link](const msg::FlangeScrew& m, const framework::SampleMeta&) {
+                             link->SetScrew(FromMessage(m, MonotonicNowNs()));
+                           }));
+  HPT_ASSIGN_OR_RETURN(shell->set_point_sub_,
+                       participant->CreateSubscriber<msg::PathSetPoint>(
+                           framework::topics::kPathSetPoint.WithSuffix(topic_suffix),
+                           [link](const msg::PathSetPoint& m, const framework::SampleMeta&) {
+                             link->SetSetPoint(FromMessage(m, MonotonicNowNs()));
+                           }));
+  AlterDdsShell* raw = shell.get();
+  link->SetStateCallback([raw, source_id](const RobotStateSample& s) {
+    if (raw->state_pub_->Publish(ToMessage(s, source_id))) ++raw->published_;
+  });
+  return shell;
+}
+
+}  // namespace hpt::puma_alter
