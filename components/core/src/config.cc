@@ -59,7 +59,9 @@ Expected<std::string> ReadTextFile(const std::filesystem::path& path) {
 
 Status WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  const std::string tmp = (dir / ("." + path.filename().string() + ".tmp." + std::to_string(getpid()))).string();
+  std::string tmp_name = ".";
+  tmp_name.append(path.filename().string()).append(".tmp.").append(std::to_string(getpid()));
+  const std::string tmp = (dir / tmp_name).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) {
     return MakeError(errno == EACCES ? ErrorCode::kPermissionDenied : ErrorCode::kIoError,
