@@ -1,2 +1,3 @@
 # libFuzzer targets (HPT_BUILD_FUZZERS, clang).
 hpt_add_fuzzer(NAME fuzz_mcap_reader SOURCES ../unit/recorder/fuzz_mcap_reader.cc DEPS hpt::recorder_fuzzable)
+hpt_add_fuzzer(NAME fuzz_ddcmp SOURCES fuzz_ddcmp.cc DEPS hpt::puma_alter_fuzzable)

@@ -177,6 +177,8 @@ struct PumaEmulator::Impl {
           for (const auto& payload : delivered) {
             auto c = DecodeCorrection(payload);
             if (c) arrived.push_back(Arrived{*c, rx_free_ns, now});
+            // A host answering far more often than the cycle: keep the newest only.
+            if (arrived.size() > 32) arrived.erase(arrived.begin());
           }
         }
       }
