@@ -188,6 +188,9 @@ struct FormCase {
   RotationError form;
   bool compensate;
 };
+void PrintTo(const FormCase& c, std::ostream* os) {
+  *os << (c.form == RotationError::kSo3Log ? "so3_log" : "euler_difference") << (c.compensate ? ", compensated" : "");
+}
 class PbvsFormTest : public ::testing::TestWithParam<FormCase> {};
 
 TEST_P(PbvsFormTest, BothRotationErrorFormsConverge) {
@@ -217,7 +220,11 @@ INSTANTIATE_TEST_SUITE_P(Forms, PbvsFormTest,
                          ::testing::Values(FormCase{RotationError::kSo3Log, true},
                                            FormCase{RotationError::kEulerDifference, true},
                                            FormCase{RotationError::kSo3Log, false},
-                                           FormCase{RotationError::kEulerDifference, false}));
+                                           FormCase{RotationError::kEulerDifference, false}),
+                         [](const ::testing::TestParamInfo<FormCase>& param_info) {
+                           return std::string(param_info.param.form == RotationError::kSo3Log ? "So3Log" : "EulerDifference") +
+                                  (param_info.param.compensate ? "Compensated" : "Plain");
+                         });
 
 TEST(PbvsControllerTest, ErrorSignMovesTheFlangeTowardTheTob) {
   // TOB 10 mm further along the camera axis than D: the flange must move along +z of C.
