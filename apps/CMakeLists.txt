@@ -2,6 +2,7 @@
 add_subdirectory(demo)
 add_subdirectory(frame_check)
 add_subdirectory(launch)
+add_subdirectory(lockstep)
 add_subdirectory(puma_sim)
 add_subdirectory(alter_adapter)
 add_subdirectory(record)

@@ -1,0 +1,1 @@
+# apps/lockstep: declared here.

@@ -1,0 +1,1 @@
+# components/sim_world: declared here.

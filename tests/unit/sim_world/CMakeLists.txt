@@ -1,0 +1,1 @@
+# tests/unit/sim_world: declared here.
