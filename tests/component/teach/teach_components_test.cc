@@ -132,6 +132,49 @@ TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp
   (*comp)->Shutdown();
 }
 
+TEST(BlobExtractorComponentTest, SxgaConfigListensToTheSxgaImageTopic) {
+  Harness h;
+  ASSERT_TRUE(h.rig && h.node);
+  blob_extractor::BlobExtractorComponentConfig cfg;
+  cfg.topic_suffix = h.suffix;
+  cfg.extractor.width_px = 1280;
+  cfg.extractor.height_px = 1024;
+  cfg.extractor.cross = blob_extractor::CrossTemplate::k9x9;
+  auto comp = blob_extractor::BlobExtractorComponent::Create(cfg, h.node);
+  ASSERT_TRUE(comp) << comp.error().ToString();
+  ASSERT_TRUE((*comp)->Configure());
+  ASSERT_TRUE((*comp)->Activate());
+  Collector<msg::BlobSet> got;
+  auto sub = h.rig->CreateSubscriber<msg::BlobSet>(h.T(framework::topics::kBlobs), got.Handler());
+  auto pub = h.rig->CreatePublisher<msg::ComplexImageSxga>(h.T(framework::topics::kComplexImageSxga));
+  ASSERT_TRUE(sub && pub);
+  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
+  ASSERT_TRUE((*sub)->WaitForMatch(1, kMatchTimeoutNs));
+  blob_extractor::testing::RenderOptions opt;
+  opt.width_px = 1280;
+  opt.height_px = 1024;
+  const std::vector<blob_extractor::testing::Disc> discs = {{400.4, 500.6, 14.0}, {800.7, 510.2, 13.0}};
+  const auto pixels = blob_extractor::testing::RenderDiscs(discs, opt);
+  auto img = std::make_unique<msg::ComplexImageSxga>();
+  img->header().seq(3);
+  img->width(1280);
+  img->height(1024);
+  img->encoding(msg::kEncodingMono8);
+  std::copy(pixels.begin(), pixels.end(), img->data().begin());
+  bool answered = false;
+  for (int attempt = 0; attempt < 20 && !answered; ++attempt) {
+    ASSERT_TRUE((*pub)->Publish(*img));
+    answered = got.WaitFor(1, std::chrono::milliseconds(500));
+  }
+  ASSERT_TRUE(answered) << "no blob set for the image";
+  const msg::BlobSet s = got.samples()[0];
+  EXPECT_EQ(s.width(), 1280u);
+  ASSERT_EQ(s.blobs().size(), 2u);
+  EXPECT_NEAR(s.blobs()[0].u_grey_px(), 400.4, 0.02);
+  EXPECT_NEAR(s.blobs()[1].v_grey_px(), 510.2, 0.02);
+  (*comp)->Shutdown();
+}
+
 TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   Harness h;
   ASSERT_TRUE(h.rig && h.node);
