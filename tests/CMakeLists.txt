@@ -5,3 +5,8 @@ add_subdirectory(unit)
 add_subdirectory(component)
 add_subdirectory(system)
 add_subdirectory(bench)
+
+# The libFuzzer targets (tests/fuzz), built with clang and sanitizers in build/fuzz and run for a
+# bounded number of inputs each; a crash or sanitizer report fails this test.
+add_test(NAME FuzzTargets.RunBoundedInputsWithoutCrash COMMAND "${PROJECT_SOURCE_DIR}/tools/run_fuzzers.sh" 5000)
+set_tests_properties(FuzzTargets.RunBoundedInputsWithoutCrash PROPERTIES TIMEOUT 1500 LABELS fuzz)
