@@ -26,8 +26,9 @@
 ///
 /// With RotationError::kEulerDifference the rotation error is the paper's small-angle difference
 /// d = (yaw_FG - yaw_FD, pitch_FG - pitch_FD, roll_FG - roll_FD) (wrapped to (-180, 180]) and
-/// theta_u = J(yaw_FG, pitch_FG) d, J = [z, Rz(yaw) y, Rz(yaw) Ry(pitch) x] the Z-Y-X rate
-/// Jacobian, so that the loop drives the angles the way their differences say.
+/// theta_u = J(yaw_FD, pitch_FD) d, J = [z, Rz(yaw) y, Rz(yaw) Ry(pitch) x] the Z-Y-X rate
+/// Jacobian at D's angles (R(a_D + d) ~ Exp(J d) R(a_D) to first order), so that the loop drives
+/// the angles the way their differences say, whatever the camera's mounting on the flange.
 ///
 /// Limits: the screw is scaled by min(1, v_max/|v|, w_max/|w|) (direction kept), `saturated`
 /// reported. Lost TOB: stop on the current location (zero screw in the same cycle) or return to
