@@ -1,0 +1,1 @@
+# apps/client: declared here.

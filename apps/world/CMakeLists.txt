@@ -1,0 +1,1 @@
+# apps/world: declared here.

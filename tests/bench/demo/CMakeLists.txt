@@ -1,0 +1,1 @@
+# tests/bench/demo: declared here.

@@ -1,0 +1,1 @@
+# tests/system/demo: declared here.
