@@ -1,5 +1,8 @@
 #include "hpt/recorder/dds_recorder.h"
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+
 #include <algorithm>
 
 namespace hpt::recorder {
@@ -14,6 +17,17 @@ const framework::TopicInfo* FindKnownTopic(const std::string& name) {
 }
 
 QosDescription FromRaw(const framework::RawQos& q) { return {q.reliable, q.transient_local, q.depth}; }
+
+// The CDR of a command as the generated PubSubType serializes it: DDS_CDR, encapsulation header.
+std::vector<uint8_t> SerializeCommand(const msg::RecorderCommand& c) {
+  std::vector<uint8_t> buf(msg::RecorderCommand::getCdrSerializedSize(c) + 4 + 8);
+  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(buf.data()), buf.size());
+  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  ser.serialize_encapsulation();
+  c.serialize(ser);
+  buf.resize(ser.getSerializedDataLength());
+  return buf;
+}
 
 }  // namespace
 
@@ -39,11 +53,18 @@ Expected<std::unique_ptr<DdsRecorder>> DdsRecorder::Create(std::shared_ptr<frame
   HPT_DEMAND(participant != nullptr, "DdsRecorder needs a participant");
   std::unique_ptr<DdsRecorder> r(new DdsRecorder(participant, config, std::move(session)));
   const framework::Topic command_topic = framework::topics::kRecorderCommand.WithSuffix(config.topic_suffix);
+  {
+    auto sub = std::make_unique<Subscription>();
+    sub->topic = command_topic.name;
+    sub->type_name = "hpt::msg::RecorderCommand";
+    sub->qos = FromRaw(framework::RawQos::FromKind(command_topic.qos));
+    sub->typed = true;
+    r->subs_.push_back(std::move(sub));
+  }
   HPT_ASSIGN_OR_RETURN(r->command_reader_,
                        participant->CreateSubscriber<msg::RecorderCommand>(
-                           command_topic, [p = r.get()](const msg::RecorderCommand& c, const framework::SampleMeta&) {
-                             std::lock_guard lock(p->mutex_);
-                             p->commands_.emplace_back(c.command(), c.argument().to_string());
+                           command_topic, [p = r.get()](const msg::RecorderCommand& c, const framework::SampleMeta& m) {
+                             p->OnCommand(c, m);
                            }));
   for (const std::string& name : config.topics) {
     const framework::TopicInfo* t = FindKnownTopic(name);
@@ -109,6 +130,23 @@ Status DdsRecorder::Subscribe(const std::string& topic, const std::string& type_
   return Ok();
 }
 
+void DdsRecorder::OnCommand(const msg::RecorderCommand& command, const framework::SampleMeta& meta) {
+  std::shared_ptr<SessionRecorder> session;
+  std::optional<SessionRecorder::TopicId> id;
+  {
+    std::lock_guard lock(mutex_);
+    commands_.emplace_back(command.command(), command.argument().to_string());
+    for (const auto& s : subs_) {
+      if (s->typed && filter_.Accepts(s->topic)) id = s->id;
+    }
+    session = session_;
+  }
+  if (!session || !id) return;
+  const auto log_time = static_cast<uint64_t>(meta.reception_timestamp_ns);
+  const auto publish_time = meta.source_timestamp_ns > 0 ? static_cast<uint64_t>(meta.source_timestamp_ns) : log_time;
+  session->Offer(*id, log_time, publish_time, SerializeCommand(command));
+}
+
 void DdsRecorder::OnSample(size_t index, std::span<const uint8_t> cdr, const framework::SampleMeta& meta) {
   std::shared_ptr<SessionRecorder> session;
   SessionRecorder::TopicId id = 0;
@@ -131,6 +169,7 @@ Status DdsRecorder::Start(const std::string& output_path) {
   HPT_ASSIGN_OR_RETURN(auto session, SessionRecorder::Create(cfg, session_info_));
   session_ = std::move(session);
   for (auto& s : subs_) {
+    if (s->typed && !filter_.Accepts(s->topic)) continue;
     std::string warning;
     auto id = session_->AddTopic(s->topic, s->type_name, s->qos.ToString(), &warning);
     s->id = id ? std::optional<SessionRecorder::TopicId>(*id) : std::nullopt;
@@ -224,7 +263,7 @@ std::vector<std::string> DdsRecorder::subscribed_topics() const {
   std::lock_guard lock(mutex_);
   std::vector<std::string> t;
   for (const auto& s : subs_) {
-    if (s->reader) t.push_back(s->topic);
+    if (s->reader || (s->typed && filter_.Accepts(s->topic))) t.push_back(s->topic);
   }
   return t;
 }

@@ -11,6 +11,9 @@
 /// kRecorderSplit). Outputs: MCAP files; nothing is published.
 /// Threads: Fast DDS listener threads only copy payloads into the bounded queue (SessionRecorder);
 /// subscriptions are created and commands executed in Poll(), on the caller's thread.
+/// The command topic itself is read by the typed command reader (a raw reader of the same type in
+/// the same participant would share its type registration) and recorded re-serialized with Fast
+/// CDR as Fast DDS 2.9 serializes it (without the transport's trailing alignment padding).
 
 #include <deque>
 #include <map>
@@ -94,11 +97,13 @@ class DdsRecorder {
     std::string type_name;
     QosDescription qos;
     std::unique_ptr<framework::RawSubscriber> reader;
+    bool typed = false;  // the command topic: read by the typed command reader, re-serialized
     std::optional<SessionRecorder::TopicId> id;  // in the current session
   };
   DdsRecorder(std::shared_ptr<framework::Participant> participant, DdsRecorderConfig config, SessionInfo session);
   Status Subscribe(const std::string& topic, const std::string& type_name, const QosDescription& qos);
   void OnSample(size_t index, std::span<const uint8_t> cdr, const framework::SampleMeta& meta);
+  void OnCommand(const msg::RecorderCommand& command, const framework::SampleMeta& meta);
 
   std::shared_ptr<framework::Participant> participant_;
   const DdsRecorderConfig config_;

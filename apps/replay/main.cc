@@ -1,0 +1,188 @@
+// hpt_replay: republishes an MCAP recording on its DDS topics.
+//   hpt_replay session.mcap                               original timing, every topic
+//   hpt_replay session.mcap --rate 0.5 --start-s 10 --end-s 20 --deny 'hpt/vision/complex_image*'
+//   hpt_replay session.mcap --loop
+//   hpt_replay session.mcap --step        Enter (or a count) sends the next message(s), q quits
+// Signals: SIGINT/SIGTERM stop; SIGUSR1 pauses and resumes.
+// Exit codes: 0 played, 1 runtime error (type clash on the domain, damaged file), 2 bad command line.
+// g++ 12 at -O3 reports a false -Wmaybe-uninitialized inside LoadConfigFromString<T> for this
+// config type; silenced for that header only, first included here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "hpt/core/config.h"
+#pragma GCC diagnostic pop
+
+#include <CLI/CLI.hpp>
+#include <poll.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "hpt/framework/participant.h"
+#include "hpt/recorder/dds_replayer.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_pause_toggles{0};
+
+void OnSignal(int sig) {
+  if (sig == SIGUSR1) {
+    ++g_pause_toggles;
+  } else {
+    g_stop = true;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Replay an MCAP recording onto its DDS topics"};
+  std::string file;
+  std::string config_path;
+  std::string participant_path;
+  std::vector<std::string> allow;
+  std::vector<std::string> deny;
+  double rate = 0.0;
+  double start_s = -1.0;
+  double end_s = -1.0;
+  bool loop = false;
+  bool step = false;
+  int wait_for_readers = -1;
+  double wait_s = -1.0;
+  int domain = -1;
+  std::string transport;
+  app.add_option("file", file, "MCAP recording")->required();
+  app.add_option("--config", config_path, "DdsReplayerConfig YAML (player, wait_for_readers, ...)");
+  app.add_option("--participant", participant_path, "ParticipantConfig YAML");
+  app.add_option("--rate", rate, "speed factor (2 = twice as fast)");
+  app.add_option("--start-s", start_s, "window start, s after the first message");
+  app.add_option("--end-s", end_s, "window end, s after the first message");
+  app.add_option("--allow", allow, "topic pattern to play (repeatable)");
+  app.add_option("--deny", deny, "topic pattern not to play (repeatable)");
+  app.add_flag("--loop", loop, "play the window again and again");
+  app.add_flag("--step", step, "one message per line read from stdin");
+  app.add_option("--wait-for-readers", wait_for_readers, "readers each writer waits for before playing");
+  app.add_option("--wait-s", wait_s, "how long to wait for them, s");
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
+  app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
+  CLI11_PARSE(app, argc, argv);
+
+  hpt::recorder::DdsReplayerConfig cfg;
+  if (!config_path.empty()) {
+    auto loaded = hpt::LoadConfig<hpt::recorder::DdsReplayerConfig>(config_path);
+    if (!loaded) {
+      std::fprintf(stderr, "hpt_replay: %s\n", loaded.error().ToString().c_str());
+      return 2;
+    }
+    cfg = *loaded;
+  }
+  if (rate > 0) cfg.player.rate = rate;
+  if (start_s >= 0) cfg.player.start_s = start_s;
+  if (end_s >= 0) cfg.player.end_s = end_s;
+  if (!allow.empty()) cfg.player.allow = allow;
+  for (const auto& d : deny) cfg.player.deny.push_back(d);
+  if (loop) cfg.player.loop = true;
+  if (step) cfg.player.step = true;
+  if (wait_for_readers >= 0) cfg.wait_for_readers = wait_for_readers;
+  if (wait_s >= 0) cfg.wait_s = wait_s;
+  if (const hpt::Status v = cfg.Validate(); !v) {
+    std::fprintf(stderr, "hpt_replay: %s\n", v.error().ToString().c_str());
+    return 2;
+  }
+  hpt::framework::ParticipantConfig pcfg;
+  pcfg.name = "hpt_replay";
+  if (!participant_path.empty()) {
+    auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
+    if (!loaded) {
+      std::fprintf(stderr, "hpt_replay: %s\n", loaded.error().ToString().c_str());
+      return 2;
+    }
+    pcfg = *loaded;
+  }
+  if (domain >= 0) pcfg.domain_id = domain;
+  if (!transport.empty()) {
+    bool known = false;
+    for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
+      if (transport == e.name) {
+        pcfg.transport = e.value;
+        known = true;
+      }
+    }
+    if (!known) {
+      std::fprintf(stderr, "hpt_replay: --transport '%s' is not one of shm, loopback, lan\n", transport.c_str());
+      return 2;
+    }
+  }
+  auto participant = hpt::framework::Participant::Create(pcfg);
+  if (!participant) {
+    std::fprintf(stderr, "hpt_replay: %s\n", participant.error().ToString().c_str());
+    return 1;
+  }
+  auto replayer = hpt::recorder::DdsReplayer::Create(*participant, file, cfg);
+  if (!replayer) {
+    std::fprintf(stderr, "hpt_replay: %s\n", replayer.error().ToString().c_str());
+    return 1;
+  }
+  std::printf("hpt_replay: %s on domain %d:", file.c_str(), pcfg.domain_id);
+  for (const auto& t : (*replayer)->topics()) std::printf(" %s", t.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGUSR1, OnSignal);
+
+  hpt::Status result = hpt::Ok();
+  std::atomic<bool> done{false};
+  std::thread player([&] {
+    result = (*replayer)->Run();
+    done = true;
+  });
+  bool paused = false;
+  int toggles_seen = 0;
+  while (!done) {
+    if (g_stop) (*replayer)->player().Stop();
+    const int toggles = g_pause_toggles.load();
+    if (toggles != toggles_seen) {
+      toggles_seen = toggles;
+      paused = !paused;
+      paused ? (*replayer)->player().Pause() : (*replayer)->player().Resume();
+      std::fprintf(stderr, "hpt_replay: %s\n", paused ? "paused" : "resumed");
+    }
+    if (cfg.player.step) {
+      pollfd p{STDIN_FILENO, POLLIN, 0};
+      if (::poll(&p, 1, 100) > 0) {
+        std::string line;
+        if (!std::getline(std::cin, line) || line == "q") {
+          (*replayer)->player().Stop();
+        } else {
+          uint64_t n = 1;
+          try {
+            if (!line.empty()) n = std::stoull(line);
+          } catch (...) {
+            n = 1;
+          }
+          (*replayer)->player().Step(n);
+        }
+      }
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  player.join();
+  const auto st = (*replayer)->player().stats();
+  std::printf("hpt_replay: sent %llu messages, %llu passes, max lateness %.3f ms\n",
+              static_cast<unsigned long long>(st.sent), static_cast<unsigned long long>(st.loops),
+              static_cast<double>(st.max_lateness_ns) * 1e-6);
+  if (!result) {
+    std::fprintf(stderr, "hpt_replay: %s\n", result.error().ToString().c_str());
+    return 1;
+  }
+  return 0;
+}
