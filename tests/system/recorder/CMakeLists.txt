@@ -37,3 +37,8 @@ hpt_recorder_add_node_test(NAME recorder_js_independent_reader SCRIPT check_reco
        "${HPT_RECORDER_JS_SESSION}/session_none.mcap"
        "${HPT_RECORDER_JS_SESSION}/session_lz4.mcap"
        "${HPT_RECORDER_JS_SESSION}/session_zstd.mcap")
+
+# The real hpt_record killed with SIGKILL, then hpt_mcap_tool check and recover.
+hpt_add_test(NAME recorder_system_test SOURCES record_process_test.cc
+  DEPS hpt::recorder hpt::framework LABELS system TIMEOUT 120)
+add_dependencies(recorder_system_test hpt_record hpt_mcap_tool)
