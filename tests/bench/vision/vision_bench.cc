@@ -1,0 +1,129 @@
+// Benchmarks of the vision chain on the complex-image twin: render time per frame (640x480 and
+// 1280x1024), triangulator + tracker time, and image -> TOB state (extractor, triangulator,
+// tracker) with p50 / p99 counters, all on the same seeded frames.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <random>
+#include <vector>
+
+#include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/tob_tracker/tob_tracker.h"
+#include "hpt/triangulator/triangulator.h"
+
+namespace {
+
+using namespace hpt;
+
+Pose FramePose(int i) {
+  std::mt19937 rng(static_cast<unsigned>(1000 + i % 64));
+  std::uniform_real_distribution<double> spin(-kPi, kPi), tilt(0.0, DegToRad(40.0)), z(450.0, 750.0);
+  const Eigen::Matrix3d R = RotationExp({tilt(rng), 0.0, 0.0}) * Eigen::Vector3d(1, -1, -1).asDiagonal() *
+                            RotationExp({0.0, 0.0, spin(rng)});
+  const double zz = z(rng);
+  return MakePose(R, {-0.07 * zz, 0.0, zz});
+}
+
+psvs_grabber::TwinConfig ConfigFor(int width) {
+  return width == 1280 ? psvs_grabber::SxgaTwinConfig() : psvs_grabber::TwinConfig{};
+}
+
+void BM_RenderComplexImage(benchmark::State& state) {
+  auto twin = *psvs_grabber::ComplexImageTwin::Create(ConfigFor(static_cast<int>(state.range(0))));
+  cv::Mat img;
+  int i = 0;
+  for (auto _ : state) {
+    twin->Render(FramePose(i++), &img);
+    benchmark::DoNotOptimize(img.data);
+  }
+}
+BENCHMARK(BM_RenderComplexImage)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+
+struct Chain {
+  std::unique_ptr<blob_extractor::BlobExtractor> extractor;
+  triangulator::Triangulator tri;
+  tob_tracker::TobTracker tracker;
+};
+
+Chain MakeChain(const psvs_grabber::TwinConfig& twin_cfg, int bias_iterations) {
+  blob_extractor::BlobExtractorConfig ecfg;
+  ecfg.width_px = twin_cfg.camera.image_width_px;
+  ecfg.height_px = twin_cfg.camera.image_height_px;
+  if (ecfg.width_px == 1280) {
+    ecfg.window_px = 192;
+    ecfg.max_area_px = 16000;
+  }
+  triangulator::TriangulatorConfig tcfg;
+  tcfg.camera = twin_cfg.camera;
+  tob_tracker::TobTrackerConfig kcfg;
+  kcfg.camera = twin_cfg.camera;
+  kcfg.bias_iterations = bias_iterations;
+  return Chain{std::move(*blob_extractor::BlobExtractor::Create(ecfg)), *triangulator::Triangulator::Create(tcfg),
+               *tob_tracker::TobTracker::Create(kcfg)};
+}
+
+// Image -> TOB state; the frames are rendered before timing.
+void BM_ImageToTobState(benchmark::State& state) {
+  const auto cfg = ConfigFor(static_cast<int>(state.range(0)));
+  auto twin = *psvs_grabber::ComplexImageTwin::Create(cfg);
+  std::vector<cv::Mat> frames(32);
+  for (int i = 0; i < 32; ++i) twin->Render(FramePose(i), &frames[static_cast<std::size_t>(i)]);
+  Chain chain = MakeChain(cfg, static_cast<int>(state.range(1)));
+  blob_extractor::BlobSet blobs;
+  std::vector<double> us;
+  int i = 0, full = 0;
+  for (auto _ : state) {
+    const cv::Mat& img = frames[static_cast<std::size_t>(i++ % 32)];
+    const auto t0 = std::chrono::steady_clock::now();
+    const blob_extractor::ImageView view{img.data, img.cols, img.rows, static_cast<int>(img.step[0])};
+    (void)chain.extractor->Extract(view, &blobs);
+    std::vector<triangulator::BlobCentroid> c;
+    for (int k = 0; k < blobs.count; ++k) {
+      const auto& b = blobs.blobs[static_cast<std::size_t>(k)];
+      c.push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
+    }
+    const auto pts = chain.tri.Process(c);
+    std::vector<tob_tracker::PointObservation> obs;
+    for (const auto& p : pts.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified});
+    const auto est = chain.tracker.Process(0, obs);
+    full += est.status == tob_tracker::TobStatus::kFull;
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(us.begin(), us.end());
+  state.counters["p50_us"] = us[us.size() / 2];
+  state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  state.counters["full_fraction"] = static_cast<double>(full) / static_cast<double>(us.size());
+}
+BENCHMARK(BM_ImageToTobState)->Args({640, 2})->Args({640, 0})->Args({1280, 2})->Unit(benchmark::kMicrosecond);
+
+// Triangulator + tracker alone on six blobs.
+void BM_TriangulateAndTrack(benchmark::State& state) {
+  const psvs_grabber::TwinConfig cfg;
+  Chain chain = MakeChain(cfg, static_cast<int>(state.range(0)));
+  const auto cam = *models::PsvsCamera::Create(cfg.camera);
+  const auto tob = *models::TobModel::Create(cfg.tob);
+  std::vector<std::vector<triangulator::BlobCentroid>> sets;
+  for (int i = 0; i < 32; ++i) {
+    std::vector<triangulator::BlobCentroid> c;
+    for (const auto& s : tob.sources_G()) {
+      const auto px = cam.ProjectDistorted(FramePose(i) * s);
+      for (const Eigen::Vector2d& q : {px->right_px, px->left_px}) c.push_back({q.x(), q.y(), 50.0, q.x(), q.y()});
+    }
+    sets.push_back(c);
+  }
+  int i = 0;
+  for (auto _ : state) {
+    const auto pts = chain.tri.Process(sets[static_cast<std::size_t>(i++ % 32)]);
+    std::vector<tob_tracker::PointObservation> obs;
+    for (const auto& p : pts.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified});
+    benchmark::DoNotOptimize(chain.tracker.Process(0, obs));
+  }
+}
+BENCHMARK(BM_TriangulateAndTrack)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
