@@ -248,7 +248,7 @@ struct PumaEmulator::Impl {
           ++snap.margin_count;
           if (margin < 0) {
             snap.late_log.push_back({p.cycle, margin, it->read_ns - p.status_end});
-            if (snap.late_log.size() > 8) snap.late_log.erase(snap.late_log.begin());
+            if (snap.late_log.size() > 32) snap.late_log.erase(snap.late_log.begin());
           }
         }
         if (margin < 0) {
