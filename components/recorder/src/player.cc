@@ -112,15 +112,17 @@ Status Player::Run() {
   do {
     TimeNs w0 = 0;
     std::optional<uint64_t> t0;
-    {
-      std::lock_guard lock(mutex_);
-      w0 = clock_.NowNs() - pause_total_;
-    }
     Status sink_status = Ok();
     bool stopped = false;
     const Status read = reader_->ReadMessages(window, [&](const MessageView& m) {
       if (!filter_.Accepts(m.channel->topic)) return true;
-      if (!t0) t0 = m.log_time;
+      if (!t0) {
+        // The clock starts with the first message, so that opening and indexing the file do not
+        // make the first messages late.
+        t0 = m.log_time;
+        std::lock_guard lock(mutex_);
+        w0 = clock_.NowNs() - pause_total_;
+      }
       if (config_.step) {
         if (!WaitForStep()) return stopped = true, false;
       } else {

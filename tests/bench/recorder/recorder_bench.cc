@@ -154,4 +154,3 @@ BENCHMARK(BM_RecordVgaFrames)->Apply(RateArgs)->Iterations(1)->Unit(benchmark::k
 
 }  // namespace
 
-BENCHMARK_MAIN();

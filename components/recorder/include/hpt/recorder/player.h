@@ -6,7 +6,8 @@
 /// Step() call) for tests. apps/replay connects the sink to raw DDS publishers.
 ///
 /// Timing: message i is due at W0 + (t_i - t_first) / rate on the player's clock, where t_i is its
-/// log time and W0 the wall time at which playing began (shifted by the time spent paused). A
+/// log time and W0 the time at which the pass's first message was sent (shifted by the time spent
+/// paused). A
 /// message later than due is sent at once (the lag shows in stats().max_lateness_ns).
 
 #include <condition_variable>
