@@ -6,3 +6,12 @@ hpt_add_test(NAME robot_link_system_test
   LABELS system
   TIMEOUT 90
   SERIAL)
+
+# The adapter's DDS shell end to end: FlangeScrew in over shared memory, RobotState out, the
+# emulated flange moving on the pseudo-terminal link.
+hpt_add_test(NAME robot_dds_system_test
+  SOURCES robot_dds_system_test.cc
+  DEPS hpt::puma_alter_dds
+  LABELS system
+  TIMEOUT 60
+  SERIAL)
