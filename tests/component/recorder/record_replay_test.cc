@@ -114,6 +114,50 @@ TEST(RecordReplayTest, RecorderStoresTheExactCdrThatFastDdsDeliversFromDiscovere
   EXPECT_EQ(got, expected) << "byte-identical to the generated serializer, in publication order";
 }
 
+TEST(RecordReplayTest, TopicOfAnUnknownTypeIsRecordedWithoutSchemaAndAWarning) {
+  const std::string suffix = testing::UniqueTopicSuffix() + "_foreign";
+  auto pub_p = testing::MakeTestParticipant("vendor");
+  auto rec_p = testing::MakeTestParticipant("rec");
+  ASSERT_TRUE(pub_p && rec_p);
+  const std::string topic = "hpt/vendor/thing" + suffix;
+  framework::RawQos q;
+  q.reliable = true;
+  q.depth = 16;
+  auto pub = framework::RawPublisher::Create(pub_p, topic, "vendor::msg::Thing", q);
+  ASSERT_TRUE(pub) << pub.error().ToString();
+  DdsRecorderConfig cfg;
+  cfg.recorder.output_path = (testing::MakeTempDir() / "foreign.mcap").string();
+  cfg.allow = {topic};
+  auto rec = DdsRecorder::Create(rec_p, cfg, {});
+  ASSERT_TRUE(rec) << rec.error().ToString();
+  std::vector<std::string> warnings;
+  const auto end = std::chrono::steady_clock::now() + kWait;
+  while (!Contains((*rec)->subscribed_topics(), topic) && std::chrono::steady_clock::now() < end) {
+    for (auto& w : (*rec)->Poll()) warnings.push_back(w);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(Contains((*rec)->subscribed_topics(), topic));
+  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
+  const Bytes payload = {0x00, 0x01, 0x00, 0x00, 0xDE, 0xAD, 0xBE, 0xEF};
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE((*pub)->Publish(payload));
+  ASSERT_TRUE(PollUntil(**rec, [&] { return (*rec)->stats().total_written() >= 5; }));
+  ASSERT_TRUE((*rec)->Stop());
+  bool warned = false;
+  for (const auto& w : warnings) warned |= w.find("vendor::msg::Thing") != std::string::npos;
+  EXPECT_TRUE(warned) << "a warning names the unknown type";
+  auto reader = McapReader::Open(cfg.recorder.output_path);
+  ASSERT_TRUE(reader);
+  int n = 0;
+  ASSERT_TRUE((*reader)->ReadIndexed({}, [&](const MessageView& m) -> bool {
+    EXPECT_EQ(m.schema, nullptr) << "no IDL for a foreign type";
+    EXPECT_EQ(m.channel->metadata.at("dds_type"), "vendor::msg::Thing");
+    EXPECT_EQ(Bytes(m.data.begin(), m.data.end()), payload);
+    ++n;
+    return true;
+  }));
+  EXPECT_EQ(n, 5);
+}
+
 TEST(RecordReplayTest, RecorderStartsAndStopsOnTheCommandTopic) {
   const std::string suffix = testing::UniqueTopicSuffix() + "_cmd";
   auto tool_p = testing::MakeTestParticipant("tool");
