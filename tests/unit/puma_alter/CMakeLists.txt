@@ -2,6 +2,6 @@
 # controller core and the adapter algorithm.
 hpt_add_test(NAME puma_alter_test
   SOURCES ddcmp_test.cc ddcmp_link_test.cc alter_test.cc serial_port_test.cc alter_controller_test.cc
-          alter_adapter_test.cc
+          alter_adapter_test.cc config_test.cc
   DEPS hpt::puma_alter
   LABELS unit)
