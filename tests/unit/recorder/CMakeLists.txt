@@ -9,6 +9,6 @@ hpt_add_library(NAME recorder_testing
 
 hpt_add_test(NAME recorder_unit_test
   SOURCES crc32_test.cc mcap_roundtrip_test.cc mcap_corruption_test.cc mcap_crash_test.cc idl_schema_test.cc
-          cdr_helper_test.cc session_recorder_test.cc player_test.cc
+          cdr_helper_test.cc session_recorder_test.cc player_test.cc typed_reading_test.cc
   DEPS hpt::recorder hpt::recorder_testing
   LABELS unit)
