@@ -15,3 +15,12 @@ hpt_add_test(NAME robot_dds_system_test
   LABELS system
   TIMEOUT 60
   SERIAL)
+
+# apps/puma_sim as its own process, driven by the adapter link over the device it links.
+hpt_add_test(NAME puma_sim_process_test
+  SOURCES puma_sim_process_test.cc
+  DEPS hpt::puma_alter
+  LABELS system
+  TIMEOUT 60
+  SERIAL)
+add_dependencies(puma_sim_process_test hpt_puma_sim)
