@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <thread>
 
 namespace hpt::recorder {
 
@@ -86,7 +87,16 @@ bool Player::WaitUntilDue(TimeNs due_ns) {
       stats_.max_lateness_ns = std::max(stats_.max_lateness_ns, now - due_ns);
       return true;
     }
-    cv_.wait_for(lock, std::chrono::nanoseconds(due_ns - now));
+    // Sleep until shortly before the due time, then yield until it: a condition-variable wake-up
+    // alone comes up to a scheduler tick late.
+    constexpr TimeNs kSpinNs = 300'000;
+    if (due_ns - now > kSpinNs) {
+      cv_.wait_for(lock, std::chrono::nanoseconds(due_ns - now - kSpinNs));
+    } else {
+      lock.unlock();
+      std::this_thread::yield();
+      lock.lock();
+    }
   }
 }
 

@@ -121,6 +121,13 @@ TEST(RecordProcessTest, RecorderKilledWithSigkillLeavesAFileThatRecoverKeepsChun
   }));
   EXPECT_EQ(n, kept);
   EXPECT_LT(kept, k) << "the open chunk was lost with the process, as documented";
+  const std::string info_log = (dir / "info.log").string();
+  EXPECT_EQ(RunAndWait({Bin("hpt_mcap_tool"), "info", recovered}, info_log), 0);
+  EXPECT_NE(ReadText(info_log).find(topic.name), std::string::npos) << ReadText(info_log);
+  EXPECT_NE(ReadText(info_log).find("hpt::msg::RobotState"), std::string::npos);
+  const std::string cat_log = (dir / "cat.log").string();
+  EXPECT_EQ(RunAndWait({Bin("hpt_mcap_tool"), "cat", recovered, "--topic", topic.name}, cat_log), 0);
+  EXPECT_NE(ReadText(cat_log).find(topic.name + " seq 0 "), std::string::npos) << ReadText(cat_log).substr(0, 400);
   const std::string check2 = (dir / "check2.log").string();
   EXPECT_EQ(RunAndWait({Bin("hpt_mcap_tool"), "check", recovered}, check2), 0) << ReadText(check2);
 }
