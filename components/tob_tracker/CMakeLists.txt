@@ -3,3 +3,7 @@
 hpt_add_library(NAME tob_tracker
   SOURCES src/tob_tracker.cc
   PUBLIC_DEPS hpt::core hpt::vision_models)
+# Its DDS shell.
+hpt_add_component(NAME tob_tracker_component
+  SOURCES src/tob_tracker_component.cc
+  PUBLIC_DEPS hpt::tob_tracker)

@@ -1,0 +1,92 @@
+#pragma once
+/// @file
+/// The grabber's DDS shell: publishes complex images from the twin or from a frame source.
+///
+/// @system
+///   input:  none on DDS; the owner calls PublishSynthetic / PublishFrame once per capture
+///           (the app's executor or a lockstep stepper decides the rate)
+///   output: msg::ComplexImageVga on topics::kComplexImageVga (640x480 configs) or
+///           msg::ComplexImageSxga on topics::kComplexImageSxga (1280x1024 configs), written
+///           into a loaned sample when the writer offers loans (zero-copy with data sharing),
+///           else copied; header stamp_ns = capture time, seq from 0, source_id from the config
+/// @endsystem
+/// Nothing is published before the first call. Images of another size or encoding are refused
+/// with an error naming the origin and the wrong property.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hpt/framework/component.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/vision.h"
+#include "hpt/psvs_grabber/complex_image_twin.h"
+
+namespace hpt::psvs_grabber {
+
+/// The component's config.
+struct PsvsGrabberComponentConfig {
+  TwinConfig twin;            ///< the synthetic camera (its image size picks the topic)
+  std::uint32_t source_id = 0;  ///< camera id written into every header
+  std::string topic_suffix;   ///< appended to every topic name (test isolation); usually empty
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("twin", &twin);
+    a->Visit("source_id", &source_id);
+    a->Visit("topic_suffix", &topic_suffix);
+  }
+  /// Also requires 640x480 or 1280x1024 (the wire types' sizes).
+  Status Validate() const;
+};
+
+/// Publishes complex images.
+class PsvsGrabberComponent final : public framework::Component {
+ public:
+  static Expected<std::unique_ptr<PsvsGrabberComponent>> Create(const PsvsGrabberComponentConfig& config,
+                                                                std::shared_ptr<framework::Participant> participant);
+  ~PsvsGrabberComponent() override;
+  std::string name() const override { return "psvs_grabber"; }
+  Status Configure() override;
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+
+  /// Renders the TOB at X_W_G seen from the flange pose X_W_F (both at `stamp_ns`) and
+  /// publishes it. `truth` (optional) receives the renderer's ground truth. kUnavailable when
+  /// not active.
+  Status PublishSynthetic(const Pose& X_W_G, const Pose& X_W_F, TimeNs stamp_ns, TwinTruth* truth = nullptr);
+  /// As PublishSynthetic with the TOB pose in the camera frame.
+  Status PublishSyntheticInCamera(const Pose& X_C_G, TimeNs stamp_ns, TwinTruth* truth = nullptr);
+  /// Publishes a captured frame (from a FrameSource), after the complex image check.
+  Status PublishFrame(const cv::Mat& mono8, TimeNs stamp_ns, const std::string& origin);
+  /// Images published so far; those sent through a loan.
+  std::uint64_t published() const { return published_.load(); }
+  std::uint64_t loaned() const { return loaned_.load(); }
+  ComplexImageTwin& twin() { return *twin_; }
+
+ private:
+  PsvsGrabberComponent(const PsvsGrabberComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                       std::unique_ptr<ComplexImageTwin> twin)
+      : config_(config), participant_(std::move(p)), twin_(std::move(twin)) {}
+  template <typename Msg, typename Fill>
+  Status PublishWith(framework::Publisher<Msg>* pub, TimeNs stamp_ns, Fill&& fill);
+  template <typename Fill>
+  Status Publish(TimeNs stamp_ns, Fill&& fill);
+
+  PsvsGrabberComponentConfig config_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<ComplexImageTwin> twin_;
+  std::unique_ptr<framework::Publisher<msg::ComplexImageVga>> vga_;
+  std::unique_ptr<framework::Publisher<msg::ComplexImageSxga>> sxga_;
+  std::unique_ptr<msg::ComplexImageVga> vga_copy_;    // used when no loan is offered
+  std::unique_ptr<msg::ComplexImageSxga> sxga_copy_;
+  std::atomic<bool> active_{false};
+  std::atomic<std::uint64_t> published_{0};
+  std::atomic<std::uint64_t> loaned_{0};
+  std::mutex mutex_;
+  std::uint64_t seq_ = 0;
+};
+
+}  // namespace hpt::psvs_grabber

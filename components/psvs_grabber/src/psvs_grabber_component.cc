@@ -1,0 +1,133 @@
+#include "hpt/psvs_grabber/psvs_grabber_component.h"
+
+#include <cstring>
+#include <utility>
+
+#include "hpt/psvs_grabber/frame_source.h"
+
+namespace hpt::psvs_grabber {
+
+Status PsvsGrabberComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("twin", twin.Validate());
+  const int w = twin.camera.image_width_px, h = twin.camera.image_height_px;
+  p.Check((w == 640 && h == 480) || (w == 1280 && h == 1024), "twin.camera.image_width_px",
+          ValueToString(w) + "x" + ValueToString(h) + " is neither 640x480 nor 1280x1024");
+  return p.ToStatus("PSVS grabber component config");
+}
+
+Expected<std::unique_ptr<PsvsGrabberComponent>> PsvsGrabberComponent::Create(
+    const PsvsGrabberComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "psvs_grabber: no participant");
+  HPT_ASSIGN_OR_RETURN(auto twin, ComplexImageTwin::Create(config.twin));
+  return std::unique_ptr<PsvsGrabberComponent>(new PsvsGrabberComponent(config, std::move(participant), std::move(twin)));
+}
+
+PsvsGrabberComponent::~PsvsGrabberComponent() { Shutdown(); }
+
+Status PsvsGrabberComponent::Configure() {
+  if (twin_->width() == 1280) {
+    auto pub = participant_->CreatePublisher<msg::ComplexImageSxga>(
+        framework::topics::kComplexImageSxga.WithSuffix(config_.topic_suffix));
+    if (!pub) return Unexpected(pub.error());
+    sxga_ = std::move(*pub);
+    sxga_copy_ = std::make_unique<msg::ComplexImageSxga>();
+  } else {
+    auto pub = participant_->CreatePublisher<msg::ComplexImageVga>(
+        framework::topics::kComplexImageVga.WithSuffix(config_.topic_suffix));
+    if (!pub) return Unexpected(pub.error());
+    vga_ = std::move(*pub);
+    vga_copy_ = std::make_unique<msg::ComplexImageVga>();
+  }
+  return Ok();
+}
+
+Status PsvsGrabberComponent::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status PsvsGrabberComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void PsvsGrabberComponent::Shutdown() {
+  active_ = false;
+  vga_.reset();
+  sxga_.reset();
+}
+
+template <typename Msg, typename Fill>
+Status PsvsGrabberComponent::PublishWith(framework::Publisher<Msg>* pub, TimeNs stamp_ns, Fill&& fill) {
+  const auto write = [&](Msg* m) {
+    m->header().stamp_ns(stamp_ns);
+    m->header().seq(seq_);
+    m->header().source_id(config_.source_id);
+    m->header().frame_id(0);
+    m->width(static_cast<std::uint32_t>(twin_->width()));
+    m->height(static_cast<std::uint32_t>(twin_->height()));
+    m->encoding(msg::kEncodingMono8);
+    m->exposure_us(0);
+    cv::Mat view(twin_->height(), twin_->width(), CV_8UC1, m->data().data());
+    return fill(&view);
+  };
+  Status st = Ok();
+  if (pub->zero_copy_capable()) {
+    if (auto loan = pub->Borrow()) {
+      new (loan->get()) Msg();  // a loaned sample is raw storage
+      st = write(loan->get());
+      if (!st) return st;
+      HPT_TRY(pub->Publish(std::move(*loan)));
+      ++loaned_;
+      ++published_;
+      ++seq_;
+      return Ok();
+    }
+  }
+  Msg* m = nullptr;
+  if constexpr (std::is_same_v<Msg, msg::ComplexImageVga>) m = vga_copy_.get();
+  else m = sxga_copy_.get();
+  st = write(m);
+  if (!st) return st;
+  HPT_TRY(pub->Publish(*m));
+  ++published_;
+  ++seq_;
+  return Ok();
+}
+
+template <typename Fill>
+Status PsvsGrabberComponent::Publish(TimeNs stamp_ns, Fill&& fill) {
+  if (!active_) return MakeError(ErrorCode::kUnavailable, "psvs_grabber: not active");
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (vga_) return PublishWith(vga_.get(), stamp_ns, fill);
+  if (sxga_) return PublishWith(sxga_.get(), stamp_ns, fill);
+  return MakeError(ErrorCode::kUnavailable, "psvs_grabber: not configured");
+}
+
+Status PsvsGrabberComponent::PublishSynthetic(const Pose& X_W_G, const Pose& X_W_F, TimeNs stamp_ns, TwinTruth* truth) {
+  return Publish(stamp_ns, [&](cv::Mat* view) {
+    const TwinTruth t = twin_->RenderFromWorld(X_W_G, X_W_F, view);
+    if (truth) *truth = t;
+    return Ok();
+  });
+}
+
+Status PsvsGrabberComponent::PublishSyntheticInCamera(const Pose& X_C_G, TimeNs stamp_ns, TwinTruth* truth) {
+  return Publish(stamp_ns, [&](cv::Mat* view) {
+    const TwinTruth t = twin_->Render(X_C_G, view);
+    if (truth) *truth = t;
+    return Ok();
+  });
+}
+
+Status PsvsGrabberComponent::PublishFrame(const cv::Mat& mono8, TimeNs stamp_ns, const std::string& origin) {
+  HPT_TRY(CheckComplexImage(mono8, twin_->width(), twin_->height(), origin));
+  return Publish(stamp_ns, [&](cv::Mat* view) {
+    mono8.copyTo(*view);
+    return Ok();
+  });
+}
+
+}  // namespace hpt::psvs_grabber

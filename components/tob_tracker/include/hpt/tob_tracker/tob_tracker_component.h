@@ -1,0 +1,78 @@
+#pragma once
+/// @file
+/// The TOB tracker's DDS shell.
+///
+/// @system
+///   input:  msg::StereoPoints on topics::kStereoPoints (the points of one complex image)
+///           msg::RobotState on topics::kRobotState (flange pose X_W_F = w_f, stamped)
+///   output: msg::TobState on topics::kTobState, one per StereoPoints, header stamp_ns = the
+///           image's capture time; c_g always (position only: the mean of the seen points),
+///           w_g / w_p / w_f when a flange pose is known at that time (else zero, and the
+///           header's frame_id is 3 = C instead of 1 = W)
+/// @endsystem
+/// Nothing is published before the first StereoPoints. Both inputs arrive on listener threads;
+/// a mutex serialises them.
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hpt/framework/component.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
+#include "hpt/msg/vision.h"
+#include "hpt/tob_tracker/tob_tracker.h"
+
+namespace hpt::tob_tracker {
+
+/// The component's config: the algorithm's plus the topic suffix.
+struct TobTrackerComponentConfig {
+  TobTrackerConfig tracker;
+  std::string topic_suffix;  ///< appended to every topic name (test isolation); usually empty
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("tracker", &tracker);
+    a->Visit("topic_suffix", &topic_suffix);
+  }
+  Status Validate() const;
+};
+
+/// Subscribes to stereo points and robot state, publishes the TOB state.
+class TobTrackerComponent final : public framework::Component {
+ public:
+  static Expected<std::unique_ptr<TobTrackerComponent>> Create(const TobTrackerComponentConfig& config,
+                                                               std::shared_ptr<framework::Participant> participant);
+  ~TobTrackerComponent() override;
+  std::string name() const override { return "tob_tracker"; }
+  Status Configure() override;
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+  /// Point sets handled so far.
+  std::uint64_t point_sets() const { return point_sets_.load(); }
+  /// Robot states received so far.
+  std::uint64_t robot_states() const { return robot_states_.load(); }
+
+ private:
+  TobTrackerComponent(const TobTrackerComponentConfig& config, std::shared_ptr<framework::Participant> p,
+                      TobTracker tracker)
+      : config_(config), participant_(std::move(p)), tracker_(std::move(tracker)) {}
+  void OnPoints(const msg::StereoPoints& points);
+  void OnRobot(const msg::RobotState& state);
+
+  TobTrackerComponentConfig config_;
+  std::shared_ptr<framework::Participant> participant_;
+  TobTracker tracker_;
+  std::unique_ptr<framework::Publisher<msg::TobState>> publisher_;
+  std::unique_ptr<framework::Subscriber<msg::StereoPoints>> points_subscriber_;
+  std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_subscriber_;
+  std::atomic<bool> active_{false};
+  std::atomic<std::uint64_t> point_sets_{0};
+  std::atomic<std::uint64_t> robot_states_{0};
+  std::mutex mutex_;
+  msg::TobState out_;
+};
+
+}  // namespace hpt::tob_tracker

@@ -1,0 +1,110 @@
+#include "hpt/tob_tracker/tob_tracker_component.h"
+
+#include <utility>
+#include <vector>
+
+namespace hpt::tob_tracker {
+
+namespace {
+msg::StateVector ToMsg(const StateVector& s) {
+  msg::StateVector m;
+  m.x_mm(s.x_mm);
+  m.y_mm(s.y_mm);
+  m.z_mm(s.z_mm);
+  m.yaw_deg(s.yaw_deg);
+  m.pitch_deg(s.pitch_deg);
+  m.roll_deg(s.roll_deg);
+  return m;
+}
+}  // namespace
+
+Status TobTrackerComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("tracker", tracker.Validate());
+  return p.ToStatus("TOB tracker component config");
+}
+
+Expected<std::unique_ptr<TobTrackerComponent>> TobTrackerComponent::Create(
+    const TobTrackerComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "tob_tracker: no participant");
+  HPT_ASSIGN_OR_RETURN(TobTracker tracker, TobTracker::Create(config.tracker));
+  return std::unique_ptr<TobTrackerComponent>(new TobTrackerComponent(config, std::move(participant), std::move(tracker)));
+}
+
+TobTrackerComponent::~TobTrackerComponent() { Shutdown(); }
+
+Status TobTrackerComponent::Configure() {
+  auto pub = participant_->CreatePublisher<msg::TobState>(framework::topics::kTobState.WithSuffix(config_.topic_suffix));
+  if (!pub) return Unexpected(pub.error());
+  publisher_ = std::move(*pub);
+  auto robot = participant_->CreateSubscriber<msg::RobotState>(
+      framework::topics::kRobotState.WithSuffix(config_.topic_suffix),
+      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
+  if (!robot) return Unexpected(robot.error());
+  robot_subscriber_ = std::move(*robot);
+  auto pts = participant_->CreateSubscriber<msg::StereoPoints>(
+      framework::topics::kStereoPoints.WithSuffix(config_.topic_suffix),
+      [this](const msg::StereoPoints& p, const framework::SampleMeta&) { OnPoints(p); });
+  if (!pts) return Unexpected(pts.error());
+  points_subscriber_ = std::move(*pts);
+  return Ok();
+}
+
+Status TobTrackerComponent::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status TobTrackerComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void TobTrackerComponent::Shutdown() {
+  active_ = false;
+  points_subscriber_.reset();
+  robot_subscriber_.reset();
+  publisher_.reset();
+}
+
+void TobTrackerComponent::OnRobot(const msg::RobotState& s) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++robot_states_;
+  const msg::StateVector& w = s.w_f();
+  tracker_.AddFlangePose(s.header().stamp_ns(),
+                         ToPose(StateVector{w.x_mm(), w.y_mm(), w.z_mm(), w.yaw_deg(), w.pitch_deg(), w.roll_deg()}));
+}
+
+void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++point_sets_;
+  std::vector<PointObservation> obs;
+  for (const msg::StereoPoint& p : pts.points()) {
+    PointObservation o;
+    o.p_C_mm = {p.x_mm(), p.y_mm(), p.z_mm()};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) o.cov_mm2(i, j) = p.cov_mm2()[static_cast<std::size_t>(3 * i + j)];
+    o.rectified = models::StereoPixels{{p.u_right_px(), p.v_right_px()}, {p.u_left_px(), p.v_left_px()}};
+    obs.push_back(o);
+  }
+  const TobEstimate e = tracker_.Process(pts.header().stamp_ns(), obs);
+  out_.header().stamp_ns(pts.header().stamp_ns());
+  out_.header().seq(pts.header().seq());
+  out_.header().source_id(pts.header().source_id());
+  out_.header().frame_id(e.world_valid ? 1u : 3u);
+  out_.status(e.status == TobStatus::kFull ? msg::kTobFull
+                                           : e.status == TobStatus::kPositionOnly ? msg::kTobPositionOnly : msg::kTobLost);
+  out_.sources_seen(static_cast<std::uint32_t>(e.sources_seen));
+  out_.source_mask(e.source_mask);
+  out_.c_g(ToMsg(e.c_g));
+  out_.w_g(e.world_valid ? ToMsg(e.w_g) : msg::StateVector{});
+  out_.w_p(e.world_valid ? ToMsg(e.w_p) : msg::StateVector{});
+  out_.w_f(e.world_valid ? ToMsg(e.w_f) : msg::StateVector{});
+  for (int k = 0; k < 3; ++k) out_.position_sigma_mm()[static_cast<std::size_t>(k)] = e.position_sigma_mm(k);
+  if (publisher_) (void)publisher_->Publish(out_);
+}
+
+}  // namespace hpt::tob_tracker

@@ -1,0 +1,87 @@
+#include "hpt/triangulator/triangulator_component.h"
+
+#include <utility>
+#include <vector>
+
+namespace hpt::triangulator {
+
+Status TriangulatorComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("triangulator", triangulator.Validate());
+  return p.ToStatus("triangulator component config");
+}
+
+Expected<std::unique_ptr<TriangulatorComponent>> TriangulatorComponent::Create(
+    const TriangulatorComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "triangulator: no participant");
+  HPT_ASSIGN_OR_RETURN(Triangulator tri, Triangulator::Create(config.triangulator));
+  return std::unique_ptr<TriangulatorComponent>(new TriangulatorComponent(config, std::move(participant), std::move(tri)));
+}
+
+TriangulatorComponent::~TriangulatorComponent() { Shutdown(); }
+
+Status TriangulatorComponent::Configure() {
+  auto pub = participant_->CreatePublisher<msg::StereoPoints>(framework::topics::kStereoPoints.WithSuffix(config_.topic_suffix));
+  if (!pub) return Unexpected(pub.error());
+  publisher_ = std::move(*pub);
+  auto sub = participant_->CreateSubscriber<msg::BlobSet>(
+      framework::topics::kBlobs.WithSuffix(config_.topic_suffix),
+      [this](const msg::BlobSet& b, const framework::SampleMeta&) { OnBlobs(b); });
+  if (!sub) return Unexpected(sub.error());
+  subscriber_ = std::move(*sub);
+  return Ok();
+}
+
+Status TriangulatorComponent::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status TriangulatorComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void TriangulatorComponent::Shutdown() {
+  active_ = false;
+  subscriber_.reset();
+  publisher_.reset();
+}
+
+void TriangulatorComponent::OnBlobs(const msg::BlobSet& blobs) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++blob_sets_;
+  out_.header().stamp_ns(blobs.header().stamp_ns());
+  out_.header().seq(blobs.header().seq());
+  out_.header().source_id(blobs.header().source_id());
+  out_.header().frame_id(3);  // C
+  out_.points().clear();
+  if (blobs.overflow()) {
+    out_.unpaired_blobs(static_cast<std::uint32_t>(blobs.blobs().size()));
+  } else {
+    std::vector<BlobCentroid> c;
+    c.reserve(blobs.blobs().size());
+    for (const msg::Blob& b : blobs.blobs()) c.push_back({b.u_px(), b.v_px(), static_cast<double>(b.area_px()), b.u_grey_px(), b.v_grey_px()});
+    const TriangulationResult r = tri_.Process(c);
+    out_.unpaired_blobs(static_cast<std::uint32_t>(r.unpaired_blobs));
+    for (const StereoPoint& p : r.points) {
+      if (out_.points().size() >= 8) break;
+      msg::StereoPoint m;
+      m.x_mm(p.p_C_mm.x());
+      m.y_mm(p.p_C_mm.y());
+      m.z_mm(p.p_C_mm.z());
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) m.cov_mm2()[static_cast<std::size_t>(3 * i + j)] = p.cov_mm2(i, j);
+      m.u_right_px(p.rectified.right_px.x());
+      m.v_right_px(p.rectified.right_px.y());
+      m.u_left_px(p.rectified.left_px.x());
+      m.v_left_px(p.rectified.left_px.y());
+      out_.points().push_back(m);
+    }
+  }
+  if (publisher_) (void)publisher_->Publish(out_);
+}
+
+}  // namespace hpt::triangulator
