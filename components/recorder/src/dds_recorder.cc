@@ -18,6 +18,9 @@ const framework::TopicInfo* FindKnownTopic(const std::string& name) {
 
 QosDescription FromRaw(const framework::RawQos& q) { return {q.reliable, q.transient_local, q.depth}; }
 
+// Smallest KEEP_LAST depth of a recording reader (32 VGA frames are 10 MB).
+constexpr int kMinRecordingDepth = 32;
+
 // The CDR of a command as the generated PubSubType serializes it: DDS_CDR, encapsulation header.
 std::vector<uint8_t> SerializeCommand(const msg::RecorderCommand& c) {
   std::vector<uint8_t> buf(msg::RecorderCommand::getCdrSerializedSize(c) + 4 + 8);
@@ -215,11 +218,15 @@ std::vector<std::string> DdsRecorder::Poll() {
                               config_.topic_suffix) != 0)) {
       continue;  // another test's topic
     }
+    // The writer's reliability and durability; a deeper history than the topic's own, so that a
+    // listener thread delayed by a busy CPU does not lose samples a component would not need.
     QosDescription q{e.reliable, e.transient_local, 64};
     const std::string base = config_.topic_suffix.empty()
                                  ? e.topic_name
                                  : e.topic_name.substr(0, e.topic_name.size() - config_.topic_suffix.size());
-    if (const framework::TopicInfo* t = FindKnownTopic(base)) q.depth = framework::RawQos::FromKind(t->topic.qos).depth;
+    if (const framework::TopicInfo* t = FindKnownTopic(base)) {
+      q.depth = std::max(framework::RawQos::FromKind(t->topic.qos).depth, kMinRecordingDepth);
+    }
     (void)Subscribe(e.topic_name, e.type_name, q);  // a failure is kept as a warning
   }
   for (const auto& [command, argument] : commands) {
