@@ -284,6 +284,84 @@ TEST(RecordReplayTest, ReplayDeliversByteIdenticalPayloadsInOrderToTypedSubscrib
   }
 }
 
+TEST(RecordReplayTest, LiveSessionRecordedThenReplayedArrivesByteIdenticalInRecordedOrder) {
+  const std::string suffix = testing::UniqueTopicSuffix() + "_live";
+  const auto topic = framework::topics::kRobotState.WithSuffix(suffix);
+  const std::string path = (testing::MakeTempDir() / "live.mcap").string();
+  constexpr uint32_t kCount = 100;
+  constexpr auto kPeriod = std::chrono::milliseconds(4);
+  std::vector<Bytes> published;
+  {
+    auto pub_p = testing::MakeTestParticipant("robot");
+    auto rec_p = testing::MakeTestParticipant("rec");
+    ASSERT_TRUE(pub_p && rec_p);
+    auto pub = pub_p->CreatePublisher<msg::RobotState>(topic);
+    ASSERT_TRUE(pub);
+    DdsRecorderConfig cfg;
+    cfg.recorder.output_path = path;
+    cfg.allow = {topic.name};
+    auto rec = DdsRecorder::Create(rec_p, cfg, {});
+    ASSERT_TRUE(rec) << rec.error().ToString();
+    ASSERT_TRUE(PollUntil(**rec, [&] { return Contains((*rec)->subscribed_topics(), topic.name); }));
+    ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
+    const auto start = std::chrono::steady_clock::now();
+    for (uint32_t k = 0; k < kCount; ++k) {
+      std::this_thread::sleep_until(start + kPeriod * k);
+      const auto s = MakeRobotState(k);
+      published.push_back(recorder_testing::SerializeCdr(s));
+      ASSERT_TRUE((*pub)->Publish(s));
+    }
+    ASSERT_TRUE(PollUntil(**rec, [&] { return (*rec)->stats().total_written() >= kCount; }));
+    ASSERT_TRUE((*rec)->Stop());
+  }  // the live publisher is gone; the replay takes its topic
+  std::vector<int64_t> recorded_times;
+  {
+    auto reader = McapReader::Open(path);
+    ASSERT_TRUE(reader);
+    ASSERT_TRUE((*reader)->ReadIndexed({}, [&](const MessageView& m) {
+      recorded_times.push_back(static_cast<int64_t>(m.log_time));
+      return true;
+    }));
+  }
+  ASSERT_EQ(recorded_times.size(), kCount);
+  auto play_p = testing::MakeTestParticipant("player");
+  auto obs_p = testing::MakeTestParticipant("observer");
+  ASSERT_TRUE(play_p && obs_p);
+  std::mutex m;
+  std::vector<Bytes> got;
+  std::vector<int64_t> arrivals;
+  framework::RawQos q = framework::RawQos::FromKind(topic.qos);
+  auto obs = framework::RawSubscriber::Create(obs_p, topic.name, "hpt::msg::RobotState", q,
+                                              [&](std::span<const uint8_t> cdr, const framework::SampleMeta&) {
+                                                std::lock_guard lock(m);
+                                                got.emplace_back(cdr.begin(), cdr.end());
+                                                arrivals.push_back(MonotonicNowNs());
+                                              });
+  ASSERT_TRUE(obs) << obs.error().ToString();
+  DdsReplayerConfig cfg;
+  cfg.wait_for_readers = 1;
+  cfg.wait_s = 10.0;
+  auto replayer = DdsReplayer::Create(play_p, path, cfg);
+  ASSERT_TRUE(replayer) << replayer.error().ToString();
+  ASSERT_TRUE((*replayer)->Run());
+  const auto end = std::chrono::steady_clock::now() + kWait;
+  while (std::chrono::steady_clock::now() < end) {
+    std::lock_guard lock(m);
+    if (got.size() >= kCount) break;
+  }
+  std::lock_guard lock(m);
+  ASSERT_EQ(got.size(), kCount);
+  EXPECT_EQ(got, published) << "replayed payloads equal the live ones, in the recorded order";
+  std::vector<double> err_ms;
+  for (size_t k = 1; k < kCount; ++k) {
+    err_ms.push_back(std::abs(static_cast<double>((arrivals[k] - arrivals[k - 1]) -
+                                                  (recorded_times[k] - recorded_times[k - 1]))) * 1e-6);
+  }
+  std::sort(err_ms.begin(), err_ms.end());
+  std::printf("live round trip: inter-arrival error vs recording p50 %.3f ms, p99 %.3f ms (%zu gaps)\n",
+              err_ms[err_ms.size() / 2], err_ms[err_ms.size() * 99 / 100], err_ms.size());
+}
+
 TEST(RecordReplayTest, ReplayOntoADomainWhereTheTopicHasAnotherTypeIsAClearError) {
   const std::string suffix = testing::UniqueTopicSuffix() + "_clash";
   const auto session = recorder_testing::MakeSyntheticSession(78, 3);
