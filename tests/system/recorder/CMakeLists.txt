@@ -3,10 +3,7 @@
 # `tools/setup.sh --with-test-tools`), and recorder processes killed mid-session.
 
 # The C++ side: writes the synthetic session (zstd, lz4, none) and the expected decoded values.
-add_executable(hpt_recorder_write_session write_session_main.cc)
-target_compile_features(hpt_recorder_write_session PRIVATE cxx_std_20)
-set_target_properties(hpt_recorder_write_session PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
-target_link_libraries(hpt_recorder_write_session PRIVATE hpt::warnings hpt::recorder_testing)
+hpt_add_app(NAME recorder_write_session SOURCES write_session_main.cc DEPS hpt::recorder_testing)
 
 set(HPT_RECORDER_JS_DIR "${PROJECT_SOURCE_DIR}/tests/system/mcap_js")
 set(HPT_RECORDER_JS_SESSION "${CMAKE_CURRENT_BINARY_DIR}/js_session")
