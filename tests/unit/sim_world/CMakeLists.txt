@@ -1,1 +1,1 @@
-# tests/unit/sim_world: declared here.
+hpt_add_test(NAME sim_world_unit_test SOURCES sim_world_test.cc DEPS hpt::sim_world LABELS unit)

@@ -1,0 +1,151 @@
+#pragma once
+/// @file
+/// Lockstep mode (DESIGN.md section 5): the algorithm classes of every stage (the twin renderer,
+/// blob extractor, triangulator, TOB tracker, PBVS controller, ALTER controller core with the
+/// PUMA 761 model, path recorder and player) driven in one process by a deterministic stepper on
+/// simulated time, with modelled latencies. No threads, no DDS, no wall clock in the logic.
+///
+/// Timeline of robot cycle k (t_k = k * cycle_ms; W world, B robot base, X_W_F = X_W_B * X_B_F):
+///  1. STATUS: the arm's flange pose X_B_F(t_k) (rounded to the ALTER STATUS resolution, 0.01 mm
+///     and 0.001 deg, when quantise_status) enters the tracker's flange history.
+///  2. The image captured in cycle k-1 (exposure mid-point t_c = t_{k-1} + exposure_mid_ms) is
+///     processed: blobs, triangulation (eq. 4), tracker (eqs. 7-9, the flange pose interpolated at
+///     t_c from the history, or the latest one in FlangeMode::kLatest), PBVS (V_F = K E_F) and the
+///     path recorder (one vector every N cycles, filtered over the window's frames). The screw
+///     moves the arm in cycle (k - 1) + correction_delay_cycles (so the default 1 applies it in
+///     this same cycle, as ALTER does with a correction that arrives before its deadline).
+///  3. CORRECTION: the cycle's screw as a tool-mode increment d = v T, r = w T (rounded to the
+///     wire resolution), applied by the ALTER controller core with its per-cycle limits (100 mm/s,
+///     60 deg/s), joint limits and singularity refusal; the arm moves from X(t_k) to X(t_{k+1})
+///     during the cycle, linearly in position and by slerp in rotation.
+///  4. Capture: the twin renders the true TOB pose at t_c = t_k + exposure_mid_ms seen from the
+///     true flange pose at t_c (interpolated inside the cycle), through X_F_C, every
+///     frame_period_cycles cycles.
+/// A refused correction (the operator's path leaves the robot's reach, a joint limit or a
+/// singularity) stops the session: the arm holds where it is and the result says why.
+///
+/// After teaching, the recorded path is played back on the emulated arm (PathPlayer with the
+/// torch X_F_T): one world-mode set-point correction per cycle; the tool pose reached at each
+/// path point is the played-back path.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hpt/blob_extractor/blob_extractor_config.h"
+#include "hpt/core/config.h"
+#include "hpt/core/expected.h"
+#include "hpt/core/pose.h"
+#include "hpt/core/state_vector.h"
+#include "hpt/path_store/path.h"
+#include "hpt/path_store/path_errors.h"
+#include "hpt/path_store/path_player.h"
+#include "hpt/path_store/path_recorder.h"
+#include "hpt/pbvs_controller/pbvs_config.h"
+#include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/puma_alter/alter_controller.h"
+#include "hpt/sim_world/sim_world.h"
+#include "hpt/tob_tracker/tob_tracker.h"
+#include "hpt/triangulator/triangulator.h"
+
+namespace hpt::lockstep {
+
+/// Everything one lockstep session needs. The camera, TOB and hand-eye of the twin are copied
+/// into the triangulator and the tracker (one calibration, the frame registry's rule).
+struct LockstepConfig {
+  std::string name = "stationary";           ///< experiment name, for captions and files
+  sim_world::SimWorldConfig world;           ///< the operator and the script
+  psvs_grabber::TwinConfig twin;             ///< camera, TOB, X_F_C, image formation
+  blob_extractor::BlobExtractorConfig blobs;
+  triangulator::TriangulatorConfig triangulator;  ///< camera and tob are overwritten from twin
+  tob_tracker::TobTrackerConfig tracker;     ///< camera, tob and x_f_c are overwritten from twin
+  pbvs_controller::PbvsConfig pbvs;
+  puma_alter::ControllerConfig robot;        ///< initial_joints_deg is computed (see initial_offset)
+  path_store::PathRecorderConfig recorder;
+  path_store::PlaybackConfig playback;
+  /// X_W_B: the robot base in W (translation only), mm. The default puts the paper's world
+  /// coordinates within the PUMA 761's reach with the camera above the TOB.
+  Eigen::Vector3d base_in_world_mm{0.0, 650.0, 650.0};
+  /// Exposure mid-point after the start of the cycle, ms in [0, cycle_ms).
+  double exposure_mid_ms = 14.0;
+  /// One image every this many robot cycles, >= 1.
+  int frame_period_cycles = 1;
+  /// Cycles from the capture's cycle to the cycle whose motion the resulting screw drives, >= 1.
+  int correction_delay_cycles = 1;
+  /// Round the STATUS pose and the corrections to the ALTER wire resolution.
+  bool quantise_status = true;
+  /// The flange starts at the converged pose composed with this offset (in F): the paper's
+  /// "initial translation and rotation of PSVS to track the TOB", mm and rotation vector deg.
+  Eigen::Vector3d initial_offset_mm{4.0, -3.0, 5.0};
+  Eigen::Vector3d initial_offset_deg{1.0, -0.8, 0.5};
+  /// Play the taught path back on the emulated arm after teaching.
+  bool play_back = true;
+
+  /// Every invalid field at once (the nested configs' Validate too).
+  Status Validate() const;
+};
+
+/// The preset of a named experiment: "stationary", "arc", "trapezium", or "csv" (with
+/// `csv_file`, poses of G). `duration_scale` in (0, 1] shortens the stationary run and raises
+/// the operator speed of the moving ones by 1/scale (the shapes stay whole). Errors:
+/// kInvalidArgument for an unknown name.
+Expected<LockstepConfig> ExperimentConfig(std::string_view name, double duration_scale = 1.0,
+                                          const std::string& csv_file = {});
+
+/// The paper's published table of an experiment (Tables 1 and 2; Table 3's numbers are not in
+/// the text), or nullopt.
+std::optional<path_store::ErrorTable> PaperTable(std::string_view name);
+
+/// One recorded vector with its truth.
+struct TaughtSample {
+  path_store::PathPoint point;  ///< as the path store recorded it
+  StateVector truth;            ///< the true G (or P) at the point's time
+};
+
+/// Outcome of a lockstep session.
+struct LockstepResult {
+  bool completed = false;        ///< the operator's script ran to its end
+  bool stopped_safely = false;   ///< the session stopped early with the arm holding
+  std::string stop_reason;       ///< why it stopped early (empty when completed)
+  path_store::Path path;         ///< the taught path (G or P)
+  std::vector<StateVector> truth;      ///< the true path at the recorded instants
+  std::vector<StateVector> played;     ///< the tool pose reached at each path point in playback
+  std::vector<double> played_time_s;   ///< playback time of each played point
+  std::optional<path_store::ErrorTable> taught_errors;  ///< taught vs truth
+  std::optional<path_store::ErrorTable> played_errors;  ///< played back vs taught
+  int cycles = 0;                ///< robot cycles of teaching
+  int frames = 0;                ///< images processed
+  int frames_full = 0;           ///< images with all three sources (full pose)
+  int frames_position_only = 0;  ///< one or two sources
+  int frames_lost = 0;           ///< none, or not identified
+  int recorded_window_frames = 0;  ///< frames combined into the path's vectors
+  int clamped_cycles = 0;        ///< corrections limited by ALTER
+  int playback_cycles = 0;
+  double max_tracking_error_mm = 0.0;  ///< largest |E_F| position part while moving
+  /// Per frame: compute time from image to correction (blobs, triangulation, tracker, PBVS), ns
+  /// of the wall clock (measurement only, never used by the logic).
+  std::vector<std::int64_t> compute_ns;
+  /// Per cycle (teaching): true flange pose and true G, for plots.
+  std::vector<StateVector> flange_trace;
+};
+
+/// Runs one session. Errors: an invalid config (kInvalidConfig naming the field), an initial
+/// pose out of the robot's reach (kOutOfRange). A session stopped by the robot is not an error:
+/// see LockstepResult::stopped_safely.
+Expected<LockstepResult> RunLockstep(const LockstepConfig& config);
+
+/// Writes the session's files into `dir` (created): taught.txt (the paper's text lines),
+/// taught.csv, truth.csv, played.csv, errors.txt (taught vs truth beside the paper's table, and
+/// played vs taught), xy.png, zy.png and angles.png (Figures 7-9 style: taught, true and played
+/// back). Errors: kIoError naming the file.
+Status WriteOutputs(const LockstepConfig& config, const LockstepResult& result, const std::filesystem::path& dir);
+
+/// The error-table text of a result: taught vs truth with the paper's table beside it (when
+/// published) and the played-back deviation.
+std::string FormatReport(const LockstepConfig& config, const LockstepResult& result);
+
+}  // namespace hpt::lockstep
