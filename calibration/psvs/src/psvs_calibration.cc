@@ -89,6 +89,8 @@ Expected<PsvsCalibrationResult> CalibratePsvs(const std::vector<PsvsBoardView>& 
   }
   ZhangOptions zo;
   zo.compute_covariance = false;
+  zo.fix_distortion[kK3] = !options.estimate_k3;
+  zo.initial_distortion[kK3] = options.nominal.k3;
   HPT_ASSIGN_OR_RETURN(const ZhangResult zr, CalibrateZhang(rv, W, H, zo));
   HPT_ASSIGN_OR_RETURN(const ZhangResult zl, CalibrateZhang(lv, W, H, zo));
   Eigen::Vector3d delta = Eigen::Vector3d::Zero();  // O_L - O_R
@@ -129,6 +131,10 @@ Expected<PsvsCalibrationResult> CalibratePsvs(const std::vector<PsvsBoardView>& 
     }
   }
   if (!options.estimate_skew) problem.SetManifold(real, new ceres::SubsetManifold(5, {4}));
+  if (!options.estimate_k3) {
+    dist[4] = options.nominal.k3;
+    problem.SetManifold(dist, new ceres::SubsetManifold(5, {4}));
+  }
   std::vector<int> fixed_geom = {1};
   if (!options.estimate_l) fixed_geom.push_back(2);
   problem.SetManifold(geom, new ceres::SubsetManifold(3, fixed_geom));
@@ -143,7 +149,7 @@ Expected<PsvsCalibrationResult> CalibratePsvs(const std::vector<PsvsBoardView>& 
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable()) return MakeError(ErrorCode::kNotConverged, "PSVS calibration: " + summary.BriefReport());
   result.solver_summary = summary.BriefReport();
-  const int P = (options.estimate_skew ? 5 : 4) + 5 + 4 + (options.estimate_l ? 2 : 1) + 6 * static_cast<int>(views.size());
+  const int P = (options.estimate_skew ? 5 : 4) + (options.estimate_k3 ? 5 : 4) + 4 + (options.estimate_l ? 2 : 1) + 6 * static_cast<int>(views.size());
   result.num_residuals = M;
   result.num_parameters = P;
   const double ssr = 2.0 * summary.final_cost;

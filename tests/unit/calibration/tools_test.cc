@@ -7,6 +7,7 @@
 #include "hpt/calib/camera_tool.h"
 #include "hpt/calib/hand_eye_tool.h"
 #include "hpt/calib/pivot_tool.h"
+#include "hpt/calib/psvs_tool.h"
 #include "hpt/calib/tool_io.h"
 #include "hpt/core/config.h"
 #include "hpt/testing/env.h"
@@ -176,6 +177,49 @@ TEST(PivotToolTest, TooFewFieldsNameTheLine) {
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("poses.csv:1: 5 fields"), std::string::npos) << r.error().message;
   EXPECT_FALSE(fs::exists(dir / "pivot.yaml"));
+}
+
+}  // namespace
+}  // namespace hpt::calib
+
+namespace hpt::calib {
+namespace {
+
+// The vision chain's loader reads the written file, and triangulation with it beats the
+// uncalibrated nominal file against the truth.
+TEST(PsvsToolTest, TheWrittenFileLoadsIntoTheVisionModelAndTriangulatesBetterThanTheNominal) {
+  const std::filesystem::path dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(SynthesizePsvsDataset(dir, 6).has_value());
+  const auto r = RunPsvsCalibration({dir / "corners.csv", dir / "nominal.yaml", dir / "psvs.yaml", dir / "psvs.png"});
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  const auto calibrated = models::LoadPsvsCalibration(dir / "psvs.yaml");
+  const auto nominal = models::LoadPsvsCalibration(dir / "nominal.yaml");
+  const auto truth = models::LoadPsvsCalibration(dir / "truth.yaml");
+  ASSERT_TRUE(calibrated.has_value() && nominal.has_value() && truth.has_value()) << calibrated.error().ToString();
+  const auto cal = models::PsvsCamera::Create(*calibrated), nom = models::PsvsCamera::Create(*nominal),
+             tru = models::PsvsCamera::Create(*truth);
+  ASSERT_TRUE(cal.has_value() && nom.has_value() && tru.has_value());
+  double err_cal = 0, err_nom = 0;
+  int n = 0;
+  for (double x = -40; x <= 40; x += 20) {
+    for (double z = 450; z <= 650; z += 100) {
+      const Eigen::Vector3d p(x, 10.0, z);
+      const auto px = tru->ProjectDistorted(p);
+      ASSERT_TRUE(px.has_value());
+      for (const auto* cam : {&*cal, &*nom}) {
+        const auto ir = cam->Undistort(px->right_px), il = cam->Undistort(px->left_px);
+        ASSERT_TRUE(ir && il);
+        const auto q = cam->Triangulate({*ir, *il});
+        ASSERT_TRUE(q.has_value());
+        (cam == &*cal ? err_cal : err_nom) += (*q - p).norm();
+      }
+      ++n;
+    }
+  }
+  std::printf("mean 3-D error: calibrated %.3f mm, nominal %.3f mm\n", err_cal / n, err_nom / n);
+  // At 0.3 px corner noise and boards that both views see (central field only) the focal length
+  // is known to ~0.5%, which bounds the depth accuracy; the gain over the nominal file is ~8x.
+  EXPECT_LT(err_cal, 0.2 * err_nom);
 }
 
 }  // namespace

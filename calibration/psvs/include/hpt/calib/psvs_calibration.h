@@ -42,6 +42,8 @@ struct PsvsCalibrationOptions {
   models::PsvsCameraConfig nominal;  ///< Image size, mirror geometry (eqs. 5-6) and switches.
   bool estimate_l = true;            ///< Estimate l (false: hold it at eq. (6)).
   bool estimate_skew = false;        ///< Estimate the skew c (false: 0).
+  bool estimate_k3 = false;          ///< Estimate k3 (false: held at the nominal value; boards
+                                     ///< seen by both views rarely reach the image corners).
 };
 
 /// The paper's mirrors alignment check, from the joint fit.
