@@ -146,7 +146,7 @@ std::string FormatReport(const LockstepConfig& config, const LockstepResult& r) 
     s += path_store::FormatErrorTable(*r.taught_errors, "Taught vs true (mm, deg), this run", frame, 4) + "\n";
   }
   if (const auto paper = PaperTable(config.name)) {
-    const char* cap = config.name == "stationary" ? "Paper, Table 1 (stationary TOB)" : "Paper, Table 2 (circular path)";
+    const char* cap = config.name == "stationary" ? "Paper, Table 1 (stationary TOB)" : "Paper, Table 2 (circular path; no SD published, shown as 0)";
     s += path_store::FormatErrorTable(*paper, cap, "G", 4) + "\n";
   } else if (config.name == "trapezium") {
     s += "Paper, Table 3 (trapezium): its numbers are not given in the reference text.\n\n";

@@ -1,0 +1,170 @@
+// The paper's three experiments (section 6, Tables 1-3) run end to end in lockstep: the twin
+// renders the true TOB seen from the true flange pose, and every stage's algorithm (blobs,
+// triangulation, tracker with the tilted-disc bias correction, PBVS, the ALTER controller core on
+// the PUMA 761 model, the path store's windowed filter and playback) runs on simulated time.
+// Each test prints its table beside the paper's and asserts against the world's ground truth;
+// the same run with the flange pose taken "latest" instead of time-aligned is reported beside.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "hpt/lockstep/lockstep.h"
+#include "hpt/testing/env.h"
+
+namespace hpt::lockstep {
+namespace {
+
+// Targets of issue 5.
+constexpr double kArcPositionMaeMm = 0.03;
+constexpr double kArcPositionMaxMm = 0.15;
+constexpr double kArcAngleMaeDeg = 0.1;
+constexpr double kArcAngleMaxDeg = 0.5;
+constexpr double kTipMaeMm = 0.1;
+constexpr double kTipMaxMm = 0.5;
+// The played-back torch tip reaches each taught point to the ALTER wire resolution.
+constexpr double kPlaybackMaxMm = 0.02;
+constexpr double kPlaybackMaxDeg = 0.01;
+
+struct Runs {
+  LockstepConfig aligned_config, latest_config;
+  LockstepResult aligned, latest;
+};
+
+Runs RunBoth(const std::string& name) {
+  Runs r;
+  auto c = ExperimentConfig(name);
+  EXPECT_TRUE(c.has_value());
+  r.aligned_config = *c;
+  r.latest_config = *c;
+  r.latest_config.tracker.flange_mode = tob_tracker::FlangeMode::kLatest;
+  r.latest_config.play_back = false;
+  auto a = RunLockstep(r.aligned_config);
+  auto l = RunLockstep(r.latest_config);
+  EXPECT_TRUE(a.has_value()) << (a ? "" : a.error().message);
+  EXPECT_TRUE(l.has_value()) << (l ? "" : l.error().message);
+  if (a) r.aligned = *a;
+  if (l) r.latest = *l;
+  std::cout << FormatReport(r.aligned_config, r.aligned) << "Same run, flange pose \"latest\":\n"
+            << FormatReport(r.latest_config, r.latest);
+  return r;
+}
+
+double WorstMae(const path_store::ErrorTable& t, int from, int to) {
+  double m = 0.0;
+  for (int i = from; i < to; ++i) m = std::max(m, t.axes[static_cast<std::size_t>(i)].mae);
+  return m;
+}
+
+void ExpectPlaybackFollowsTheTaughtPath(const LockstepResult& r) {
+  ASSERT_TRUE(r.played_errors.has_value()) << "playback did not reach every path point: " << r.stop_reason;
+  for (int i = 0; i < 3; ++i) EXPECT_LE(r.played_errors->axes[static_cast<std::size_t>(i)].max_e, kPlaybackMaxMm) << i;
+  for (int i = 3; i < 6; ++i) EXPECT_LE(r.played_errors->axes[static_cast<std::size_t>(i)].max_e, kPlaybackMaxDeg) << i;
+}
+
+TEST(TeachLockstepTest, ArcIsTaughtWithinTheAccuracyTargetsAndTimeAlignmentMatters) {
+  const Runs r = RunBoth("arc");
+  ASSERT_TRUE(r.aligned.completed) << r.aligned.stop_reason;
+  ASSERT_TRUE(r.aligned.taught_errors.has_value());
+  const auto& t = *r.aligned.taught_errors;
+  EXPECT_GE(t.count, 50);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, kArcPositionMaeMm) << "axis " << i;
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].max_e, kArcPositionMaxMm) << "axis " << i;
+  }
+  for (int i = 3; i < 6; ++i) {
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, kArcAngleMaeDeg) << "axis " << i;
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].max_e, kArcAngleMaxDeg) << "axis " << i;
+  }
+  EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
+  // The flange moves about 25 mm/s; the latest pose is 14 ms newer than the capture.
+  ASSERT_TRUE(r.latest.taught_errors.has_value());
+  EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
+  ExpectPlaybackFollowsTheTaughtPath(r.aligned);
+}
+
+TEST(TeachLockstepTest, TrapeziumTipIsTaughtWithinTheTargetsWithTheTobInViewThroughout) {
+  const Runs r = RunBoth("trapezium");
+  ASSERT_TRUE(r.aligned.completed) << r.aligned.stop_reason;
+  ASSERT_TRUE(r.aligned.taught_errors.has_value());
+  EXPECT_EQ(r.aligned.path.of, path_store::PathOf::kP);
+  const auto& t = *r.aligned.taught_errors;
+  EXPECT_GE(t.count, 100);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, kTipMaeMm) << "axis " << i;
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].max_e, kTipMaxMm) << "axis " << i;
+  }
+  // Control: all three sources seen in every frame of the trapezium.
+  std::cout << "Trapezium: " << r.aligned.frames_full << " of " << r.aligned.frames
+            << " frames with three sources; largest PBVS position error while moving "
+            << r.aligned.max_tracking_error_mm << " mm\n";
+  EXPECT_GT(r.aligned.frames, 1000);
+  EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
+  ASSERT_TRUE(r.latest.taught_errors.has_value());
+  EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
+  ExpectPlaybackFollowsTheTaughtPath(r.aligned);
+  // The output folder holds the files of the session.
+  const auto dir = testing::MakeTempDir() / "trapezium";
+  ASSERT_TRUE(WriteOutputs(r.aligned_config, r.aligned, dir).has_value());
+  for (const char* f : {"taught.txt", "taught.csv", "truth.csv", "played.csv", "errors.txt", "xy.png", "zy.png",
+                        "angles.png"}) {
+    EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
+  }
+  auto back = path_store::ReadPathCsv(dir / "taught.csv");
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_EQ(back->points.size(), r.aligned.path.points.size());
+}
+
+TEST(TeachLockstepTest, StationaryTobPrecisionAndAccuracyAreReported) {
+  const Runs r = RunBoth("stationary");
+  ASSERT_TRUE(r.aligned.completed) << r.aligned.stop_reason;
+  ASSERT_TRUE(r.aligned.taught_errors.has_value());
+  const auto& t = *r.aligned.taught_errors;
+  EXPECT_EQ(t.count, 106);  // the paper's 106 vectors
+  // Accuracy (MAE against the true state) and precision (SD) at least as good as Table 1's.
+  const auto paper = *PaperTable("stationary");
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, paper.axes[static_cast<std::size_t>(i)].mae + 0.01) << i;
+    EXPECT_LE(t.axes[static_cast<std::size_t>(i)].sd, paper.axes[static_cast<std::size_t>(i)].sd + 0.01) << i;
+  }
+  for (int i = 3; i < 6; ++i) EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, 0.05) << i;
+  ExpectPlaybackFollowsTheTaughtPath(r.aligned);
+}
+
+TEST(TeachLockstepTest, OperatorPathLeavingTheReachStopsTheSessionSafelyAndSaysSo) {
+  // The operator walks the TOB away from the robot at 60 mm/s, 1.6 m in +y.
+  const auto dir = testing::MakeTempDir();
+  const auto file = dir / "walk_away.csv";
+  {
+    std::ofstream out(file);
+    out << "time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg\n";
+    for (int i = 0; i <= 270; ++i) {
+      const double t = i * 0.1;
+      out << t << ",236.132," << 1248.772 + 60.0 * t << ",85.284,-2.598,-0.883,-4.535\n";
+    }
+  }
+  auto c = ExperimentConfig("csv", 1.0, file.string());
+  ASSERT_TRUE(c.has_value());
+  auto r = RunLockstep(*c);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  std::cout << r->stop_reason << "\n";
+  EXPECT_FALSE(r->completed);
+  EXPECT_TRUE(r->stopped_safely);
+  EXPECT_NE(r->stop_reason.find("reach"), std::string::npos) << r->stop_reason;
+  EXPECT_NE(r->stop_reason.find("holds"), std::string::npos) << r->stop_reason;
+  EXPECT_TRUE(r->played.empty());  // nothing is played back after a stopped session
+}
+
+TEST(TeachLockstepTest, OperatorStartOutOfReachIsAnErrorNamingThePose) {
+  auto c = ExperimentConfig("stationary", 0.1);
+  ASSERT_TRUE(c.has_value());
+  c->world.stationary_mm = Eigen::Vector3d(3000.0, 3000.0, 0.0);
+  auto r = RunLockstep(*c);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange);
+  EXPECT_NE(r.error().message.find("out of the robot's reach"), std::string::npos) << r.error().message;
+}
+
+}  // namespace
+}  // namespace hpt::lockstep
