@@ -3,3 +3,7 @@
 hpt_add_library(NAME sim_world
   SOURCES src/sim_world.cc
   PUBLIC_DEPS hpt::core)
+# Its DDS shell (hpt/sim/truth out, hpt/robot/state in), for the live demo.
+hpt_add_component(NAME sim_world_component
+  SOURCES src/sim_world_component.cc
+  PUBLIC_DEPS hpt::sim_world)

@@ -1,0 +1,92 @@
+#include "hpt/sim_world/sim_world_component.h"
+
+#include <cmath>
+
+#include "hpt/core/state_vector.h"
+#include "hpt/framework/topics.h"
+
+namespace hpt::sim_world {
+namespace {
+
+msg::StateVector ToMsg(const StateVector& s) {
+  msg::StateVector m;
+  m.x_mm(s.x_mm);
+  m.y_mm(s.y_mm);
+  m.z_mm(s.z_mm);
+  m.yaw_deg(s.yaw_deg);
+  m.pitch_deg(s.pitch_deg);
+  m.roll_deg(s.roll_deg);
+  return m;
+}
+
+}  // namespace
+
+Status SimWorldComponentConfig::Validate() const {
+  ConfigProblems p;
+  p.Merge("world", world.Validate());
+  p.Check(std::isfinite(period_ms) && period_ms > 0, "period_ms", ValueToString(period_ms) + " must be > 0");
+  p.Check(std::isfinite(linger_s) && linger_s >= 0, "linger_s", ValueToString(linger_s) + " must be >= 0");
+  return p.ToStatus("sim_world component");
+}
+
+Expected<std::unique_ptr<SimWorldComponent>> SimWorldComponent::Create(
+    const SimWorldComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
+  HPT_TRY(config.Validate());
+  if (!participant) return MakeError(ErrorCode::kInvalidArgument, "sim_world: no participant");
+  HPT_ASSIGN_OR_RETURN(SimWorld world, SimWorld::Create(config.world));
+  return std::unique_ptr<SimWorldComponent>(new SimWorldComponent(config, std::move(world), std::move(participant)));
+}
+
+Status SimWorldComponent::Configure() {
+  HPT_ASSIGN_OR_RETURN(truth_pub_, participant_->CreatePublisher<msg::SimTruth>(framework::topics::kSimTruth.WithSuffix(config_.topic_suffix)));
+  if (config_.subscribe_robot_state) {
+    HPT_ASSIGN_OR_RETURN(robot_sub_, participant_->CreateSubscriber<msg::RobotState>(
+                                         framework::topics::kRobotState.WithSuffix(config_.topic_suffix),
+                                         [this](const msg::RobotState& s, const framework::SampleMeta&) {
+                                           std::lock_guard<std::mutex> lock(mutex_);
+                                           latest_w_f_ = s.w_f();
+                                         }));
+  }
+  return Ok();
+}
+
+Status SimWorldComponent::Activate() {
+  active_ = true;
+  t0_ns_.reset();
+  return Ok();
+}
+
+Status SimWorldComponent::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void SimWorldComponent::Shutdown() {
+  robot_sub_.reset();
+  truth_pub_.reset();
+}
+
+Status SimWorldComponent::Tick(TimeNs now_ns) {
+  if (!active_ || !truth_pub_) return Ok();
+  if (!t0_ns_) t0_ns_ = now_ns;
+  const TimeNs t = now_ns - *t0_ns_;
+  const TruthSample truth = world_.At(t);
+  msg::SimTruth m;
+  m.header().stamp_ns(now_ns);
+  m.header().seq(seq_++);
+  m.header().source_id(config_.source_id);
+  m.header().frame_id(1);
+  m.w_g(ToMsg(ToStateVector(truth.X_W_G)));
+  m.w_p(ToMsg(ToStateVector(truth.X_W_P)));
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (latest_w_f_) m.w_f(*latest_w_f_);
+  }
+  m.segment(static_cast<std::uint32_t>(truth.segment));
+  m.done(truth.done);
+  HPT_TRY(truth_pub_->Publish(m));
+  done_ = NsToSeconds(t) >= world_.duration_s() + config_.linger_s;
+  return Ok();
+}
+
+}  // namespace hpt::sim_world
