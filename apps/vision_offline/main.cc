@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
   }
 
   std::error_code ec;
+  if (!std::filesystem::exists(input, ec)) return Fail(3, "input " + input + " does not exist (an image folder or a video file)");
   auto source = std::filesystem::is_directory(input, ec) ? hpt::psvs_grabber::OpenImageFolder(input, rate_hz)
                                                          : hpt::psvs_grabber::OpenVideoFile(input);
   if (!source) return Fail(3, source.error().ToString());
