@@ -94,7 +94,11 @@ cv::Mat Plot(const std::string& title, const std::string& x_label, const std::st
       for (const auto& p : s.points) cv::circle(img, map(p), 3, s.colour, 1, cv::LINE_AA);
     }
   }
-  // Legend, top right.
+  // Legend, top right, on a white box so that it stays readable over the data.
+  const int legend_h = 22 * static_cast<int>(series.size()) + 8;
+  cv::rectangle(img, cv::Point(W - right - 240, top + 6), cv::Point(W - right - 4, top + 6 + legend_h),
+                cv::Scalar(255, 255, 255), cv::FILLED);
+  cv::rectangle(img, cv::Point(W - right - 240, top + 6), cv::Point(W - right - 4, top + 6 + legend_h), grey, 1);
   int ly = top + 20;
   for (const auto& s : series) {
     const cv::Point a(W - right - 230, ly);
@@ -203,6 +207,11 @@ Status WriteOutputs(const LockstepConfig& config, const LockstepResult& r, const
                           colours[static_cast<std::size_t>(a)], taught, ang, true));
       ss.push_back(series(std::string(names[static_cast<std::size_t>(a)]) + " true",
                           colours[static_cast<std::size_t>(a)] * 0.5, r.truth, ang, false));
+      if (!r.played.empty()) {
+        ss.push_back(series(std::string(names[static_cast<std::size_t>(a)]) + " played back",
+                            colours[static_cast<std::size_t>(a)] * 0.5 + cv::Scalar(127, 127, 127), r.played, ang,
+                            false));
+      }
     }
     HPT_TRY(WritePng(dir / "angles.png", Plot(config.name + ": angles of " + frame + " vs sample", "sample",
                                               "angle (deg)", ss, false)));

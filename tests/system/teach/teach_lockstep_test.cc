@@ -6,6 +6,7 @@
 // the same run with the flange pose taken "latest" instead of time-aligned is reported beside.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -130,6 +131,31 @@ TEST(TeachLockstepTest, StationaryTobPrecisionAndAccuracyAreReported) {
   }
   for (int i = 3; i < 6; ++i) EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, 0.05) << i;
   ExpectPlaybackFollowsTheTaughtPath(r.aligned);
+}
+
+TEST(TeachLockstepTest, WindowFilterHalvesTheErrorsAndBiasCorrectionRemovesTheDepthBias) {
+  // The trapezium's tip (0.1 mm MAE) with plain sampling (the window's last frame) and with the
+  // tracker's tilted-disc bias correction off, each beside the default.
+  auto base = ExperimentConfig("trapezium", 0.5);
+  ASSERT_TRUE(base.has_value());
+  base->play_back = false;
+  auto sampled = *base;
+  sampled.recorder.filter = path_store::PathFilter::kLastSample;
+  auto no_bias = *base;
+  no_bias.tracker.bias_iterations = 0;
+  auto d = RunLockstep(*base);
+  auto s = RunLockstep(sampled);
+  auto b = RunLockstep(no_bias);
+  ASSERT_TRUE(d && s && b);
+  ASSERT_TRUE(d->taught_errors && s->taught_errors && b->taught_errors);
+  std::cout << "Trapezium at twice the speed, default (filtered, bias corrected):\n"
+            << path_store::FormatErrorTable(*d->taught_errors, "", "P") << "Plain sampling (last frame):\n"
+            << path_store::FormatErrorTable(*s->taught_errors, "", "P") << "Bias correction off:\n"
+            << path_store::FormatErrorTable(*b->taught_errors, "", "P");
+  EXPECT_GT(WorstMae(*s->taught_errors, 0, 3), 1.5 * WorstMae(*d->taught_errors, 0, 3));
+  EXPECT_GT(WorstMae(*s->taught_errors, 3, 6), 1.5 * WorstMae(*d->taught_errors, 3, 6));
+  // The discs face the camera within a few degrees here, so the bias is small; it shows in z.
+  EXPECT_LT(std::abs(d->taught_errors->axes[2].me), 0.5 * std::abs(b->taught_errors->axes[2].me));
 }
 
 TEST(TeachLockstepTest, OperatorPathLeavingTheReachStopsTheSessionSafelyAndSaysSo) {
