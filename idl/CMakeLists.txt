@@ -1,8 +1,11 @@
 # The wire types. fastddsgen 2.3.0 runs at build time (-typeobject, case-sensitive identifiers)
 # and writes its code into the build tree under gen/hpt/msg/; nothing generated is committed.
-#   hpt::msgs         the plain C++ types (Fast CDR only): what components and tests use.
-#   HPT_MSG_SUPPORT_SOURCES  PubSubTypes and TypeObject code, compiled into hpt::framework
-#                     alone, so that Fast DDS stays a private dependency of the framework.
+#   hpt::msgs         the plain C++ types and their TypeObjects: what components and tests use.
+#                     The generated constructors register the TypeObjects, so that code lives
+#                     here, linked PRIVATE to Fast DDS's library; no header of Fast DDS beyond
+#                     its header-only fixed-size strings reaches a user of hpt::msgs.
+#   HPT_MSG_SUPPORT_SOURCES  the PubSubTypes (the DDS TopicDataTypes), compiled into
+#                     hpt::framework alone, so that Fast DDS stays a private dependency of it.
 
 set(HPT_IDL_FILES common vision robot teach sim system)
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen/hpt/msg")
@@ -13,8 +16,8 @@ set(support_sources "")
 set(idl_paths "")
 foreach(idl IN LISTS HPT_IDL_FILES)
   list(APPEND idl_paths "${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl")
-  list(APPEND type_sources "${gen_dir}/${idl}.cxx")
-  list(APPEND support_sources "${gen_dir}/${idl}PubSubTypes.cxx" "${gen_dir}/${idl}TypeObject.cxx")
+  list(APPEND type_sources "${gen_dir}/${idl}.cxx" "${gen_dir}/${idl}TypeObject.cxx")
+  list(APPEND support_sources "${gen_dir}/${idl}PubSubTypes.cxx")
 endforeach()
 
 set(all_outputs ${type_sources} ${support_sources})
@@ -38,7 +41,7 @@ target_include_directories(hpt_msgs PUBLIC "${CMAKE_CURRENT_BINARY_DIR}/gen"
   "$<TARGET_PROPERTY:fastrtps,INTERFACE_INCLUDE_DIRECTORIES>")
 target_compile_features(hpt_msgs PUBLIC cxx_std_20)
 set_target_properties(hpt_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(hpt_msgs PUBLIC fastcdr)
+target_link_libraries(hpt_msgs PUBLIC fastcdr PRIVATE fastrtps)
 
 set(HPT_MSG_SUPPORT_SOURCES ${support_sources} PARENT_SCOPE)
 set(HPT_IDL_DIR "${CMAKE_CURRENT_SOURCE_DIR}" PARENT_SCOPE)

@@ -40,6 +40,6 @@ if [ "${1:-}" = "--with-test-tools" ]; then
   js="$here/tests/system/mcap_js"
   if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/@mcap/core" ]; then
     echo "setup: installing the npm test tools in $js"
-    (cd "$js" && npm install --no-audit --no-fund --loglevel=error)
+    (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
   fi
 fi

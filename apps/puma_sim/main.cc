@@ -5,7 +5,8 @@
 //   hpt_puma_sim --config sim.yaml --duration-s 30
 //
 // It prints the device the adapter should open, runs the 28 ms ALTER cycle with the arm model,
-// and prints a summary line every second and at the end. Exit codes: 0 done, 2 bad command line
+// publishes the true flange pose of every cycle on hpt/sim/flange (unless --no-dds), and prints a
+// summary line every second and at the end. Exit codes: 0 done, 2 bad command line
 // or config, 3 the pseudo-terminal could not be made.
 #include <CLI/CLI.hpp>
 
@@ -14,6 +15,9 @@
 #include <cstdio>
 #include <thread>
 
+#include "hpt/core/state_vector.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/sim.h"
 #include "hpt/puma_alter/emulator.h"
 
 namespace {
@@ -94,6 +98,13 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off)");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
+  std::string participant_path, topic_suffix;
+  int domain = -1;
+  bool no_dds = false;
+  app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
+  app.add_option("--topic-suffix", topic_suffix, "suffix of the simulation topic (tests)");
+  app.add_flag("--no-dds", no_dds, "do not publish the true flange pose on hpt/sim/flange");
   CLI11_PARSE(app, argc, argv);
 
   hpt::puma_alter::EmulatorConfig cfg;
@@ -125,6 +136,46 @@ int main(int argc, char** argv) {
   if (!emu) {
     std::fprintf(stderr, "puma_sim: %s\n", emu.error().message.c_str());
     return 3;
+  }
+  // The true flange pose of every cycle, for the simulated world and the camera twin.
+  std::shared_ptr<hpt::framework::Participant> participant;
+  std::unique_ptr<hpt::framework::Publisher<hpt::msg::SimTruth>> flange_pub;
+  if (!no_dds) {
+    hpt::framework::ParticipantConfig pc;
+    if (!participant_path.empty()) {
+      auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
+      if (!loaded) {
+        std::fprintf(stderr, "puma_sim: %s\n", loaded.error().message.c_str());
+        return 2;
+      }
+      pc = *loaded;
+    }
+    if (domain >= 0) pc.domain_id = domain;
+    pc.name = "hpt_puma_sim";
+    auto p = hpt::framework::Participant::Create(pc);
+    if (!p) {
+      std::fprintf(stderr, "puma_sim: %s\n", p.error().message.c_str());
+      return 2;
+    }
+    participant = *p;
+    auto pub = participant->CreatePublisher<hpt::msg::SimTruth>(hpt::framework::topics::kSimFlange.WithSuffix(topic_suffix));
+    if (!pub) {
+      std::fprintf(stderr, "puma_sim: %s\n", pub.error().message.c_str());
+      return 2;
+    }
+    flange_pub = std::move(*pub);
+    (*emu)->SetCycleObserver([&](std::int64_t cycle, const hpt::puma_alter::CycleReport&,
+                                 const hpt::puma_alter::EmulatorSnapshot& snap) {
+      hpt::msg::SimTruth truth;
+      truth.header().stamp_ns(hpt::MonotonicNowNs());
+      truth.header().seq(static_cast<std::uint64_t>(cycle));
+      truth.header().frame_id(1);  // W
+      const auto sv = hpt::ToStateVector(snap.X_W_F);
+      auto& w = truth.w_f();
+      w.x_mm(sv.x_mm); w.y_mm(sv.y_mm); w.z_mm(sv.z_mm);
+      w.yaw_deg(sv.yaw_deg); w.pitch_deg(sv.pitch_deg); w.roll_deg(sv.roll_deg);
+      (void)flange_pub->Publish(truth);
+    });
   }
   const auto snap0 = (*emu)->Snapshot();
   std::printf("puma_sim: controller on %s%s%s, %d bps, cycle %.1f ms\n", snap0.slave_path.c_str(),

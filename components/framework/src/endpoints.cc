@@ -124,7 +124,7 @@ Expected<std::unique_ptr<WriterHandle>> WriterHandle::Create(std::shared_ptr<Par
   state->topic_name = topic_name;
   state->type = dds::TypeSupport(type.make());
   state->plain = type.plain;
-  HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type));
+  HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type, type.raw));
   const bool sharing = type.plain && UseDataSharing(participant->config(), options.data_sharing);
   state->writer = participant->impl().publisher()->create_datawriter(
       t, WriterQos(qos, sharing, options.depth), state.get(),
@@ -250,7 +250,7 @@ Expected<std::unique_ptr<ReaderHandle>> ReaderHandle::Create(std::shared_ptr<Par
   state->topic_name = topic_name;
   state->type = dds::TypeSupport(type.make());
   state->handler = std::move(handler);
-  HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type));
+  HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type, type.raw));
   const bool sharing = type.plain && UseDataSharing(participant->config(), options.data_sharing);
   dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::subscription_matched()
                          << dds::StatusMask::sample_lost();

@@ -33,6 +33,7 @@ struct TypeEntry {
   std::string name;                            // DDS type name, "hpt::msg::TobState"
   std::function<dds::TopicDataType*()> make;   // a new PubSubType
   bool plain = false;                          // bounded and plain: loans and data sharing
+  bool raw = false;                            // serialized bytes (raw.h), not the typed sample
 };
 
 /// Looks a registered type up by its DDS name.
@@ -56,8 +57,10 @@ class ParticipantImpl : public dds::DomainParticipantListener {
   Status Init(const ParticipantConfig& config);
 
   /// A topic by name (created on first use with `type`, which is registered on first use).
-  /// Errors: the name is taken by another type.
-  Expected<dds::Topic*> AcquireTopic(const std::string& topic_name, dds::TypeSupport type);
+  /// Errors: the name is taken by another type; or the type name is registered in this
+  /// participant in the other form (typed vs raw): one participant holds one TopicDataType per
+  /// type name, and a raw endpoint must not be handed typed samples (nor the reverse).
+  Expected<dds::Topic*> AcquireTopic(const std::string& topic_name, dds::TypeSupport type, bool raw);
   void ReleaseTopic(const std::string& topic_name);
 
   dds::DomainParticipant* participant() { return participant_; }
@@ -88,7 +91,7 @@ class ParticipantImpl : public dds::DomainParticipantListener {
   };
   std::mutex topics_mutex_;
   std::map<std::string, TopicSlot> topics_;
-  std::set<std::string> registered_types_;
+  std::map<std::string, bool> registered_types_;  // type name -> registered as raw
 
   mutable std::mutex discovery_mutex_;
   mutable std::condition_variable discovery_cv_;

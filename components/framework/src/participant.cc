@@ -197,9 +197,15 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
   return Ok();
 }
 
-Expected<dds::Topic*> ParticipantImpl::AcquireTopic(const std::string& topic_name, dds::TypeSupport type) {
+Expected<dds::Topic*> ParticipantImpl::AcquireTopic(const std::string& topic_name, dds::TypeSupport type, bool raw) {
   std::lock_guard<std::mutex> lock(topics_mutex_);
   const std::string type_name = type.get_type_name();
+  if (auto reg = registered_types_.find(type_name); reg != registered_types_.end() && reg->second != raw) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "type " + type_name + " is already used by " + (reg->second ? "raw" : "typed") +
+                         " endpoints of this participant; a " + (raw ? "raw" : "typed") + " endpoint on topic " +
+                         topic_name + " needs a participant of its own");
+  }
   auto it = topics_.find(topic_name);
   if (it != topics_.end()) {
     if (it->second.type_name != type_name) {
@@ -213,7 +219,7 @@ Expected<dds::Topic*> ParticipantImpl::AcquireTopic(const std::string& topic_nam
     if (type.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       return MakeError(ErrorCode::kInvalidArgument, "type " + type_name + " cannot be registered (another type has this name)");
     }
-    registered_types_.insert(type_name);
+    registered_types_[type_name] = raw;
   }
   dds::Topic* topic = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
   if (topic == nullptr) {

@@ -57,6 +57,7 @@ TypeEntry RawEntry(const std::string& type_name, std::size_t max_payload_bytes) 
   e.name = type_name;
   e.make = [type_name, bound] { return new RawType(type_name, bound); };
   e.plain = false;
+  e.raw = true;
   return e;
 }
 

@@ -109,6 +109,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kControllerStatus, "hpt::msg::ControllerStatus"},
       {topics::kControllerSettings, "hpt::msg::ControllerSettings"},
       {topics::kSimTruth, "hpt::msg::SimTruth"},
+      {topics::kSimFlange, "hpt::msg::SimTruth"},
       {topics::kRecorderCommand, "hpt::msg::RecorderCommand"},
       {topics::kFrameReport, "hpt::msg::FrameReport"},
   };

@@ -232,5 +232,18 @@ TEST(RawEndpointTest, RawSubscriberSeesTheCdrOfATypedWriterAndRawPublisherFeedsA
   EXPECT_TRUE(typed.samples()[0] == state);
 }
 
+TEST(RawEndpointTest, RawAndTypedEndpointsOfOneTypeInOneParticipantAreRefused) {
+  auto p = testing::MakeTestParticipant("raw_clash");
+  ASSERT_TRUE(p);
+  const auto t = testing::TestTopic(framework::topics::kRobotState);
+  auto typed = p->CreatePublisher<msg::RobotState>(t);
+  ASSERT_TRUE(typed);
+  auto raw = framework::RawSubscriber::Create(p, t.name + "_other", "hpt::msg::RobotState",
+                                              framework::RawQos::FromKind(t.qos),
+                                              [](std::span<const std::uint8_t>, const framework::SampleMeta&) {});
+  ASSERT_FALSE(raw);
+  EXPECT_NE(raw.error().message.find("needs a participant of its own"), std::string::npos) << raw.error().message;
+}
+
 }  // namespace
 }  // namespace hpt

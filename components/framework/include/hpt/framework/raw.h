@@ -3,7 +3,8 @@
 /// Serialized (type-agnostic) endpoints for tools that move samples without decoding them: the
 /// recorder and the player. A raw endpoint matches typed endpoints by topic and type name and
 /// hands over the CDR payload exactly as Fast DDS serialized it, 4-byte encapsulation header
-/// included.
+/// included. Within one participant a type name is used either by typed or by raw endpoints:
+/// creating the other kind fails with an error that says so (use a second participant).
 
 #include <cstdint>
 #include <functional>

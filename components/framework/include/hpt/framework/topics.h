@@ -54,6 +54,9 @@ inline const Topic kControllerStatus{"hpt/teach/controller_status", QosKind::kEv
 inline const Topic kControllerSettings{"hpt/teach/controller_settings", QosKind::kSettings};  ///< msg::ControllerSettings
 // Simulation and tools.
 inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                           ///< msg::SimTruth
+/// The emulated arm's true flange pose every ALTER cycle (msg::SimTruth; only w_f and the
+/// header are set: stamp_ns = the cycle's instant, seq = the cycle), from apps/puma_sim.
+inline const Topic kSimFlange{"hpt/sim/flange", QosKind::kState};
 inline const Topic kRecorderCommand{"hpt/tools/recorder_command", QosKind::kEvent};       ///< msg::RecorderCommand
 inline const Topic kFrameReport{"hpt/tools/frame_report", QosKind::kEvent};               ///< msg::FrameReport
 }  // namespace topics
