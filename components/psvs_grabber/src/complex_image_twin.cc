@@ -45,24 +45,59 @@ double SegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
   return (p + t * d).squaredNorm();
 }
 
-// The length of {s in [0, 1] : A s^2 + B s + C <= 0}: the part of a sub-row of a pixel that
-// lies on the disc (the set is one interval, or an interval touching an end of [0, 1]).
-double CoveredFraction(double A, double B, double C) {
+// The part of [0, 1] where A s^2 + B s + C <= 0 (one interval, or one touching each end of
+// [0, 1]): its length and its first moment, integral of s ds.
+struct Covered {
+  double length = 0.0;
+  double moment = 0.0;
+};
+Covered Interval(double lo, double hi) {
+  lo = std::clamp(lo, 0.0, 1.0);
+  hi = std::clamp(hi, 0.0, 1.0);
+  if (hi <= lo) return {};
+  return {hi - lo, 0.5 * (hi * hi - lo * lo)};
+}
+Covered CoveredPart(double A, double B, double C) {
   const double scale = std::abs(A) + std::abs(B) + std::abs(C);
-  if (scale == 0.0) return 1.0;
+  if (scale == 0.0) return {1.0, 0.5};
   if (std::abs(A) <= 1e-13 * scale) {
-    if (std::abs(B) <= 1e-13 * scale) return C <= 0.0 ? 1.0 : 0.0;
-    const double root = std::clamp(-C / B, 0.0, 1.0);
-    return B > 0.0 ? root : 1.0 - root;
+    if (std::abs(B) <= 1e-13 * scale) return C <= 0.0 ? Covered{1.0, 0.5} : Covered{};
+    const double root = -C / B;
+    return B > 0.0 ? Interval(0.0, root) : Interval(root, 1.0);
   }
   const double disc = B * B - 4.0 * A * C;
-  if (disc <= 0.0) return A < 0.0 ? 1.0 : 0.0;
+  if (disc <= 0.0) return A < 0.0 ? Covered{1.0, 0.5} : Covered{};
   // Numerically stable roots.
   const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
   double r1 = q / A, r2 = q != 0.0 ? C / q : r1;
   if (r1 > r2) std::swap(r1, r2);
-  if (A > 0.0) return std::max(0.0, std::min(r2, 1.0) - std::max(r1, 0.0));
-  return std::clamp(r1, 0.0, 1.0) + 1.0 - std::clamp(r2, 0.0, 1.0);
+  if (A > 0.0) return Interval(r1, r2);
+  const Covered left = Interval(0.0, r1), right = Interval(r2, 1.0);
+  return {left.length + right.length, left.moment + right.moment};
+}
+
+// Correlation kernels of the blur (cv::sepFilter2D correlates): the sampled Gaussian g (sum 1)
+// and d, the correlation form of x / sigma^2 g(x) scaled so that sum_x x d(-x) = 1. A pixel
+// whose lit part has first moment (mu, mv) about its centre spreads as c g + mu d_u + mv d_v,
+// so the blurred image keeps the exact first moments of the area-sampled disc (its grey-weighted
+// centroid is the centroid of the lit area, not of the pixel centres).
+void BlurKernels(double sigma, cv::Mat* g, cv::Mat* d) {
+  const int r = static_cast<int>(std::ceil(4.0 * sigma));
+  *g = cv::Mat(2 * r + 1, 1, CV_32F);
+  *d = cv::Mat(2 * r + 1, 1, CV_32F);
+  double gs = 0.0;
+  std::vector<double> gv(static_cast<std::size_t>(2 * r + 1));
+  for (int k = -r; k <= r; ++k) {
+    gv[static_cast<std::size_t>(k + r)] = std::exp(-0.5 * k * k / (sigma * sigma));
+    gs += gv[static_cast<std::size_t>(k + r)];
+  }
+  double m = 0.0;
+  for (int k = -r; k <= r; ++k) m += k * k * gv[static_cast<std::size_t>(k + r)] / gs;
+  for (int k = -r; k <= r; ++k) {
+    const double gk = gv[static_cast<std::size_t>(k + r)] / gs;
+    g->at<float>(k + r) = static_cast<float>(gk);
+    d->at<float>(k + r) = static_cast<float>(-k * gk / m);  // correlation offset k is x = -k
+  }
 }
 
 }  // namespace
@@ -117,6 +152,10 @@ ComplexImageTwin::ComplexImageTwin(const TwinConfig& config, models::PsvsCamera 
                     config.x_f_c_mm);
   const int w = width(), h = height();
   signal_ = cv::Mat::zeros(h, w, CV_32F);
+  moment_u_ = cv::Mat::zeros(h, w, CV_32F);
+  moment_v_ = cv::Mat::zeros(h, w, CV_32F);
+  scratch_ = cv::Mat::zeros(h, w, CV_32F);
+  if (config.blur_sigma_px > 0.0) BlurKernels(config.blur_sigma_px, &kernel_g_, &kernel_d_);
   blurred_ = cv::Mat::zeros(h, w, CV_32F);
   noise_ = cv::Mat::zeros(h, w, CV_32F);
   composed_ = cv::Mat::zeros(h, w, CV_32F);
@@ -153,7 +192,11 @@ DiscTruth ComplexImageTwin::DiscGeometry(const models::PsvsCamera& camera, int v
 
 TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
   const int W = width(), H = height();
-  if (dirty_.area() > 0) signal_(dirty_).setTo(0.0f);
+  if (dirty_.area() > 0) {
+    signal_(dirty_).setTo(0.0f);
+    moment_u_(dirty_).setTo(0.0f);
+    moment_v_(dirty_).setTo(0.0f);
+  }
   dirty_ = cv::Rect(0, 0, 0, 0);
   TwinTruth truth;
   truth.X_C_G = X_C_G;
@@ -195,6 +238,8 @@ TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
       const double inv_ss = 1.0 / ss;
       for (int j = j0; j <= j1; ++j) {
         float* row = signal_.ptr<float>(j);
+        float* mu_row = moment_u_.ptr<float>(j);
+        float* mv_row = moment_v_.ptr<float>(j);
         for (int i = i0; i <= i1; ++i) {
           const std::size_t k00 = static_cast<std::size_t>((j - j0) * nx + (i - i0));
           const std::size_t k10 = k00 + 1, k01 = k00 + static_cast<std::size_t>(nx), k11 = k01 + 1;
@@ -227,16 +272,21 @@ TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
             const Eigen::Vector3d& a1 = rows ? h01 : h10;  // across the strips
             const Eigen::Vector3d& b0 = rows ? h10 : h01;  // along a strip
             const Eigen::Vector3d& b1 = h11;
-            double covered = 0.0;
+            double covered = 0.0, along = 0.0, across = 0.0;
             for (int k = 0; k < ss; ++k) {
               const double f = (k + 0.5) * inv_ss;
               const Eigen::Vector3d start = a0 + f * (a1 - a0);
               const Eigen::Vector3d dh = b0 + f * (b1 - b0) - start;
-              covered += CoveredFraction(dh.x() * dh.x() + dh.y() * dh.y() - r2 * dh.z() * dh.z(),
-                                         2.0 * (start.x() * dh.x() + start.y() * dh.y() - r2 * start.z() * dh.z()),
-                                         start.x() * start.x() + start.y() * start.y() - r2 * start.z() * start.z());
+              const Covered c = CoveredPart(dh.x() * dh.x() + dh.y() * dh.y() - r2 * dh.z() * dh.z(),
+                                            2.0 * (start.x() * dh.x() + start.y() * dh.y() - r2 * start.z() * dh.z()),
+                                            start.x() * start.x() + start.y() * start.y() - r2 * start.z() * start.z());
+              covered += c.length;
+              along += c.moment - 0.5 * c.length;   // about the pixel centre
+              across += (f - 0.5) * c.length;
             }
             cover = covered * inv_ss;
+            mu_row[i] += static_cast<float>((rows ? along : across) * inv_ss);
+            mv_row[i] += static_cast<float>((rows ? across : along) * inv_ss);
           }
           row[i] += static_cast<float>(cover);
         }
@@ -262,9 +312,14 @@ void ComplexImageTwin::Compose(cv::Mat* out_float) {
     cv::Mat src = signal_(dirty_);
     cv::Mat blurred = blurred_(dirty_);
     if (config_.blur_sigma_px > 0.0) {
-      const int k = 2 * static_cast<int>(std::ceil(4.0 * config_.blur_sigma_px)) + 1;
-      cv::GaussianBlur(src, blurred, cv::Size(k, k), config_.blur_sigma_px, config_.blur_sigma_px,
-                       cv::BORDER_CONSTANT);
+      cv::sepFilter2D(src, blurred, CV_32F, kernel_g_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+      if (config_.moment_preserving_blur) {
+        cv::Mat tmp = scratch_(dirty_);
+        cv::sepFilter2D(moment_u_(dirty_), tmp, CV_32F, kernel_d_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+        blurred += tmp;
+        cv::sepFilter2D(moment_v_(dirty_), tmp, CV_32F, kernel_g_, kernel_d_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+        blurred += tmp;
+      }
     } else {
       src.copyTo(blurred);
     }

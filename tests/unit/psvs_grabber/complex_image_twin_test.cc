@@ -99,6 +99,33 @@ TEST(ComplexImageTwinTest, GreyCentroidOfTheRenderedDiscMatchesTheExactAreaCentr
   EXPECT_GT(max_bias, 0.005);
 }
 
+TEST(ComplexImageTwinTest, MomentPreservingBlurRemovesThePixelSamplingBias) {
+  TwinConfig cfg = NoiseFreeConfig();
+  cfg.moment_preserving_blur = true;
+  auto twin = *ComplexImageTwin::Create(cfg);
+  std::mt19937 rng(31337);
+  cv::Mat img;
+  double max_err = 0.0, area_sum = 0.0, truth_sum = 0.0;
+  int n = 0;
+  for (int i = 0; i < 30; ++i) {
+    const TwinTruth t = twin->RenderFloat(RandomFacingPose(rng, 45.0), &img);
+    for (int s = 0; s < 3; ++s)
+      for (int view = 0; view < 2; ++view) {
+        const DiscTruth& d = t.discs[static_cast<std::size_t>(s)][static_cast<std::size_t>(view)];
+        if (!d.rendered || !d.inside_image || !Isolated(t, s, view, 8.0)) continue;
+        const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 5);
+        max_err = std::max(max_err, (c.head<2>() - d.area_centroid_px).norm());
+        area_sum += c.z() / 230.0;
+        truth_sum += d.area_px2;
+        ++n;
+      }
+  }
+  ASSERT_GT(n, 100);
+  std::printf("moment-preserving blur: max centroid error %.6f px over %d discs\n", max_err, n);
+  EXPECT_LE(max_err, 2e-4);
+  EXPECT_NEAR(area_sum / truth_sum, 1.0, 1e-3);
+}
+
 TEST(ComplexImageTwinTest, QuantisedNoiseFreeImageStaysCloseToTheAreaCentroid) {
   TwinConfig cfg = NoiseFreeConfig();
   cfg.quantise = true;

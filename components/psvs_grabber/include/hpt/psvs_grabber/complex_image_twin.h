@@ -20,9 +20,12 @@
 ///     (seeded), 8-bit quantisation (round, saturate).
 /// The twin reports, per source and view, the projected disc centre and the centroid of the
 /// imaged disc area (exact, from the distorted disc boundary by Green's theorem), both in
-/// distorted sensor pixels: the ground truth for centroid and pose tests. The blur acts on the
-/// sampled coverage, so a grey-weighted centroid of the image keeps the pixel-sampling bias of
-/// an area-sampled edge (about 0.002 px RMS for tilted discs; measured in the unit tests).
+/// distorted sensor pixels: the ground truth for centroid and pose tests. By default the blur
+/// acts on the sampled coverage (as the independent renderer of the shared frames does), so a
+/// grey-weighted centroid keeps the pixel-sampling bias of an area-sampled edge (about 0.002 px
+/// RMS for tilted discs). With `moment_preserving_blur` each pixel's lit area is spread with its
+/// first moment about the pixel centre (a Gaussian and its derivative), as an optical blur before
+/// pixel integration would, and the grey-weighted centroid is the lit area's centroid (5e-5 px).
 ///
 /// Default rig (rig.json of the shared fixtures): 640x480, a_u = a_v = 1000 px, u0 = 319.5,
 /// v0 = 239.5, OpenCV distortion (-0.12, 0.05, 0.0005, -0.0003, 0), b = 100 mm, m, l from
@@ -78,6 +81,7 @@ struct TwinConfig {
   std::vector<Glint> glints;             ///< fixed glints, every frame
   std::array<bool, 3> occluded{false, false, false};  ///< hide source A, B, C
   bool quantise = true;                  ///< false: RenderFloat keeps the unquantised levels
+  bool moment_preserving_blur = false;   ///< blur keeps each edge pixel's first moment (see above)
   std::uint64_t seed = 1;                ///< read-noise RNG seed
 
   template <typename A>
@@ -96,6 +100,7 @@ struct TwinConfig {
     a->Visit("glints", &glints);
     a->Visit("occluded", &occluded);
     a->Visit("quantise", &quantise);
+    a->Visit("moment_preserving_blur", &moment_preserving_blur);
     a->Visit("seed", &seed);
   }
   /// Every invalid field at once, by dotted path (camera.a_u_px, glints[1].sigma_px, ...).
@@ -171,6 +176,10 @@ class ComplexImageTwin {
   Pose X_F_C_;
   cv::RNG rng_;
   cv::Mat signal_;      // CV_32F coverage sum (0..2 per pixel)
+  cv::Mat moment_u_;    // CV_32F first moment of the lit area about each pixel centre, u
+  cv::Mat moment_v_;    // CV_32F the same along v
+  cv::Mat scratch_;     // CV_32F
+  cv::Mat kernel_g_, kernel_d_;  // blur kernels (Gaussian, moment transfer)
   cv::Mat blurred_;     // CV_32F
   cv::Mat base_;        // CV_32F background + gradient
   cv::Mat noise_;       // CV_32F
