@@ -1,1 +1,5 @@
-# apps/client: declared here.
+# hpt_client: the client PC (grabber twin, blob extractor, triangulator, TOB tracker, PBVS, path store).
+hpt_add_app(NAME client SOURCES main.cc vision_stages.cc ../world/operator.cc
+  DEPS hpt::blob_extractor_component hpt::pbvs_controller_component hpt::path_store_component hpt::psvs_grabber
+       hpt::triangulator hpt::tob_tracker hpt::framework CLI11::CLI11)
+target_include_directories(hpt_client PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/apps/world)

@@ -1,0 +1,337 @@
+// hpt_client: the client PC of the paper in one process. Composes the grabber (complex-image
+// twin driven by the simulated world's truth), the blob extractor, the triangulator, the TOB
+// tracker, the PBVS controller and the path store from one session file, runs the teaching
+// session, saves the taught path (paper text and CSV), then plays it back by publishing set points.
+//
+//   hpt_client --config config/deploy/teach_demo_session.yaml --out out/demo
+//   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
+//
+// Exit codes: 0 done, 2 bad command line or config, 3 no robot (not in ALTER in time),
+// 4 the TOB was never tracked, 5 the robot reached a limit (out of reach: stopped safely),
+// 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "hpt/blob_extractor/blob_extractor_component.h"
+#include "hpt/core/time.h"
+#include "hpt/framework/topics.h"
+#include "hpt/path_store/path.h"
+#include "hpt/path_store/path_store_component.h"
+#include "hpt/pbvs_controller/pbvs_component.h"
+#include "session_config.h"
+#include "vision_stages.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+using Clock = std::chrono::steady_clock;
+using hpt::client::SessionConfig;
+
+void Say(const char* fmt, const std::string& a = "") {
+  std::printf("client: ");
+  std::printf(fmt, a.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+struct Client {
+  SessionConfig cfg;
+  std::shared_ptr<hpt::framework::Participant> participant;
+  std::unique_ptr<hpt::client::GrabberTwinStage> grabber;
+  std::unique_ptr<hpt::blob_extractor::BlobExtractorComponent> extractor;
+  std::unique_ptr<hpt::client::TrackerStage> tracker;
+  std::unique_ptr<hpt::pbvs_controller::PbvsComponent> pbvs;
+  std::unique_ptr<hpt::path_store::PathStoreComponent> store;
+  std::unique_ptr<hpt::framework::Publisher<hpt::msg::ControllerSettings>> settings_pub;
+
+  std::vector<hpt::framework::Component*> components() {
+    return {grabber.get(), extractor.get(), tracker.get(), pbvs.get(), store.get()};
+  }
+
+  void PublishSettings(bool record) {
+    hpt::msg::ControllerSettings s;
+    s.header().stamp_ns(hpt::MonotonicNowNs());
+    s.zcamera_offset_mm(cfg.pbvs.zcamera_offset_mm);
+    s.offset_mm({cfg.pbvs.offset_mm.x(), cfg.pbvs.offset_mm.y(), cfg.pbvs.offset_mm.z()});
+    s.offset_deg({cfg.pbvs.offset_deg.x(), cfg.pbvs.offset_deg.y(), cfg.pbvs.offset_deg.z()});
+    s.stop_on_current_location(cfg.pbvs.stop_on_current_location);
+    s.record(record);
+    s.record_of(cfg.path_store.recorder.record_of == hpt::path_store::PathOf::kP ? hpt::msg::kPathOfP : hpt::msg::kPathOfG);
+    s.recording_delay_cycles(static_cast<std::uint32_t>(cfg.path_store.recorder.recording_delay_cycles));
+    (void)settings_pub->Publish(s);
+  }
+
+  // Robot flags of the latest state: 0 none, else the kRobot* bits that stop a session.
+  std::uint32_t RobotFault() const {
+    const auto r = tracker->latest_robot();
+    if (!r) return 0;
+    return r->flags() & (hpt::msg::kRobotLimitHit | hpt::msg::kRobotError);
+  }
+};
+
+bool WaitFor(const std::function<bool()>& cond, double timeout_s) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!cond()) {
+    if (g_stop || Clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+// Watches the robot's limit/error flags for `limit_cycles` consecutive cycles.
+class FaultWatch {
+ public:
+  explicit FaultWatch(int cycles) : cycles_(cycles) {}
+  bool Tripped(const Client& c) {
+    const auto r = c.tracker->latest_robot();
+    if (!r || r->cycle() == last_cycle_) return false;
+    last_cycle_ = r->cycle();
+    flags_ = r->flags();
+    if (c.RobotFault() != 0) ++count_;
+    else count_ = 0;
+    return count_ >= cycles_;
+  }
+  std::string Describe() const {
+    std::string s;
+    if (flags_ & hpt::msg::kRobotLimitHit) s += "limit";
+    if (flags_ & hpt::msg::kRobotError) s += s.empty() ? "error" : " and error";
+    return s + " flag at robot cycle " + std::to_string(last_cycle_);
+  }
+
+ private:
+  int cycles_;
+  int count_ = 0;
+  std::uint32_t last_cycle_ = 0xffffffffu;
+  std::uint32_t flags_ = 0;
+};
+
+int SavePath(const Client& c, const hpt::path_store::Path& path, const std::filesystem::path& out) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  const auto txt = out / "taught_path.txt", csv = out / "taught_path.csv";
+  if (auto s = hpt::path_store::WritePathText(txt, path); !s) {
+    Say("cannot save the path: %s", s.error().ToString());
+    return 7;
+  }
+  if (auto s = hpt::path_store::WritePathCsv(csv, path); !s) {
+    Say("cannot save the path: %s", s.error().ToString());
+    return 7;
+  }
+  (void)c;
+  std::printf("client: saved %zu path points to %s and %s\n", path.points.size(), txt.c_str(), csv.c_str());
+  std::fflush(stdout);
+  return 0;
+}
+
+// A path file: CSV (by its .csv extension) or the paper's plain text.
+hpt::Expected<hpt::path_store::Path> LoadPath(const std::filesystem::path& file) {
+  return file.extension() == ".csv" ? hpt::path_store::ReadPathCsv(file) : hpt::path_store::ReadPathText(file);
+}
+
+int Playback(Client& c, const std::filesystem::path& file) {
+  auto path = LoadPath(file);
+  if (!path) {
+    Say("cannot play back: %s", path.error().ToString());
+    return 7;
+  }
+  path->of = hpt::path_store::PathOf::kP;
+  (void)c.pbvs->Deactivate();  // the loop stops commanding screws: set points only from now on
+  if (auto s = c.store->StartPlayback(*path); !s) {
+    Say("cannot play back: %s", s.error().ToString());
+    return 7;
+  }
+  std::printf("client: playing back %zu points from %s\n", path->points.size(), file.c_str());
+  std::fflush(stdout);
+  if (!WaitFor([&] { return c.store->playing(); }, 5.0)) {
+    Say("playback did not start (no robot state?)");
+    return 3;
+  }
+  FaultWatch watch(c.cfg.session.limit_cycles);
+  const auto t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(c.cfg.session.playback_timeout_s);
+  while (c.store->playing()) {
+    if (g_stop) return 130;
+    if (watch.Tripped(c)) {
+      Say("the robot reported its %s during playback: playback stopped, the arm holds", watch.Describe());
+      return 5;
+    }
+    if (Clock::now() > deadline) {
+      Say("playback timed out");
+      return 8;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::printf("client: playback finished in %.1f s\n", std::chrono::duration<double>(Clock::now() - t0).count());
+  std::fflush(stdout);
+  return 0;
+}
+
+int Teach(Client& c, const std::filesystem::path& out) {
+  Say("teaching: waiting for the TOB to be tracked");
+  if (!WaitFor([&] { return c.tracker->full_states() >= 3; }, c.cfg.session.acquire_timeout_s)) {
+    Say("the TOB was never seen with its three sources: is the world running and the TOB in view?");
+    return 4;
+  }
+  c.PublishSettings(true);
+  Say("teaching: recording (the operator moves the TOB)");
+  FaultWatch watch(c.cfg.session.limit_cycles);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(c.cfg.session.teach_timeout_s);
+  auto lost_since = Clock::now();
+  bool lost = false;
+  int code = 0;
+  while (true) {
+    if (g_stop) {
+      code = 130;
+      break;
+    }
+    const auto truth = c.grabber->latest_truth();
+    if (truth && truth->done()) break;
+    if (watch.Tripped(c)) {
+      std::printf("client: the robot reported its %s: the operator's path leaves the robot's reach. Session stopped "
+                  "safely: the loop no longer moves the arm, the path so far is saved.\n",
+                  watch.Describe().c_str());
+      code = 5;
+      break;
+    }
+    const bool lost_now = c.tracker->latest_status() == hpt::msg::kTobLost;
+    if (lost_now && !lost) lost_since = Clock::now();
+    lost = lost_now;
+    if (lost && Clock::now() - lost_since > std::chrono::duration<double>(c.cfg.session.lost_timeout_s)) {
+      std::printf("client: the TOB has been lost for %.1f s: session stopped safely (the arm holds), the path so far is "
+                  "saved.\n",
+                  c.cfg.session.lost_timeout_s);
+      code = 6;
+      break;
+    }
+    if (Clock::now() > deadline) {
+      Say("teaching timed out");
+      code = 8;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (code != 0) (void)c.pbvs->Deactivate();  // zero screws: the adapter sends zero corrections
+  c.PublishSettings(false);
+  // Let the recorder see the settings before the path is read (reliable, usually < 1 ms).
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const hpt::path_store::Path path = c.store->path();
+  if (path.points.empty()) {
+    Say("no path point was recorded");
+    return code != 0 ? code : 7;
+  }
+  if (const int s = SavePath(c, path, out); s != 0) return s;
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"HumanPT client: grabber twin, blob extractor, triangulator, TOB tracker, PBVS and path store"};
+  std::string config_path, participant_path, out_dir = "out/demo", play_file;
+  bool no_playback = false;
+  app.add_option("--config", config_path, "session file (YAML, keys of SessionConfig)")->required();
+  app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
+  app.add_option("--out", out_dir, "folder for the taught path files");
+  app.add_option("--play", play_file, "play this path file back (CSV or paper text) instead of teaching");
+  app.add_flag("--no-playback", no_playback, "teach only");
+  CLI11_PARSE(app, argc, argv);
+
+  auto cfg = hpt::client::LoadSessionConfig(config_path);
+  if (!cfg) {
+    std::fprintf(stderr, "client: %s\n", cfg.error().ToString().c_str());
+    return 2;
+  }
+  hpt::framework::ParticipantConfig pcfg;
+  pcfg.name = "client";
+  if (!participant_path.empty()) {
+    auto p = hpt::LoadConfig<hpt::framework::ParticipantConfig>(participant_path);
+    if (!p) {
+      std::fprintf(stderr, "client: %s\n", p.error().ToString().c_str());
+      return 2;
+    }
+    pcfg = *p;
+    pcfg.name = "client";
+  }
+  if (!play_file.empty()) {
+    // Check the file before anything starts: a malformed row is reported with its line.
+    if (auto path = LoadPath(play_file); !path) {
+      std::fprintf(stderr, "client: cannot play back: %s\n", path.error().ToString().c_str());
+      return 7;
+    } else if (path->points.empty()) {
+      std::fprintf(stderr, "client: cannot play back: %s holds no path point\n", play_file.c_str());
+      return 7;
+    }
+  }
+  auto participant = hpt::framework::Participant::Create(pcfg);
+  if (!participant) {
+    std::fprintf(stderr, "client: %s\n", participant.error().ToString().c_str());
+    return 2;
+  }
+  Client c;
+  c.cfg = *cfg;
+  c.participant = *participant;
+  auto fail = [](const hpt::Error& e) {
+    std::fprintf(stderr, "client: %s\n", e.ToString().c_str());
+    return 2;
+  };
+  {
+    auto g = hpt::client::GrabberTwinStage::Create(c.cfg.twin, c.participant);
+    if (!g) return fail(g.error());
+    c.grabber = std::move(*g);
+    hpt::blob_extractor::BlobExtractorComponentConfig ec;
+    ec.extractor = c.cfg.extractor;
+    auto e = hpt::blob_extractor::BlobExtractorComponent::Create(ec, c.participant);
+    if (!e) return fail(e.error());
+    c.extractor = std::move(*e);
+    auto t = hpt::client::TrackerStage::Create(c.cfg.triangulator, c.cfg.tracker, c.participant);
+    if (!t) return fail(t.error());
+    c.tracker = std::move(*t);
+    hpt::pbvs_controller::PbvsComponentConfig pc;
+    pc.controller = c.cfg.pbvs;
+    pc.hand_eye_xyz_mm = c.cfg.twin.x_f_c_mm;
+    pc.hand_eye_ypr_deg = c.cfg.twin.x_f_c_ypr_deg;
+    auto b = hpt::pbvs_controller::PbvsComponent::Create(pc, c.participant);
+    if (!b) return fail(b.error());
+    c.pbvs = std::move(*b);
+    auto s = hpt::path_store::PathStoreComponent::Create(c.cfg.path_store, c.participant);
+    if (!s) return fail(s.error());
+    c.store = std::move(*s);
+    auto sp = c.participant->CreatePublisher<hpt::msg::ControllerSettings>(hpt::framework::topics::kControllerSettings);
+    if (!sp) return fail(sp.error());
+    c.settings_pub = std::move(*sp);
+  }
+  for (auto* comp : c.components()) {
+    if (auto s = comp->Configure(); !s) return fail(s.error());
+  }
+  for (auto* comp : c.components()) {
+    if (auto s = comp->Activate(); !s) return fail(s.error());
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  Say("components up (grabber twin, blob extractor, tracker, pbvs, path store); waiting for the robot");
+  int code = 0;
+  if (!WaitFor([&] {
+        const auto r = c.tracker->latest_robot();
+        return r && (r->flags() & hpt::msg::kRobotInAlter) != 0;
+      }, c.cfg.session.robot_timeout_s)) {
+    Say("no robot state in ALTER: is the ALTER adapter running on this domain?");
+    code = g_stop ? 130 : 3;
+  } else if (!play_file.empty()) {
+    code = Playback(c, play_file);
+  } else {
+    code = Teach(c, out_dir);
+    if (code == 0 && c.cfg.session.playback && !no_playback) code = Playback(c, std::filesystem::path(out_dir) / "taught_path.csv");
+  }
+  for (auto* comp : c.components()) (void)comp->Deactivate();
+  for (auto* comp : c.components()) comp->Shutdown();
+  Say(code == 0 ? "session finished" : "session ended early");
+  return code;
+}

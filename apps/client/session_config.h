@@ -1,0 +1,125 @@
+#pragma once
+/// @file
+/// The teaching session's configuration: one YAML file read by hpt_client (the client PC: grabber
+/// twin, blob extractor, triangulator, TOB tracker, PBVS controller, path store) and by hpt_world
+/// (the virtual operator), so that both sides agree on the rig (camera, TOB, hand-eye X_F_C).
+///
+/// Frames: W world (the robot's), F flange, C camera, G TOB, P driver tip, T torch tip. Lengths
+/// mm, angles deg (yaw, pitch, roll, Z-Y-X). The twin's camera, TOB and X_F_C are the truth of
+/// the simulated rig and are also what the client's algorithms use (a perfectly calibrated rig):
+/// Complete() copies them into the triangulator's and tracker's configs.
+
+#include <string>
+
+#include "hpt/blob_extractor/blob_extractor_config.h"
+#include "hpt/core/config.h"
+#include "hpt/path_store/path_store_component.h"
+#include "hpt/pbvs_controller/pbvs_config.h"
+#include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/tob_tracker/tob_tracker.h"
+#include "hpt/triangulator/triangulator.h"
+#include "operator.h"
+
+namespace hpt::client {
+
+/// The session's own knobs (timing and safety of the teaching and playback phases).
+struct SessionSettings {
+  double robot_timeout_s = 30.0;    ///< wait for the robot in ALTER, s > 0
+  double acquire_timeout_s = 20.0;  ///< wait for the TOB in view and tracked, s > 0
+  double teach_timeout_s = 240.0;   ///< longest teaching phase, s > 0
+  double playback_timeout_s = 240.0;  ///< longest playback, s > 0
+  double lost_timeout_s = 2.0;      ///< the TOB lost this long stops the session, s > 0
+  int limit_cycles = 3;             ///< consecutive robot cycles flagged limit or error that stop it, >= 1
+  bool playback = true;             ///< play the taught path back after teaching
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("robot_timeout_s", &robot_timeout_s);
+    a->Visit("acquire_timeout_s", &acquire_timeout_s);
+    a->Visit("teach_timeout_s", &teach_timeout_s);
+    a->Visit("playback_timeout_s", &playback_timeout_s);
+    a->Visit("lost_timeout_s", &lost_timeout_s);
+    a->Visit("limit_cycles", &limit_cycles);
+    a->Visit("playback", &playback);
+  }
+  Status Validate() const {
+    ConfigProblems p;
+    p.Check(robot_timeout_s > 0, "robot_timeout_s", ValueToString(robot_timeout_s) + " must be > 0");
+    p.Check(acquire_timeout_s > 0, "acquire_timeout_s", ValueToString(acquire_timeout_s) + " must be > 0");
+    p.Check(teach_timeout_s > 0, "teach_timeout_s", ValueToString(teach_timeout_s) + " must be > 0");
+    p.Check(playback_timeout_s > 0, "playback_timeout_s", ValueToString(playback_timeout_s) + " must be > 0");
+    p.Check(lost_timeout_s > 0, "lost_timeout_s", ValueToString(lost_timeout_s) + " must be > 0");
+    p.Check(limit_cycles >= 1, "limit_cycles", ValueToString(limit_cycles) + " must be >= 1");
+    return p.ToStatus("session");
+  }
+};
+
+/// The whole session file.
+struct SessionConfig {
+  psvs_grabber::TwinConfig twin;                 ///< the simulated PSVS, TOB and hand-eye (truth)
+  blob_extractor::BlobExtractorConfig extractor; ///< its width/height must match twin.camera
+  triangulator::TriangulatorConfig triangulator; ///< camera and tob are taken from twin
+  tob_tracker::TobTrackerConfig tracker;         ///< camera, tob and x_f_c are taken from twin
+  pbvs_controller::PbvsConfig pbvs;
+  path_store::PathStoreComponentConfig path_store;
+  world::OperatorConfig operator_path;           ///< the virtual operator (hpt_world)
+  SessionSettings session;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("twin", &twin);
+    a->Visit("extractor", &extractor);
+    a->Visit("triangulator", &triangulator);
+    a->Visit("tracker", &tracker);
+    a->Visit("pbvs", &pbvs);
+    a->Visit("path_store", &path_store);
+    a->Visit("operator", &operator_path);
+    a->Visit("session", &session);
+  }
+
+  /// Copies the rig truth (twin.camera, twin.tob, twin.x_f_c_*) into the algorithm configs.
+  void Complete() {
+    triangulator.camera = twin.camera;
+    triangulator.tob = twin.tob;
+    tracker.camera = twin.camera;
+    tracker.tob = twin.tob;
+    tracker.x_f_c_mm = twin.x_f_c_mm;
+    tracker.x_f_c_ypr_deg = twin.x_f_c_ypr_deg;
+  }
+
+  /// Every problem at once (after Complete()), by dotted field path.
+  Status Validate() const {
+    ConfigProblems p;
+    p.Merge("twin", twin.Validate());
+    p.Merge("extractor", extractor.Validate());
+    p.Check(extractor.width_px == twin.camera.image_width_px && extractor.height_px == twin.camera.image_height_px,
+            "extractor.width_px", ValueToString(extractor.width_px) + "x" + ValueToString(extractor.height_px) +
+                                      " differs from the camera's " + ValueToString(twin.camera.image_width_px) + "x" +
+                                      ValueToString(twin.camera.image_height_px));
+    p.Check(twin.camera.image_width_px == 640 && twin.camera.image_height_px == 480, "twin.camera.image_width_px",
+            "the session streams 640x480 complex images (ComplexImageVga)");
+    p.Merge("triangulator", triangulator.Validate());
+    p.Merge("tracker", tracker.Validate());
+    p.Merge("pbvs", pbvs.Validate());
+    p.Merge("path_store", path_store.Validate());
+    p.Merge("operator", operator_path.Validate());
+    p.Merge("session", session.Validate());
+    return p.ToStatus("session config");
+  }
+
+  /// X_F_C of the twin.
+  Pose X_F_C() const {
+    const Eigen::Vector3d r = twin.x_f_c_ypr_deg * (kPi / 180.0);
+    return MakePose(RotationFromEulerZYX(r.x(), r.y(), r.z()), twin.x_f_c_mm);
+  }
+};
+
+/// Loads and completes a session file (errors name the file and the fields).
+inline Expected<SessionConfig> LoadSessionConfig(const std::string& path) {
+  HPT_ASSIGN_OR_RETURN(SessionConfig c, LoadConfig<SessionConfig>(path));
+  c.Complete();
+  HPT_TRY(c.Validate());
+  return c;
+}
+
+}  // namespace hpt::client

@@ -1,0 +1,103 @@
+#pragma once
+/// @file
+/// The demo's observer on the session's DDS domain: it subscribes to every topic of the live
+/// session (robot state, truth, TOB state, screws, controller status, path points, set points)
+/// and keeps what the report needs, each sample with its reception time on this host's
+/// CLOCK_MONOTONIC (the clock every process of the session stamps with). Thread-safe.
+
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "hpt/core/expected.h"
+#include "hpt/core/pose.h"
+#include "hpt/core/time.h"
+#include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
+#include "hpt/msg/sim.h"
+#include "hpt/msg/teach.h"
+#include "hpt/msg/vision.h"
+
+namespace hpt::demo {
+
+struct RobotSample {
+  TimeNs stamp_ns = 0;   ///< STATUS reception (adapter)
+  std::uint32_t cycle = 0;
+  std::uint32_t flags = 0;
+  Pose X_W_F = Pose::Identity();
+};
+struct TruthSample {
+  TimeNs stamp_ns = 0;   ///< exposure instant
+  Pose X_W_G = Pose::Identity();
+  Pose X_W_P = Pose::Identity();
+  bool done = false;
+};
+struct TobSample {
+  TimeNs stamp_ns = 0;   ///< capture time
+  TimeNs rx_ns = 0;      ///< arrival here
+  std::uint32_t status = 0;
+  std::uint32_t sources = 0;
+};
+struct ScrewSample {
+  TimeNs capture_ns = 0;  ///< stamp of the image the screw came from
+  TimeNs rx_ns = 0;
+};
+struct StatusSample {
+  TimeNs stamp_ns = 0;
+  std::uint32_t mode = 0;
+  double position_error_mm = 0;  ///< |E_F| position part
+  double rotation_error_deg = 0; ///< |E_F| rotation part
+};
+struct PathPointSample {
+  std::uint32_t index = 0;
+  TimeNs stamp_ns = 0;   ///< capture time of the window's last image
+  std::uint32_t sources = 0;
+  std::uint32_t frames = 0;
+};
+struct SetPointSample {
+  TimeNs rx_ns = 0;
+  std::uint32_t index = 0;
+};
+
+/// Everything observed.
+struct MonitorData {
+  std::vector<RobotSample> robot;
+  std::vector<TruthSample> truth;
+  std::vector<TobSample> tob;
+  std::vector<ScrewSample> screws;
+  std::vector<StatusSample> status;
+  std::vector<PathPointSample> points;
+  std::vector<SetPointSample> set_points;
+};
+
+/// The observer.
+class SessionMonitor {
+ public:
+  static Expected<std::unique_ptr<SessionMonitor>> Create(std::shared_ptr<framework::Participant> participant);
+  /// A copy of what was observed so far.
+  MonitorData Snapshot() const;
+
+  /// The progress line's values.
+  struct Progress {
+    std::size_t robot_states = 0, points = 0, set_points = 0, tob_states = 0;
+    std::uint32_t cycle = 0, sources = 0, mode = 0, flags = 0;
+    double position_error_mm = 0;
+    bool truth_done = false;
+  };
+  Progress Now() const;
+
+ private:
+  SessionMonitor() = default;
+  std::shared_ptr<framework::Participant> participant_;
+  mutable std::mutex mu_;
+  MonitorData data_;
+  std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_;
+  std::unique_ptr<framework::Subscriber<msg::SimTruth>> truth_;
+  std::unique_ptr<framework::Subscriber<msg::TobState>> tob_;
+  std::unique_ptr<framework::Subscriber<msg::FlangeScrew>> screw_;
+  std::unique_ptr<framework::Subscriber<msg::ControllerStatus>> status_;
+  std::unique_ptr<framework::Subscriber<msg::PathPoint>> points_;
+  std::unique_ptr<framework::Subscriber<msg::PathSetPoint>> set_points_;
+};
+
+}  // namespace hpt::demo

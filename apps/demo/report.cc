@@ -1,0 +1,263 @@
+#include "report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "hpt/core/config.h"
+#include "hpt/core/state_vector.h"
+#include "hpt/path_store/path_recorder.h"
+#include "plot.h"
+
+namespace hpt::demo {
+
+Stats ComputeStats(std::vector<double> v) {
+  Stats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double f) { return v[std::min(v.size() - 1, static_cast<std::size_t>(std::floor(f * static_cast<double>(v.size() - 1) + 0.5)))]; };
+  s.p50 = q(0.5);
+  s.p90 = q(0.9);
+  s.p99 = q(0.99);
+  s.max = v.back();
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  return s;
+}
+
+DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles) {
+  DemoReport r;
+  r.taught_points = taught.points.size();
+  for (const auto& p : taught.points) {
+    r.taught.push_back(p.w);
+    if (p.sources_seen == 3) ++r.points_with_three_sources;
+  }
+  // Truth of each taught vector: the combination of the truth of its window's frames.
+  std::vector<TruthSample> truth = d.truth;
+  std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.stamp_ns < b.stamp_ns; });
+  path_store::PathRecorderConfig mean_cfg;
+  mean_cfg.filter = path_store::PathFilter::kMean;
+  std::vector<StateVector> truth_of_taught;
+  for (const auto& p : taught.points) {
+    const PathPointSample* msg = nullptr;
+    for (const auto& m : d.points) {
+      if (static_cast<int>(m.index) == p.index) msg = &m;
+    }
+    if (msg == nullptr) break;
+    auto end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,
+                                [](TimeNs t, const TruthSample& s) { return t < s.stamp_ns; });
+    const auto n = std::min<std::ptrdiff_t>(delay_cycles, end - truth.begin());
+    if (n <= 0) break;
+    std::vector<Pose> poses;
+    for (auto it = end - n; it != end; ++it) poses.push_back(it->X_W_P);
+    truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
+  }
+  if (!truth_of_taught.empty() && truth_of_taught.size() == r.taught.size()) {
+    if (auto t = path_store::ComputeErrors(r.taught, truth_of_taught)) {
+      r.taught_vs_truth = *t;
+      r.have_truth = true;
+      r.truth = truth_of_taught;
+    }
+  }
+  // Played back: the tool path from the first set point on.
+  if (!d.set_points.empty() && !r.taught.empty()) {
+    const TimeNs start = d.set_points.front().rx_ns;
+    std::vector<Pose> tool;
+    for (const auto& s : d.robot) {
+      if (s.stamp_ns >= start) tool.push_back(s.X_W_F * X_F_T);
+    }
+    if (!tool.empty()) {
+      std::vector<StateVector> nearest;
+      double sum2 = 0;
+      for (const auto& p : taught.points) {
+        const Eigen::Vector3d q(p.w.x_mm, p.w.y_mm, p.w.z_mm);
+        std::size_t best = 0;
+        double best_d = 1e300;
+        for (std::size_t i = 0; i < tool.size(); ++i) {
+          const double dist = (tool[i].translation() - q).norm();
+          if (dist < best_d) best_d = dist, best = i;
+        }
+        nearest.push_back(ToStateVector(tool[best]));
+        r.played_max_deviation_mm = std::max(r.played_max_deviation_mm, best_d);
+        sum2 += best_d * best_d;
+      }
+      r.played_rms_deviation_mm = std::sqrt(sum2 / static_cast<double>(nearest.size()));
+      if (auto t = path_store::ComputeErrors(nearest, r.taught)) {
+        r.played_vs_taught = *t;
+        r.have_playback = true;
+        r.played = nearest;
+      }
+    }
+  }
+  // Latencies.
+  std::vector<double> tob_ms, screw_ms, corr_ms, cycle_ms, screw_period_ms;
+  for (const auto& t : d.tob) {
+    ++r.tob_states;
+    if (t.status == msg::kTobLost) ++r.lost_states;
+    tob_ms.push_back(static_cast<double>(t.rx_ns - t.stamp_ns) * 1e-6);
+  }
+  std::vector<TimeNs> status_stamps;
+  for (const auto& s : d.robot) status_stamps.push_back(s.stamp_ns);
+  std::sort(status_stamps.begin(), status_stamps.end());
+  for (std::size_t i = 1; i < status_stamps.size(); ++i) cycle_ms.push_back(static_cast<double>(status_stamps[i] - status_stamps[i - 1]) * 1e-6);
+  const TimeNs teach_end = d.set_points.empty() ? (d.screws.empty() ? 0 : d.screws.back().rx_ns) : d.set_points.front().rx_ns;
+  TimeNs last_capture = -1;
+  for (std::size_t i = 0; i < d.screws.size(); ++i) {
+    const auto& s = d.screws[i];
+    if (i > 0) screw_period_ms.push_back(static_cast<double>(s.rx_ns - d.screws[i - 1].rx_ns) * 1e-6);
+    if (s.capture_ns == last_capture || s.rx_ns > teach_end) continue;
+    last_capture = s.capture_ns;
+    // Only screws of an image (a screw without one is stamped with the cycle time itself).
+    if (std::binary_search(status_stamps.begin(), status_stamps.end(), s.capture_ns) == false) continue;
+    screw_ms.push_back(static_cast<double>(s.rx_ns - s.capture_ns) * 1e-6);
+    auto next = std::upper_bound(status_stamps.begin(), status_stamps.end(), s.rx_ns);
+    if (next != status_stamps.end()) corr_ms.push_back(static_cast<double>(*next - s.capture_ns) * 1e-6);
+  }
+  r.capture_to_tob = ComputeStats(tob_ms);
+  r.capture_to_screw = ComputeStats(screw_ms);
+  r.capture_to_correction = ComputeStats(corr_ms);
+  r.robot_cycle = ComputeStats(cycle_ms);
+  r.screw_period = ComputeStats(screw_period_ms);
+  double sum = 0;
+  std::size_t n = 0;
+  for (const auto& s : d.status) {
+    if (s.mode != msg::kControlTracking && s.mode != msg::kControlPositionOnly) continue;
+    sum += s.position_error_mm;
+    ++n;
+    r.tracking_error_max_mm = std::max(r.tracking_error_max_mm, s.position_error_mm);
+  }
+  r.tracking_error_mean_mm = n ? sum / static_cast<double>(n) : 0;
+  for (const auto& s : d.robot) {
+    if (s.flags & (msg::kRobotLimitHit | msg::kRobotError)) ++r.limit_cycles;
+  }
+  return r;
+}
+
+namespace {
+
+std::string StatsRow(const char* name, const Stats& s) {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "%-28s %7zu %9.2f %9.2f %9.2f %9.2f %9.2f\n", name, s.n, s.p50, s.p90, s.p99, s.max, s.mean);
+  return buf;
+}
+
+Series Make(const std::string& name, const std::vector<StateVector>& v, int ix, int iy, int b, int g, int rr, int thick,
+            bool x_is_sample = false) {
+  Series s;
+  s.name = name;
+  s.b = b, s.g = g, s.r = rr, s.thickness = thick;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const auto a = v[i].ToArray();
+    s.x.push_back(x_is_sample ? static_cast<double>(i) : a[static_cast<std::size_t>(ix)]);
+    s.y.push_back(a[static_cast<std::size_t>(iy)]);
+  }
+  return s;
+}
+
+}  // namespace
+
+Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline) {
+  std::ostringstream errors;
+  if (r.have_truth) {
+    errors << path_store::FormatErrorTable(r.taught_vs_truth, "Taught driver tip P against the truth (mm, deg), " +
+                                                                  std::to_string(r.taught_vs_truth.count) + " vectors",
+                                           "P", 4)
+           << "\n";
+  }
+  if (r.have_playback) {
+    errors << path_store::FormatErrorTable(r.played_vs_taught,
+                                           "Played-back torch tip T against the taught path (mm, deg), nearest robot "
+                                           "state to each vector",
+                                           "T", 4)
+           << "\n";
+  }
+  HPT_TRY(WriteFileAtomically(out / "errors.txt", errors.str()));
+  std::ostringstream lat;
+  lat << "Latency and cycle times of the live loop (ms)\n";
+  lat << "what                               n       p50       p90       p99       max      mean\n";
+  lat << StatsRow("capture -> TobState", r.capture_to_tob) << StatsRow("capture -> FlangeScrew", r.capture_to_screw)
+      << StatsRow("capture -> CORRECTION", r.capture_to_correction) << StatsRow("robot cycle (STATUS period)", r.robot_cycle)
+      << StatsRow("screw period", r.screw_period);
+  HPT_TRY(WriteFileAtomically(out / "latency.txt", lat.str()));
+
+  const int kT = 2, kR = 1;
+  std::vector<Panel> xy(1), zy(1), ang(3);
+  xy[0] = {"y vs x (driver tip, W)", "x (mm)", "y (mm)", {}, true};
+  zy[0] = {"z vs y (driver tip, W)", "y (mm)", "z (mm)", {}, false};
+  const char* names[3] = {"yaw (deg)", "pitch (deg)", "roll (deg)"};
+  for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)] = {std::string(names[i]) + " vs recorded sample", "sample", names[i], {}, false};
+  auto add = [&](const std::vector<StateVector>& v, const std::string& name, int b, int g, int rr, int th) {
+    if (v.empty()) return;
+    xy[0].series.push_back(Make(name, v, 0, 1, b, g, rr, th));
+    zy[0].series.push_back(Make(name, v, 1, 2, b, g, rr, th));
+    for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)].series.push_back(Make(name, v, 0, 3 + i, b, g, rr, th, true));
+  };
+  add(r.truth, "true", 60, 160, 60, kT + 1);
+  add(r.taught, "taught", 200, 80, 20, kR);
+  add(r.played, "played back", 30, 30, 220, kR);
+  HPT_TRY(WritePlotPng(out / "plot_y_vs_x.png", xy));
+  HPT_TRY(WritePlotPng(out / "plot_z_vs_y.png", zy));
+  HPT_TRY(WritePlotPng(out / "plot_angles.png", ang, 1000, 300));
+
+  std::ostringstream m;
+  auto axis = [&](const char* prefix, const path_store::ErrorTable& t) {
+    const char* ax[6] = {"x", "y", "z", "yaw", "pitch", "roll"};
+    for (int i = 0; i < 6; ++i) {
+      const auto& a = t.axes[static_cast<std::size_t>(i)];
+      m << prefix << "_" << ax[i] << "_mae " << a.mae << "\n" << prefix << "_" << ax[i] << "_maxe " << a.max_e << "\n";
+    }
+  };
+  m.precision(9);
+  m << "taught_points " << r.taught_points << "\n"
+    << "points_with_three_sources " << r.points_with_three_sources << "\n"
+    << "have_truth " << (r.have_truth ? 1 : 0) << "\n"
+    << "have_playback " << (r.have_playback ? 1 : 0) << "\n"
+    << "played_max_deviation_mm " << r.played_max_deviation_mm << "\n"
+    << "played_rms_deviation_mm " << r.played_rms_deviation_mm << "\n"
+    << "latency_correction_p50_ms " << r.capture_to_correction.p50 << "\n"
+    << "latency_correction_p99_ms " << r.capture_to_correction.p99 << "\n"
+    << "latency_tob_p50_ms " << r.capture_to_tob.p50 << "\n"
+    << "latency_tob_p99_ms " << r.capture_to_tob.p99 << "\n"
+    << "robot_cycle_p50_ms " << r.robot_cycle.p50 << "\n"
+    << "tracking_error_mean_mm " << r.tracking_error_mean_mm << "\n"
+    << "tracking_error_max_mm " << r.tracking_error_max_mm << "\n"
+    << "limit_cycles " << r.limit_cycles << "\n"
+    << "lost_states " << r.lost_states << "\n";
+  if (r.have_truth) axis("taught", r.taught_vs_truth);
+  if (r.have_playback) axis("played", r.played_vs_taught);
+  HPT_TRY(WriteFileAtomically(out / "metrics.txt", m.str()));
+
+  std::ostringstream s;
+  char buf[400];
+  s << headline << "\n";
+  std::snprintf(buf, sizeof(buf), "taught: %zu vectors of the driver tip, %zu with all three sources seen\n", r.taught_points,
+                r.points_with_three_sources);
+  s << buf;
+  if (r.have_truth) {
+    const auto& a = r.taught_vs_truth.axes;
+    std::snprintf(buf, sizeof(buf), "taught vs truth: MAE x %.3f y %.3f z %.3f mm, MaxE %.3f %.3f %.3f mm; angles MAE %.3f %.3f %.3f deg\n",
+                  a[0].mae, a[1].mae, a[2].mae, a[0].max_e, a[1].max_e, a[2].max_e, a[3].mae, a[4].mae, a[5].mae);
+    s << buf;
+  }
+  if (r.have_playback) {
+    std::snprintf(buf, sizeof(buf), "played back vs taught: position deviation RMS %.3f mm, max %.3f mm\n",
+                  r.played_rms_deviation_mm, r.played_max_deviation_mm);
+    s << buf;
+  }
+  std::snprintf(buf, sizeof(buf),
+                "loop: capture -> CORRECTION p50 %.1f ms p99 %.1f ms; capture -> TobState p50 %.2f p99 %.2f ms; robot cycle "
+                "p50 %.2f ms; tracking error mean %.2f mm max %.2f mm\n",
+                r.capture_to_correction.p50, r.capture_to_correction.p99, r.capture_to_tob.p50, r.capture_to_tob.p99,
+                r.robot_cycle.p50, r.tracking_error_mean_mm, r.tracking_error_max_mm);
+  s << buf;
+  s << "files in " << out.string()
+    << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png "
+       "metrics.txt summary.txt\n";
+  HPT_TRY(WriteFileAtomically(out / "summary.txt", s.str()));
+  return s.str();
+}
+
+}  // namespace hpt::demo

@@ -1,0 +1,67 @@
+#pragma once
+/// @file
+/// The demo's analysis of a live session: the taught path against the truth, the played-back
+/// tool path against the taught path, the loop's latencies and cycle times, and the files of the
+/// output folder (tables, PNG plots, summary, metrics).
+///
+/// Truth of a taught vector. The path store combines the frames of one window of N robot cycles
+/// (the recording delay) into one vector (path_recorder.h). Its truth is the same combination of
+/// the true tip poses of those frames: the N truth samples up to the window's last image (one
+/// truth sample per frame: the world triggers the camera), mean position and chordal mean
+/// rotation (CombinePoses, kMean). So the table measures the vision and recording error, not the
+/// averaging of a moving target.
+///
+/// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
+/// first set point on; each taught vector is paired with the nearest (in position) tool pose of
+/// that path, and the table gives played - taught.
+///
+/// Latency (capture -> CORRECTION). A screw carries its image's capture time; the ALTER adapter
+/// writes the CORRECTION of a cycle at its STATUS reception from the latest screw it holds, so the
+/// CORRECTION carrying a screw leaves at the first robot state stamped after the screw's arrival
+/// (the adapter's own processing, well below 1 ms, is not included). Only the first screw of each
+/// image counts.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hpt/core/expected.h"
+#include "hpt/path_store/path.h"
+#include "hpt/path_store/path_errors.h"
+#include "monitor.h"
+
+namespace hpt::demo {
+
+/// Percentiles of a sample set, ms.
+struct Stats {
+  std::size_t n = 0;
+  double p50 = 0, p90 = 0, p99 = 0, max = 0, mean = 0;
+};
+Stats ComputeStats(std::vector<double> values_ms);
+
+/// The analysis.
+struct DemoReport {
+  std::size_t taught_points = 0;
+  std::size_t points_with_three_sources = 0;
+  path_store::ErrorTable taught_vs_truth;
+  bool have_truth = false;
+  path_store::ErrorTable played_vs_taught;
+  bool have_playback = false;
+  double played_max_deviation_mm = 0;   ///< largest position distance played -> taught
+  double played_rms_deviation_mm = 0;
+  Stats capture_to_tob, capture_to_screw, capture_to_correction, robot_cycle, screw_period;
+  double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
+  std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
+  std::size_t lost_states = 0, tob_states = 0;
+  // Series for the plots (tip positions in W and angles).
+  std::vector<StateVector> taught, truth, played;
+};
+
+/// Analyses a session. `taught` is the saved path; `delay_cycles` the recording delay N.
+DemoReport Analyse(const MonitorData& data, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles);
+
+/// Writes errors.txt, latency.txt, plot_y_vs_x.png, plot_z_vs_y.png, plot_angles.png,
+/// metrics.txt (one "key value" per line) and summary.txt into `out`; returns the summary text.
+Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline);
+
+}  // namespace hpt::demo

@@ -1,0 +1,165 @@
+// hpt_world: the simulated world. A virtual operator moves the TOB along a scripted path
+// (operator.h) and the world publishes the ground truth hpt::msg::SimTruth once per robot cycle:
+// it is also the camera trigger of the client's grabber twin (one exposure per truth sample, at
+// the robot state's STATUS instant, with the arm's flange pose of that instant).
+//
+//   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml]
+//
+// The TOB is placed at the controller's desired point D in front of the camera at the first
+// robot state (the operator holds it where the robot looks), and the script starts once the
+// PBVS loop reports tracking (the operator starts moving once the robot has locked on). The
+// path's plane is spanned by the camera's x and y axes at that instant.
+//
+// Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad command line or config, 4 DDS set-up failed.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "hpt/core/state_vector.h"
+#include "hpt/framework/topics.h"
+#include "hpt/msg/robot.h"
+#include "hpt/msg/sim.h"
+#include "hpt/msg/teach.h"
+#include "hpt/pbvs_controller/pbvs_controller.h"
+#include "operator.h"
+#include "session_config.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+hpt::Pose FromMsg(const hpt::msg::StateVector& s) {
+  return hpt::ToPose(hpt::StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
+}
+hpt::msg::StateVector ToMsg(const hpt::Pose& X) {
+  const hpt::StateVector s = hpt::ToStateVector(X);
+  hpt::msg::StateVector m;
+  m.x_mm(s.x_mm);
+  m.y_mm(s.y_mm);
+  m.z_mm(s.z_mm);
+  m.yaw_deg(s.yaw_deg);
+  m.pitch_deg(s.pitch_deg);
+  m.roll_deg(s.roll_deg);
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"HumanPT simulated world: the virtual operator and the ground truth"};
+  std::string config_path, participant_path;
+  app.add_option("--config", config_path, "session file (YAML, keys of SessionConfig)")->required();
+  app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
+  CLI11_PARSE(app, argc, argv);
+
+  auto cfg = hpt::client::LoadSessionConfig(config_path);
+  if (!cfg) {
+    std::fprintf(stderr, "world: %s\n", cfg.error().ToString().c_str());
+    return 2;
+  }
+  auto op = hpt::world::VirtualOperator::Create(cfg->operator_path);
+  if (!op) {
+    std::fprintf(stderr, "world: %s\n", op.error().ToString().c_str());
+    return 2;
+  }
+  auto pbvs = hpt::pbvs_controller::PbvsController::Create(cfg->pbvs);
+  if (!pbvs) {
+    std::fprintf(stderr, "world: %s\n", pbvs.error().ToString().c_str());
+    return 2;
+  }
+  const hpt::Pose X_C_D = (*pbvs)->DesiredInCamera();
+  const hpt::Pose X_F_C = cfg->X_F_C();
+  const hpt::Pose X_G_P = hpt::MakeTranslation(cfg->twin.tob.tip_mm.x(), cfg->twin.tob.tip_mm.y(), cfg->twin.tob.tip_mm.z());
+
+  hpt::framework::ParticipantConfig pcfg;
+  if (!participant_path.empty()) {
+    auto p = hpt::LoadConfig<hpt::framework::ParticipantConfig>(participant_path);
+    if (!p) {
+      std::fprintf(stderr, "world: %s\n", p.error().ToString().c_str());
+      return 2;
+    }
+    pcfg = *p;
+  }
+  pcfg.name = "world";
+  auto participant = hpt::framework::Participant::Create(pcfg);
+  if (!participant) {
+    std::fprintf(stderr, "world: %s\n", participant.error().ToString().c_str());
+    return 4;
+  }
+  auto truth_pub = (*participant)->CreatePublisher<hpt::msg::SimTruth>(hpt::framework::topics::kSimTruth);
+  if (!truth_pub) {
+    std::fprintf(stderr, "world: %s\n", truth_pub.error().ToString().c_str());
+    return 4;
+  }
+  std::mutex mu;
+  bool anchored = false;
+  std::optional<hpt::TimeNs> script_start_ns;
+  std::atomic<bool> tracking{false};
+  std::uint64_t seq = 0;
+  bool said_done = false;
+  hpt::world::VirtualOperator& oper = *op;
+  auto status_sub = (*participant)->CreateSubscriber<hpt::msg::ControllerStatus>(
+      hpt::framework::topics::kControllerStatus, [&](const hpt::msg::ControllerStatus& s, const hpt::framework::SampleMeta&) {
+        if (s.mode() == hpt::msg::kControlTracking) tracking = true;
+      });
+  auto robot_sub = (*participant)->CreateSubscriber<hpt::msg::RobotState>(
+      hpt::framework::topics::kRobotState, [&](const hpt::msg::RobotState& r, const hpt::framework::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(mu);
+        const hpt::Pose X_W_F = FromMsg(r.w_f());
+        const hpt::TimeNs t = r.header().stamp_ns();
+        if (!anchored) {
+          const hpt::Pose X_W_C = X_W_F * X_F_C;
+          oper.Anchor(X_W_C * X_C_D, X_W_C.linear(), X_G_P);
+          anchored = true;
+          std::printf("world: TOB placed at the desired point, %s; path %.1f mm, script %.1f s\n",
+                      hpt::ToString(hpt::ToStateVector(X_W_C * X_C_D), 1).c_str(), oper.length_mm(), oper.duration_s());
+          std::fflush(stdout);
+        }
+        if (!script_start_ns && tracking) {
+          script_start_ns = t;
+          std::printf("world: the robot tracks the TOB: the operator starts\n");
+          std::fflush(stdout);
+        }
+        const double ts = script_start_ns ? static_cast<double>(t - *script_start_ns) * 1e-9 : -1.0;
+        const hpt::world::OperatorSample s = oper.At(ts);
+        hpt::msg::SimTruth m;
+        m.header().stamp_ns(t);
+        m.header().seq(seq++);
+        m.header().source_id(1);
+        m.header().frame_id(1);
+        m.w_g(ToMsg(s.X_W_G));
+        m.w_p(ToMsg(s.X_W_P));
+        m.w_f(r.w_f());
+        m.segment(static_cast<std::uint32_t>(s.segment));
+        m.done(s.done);
+        (void)(*truth_pub)->Publish(m);
+        if (s.done && !said_done) {
+          said_done = true;
+          std::printf("world: the operator has finished the path\n");
+          std::fflush(stdout);
+        }
+      });
+  if (!robot_sub || !status_sub) {
+    std::fprintf(stderr, "world: cannot subscribe: %s\n",
+                 (!robot_sub ? robot_sub.error() : status_sub.error()).ToString().c_str());
+    return 4;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::string path_name = "?";
+  for (const auto& e : EnumNames(hpt::world::OperatorPathKind{})) {
+    if (e.value == cfg->operator_path.path) path_name = e.name;
+  }
+  std::printf("world: waiting for the robot; operator path %s\n", path_name.c_str());
+  std::fflush(stdout);
+  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  robot_sub->reset();
+  status_sub->reset();
+  return 0;
+}

@@ -1,0 +1,128 @@
+// The live demo, short: hpt_demo runs the emulated robot on a pseudo-terminal, the ALTER adapter,
+// the simulated world and the client as separate processes over DDS shared memory, teaches the
+// first 60 mm of the trapezium and plays it back. The test reads the demo's output folder
+// (metrics.txt, the path files) and checks them against the truth the world published.
+// Bad input: a path file with a malformed row (the client names the line) and an operator path
+// beyond the robot's reach (the session stops safely and says so).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "hpt/core/config.h"
+#include "hpt/path_store/path.h"
+#include "hpt/testing/env.h"
+#include "hpt/testing/process.h"
+
+namespace hpt {
+namespace {
+
+using testing::AppPath;
+using testing::RunProcess;
+
+std::map<std::string, double> ReadMetrics(const std::filesystem::path& file) {
+  std::map<std::string, double> m;
+  std::ifstream in(file);
+  std::string key;
+  double value = 0;
+  while (in >> key >> value) m[key] = value;
+  return m;
+}
+
+std::string Session() { return testing::SourceDir().string() + "/config/deploy/teach_demo_session.yaml"; }
+
+// Loose live bounds for the taught tip against the truth, per position axis (mm). The lockstep
+// tests hold the vision chain to MAE <= 0.1 mm / MaxE <= 0.5 mm on the trapezium with exact
+// timing; live, the flange pose of an image is the STATUS pose of its cycle and images are best
+// effort, so a dropped frame widens a window; the operator moves 25 mm/s, so a window misaligned
+// by one 28 ms cycle against its truth would show 0.7 mm: the bound of 0.5 mm MAE / 1.5 mm MaxE
+// catches a misaligned or biased chain and leaves room for a loaded machine.
+constexpr double kLiveMaeMm = 0.5;
+constexpr double kLiveMaxEMm = 1.5;
+
+TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot) {
+  const std::string out = testing::MakeTempDir().string();
+  const auto r = RunProcess({AppPath("demo"), "--out", out, "--length-mm", "60", "--timeout-s", "150"},
+                            std::chrono::seconds(200));
+  ASSERT_FALSE(r.timed_out) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"taught_path.txt", "taught_path.csv", "errors.txt", "latency.txt", "plot_y_vs_x.png",
+                        "plot_z_vs_y.png", "plot_angles.png", "summary.txt", "metrics.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / f)) << f;
+  }
+  const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
+  // 60 mm at 25 mm/s with stops, plus the holds: about 5 s of teaching, 10 cycles per vector.
+  ASSERT_GE(m.at("taught_points"), 10.0) << r.output;
+  EXPECT_EQ(m.at("points_with_three_sources"), m.at("taught_points")) << "the TOB left the view";
+  ASSERT_EQ(m.at("have_truth"), 1.0);
+  for (const char* axis : {"x", "y", "z"}) {
+    EXPECT_LE(m.at(std::string("taught_") + axis + "_mae"), kLiveMaeMm) << axis << "\n" << r.output;
+    EXPECT_LE(m.at(std::string("taught_") + axis + "_maxe"), kLiveMaxEMm) << axis;
+  }
+  // The playback passes through every taught point (path_player.h): the robot's tool reaches
+  // each within the arm's per-cycle resolution; 0.5 mm allows the nearest robot state to lie
+  // half a cycle off at the playback speed's slowest approach.
+  ASSERT_EQ(m.at("have_playback"), 1.0) << r.output;
+  EXPECT_LE(m.at("played_max_deviation_mm"), 0.5) << r.output;
+  EXPECT_EQ(m.at("limit_cycles"), 0.0);
+  // The saved files agree with each other.
+  auto txt = path_store::ReadPathText(std::filesystem::path(out) / "taught_path.txt");
+  auto csv = path_store::ReadPathCsv(std::filesystem::path(out) / "taught_path.csv");
+  ASSERT_TRUE(txt && csv);
+  ASSERT_EQ(txt->points.size(), csv->points.size());
+  std::cout << ReadTextFile(std::filesystem::path(out) / "summary.txt").value_or("") << std::endl;
+}
+
+TEST(DemoSystemTest, APathFileWithAMalformedRowIsRefusedNamingTheLine) {
+  const std::filesystem::path dir = testing::MakeTempDir();
+  const auto file = dir / "bad.csv";
+  std::ofstream(file) << "index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used\n"
+                      << "0,0.0,1,2,3,0,0,0,3,10\n"
+                      << "1,0.28,1,2,3.3.3,0,0,0,3,10\n";
+  const auto r = RunProcess({AppPath("client"), "--config", Session(), "--play", file.string()}, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 7) << r.output;
+  EXPECT_NE(r.output.find("bad.csv:3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("z_mm"), std::string::npos) << r.output;
+}
+
+TEST(DemoSystemTest, ThePathToolRefusesAMalformedRowNamingTheLine) {
+  const std::filesystem::path dir = testing::MakeTempDir();
+  const auto file = dir / "bad.txt";
+  std::ofstream(file) << "1.0 2.0 3.0 0.0 0.0 0.0\n"
+                      << "1.0 2.0 3.0 0.0 0.0 0.0\n"
+                      << "1.0 2.0 3.0 0.0 zero 0.0\n";
+  const auto r = RunProcess({AppPath("path_tool"), "export", file.string(), (dir / "out.csv").string()},
+                            std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.txt:3"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
+}
+
+TEST(DemoSystemTest, AnOperatorPathBeyondTheRobotsReachStopsTheSessionSafely) {
+  const std::string out = testing::MakeTempDir().string();
+  // A 3 m line: the arm cannot follow the TOB that far.
+  const auto r = RunProcess({AppPath("demo"), "--out", out, "--path", "line", "--scale", "10", "--speed-mm-s", "60",
+                             "--no-playback", "--timeout-s", "150"},
+                            std::chrono::seconds(200));
+  ASSERT_FALSE(r.timed_out) << r.output;
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("stopped safely"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("reach"), std::string::npos) << r.output;
+}
+
+TEST(DemoSystemTest, ADeploymentNamingAMissingAppIsRefusedBeforeAnythingStarts) {
+  const std::filesystem::path dir = testing::MakeTempDir();
+  const auto file = dir / "d.yaml";
+  std::ofstream(file) << "name: broken\nprocesses:\n  - name: robot\n    app: puma_sim\n  - name: nothing\n"
+                         "    app: no_such_app\n    wait: true\n";
+  const auto r = RunProcess({AppPath("launch"), file.string()}, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("no_such_app"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace hpt
