@@ -158,6 +158,25 @@ TEST(TeachLockstepTest, WindowFilterHalvesTheErrorsAndBiasCorrectionRemovesTheDe
   EXPECT_LT(std::abs(d->taught_errors->axes[2].me), 0.5 * std::abs(b->taught_errors->axes[2].me));
 }
 
+TEST(TeachLockstepTest, HandJitterIsFollowedAndTaughtAsTheTruthWithTheTobInView) {
+  // A real hand: 0.3 mm and 0.2 deg RMS at up to 3 Hz on the trapezium. The taught path follows
+  // the true (jittering) tip; the window mean smooths the jitter inside a window, which shows as
+  // error against the instantaneous truth.
+  auto c = ExperimentConfig("trapezium", 0.5);
+  ASSERT_TRUE(c.has_value());
+  c->play_back = false;
+  c->world.jitter.position_sigma_mm = 0.3;
+  c->world.jitter.angle_sigma_deg = 0.2;
+  c->world.jitter.seed = 11;
+  auto r = RunLockstep(*c);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  ASSERT_TRUE(r->completed) << r->stop_reason;
+  ASSERT_TRUE(r->taught_errors.has_value());
+  std::cout << path_store::FormatErrorTable(*r->taught_errors, "Trapezium with hand jitter (0.3 mm, 0.2 deg)", "P");
+  EXPECT_EQ(r->frames_full, r->frames);
+  for (int i = 0; i < 3; ++i) EXPECT_LE(r->taught_errors->axes[static_cast<std::size_t>(i)].mae, 0.25) << i;
+}
+
 TEST(TeachLockstepTest, OperatorPathLeavingTheReachStopsTheSessionSafelyAndSaysSo) {
   // The operator walks the TOB away from the robot at 60 mm/s, 1.6 m in +y.
   const auto dir = testing::MakeTempDir();

@@ -36,14 +36,26 @@ TEST(SimWorldComponentTest, PublishesTheTruthOfTheTicksSimulatedTimeWithTheRobot
   ASSERT_TRUE((*sub)->WaitForMatch(1, testing::kMatchTimeoutNs));
   ASSERT_TRUE((*robot_pub)->WaitForMatch(1, testing::kMatchTimeoutNs));
 
+  // The writer may match the reader a moment after the reader matched it (volatile samples sent
+  // before are not delivered): tick until the first truth arrives.
   const TimeNs t0 = 5'000'000'000;
-  ASSERT_TRUE((*comp)->Tick(t0).has_value());
+  std::uint64_t ticks = 0;
+  for (; ticks < 200; ++ticks) {
+    ASSERT_TRUE((*comp)->Tick(t0 + static_cast<TimeNs>(ticks) * 1'000'000).has_value());
+    if (truths.WaitFor(1, std::chrono::milliseconds(50))) break;
+  }
+  ASSERT_TRUE(truths.WaitFor(1));
+  const std::size_t before = truths.samples().size();
   ASSERT_TRUE((*comp)->Tick(t0 + SecondsToNs(4.0)).has_value());
-  ASSERT_TRUE(truths.WaitFor(2));
-  const msg::SimTruth s = truths.samples()[1];
+  // Samples arrive in order (reliable); wait for the one of the 4 s tick.
+  std::size_t n = before;
+  while (truths.WaitFor(n + 1) && truths.samples().back().header().stamp_ns() != t0 + SecondsToNs(4.0)) {
+    n = truths.samples().size();
+  }
+  const msg::SimTruth s = truths.samples().back();
   const StateVector expected = ToStateVector((*comp)->world().At(SecondsToNs(4.0)).X_W_G);
   EXPECT_EQ(s.header().stamp_ns(), t0 + SecondsToNs(4.0));
-  EXPECT_EQ(s.header().seq(), 1u);
+  EXPECT_EQ(s.header().seq(), ticks + 1);
   EXPECT_NEAR(s.w_g().x_mm(), expected.x_mm, kExactMm);
   EXPECT_NEAR(s.w_g().y_mm(), expected.y_mm, kExactMm);
   EXPECT_NEAR(s.w_g().z_mm(), 448.0, kExactMm);
@@ -56,7 +68,7 @@ TEST(SimWorldComponentTest, PublishesTheTruthOfTheTicksSimulatedTimeWithTheRobot
   bool carried = false;
   for (int i = 0; i < 200 && !carried; ++i) {
     ASSERT_TRUE((*comp)->Tick(t0 + SecondsToNs(4.1 + 0.01 * i)).has_value());
-    ASSERT_TRUE(truths.WaitFor(static_cast<std::size_t>(3 + i)));
+    ASSERT_TRUE(truths.WaitFor(n + 2 + static_cast<std::size_t>(i)));
     carried = truths.samples().back().w_f().x_mm() == 123.25;
   }
   EXPECT_TRUE(carried);
