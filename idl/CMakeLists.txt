@@ -4,7 +4,7 @@
 #                     The generated constructors register the TypeObjects, so that code lives
 #                     here, linked PRIVATE to Fast DDS's library; no header of Fast DDS beyond
 #                     its header-only fixed-size strings reaches a user of hpt::msgs.
-#   HPT_MSG_SUPPORT_SOURCES  the PubSubTypes (the DDS TopicDataTypes), compiled into
+#   hpt_msg_support   the PubSubTypes (the DDS TopicDataTypes), an object library linked into
 #                     hpt::framework alone, so that Fast DDS stays a private dependency of it.
 
 set(HPT_IDL_FILES common vision robot teach sim system)
@@ -43,5 +43,10 @@ target_compile_features(hpt_msgs PUBLIC cxx_std_20)
 set_target_properties(hpt_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(hpt_msgs PUBLIC fastcdr PRIVATE fastrtps)
 
-set(HPT_MSG_SUPPORT_SOURCES ${support_sources} PARENT_SCOPE)
+# The PubSubTypes, compiled here (beside the command that generates them, so that only one rule
+# ever runs fastddsgen) and linked into hpt::framework alone.
+add_library(hpt_msg_support OBJECT ${support_sources})
+add_dependencies(hpt_msg_support hpt_idl_generate)
+target_link_libraries(hpt_msg_support PRIVATE hpt_msgs fastrtps)
+set_target_properties(hpt_msg_support PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(HPT_IDL_DIR "${CMAKE_CURRENT_SOURCE_DIR}" PARENT_SCOPE)
