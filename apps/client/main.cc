@@ -177,7 +177,13 @@ int Playback(Client& c, const std::filesystem::path& file) {
 int Teach(Client& c, const std::filesystem::path& out) {
   Say("teaching: waiting for the TOB to be tracked");
   if (!WaitFor([&] { return c.tracker->full_states() >= 3; }, c.cfg.session.acquire_timeout_s)) {
-    Say("the TOB was never seen with its three sources: is the world running and the TOB in view?");
+    const auto r = c.tracker->latest_robot();
+    std::printf("client: the TOB was never seen with its three sources (%llu images rendered, %llu TOB states, %llu "
+                "full; last robot cycle %u): is the world running, the TOB in view, and do robot states still "
+                "arrive?\n",
+                static_cast<unsigned long long>(c.grabber->frames()), static_cast<unsigned long long>(c.tracker->states()),
+                static_cast<unsigned long long>(c.tracker->full_states()), r ? r->cycle() : 0u);
+    std::fflush(stdout);
     return 4;
   }
   c.PublishSettings(true);

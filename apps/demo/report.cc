@@ -81,6 +81,14 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
           if (dist < best_d) best_d = dist, best = i;
         }
         nearest.push_back(ToStateVector(tool[best]));
+        // The deviation: distance to the played path (the polyline through the robot states
+        // around the nearest one), not only to the nearest state (states lie 1-2 mm apart).
+        for (std::size_t i = best > 0 ? best - 1 : 0; i + 1 < tool.size() && i <= best; ++i) {
+          const Eigen::Vector3d a = tool[i].translation(), b = tool[i + 1].translation();
+          const double len2 = (b - a).squaredNorm();
+          const double u = len2 > 0 ? std::clamp((q - a).dot(b - a) / len2, 0.0, 1.0) : 0.0;
+          best_d = std::min(best_d, (a + u * (b - a) - q).norm());
+        }
         r.played_max_deviation_mm = std::max(r.played_max_deviation_mm, best_d);
         sum2 += best_d * best_d;
       }

@@ -13,7 +13,8 @@
 ///
 /// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
 /// first set point on; each taught vector is paired with the nearest (in position) tool pose of
-/// that path, and the table gives played - taught.
+/// that path, and the table gives played - taught. The deviation (RMS, max) is each taught
+/// position's distance to the played path: the polyline through consecutive robot states.
 ///
 /// Latency (capture -> CORRECTION). A screw carries its image's capture time; the ALTER adapter
 /// writes the CORRECTION of a cycle at its STATUS reception from the latest screw it holds, so the

@@ -8,7 +8,9 @@
 // The TOB is placed at the controller's desired point D in front of the camera at the first
 // robot state (the operator holds it where the robot looks), and the script starts once the
 // PBVS loop reports tracking (the operator starts moving once the robot has locked on). The
-// path's plane is spanned by the camera's x and y axes at that instant.
+// path's plane is square to the camera's axis at that instant: the trapezium's bases run along
+// the camera's y axis (for the default arm pose, sideways: the arm turns about J1 rather than
+// stretching out, which the 451 mm base would not allow), its height along the camera's x axis.
 //
 // Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad command line or config, 4 DDS set-up failed.
 #include <CLI/CLI.hpp>
@@ -115,7 +117,12 @@ int main(int argc, char** argv) {
         const hpt::TimeNs t = r.header().stamp_ns();
         if (!anchored) {
           const hpt::Pose X_W_C = X_W_F * X_F_C;
-          oper.Anchor(X_W_C * X_C_D, X_W_C.linear(), X_G_P);
+          // The path's plane: e1 (the trapezium's bases) along the camera's y axis, e2 (its
+          // height) along the camera's x axis, e3 = -z_C toward the camera (a right-handed frame).
+          const Eigen::Matrix3d R_C = X_W_C.linear();
+          Eigen::Matrix3d R_W_A;
+          R_W_A << R_C.col(1), R_C.col(0), -R_C.col(2);
+          oper.Anchor(X_W_C * X_C_D, R_W_A, X_G_P);
           anchored = true;
           std::printf("world: TOB placed at the desired point, %s; path %.1f mm, script %.1f s\n",
                       hpt::ToString(hpt::ToStateVector(X_W_C * X_C_D), 1).c_str(), oper.length_mm(), oper.duration_s());
