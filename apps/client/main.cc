@@ -48,7 +48,7 @@ struct Client {
   std::unique_ptr<hpt::client::GrabberTwinStage> grabber;
   std::unique_ptr<hpt::blob_extractor::BlobExtractorComponent> extractor;
   std::unique_ptr<hpt::client::TrackerStage> tracker;
-  std::unique_ptr<hpt::pbvs_controller::PbvsComponent> pbvs;
+  std::unique_ptr<hpt::framework::Component> pbvs;  // PbvsComponent or ImageLoopStage
   std::unique_ptr<hpt::path_store::PathStoreComponent> store;
   std::unique_ptr<hpt::framework::Publisher<hpt::msg::ControllerSettings>> settings_pub;
 
@@ -304,9 +304,15 @@ int main(int argc, char** argv) {
     pc.controller = c.cfg.pbvs;
     pc.hand_eye_xyz_mm = c.cfg.twin.x_f_c_mm;
     pc.hand_eye_ypr_deg = c.cfg.twin.x_f_c_ypr_deg;
-    auto b = hpt::pbvs_controller::PbvsComponent::Create(pc, c.participant);
-    if (!b) return fail(b.error());
-    c.pbvs = std::move(*b);
+    if (c.cfg.session.loop_on_image) {
+      auto b = hpt::client::ImageLoopStage::Create(c.cfg.pbvs, c.cfg.X_F_C(), c.participant);
+      if (!b) return fail(b.error());
+      c.pbvs = std::move(*b);
+    } else {
+      auto b = hpt::pbvs_controller::PbvsComponent::Create(pc, c.participant);
+      if (!b) return fail(b.error());
+      c.pbvs = std::move(*b);
+    }
     auto s = hpt::path_store::PathStoreComponent::Create(c.cfg.path_store, c.participant);
     if (!s) return fail(s.error());
     c.store = std::move(*s);

@@ -31,6 +31,9 @@ struct SessionSettings {
   double lost_timeout_s = 2.0;      ///< the TOB lost this long stops the session, s > 0
   int limit_cycles = 3;             ///< consecutive robot cycles flagged limit or error that stop it, >= 1
   bool playback = true;             ///< play the taught path back after teaching
+  /// Step the PBVS controller on each image (ImageLoopStage: one cycle from capture to
+  /// CORRECTION) instead of on each robot state (PbvsComponent: two cycles).
+  bool loop_on_image = true;
 
   template <typename A>
   void Serialize(A* a) {
@@ -41,6 +44,7 @@ struct SessionSettings {
     a->Visit("lost_timeout_s", &lost_timeout_s);
     a->Visit("limit_cycles", &limit_cycles);
     a->Visit("playback", &playback);
+    a->Visit("loop_on_image", &loop_on_image);
   }
   Status Validate() const {
     ConfigProblems p;

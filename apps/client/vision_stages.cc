@@ -204,4 +204,81 @@ void TrackerStage::OnBlobs(const msg::BlobSet& s) {
   if (status == msg::kTobFull) ++full_;
 }
 
+// ---------------------------------------------------------------------------------------------
+// ImageLoopStage
+
+Expected<std::unique_ptr<ImageLoopStage>> ImageLoopStage::Create(const pbvs_controller::PbvsConfig& config, const Pose& X_F_C,
+                                                                 std::shared_ptr<framework::Participant> participant) {
+  HPT_ASSIGN_OR_RETURN(auto c, pbvs_controller::PbvsController::Create(config));
+  return std::unique_ptr<ImageLoopStage>(new ImageLoopStage(std::move(c), X_F_C, std::move(participant)));
+}
+
+ImageLoopStage::~ImageLoopStage() { Shutdown(); }
+
+Status ImageLoopStage::Configure() {
+  HPT_ASSIGN_OR_RETURN(screw_pub_, participant_->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew));
+  HPT_ASSIGN_OR_RETURN(status_pub_, participant_->CreatePublisher<msg::ControllerStatus>(framework::topics::kControllerStatus));
+  HPT_ASSIGN_OR_RETURN(tob_sub_, participant_->CreateSubscriber<msg::TobState>(
+                                     framework::topics::kTobState,
+                                     [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); }));
+  return Ok();
+}
+
+Status ImageLoopStage::Activate() {
+  active_ = true;
+  return Ok();
+}
+
+Status ImageLoopStage::Deactivate() {
+  active_ = false;
+  return Ok();
+}
+
+void ImageLoopStage::Shutdown() {
+  active_ = false;
+  tob_sub_.reset();
+  status_pub_.reset();
+  screw_pub_.reset();
+}
+
+void ImageLoopStage::OnTob(const msg::TobState& s) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  pbvs_controller::ControllerInput in;
+  in.now_ns = s.header().stamp_ns();
+  in.X_W_F = FromMsg(s.w_f());  // the flange at the capture instant, the STATUS that triggered it
+  in.X_F_C = X_F_C_;
+  if (s.status() == msg::kTobLost || s.sources_seen() == 0) {
+    in.target_lost = true;
+  } else {
+    pbvs_controller::Measurement m;
+    m.X_C_G = FromMsg(s.c_g());
+    m.position_only = s.status() != msg::kTobFull;
+    m.stamp_ns = s.header().stamp_ns();
+    m.X_W_F_at_capture = in.X_W_F;
+    in.target = m;
+  }
+  const pbvs_controller::ControllerOutput out = controller_->Step(in);
+  msg::FlangeScrew screw;
+  screw.header().stamp_ns(s.header().stamp_ns());
+  screw.header().seq(seq_);
+  screw.header().frame_id(2);  // F
+  screw.frame(msg::kScrewFlange);
+  screw.v_mm_s({out.screw_f[0], out.screw_f[1], out.screw_f[2]});
+  screw.w_deg_s({out.screw_f[3], out.screw_f[4], out.screw_f[5]});
+  msg::ControllerStatus status;
+  status.header().stamp_ns(in.now_ns);
+  status.header().seq(seq_);
+  status.header().frame_id(2);
+  status.mode(static_cast<std::uint32_t>(out.mode));
+  for (std::size_t i = 0; i < 6; ++i) {
+    status.error_f()[i] = out.error_f[static_cast<Eigen::Index>(i)];
+    status.screw_f()[i] = out.screw_f[static_cast<Eigen::Index>(i)];
+  }
+  status.saturated(out.saturated);
+  ++seq_;
+  (void)screw_pub_->Publish(screw);
+  (void)status_pub_->Publish(status);
+}
+
 }  // namespace hpt::client

@@ -16,7 +16,17 @@
 ///           for the time alignment of eq. (8)'s X_W_F)
 ///   output: msg::TobState on topics::kTobState, one per BlobSet, stamp = the image's
 ///
-/// Both count what they did; neither throws.
+/// ImageLoopStage (the PBVS controller stepped on each image instead of each robot cycle)
+///   input:  msg::TobState on topics::kTobState
+///   outputs: msg::FlangeScrew on topics::kFlangeScrew (frame F, stamp = capture time) and
+///            msg::ControllerStatus on topics::kControllerStatus, once per TobState, at once
+///   The camera is triggered at each STATUS (the world's truth), so the flange pose of the image
+///   is the current one and the screw reaches the adapter a few ms later, in time for the next
+///   CORRECTION: one cycle from capture to CORRECTION instead of the two of PbvsComponent, which
+///   steps on the next RobotState and whose screw then waits for the CORRECTION after that. The
+///   GUI's live settings are not taken (the session fixes them in its file).
+///
+/// All count what they did; none throws.
 
 #include <atomic>
 #include <condition_variable>
@@ -29,7 +39,9 @@
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/sim.h"
+#include "hpt/msg/teach.h"
 #include "hpt/msg/vision.h"
+#include "hpt/pbvs_controller/pbvs_controller.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
@@ -116,6 +128,34 @@ class TrackerStage final : public framework::Component {
   std::atomic<std::uint64_t> full_{0};
   std::atomic<std::uint32_t> latest_status_{0};
   std::atomic<std::uint32_t> latest_sources_{0};
+};
+
+/// PBVS on each image (see above).
+class ImageLoopStage final : public framework::Component {
+ public:
+  static Expected<std::unique_ptr<ImageLoopStage>> Create(const pbvs_controller::PbvsConfig& config, const Pose& X_F_C,
+                                                          std::shared_ptr<framework::Participant> participant);
+  ~ImageLoopStage() override;
+  std::string name() const override { return "pbvs_on_image"; }
+  Status Configure() override;
+  Status Activate() override;
+  Status Deactivate() override;
+  void Shutdown() override;
+
+ private:
+  ImageLoopStage(std::unique_ptr<pbvs_controller::PbvsController> c, const Pose& X_F_C, std::shared_ptr<framework::Participant> p)
+      : controller_(std::move(c)), X_F_C_(X_F_C), participant_(std::move(p)) {}
+  void OnTob(const msg::TobState& s);
+
+  std::unique_ptr<pbvs_controller::PbvsController> controller_;
+  Pose X_F_C_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<framework::Publisher<msg::FlangeScrew>> screw_pub_;
+  std::unique_ptr<framework::Publisher<msg::ControllerStatus>> status_pub_;
+  std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
+  std::mutex mutex_;
+  std::atomic<bool> active_{false};
+  std::uint64_t seq_ = 0;
 };
 
 }  // namespace hpt::client
