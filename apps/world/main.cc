@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <mutex>
@@ -110,9 +111,18 @@ int main(int argc, char** argv) {
       hpt::framework::topics::kControllerStatus, [&](const hpt::msg::ControllerStatus& s, const hpt::framework::SampleMeta&) {
         if (s.mode() == hpt::msg::kControlTracking) tracking = true;
       });
+  // The robot state handler only hands the state over: the truth is computed and published on
+  // the world's own thread, so that a reliable write never runs on the middleware's reception
+  // thread (which also delivers the robot states).
+  std::condition_variable cv;
+  std::optional<hpt::msg::RobotState> pending;
   auto robot_sub = (*participant)->CreateSubscriber<hpt::msg::RobotState>(
       hpt::framework::topics::kRobotState, [&](const hpt::msg::RobotState& r, const hpt::framework::SampleMeta&) {
         std::lock_guard<std::mutex> lock(mu);
+        pending = r;
+        cv.notify_one();
+      });
+  auto handle = [&](const hpt::msg::RobotState& r) {
         const hpt::Pose X_W_F = FromMsg(r.w_f());
         const hpt::TimeNs t = r.header().stamp_ns();
         if (!anchored) {
@@ -151,7 +161,21 @@ int main(int argc, char** argv) {
           std::printf("world: the operator has finished the path\n");
           std::fflush(stdout);
         }
-      });
+      };
+  std::thread worker([&] {
+    while (true) {
+      hpt::msg::RobotState r;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return g_stop.load() || pending.has_value(); });
+        if (g_stop) return;
+        if (!pending) continue;
+        r = *pending;
+        pending.reset();
+      }
+      handle(r);
+    }
+  });
   if (!robot_sub || !status_sub) {
     std::fprintf(stderr, "world: cannot subscribe: %s\n",
                  (!robot_sub ? robot_sub.error() : status_sub.error()).ToString().c_str());
@@ -166,6 +190,7 @@ int main(int argc, char** argv) {
   std::printf("world: waiting for the robot; operator path %s\n", path_name.c_str());
   std::fflush(stdout);
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  worker.join();
   robot_sub->reset();
   status_sub->reset();
   return 0;
