@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/sim.h"
 #include "hpt/puma_alter/emulator.h"
@@ -170,10 +171,7 @@ int main(int argc, char** argv) {
       truth.header().stamp_ns(hpt::MonotonicNowNs());
       truth.header().seq(static_cast<std::uint64_t>(cycle));
       truth.header().frame_id(1);  // W
-      const auto sv = hpt::ToStateVector(snap.X_W_F);
-      auto& w = truth.w_f();
-      w.x_mm(sv.x_mm); w.y_mm(sv.y_mm); w.z_mm(sv.z_mm);
-      w.yaw_deg(sv.yaw_deg); w.pitch_deg(sv.pitch_deg); w.roll_deg(sv.roll_deg);
+      truth.w_f(hpt::framework::PoseToMsg(snap.X_W_F));
       (void)flange_pub->Publish(truth);
     });
   }

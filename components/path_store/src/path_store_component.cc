@@ -3,26 +3,12 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 
 namespace hpt::path_store {
-namespace {
 
-Pose FromMsg(const msg::StateVector& s) {
-  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
-
-msg::StateVector ToMsg(const StateVector& s) {
-  msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
-
-}  // namespace
+using framework::PoseFromMsg;
+using framework::ToMsg;
 
 Status PathStoreComponentConfig::Validate() const {
   ConfigProblems p;
@@ -123,8 +109,8 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
   if (s.status() != msg::kTobLost && s.sources_seen() > 0) {
     TobSample t;
     t.stamp_ns = s.header().stamp_ns();
-    t.X_W_G = FromMsg(s.w_g());
-    t.X_W_P = FromMsg(s.w_p());
+    t.X_W_G = PoseFromMsg(s.w_g());
+    t.X_W_P = PoseFromMsg(s.w_p());
     t.sources_seen = static_cast<int>(s.sources_seen());
     t.position_only = s.status() != msg::kTobFull;
     sample = t;
@@ -164,7 +150,7 @@ void PathStoreComponent::OnRobot(const msg::RobotState& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (pending_playback_) {
     // Start from the tool's pose of this cycle.
-    const Pose X_W_T = FromMsg(s.w_f()) * config_.playback.X_F_T();
+    const Pose X_W_T = PoseFromMsg(s.w_f()) * config_.playback.X_F_T();
     auto player = PathPlayer::Create(*pending_playback_, config_.playback, X_W_T);
     pending_playback_.reset();
     if (player) player_ = std::move(*player);

@@ -3,15 +3,11 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 
 namespace hpt::pbvs_controller {
-namespace {
 
-Pose FromMsg(const msg::StateVector& s) {
-  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
-
-}  // namespace
+using framework::PoseFromMsg;
 
 Status PbvsComponentConfig::Validate() const {
   ConfigProblems p;
@@ -98,10 +94,10 @@ void PbvsComponent::OnTob(const msg::TobState& s) {
     pending_lost_ = true;
   } else {
     Measurement m;
-    m.X_C_G = FromMsg(s.c_g());
+    m.X_C_G = PoseFromMsg(s.c_g());
     m.position_only = s.status() != msg::kTobFull;
     m.stamp_ns = s.header().stamp_ns();
-    m.X_W_F_at_capture = FromMsg(s.w_f());
+    m.X_W_F_at_capture = PoseFromMsg(s.w_f());
     pending_ = m;
     pending_lost_ = false;
   }
@@ -127,7 +123,7 @@ void PbvsComponent::OnRobot(const msg::RobotState& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   ControllerInput in;
   in.now_ns = s.header().stamp_ns();
-  in.X_W_F = FromMsg(s.w_f());
+  in.X_W_F = PoseFromMsg(s.w_f());
   in.X_F_C = X_F_C_;
   in.target = pending_;
   in.target_lost = pending_lost_;

@@ -1,5 +1,7 @@
 #include "hpt/puma_alter/alter_dds_shell.h"
 
+#include "hpt/framework/msg_conversions.h"
+
 namespace hpt::puma_alter {
 
 msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id) {
@@ -35,8 +37,7 @@ SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns) {
   SetPointCommand c;
   c.is_tool = true;
   c.index = m.index();
-  c.X_W_target = ToPose(StateVector{m.w_t().x_mm(), m.w_t().y_mm(), m.w_t().z_mm(), m.w_t().yaw_deg(),
-                                    m.w_t().pitch_deg(), m.w_t().roll_deg()});
+  c.X_W_target = framework::PoseFromMsg(m.w_t());
   c.received_ns = received_ns;
   return c;
 }

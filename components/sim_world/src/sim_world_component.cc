@@ -3,23 +3,12 @@
 #include <cmath>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 
 namespace hpt::sim_world {
-namespace {
 
-msg::StateVector ToMsg(const StateVector& s) {
-  msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
-
-}  // namespace
+using framework::ToMsg;
 
 Status SimWorldComponentConfig::Validate() const {
   ConfigProblems p;

@@ -3,20 +3,12 @@
 #include <utility>
 #include <vector>
 
+#include "hpt/framework/msg_conversions.h"
+
 namespace hpt::tob_tracker {
 
-namespace {
-msg::StateVector ToMsg(const StateVector& s) {
-  msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
-}  // namespace
+using framework::PoseFromMsg;
+using framework::ToMsg;
 
 Status TobTrackerComponentConfig::Validate() const {
   ConfigProblems p;
@@ -74,7 +66,7 @@ void TobTrackerComponent::OnRobot(const msg::RobotState& s) {
   ++robot_states_;
   const msg::StateVector& w = s.w_f();
   tracker_.AddFlangePose(s.header().stamp_ns(),
-                         ToPose(StateVector{w.x_mm(), w.y_mm(), w.z_mm(), w.yaw_deg(), w.pitch_deg(), w.roll_deg()}));
+                         PoseFromMsg(w));
 }
 
 void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {

@@ -217,9 +217,9 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   msg::RobotState robot;
   robot.header().stamp_ns(1'010'000'000);
   robot.w_f(ToMsg(X_W_F));
-  ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(screws.WaitFor(1));
-  ASSERT_TRUE(status.WaitFor(1));
+  // The component's readers and writers may complete their side of a match a moment after ours:
+  // resend the (idempotent) robot state until the first screw and status arrive.
+  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return !screws.samples().empty() && !status.samples().empty(); }));
 
   // The same cycle through the algorithm directly (the message round trip of the poses is exact
   // to about 1e-12).
@@ -246,15 +246,17 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   tob.sources_seen(0);
   ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 2; }));
   robot.header().stamp_ns(1'038'000'000);
+  const std::size_t screws_before = screws.samples().size();
+  const std::size_t status_before = status.samples().size();
   ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(screws.WaitFor(2));
-  ASSERT_TRUE(status.WaitFor(2));
-  const msg::FlangeScrew z = screws.samples()[1];
+  ASSERT_TRUE(screws.WaitFor(screws_before + 1));
+  ASSERT_TRUE(status.WaitFor(status_before + 1));
+  const msg::FlangeScrew z = screws.samples()[screws_before];
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(z.v_mm_s()[static_cast<std::size_t>(i)], 0.0);
     EXPECT_EQ(z.w_deg_s()[static_cast<std::size_t>(i)], 0.0);
   }
-  EXPECT_EQ(status.samples()[1].mode(), msg::kControlLostHold);
+  EXPECT_EQ(status.samples()[status_before].mode(), msg::kControlLostHold);
 
   // Live settings: a zcamera offset of 550 mm makes the same TOB 50 mm too far.
   msg::ControllerSettings settings;
@@ -267,9 +269,10 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   tob.header().stamp_ns(1'050'000'000);
   ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 3; }));
   robot.header().stamp_ns(1'066'000'000);
+  const std::size_t status_tracking = status.samples().size();
   ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(status.WaitFor(3));
-  const msg::ControllerStatus st = status.samples()[2];
+  ASSERT_TRUE(status.WaitFor(status_tracking + 1));
+  const msg::ControllerStatus st = status.samples()[status_tracking];
   EXPECT_EQ(st.mode(), msg::kControlTracking);
   // E_F in F; its norm is what D's move changed: |(12, 0, 50)| mm.
   const double e = std::sqrt(st.error_f()[0] * st.error_f()[0] + st.error_f()[1] * st.error_f()[1] +

@@ -61,12 +61,13 @@ TEST(SimWorldComponentTest, PublishesTheTruthOfTheTicksSimulatedTimeWithTheRobot
   EXPECT_NEAR(s.w_g().z_mm(), 448.0, kExactMm);
   EXPECT_FALSE(s.done());
 
-  // The robot's flange pose arrives asynchronously: tick until a truth carries it.
+  // The robot's flange pose arrives asynchronously (and the component's reader may match the
+  // robot writer a moment after the writer matched it): publish and tick until a truth carries it.
   msg::RobotState rs;
   rs.w_f().x_mm(123.25);
-  ASSERT_TRUE((*robot_pub)->Publish(rs).has_value());
   bool carried = false;
   for (int i = 0; i < 200 && !carried; ++i) {
+    ASSERT_TRUE((*robot_pub)->Publish(rs).has_value());
     ASSERT_TRUE((*comp)->Tick(t0 + SecondsToNs(4.1 + 0.01 * i)).has_value());
     ASSERT_TRUE(truths.WaitFor(n + 2 + static_cast<std::size_t>(i)));
     carried = truths.samples().back().w_f().x_mm() == 123.25;
