@@ -57,11 +57,15 @@ void ApplyCommon(Qos& q, const RawQos& raw, bool data_sharing, int depth_overrid
 
 }  // namespace
 
-bool UseDataSharing(const ParticipantConfig& config, DataSharing requested) {
+bool UseDataSharing(const ParticipantConfig& config, DataSharing requested, std::uint32_t type_size_bytes) {
   switch (requested) {
     case DataSharing::kAuto: return true;
     case DataSharing::kOff: return false;
-    case DataSharing::kProfileDefault: return config.transport == TransportProfile::kShm;
+    case DataSharing::kProfileDefault:
+      // Zero-copy pays for frames; small samples go through the shared-memory transport, whose
+      // reliable KEEP_LAST history drops the oldest sample instead of waiting for a slow reader
+      // to release a pool slot (a data-sharing writer's pool is held by its readers).
+      return config.transport == TransportProfile::kShm && type_size_bytes >= kDataSharingMinBytes;
   }
   return false;
 }
@@ -125,7 +129,8 @@ Expected<std::unique_ptr<WriterHandle>> WriterHandle::Create(std::shared_ptr<Par
   state->type = dds::TypeSupport(type.make());
   state->plain = type.plain;
   HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type, type.raw));
-  const bool sharing = type.plain && UseDataSharing(participant->config(), options.data_sharing);
+  const bool sharing =
+      type.plain && UseDataSharing(participant->config(), options.data_sharing, state->type->m_typeSize);
   state->writer = participant->impl().publisher()->create_datawriter(
       t, WriterQos(qos, sharing, options.depth), state.get(),
       dds::StatusMask::publication_matched());
@@ -251,7 +256,8 @@ Expected<std::unique_ptr<ReaderHandle>> ReaderHandle::Create(std::shared_ptr<Par
   state->type = dds::TypeSupport(type.make());
   state->handler = std::move(handler);
   HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type, type.raw));
-  const bool sharing = type.plain && UseDataSharing(participant->config(), options.data_sharing);
+  const bool sharing =
+      type.plain && UseDataSharing(participant->config(), options.data_sharing, state->type->m_typeSize);
   dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::subscription_matched()
                          << dds::StatusMask::sample_lost();
   state->reader = participant->impl().subscriber()->create_datareader(

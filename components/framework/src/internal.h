@@ -46,8 +46,11 @@ void RegisterAllTypeObjects();
 dds::DataWriterQos WriterQos(const RawQos& q, bool data_sharing, int depth_override);
 dds::DataReaderQos ReaderQos(const RawQos& q, bool data_sharing, int depth_override);
 
-/// Whether an endpoint uses data sharing under this participant's profile.
-bool UseDataSharing(const ParticipantConfig& config, DataSharing requested);
+/// Samples at least this large use data sharing by default on the `shm` profile.
+constexpr std::uint32_t kDataSharingMinBytes = 64 * 1024;
+
+/// Whether an endpoint of a plain type of `type_size_bytes` uses data sharing.
+bool UseDataSharing(const ParticipantConfig& config, DataSharing requested, std::uint32_t type_size_bytes);
 
 class ParticipantImpl : public dds::DomainParticipantListener {
  public:

@@ -97,7 +97,8 @@ struct SampleMeta {
 
 /// Data sharing (zero-copy between processes of one host) for an endpoint.
 enum class DataSharing {
-  kProfileDefault,  ///< on (automatic) for `shm`, off for `loopback` and `lan`
+  kProfileDefault,  ///< on (automatic) for plain types of 64 KiB or more (images) on `shm`;
+                    ///< off for smaller types and for `loopback` and `lan`
   kAuto,            ///< Fast DDS decides: on for plain types on one host
   kOff,             ///< always through the transport
 };
