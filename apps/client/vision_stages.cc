@@ -8,21 +8,7 @@
 
 namespace hpt::client {
 
-Pose FromMsg(const msg::StateVector& s) {
-  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
 
-msg::StateVector ToMsg(const Pose& X) {
-  const StateVector s = ToStateVector(X);
-  msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
 
 // ---------------------------------------------------------------------------------------------
 // GrabberTwinStage

@@ -36,6 +36,7 @@
 #include <thread>
 
 #include "hpt/framework/component.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/sim.h"
@@ -49,8 +50,8 @@
 namespace hpt::client {
 
 /// Message <-> pose conversions (state vectors in mm, deg).
-Pose FromMsg(const msg::StateVector& s);
-msg::StateVector ToMsg(const Pose& X);
+inline Pose FromMsg(const msg::StateVector& s) { return framework::PoseFromMsg(s); }
+inline msg::StateVector ToMsg(const Pose& X) { return framework::PoseToMsg(X); }
 
 /// The grabber: renders the twin at each truth sample and publishes the complex image.
 class GrabberTwinStage final : public framework::Component {

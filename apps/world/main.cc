@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/sim.h"
@@ -34,23 +35,12 @@
 
 namespace {
 
+hpt::Pose FromMsg(const hpt::msg::StateVector& s) { return hpt::framework::PoseFromMsg(s); }
+hpt::msg::StateVector ToMsg(const hpt::Pose& X) { return hpt::framework::PoseToMsg(X); }
+
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-hpt::Pose FromMsg(const hpt::msg::StateVector& s) {
-  return hpt::ToPose(hpt::StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
-hpt::msg::StateVector ToMsg(const hpt::Pose& X) {
-  const hpt::StateVector s = hpt::ToStateVector(X);
-  hpt::msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
 
 }  // namespace
 

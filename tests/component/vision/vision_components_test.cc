@@ -11,6 +11,7 @@
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 #include "hpt/testing/dds.h"
 #include "hpt/tob_tracker/tob_tracker_component.h"
@@ -18,6 +19,9 @@
 
 namespace hpt {
 namespace {
+
+Pose FromMsg(const msg::StateVector& s) { return framework::PoseFromMsg(s); }
+msg::StateVector ToMsg(const Pose& X) { return framework::PoseToMsg(X); }
 
 using testing::Collector;
 using testing::kMatchTimeoutNs;
@@ -43,21 +47,7 @@ const Pose kXCG = MakePose(RotationExp({0.3, 0.0, 0.0}) * Eigen::Vector3d(1, -1,
                                RotationExp({0.0, 0.0, 0.5}),
                            {-40.0, 8.0, 620.0});
 
-msg::StateVector ToMsg(const Pose& X) {
-  const StateVector s = ToStateVector(X);
-  msg::StateVector m;
-  m.x_mm(s.x_mm);
-  m.y_mm(s.y_mm);
-  m.z_mm(s.z_mm);
-  m.yaw_deg(s.yaw_deg);
-  m.pitch_deg(s.pitch_deg);
-  m.roll_deg(s.roll_deg);
-  return m;
-}
 
-Pose FromMsg(const msg::StateVector& s) {
-  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
 
 TEST(PsvsGrabberComponentTest, SyntheticFrameArrivesWithItsStampAndDiscs) {
   Harness h;
