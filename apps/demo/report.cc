@@ -40,23 +40,29 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.stamp_ns < b.stamp_ns; });
   path_store::PathRecorderConfig mean_cfg;
   mean_cfg.filter = path_store::PathFilter::kMean;
+  // The monitor's readers may match a moment after the world and the client start publishing:
+  // a vector whose path point or truth was not seen is left out of the comparison (and counted).
   std::vector<StateVector> truth_of_taught;
-  for (const auto& p : taught.points) {
+  std::vector<StateVector> taught_with_truth;
+  for (std::size_t k = 0; k < taught.points.size(); ++k) {
+    const auto& p = taught.points[k];
     const PathPointSample* msg = nullptr;
     for (const auto& m : d.points) {
       if (static_cast<int>(m.index) == p.index) msg = &m;
     }
-    if (msg == nullptr) break;
+    if (msg == nullptr) continue;
     auto end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,
                                 [](TimeNs t, const TruthSample& s) { return t < s.stamp_ns; });
     const auto n = std::min<std::ptrdiff_t>(delay_cycles, end - truth.begin());
-    if (n <= 0) break;
+    if (n <= 0) continue;
     std::vector<Pose> poses;
     for (auto it = end - n; it != end; ++it) poses.push_back(it->X_W_P);
     truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
+    if (k < r.taught.size()) taught_with_truth.push_back(r.taught[k]);
   }
-  if (!truth_of_taught.empty() && truth_of_taught.size() == r.taught.size()) {
-    if (auto t = path_store::ComputeErrors(r.taught, truth_of_taught)) {
+  if (!truth_of_taught.empty() && truth_of_taught.size() == taught_with_truth.size() &&
+      truth_of_taught.size() * 10 >= r.taught.size() * 9) {
+    if (auto t = path_store::ComputeErrors(taught_with_truth, truth_of_taught)) {
       r.taught_vs_truth = *t;
       r.have_truth = true;
       r.truth = truth_of_taught;
