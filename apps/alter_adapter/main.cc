@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ALTER adapter: PUMA controller link and its DDS shell"};
   std::string config_path, device, pattern = "none", participant_path, suffix;
   int baud = 0, rt_priority = -1;
+  double command_wait_ms = -1;
   double duration_s = 0, speed_mm_s = 20;
   bool no_dds = false;
   app.add_option("--config", config_path, "adapter config (YAML, keys of AdapterLinkConfig)");
@@ -39,6 +40,8 @@ int main(int argc, char** argv) {
   app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off)");
+  app.add_option("--command-wait-ms", command_wait_ms,
+                 "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)");
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
   app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");
@@ -56,6 +59,7 @@ int main(int argc, char** argv) {
   if (!device.empty()) cfg.device = device;
   if (baud != 0) cfg.adapter.profile.baud_bps = baud;
   if (rt_priority >= 0) cfg.realtime_priority = rt_priority;
+  if (command_wait_ms >= 0) cfg.adapter.command_wait_ms = command_wait_ms;
   auto link = hpt::puma_alter::AdapterLink::Open(cfg);
   if (!link) {
     std::fprintf(stderr, "alter_adapter: %s\n", link.error().message.c_str());
@@ -87,8 +91,9 @@ int main(int argc, char** argv) {
     }
     shell = std::move(*s);
   }
-  std::printf("alter_adapter: %s at %d bps, %s, pattern %s\n", cfg.device.c_str(), cfg.adapter.profile.baud_bps,
-              no_dds ? "no DDS" : "DDS shell up", pattern.c_str());
+  std::printf("alter_adapter: %s at %d bps, %s, pattern %s, waits up to %.2f ms for each cycle's screw\n", cfg.device.c_str(),
+              cfg.adapter.profile.baud_bps, no_dds ? "no DDS" : "DDS shell up", pattern.c_str(),
+              static_cast<double>(cfg.adapter.CommandWaitNs()) * 1e-6);
   std::fflush(stdout);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -112,9 +117,11 @@ int main(int argc, char** argv) {
     }
     if (now >= next_print) {
       const auto s = l->Stats();
-      std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu stale %llu reconnects %llu NAKs sent %llu%s%s\n",
+      std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu (same cycle %llu) stale %llu reconnects %llu "
+                  "NAKs sent %llu%s%s\n",
                   s.link_up ? "up" : "down", s.in_alter ? "in" : "out", static_cast<unsigned long long>(s.statuses),
-                  static_cast<unsigned long long>(s.commands_used), static_cast<unsigned long long>(s.stale_commands),
+                  static_cast<unsigned long long>(s.commands_used), static_cast<unsigned long long>(s.same_cycle),
+                  static_cast<unsigned long long>(s.stale_commands),
                   static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.naks_sent),
                   s.last_error.empty() ? "" : " last error: ", s.last_error.c_str());
       std::fflush(stdout);

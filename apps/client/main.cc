@@ -11,6 +11,7 @@
 // 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -95,8 +96,13 @@ class FaultWatch {
     if (!r || r->cycle() == last_cycle_) return false;
     last_cycle_ = r->cycle();
     flags_ = r->flags();
-    if (c.RobotFault() != 0) ++count_;
-    else count_ = 0;
+    if (c.RobotFault() != 0) {
+      ++count_;
+      missed_ = std::max(missed_, r->missed_cycles());
+    } else {
+      count_ = 0;
+      missed_ = 0;
+    }
     return count_ >= cycles_;
   }
   std::string Describe() const {
@@ -105,12 +111,22 @@ class FaultWatch {
     if (flags_ & hpt::msg::kRobotError) s += s.empty() ? "error" : " and error";
     return s + " flag at robot cycle " + std::to_string(last_cycle_);
   }
+  /// Why the controller raised it: missed cycles (late CORRECTIONs) or a refused correction.
+  std::string Cause() const {
+    if (missed_ > 0) {
+      return "the controller held the arm after " + std::to_string(missed_) +
+             " missed ALTER cycles in a row (CORRECTIONs arrived after their deadline: the machine is overloaded "
+             "or the line too slow)";
+    }
+    return "the operator's path leaves the robot's reach";
+  }
 
  private:
   int cycles_;
   int count_ = 0;
   std::uint32_t last_cycle_ = 0xffffffffu;
   std::uint32_t flags_ = 0;
+  std::uint32_t missed_ = 0;
 };
 
 int SavePath(const Client& c, const hpt::path_store::Path& path, const std::filesystem::path& out) {
@@ -160,7 +176,7 @@ int Playback(Client& c, const std::filesystem::path& file) {
   while (c.store->playing()) {
     if (g_stop) return 130;
     if (watch.Tripped(c)) {
-      Say("the robot reported its %s during playback: playback stopped, the arm holds", watch.Describe());
+      Say("the robot reported its %s during playback: playback stopped, the arm holds", watch.Describe() + " (" + watch.Cause() + ")");
       return 5;
     }
     if (Clock::now() > deadline) {
@@ -201,9 +217,9 @@ int Teach(Client& c, const std::filesystem::path& out) {
     const auto truth = c.grabber->latest_truth();
     if (truth && truth->done()) break;
     if (watch.Tripped(c)) {
-      std::printf("client: the robot reported its %s: the operator's path leaves the robot's reach. Session stopped "
-                  "safely: the loop no longer moves the arm, the path so far is saved.\n",
-                  watch.Describe().c_str());
+      std::printf("client: the robot reported its %s: %s. Session stopped safely: the loop no longer moves the arm, "
+                  "the path so far is saved.\n",
+                  watch.Describe().c_str(), watch.Cause().c_str());
       code = 5;
       break;
     }

@@ -38,6 +38,9 @@
 
 namespace {
 
+/// SCHED_FIFO priority of the emulator's and the adapter's link loops.
+constexpr int kLinkPriority = 30;
+
 const char* ModeName(std::uint32_t m) {
   switch (m) {
     case hpt::msg::kControlIdle: return "idle";
@@ -115,6 +118,10 @@ int main(int argc, char** argv) {
                            tool.tool_ypr_deg.x(), tool.tool_ypr_deg.y(), tool.tool_ypr_deg.z()};
   const std::string pty = (out / "puma.pty").string();
   acfg.device = pty;
+  // The link loops of both ends run SCHED_FIFO (as a server PC's would): on a loaded machine a
+  // CORRECTION delayed past its deadline is a missed cycle, and five in a row hold the arm.
+  // Without CAP_SYS_NICE each says so once and runs at normal priority.
+  acfg.realtime_priority = kLinkPriority;
   const auto f_session = out / "session.yaml", f_part = out / "participant.yaml", f_adapter = out / "adapter.yaml",
              f_deploy = out / "deployment.yaml";
   for (auto s : {hpt::SaveConfig(f_session, *session), hpt::SaveConfig(f_part, pcfg), hpt::SaveConfig(f_adapter, acfg)}) {
@@ -126,7 +133,7 @@ int main(int argc, char** argv) {
   hpt::apps::Deployment d;
   d.name = "teach demo";
   d.stop_grace_ms = 4000;
-  d.processes.push_back({"robot", "puma_sim", {"--link", pty}, false, 0});
+  d.processes.push_back({"robot", "puma_sim", {"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}, false, 0});
   d.processes.push_back({"server", "alter_adapter",
                          {"--device", pty, "--config", f_adapter.string(), "--participant", f_part.string()}, false, 700});
   d.processes.push_back({"world", "world", {"--config", f_session.string(), "--participant", f_part.string()}, false, 0});

@@ -2,15 +2,12 @@
 
 #include <cmath>
 
-#include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 
 namespace hpt::demo {
-namespace {
-Pose FromMsg(const msg::StateVector& s) {
-  return ToPose(StateVector{s.x_mm(), s.y_mm(), s.z_mm(), s.yaw_deg(), s.pitch_deg(), s.roll_deg()});
-}
-}  // namespace
+
+using framework::PoseFromMsg;
 
 Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr<framework::Participant> participant) {
   std::unique_ptr<SessionMonitor> m(new SessionMonitor());
@@ -21,12 +18,12 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
   HPT_ASSIGN_OR_RETURN(m->robot_, participant->CreateSubscriber<msg::RobotState>(
                                       t::kRobotState, [self](const msg::RobotState& s, const SampleMeta&) {
                                         std::lock_guard<std::mutex> lock(self->mu_);
-                                        self->data_.robot.push_back({s.header().stamp_ns(), s.cycle(), s.flags(), FromMsg(s.w_f())});
+                                        self->data_.robot.push_back({s.header().stamp_ns(), s.cycle(), s.flags(), PoseFromMsg(s.w_f())});
                                       }));
   HPT_ASSIGN_OR_RETURN(m->truth_, participant->CreateSubscriber<msg::SimTruth>(
                                       t::kSimTruth, [self](const msg::SimTruth& s, const SampleMeta&) {
                                         std::lock_guard<std::mutex> lock(self->mu_);
-                                        self->data_.truth.push_back({s.header().stamp_ns(), FromMsg(s.w_g()), FromMsg(s.w_p()), s.done()});
+                                        self->data_.truth.push_back({s.header().stamp_ns(), PoseFromMsg(s.w_g()), PoseFromMsg(s.w_p()), s.done()});
                                       }));
   HPT_ASSIGN_OR_RETURN(m->tob_, participant->CreateSubscriber<msg::TobState>(
                                     t::kTobState, [self](const msg::TobState& s, const SampleMeta&) {
@@ -40,6 +37,13 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
                                         std::lock_guard<std::mutex> lock(self->mu_);
                                         self->data_.screws.push_back({s.header().stamp_ns(), rx});
                                       }));
+  HPT_ASSIGN_OR_RETURN(m->corrections_, participant->CreateSubscriber<msg::CorrectionReport>(
+                                            t::kRobotCorrection, [self](const msg::CorrectionReport& c, const SampleMeta&) {
+                                              std::lock_guard<std::mutex> lock(self->mu_);
+                                              self->data_.corrections.push_back({c.header().stamp_ns(), c.status_stamp_ns(),
+                                                                                 c.command_stamp_ns(), c.wait_ns(), c.kind(),
+                                                                                 c.same_cycle()});
+                                            }));
   HPT_ASSIGN_OR_RETURN(m->status_, participant->CreateSubscriber<msg::ControllerStatus>(
                                        t::kControllerStatus, [self](const msg::ControllerStatus& s, const SampleMeta&) {
                                          const auto& e = s.error_f();

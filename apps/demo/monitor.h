@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The demo's observer on the session's DDS domain: it subscribes to every topic of the live
-/// session (robot state, truth, TOB state, screws, controller status, path points, set points)
+/// session (robot state, truth, TOB state, screws, the adapter's correction reports, controller status,
+/// path points, set points)
 /// and keeps what the report needs, each sample with its reception time on this host's
 /// CLOCK_MONOTONIC (the clock every process of the session stamps with). Thread-safe.
 
@@ -42,6 +43,14 @@ struct ScrewSample {
   TimeNs capture_ns = 0;  ///< stamp of the image the screw came from
   TimeNs rx_ns = 0;
 };
+struct CorrectionSample {
+  TimeNs sent_ns = 0;           ///< CORRECTION handed to the line (adapter)
+  TimeNs status_ns = 0;         ///< the STATUS it answers
+  TimeNs command_stamp_ns = 0;  ///< image time of the screw it came from (0: none)
+  TimeNs wait_ns = 0;           ///< the adapter's wait for this cycle's screw
+  std::uint32_t kind = 0;       ///< msg::kCorrection*
+  bool same_cycle = false;
+};
 struct StatusSample {
   TimeNs stamp_ns = 0;
   std::uint32_t mode = 0;
@@ -65,6 +74,7 @@ struct MonitorData {
   std::vector<TruthSample> truth;
   std::vector<TobSample> tob;
   std::vector<ScrewSample> screws;
+  std::vector<CorrectionSample> corrections;
   std::vector<StatusSample> status;
   std::vector<PathPointSample> points;
   std::vector<SetPointSample> set_points;
@@ -95,6 +105,7 @@ class SessionMonitor {
   std::unique_ptr<framework::Subscriber<msg::SimTruth>> truth_;
   std::unique_ptr<framework::Subscriber<msg::TobState>> tob_;
   std::unique_ptr<framework::Subscriber<msg::FlangeScrew>> screw_;
+  std::unique_ptr<framework::Subscriber<msg::CorrectionReport>> corrections_;
   std::unique_ptr<framework::Subscriber<msg::ControllerStatus>> status_;
   std::unique_ptr<framework::Subscriber<msg::PathPoint>> points_;
   std::unique_ptr<framework::Subscriber<msg::PathSetPoint>> set_points_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <sstream>
 
 #include "hpt/core/config.h"
@@ -127,9 +128,20 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     // Only screws of an image (a screw without one is stamped with the cycle time itself).
     if (std::binary_search(status_stamps.begin(), status_stamps.end(), s.capture_ns) == false) continue;
     screw_ms.push_back(static_cast<double>(s.rx_ns - s.capture_ns) * 1e-6);
-    auto next = std::upper_bound(status_stamps.begin(), status_stamps.end(), s.rx_ns);
-    if (next != status_stamps.end()) corr_ms.push_back(static_cast<double>(*next - s.capture_ns) * 1e-6);
   }
+  // capture -> CORRECTION: the first CORRECTION of each image, from the adapter's reports.
+  std::vector<double> wait_ms;
+  std::set<TimeNs> images_seen;
+  for (const auto& c : d.corrections) {
+    if (c.kind != msg::kCorrectionScrew || c.command_stamp_ns == 0 || c.sent_ns > teach_end) continue;
+    if (!std::binary_search(status_stamps.begin(), status_stamps.end(), c.command_stamp_ns)) continue;
+    if (!images_seen.insert(c.command_stamp_ns).second) continue;
+    corr_ms.push_back(static_cast<double>(c.sent_ns - c.command_stamp_ns) * 1e-6);
+    wait_ms.push_back(static_cast<double>(c.wait_ns) * 1e-6);
+    ++r.screw_corrections;
+    if (c.same_cycle) ++r.same_cycle_corrections;
+  }
+  r.adapter_wait = ComputeStats(wait_ms);
   r.capture_to_tob = ComputeStats(tob_ms);
   r.capture_to_screw = ComputeStats(screw_ms);
   r.capture_to_correction = ComputeStats(corr_ms);
@@ -194,7 +206,11 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   lat << "what                               n       p50       p90       p99       max      mean\n";
   lat << StatsRow("capture -> TobState", r.capture_to_tob) << StatsRow("capture -> FlangeScrew", r.capture_to_screw)
       << StatsRow("capture -> CORRECTION", r.capture_to_correction) << StatsRow("robot cycle (STATUS period)", r.robot_cycle)
-      << StatsRow("screw period", r.screw_period);
+      << StatsRow("screw period", r.screw_period) << StatsRow("adapter wait for the screw", r.adapter_wait);
+  char same[160];
+  std::snprintf(same, sizeof(same), "images answered in their own ALTER cycle: %zu of %zu\n", r.same_cycle_corrections,
+                r.screw_corrections);
+  lat << same;
   HPT_TRY(WriteFileAtomically(out / "latency.txt", lat.str()));
 
   const int kT = 2, kR = 1;
@@ -233,6 +249,8 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "played_rms_deviation_mm " << r.played_rms_deviation_mm << "\n"
     << "latency_correction_p50_ms " << r.capture_to_correction.p50 << "\n"
     << "latency_correction_p99_ms " << r.capture_to_correction.p99 << "\n"
+    << "same_cycle_corrections " << r.same_cycle_corrections << "\n"
+    << "screw_corrections " << r.screw_corrections << "\n"
     << "latency_tob_p50_ms " << r.capture_to_tob.p50 << "\n"
     << "latency_tob_p99_ms " << r.capture_to_tob.p99 << "\n"
     << "robot_cycle_p50_ms " << r.robot_cycle.p50 << "\n"
@@ -262,9 +280,10 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     s << buf;
   }
   std::snprintf(buf, sizeof(buf),
-                "loop: capture -> CORRECTION p50 %.1f ms p99 %.1f ms; capture -> TobState p50 %.2f p99 %.2f ms; robot cycle "
-                "p50 %.2f ms; tracking error mean %.2f mm max %.2f mm\n",
-                r.capture_to_correction.p50, r.capture_to_correction.p99, r.capture_to_tob.p50, r.capture_to_tob.p99,
+                "loop: capture -> CORRECTION p50 %.2f ms p99 %.2f ms (%zu of %zu images in their own cycle); capture -> "
+                "TobState p50 %.2f p99 %.2f ms; robot cycle p50 %.2f ms; tracking error mean %.2f mm max %.2f mm\n",
+                r.capture_to_correction.p50, r.capture_to_correction.p99, r.same_cycle_corrections, r.screw_corrections,
+                r.capture_to_tob.p50, r.capture_to_tob.p99,
                 r.robot_cycle.p50, r.tracking_error_mean_mm, r.tracking_error_max_mm);
   s << buf;
   s << "files in " << out.string()

@@ -16,11 +16,13 @@
 /// that path, and the table gives played - taught. The deviation (RMS, max) is each taught
 /// position's distance to the played path: the polyline through consecutive robot states.
 ///
-/// Latency (capture -> CORRECTION). A screw carries its image's capture time; the ALTER adapter
-/// writes the CORRECTION of a cycle at its STATUS reception from the latest screw it holds, so the
-/// CORRECTION carrying a screw leaves at the first robot state stamped after the screw's arrival
-/// (the adapter's own processing, well below 1 ms, is not included). Only the first screw of each
-/// image counts.
+/// Latency (capture -> CORRECTION). A screw carries its image's capture time (the stamp of the
+/// robot state that triggered the camera); the ALTER adapter reports every CORRECTION it hands to
+/// the line with the capture time of the screw it came from (msg::CorrectionReport). The latency
+/// of an image is its first CORRECTION's hand-off time minus the capture time, while teaching.
+/// The adapter waits, within the cycle's deadline, for the screw of the cycle's own image
+/// (alter_adapter.h), so an image normally reaches the arm in the same cycle; the share of such
+/// same-cycle answers is reported. The line then takes 9.90 ms more to carry it at 38 400 bps.
 
 #include <filesystem>
 #include <string>
@@ -50,7 +52,9 @@ struct DemoReport {
   bool have_playback = false;
   double played_max_deviation_mm = 0;   ///< largest position distance played -> taught
   double played_rms_deviation_mm = 0;
-  Stats capture_to_tob, capture_to_screw, capture_to_correction, robot_cycle, screw_period;
+  Stats capture_to_tob, capture_to_screw, capture_to_correction, robot_cycle, screw_period, adapter_wait;
+  std::size_t screw_corrections = 0;       ///< images that reached a CORRECTION while teaching
+  std::size_t same_cycle_corrections = 0;  ///< of them, answered in their own cycle
   double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
   std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
   std::size_t lost_states = 0, tob_states = 0;

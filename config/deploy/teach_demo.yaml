@@ -9,7 +9,7 @@ stop_grace_ms: 4000
 processes:
   - name: robot
     app: puma_sim
-    args: [--link, /tmp/hpt_teach_demo.pty]
+    args: [--link, /tmp/hpt_teach_demo.pty, --rt-priority, "30"]
   - name: server
     app: alter_adapter
     args: [--device, /tmp/hpt_teach_demo.pty, --config, config/deploy/teach_demo_adapter.yaml]

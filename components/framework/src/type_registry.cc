@@ -48,6 +48,7 @@ struct Registry {
     Add<msg::RobotState, msg::RobotStatePubSubType>();
     Add<msg::FlangeScrew, msg::FlangeScrewPubSubType>();
     Add<msg::PathSetPoint, msg::PathSetPointPubSubType>();
+    Add<msg::CorrectionReport, msg::CorrectionReportPubSubType>();
     Add<msg::PathPoint, msg::PathPointPubSubType>();
     Add<msg::ControllerStatus, msg::ControllerStatusPubSubType>();
     Add<msg::ControllerSettings, msg::ControllerSettingsPubSubType>();
@@ -105,6 +106,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kRobotState, "hpt::msg::RobotState"},
       {topics::kFlangeScrew, "hpt::msg::FlangeScrew"},
       {topics::kPathSetPoint, "hpt::msg::PathSetPoint"},
+      {topics::kRobotCorrection, "hpt::msg::CorrectionReport"},
       {topics::kPathPoint, "hpt::msg::PathPoint"},
       {topics::kControllerStatus, "hpt::msg::ControllerStatus"},
       {topics::kControllerSettings, "hpt::msg::ControllerSettings"},

@@ -5,6 +5,7 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 
 namespace hpt::puma_alter {
@@ -36,14 +37,20 @@ AdapterLink::AdapterLink(const AdapterLinkConfig& config, AlterAdapter adapter, 
 
 void AdapterLink::SetScrew(ScrewCommand cmd) {
   if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
-  std::lock_guard<std::mutex> lock(mu_);
-  adapter_.SetScrew(cmd);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    adapter_.SetScrew(cmd);
+  }
+  command_cv_.notify_all();
 }
 
 void AdapterLink::SetSetPoint(SetPointCommand cmd) {
   if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
-  std::lock_guard<std::mutex> lock(mu_);
-  adapter_.SetSetPoint(cmd);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    adapter_.SetSetPoint(cmd);
+  }
+  command_cv_.notify_all();
 }
 
 AdapterLinkStats AdapterLink::Stats() const {
@@ -109,27 +116,47 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   }
   if (newest == nullptr) return;
   auto status = DecodeStatus(*newest);
-  std::lock_guard<std::mutex> lock(mu_);
+  std::unique_lock<std::mutex> lock(mu_);
   stats_.statuses_skipped += older;
   if (!status) {
     ++stats_.decode_errors;
     stats_.last_error = status.error().message;
     return;
   }
-  const AdapterCycle cyc = adapter_.OnStatus(*status, rx_ns, link_.running());
+  const RobotStateSample state = adapter_.BeginCycle(*status, rx_ns, link_.running());
   ++stats_.statuses;
-  if (cyc.command_used) ++stats_.commands_used;
-  if (cyc.stale_command) ++stats_.stale_commands;
   stats_.in_alter = status->flags.in_alter;
   last_in_alter_ = status->flags.in_alter;
-  pending_state_ = cyc.state;
+  // The state goes out first: it is the camera's trigger, and the screw of that image is what
+  // the wait below is for. Publishing is not done under the lock (SetScrew takes it).
+  lock.unlock();
+  if (on_state_) on_state_(state);
+  lock.lock();
+  TimeNs waited = 0;
+  const TimeNs wait_ns = config_.adapter.CommandWaitNs();
+  if (wait_ns > 0 && adapter_.AwaitsFreshCommand()) {
+    const TimeNs start = MonotonicNowNs();
+    const TimeNs left = rx_ns + wait_ns - start;
+    if (left > 0) {
+      command_cv_.wait_for(lock, std::chrono::nanoseconds(left),
+                           [&] { return stop_.load() || !adapter_.AwaitsFreshCommand(); });
+    }
+    waited = MonotonicNowNs() - start;
+    if (adapter_.AwaitsFreshCommand()) ++stats_.waits_expired;
+  }
+  const TimeNs decided = MonotonicNowNs();
+  const AdapterCycle cyc = adapter_.FinishCycle(decided);
+  if (cyc.command_used) ++stats_.commands_used;
+  if (cyc.stale_command) ++stats_.stale_commands;
+  if (cyc.same_cycle) ++stats_.same_cycle;
+  pending_correction_ = CorrectionSample{0, waited, state.cycle, cyc};
   // Two CORRECTIONs not covered by this STATUS's RESP: one was lost, ask now rather than after
   // the 3 s reply timer, so that the sequence recovers within a few cycles. (One uncovered
   // CORRECTION is only late; asking would add traffic to a full line.)
-  if (link_.unacked() >= 2) link_.SendRep(rx_ns, tx);
+  if (link_.unacked() >= 2) link_.SendRep(decided, tx);
   std::vector<std::uint8_t> payload;
   EncodeCorrection(cyc.correction, &payload);
-  (void)link_.SendData(payload, rx_ns, tx);
+  (void)link_.SendData(payload, decided, tx);
 }
 
 void AdapterLink::Run() {
@@ -187,12 +214,13 @@ void AdapterLink::Run() {
         std::lock_guard<std::mutex> lock(mu_);
         stats_.last_error = s.error().message;
       }
-      if (*n > 0 && !delivered.empty() && on_timing_) on_timing_(AdapterCycleTiming{now, MonotonicNowNs() - now});
     }
-    // Robot state goes out after the CORRECTION, so that publishing never delays the link.
-    if (pending_state_) {
-      if (on_state_) on_state_(*pending_state_);
-      pending_state_.reset();
+    if (pending_correction_) {
+      CorrectionSample& c = *pending_correction_;
+      c.sent_ns = MonotonicNowNs();
+      if (on_timing_) on_timing_(AdapterCycleTiming{now, c.sent_ns - now - c.wait_ns, c.wait_ns});
+      if (on_correction_) on_correction_(c);
+      pending_correction_.reset();
     }
     std::lock_guard<std::mutex> lock(mu_);
     stats_.link_up = link_.running();

@@ -1,13 +1,21 @@
 #include "hpt/puma_alter/alter_adapter.h"
 
+#include <algorithm>
+
 namespace hpt::puma_alter {
 
 Status AdapterConfig::Validate() const {
   ConfigProblems p;
   p.Merge("profile", profile.Validate());
   p.Check(max_command_age_ms > 0, "max_command_age_ms", ValueToString(max_command_age_ms) + " must be > 0");
+  p.Check(command_wait_ms >= 0, "command_wait_ms", ValueToString(command_wait_ms) + " must be >= 0");
   p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
   return p.ToStatus("ALTER adapter");
+}
+
+TimeNs AdapterConfig::CommandWaitNs() const {
+  const TimeNs left = profile.DeadlineNs() - LineTimeNs(kCorrectionFrameBytes, profile.baud_bps) - kNsPerMs;
+  return std::clamp(static_cast<TimeNs>(command_wait_ms * 1e6), TimeNs{0}, std::max(left, TimeNs{0}));
 }
 
 Expected<AlterAdapter> AlterAdapter::Create(const AdapterConfig& config) {
@@ -38,7 +46,11 @@ void AlterAdapter::Reset() {
 }
 
 AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bool link_up) {
-  AdapterCycle out;
+  BeginCycle(s, received_ns, link_up);
+  return FinishCycle(received_ns);
+}
+
+RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_ns, bool link_up) {
   if (!have_cycle_) {
     cycle32_ = s.cycle;
     have_cycle_ = true;
@@ -50,7 +62,8 @@ AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bo
   if (s.flags.missed > last_missed_) total_missed_ += static_cast<std::uint32_t>(s.flags.missed - last_missed_);
   last_missed_ = s.flags.missed;
 
-  RobotStateSample& st = out.state;
+  status_ = s;
+  RobotStateSample& st = state_;
   st.stamp_ns = received_ns;
   st.seq = seq_++;
   st.cycle = cycle32_;
@@ -60,7 +73,21 @@ AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bo
   st.total_missed = total_missed_;
   st.joints_deg = s.joints_deg;
   st.w_f = s.w_f;
+  // Out of ALTER the count starts again (the sample above still reports the last total).
+  if (!s.flags.in_alter && !leave_requested_) total_missed_ = 0;
+  return st;
+}
 
+bool AlterAdapter::AwaitsFreshCommand() const {
+  return status_.flags.in_alter && !leave_requested_ && screw_ && screw_->capture_ns > 0 &&
+         screw_->capture_ns < state_.stamp_ns;
+}
+
+AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
+  AdapterCycle out;
+  out.state = state_;
+  const AlterStatus& s = status_;
+  const TimeNs status_ns = state_.stamp_ns;
   AlterCorrection& c = out.correction;
   c.cycle = s.cycle;
   if (leave_requested_) {
@@ -69,29 +96,34 @@ AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bo
   }
   if (!s.flags.in_alter) {
     c.enter = config_.auto_enter;
-    total_missed_ = 0;
     return out;
   }
   const TimeNs max_age = static_cast<TimeNs>(config_.max_command_age_ms * 1e6);
+  const auto usable = [&](TimeNs received_ns) { return received_ns <= now_ns && status_ns - received_ns <= max_age; };
   const double dt = config_.profile.cycle_ms * 1e-3;
   const double max_mm = config_.profile.MaxStepMm() * config_.step_margin;
   const double max_deg = config_.profile.MaxStepDeg() * config_.step_margin;
   if (screw_) {
-    if (received_ns - screw_->received_ns <= max_age && received_ns >= screw_->received_ns) {
+    if (usable(screw_->received_ns)) {
       c.tool_frame = !screw_->world_frame;
       c.d_mm = screw_->v_mm_s * dt;
       c.r_deg = screw_->w_deg_s * dt;
       out.command_used = true;
+      out.command_capture_ns = screw_->capture_ns;
+      out.command_received_ns = screw_->received_ns;
+      out.same_cycle = screw_->capture_ns >= status_ns;
     } else {
       out.stale_command = true;
     }
   } else if (set_point_) {
-    if (received_ns - set_point_->received_ns <= max_age && received_ns >= set_point_->received_ns) {
+    if (usable(set_point_->received_ns)) {
       const Pose X_W_F_target = set_point_->is_tool ? set_point_->X_W_target * X_F_T_.inverse() : set_point_->X_W_target;
       const AlterCorrection to = CorrectionBetween(ToPose(s.w_f), X_W_F_target, /*tool_frame=*/false);
       c.d_mm = to.d_mm;
       c.r_deg = to.r_deg;
       out.command_used = true;
+      out.set_point = true;
+      out.command_received_ns = set_point_->received_ns;
     } else {
       out.stale_command = true;
     }

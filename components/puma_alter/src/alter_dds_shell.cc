@@ -24,12 +24,45 @@ msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id) {
   return m;
 }
 
+msg::CorrectionReport ToMessage(const CorrectionSample& c, std::uint32_t source_id) {
+  const AdapterCycle& cyc = c.cycle_result;
+  const AlterCorrection& k = cyc.correction;
+  msg::CorrectionReport m;
+  m.header().stamp_ns(c.sent_ns);
+  m.header().seq(cyc.state.seq);
+  m.header().source_id(source_id);
+  m.header().frame_id(k.tool_frame ? 2 : 1);  // F or W
+  m.cycle(c.cycle);
+  if (k.enter) {
+    m.kind(msg::kCorrectionEnter);
+  } else if (k.leave) {
+    m.kind(msg::kCorrectionLeave);
+  } else if (cyc.stale_command) {
+    m.kind(msg::kCorrectionStale);
+  } else if (!cyc.command_used) {
+    m.kind(msg::kCorrectionZero);
+  } else {
+    m.kind(cyc.set_point ? msg::kCorrectionSetPoint : msg::kCorrectionScrew);
+  }
+  m.same_cycle(cyc.same_cycle);
+  m.status_stamp_ns(cyc.state.stamp_ns);
+  m.command_stamp_ns(cyc.command_capture_ns);
+  m.command_received_ns(cyc.command_received_ns);
+  m.wait_ns(c.wait_ns);
+  for (int i = 0; i < 3; ++i) {
+    m.d_mm()[i] = k.d_mm[i];
+    m.r_deg()[i] = k.r_deg[i];
+  }
+  return m;
+}
+
 ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns) {
   ScrewCommand c;
   c.world_frame = m.frame() == msg::kScrewWorld;
   c.v_mm_s = Eigen::Vector3d(m.v_mm_s()[0], m.v_mm_s()[1], m.v_mm_s()[2]);
   c.w_deg_s = Eigen::Vector3d(m.w_deg_s()[0], m.w_deg_s()[1], m.w_deg_s()[2]);
   c.received_ns = received_ns;
+  c.capture_ns = m.header().stamp_ns();
   return c;
 }
 
@@ -49,6 +82,8 @@ Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<f
   shell->participant_ = participant;
   HPT_ASSIGN_OR_RETURN(shell->state_pub_,
                        participant->CreatePublisher<msg::RobotState>(framework::topics::kRobotState.WithSuffix(topic_suffix)));
+  HPT_ASSIGN_OR_RETURN(shell->correction_pub_, participant->CreatePublisher<msg::CorrectionReport>(
+                                                   framework::topics::kRobotCorrection.WithSuffix(topic_suffix)));
   HPT_ASSIGN_OR_RETURN(shell->screw_sub_,
                        participant->CreateSubscriber<msg::FlangeScrew>(
                            framework::topics::kFlangeScrew.WithSuffix(topic_suffix),
@@ -65,6 +100,7 @@ Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<f
   link->SetStateCallback([raw, source_id](const RobotStateSample& s) {
     if (raw->state_pub_->Publish(ToMessage(s, source_id))) ++raw->published_;
   });
+  link->SetCorrectionCallback([raw, source_id](const CorrectionSample& c) { (void)raw->correction_pub_->Publish(ToMessage(c, source_id)); });
   return shell;
 }
 

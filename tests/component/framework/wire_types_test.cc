@@ -72,6 +72,12 @@ class Filler {
   }
   void Fill(msg::FlangeScrew& m) { Fill(m.header()); m.frame() = U(); Fill(m.v_mm_s()); Fill(m.w_deg_s()); }
   void Fill(msg::PathSetPoint& m) { Fill(m.header()); m.index() = U(); Fill(m.w_t()); }
+  void Fill(msg::CorrectionReport& m) {
+    Fill(m.header()); m.cycle() = U(); m.kind() = U(); m.same_cycle() = B();
+    m.status_stamp_ns() = static_cast<std::int64_t>(U64() >> 1); m.command_stamp_ns() = static_cast<std::int64_t>(U64() >> 1);
+    m.command_received_ns() = static_cast<std::int64_t>(U64() >> 1); m.wait_ns() = static_cast<std::int64_t>(U64() >> 1);
+    Fill(m.d_mm()); Fill(m.r_deg());
+  }
   void Fill(msg::PathPoint& m) {
     Fill(m.header()); m.index() = U(); m.of() = U(); m.sources_seen() = U(); m.frames_used() = U(); Fill(m.w());
   }
@@ -99,7 +105,7 @@ template <typename C>
 class WireTypeTest : public ::testing::Test {};
 
 using WireTypes = ::testing::Types<msg::ComplexImageVga, msg::ComplexImageSxga, msg::BlobSet, msg::StereoPoints,
-                                   msg::TobState, msg::RobotState, msg::FlangeScrew, msg::PathSetPoint, msg::PathPoint,
+                                   msg::TobState, msg::RobotState, msg::FlangeScrew, msg::PathSetPoint, msg::CorrectionReport, msg::PathPoint,
                                    msg::ControllerStatus, msg::ControllerSettings, msg::SimTruth, msg::RecorderCommand,
                                    msg::FrameReport>;
 TYPED_TEST_SUITE(WireTypeTest, WireTypes);

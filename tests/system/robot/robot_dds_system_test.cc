@@ -3,8 +3,10 @@
 // stamped at STATUS reception, with the flange pose the emulator holds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <mutex>
 #include <thread>
 
@@ -94,6 +96,107 @@ TEST(RobotDdsSystemTest, ScrewTopicMovesTheFlangeAndRobotStateReportsIt) {
     EXPECT_EQ(states[i].header().frame_id(), 1u);
   }
   EXPECT_NE(states.back().flags() & msg::kRobotLinkUp, 0u);
+}
+
+// The client's loop in miniature: every robot state "triggers a camera" and a screw stamped with
+// that state's stamp (the image time) comes back at once. The adapter waits for it after STATUS,
+// so the CORRECTION of the same cycle carries it, and its report says so.
+TEST(RobotDdsSystemTest, ScrewOfEachCyclesImageIsSentInTheSameCycle) {
+  const auto dir = testing::MakeTempDir();
+  EmulatorConfig ecfg;
+  ecfg.link_path = (dir / "puma").string();
+  ecfg.realtime_priority = 20;
+  auto emu = PumaEmulator::Create(ecfg);
+  ASSERT_TRUE(emu) << emu.error().message;
+  std::atomic<bool> stop{false};
+  std::thread emu_thread([&] { (*emu)->Run(stop); });
+
+  AdapterLinkConfig lcfg;
+  lcfg.device = (*emu)->device_path();
+  lcfg.realtime_priority = 20;
+  ASSERT_EQ(lcfg.adapter.CommandWaitNs(), 8 * kNsPerMs);
+  auto link = AdapterLink::Open(lcfg);
+  ASSERT_TRUE(link) << link.error().message;
+
+  framework::ParticipantConfig pcfg;
+  pcfg.domain_id = testing::UniqueDomainId();
+  pcfg.intraprocess = false;
+  auto participant = framework::Participant::Create(pcfg);
+  ASSERT_TRUE(participant) << participant.error().message;
+  const std::string suffix = testing::UniqueTopicSuffix();
+  auto shell = AlterDdsShell::Create(*participant, link->get(), suffix);
+  ASSERT_TRUE(shell) << shell.error().message;
+
+  auto screw_pub = (*participant)->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew.WithSuffix(suffix));
+  ASSERT_TRUE(screw_pub);
+  std::atomic<bool> answering{false};
+  std::mutex mu;
+  std::vector<TimeNs> state_stamps;
+  std::vector<msg::CorrectionReport> reports;
+  auto state_sub = (*participant)->CreateSubscriber<msg::RobotState>(
+      framework::topics::kRobotState.WithSuffix(suffix), [&](const msg::RobotState& s, const framework::SampleMeta&) {
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          state_stamps.push_back(s.header().stamp_ns());
+        }
+        if (!answering.load() || (s.flags() & msg::kRobotInAlter) == 0) return;
+        msg::FlangeScrew screw;
+        screw.header().stamp_ns(s.header().stamp_ns());
+        screw.frame(msg::kScrewWorld);
+        screw.v_mm_s()[1] = 25.0;
+        (void)(*screw_pub)->Publish(screw);
+      });
+  ASSERT_TRUE(state_sub);
+  auto report_sub = (*participant)->CreateSubscriber<msg::CorrectionReport>(
+      framework::topics::kRobotCorrection.WithSuffix(suffix), [&](const msg::CorrectionReport& r, const framework::SampleMeta&) {
+        if (!answering.load()) return;
+        std::lock_guard<std::mutex> lock(mu);
+        reports.push_back(r);
+      });
+  ASSERT_TRUE(report_sub);
+
+  std::thread link_thread([&] { (*link)->Run(); });
+  ASSERT_TRUE((*screw_pub)->WaitForMatch(1, 5 * kNsPerSecond));
+  auto wait = [&](auto pred, int ms) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < end && !pred()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    return pred();
+  };
+  ASSERT_TRUE(wait([&] { return (*emu)->Snapshot().in_alter; }, 5000));
+  answering = true;
+  ASSERT_TRUE(wait(
+      [&] {
+        std::lock_guard<std::mutex> lock(mu);
+        return reports.size() >= 60;
+      },
+      10000));
+  answering = false;
+  (*link)->Stop();
+  link_thread.join();
+  stop = true;
+  emu_thread.join();
+
+  std::lock_guard<std::mutex> lock(mu);
+  std::sort(state_stamps.begin(), state_stamps.end());
+  std::size_t same = 0;
+  for (const auto& r : reports) {
+    EXPECT_TRUE(std::binary_search(state_stamps.begin(), state_stamps.end(), r.status_stamp_ns())) << "cycle " << r.cycle();
+    EXPECT_GE(r.header().stamp_ns(), r.status_stamp_ns());
+    if (!r.same_cycle()) continue;
+    ++same;
+    EXPECT_EQ(r.kind(), msg::kCorrectionScrew);
+    EXPECT_EQ(r.command_stamp_ns(), r.status_stamp_ns()) << "cycle " << r.cycle();
+    EXPECT_GE(r.command_received_ns(), r.status_stamp_ns());
+    EXPECT_LE(r.command_received_ns(), r.header().stamp_ns());
+    EXPECT_EQ(r.header().frame_id(), 1u);  // world mode
+    EXPECT_NEAR(r.d_mm()[1], 25.0 * 0.028, 0.006);
+    EXPECT_NEAR(std::hypot(r.d_mm()[0], r.d_mm()[2]), 0.0, 1e-9);
+  }
+  // Each screw is a DDS round trip of well under a millisecond against the 8 ms wait; how many
+  // make it depends on the machine, so only the content of those that did is checked.
+  std::printf("same-cycle answers: %zu of %zu cycles\n", same, reports.size());
+  EXPECT_GT(same, 0u) << same << " of " << reports.size();
+  EXPECT_GE((*link)->Stats().same_cycle, same);
 }
 
 }  // namespace

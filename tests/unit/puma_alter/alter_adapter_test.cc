@@ -121,5 +121,108 @@ TEST(AlterAdapterTest, InvalidConfigNamesTheField) {
   EXPECT_NE(a.error().message.find("step_margin: 1.5"), std::string::npos);
 }
 
+// Same-cycle answers: the screw of this cycle's image is waited for, within the deadline.
+
+ScrewCommand ScrewOfImage(TimeNs capture_ns, TimeNs received_ns, double vx) {
+  ScrewCommand cmd;
+  cmd.v_mm_s = {vx, 0, 0};
+  cmd.capture_ns = capture_ns;
+  cmd.received_ns = received_ns;
+  return cmd;
+}
+
+TEST(AlterAdapterTest, CommandWaitIsBoundedByTheDeadlineAndTheLineTime) {
+  AdapterConfig cfg;
+  EXPECT_EQ(cfg.CommandWaitNs(), 8 * kMs);
+  // 20 ms deadline - 38 bytes at 38 400 bps (9.8958 ms) - 1 ms guard.
+  cfg.command_wait_ms = 50;
+  EXPECT_EQ(cfg.CommandWaitNs(), 20 * kMs - LineTimeNs(kCorrectionFrameBytes, 38400) - kMs);
+  EXPECT_NEAR(static_cast<double>(cfg.CommandWaitNs()) * 1e-6, 9.104, 1e-3);
+  // At 19 200 bps the CORRECTION alone takes 19.79 ms: nothing is left to wait.
+  cfg.profile.baud_bps = 19200;
+  EXPECT_EQ(cfg.CommandWaitNs(), 0);
+  cfg.command_wait_ms = -1;
+  auto a = AlterAdapter::Create(cfg);
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("command_wait_ms: -1"), std::string::npos);
+}
+
+TEST(AlterAdapterTest, ScrewOfAnEarlierImageWaitsForTheScrewOfThisCycle) {
+  AlterAdapter a = Make();
+  const TimeNs status_ns = 1000 * kMs;
+  a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
+  a.BeginCycle(InAlter(5), status_ns, true);
+  EXPECT_TRUE(a.AwaitsFreshCommand());
+  // The screw of this cycle's image (captured at the STATUS stamp) arrives 2.5 ms later.
+  a.SetScrew(ScrewOfImage(status_ns, status_ns + 2500000, 20));
+  EXPECT_FALSE(a.AwaitsFreshCommand());
+  const AdapterCycle c = a.FinishCycle(status_ns + 2600000);
+  EXPECT_TRUE(c.command_used);
+  EXPECT_TRUE(c.same_cycle);
+  EXPECT_FALSE(c.set_point);
+  EXPECT_EQ(c.command_capture_ns, status_ns);
+  EXPECT_EQ(c.command_received_ns, status_ns + 2500000);
+  EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(0.56, 0, 0), 1e-9);
+  EXPECT_EQ(c.state.stamp_ns, status_ns);
+}
+
+TEST(AlterAdapterTest, WhenTheWaitRunsOutThePreviousScrewIsUsedIfFreshAtStatus) {
+  AlterAdapter a = Make();
+  const TimeNs status_ns = 1000 * kMs;
+  a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
+  a.BeginCycle(InAlter(5), status_ns, true);
+  const AdapterCycle c = a.FinishCycle(status_ns + 8 * kMs);
+  EXPECT_TRUE(c.command_used);
+  EXPECT_FALSE(c.same_cycle);
+  EXPECT_EQ(c.command_capture_ns, status_ns - 28 * kMs);
+  EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(0.28, 0, 0), 1e-9);
+  // Older than one cycle at the STATUS: stale however long the wait, so zero.
+  a.BeginCycle(InAlter(6), status_ns + 28 * kMs + 1, true);
+  const AdapterCycle late = a.FinishCycle(status_ns + 30 * kMs);
+  EXPECT_TRUE(late.stale_command);
+  EXPECT_TRUE(late.correction.IsZero());
+}
+
+TEST(AlterAdapterTest, ACommandIsNeverUsedBeforeItWasReceived) {
+  AlterAdapter a = Make();
+  const TimeNs status_ns = 1000 * kMs;
+  a.BeginCycle(InAlter(5), status_ns, true);
+  a.SetScrew(ScrewOfImage(status_ns, status_ns + 3 * kMs, 10));
+  const AdapterCycle c = a.FinishCycle(status_ns + 2 * kMs);
+  EXPECT_FALSE(c.command_used);
+  EXPECT_TRUE(c.correction.IsZero());
+}
+
+TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
+  const TimeNs status_ns = 1000 * kMs;
+  {  // a screw with no image (a test pattern, a tool) answers at once
+    AlterAdapter a = Make();
+    a.SetScrew(ScrewOfImage(0, status_ns - kMs, 10));
+    a.BeginCycle(InAlter(1), status_ns, true);
+    EXPECT_FALSE(a.AwaitsFreshCommand());
+  }
+  {  // a set point (playback) answers at once
+    AlterAdapter a = Make();
+    SetPointCommand sp;
+    sp.received_ns = status_ns - kMs;
+    a.SetSetPoint(sp);
+    a.BeginCycle(InAlter(1), status_ns, true);
+    EXPECT_FALSE(a.AwaitsFreshCommand());
+    EXPECT_TRUE(a.FinishCycle(status_ns).set_point);
+  }
+  {  // out of ALTER, or leaving, nothing is waited for
+    AlterAdapter a = Make();
+    a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
+    AlterStatus out = InAlter(1);
+    out.flags.in_alter = false;
+    a.BeginCycle(out, status_ns, true);
+    EXPECT_FALSE(a.AwaitsFreshCommand());
+    a.BeginCycle(InAlter(2), status_ns + 28 * kMs, true);
+    EXPECT_TRUE(a.AwaitsFreshCommand());
+    a.RequestLeave();
+    EXPECT_FALSE(a.AwaitsFreshCommand());
+  }
+}
+
 }  // namespace
 }  // namespace hpt::puma_alter

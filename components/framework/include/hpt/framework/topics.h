@@ -48,6 +48,7 @@ inline const Topic kTobState{"hpt/vision/tob_state", QosKind::kSensor};         
 inline const Topic kRobotState{"hpt/robot/state", QosKind::kState};                       ///< msg::RobotState
 inline const Topic kFlangeScrew{"hpt/robot/screw", QosKind::kCommand};                    ///< msg::FlangeScrew
 inline const Topic kPathSetPoint{"hpt/robot/set_point", QosKind::kCommand};               ///< msg::PathSetPoint
+inline const Topic kRobotCorrection{"hpt/robot/correction", QosKind::kState};             ///< msg::CorrectionReport
 // Teaching.
 inline const Topic kPathPoint{"hpt/teach/path_point", QosKind::kPath};                    ///< msg::PathPoint
 inline const Topic kControllerStatus{"hpt/teach/controller_status", QosKind::kEvent};     ///< msg::ControllerStatus

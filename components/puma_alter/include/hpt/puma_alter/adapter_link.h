@@ -7,9 +7,14 @@
 /// fails, and reopens the device after the line went away. On Stop it sends LEAVE and waits for
 /// a STATUS out of ALTER (or leave_timeout_ms) before closing.
 ///
+/// One cycle: STATUS read -> robot state out (the state callback: it triggers the camera) ->
+/// while AlterAdapter::AwaitsFreshCommand(), wait for the screw of this cycle's image, at most
+/// AdapterConfig::CommandWaitNs() after the STATUS -> CORRECTION written -> correction callback.
+///
 /// Threads: Run() in one thread; SetScrew/SetSetPoint/Stop/Stats from any thread.
 
 #include <atomic>
+#include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -51,6 +56,8 @@ struct AdapterLinkStats {
   std::uint64_t statuses_skipped = 0; ///< older STATUS in a batch, not answered
   std::uint64_t commands_used = 0;
   std::uint64_t stale_commands = 0;   ///< cycles whose command was too old (zero correction sent)
+  std::uint64_t same_cycle = 0;       ///< cycles answered with the screw of their own image
+  std::uint64_t waits_expired = 0;    ///< waits for this cycle's screw that ran out
   std::uint64_t reconnects = 0;       ///< device reopened after the line went away
   std::uint64_t link_starts = 0;      ///< DDCMP start-ups begun
   std::uint64_t naks_sent = 0;
@@ -62,11 +69,22 @@ struct AdapterLinkStats {
   std::string last_error;             ///< the last device error (line went away, reopen failed)
 };
 
-/// Per-cycle timing, for benchmarks: STATUS reception time and the adapter's processing time
-/// (from the read that completed STATUS to the CORRECTION handed to the device).
+/// Per-cycle timing, for benchmarks: STATUS reception time, the adapter's processing time (from
+/// the read that completed STATUS to the CORRECTION handed to the device, less the wait) and the
+/// time it waited for this cycle's screw.
 struct AdapterCycleTiming {
   TimeNs status_rx_ns = 0;
   TimeNs processing_ns = 0;
+  TimeNs wait_ns = 0;
+};
+
+/// One CORRECTION as it left, for diagnostics (the DDS shell publishes it as
+/// msg::CorrectionReport).
+struct CorrectionSample {
+  TimeNs sent_ns = 0;        ///< handed to the device, adapter clock
+  TimeNs wait_ns = 0;        ///< waited for this cycle's screw
+  std::uint32_t cycle = 0;   ///< unwrapped controller cycle
+  AdapterCycle cycle_result; ///< the state, the correction and the command it came from
 };
 
 /// The driver.
@@ -88,6 +106,8 @@ class AdapterLink {
   void SetStateCallback(std::function<void(const RobotStateSample&)> cb) { on_state_ = std::move(cb); }
   /// Called in the Run() thread after each CORRECTION is written.
   void SetTimingCallback(std::function<void(const AdapterCycleTiming&)> cb) { on_timing_ = std::move(cb); }
+  /// Called in the Run() thread after each CORRECTION is written.
+  void SetCorrectionCallback(std::function<void(const CorrectionSample&)> cb) { on_correction_ = std::move(cb); }
 
   AdapterLinkStats Stats() const;
 
@@ -105,10 +125,12 @@ class AdapterLink {
   std::atomic<bool> stop_{false};
   bool last_in_alter_ = false;
   mutable std::mutex mu_;  // guards adapter_ commands and stats_
+  std::condition_variable command_cv_;  // a command arrived (SetScrew/SetSetPoint)
   AdapterLinkStats stats_;
-  std::optional<RobotStateSample> pending_state_;
+  std::optional<CorrectionSample> pending_correction_;  // written with the next tx, reported after
   std::function<void(const RobotStateSample&)> on_state_;
   std::function<void(const AdapterCycleTiming&)> on_timing_;
+  std::function<void(const CorrectionSample&)> on_correction_;
 };
 
 }  // namespace hpt::puma_alter

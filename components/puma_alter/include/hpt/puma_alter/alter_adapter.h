@@ -11,6 +11,16 @@
 /// the STATUS reception (default: one cycle), the correction is zero: the arm never moves on a
 /// stale command.
 ///
+/// Same-cycle answers. The vision client's camera is triggered by the robot state of a STATUS,
+/// so the screw computed from that image arrives a few ms after the STATUS. A cycle is therefore
+/// split in two: BeginCycle (at STATUS: the robot state, published at once) and FinishCycle (the
+/// CORRECTION). While the latest command is a screw from an earlier image (capture_ns older than
+/// this STATUS), AwaitsFreshCommand() is true and the link driver waits up to CommandWaitNs() for
+/// the screw of this cycle's image before it finishes the cycle with whatever it then holds. The
+/// wait is bounded so that the CORRECTION still reaches the controller 1 ms before its deadline
+/// (alter_profile.h: at 38 400 bps the CORRECTION takes 9.90 ms of the 20 ms); so capture ->
+/// CORRECTION is the vision latency instead of one whole cycle more.
+///
 /// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
 /// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
 /// world-frame screw; a set point gives the world-mode correction from the STATUS pose to the
@@ -37,6 +47,9 @@ constexpr std::uint32_t kStateLinkUp = 16;
 struct AdapterConfig {
   AlterProfileConfig profile;
   double max_command_age_ms = 28.0;  ///< a command older than this at STATUS is stale, ms, > 0
+  /// Longest wait after STATUS for the screw of this cycle's image, ms, >= 0 (0: answer at once).
+  /// Bounded at run time by the deadline (CommandWaitNs).
+  double command_wait_ms = 8.0;
   double step_margin = 0.99;         ///< fraction of the per-cycle limits used, (0, 1]
   bool auto_enter = true;            ///< send ENTER while the controller is not in ALTER
   /// X_F_T, the tool (torch tip) in the flange frame, for X_W_T set points: x, y, z (mm), yaw,
@@ -47,11 +60,16 @@ struct AdapterConfig {
   void Serialize(A* a) {
     a->Visit("profile", &profile);
     a->Visit("max_command_age_ms", &max_command_age_ms);
+    a->Visit("command_wait_ms", &command_wait_ms);
     a->Visit("step_margin", &step_margin);
     a->Visit("auto_enter", &auto_enter);
     a->Visit("tool_f_t", &tool_f_t);
   }
   Status Validate() const;
+
+  /// The wait actually used, ns: command_wait_ms, but never more than the deadline leaves after
+  /// the CORRECTION's line time and a 1 ms guard (at 19 200 bps nothing is left: 0).
+  TimeNs CommandWaitNs() const;
 };
 
 /// A commanded screw (the PBVS output V_F).
@@ -60,6 +78,9 @@ struct ScrewCommand {
   Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero();      ///< linear velocity, mm/s
   Eigen::Vector3d w_deg_s = Eigen::Vector3d::Zero();     ///< angular velocity, deg/s
   TimeNs received_ns = 0;                                ///< adapter clock, at reception
+  /// Stamp of the image the screw was computed from: the stamp of the robot state that triggered
+  /// the camera (so the adapter's clock). 0: not from an image (never waited for).
+  TimeNs capture_ns = 0;
 };
 
 /// A path set point.
@@ -88,6 +109,10 @@ struct AdapterCycle {
   AlterCorrection correction;
   bool command_used = false;   ///< a fresh command shaped the correction
   bool stale_command = false;  ///< a command existed but was too old
+  bool set_point = false;      ///< the command used was a set point (else a screw)
+  bool same_cycle = false;     ///< the command used came from this cycle's image
+  TimeNs command_capture_ns = 0;   ///< capture_ns of the screw used (0: none or a set point)
+  TimeNs command_received_ns = 0;  ///< reception of the command used (0: none)
 };
 
 /// The adapter algorithm.
@@ -105,8 +130,20 @@ class AlterAdapter {
   /// Forget commands and the cycle counter (the line was re-established).
   void Reset();
 
-  /// One STATUS received at `received_ns`.
+  /// One STATUS received at `received_ns`, answered at once (BeginCycle then
+  /// FinishCycle(received_ns)).
   AdapterCycle OnStatus(const AlterStatus& status, TimeNs received_ns, bool link_up);
+
+  /// First half of a cycle: the robot state of a STATUS received at `received_ns`.
+  RobotStateSample BeginCycle(const AlterStatus& status, TimeNs received_ns, bool link_up);
+  /// True between BeginCycle and FinishCycle while waiting can help: the cycle is in ALTER, no
+  /// leave is pending, and the latest command is a screw from an image captured before this
+  /// STATUS.
+  bool AwaitsFreshCommand() const;
+  /// Second half: the CORRECTION from the commands held at `now_ns` (>= the STATUS reception).
+  /// A command counts when it was received by now_ns and is at most max_command_age_ms older
+  /// than the STATUS. Precondition: BeginCycle was called.
+  AdapterCycle FinishCycle(TimeNs now_ns);
 
   const AdapterConfig& config() const { return config_; }
 
@@ -123,6 +160,9 @@ class AlterAdapter {
   std::uint64_t seq_ = 0;
   std::uint32_t total_missed_ = 0;
   std::uint8_t last_missed_ = 0;
+  // The cycle between BeginCycle and FinishCycle.
+  AlterStatus status_;
+  RobotStateSample state_;
 };
 
 }  // namespace hpt::puma_alter

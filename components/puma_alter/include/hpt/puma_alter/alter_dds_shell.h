@@ -6,8 +6,13 @@
 /// and hpt::msg::PathSetPoint on topics::kPathSetPoint (X_W_T). Each is stamped with the time it
 /// was received here, on this host's monotonic clock: the adapter refuses commands older than one
 /// cycle (alter_adapter.h), whatever their header says.
-/// Output: hpt::msg::RobotState on topics::kRobotState, one per STATUS answered, stamped at the
-/// STATUS reception (frame_id 1 = W). Nothing is published before the first STATUS.
+/// A screw's header stamp is the time of the image it came from (the stamp of the robot state
+/// that triggered the camera): the adapter waits for the screw of each cycle's image
+/// (alter_adapter.h, "Same-cycle answers").
+/// Outputs: hpt::msg::RobotState on topics::kRobotState, one per STATUS answered, stamped at the
+/// STATUS reception (frame_id 1 = W), published before the CORRECTION is written; and
+/// hpt::msg::CorrectionReport on topics::kRobotCorrection after each CORRECTION. Nothing is
+/// published before the first STATUS.
 
 #include <memory>
 #include <string>
@@ -20,7 +25,9 @@ namespace hpt::puma_alter {
 
 /// Converts a state sample to the wire type.
 msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id);
-/// Converts a wire screw (received now, `received_ns`).
+/// Converts a state sample and its correction to the report.
+msg::CorrectionReport ToMessage(const CorrectionSample& c, std::uint32_t source_id);
+/// Converts a wire screw (received now, `received_ns`; capture_ns from its header stamp).
 ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns);
 /// Converts a wire set point (a torch tip target X_W_T).
 SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns);
@@ -41,6 +48,7 @@ class AlterDdsShell {
   AlterDdsShell() = default;
   std::shared_ptr<framework::Participant> participant_;
   std::unique_ptr<framework::Publisher<msg::RobotState>> state_pub_;
+  std::unique_ptr<framework::Publisher<msg::CorrectionReport>> correction_pub_;
   std::unique_ptr<framework::Subscriber<msg::FlangeScrew>> screw_sub_;
   std::unique_ptr<framework::Subscriber<msg::PathSetPoint>> set_point_sub_;
   std::atomic<std::uint64_t> published_{0};
