@@ -1,7 +1,9 @@
 // Live demo latency: runs hpt_demo (robot emulator on a pty, ALTER adapter, world, client over
 // DDS shared memory) on a teaching run and reports the loop's latencies from the demo's own
 // measurement (apps/demo/report.h): capture -> TobState, capture -> FlangeScrew, capture ->
-// CORRECTION (the CORRECTION that first carries the image's screw), and the robot cycle.
+// CORRECTION (the adapter's report of the first CORRECTION that carries the image's screw; the
+// adapter waits within the deadline for the screw of each cycle's own image), the share of images
+// answered in their own cycle, and the robot cycle.
 // Target: capture -> CORRECTION p99 <= 5 ms, so that the loop closes within the 28 ms ALTER cycle.
 //
 //   build/<dir>/bench/demo_latency_bench                      (first 240 mm of the trapezium)
@@ -52,6 +54,8 @@ void BM_LiveDemoLoopLatency(benchmark::State& state) {
   state.counters["tob_p50_ms"] = m["latency_tob_p50_ms"];
   state.counters["tob_p99_ms"] = m["latency_tob_p99_ms"];
   state.counters["cycle_p50_ms"] = m["robot_cycle_p50_ms"];
+  state.counters["same_cycle_share"] =
+      m["screw_corrections"] > 0 ? m["same_cycle_corrections"] / m["screw_corrections"] : 0.0;
   std::cout << "\n" << hpt::ReadTextFile(out / "latency.txt").value_or("(no latency table)") << std::flush;
   std::cout << "target: capture -> CORRECTION p99 <= 5 ms (the loop at the 28 ms ALTER cycle)\n" << std::flush;
 }

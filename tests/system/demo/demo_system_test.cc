@@ -63,6 +63,11 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
     EXPECT_LE(m.at(std::string("taught_") + axis + "_mae"), kLiveMaeMm) << axis << "\n" << r.output;
     EXPECT_LE(m.at(std::string("taught_") + axis + "_maxe"), kLiveMaxEMm) << axis;
   }
+  // The adapter reported the CORRECTIONs that carried the images' screws, and (an 8 ms wait for
+  // a loop of a few ms) answered images in their own ALTER cycle.
+  EXPECT_GT(m.at("screw_corrections"), 0.0) << r.output;
+  EXPECT_GT(m.at("same_cycle_corrections"), 0.0) << r.output;
+  EXPECT_LE(m.at("same_cycle_corrections"), m.at("screw_corrections"));
   // The playback passes through every taught point (path_player.h): the robot's tool reaches
   // each within the arm's per-cycle resolution; 0.5 mm allows the nearest robot state to lie
   // half a cycle off at the playback speed's slowest approach.
