@@ -7,7 +7,10 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 
 #include "hpt/puma_alter/alter_dds_shell.h"
@@ -17,51 +20,81 @@
 namespace hpt::puma_alter {
 namespace {
 
-TEST(RobotDdsSystemTest, ScrewTopicMovesTheFlangeAndRobotStateReportsIt) {
-  const auto dir = testing::MakeTempDir();
-  EmulatorConfig ecfg;
-  ecfg.link_path = (dir / "puma").string();
-  ecfg.realtime_priority = 20;
-  auto emu = PumaEmulator::Create(ecfg);
-  ASSERT_TRUE(emu) << emu.error().message;
-  std::atomic<bool> stop{false};
-  std::thread emu_thread([&] { (*emu)->Run(stop); });
+// The emulator on a pty, the adapter link on it with its DDS shell, and a participant for the
+// test's own endpoints. The link and emulator threads start in Start() and stop in TearDown.
+class RobotDdsSystemTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    EmulatorConfig ecfg;
+    ecfg.link_path = (dir_ / "puma").string();
+    ecfg.realtime_priority = 20;
+    auto emu = PumaEmulator::Create(ecfg);
+    ASSERT_TRUE(emu) << emu.error().message;
+    emu_ = std::move(*emu);
+    AdapterLinkConfig lcfg;
+    lcfg.device = emu_->device_path();
+    lcfg.realtime_priority = 20;
+    auto link = AdapterLink::Open(lcfg);
+    ASSERT_TRUE(link) << link.error().message;
+    link_ = std::move(*link);
+    framework::ParticipantConfig pcfg;
+    pcfg.domain_id = testing::UniqueDomainId();
+    pcfg.intraprocess = false;
+    auto participant = framework::Participant::Create(pcfg);
+    ASSERT_TRUE(participant) << participant.error().message;
+    participant_ = *participant;
+    auto shell = AlterDdsShell::Create(participant_, link_.get(), suffix_);
+    ASSERT_TRUE(shell) << shell.error().message;
+    shell_ = std::move(*shell);
+  }
+  void TearDown() override { Stop(); }
 
-  AdapterLinkConfig lcfg;
-  lcfg.device = (*emu)->device_path();
-  lcfg.realtime_priority = 20;
-  auto link = AdapterLink::Open(lcfg);
-  ASSERT_TRUE(link) << link.error().message;
+  void Start() {
+    emu_thread_ = std::thread([this] { emu_->Run(stop_); });
+    link_thread_ = std::thread([this] { link_->Run(); });
+  }
+  void Stop() {
+    if (link_thread_.joinable()) {
+      link_->Stop();
+      link_thread_.join();
+    }
+    stop_ = true;
+    if (emu_thread_.joinable()) emu_thread_.join();
+  }
+  framework::Topic T(const framework::Topic& t) const { return t.WithSuffix(suffix_); }
+  template <typename Pred>
+  static bool WaitUntil(Pred pred, int ms) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < end && !pred()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    return pred();
+  }
 
-  framework::ParticipantConfig pcfg;
-  pcfg.domain_id = testing::UniqueDomainId();
-  pcfg.intraprocess = false;
-  auto participant = framework::Participant::Create(pcfg);
-  ASSERT_TRUE(participant) << participant.error().message;
-  const std::string suffix = testing::UniqueTopicSuffix();
-  auto shell = AlterDdsShell::Create(*participant, link->get(), suffix);
-  ASSERT_TRUE(shell) << shell.error().message;
+  std::filesystem::path dir_ = testing::MakeTempDir();
+  std::string suffix_ = testing::UniqueTopicSuffix();
+  std::unique_ptr<PumaEmulator> emu_;
+  std::unique_ptr<AdapterLink> link_;
+  std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<AlterDdsShell> shell_;
+  std::atomic<bool> stop_{false};
+  std::thread emu_thread_, link_thread_;
+};
 
+TEST_F(RobotDdsSystemTest, ScrewTopicMovesTheFlangeAndRobotStateReportsIt) {
   std::mutex mu;
   std::vector<msg::RobotState> states;
-  auto state_sub = (*participant)->CreateSubscriber<msg::RobotState>(
-      framework::topics::kRobotState.WithSuffix(suffix), [&](const msg::RobotState& s, const framework::SampleMeta&) {
+  auto state_sub = participant_->CreateSubscriber<msg::RobotState>(
+      T(framework::topics::kRobotState), [&](const msg::RobotState& s, const framework::SampleMeta&) {
         std::lock_guard<std::mutex> lock(mu);
         states.push_back(s);
       });
   ASSERT_TRUE(state_sub);
-  auto screw_pub = (*participant)->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew.WithSuffix(suffix));
+  auto screw_pub = participant_->CreatePublisher<msg::FlangeScrew>(T(framework::topics::kFlangeScrew));
   ASSERT_TRUE(screw_pub);
 
-  std::thread link_thread([&] { (*link)->Run(); });
+  Start();
   ASSERT_TRUE((*screw_pub)->WaitForMatch(1, 5 * kNsPerSecond));
-  auto wait = [&](auto pred, int ms) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    while (std::chrono::steady_clock::now() < end && !pred()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    return pred();
-  };
-  ASSERT_TRUE(wait([&] { return (*emu)->Snapshot().in_alter; }, 5000));
-  const Pose X0 = (*emu)->Snapshot().X_W_F;
+  ASSERT_TRUE(WaitUntil([&] { return emu_->Snapshot().in_alter; }, 5000));
+  const Pose X0 = emu_->Snapshot().X_W_F;
   // 30 mm/s along the world x axis, published every 5 ms for about one second.
   msg::FlangeScrew screw;
   screw.frame(msg::kScrewWorld);
@@ -71,18 +104,15 @@ TEST(RobotDdsSystemTest, ScrewTopicMovesTheFlangeAndRobotStateReportsIt) {
     ASSERT_TRUE((*screw_pub)->Publish(screw));
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  ASSERT_TRUE(wait([&] { return (*emu)->Snapshot().moves >= 20; }, 2000));
-  const EmulatorSnapshot snap = (*emu)->Snapshot();
-  ASSERT_TRUE(wait(
+  ASSERT_TRUE(WaitUntil([&] { return emu_->Snapshot().moves >= 20; }, 2000));
+  const EmulatorSnapshot snap = emu_->Snapshot();
+  ASSERT_TRUE(WaitUntil(
       [&] {
         std::lock_guard<std::mutex> lock(mu);
         return !states.empty() && std::abs(states.back().w_f().x_mm() - snap.X_W_F.translation().x()) < 3.0;
       },
       2000));
-  (*link)->Stop();
-  link_thread.join();
-  stop = true;
-  emu_thread.join();
+  Stop();
 
   const Eigen::Vector3d moved = snap.X_W_F.translation() - X0.translation();
   EXPECT_GT(moved.x(), 0.84 * 20);                 // at least 20 applied steps of 0.84 mm
@@ -101,40 +131,16 @@ TEST(RobotDdsSystemTest, ScrewTopicMovesTheFlangeAndRobotStateReportsIt) {
 // The client's loop in miniature: every robot state "triggers a camera" and a screw stamped with
 // that state's stamp (the image time) comes back at once. The adapter waits for it after STATUS,
 // so the CORRECTION of the same cycle carries it, and its report says so.
-TEST(RobotDdsSystemTest, ScrewOfEachCyclesImageIsSentInTheSameCycle) {
-  const auto dir = testing::MakeTempDir();
-  EmulatorConfig ecfg;
-  ecfg.link_path = (dir / "puma").string();
-  ecfg.realtime_priority = 20;
-  auto emu = PumaEmulator::Create(ecfg);
-  ASSERT_TRUE(emu) << emu.error().message;
-  std::atomic<bool> stop{false};
-  std::thread emu_thread([&] { (*emu)->Run(stop); });
-
-  AdapterLinkConfig lcfg;
-  lcfg.device = (*emu)->device_path();
-  lcfg.realtime_priority = 20;
-  ASSERT_EQ(lcfg.adapter.CommandWaitNs(), 8 * kNsPerMs);
-  auto link = AdapterLink::Open(lcfg);
-  ASSERT_TRUE(link) << link.error().message;
-
-  framework::ParticipantConfig pcfg;
-  pcfg.domain_id = testing::UniqueDomainId();
-  pcfg.intraprocess = false;
-  auto participant = framework::Participant::Create(pcfg);
-  ASSERT_TRUE(participant) << participant.error().message;
-  const std::string suffix = testing::UniqueTopicSuffix();
-  auto shell = AlterDdsShell::Create(*participant, link->get(), suffix);
-  ASSERT_TRUE(shell) << shell.error().message;
-
-  auto screw_pub = (*participant)->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew.WithSuffix(suffix));
+TEST_F(RobotDdsSystemTest, ScrewOfEachCyclesImageIsSentInTheSameCycle) {
+  ASSERT_EQ(AdapterConfig{}.CommandWaitNs(), 8 * kNsPerMs);
+  auto screw_pub = participant_->CreatePublisher<msg::FlangeScrew>(T(framework::topics::kFlangeScrew));
   ASSERT_TRUE(screw_pub);
   std::atomic<bool> answering{false};
   std::mutex mu;
   std::vector<TimeNs> state_stamps;
   std::vector<msg::CorrectionReport> reports;
-  auto state_sub = (*participant)->CreateSubscriber<msg::RobotState>(
-      framework::topics::kRobotState.WithSuffix(suffix), [&](const msg::RobotState& s, const framework::SampleMeta&) {
+  auto state_sub = participant_->CreateSubscriber<msg::RobotState>(
+      T(framework::topics::kRobotState), [&](const msg::RobotState& s, const framework::SampleMeta&) {
         {
           std::lock_guard<std::mutex> lock(mu);
           state_stamps.push_back(s.header().stamp_ns());
@@ -147,34 +153,26 @@ TEST(RobotDdsSystemTest, ScrewOfEachCyclesImageIsSentInTheSameCycle) {
         (void)(*screw_pub)->Publish(screw);
       });
   ASSERT_TRUE(state_sub);
-  auto report_sub = (*participant)->CreateSubscriber<msg::CorrectionReport>(
-      framework::topics::kRobotCorrection.WithSuffix(suffix), [&](const msg::CorrectionReport& r, const framework::SampleMeta&) {
+  auto report_sub = participant_->CreateSubscriber<msg::CorrectionReport>(
+      T(framework::topics::kRobotCorrection), [&](const msg::CorrectionReport& r, const framework::SampleMeta&) {
         if (!answering.load()) return;
         std::lock_guard<std::mutex> lock(mu);
         reports.push_back(r);
       });
   ASSERT_TRUE(report_sub);
 
-  std::thread link_thread([&] { (*link)->Run(); });
+  Start();
   ASSERT_TRUE((*screw_pub)->WaitForMatch(1, 5 * kNsPerSecond));
-  auto wait = [&](auto pred, int ms) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    while (std::chrono::steady_clock::now() < end && !pred()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    return pred();
-  };
-  ASSERT_TRUE(wait([&] { return (*emu)->Snapshot().in_alter; }, 5000));
+  ASSERT_TRUE(WaitUntil([&] { return emu_->Snapshot().in_alter; }, 5000));
   answering = true;
-  ASSERT_TRUE(wait(
+  ASSERT_TRUE(WaitUntil(
       [&] {
         std::lock_guard<std::mutex> lock(mu);
         return reports.size() >= 60;
       },
       10000));
   answering = false;
-  (*link)->Stop();
-  link_thread.join();
-  stop = true;
-  emu_thread.join();
+  Stop();
 
   std::lock_guard<std::mutex> lock(mu);
   std::sort(state_stamps.begin(), state_stamps.end());
@@ -196,7 +194,7 @@ TEST(RobotDdsSystemTest, ScrewOfEachCyclesImageIsSentInTheSameCycle) {
   // make it depends on the machine, so only the content of those that did is checked.
   std::printf("same-cycle answers: %zu of %zu cycles\n", same, reports.size());
   EXPECT_GT(same, 0u) << same << " of " << reports.size();
-  EXPECT_GE((*link)->Stats().same_cycle, same);
+  EXPECT_GE(link_->Stats().same_cycle, same);
 }
 
 }  // namespace
