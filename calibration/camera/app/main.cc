@@ -1,4 +1,5 @@
-// hpt_calibrate_camera: Zhang calibration from a folder of board images (see camera_tool.h).
+// hpt_calibrate_camera: Zhang calibration from a folder of board images or a recorded session
+// (see camera_tool.h).
 #include <cstdio>
 #include <string>
 
@@ -8,11 +9,14 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Zhang camera calibration from chessboard images"};
-  std::string images, out = "camera.yaml", plot = "camera_residuals.png", detector = "template", synth;
-  int cols = 9, rows = 6, views = 15;
+  std::string images, recording, image_topic = "hpt/vision/complex_image_vga", out = "camera.yaml", plot = "camera_residuals.png", detector = "template", synth;
+  int cols = 9, rows = 6, views = 15, stride = 1;
   double square_mm = 25.0;
   bool robust = false;
   app.add_option("--images", images, "folder of board images");
+  app.add_option("--recording", recording, "recorded session (MCAP) to read the board images from");
+  app.add_option("--image-topic", image_topic, "image topic in the recording (ComplexImageVga/Sxga)");
+  app.add_option("--stride", stride, "use every n-th recorded image")->check(CLI::PositiveNumber);
   app.add_option("--out", out, "calibration YAML to write");
   app.add_option("--plot", plot, "residual plot PNG to write");
   app.add_option("--detector", detector, "template | opencv | opencv_sb")->check(CLI::IsMember({"template", "opencv", "opencv_sb"}));
@@ -40,12 +44,15 @@ int main(int argc, char** argv) {
     std::printf("wrote %d board images and truth.yaml to %s\n", *n, synth.c_str());
     return 0;
   }
-  if (images.empty()) {
-    std::fprintf(stderr, "error: --images (or --synthesize) is required\n");
+  if (images.empty() == recording.empty()) {
+    std::fprintf(stderr, "error: give one of --images and --recording (or --synthesize)\n");
     return 2;
   }
   hpt::calib::CameraToolOptions opt;
   opt.images_dir = images;
+  opt.recording = recording;
+  opt.recording_input.image_topic = image_topic;
+  opt.recording_input.stride = stride;
   opt.board = board;
   opt.detector = detector == "opencv" ? hpt::calib::CornerDetector::kOpenCv
                  : detector == "opencv_sb" ? hpt::calib::CornerDetector::kOpenCvSectorBased

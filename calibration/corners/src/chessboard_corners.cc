@@ -250,7 +250,7 @@ Expected<std::optional<std::vector<Eigen::Vector2d>>> DetectChessboard(const cv:
           return std::optional<Corners>{};
         Corners pts;
         for (const auto& p : c) pts.emplace_back(p.x, p.y);
-        RefineSubpix(gray, WindowFor(pts, options), &pts);
+        if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
         out = OrderGrid(pts, options.cols, options.rows);
         break;
       }
@@ -260,6 +260,9 @@ Expected<std::optional<std::vector<Eigen::Vector2d>>> DetectChessboard(const cv:
           return std::optional<Corners>{};
         Corners pts;
         for (const auto& p : c) pts.emplace_back(p.x, p.y);
+        // The SB corners carry a position-dependent error of ~0.15 px RMS on rendered boards (not
+        // a constant offset); the same refinement as the other detectors removes it.
+        if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
         out = OrderGrid(pts, options.cols, options.rows);
         break;
       }

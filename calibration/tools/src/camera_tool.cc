@@ -69,7 +69,6 @@ Expected<PinholeCamera> ReadCameraYaml(const std::filesystem::path& path) {
 }
 
 Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options) {
-  HPT_ASSIGN_OR_RETURN(const auto files, ListImages(options.images_dir));
   CameraToolReport report;
   std::vector<BoardView> views;
   cv::Size size;
@@ -79,31 +78,44 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
   co.detector = options.detector;
   co.cols = options.board.cols;
   co.rows = options.board.rows;
-  for (const auto& f : files) {
-    HPT_ASSIGN_OR_RETURN(const cv::Mat img, ReadGreyImage(f));
+  size_t num_images = 0;
+  auto process = [&](const std::string& name, const cv::Mat& img) -> Status {
+    ++num_images;
     if (size.area() == 0) {
       size = img.size();
-      first_name = f.filename().string();
+      first_name = name;
     } else if (img.size() != size) {
       return MakeError(ErrorCode::kInvalidArgument,
-                       "image " + f.filename().string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                           " but " + first_name + " is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+                       "image " + name + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but " +
+                           first_name + " is " + std::to_string(size.width) + "x" + std::to_string(size.height));
     }
     HPT_ASSIGN_OR_RETURN(const auto corners, DetectChessboard(img, co));
     if (!corners) {
-      report.skipped.push_back(f.filename().string());
-      continue;
+      report.skipped.push_back(name);
+      return Ok();
     }
     BoardView v;
     v.board_points = board_pts;
     v.image_points = *corners;
     views.push_back(std::move(v));
-    report.used.push_back(f.filename().string());
+    report.used.push_back(name);
+    return Ok();
+  };
+  if (!options.recording.empty()) {
+    RecordingInputOptions ri = options.recording_input;
+    ri.robot_topic.clear();  // images only
+    HPT_TRY(ForEachRecordedImage(options.recording, ri, [&](const RecordedImage& r) { return process(r.name, r.image); }));
+  } else {
+    HPT_ASSIGN_OR_RETURN(const auto files, ListImages(options.images_dir));
+    for (const auto& f : files) {
+      HPT_ASSIGN_OR_RETURN(const cv::Mat img, ReadGreyImage(f));
+      HPT_TRY(process(f.filename().string(), img));
+    }
   }
   if (static_cast<int>(views.size()) < options.min_views) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "camera calibration: board found in " + std::to_string(views.size()) + " of " +
-                         std::to_string(files.size()) + " images (" + std::to_string(report.skipped.size()) +
+                         std::to_string(num_images) + " images (" + std::to_string(report.skipped.size()) +
                          " skipped), at least " + std::to_string(options.min_views) + " needed");
   }
   HPT_ASSIGN_OR_RETURN(report.result, CalibrateZhang(views, size.width, size.height, options.zhang));

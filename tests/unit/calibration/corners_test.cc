@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -31,19 +32,25 @@ double MinSquarePx(const std::vector<Eigen::Vector2d>& truth) {
   return m;
 }
 
-// Errors of detected corners against the truth, allowing the board's 180 deg symmetric ordering.
-std::vector<double> Errors(const std::vector<Eigen::Vector2d>& det, const std::vector<Eigen::Vector2d>& truth) {
-  std::vector<double> direct, flipped;
+// Error vectors (detected - truth) of detected corners, allowing the board's 180 deg symmetric
+// ordering (the one with the smaller largest error).
+std::vector<Eigen::Vector2d> ErrorVectors(const std::vector<Eigen::Vector2d>& det, const std::vector<Eigen::Vector2d>& truth) {
+  std::vector<Eigen::Vector2d> direct, flipped;
+  double max_direct = 0, max_flipped = 0;
   const size_t n = truth.size();
   for (size_t k = 0; k < n; ++k) {
-    direct.push_back((det[k] - truth[k]).norm());
-    flipped.push_back((det[k] - truth[n - 1 - k]).norm());
+    direct.push_back(det[k] - truth[k]);
+    flipped.push_back(det[k] - truth[n - 1 - k]);
+    max_direct = std::max(max_direct, direct.back().norm());
+    max_flipped = std::max(max_flipped, flipped.back().norm());
   }
-  return *std::max_element(direct.begin(), direct.end()) < *std::max_element(flipped.begin(), flipped.end()) ? direct : flipped;
+  return max_direct < max_flipped ? direct : flipped;
 }
 
 struct Score {
   double rms = 0, max = 0;
+  Eigen::Vector2d bias = Eigen::Vector2d::Zero();  ///< Mean error vector (detected - truth), px.
+  double rms_unbiased = 0;                          ///< RMS after removing the bias, px.
   int found = 0;
 };
 
@@ -56,8 +63,7 @@ Score RunDetector(CornerDetector det, double blur_px, int views, std::uint64_t s
   const auto poses = RandomBoardPoses(Camera(), kBoard, views, vo, &rng);
   const auto truth = ProjectViews(Camera(), kBoard, poses);
   Score s;
-  double ssq = 0;
-  int n = 0;
+  std::vector<Eigen::Vector2d> err;
   for (size_t v = 0; v < poses.size(); ++v) {
     EXPECT_GE(MinSquarePx(truth[v].image_points), 40.0 * 0.8);
     RenderOptions ro;
@@ -72,48 +78,62 @@ Score RunDetector(CornerDetector det, double blur_px, int views, std::uint64_t s
     EXPECT_TRUE(r.has_value());
     if (!r.has_value() || !r->has_value()) continue;
     ++s.found;
-    for (double e : Errors(**r, truth[v].image_points)) {
-      ssq += e * e;
-      ++n;
-      s.max = std::max(s.max, e);
-    }
+    for (const auto& e : ErrorVectors(**r, truth[v].image_points)) err.push_back(e);
   }
-  s.rms = n > 0 ? std::sqrt(ssq / n) : 1e9;
+  if (err.empty()) {
+    s.rms = s.rms_unbiased = s.max = 1e9;
+    return s;
+  }
+  double ssq = 0;
+  for (const auto& e : err) {
+    ssq += e.squaredNorm();
+    s.max = std::max(s.max, e.norm());
+    s.bias += e / static_cast<double>(err.size());
+  }
+  double ssq_unbiased = 0;
+  for (const auto& e : err) ssq_unbiased += (e - s.bias).squaredNorm();
+  s.rms = std::sqrt(ssq / static_cast<double>(err.size()));
+  s.rms_unbiased = std::sqrt(ssq_unbiased / static_cast<double>(err.size()));
   return s;
 }
 
-// Squares >= 40 px (a 20% margin for foreshortening), blur 0.5 and 1 px, 2 DN noise.
-TEST(CornersTest, TheTemplateAndTheClassicOpenCvDetectorLocateRenderedCornersToFiveHundredthsOfAPixel) {
-  constexpr double kRmsPx = 0.05, kMaxPx = 0.15;
-  constexpr int kViews = 8;
-  const char* names[2] = {"template (paper) + cornerSubPix", "findChessboardCorners+cornerSubPix"};
-  for (double blur : {0.5, 1.0}) {
-    for (int d = 0; d < 2; ++d) {
-      const Score s = RunDetector(static_cast<CornerDetector>(d), blur, kViews, 41);
-      std::printf("blur %.1f px, %-36s found %d/%d, RMS %.4f px, max %.4f px\n", blur, names[d], s.found, kViews, s.rms, s.max);
-      EXPECT_EQ(s.found, kViews) << names[d];
-      EXPECT_LE(s.rms, kRmsPx) << names[d];
-      EXPECT_LE(s.max, kMaxPx) << names[d];
-    }
-    const Score raw = RunDetector(CornerDetector::kTemplate, blur, kViews, 41, false);
-    std::printf("blur %.1f px, %-36s found %d/%d, RMS %.4f px, max %.4f px\n", blur, "template cluster peaks (no subpixel)",
-                raw.found, kViews, raw.rms, raw.max);
-    EXPECT_EQ(raw.found, kViews);
-    EXPECT_LE(raw.rms, 1.0);
-  }
+void Print(double blur, const char* name, const Score& s, int views) {
+  std::printf("blur %.1f px  %-44s found %d/%d  RMS %.4f  max %.4f  bias (%+.4f, %+.4f)  RMS-bias %.4f px\n", blur,
+              name, s.found, views, s.rms, s.max, s.bias.x(), s.bias.y(), s.rms_unbiased);
 }
 
-// findChessboardCornersSB (CALIB_CB_ACCURACY) on the same images measures 0.15-0.17 px RMS and
-// up to 0.53 px: it does not meet the 0.05 px bound; this guards against regressions only.
-TEST(CornersTest, TheSectorBasedOpenCvDetectorFindsEveryBoardToAFewTenthsOfAPixel) {
+constexpr const char* kNames[3] = {"template (paper)", "findChessboardCorners", "findChessboardCornersSB"};
+
+// The bound on rendered boards (squares >= 40 px, a 20% margin for foreshortening; blur
+// 0.5 and 1 px; 2 DN noise) for every selectable detector: the paper's template detector,
+// findChessboardCorners and findChessboardCornersSB, each followed by the cornerSubPix
+// refinement with the window from the square size (the detectors' default). The raw output of
+// each detector is printed beside it. findChessboardCornersSB's own corners miss the bound
+// (0.15-0.17 px RMS), and not by a constant offset (which a wrong pixel-centre convention in the
+// truth would give): removing the mean error vector leaves their RMS almost unchanged.
+TEST(CornersTest, EverySelectableDetectorLocatesRenderedCornersToFiveHundredthsOfAPixel) {
+  constexpr double kRmsPx = 0.05, kMaxPx = 0.15;
   constexpr int kViews = 8;
   for (double blur : {0.5, 1.0}) {
-    const Score s = RunDetector(CornerDetector::kOpenCvSectorBased, blur, kViews, 41);
-    std::printf("blur %.1f px, %-36s found %d/%d, RMS %.4f px, max %.4f px\n", blur, "findChessboardCornersSB", s.found,
-                kViews, s.rms, s.max);
-    EXPECT_EQ(s.found, kViews);
-    EXPECT_LE(s.rms, 0.25);
-    EXPECT_LE(s.max, 0.7);
+    for (int d = 0; d < 3; ++d) {
+      const auto det = static_cast<CornerDetector>(d);
+      const Score raw = RunDetector(det, blur, kViews, 41, false);
+      Print(blur, (std::string(kNames[d]) + ", raw").c_str(), raw, kViews);
+      const Score s = RunDetector(det, blur, kViews, 41, true);
+      Print(blur, (std::string(kNames[d]) + " + cornerSubPix").c_str(), s, kViews);
+      EXPECT_EQ(raw.found, kViews) << kNames[d];
+      EXPECT_EQ(s.found, kViews) << kNames[d];
+      EXPECT_LE(s.rms, kRmsPx) << kNames[d] << " blur " << blur;
+      EXPECT_LE(s.max, kMaxPx) << kNames[d] << " blur " << blur;
+      // The truth convention (pixel centres at integer coordinates, each pixel the mean over
+      // [u - 0.5, u + 0.5] x [v - 0.5, v + 0.5]) leaves no constant offset in the refined corners.
+      EXPECT_LE(s.bias.norm(), 0.01) << kNames[d];
+      if (det == CornerDetector::kOpenCvSectorBased) {
+        EXPECT_LE(raw.bias.norm(), 0.03);
+        EXPECT_GE(raw.rms_unbiased, 0.9 * raw.rms);
+        EXPECT_LE(raw.rms, 0.3);
+      }
+    }
   }
 }
 

@@ -24,9 +24,14 @@
 ///         and the clusters of the two squares sharing a corner are merged;
 ///      4. subpixel refinement: Foerstner's gradient-orthogonality estimate (cv::cornerSubPix)
 ///         on the grey image smoothed by a 1 px Gaussian, in a window of a quarter of the square.
-///  - kOpenCv: cv::findChessboardCorners (adaptive threshold, normalise) + cv::cornerSubPix with
-///    the same square-size window.
-///  - kOpenCvSectorBased: cv::findChessboardCornersSB (with its accuracy flag).
+///  - kOpenCv: cv::findChessboardCorners (adaptive threshold, normalise) + the same refinement
+///    (cv::cornerSubPix, smoothed image, square-size window).
+///  - kOpenCvSectorBased: cv::findChessboardCornersSB (with its accuracy flag) + the same
+///    cornerSubPix refinement (its own corners are ~0.15 px RMS off on rendered boards).
+///
+/// CornerOptions::refine_subpixel = false returns each detector's own output without the
+/// refinement: the template's cluster peaks (pixel level), findChessboardCorners' corners (its
+/// internal 2x2-window cornerSubPix), findChessboardCornersSB's corners.
 ///
 /// All three return the inner corners ordered row-major along the board (j * cols + i), with a
 /// board-consistent orientation (either of the two orderings related by the board's 180 deg
@@ -51,7 +56,7 @@ struct CornerOptions {
   int cols = 9;                 ///< Inner corners per row (>= 2).
   int rows = 6;                 ///< Inner corners per column (>= 2).
   int subpix_window_px = 0;     ///< Half window of cornerSubPix; 0: a quarter of the square size.
-  bool refine_subpixel = true;  ///< kTemplate only: false returns the cluster peaks (pixel level).
+  bool refine_subpixel = true;  ///< false: the detector's own corners (see the file comment).
 };
 
 /// Detects the board in an 8-bit grey (or BGR, converted) image. Returns nullopt when the board is

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// The camera calibration tool behind hpt_calibrate_camera: board images from a folder ->
-/// corners -> Zhang -> YAML (OpenCV FileStorage) + residual plot (PNG) + a one-screen report.
+/// The camera calibration tool behind hpt_calibrate_camera: board images from a folder or from a
+/// recorded session (recording_input.h) -> corners -> Zhang -> YAML (OpenCV FileStorage) +
+/// residual plot (PNG) + a one-screen report.
 ///
 /// Output YAML keys: image_width, image_height, camera_matrix (3x3), distortion_coefficients
 /// (1x5, k1 k2 p1 p2 k3), intrinsics_std (fx fy cx cy skew, px), distortion_std, rms_px,
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "hpt/calib/chessboard_corners.h"
+#include "hpt/calib/recording_input.h"
 #include "hpt/calib/synthetic_board.h"
 #include "hpt/calib/zhang.h"
 #include "hpt/core/expected.h"
@@ -22,6 +24,8 @@ namespace hpt::calib {
 /// Inputs and outputs of RunCameraCalibration.
 struct CameraToolOptions {
   std::filesystem::path images_dir;  ///< Folder of board images (all the same size).
+  std::filesystem::path recording;   ///< Or: a recorded session (MCAP); used when not empty.
+  RecordingInputOptions recording_input;  ///< Topics and stride for `recording` (robot poses unused).
   ChessboardSpec board;              ///< Inner corners and square size.
   CornerDetector detector = CornerDetector::kTemplate;
   ZhangOptions zhang;                ///< Solver options.
@@ -39,7 +43,7 @@ struct CameraToolReport {
 };
 
 /// Runs the tool. Errors (nothing is written): kNotFound (no folder), kIoError (an unreadable
-/// image, named), kInvalidArgument (image sizes differ, naming both; fewer than min_views views
+/// image, named), the recording's errors (see recording_input.h), kInvalidArgument (image sizes differ, naming both; fewer than min_views views
 /// with a board, with the skipped count), solver errors; write errors name the file.
 Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options);
 
