@@ -160,17 +160,49 @@ Expected<PivotResult> CalibratePivot(const std::vector<PivotStation>& stations, 
     for (size_t i = 0; i < n; ++i) d[i] = (stations[i].X_W_G * p_G - p_W).norm();
     return d;
   };
-  // Re-flags stations from residuals d; returns true if the inlier set changed.
-  auto reflag = [&](const std::vector<double>& d) {
+  // The outlier statistic of each station. With source centres: the pivot residual
+  // r_i = X_W_G[i] p_G - p_W whitened by the covariance the rigid fit of the sources gives the
+  // tip, C_i = I / J + R_i [p_G - a]x M^-1 [p_G - a]x^T R_i^T (a the sources' centroid,
+  // M = sum_j [a_j - a]x^T [a_j - a]x; unit marker noise), so that every good station has the same
+  // spread (chi with 3 dof times the marker sigma) whatever its orientation; without: |r_i|.
+  Eigen::Vector3d a_mean = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d M_inv = Eigen::Matrix3d::Identity();
+  if (with_sources) {
+    for (const auto& a : options.sources_G) a_mean += a;
+    a_mean /= static_cast<double>(options.sources_G.size());
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (const auto& a : options.sources_G) M += Skew(a - a_mean).transpose() * Skew(a - a_mean);
+    M_inv = M.inverse();
+  }
+  auto statistic = [&](const Eigen::Vector3d& p_G, const Eigen::Vector3d& p_W) {
+    std::vector<double> d(n);
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d r = stations[i].X_W_G * p_G - p_W;
+      if (!with_sources) {
+        d[i] = r.norm();
+        continue;
+      }
+      const Eigen::Matrix3d R = stations[i].X_W_G.linear();
+      const Eigen::Matrix3d K = R * Skew(p_G - a_mean);
+      const Eigen::Matrix3d C = Eigen::Matrix3d::Identity() / static_cast<double>(options.sources_G.size()) +
+                                K * M_inv * K.transpose();
+      d[i] = std::sqrt(std::max(0.0, r.dot(C.ldlt().solve(r))));
+    }
+    return d;
+  };
+  // Re-flags stations from the statistic at (p_G, p_W); returns true if the inlier set changed.
+  // A station is an outlier when its statistic exceeds outlier_threshold robust sigmas and its
+  // pivot residual exceeds min_outlier_residual_mm.
+  auto reflag = [&](const Eigen::Vector3d& p_G, const Eigen::Vector3d& p_W) {
     if (!options.reject_outliers) return false;
+    const std::vector<double> d = statistic(p_G, p_W), res = residuals(p_G, p_W);
     std::vector<double> din;
     for (size_t i = 0; i < n; ++i)
       if (inlier[i]) din.push_back(d[i]);
-    const double scale = Median(din) / kChi3Median;
-    const double thr = std::max(options.outlier_threshold * scale, options.min_outlier_residual_mm);
+    const double thr = options.outlier_threshold * Median(din) / kChi3Median;
     bool changed = false;
     for (size_t i = 0; i < n; ++i) {
-      const bool in = d[i] <= thr;
+      const bool in = d[i] <= thr || res[i] <= options.min_outlier_residual_mm;
       changed |= in != inlier[i];
       inlier[i] = in;
     }
@@ -178,7 +210,7 @@ Expected<PivotResult> CalibratePivot(const std::vector<PivotStation>& stations, 
   };
 
   auto [p_G, p_W] = Algebraic(stations, inlier);
-  for (int it = 0; it < 10 && reflag(residuals(p_G, p_W)); ++it) std::tie(p_G, p_W) = Algebraic(stations, inlier);
+  for (int it = 0; it < 10 && reflag(p_G, p_W); ++it) std::tie(p_G, p_W) = Algebraic(stations, inlier);
   auto count_in = [&] { return static_cast<size_t>(std::count(inlier.begin(), inlier.end(), true)); };
   if (count_in() < 4) {
     return MakeError(ErrorCode::kInvalidArgument,
@@ -230,7 +262,7 @@ Expected<PivotResult> CalibratePivot(const std::vector<PivotStation>& stations, 
       if (!solve(problem.get())) {
         return MakeError(ErrorCode::kNotConverged, "pivot refinement failed: " + result.solver_summary);
       }
-      if (!reflag(residuals(Eigen::Vector3d(pG), Eigen::Vector3d(pW))) || count_in() < 4) break;
+      if (!reflag(Eigen::Vector3d(pG), Eigen::Vector3d(pW)) || count_in() < 4) break;
     }
     if (count_in() < 4) {
       return MakeError(ErrorCode::kInvalidArgument,

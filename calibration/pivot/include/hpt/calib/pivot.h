@@ -17,8 +17,14 @@
 ///      r_ij = R_i a_j + p_W - R_i p_G - m_ij,   unknowns p_G, p_W and every R_i,
 ///    i.e. every station's pose is constrained to pivot about p_W (a_j: the sources in G). When
 ///    no source centres are given it fits the poses instead (rotation and translation residuals
-///    weighted by the given sigmas). Stations whose pivot residual is an outlier (slipped tip)
-///    are rejected and the fit repeated.
+///    weighted by the given sigmas). This is the full maximum-likelihood model (each station's
+///    translation is fixed by the pivot, t_i = p_W - R_i p_G) and it reaches the Cramer-Rao bound
+///    (tests/unit/calibration/pivot_test.cc). Stations whose pivot residual is an outlier
+///    (slipped tip) are rejected and the fit repeated: with source centres the residual
+///    X_W_G[i] p_G - p_W is first whitened by the covariance that the rigid fit of the sources
+///    gives the tip (it depends on the station's orientation: a small body and a long lever arm
+///    make it strongly anisotropic), so that good stations are not rejected for their
+///    orientation; without, its length is used.
 ///  - Both residual conventions are reported: the pivot residual |X_W_G[i] p_G - p_W| (RMS over
 ///    stations) and the source residual |r_ij| (RMS over sources). Neither is the tip accuracy:
 ///    the accuracy is the reported 1-sigma (covariance scaled by SSR / (M - P)).
@@ -45,7 +51,7 @@ struct PivotOptions {
   std::vector<Eigen::Vector3d> sources_G;   ///< Source centres in G (mm), needed with sources_W.
   double min_orientation_spread_deg = 15.0; ///< Gate: largest angle of a station from the mean orientation.
   double max_tip_scatter_mm = 5.0;          ///< Gate: RMS pivot residual of the inliers must stay below.
-  double outlier_threshold = 4.0;           ///< Reject a station if its residual > this x robust scale.
+  double outlier_threshold = 4.0;           ///< Reject a station if its (whitened) residual > this x robust scale.
   double min_outlier_residual_mm = 0.5;     ///< ... and > this (no rejection inside the noise floor).
   bool reject_outliers = true;              ///< Drop slipped stations.
   bool refine = true;                       ///< Run the Ceres refinement.
