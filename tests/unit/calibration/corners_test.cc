@@ -109,32 +109,38 @@ constexpr const char* kNames[3] = {"template (paper)", "findChessboardCorners", 
 // findChessboardCorners and findChessboardCornersSB, each followed by the cornerSubPix
 // refinement with the window from the square size (the detectors' default). The raw output of
 // each detector is printed beside it. findChessboardCornersSB's own corners miss the bound
-// (0.15-0.17 px RMS), and not by a constant offset (which a wrong pixel-centre convention in the
+// (0.145-0.165 px RMS), and not by a constant offset (which a wrong pixel-centre convention in the
 // truth would give): removing the mean error vector leaves their RMS almost unchanged.
-TEST(CornersTest, EverySelectableDetectorLocatesRenderedCornersToFiveHundredthsOfAPixel) {
+void CheckEveryDetector(double blur) {
   constexpr double kRmsPx = 0.05, kMaxPx = 0.15;
   constexpr int kViews = 8;
-  for (double blur : {0.5, 1.0}) {
-    for (int d = 0; d < 3; ++d) {
-      const auto det = static_cast<CornerDetector>(d);
-      const Score raw = RunDetector(det, blur, kViews, 41, false);
-      Print(blur, (std::string(kNames[d]) + ", raw").c_str(), raw, kViews);
-      const Score s = RunDetector(det, blur, kViews, 41, true);
-      Print(blur, (std::string(kNames[d]) + " + cornerSubPix").c_str(), s, kViews);
-      EXPECT_EQ(raw.found, kViews) << kNames[d];
-      EXPECT_EQ(s.found, kViews) << kNames[d];
-      EXPECT_LE(s.rms, kRmsPx) << kNames[d] << " blur " << blur;
-      EXPECT_LE(s.max, kMaxPx) << kNames[d] << " blur " << blur;
-      // The truth convention (pixel centres at integer coordinates, each pixel the mean over
-      // [u - 0.5, u + 0.5] x [v - 0.5, v + 0.5]) leaves no constant offset in the refined corners.
-      EXPECT_LE(s.bias.norm(), 0.01) << kNames[d];
-      if (det == CornerDetector::kOpenCvSectorBased) {
-        EXPECT_LE(raw.bias.norm(), 0.03);
-        EXPECT_GE(raw.rms_unbiased, 0.9 * raw.rms);
-        EXPECT_LE(raw.rms, 0.3);
-      }
+  for (int d = 0; d < 3; ++d) {
+    const auto det = static_cast<CornerDetector>(d);
+    const Score raw = RunDetector(det, blur, kViews, 41, false);
+    Print(blur, (std::string(kNames[d]) + ", raw").c_str(), raw, kViews);
+    const Score s = RunDetector(det, blur, kViews, 41, true);
+    Print(blur, (std::string(kNames[d]) + " + cornerSubPix").c_str(), s, kViews);
+    EXPECT_EQ(raw.found, kViews) << kNames[d];
+    EXPECT_EQ(s.found, kViews) << kNames[d];
+    EXPECT_LE(s.rms, kRmsPx) << kNames[d] << " blur " << blur;
+    EXPECT_LE(s.max, kMaxPx) << kNames[d] << " blur " << blur;
+    // The truth convention (pixel centres at integer coordinates, each pixel the mean over
+    // [u - 0.5, u + 0.5] x [v - 0.5, v + 0.5]) leaves no constant offset in the refined corners.
+    EXPECT_LE(s.bias.norm(), 0.01) << kNames[d];
+    if (det == CornerDetector::kOpenCvSectorBased) {
+      EXPECT_LE(raw.bias.norm(), 0.03);
+      EXPECT_GE(raw.rms_unbiased, 0.9 * raw.rms);
+      EXPECT_LE(raw.rms, 0.3);
     }
   }
+}
+
+TEST(CornersTest, EverySelectableDetectorLocatesHalfPixelBlurredCornersToFiveHundredthsOfAPixel) {
+  CheckEveryDetector(0.5);
+}
+
+TEST(CornersTest, EverySelectableDetectorLocatesOnePixelBlurredCornersToFiveHundredthsOfAPixel) {
+  CheckEveryDetector(1.0);
 }
 
 TEST(CornersTest, AnImageWithoutABoardYieldsNoCorners) {
