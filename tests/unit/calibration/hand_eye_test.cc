@@ -40,11 +40,12 @@ HandEyeOptions MetreOptions() {
 // 200 trials per seed as the issue asks, at five seeds. The refinement is the maximum-likelihood
 // estimate of the joint model (both formulations reach the same minimum from every closed-form
 // start) and it is efficient: its Monte Carlo error matches the 1-sigma it reports. The maximum of
-// 200 trials is a tail statistic of the draw's geometry: the trials above 35 mm are data sets whose
-// own reported translation sigma is 18-27 mm (their error is 2.5-4 of it). Over seeds 15-30 (3200 trials) three
-// trials exceed 35 mm, so the issue's max bound holds at 13 of 16 seeds (seeds 19, 21, 24: 38.5,
-// 35.5, 39.3 mm). The test therefore asserts the means and the comparison at every seed, the
-// efficiency, and the tail as a fraction of the pooled trials; the per-seed maxima are printed.
+// 200 trials is a tail statistic of the draw's geometry: the trials above 35 mm are data sets
+// whose own reported translation sigma is 18-27 mm (their error is 2.5-4 of it). Over seeds 15-30
+// (3200 trials) three trials exceed 35 mm, so the issue's max bound holds at 13 of 16 seeds
+// (seeds 19, 21, 24: 38.5, 35.5, 39.3 mm). The test therefore asserts the means and the
+// comparison at every seed, the efficiency, and the tail as a fraction of the pooled trials; the
+// per-seed maxima are printed.
 constexpr int kTrials = 200;
 constexpr std::uint64_t kSeeds[] = {21, 22, 23, 24, 25};
 constexpr int kPoses = 10;
