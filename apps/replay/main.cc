@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
   int wait_for_readers = -1;
   double wait_s = -1.0;
   int domain = -1;
+  int realtime_priority = -1;
+  std::string pacing;
   std::string transport;
   app.add_option("file", file, "MCAP recording")->required();
   app.add_option("--config", config_path, "DdsReplayerConfig YAML (player, wait_for_readers, ...)");
@@ -70,6 +72,9 @@ int main(int argc, char** argv) {
   app.add_flag("--step", step, "one message per line read from stdin");
   app.add_option("--wait-for-readers", wait_for_readers, "readers each writer waits for before playing");
   app.add_option("--wait-s", wait_s, "how long to wait for them, s");
+  app.add_option("--realtime-priority", realtime_priority,
+                 "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)");
+  app.add_option("--pacing", pacing, "spin (sleep, then poll the clock before each due time) or sleep");
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
   CLI11_PARSE(app, argc, argv);
@@ -92,6 +97,20 @@ int main(int argc, char** argv) {
   if (step) cfg.player.step = true;
   if (wait_for_readers >= 0) cfg.wait_for_readers = wait_for_readers;
   if (wait_s >= 0) cfg.wait_s = wait_s;
+  if (realtime_priority >= 0) cfg.player.realtime_priority = realtime_priority;
+  if (!pacing.empty()) {
+    bool known = false;
+    for (const auto& e : EnumNames(hpt::recorder::Pacing{})) {
+      if (pacing == e.name) {
+        cfg.player.pacing = e.value;
+        known = true;
+      }
+    }
+    if (!known) {
+      std::fprintf(stderr, "hpt_replay: --pacing '%s' is not one of spin, sleep\n", pacing.c_str());
+      return 2;
+    }
+  }
   if (const hpt::Status v = cfg.Validate(); !v) {
     std::fprintf(stderr, "hpt_replay: %s\n", v.error().ToString().c_str());
     return 2;
@@ -177,9 +196,11 @@ int main(int argc, char** argv) {
   }
   player.join();
   const auto st = (*replayer)->player().stats();
-  std::printf("hpt_replay: sent %llu messages, %llu passes, max lateness %.3f ms\n",
+  if (!st.notes.empty()) std::fprintf(stderr, "hpt_replay: %s\n", st.notes.c_str());
+  std::printf("hpt_replay: sent %llu messages, %llu passes, lateness p50 %.3f p99 %.3f max %.3f ms (%s)\n",
               static_cast<unsigned long long>(st.sent), static_cast<unsigned long long>(st.loops),
-              static_cast<double>(st.max_lateness_ns) * 1e-6);
+              static_cast<double>(st.lateness_p50_ns) * 1e-6, static_cast<double>(st.lateness_p99_ns) * 1e-6,
+              static_cast<double>(st.max_lateness_ns) * 1e-6, st.realtime ? "SCHED_FIFO" : "normal priority");
   if (!result) {
     std::fprintf(stderr, "hpt_replay: %s\n", result.error().ToString().c_str());
     return 1;

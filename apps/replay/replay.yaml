@@ -7,6 +7,11 @@ player:
   deny: []
   loop: false
   step: false        # one message per line on stdin
+  pacing: spin       # spin: sleep until spin_ms before each due time, then poll the clock; sleep: only sleep
+  spin_ms: 2.0        # (0.5 costs less CPU; on a loaded kernel without full preemption wake-ups come ms late)
+  timer_slack_ns: 1  # PR_SET_TIMERSLACK of the playing thread (0 = leave the default 50 us)
+  realtime_priority: 50  # SCHED_FIFO priority of the playing thread (0 = normal); refused without CAP_SYS_NICE
+  read_ahead_mib: 64 # read and decompress ahead on another thread (0 = in the playing thread)
 topic_suffix: ""
 wait_for_readers: 0  # readers each writer waits for before playing
 wait_s: 2.0

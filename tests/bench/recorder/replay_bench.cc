@@ -1,13 +1,31 @@
 // Replay timing and recording over DDS (Fast DDS shared memory, two participants in one process,
 // intraprocess delivery off):
-//  - BM_ReplayTiming: a recording of RobotState at 250 Hz and TobState at 30 Hz (with a VGA
-//    frame every 10th TobState) replayed at rate 1; the inter-arrival times at a raw reader are
-//    compared with the recorded ones: p50 / p99 / max error (ms).
+//  - BM_ReplayTiming/<pacing>: a recording like a teaching session's (RobotState at 250 Hz, a VGA
+//    frame and a TobState each 28 ms robot cycle, zstd chunks of 4 MiB) replayed at rate 1 by
+//    DdsReplayer with each pacing below, in the same run. A raw subscriber of each topic stamps
+//    every arrival; the error of each inter-arrival time against the recorded one (|dt_arrival -
+//    dt_recorded|, all topics pooled) is reported as p50 / p99 / max (ms), with the same for the
+//    writer's source timestamps (send_*: the player's pacing alone, seen through DDS), the
+//    delivery time (source timestamp to arrival) and the player's own lateness.
+//    Pacings: 0 sleep (the peer: a condition-variable wait until the due time, reading and
+//    decompressing in the playing thread, the default timer slack), 1 the same with read-ahead,
+//    2 spin (timer slack 1 ns, sleep to 0.5 ms before the due time, then poll the clock) with
+//    read-ahead, 3 = 2 at SCHED_FIFO 50, 4 = 3 spinning the last 2 ms (apps/replay/replay.yaml).
+//    cpu_pct is this process's CPU (player, read-ahead, DDS and the subscribers) over the replay.
+//    $HPT_BENCH_SINK_FIFO=1 creates the subscribers' participant at SCHED_FIFO 40 (its Fast DDS
+//    threads inherit it), to separate the subscriber's own wake-up delay from the player's.
+//    Run with --benchmark_enable_random_interleaving=true --benchmark_repetitions=N to spread
+//    the machine's load over the pacings.
 //  - BM_RecordVgaOverDds: ComplexImageVga published at increasing rates, recorded by DdsRecorder
 //    (zstd, lz4, none): received vs published, queue drops, MB/s.
 // Domain: 200 + pid % 30 (override with $HPT_BENCH_DOMAIN). Output: $HPT_BENCH_DIR or ./recorder_bench_out.
 #include <benchmark/benchmark.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +62,18 @@ int Domain() {
   return env ? std::atoi(env) : 200 + static_cast<int>(::getpid() % 30);
 }
 
-std::shared_ptr<framework::Participant> MakeParticipant(const std::string& name) {
+std::shared_ptr<framework::Participant> MakeParticipant(const std::string& name, int fifo_priority = 0) {
+  if (fifo_priority > 0) {
+    // Fast DDS's threads inherit the scheduling of the thread that creates the participant.
+    std::shared_ptr<framework::Participant> p;
+    std::thread t([&] {
+      sched_param sp{};
+      sp.sched_priority = fifo_priority;
+      if (::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0) p = MakeParticipant(name);
+    });
+    t.join();
+    return p;
+  }
   framework::ParticipantConfig c;
   c.domain_id = Domain();
   c.name = name;
@@ -66,80 +95,174 @@ std::vector<uint8_t> Payload(size_t n, uint64_t k) {
   return d;
 }
 
-std::string WriteTimingRecording(double seconds) {
+// A recorded message: topic index, log time.
+struct Recorded {
+  size_t topic;
+  uint64_t log_time;
+};
+
+struct TimingTopic {
+  const char* topic;
+  const char* type;
+};
+constexpr TimingTopic kTimingTopics[] = {{"hpt/robot/state_bench", "hpt::msg::RobotState"},
+                                         {"hpt/vision/complex_image_vga_bench", "hpt::msg::ComplexImageVga"},
+                                         {"hpt/vision/tob_state_bench", "hpt::msg::TobState"}};
+
+// An image with some texture, so that zstd has work to do when the player decompresses a chunk.
+std::vector<uint8_t> Frame(uint64_t k) {
+  std::vector<uint8_t> d(kVgaBytes, 0);
+  d[1] = 1;
+  uint32_t x = static_cast<uint32_t>(k) * 2654435761u + 1;
+  for (size_t i = 4; i < d.size(); ++i) {
+    x = x * 1664525u + 1013904223u;
+    d[i] = static_cast<uint8_t>(((i % 640) / 8) + ((x >> 28) & 0x7));
+  }
+  return d;
+}
+
+std::string WriteTimingRecording(double seconds, std::vector<Recorded>* recorded) {
   const std::string path = (OutDir() / "timing.mcap").string();
   recorder::McapWriterOptions o;
-  o.compression = recorder::Compression::kLz4;
-  o.compression_level = 0;
+  o.compression = recorder::Compression::kZstd;
+  o.compression_level = 1;
+  o.chunk_size_bytes = 4u << 20;
   auto w = recorder::McapWriter::Create(path, o);
   const std::string qos = recorder::QosDescription{true, false, 64}.ToString();
-  auto add = [&](const std::string& topic, const std::string& type) {
-    auto s = (*w)->AddSchema(type, "omgidl", *recorder::IdlSchemaFor(type));
-    return *(*w)->AddChannel(topic, "cdr", *s, {{"dds_type", type}, {"qos", qos}});
-  };
-  const uint16_t robot = add("hpt/robot/state_bench", "hpt::msg::RobotState");
-  const uint16_t tob = add("hpt/vision/tob_state_bench", "hpt::msg::TobState");
-  const uint16_t img = add("hpt/vision/complex_image_vga_bench", "hpt::msg::ComplexImageVga");
-  const uint64_t t0 = 1'000'000'000;
-  std::vector<std::tuple<uint64_t, uint16_t, size_t>> events;
-  const auto span_ns = static_cast<uint64_t>(seconds * 1e9);
-  for (uint64_t k = 0; k * 4'000'000 < span_ns; ++k) events.emplace_back(t0 + k * 4'000'000, robot, kRobotStateBytes);
-  for (uint64_t k = 0; k * 33'333'333 < span_ns; ++k) {
-    events.emplace_back(t0 + k * 33'333'333 + 1'000'000, tob, kTobStateBytes);
-    if (k % 10 == 0) events.emplace_back(t0 + k * 33'333'333, img, kVgaBytes);
+  std::vector<uint16_t> channels;
+  for (const auto& t : kTimingTopics) {
+    auto sc = (*w)->AddSchema(t.type, "omgidl", *recorder::IdlSchemaFor(t.type));
+    channels.push_back(*(*w)->AddChannel(t.topic, "cdr", *sc, {{"dds_type", t.type}, {"qos", qos}}));
   }
-  std::sort(events.begin(), events.end());
+  const uint64_t t0 = 1'000'000'000;
+  const auto span_ns = static_cast<uint64_t>(seconds * 1e9);
+  std::vector<Recorded> events;
+  for (uint64_t k = 0; k * 4'000'000 < span_ns; ++k) events.push_back({0, t0 + k * 4'000'000});
+  for (uint64_t k = 0; k * 28'000'000 < span_ns; ++k) {
+    events.push_back({1, t0 + k * 28'000'000 + 1'000'000});
+    events.push_back({2, t0 + k * 28'000'000 + 3'500'000});
+  }
+  std::stable_sort(events.begin(), events.end(), [](const Recorded& a, const Recorded& b) { return a.log_time < b.log_time; });
   uint64_t k = 0;
-  for (const auto& [t, ch, n] : events) (void)(*w)->WriteMessage(ch, t, t, Payload(n, k++));
+  for (const auto& e : events) {
+    const auto data = e.topic == 1 ? Frame(k) : Payload(e.topic == 0 ? kRobotStateBytes : kTobStateBytes, k);
+    (void)(*w)->WriteMessage(channels[e.topic], e.log_time, e.log_time, data);
+    ++k;
+  }
   (void)(*w)->Close();
+  *recorded = events;
   return path;
 }
 
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+}
+
+TimeNs RealtimeNowNs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<TimeNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
+}
+
 void BM_ReplayTiming(benchmark::State& state) {
-  const double seconds = 5.0;
-  const std::string path = WriteTimingRecording(seconds);
-  auto player_p = MakeParticipant("bench_player");
-  auto sink_p = MakeParticipant("bench_sink");
+  const int pacing = static_cast<int>(state.range(0));
+  const double seconds = 6.0;
+  static std::vector<Recorded> recorded;
+  static const std::string path = WriteTimingRecording(seconds, &recorded);
+  static auto player_p = MakeParticipant("bench_player");
+  static auto sink_p = MakeParticipant("bench_sink", std::getenv("HPT_BENCH_SINK_FIFO") ? 40 : 0);
   if (!player_p || !sink_p) return state.SkipWithError("no participant");
-  std::mutex m;
-  std::vector<int64_t> arrivals;
-  framework::RawQos q;
-  q.reliable = true;
-  q.depth = 64;
-  auto robot_sub = framework::RawSubscriber::Create(sink_p, "hpt/robot/state_bench", "hpt::msg::RobotState", q,
-                                                    [&](std::span<const uint8_t>, const framework::SampleMeta&) {
-                                                      std::lock_guard lock(m);
-                                                      arrivals.push_back(MonotonicNowNs());
-                                                    });
-  auto tob_sub = framework::RawSubscriber::Create(sink_p, "hpt/vision/tob_state_bench", "hpt::msg::TobState", q,
-                                                  [](std::span<const uint8_t>, const framework::SampleMeta&) {});
-  auto img_sub = framework::RawSubscriber::Create(sink_p, "hpt/vision/complex_image_vga_bench",
-                                                  "hpt::msg::ComplexImageVga", q,
-                                                  [](std::span<const uint8_t>, const framework::SampleMeta&) {});
-  if (!robot_sub || !tob_sub || !img_sub) return state.SkipWithError("no raw subscriber");
+  struct Arrival {
+    TimeNs mono_ns;
+    TimeNs wall_ns;
+    TimeNs source_ns;
+  };
+  static std::mutex m;
+  static std::vector<std::vector<Arrival>> arrivals(std::size(kTimingTopics));
+  static std::vector<std::unique_ptr<framework::RawSubscriber>> subs;
+  if (subs.empty()) {
+    framework::RawQos q;
+    q.reliable = true;
+    q.depth = 64;
+    for (size_t i = 0; i < std::size(kTimingTopics); ++i) {
+      auto sub = framework::RawSubscriber::Create(sink_p, kTimingTopics[i].topic, kTimingTopics[i].type, q,
+                                                  [i](std::span<const uint8_t>, const framework::SampleMeta& meta) {
+                                                    const Arrival a{MonotonicNowNs(), RealtimeNowNs(),
+                                                                    meta.source_timestamp_ns};
+                                                    std::lock_guard lock(m);
+                                                    arrivals[i].push_back(a);
+                                                  });
+      if (!sub) return state.SkipWithError(sub.error().message.c_str());
+      subs.push_back(std::move(*sub));
+    }
+  }
   for (auto _ : state) {
-    arrivals.clear();
+    {
+      std::lock_guard lock(m);
+      for (auto& a : arrivals) a.clear();
+    }
     recorder::DdsReplayerConfig cfg;
     cfg.wait_for_readers = 1;
     cfg.wait_s = 10.0;
+    auto& pc = cfg.player;
+    pc.pacing = pacing >= 2 ? recorder::Pacing::kSpin : recorder::Pacing::kSleep;
+    pc.timer_slack_ns = pacing >= 2 ? 1 : 0;
+    pc.read_ahead_mib = pacing >= 1 ? 64.0 : 0.0;
+    pc.realtime_priority = pacing >= 3 ? 50 : 0;
+    pc.spin_ms = pacing >= 4 ? 2.0 : 0.5;
     auto rep = recorder::DdsReplayer::Create(player_p, path, cfg);
     if (!rep) return state.SkipWithError(rep.error().message.c_str());
+    rusage ru0{};
+    ::getrusage(RUSAGE_SELF, &ru0);
+    const TimeNs wall0 = MonotonicNowNs();
     if (const Status s = (*rep)->Run(); !s) return state.SkipWithError(s.error().message.c_str());
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last samples in flight
-    std::vector<double> err;
+    rusage ru1{};
+    ::getrusage(RUSAGE_SELF, &ru1);
+    const double wall_s = NsToSeconds(MonotonicNowNs() - wall0);
+    const auto cpu_s = [](const rusage& r) {
+      return static_cast<double>(r.ru_utime.tv_sec + r.ru_stime.tv_sec) +
+             static_cast<double>(r.ru_utime.tv_usec + r.ru_stime.tv_usec) * 1e-6;
+    };
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last samples in flight
+    std::vector<double> arrival_err;
+    std::vector<double> send_err;
+    std::vector<double> delivery;
+    double lost = 0;
     {
       std::lock_guard lock(m);
-      for (size_t i = 1; i < arrivals.size(); ++i) {
-        err.push_back(std::abs(static_cast<double>(arrivals[i] - arrivals[i - 1]) - 4e6) * 1e-6);
+      for (size_t i = 0; i < arrivals.size(); ++i) {
+        std::vector<uint64_t> rec;
+        for (const auto& r : recorded) {
+          if (r.topic == i) rec.push_back(r.log_time);
+        }
+        const auto& a = arrivals[i];
+        lost += static_cast<double>(rec.size()) - static_cast<double>(a.size());
+        const size_t n = std::min(rec.size(), a.size());
+        for (size_t k = 0; k < n; ++k) delivery.push_back(static_cast<double>(a[k].wall_ns - a[k].source_ns) * 1e-6);
+        for (size_t k = 1; k < n; ++k) {
+          const auto dt_rec = static_cast<double>(rec[k] - rec[k - 1]);
+          arrival_err.push_back(std::abs(static_cast<double>(a[k].mono_ns - a[k - 1].mono_ns) - dt_rec) * 1e-6);
+          send_err.push_back(std::abs(static_cast<double>(a[k].source_ns - a[k - 1].source_ns) - dt_rec) * 1e-6);
+        }
       }
     }
-    std::sort(err.begin(), err.end());
-    if (err.empty()) return state.SkipWithError("nothing arrived");
-    state.counters["received"] = static_cast<double>(err.size() + 1);
-    state.counters["p50_ms"] = err[err.size() / 2];
-    state.counters["p99_ms"] = err[err.size() * 99 / 100];
-    state.counters["max_ms"] = err.back();
-    state.counters["player_max_late_ms"] = static_cast<double>((*rep)->player().stats().max_lateness_ns) * 1e-6;
+    if (arrival_err.empty()) return state.SkipWithError("nothing arrived");
+    const auto st = (*rep)->player().stats();
+    state.counters["n"] = static_cast<double>(arrival_err.size());
+    state.counters["lost"] = lost;
+    state.counters["p50_ms"] = Percentile(arrival_err, 0.5);
+    state.counters["p99_ms"] = Percentile(arrival_err, 0.99);
+    state.counters["max_ms"] = Percentile(arrival_err, 1.0);
+    state.counters["send_p50_ms"] = Percentile(send_err, 0.5);
+    state.counters["send_p99_ms"] = Percentile(send_err, 0.99);
+    state.counters["deliv_p50_ms"] = Percentile(delivery, 0.5);
+    state.counters["deliv_p99_ms"] = Percentile(delivery, 0.99);
+    state.counters["late_p99_ms"] = static_cast<double>(st.lateness_p99_ns) * 1e-6;
+    state.counters["late_max_ms"] = static_cast<double>(st.max_lateness_ns) * 1e-6;
+    state.counters["fifo"] = st.realtime ? 1 : 0;
+    state.counters["cpu_pct"] = 100.0 * (cpu_s(ru1) - cpu_s(ru0)) / wall_s;  // this process, every thread
   }
 }
 
@@ -202,7 +325,12 @@ void DdsRateArgs(benchmark::internal::Benchmark* b) {
   b->ArgNames({"compression(0none,1lz4,2zstd)", "fps"});
 }
 
-BENCHMARK(BM_ReplayTiming)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ReplayTiming)
+    ->ArgName("pacing")
+    ->DenseRange(0, 4)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_RecordVgaOverDds)->Apply(DdsRateArgs)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -7,15 +7,26 @@
 ///
 /// Timing: message i is due at W0 + (t_i - t_first) / rate on the player's clock, where t_i is its
 /// log time and W0 the time at which the pass's first message was sent (shifted by the time spent
-/// paused). A
-/// message later than due is sent at once (the lag shows in stats().max_lateness_ns).
+/// paused). A message later than due is sent at once (the lag shows in stats()).
+///
+/// Precision (what tests/bench/recorder measures): the thread that calls Run() only waits and
+/// hands messages to the sink; a read-ahead thread reads and decompresses the file into a bounded
+/// queue, so that loading a chunk never delays a message. The wait sleeps on a condition variable
+/// until `spin_ms` before the due time and then polls the clock (pacing kSpin), with the thread's
+/// timer slack set to `timer_slack_ns` (the kernel's default, 50 us, lets a sleep end that much
+/// late) and optionally at SCHED_FIFO priority `realtime_priority`, so that a loaded machine's
+/// other threads cannot hold the player off the CPU at its due time. Without CAP_SYS_NICE (or
+/// RLIMIT_RTPRIO) the priority is refused, reported in stats().notes, and playing goes on at the
+/// normal priority. Thread settings are restored when Run() returns.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <mutex>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "hpt/core/config.h"
 #include "hpt/core/expected.h"
@@ -24,6 +35,13 @@
 #include "hpt/recorder/topic_filter.h"
 
 namespace hpt::recorder {
+
+/// How the player waits for a message's due time.
+enum class Pacing {
+  kSleep,  ///< "sleep": a condition-variable wait until the due time (ends up to a scheduler wake-up late)
+  kSpin,   ///< "spin": sleep until spin_ms before the due time, then poll the clock until it
+};
+std::span<const EnumName<Pacing>> EnumNames(Pacing);
 
 /// Settings of a Player (the `player` section of apps/replay's config).
 struct PlayerConfig {
@@ -41,6 +59,17 @@ struct PlayerConfig {
   bool loop = false;
   /// Send one message per Step() instead of by time.
   bool step = false;
+  /// How to wait for the due time (see the file comment).
+  Pacing pacing = Pacing::kSpin;
+  /// With kSpin: the last part of each wait spent polling the clock, ms, [0, 50].
+  double spin_ms = 0.5;
+  /// Timer slack of the playing thread (PR_SET_TIMERSLACK), ns, [0, 1e9]; 0 leaves it as it is.
+  int64_t timer_slack_ns = 1;
+  /// SCHED_FIFO priority of the playing thread, [0, 99]; 0 = the normal (SCHED_OTHER) policy.
+  int realtime_priority = 0;
+  /// Bytes of messages read ahead by the read-ahead thread, MiB, [0, 4096]; 0 reads in the
+  /// playing thread (a chunk's decompression then delays the message that needs it).
+  double read_ahead_mib = 64.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -51,6 +80,11 @@ struct PlayerConfig {
     a->Visit("deny", &deny);
     a->Visit("loop", &loop);
     a->Visit("step", &step);
+    a->Visit("pacing", &pacing);
+    a->Visit("spin_ms", &spin_ms);
+    a->Visit("timer_slack_ns", &timer_slack_ns);
+    a->Visit("realtime_priority", &realtime_priority);
+    a->Visit("read_ahead_mib", &read_ahead_mib);
   }
   /// Every bad field, by name. Errors: kInvalidConfig.
   Status Validate() const;
@@ -61,6 +95,14 @@ struct PlayerStats {
   uint64_t sent = 0;        ///< messages handed to the sink
   uint64_t loops = 0;       ///< completed passes
   int64_t max_lateness_ns = 0;  ///< largest delay of a send past its due time
+  /// Delay past the due time at which the wait ended (before the sink), ns: median and 99th
+  /// percentile over every timed send (1 us resolution up to 50 ms, then 50 ms).
+  int64_t lateness_p50_ns = 0;
+  int64_t lateness_p99_ns = 0;
+  /// True when the playing thread ran at SCHED_FIFO realtime_priority.
+  bool realtime = false;
+  /// What could not be applied (a refused priority or timer slack), "" when all was.
+  std::string notes;
 };
 
 /// Plays one recording. Run() blocks; Pause/Resume/Step/Stop may be called from other threads.
@@ -72,6 +114,9 @@ class Player {
   /// Errors: kInvalidConfig.
   static Expected<std::unique_ptr<Player>> Create(McapReader* reader, const PlayerConfig& config, const Clock& clock,
                                                   Sink sink);
+  ~Player();
+  Player(const Player&) = delete;
+  Player& operator=(const Player&) = delete;
 
   /// Plays until the end (or forever with loop) or Stop(). Errors: the sink's first error, or the
   /// reader's (a damaged file: messages before the damage are played).
@@ -86,8 +131,15 @@ class Player {
 
  private:
   Player(McapReader* reader, PlayerConfig config, const Clock& clock, Sink sink);
+  struct Pass;
+  struct Queued;
+  class ReadAhead;
   bool WaitUntilDue(TimeNs due_ns);  // false when stopped
   bool WaitForStep();                // false when stopped
+  // Waits for and sends one message of a pass; false ends the pass (stopped or a sink error).
+  bool Play(const MessageView& m, Pass* pass);
+  Status PlayPass(const ReadFilter& window);
+  void RecordLateness(TimeNs lateness_ns);  // with mutex_ held
 
   McapReader* reader_;
   PlayerConfig config_;
@@ -101,7 +153,10 @@ class Player {
   uint64_t steps_ = 0;
   TimeNs paused_at_ = 0;
   TimeNs pause_total_ = 0;
+  ReadAhead* read_ahead_ = nullptr;     // while Run() reads ahead
+  std::atomic<bool> interrupt_{false};  // Pause/Stop: ends a spin at once
   PlayerStats stats_;
+  std::vector<uint32_t> lateness_us_;  // histogram, 1 us buckets; the last holds the overflow
 };
 
 }  // namespace hpt::recorder
