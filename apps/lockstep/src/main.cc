@@ -1,21 +1,92 @@
-// hpt_lockstep: runs one of the paper's experiments in lockstep and writes its files.
+// hpt_lockstep: runs one of the paper's experiments in lockstep and writes its files, or runs the
+// vision chain and the path store over a recording of a live session.
 //   hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]
+//   hpt_lockstep --recording session.mcap [--session FILE] [--out DIR] [--record-all]
+// Exit codes: 0 done, 1 runtime error, 2 bad command line or config, 3 the robot stopped the session.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "hpt/lockstep/lockstep.h"
+#include "hpt/lockstep/recording.h"
+#include "session_config.h"
+
+#ifndef HPT_CONFIG_DIR
+#define HPT_CONFIG_DIR "config"
+#endif
+
+namespace {
+
+// --recording FILE [--session FILE] [--out DIR] [--record-all]
+int RunRecording(const std::vector<std::string>& args) {
+  std::string file;
+  std::string session = std::string(HPT_CONFIG_DIR) + "/deploy/teach_demo_session.yaml";
+  std::string out = "lockstep_recording";
+  bool record_all = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--recording" && i + 1 < args.size()) {
+      file = args[++i];
+    } else if (args[i] == "--session" && i + 1 < args.size()) {
+      session = args[++i];
+    } else if (args[i] == "--out" && i + 1 < args.size()) {
+      out = args[++i];
+    } else if (args[i] == "--record-all") {
+      record_all = true;
+    } else {
+      std::fprintf(stderr, "hpt_lockstep: unknown argument '%s' with --recording\n", args[i].c_str());
+      return 2;
+    }
+  }
+  if (file.empty()) {
+    std::fprintf(stderr, "hpt_lockstep: --recording needs a file\n");
+    return 2;
+  }
+  auto s = hpt::client::LoadSessionConfig(session);
+  if (!s) {
+    std::fprintf(stderr, "hpt_lockstep: %s\n", s.error().ToString().c_str());
+    return 2;
+  }
+  hpt::lockstep::RecordingRunConfig c;
+  c.twin = s->twin;
+  c.blobs = s->extractor;
+  c.triangulator = s->triangulator;
+  c.tracker = s->tracker;
+  c.recorder = s->path_store.recorder;
+  c.record_all = record_all;
+  auto result = hpt::lockstep::RunOnRecording(file, c);
+  if (!result) {
+    std::fprintf(stderr, "hpt_lockstep: %s\n", result.error().ToString().c_str());
+    return result.error().code == hpt::ErrorCode::kInvalidConfig ? 2 : 1;
+  }
+  if (auto st = hpt::lockstep::WriteRecordingOutputs(*result, out); !st) {
+    std::fprintf(stderr, "hpt_lockstep: %s\n", st.error().ToString().c_str());
+    return 1;
+  }
+  std::printf("%s", hpt::lockstep::FormatRecordingReport(*result).c_str());
+  std::printf("Files in %s: taught.txt taught.csv%s errors.txt\n", out.c_str(), result->truth.empty() ? "" : " truth.csv");
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
-                 "  --out DIR   output folder (default lockstep_<experiment>)\n"
-                 "  --scale S   shorten the run by S in (0, 1] (the shapes stay whole)\n"
-                 "  --latest    compose with the latest flange pose instead of the one at capture time\n");
+                 "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
+                 "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
+                 "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
+                 "  --latest      compose with the latest flange pose instead of the one at capture time\n"
+                 "  --recording   run the vision chain and the path store over a recorded session's images and\n"
+                 "                robot states (hpt_record), against its truth (hpt/sim/truth) and live path\n"
+                 "  --session     the session file of the rig (default config/deploy/teach_demo_session.yaml)\n"
+                 "  --record-all  record from the first image on instead of obeying the recorded settings\n");
     return args.empty() ? 2 : 0;
+  }
+  for (const auto& a : args) {
+    if (a == "--recording") return RunRecording(args);
   }
   const std::string name = args[0];
   std::size_t i = 1;
