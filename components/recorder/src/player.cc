@@ -110,7 +110,8 @@ struct Player::Queued {
 };
 
 // Reads passes of the window into a queue bounded by bytes (at least one message is always let
-// in), on its own thread at the normal priority.
+// in), on its own thread at the normal priority. Pop() never waits for long: with an empty queue
+// the reader can always push, so it either delivers its next item or finishes.
 class Player::ReadAhead {
  public:
   ReadAhead(McapReader* reader, ReadFilter window, const TopicFilter* filter, size_t capacity_bytes, bool loop)
@@ -130,11 +131,11 @@ class Player::ReadAhead {
     }
     cv_.notify_all();
   }
-  // The next message or end-of-pass marker; nullopt when stopped.
+  // The next message or end-of-pass marker; nullopt when stopped or when the reader has finished.
   std::optional<Queued> Pop() {
     std::unique_lock lock(mutex_);
-    cv_.wait(lock, [&] { return stopped_ || !queue_.empty(); });
-    if (stopped_) return std::nullopt;
+    cv_.wait(lock, [&] { return stopped_ || finished_ || !queue_.empty(); });
+    if (stopped_ || queue_.empty()) return std::nullopt;
     Queued q = std::move(queue_.front());
     queue_.pop_front();
     bytes_ -= q.data.size();
@@ -155,6 +156,7 @@ class Player::ReadAhead {
     return true;
   }
   void Read() {
+    Finish finish{this};
     std::map<uint16_t, std::shared_ptr<const Channel>> channels;
     std::map<uint16_t, std::shared_ptr<const Schema>> schemas;
     for (;;) {
@@ -186,6 +188,17 @@ class Player::ReadAhead {
     }
   }
 
+  struct Finish {
+    ReadAhead* r;
+    ~Finish() {
+      {
+        std::lock_guard lock(r->mutex_);
+        r->finished_ = true;
+      }
+      r->cv_.notify_all();
+    }
+  };
+
   McapReader* reader_;
   ReadFilter window_;
   const TopicFilter* filter_;
@@ -196,6 +209,7 @@ class Player::ReadAhead {
   std::deque<Queued> queue_;
   size_t bytes_ = 0;
   bool stopped_ = false;
+  bool finished_ = false;
   std::thread thread_;  // last: started once the members above exist
 };
 
@@ -254,7 +268,6 @@ void Player::Stop() {
     std::lock_guard lock(mutex_);
     stopped_ = true;
     interrupt_ = true;
-    if (read_ahead_ != nullptr) read_ahead_->Stop();
   }
   cv_.notify_all();
 }
@@ -369,17 +382,7 @@ Status Player::Run() {
   if (config_.read_ahead_mib > 0.0) {
     read_ahead = std::make_unique<ReadAhead>(reader_, window, &filter_,
                                              static_cast<size_t>(config_.read_ahead_mib * 1024.0 * 1024.0), config_.loop);
-    std::lock_guard lock(mutex_);
-    read_ahead_ = read_ahead.get();
-    if (stopped_) read_ahead->Stop();
   }
-  struct Unregister {
-    Player* p;
-    ~Unregister() {
-      std::lock_guard lock(p->mutex_);
-      p->read_ahead_ = nullptr;
-    }
-  } unregister{this};
   bool realtime = false;
   std::string notes;
   const ThreadSettings settings(config_, &realtime, &notes);

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/prctl.h>
+
 #include <thread>
 
 #include "hpt/recorder/topic_filter.h"
@@ -122,15 +126,110 @@ TEST(PlayerTest, SinkErrorEndsPlayingWithThatError) {
   EXPECT_NE(s.error().message.find("type mismatch"), std::string::npos);
 }
 
+TEST(PlayerTest, ReadAheadAndReadingInThePlayingThreadSendTheSameMessagesForEveryPacing) {
+  const Recording rec = Make(35);
+  for (const double read_ahead_mib : {0.0, 64.0, 0.001}) {  // 0.001 MiB: a queue of about one message
+    for (const Pacing pacing : {Pacing::kSleep, Pacing::kSpin}) {
+      auto reader = McapReader::Open(rec.path);
+      ASSERT_TRUE(reader);
+      PlayerConfig cfg;
+      cfg.rate = 1000.0;
+      cfg.read_ahead_mib = read_ahead_mib;
+      cfg.pacing = pacing;
+      cfg.loop = true;
+      std::vector<test::Written> got;
+      Player* self = nullptr;
+      auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView& v) {
+        got.push_back(test::FromView(v));
+        if (got.size() == 2 * rec.written.size()) self->Stop();
+        return Ok();
+      });
+      ASSERT_TRUE(player);
+      self = player->get();
+      ASSERT_TRUE((*player)->Run());
+      std::vector<test::Written> twice = rec.written;
+      twice.insert(twice.end(), rec.written.begin(), rec.written.end());
+      EXPECT_EQ(got, twice) << "read_ahead_mib " << read_ahead_mib;
+      const PlayerStats st = (*player)->stats();
+      EXPECT_EQ(st.sent, twice.size());
+      EXPECT_LE(st.lateness_p50_ns, st.lateness_p99_ns);
+      EXPECT_LE(st.lateness_p99_ns, std::max<int64_t>(st.max_lateness_ns, 0) + 1000);
+    }
+  }
+}
+
+TEST(PlayerTest, StopEndsARunWhoseReadAheadIsWaitingOnAFullQueue) {
+  const Recording rec = Make(36);
+  auto reader = McapReader::Open(rec.path);
+  ASSERT_TRUE(reader);
+  PlayerConfig cfg;
+  cfg.step = true;
+  cfg.read_ahead_mib = 0.001;
+  auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [](const MessageView&) { return Ok(); });
+  ASSERT_TRUE(player);
+  Status result = MakeError(ErrorCode::kInternal, "not run");
+  std::thread t([&] { result = (*player)->Run(); });
+  (*player)->Step(3);
+  while ((*player)->stats().sent < 3) std::this_thread::yield();
+  (*player)->Stop();
+  t.join();
+  EXPECT_TRUE(result);
+  EXPECT_EQ((*player)->stats().sent, 3u);
+}
+
+TEST(PlayerTest, TimerSlackAndPriorityAreAppliedOrReportedAndTheThreadIsRestored) {
+  const Recording rec = Make(37);
+  auto reader = McapReader::Open(rec.path);
+  ASSERT_TRUE(reader);
+  PlayerConfig cfg;
+  cfg.rate = 1000.0;
+  cfg.timer_slack_ns = 1;
+  cfg.realtime_priority = 10;
+  int policy_inside = -1;
+  long slack_inside = -1;
+  auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView&) {
+    sched_param p{};
+    ::pthread_getschedparam(::pthread_self(), &policy_inside, &p);
+    slack_inside = ::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
+    return Ok();
+  });
+  ASSERT_TRUE(player);
+  const long slack_before = ::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
+  ASSERT_TRUE((*player)->Run());
+  const PlayerStats st = (*player)->stats();
+  if (st.realtime) {
+    EXPECT_LE(slack_inside, 1) << "the kernel gives realtime threads no slack at all";
+    EXPECT_EQ(policy_inside, SCHED_FIFO);
+    EXPECT_TRUE(st.notes.empty()) << st.notes;
+  } else {
+    // Without CAP_SYS_NICE: refused, said so, and played at the normal priority.
+    EXPECT_EQ(policy_inside, SCHED_OTHER);
+    EXPECT_EQ(slack_inside, 1);
+    EXPECT_NE(st.notes.find("SCHED_FIFO priority 10 refused"), std::string::npos) << st.notes;
+  }
+  EXPECT_EQ(st.sent, rec.written.size());
+  sched_param p{};
+  int policy_after = -1;
+  ::pthread_getschedparam(::pthread_self(), &policy_after, &p);
+  EXPECT_EQ(policy_after, SCHED_OTHER) << "Run() restores the thread's policy";
+  EXPECT_EQ(::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0), slack_before) << "and its timer slack";
+}
+
 TEST(PlayerTest, InvalidConfigNamesItsFields) {
   PlayerConfig cfg;
   cfg.rate = 0.0;
   cfg.start_s = 5;
   cfg.end_s = 2;
+  cfg.spin_ms = 80;
+  cfg.timer_slack_ns = -1;
+  cfg.realtime_priority = 120;
+  cfg.read_ahead_mib = -2;
   const Status s = cfg.Validate();
   ASSERT_FALSE(s);
-  EXPECT_NE(s.error().message.find("rate"), std::string::npos);
-  EXPECT_NE(s.error().message.find("end_s"), std::string::npos);
+  for (const char* field : {"rate", "end_s", "spin_ms", "timer_slack_ns", "realtime_priority", "read_ahead_mib"}) {
+    EXPECT_NE(s.error().message.find(field), std::string::npos) << field << " in " << s.error().message;
+  }
+  EXPECT_NE(s.error().message.find("120"), std::string::npos) << "the offending value";
 }
 
 TEST(TopicFilterTest, AllowAndDenyPatternsCombine) {

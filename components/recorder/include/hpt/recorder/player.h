@@ -153,7 +153,6 @@ class Player {
   uint64_t steps_ = 0;
   TimeNs paused_at_ = 0;
   TimeNs pause_total_ = 0;
-  ReadAhead* read_ahead_ = nullptr;     // while Run() reads ahead
   std::atomic<bool> interrupt_{false};  // Pause/Stop: ends a spin at once
   PlayerStats stats_;
   std::vector<uint32_t> lateness_us_;  // histogram, 1 us buckets; the last holds the overflow
