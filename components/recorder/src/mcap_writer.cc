@@ -192,9 +192,10 @@ Status McapWriter::CloseChunk() {
 
   record_buf_.clear();
   ByteWriter w(&record_buf_);
-  w.U8(static_cast<uint8_t>(Opcode::kChunk));
+  // The compressed records follow from scratch_ (not copied into record_buf_): the length is
+  // known up front.
   const uint64_t content = 8 + 8 + 8 + 4 + 4 + compression.size() + 8 + scratch_.size();
-  w.U64(content);
+  w.RecordPrefix(Opcode::kChunk, content);
   w.U64(chunk_start_);
   w.U64(chunk_end_);
   w.U64(chunk_.size());

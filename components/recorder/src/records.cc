@@ -19,8 +19,7 @@ void ByteWriter::StrMap(const std::map<std::string, std::string>& m) {
     Str(k);
     Str(v);
   }
-  const auto n = static_cast<uint32_t>(out_->size() - at - 4);
-  for (int i = 0; i < 4; ++i) (*out_)[at + static_cast<size_t>(i)] = static_cast<uint8_t>(n >> (8 * i));
+  PatchLe(at, out_->size() - at - 4, 4);
 }
 
 void ByteWriter::U16U64Map(const std::map<uint16_t, uint64_t>& m) {
@@ -31,17 +30,18 @@ void ByteWriter::U16U64Map(const std::map<uint16_t, uint64_t>& m) {
   }
 }
 
+void ByteWriter::RecordPrefix(Opcode op, uint64_t content_length) {
+  U8(static_cast<uint8_t>(op));
+  U64(content_length);
+}
+
 size_t ByteWriter::BeginRecord(Opcode op) {
   const size_t at = out_->size();
-  U8(static_cast<uint8_t>(op));
-  U64(0);
+  RecordPrefix(op, 0);
   return at;
 }
 
-void ByteWriter::EndRecord(size_t begin) {
-  const uint64_t n = out_->size() - begin - kRecordPrefixBytes;
-  for (int i = 0; i < 8; ++i) (*out_)[begin + 1 + static_cast<size_t>(i)] = static_cast<uint8_t>(n >> (8 * i));
-}
+void ByteWriter::EndRecord(size_t begin) { PatchLe(begin + 1, out_->size() - begin - kRecordPrefixBytes, 8); }
 
 bool ByteReader::Need(const char* field, uint64_t n) {
   if (failed_field_ != nullptr) return false;
@@ -171,8 +171,7 @@ void EncodeChannel(const Channel& c, std::vector<uint8_t>* out) {
 void EncodeMessage(uint16_t channel_id, uint32_t sequence, uint64_t log_time, uint64_t publish_time,
                    std::span<const uint8_t> data, std::vector<uint8_t>* out) {
   ByteWriter w(out);
-  w.U8(static_cast<uint8_t>(Opcode::kMessage));
-  w.U64(2 + 4 + 8 + 8 + data.size());
+  w.RecordPrefix(Opcode::kMessage, 2 + 4 + 8 + 8 + data.size());  // no patching: payloads are large
   w.U16(channel_id);
   w.U32(sequence);
   w.U64(log_time);

@@ -26,7 +26,10 @@ class ByteWriter {
   void Str(std::string_view s);
   void StrMap(const std::map<std::string, std::string>& m);
   void U16U64Map(const std::map<uint16_t, uint64_t>& m);
-  /// Writes an opcode and a placeholder length; returns the position to pass to EndRecord.
+  /// Writes a record's opcode and content length (bytes after the 9-byte prefix): the one place
+  /// that lays out a record prefix. For content whose length is known before it is written.
+  void RecordPrefix(Opcode op, uint64_t content_length);
+  /// RecordPrefix with a placeholder length; returns the position to pass to EndRecord.
   size_t BeginRecord(Opcode op);
   /// Patches the length written by BeginRecord.
   void EndRecord(size_t begin);
@@ -35,6 +38,10 @@ class ByteWriter {
  private:
   void Le(uint64_t v, int n) {
     for (int i = 0; i < n; ++i) out_->push_back(static_cast<uint8_t>(v >> (8 * i)));
+  }
+  // Overwrites `n` bytes at `at` with `v`, little-endian (a length written before its content).
+  void PatchLe(size_t at, uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) (*out_)[at + static_cast<size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
   }
   std::vector<uint8_t>* out_;
 };
