@@ -17,7 +17,8 @@
 /// late) and optionally at SCHED_FIFO priority `realtime_priority`, so that a loaded machine's
 /// other threads cannot hold the player off the CPU at its due time. Without CAP_SYS_NICE (or
 /// RLIMIT_RTPRIO) the priority is refused, reported in stats().notes, and playing goes on at the
-/// normal priority. Thread settings are restored when Run() returns.
+/// normal priority. Thread settings are restored when Run() returns. The spin polls the given
+/// Clock: with a clock that only moves when told (ManualClock), use step mode or pacing kSleep.
 
 #include <atomic>
 #include <condition_variable>
