@@ -4,7 +4,12 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <linux/capability.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <thread>
 
@@ -213,6 +218,55 @@ TEST(PlayerTest, TimerSlackAndPriorityAreAppliedOrReportedAndTheThreadIsRestored
   ::pthread_getschedparam(::pthread_self(), &policy_after, &p);
   EXPECT_EQ(policy_after, SCHED_OTHER) << "Run() restores the thread's policy";
   EXPECT_EQ(::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0), slack_before) << "and its timer slack";
+}
+
+// Removes CAP_SYS_NICE from this thread's effective and permitted sets and sets RLIMIT_RTPRIO to
+// 0, so that SCHED_FIFO is refused even when the tests run as root.
+bool DropRealtimeRights() {
+  __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+  __user_cap_data_struct data[2]{};
+  if (::syscall(SYS_capget, &header, data) != 0) return false;
+  const uint32_t bit = 1u << (CAP_SYS_NICE % 32);
+  data[CAP_SYS_NICE / 32].effective &= ~bit;
+  data[CAP_SYS_NICE / 32].permitted &= ~bit;
+  data[CAP_SYS_NICE / 32].inheritable &= ~bit;
+  if (::syscall(SYS_capset, &header, data) != 0) return false;
+  const rlimit none{0, 0};
+  return ::setrlimit(RLIMIT_RTPRIO, &none) == 0;
+}
+
+TEST(PlayerTest, ARefusedRealtimePriorityIsReportedAndPlayingGoesOnAtTheNormalPriority) {
+  const Recording rec = Make(38);
+  // In a child process: the rights dropped there do not reach the other tests.
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (!DropRealtimeRights()) ::_exit(10);
+    auto reader = McapReader::Open(rec.path);
+    if (!reader) ::_exit(11);
+    PlayerConfig cfg;
+    cfg.rate = 1000.0;
+    cfg.realtime_priority = 30;
+    int policy_inside = -1;
+    auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView&) {
+      sched_param p{};
+      ::pthread_getschedparam(::pthread_self(), &policy_inside, &p);
+      return Ok();
+    });
+    if (!player || !(*player)->Run()) ::_exit(12);
+    const PlayerStats st = (*player)->stats();
+    if (st.realtime) ::_exit(13);
+    if (policy_inside != SCHED_OTHER) ::_exit(14);
+    if (st.notes.find("SCHED_FIFO priority 30 refused") == std::string::npos) ::_exit(15);
+    if (st.notes.find("CAP_SYS_NICE") == std::string::npos) ::_exit(16);
+    if (st.sent != rec.written.size()) ::_exit(17);
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  // 10 rights not dropped, 11-12 no play, 13-14 ran at SCHED_FIFO, 15-16 no note, 17 messages lost.
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 TEST(PlayerTest, InvalidConfigNamesItsFields) {
