@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 
 namespace hpt::path_store {
@@ -34,28 +35,12 @@ PathStoreComponent::PathStoreComponent(const PathStoreComponentConfig& config,
 PathStoreComponent::~PathStoreComponent() { Shutdown(); }
 
 Status PathStoreComponent::Configure() {
-  const std::string& sfx = config_.topic_suffix;
-  auto points = participant_->CreatePublisher<msg::PathPoint>(framework::topics::kPathPoint.WithSuffix(sfx));
-  if (!points) return Unexpected(points.error());
-  point_pub_ = std::move(*points);
-  auto sp = participant_->CreatePublisher<msg::PathSetPoint>(framework::topics::kPathSetPoint.WithSuffix(sfx));
-  if (!sp) return Unexpected(sp.error());
-  set_point_pub_ = std::move(*sp);
-  auto tob = participant_->CreateSubscriber<msg::TobState>(
-      framework::topics::kTobState.WithSuffix(sfx),
-      [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); });
-  if (!tob) return Unexpected(tob.error());
-  tob_sub_ = std::move(*tob);
-  auto settings = participant_->CreateSubscriber<msg::ControllerSettings>(
-      framework::topics::kControllerSettings.WithSuffix(sfx),
-      [this](const msg::ControllerSettings& s, const framework::SampleMeta&) { OnSettings(s); });
-  if (!settings) return Unexpected(settings.error());
-  settings_sub_ = std::move(*settings);
-  auto robot = participant_->CreateSubscriber<msg::RobotState>(
-      framework::topics::kRobotState.WithSuffix(sfx),
-      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
-  if (!robot) return Unexpected(robot.error());
-  robot_sub_ = std::move(*robot);
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kPathPoint, &point_pub_));
+  HPT_TRY(open.Writer(framework::topics::kPathSetPoint, &set_point_pub_));
+  HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &PathStoreComponent::OnTob));
+  HPT_TRY(open.Reader(framework::topics::kControllerSettings, &settings_sub_, this, &PathStoreComponent::OnSettings));
+  HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_, this, &PathStoreComponent::OnRobot));
   return Ok();
 }
 
