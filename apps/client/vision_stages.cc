@@ -4,11 +4,10 @@
 
 #include "hpt/core/state_vector.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/topics.h"
 
 namespace hpt::client {
-
-
 
 // ---------------------------------------------------------------------------------------------
 // GrabberTwinStage
@@ -22,15 +21,9 @@ Expected<std::unique_ptr<GrabberTwinStage>> GrabberTwinStage::Create(const psvs_
 GrabberTwinStage::~GrabberTwinStage() { Shutdown(); }
 
 Status GrabberTwinStage::Configure() {
-  HPT_ASSIGN_OR_RETURN(image_pub_, participant_->CreatePublisher<msg::ComplexImageVga>(framework::topics::kComplexImageVga));
-  HPT_ASSIGN_OR_RETURN(truth_sub_, participant_->CreateSubscriber<msg::SimTruth>(
-                                       framework::topics::kSimTruth, [this](const msg::SimTruth& t, const framework::SampleMeta&) {
-                                         std::lock_guard<std::mutex> lock(mutex_);
-                                         latest_ = t;
-                                         if (!active_) return;
-                                         pending_ = t;
-                                         cv_.notify_one();
-                                       }));
+  framework::EndpointOpener open(*participant_);
+  HPT_TRY(open.Writer(framework::topics::kComplexImageVga, &image_pub_));
+  HPT_TRY(open.Reader(framework::topics::kSimTruth, &truth_sub_, this, &GrabberTwinStage::OnTruth));
   image_ = std::make_unique<msg::ComplexImageVga>();
   thread_ = std::thread([this] { Loop(); });
   return Ok();
@@ -55,6 +48,14 @@ void GrabberTwinStage::Shutdown() {
   if (thread_.joinable()) thread_.join();
   truth_sub_.reset();
   image_pub_.reset();
+}
+
+void GrabberTwinStage::OnTruth(const msg::SimTruth& t) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  latest_ = t;
+  if (!active_) return;
+  pending_ = t;
+  cv_.notify_one();
 }
 
 std::optional<msg::SimTruth> GrabberTwinStage::latest_truth() const {
@@ -106,13 +107,10 @@ Expected<std::unique_ptr<TrackerStage>> TrackerStage::Create(const triangulator:
 TrackerStage::~TrackerStage() { Shutdown(); }
 
 Status TrackerStage::Configure() {
-  HPT_ASSIGN_OR_RETURN(tob_pub_, participant_->CreatePublisher<msg::TobState>(framework::topics::kTobState));
-  HPT_ASSIGN_OR_RETURN(robot_sub_, participant_->CreateSubscriber<msg::RobotState>(
-                                       framework::topics::kRobotState,
-                                       [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); }));
-  HPT_ASSIGN_OR_RETURN(blob_sub_, participant_->CreateSubscriber<msg::BlobSet>(
-                                      framework::topics::kBlobs,
-                                      [this](const msg::BlobSet& s, const framework::SampleMeta&) { OnBlobs(s); }));
+  framework::EndpointOpener open(*participant_);
+  HPT_TRY(open.Writer(framework::topics::kTobState, &tob_pub_));
+  HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_, this, &TrackerStage::OnRobot));
+  HPT_TRY(open.Reader(framework::topics::kBlobs, &blob_sub_, this, &TrackerStage::OnBlobs));
   return Ok();
 }
 
@@ -202,11 +200,10 @@ Expected<std::unique_ptr<ImageLoopStage>> ImageLoopStage::Create(const pbvs_cont
 ImageLoopStage::~ImageLoopStage() { Shutdown(); }
 
 Status ImageLoopStage::Configure() {
-  HPT_ASSIGN_OR_RETURN(screw_pub_, participant_->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew));
-  HPT_ASSIGN_OR_RETURN(status_pub_, participant_->CreatePublisher<msg::ControllerStatus>(framework::topics::kControllerStatus));
-  HPT_ASSIGN_OR_RETURN(tob_sub_, participant_->CreateSubscriber<msg::TobState>(
-                                     framework::topics::kTobState,
-                                     [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); }));
+  framework::EndpointOpener open(*participant_);
+  HPT_TRY(open.Writer(framework::topics::kFlangeScrew, &screw_pub_));
+  HPT_TRY(open.Writer(framework::topics::kControllerStatus, &status_pub_));
+  HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &ImageLoopStage::OnTob));
   return Ok();
 }
 
@@ -234,34 +231,11 @@ void ImageLoopStage::OnTob(const msg::TobState& s) {
   in.now_ns = s.header().stamp_ns();
   in.X_W_F = FromMsg(s.w_f());  // the flange at the capture instant, the STATUS that triggered it
   in.X_F_C = X_F_C_;
-  if (s.status() == msg::kTobLost || s.sources_seen() == 0) {
-    in.target_lost = true;
-  } else {
-    pbvs_controller::Measurement m;
-    m.X_C_G = FromMsg(s.c_g());
-    m.position_only = s.status() != msg::kTobFull;
-    m.stamp_ns = s.header().stamp_ns();
-    m.X_W_F_at_capture = in.X_W_F;
-    in.target = m;
-  }
+  in.target = pbvs_controller::MeasurementFromTob(s);
+  in.target_lost = !in.target.has_value();
   const pbvs_controller::ControllerOutput out = controller_->Step(in);
-  msg::FlangeScrew screw;
-  screw.header().stamp_ns(s.header().stamp_ns());
-  screw.header().seq(seq_);
-  screw.header().frame_id(2);  // F
-  screw.frame(msg::kScrewFlange);
-  screw.v_mm_s({out.screw_f[0], out.screw_f[1], out.screw_f[2]});
-  screw.w_deg_s({out.screw_f[3], out.screw_f[4], out.screw_f[5]});
-  msg::ControllerStatus status;
-  status.header().stamp_ns(in.now_ns);
-  status.header().seq(seq_);
-  status.header().frame_id(2);
-  status.mode(static_cast<std::uint32_t>(out.mode));
-  for (std::size_t i = 0; i < 6; ++i) {
-    status.error_f()[i] = out.error_f[static_cast<Eigen::Index>(i)];
-    status.screw_f()[i] = out.screw_f[static_cast<Eigen::Index>(i)];
-  }
-  status.saturated(out.saturated);
+  const msg::FlangeScrew screw = pbvs_controller::FlangeScrewMsg(out, s.header().stamp_ns(), seq_);
+  const msg::ControllerStatus status = pbvs_controller::ControllerStatusMsg(out, in.now_ns, seq_);
   ++seq_;
   (void)screw_pub_->Publish(screw);
   (void)status_pub_->Publish(status);

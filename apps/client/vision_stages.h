@@ -42,6 +42,7 @@
 #include "hpt/msg/sim.h"
 #include "hpt/msg/teach.h"
 #include "hpt/msg/vision.h"
+#include "hpt/pbvs_controller/pbvs_component.h"
 #include "hpt/pbvs_controller/pbvs_controller.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/tob_tracker/tob_tracker.h"
@@ -72,6 +73,7 @@ class GrabberTwinStage final : public framework::Component {
  private:
   GrabberTwinStage(std::unique_ptr<psvs_grabber::ComplexImageTwin> twin, std::shared_ptr<framework::Participant> p)
       : twin_(std::move(twin)), participant_(std::move(p)) {}
+  void OnTruth(const msg::SimTruth& t);
   void Loop();
 
   std::unique_ptr<psvs_grabber::ComplexImageTwin> twin_;

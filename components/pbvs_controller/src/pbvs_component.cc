@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 
 namespace hpt::pbvs_controller {
@@ -23,6 +24,41 @@ Pose PbvsComponentConfig::X_F_C() const {
                   hand_eye_xyz_mm);
 }
 
+std::optional<Measurement> MeasurementFromTob(const msg::TobState& s) {
+  if (s.status() == msg::kTobLost || s.sources_seen() == 0) return std::nullopt;
+  Measurement m;
+  m.X_C_G = PoseFromMsg(s.c_g());
+  m.position_only = s.status() != msg::kTobFull;
+  m.stamp_ns = s.header().stamp_ns();
+  m.X_W_F_at_capture = PoseFromMsg(s.w_f());
+  return m;
+}
+
+msg::FlangeScrew FlangeScrewMsg(const ControllerOutput& out, TimeNs stamp_ns, std::uint64_t seq) {
+  msg::FlangeScrew screw;
+  screw.header().stamp_ns(stamp_ns);
+  screw.header().seq(seq);
+  screw.header().frame_id(2);  // F
+  screw.frame(msg::kScrewFlange);
+  screw.v_mm_s({out.screw_f[0], out.screw_f[1], out.screw_f[2]});
+  screw.w_deg_s({out.screw_f[3], out.screw_f[4], out.screw_f[5]});
+  return screw;
+}
+
+msg::ControllerStatus ControllerStatusMsg(const ControllerOutput& out, TimeNs stamp_ns, std::uint64_t seq) {
+  msg::ControllerStatus status;
+  status.header().stamp_ns(stamp_ns);
+  status.header().seq(seq);
+  status.header().frame_id(2);  // F
+  status.mode(static_cast<std::uint32_t>(out.mode));
+  for (std::size_t i = 0; i < 6; ++i) {
+    status.error_f()[i] = out.error_f[static_cast<Eigen::Index>(i)];
+    status.screw_f()[i] = out.screw_f[static_cast<Eigen::Index>(i)];
+  }
+  status.saturated(out.saturated);
+  return status;
+}
+
 Expected<std::unique_ptr<PbvsComponent>> PbvsComponent::Create(const PbvsComponentConfig& config,
                                                                std::shared_ptr<framework::Participant> participant) {
   HPT_TRY(config.Validate());
@@ -38,28 +74,12 @@ PbvsComponent::PbvsComponent(const PbvsComponentConfig& config, std::shared_ptr<
 PbvsComponent::~PbvsComponent() { Shutdown(); }
 
 Status PbvsComponent::Configure() {
-  const std::string& sfx = config_.topic_suffix;
-  auto screw = participant_->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew.WithSuffix(sfx));
-  if (!screw) return Unexpected(screw.error());
-  screw_pub_ = std::move(*screw);
-  auto status = participant_->CreatePublisher<msg::ControllerStatus>(framework::topics::kControllerStatus.WithSuffix(sfx));
-  if (!status) return Unexpected(status.error());
-  status_pub_ = std::move(*status);
-  auto tob = participant_->CreateSubscriber<msg::TobState>(
-      framework::topics::kTobState.WithSuffix(sfx),
-      [this](const msg::TobState& s, const framework::SampleMeta&) { OnTob(s); });
-  if (!tob) return Unexpected(tob.error());
-  tob_sub_ = std::move(*tob);
-  auto settings = participant_->CreateSubscriber<msg::ControllerSettings>(
-      framework::topics::kControllerSettings.WithSuffix(sfx),
-      [this](const msg::ControllerSettings& s, const framework::SampleMeta&) { OnSettings(s); });
-  if (!settings) return Unexpected(settings.error());
-  settings_sub_ = std::move(*settings);
-  auto robot = participant_->CreateSubscriber<msg::RobotState>(
-      framework::topics::kRobotState.WithSuffix(sfx),
-      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
-  if (!robot) return Unexpected(robot.error());
-  robot_sub_ = std::move(*robot);
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kFlangeScrew, &screw_pub_));
+  HPT_TRY(open.Writer(framework::topics::kControllerStatus, &status_pub_));
+  HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &PbvsComponent::OnTob));
+  HPT_TRY(open.Reader(framework::topics::kControllerSettings, &settings_sub_, this, &PbvsComponent::OnSettings));
+  HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_, this, &PbvsComponent::OnRobot));
   return Ok();
 }
 
@@ -89,18 +109,8 @@ std::string PbvsComponent::last_error() const {
 
 void PbvsComponent::OnTob(const msg::TobState& s) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (s.status() == msg::kTobLost || s.sources_seen() == 0) {
-    pending_.reset();
-    pending_lost_ = true;
-  } else {
-    Measurement m;
-    m.X_C_G = PoseFromMsg(s.c_g());
-    m.position_only = s.status() != msg::kTobFull;
-    m.stamp_ns = s.header().stamp_ns();
-    m.X_W_F_at_capture = PoseFromMsg(s.w_f());
-    pending_ = m;
-    pending_lost_ = false;
-  }
+  pending_ = MeasurementFromTob(s);
+  pending_lost_ = !pending_.has_value();
   ++tob_samples_;
 }
 
@@ -132,23 +142,8 @@ void PbvsComponent::OnRobot(const msg::RobotState& s) {
   pending_lost_ = false;
   const ControllerOutput out = controller_->Step(in);
 
-  msg::FlangeScrew screw;
-  screw.header().stamp_ns(image_stamp);
-  screw.header().seq(seq_);
-  screw.header().frame_id(2);  // F
-  screw.frame(msg::kScrewFlange);
-  screw.v_mm_s({out.screw_f[0], out.screw_f[1], out.screw_f[2]});
-  screw.w_deg_s({out.screw_f[3], out.screw_f[4], out.screw_f[5]});
-  msg::ControllerStatus status;
-  status.header().stamp_ns(in.now_ns);
-  status.header().seq(seq_);
-  status.header().frame_id(2);
-  status.mode(static_cast<std::uint32_t>(out.mode));
-  for (std::size_t i = 0; i < 6; ++i) {
-    status.error_f()[i] = out.error_f[static_cast<Eigen::Index>(i)];
-    status.screw_f()[i] = out.screw_f[static_cast<Eigen::Index>(i)];
-  }
-  status.saturated(out.saturated);
+  const msg::FlangeScrew screw = FlangeScrewMsg(out, image_stamp, seq_);
+  const msg::ControllerStatus status = ControllerStatusMsg(out, in.now_ns, seq_);
   ++seq_;
   if (screw_pub_) (void)screw_pub_->Publish(screw);
   if (status_pub_) (void)status_pub_->Publish(status);

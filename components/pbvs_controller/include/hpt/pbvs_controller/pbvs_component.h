@@ -52,6 +52,19 @@ struct PbvsComponentConfig {
   Pose X_F_C() const;
 };
 
+/// The measurement a TobState carries for the controller: X_C_G = c_g (mm), position only
+/// unless the status is kTobFull, stamp = the image's capture time, X_W_F at capture = w_f.
+/// Empty for a lost TOB (status kTobLost or no source seen).
+std::optional<Measurement> MeasurementFromTob(const msg::TobState& s);
+
+/// The wire form of one controller step's screw V_F: frame kScrewFlange (header frame_id 2 = F),
+/// v in mm/s, w in deg/s; header stamp `stamp_ns` (the capture time of the image used) and `seq`.
+msg::FlangeScrew FlangeScrewMsg(const ControllerOutput& out, TimeNs stamp_ns, std::uint64_t seq);
+
+/// The wire form of one controller step's status: mode, E_F (mm, deg), V_F (mm/s, deg/s) and
+/// saturation, in F (header frame_id 2); header stamp `stamp_ns` (the cycle time) and `seq`.
+msg::ControllerStatus ControllerStatusMsg(const ControllerOutput& out, TimeNs stamp_ns, std::uint64_t seq);
+
 /// Subscribes to the TOB and robot states, publishes the flange screw every cycle.
 class PbvsComponent final : public framework::Component {
  public:
