@@ -3,18 +3,15 @@
 // delivery off, a per-process domain and topic suffix).
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <functional>
 #include <memory>
-#include <thread>
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/path_store/path_store_component.h"
 #include "hpt/pbvs_controller/pbvs_component.h"
-#include "hpt/testing/dds.h"
+#include "hpt/testing/component_harness.h"
 #include "synthetic_discs.h"
 
 namespace hpt {
@@ -23,59 +20,23 @@ namespace {
 Pose FromMsg(const msg::StateVector& s) { return framework::PoseFromMsg(s); }
 msg::StateVector ToMsg(const Pose& X) { return framework::PoseToMsg(X); }
 
+using testing::AllMatched;
 using testing::Collector;
-using testing::kMatchTimeoutNs;
-
-// Waits until `done()` holds or 10 s pass (polling a counter the component exposes).
-bool WaitUntil(const std::function<bool()>& done) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  return true;
-}
-
-// Best-effort streams (sensor QoS) may drop a sample while the shared-memory ports open: sends
-// `sample` again until `arrived()` holds (up to 20 times, 500 ms each).
-template <typename T>
-bool PublishUntil(framework::Publisher<T>& pub, const T& sample, const std::function<bool()>& arrived) {
-  for (int attempt = 0; attempt < 20; ++attempt) {
-    if (!pub.Publish(sample)) return false;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (arrived()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-  }
-  return false;
-}
-
-
-
-struct Harness {
-  std::shared_ptr<framework::Participant> rig = testing::MakeTestParticipant("teach_rig");
-  std::shared_ptr<framework::Participant> node = testing::MakeTestParticipant("teach_node");
-  std::string suffix = testing::UniqueTopicSuffix();
-  framework::Topic T(const framework::Topic& t) const { return t.WithSuffix(suffix); }
-};
+using testing::ComponentHarness;
+using testing::PublishUntil;
+using testing::WaitUntil;
 
 TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp) {
-  Harness h;
-  ASSERT_TRUE(h.rig && h.node);
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
   blob_extractor::BlobExtractorComponentConfig cfg;
-  cfg.topic_suffix = h.suffix;
-  auto comp = blob_extractor::BlobExtractorComponent::Create(cfg, h.node);
-  ASSERT_TRUE(comp) << comp.error().ToString();
-  ASSERT_TRUE((*comp)->Configure());
-  ASSERT_TRUE((*comp)->Activate());
+  auto* comp = h.Start<blob_extractor::BlobExtractorComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
 
   Collector<msg::BlobSet> got;
-  auto sub = h.rig->CreateSubscriber<msg::BlobSet>(h.T(framework::topics::kBlobs), got.Handler());
-  auto pub = h.rig->CreatePublisher<msg::ComplexImageVga>(h.T(framework::topics::kComplexImageVga));
-  ASSERT_TRUE(sub && pub);
-  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*sub)->WaitForMatch(1, kMatchTimeoutNs));
+  auto sub = h.Collect(framework::topics::kBlobs, got);
+  auto pub = h.Writer<msg::ComplexImageVga>(framework::topics::kComplexImageVga);
+  ASSERT_TRUE(AllMatched(pub, sub));
 
   const std::vector<blob_extractor::testing::Disc> discs = {
       {100.3, 200.7, 6.0}, {150.1, 190.2, 6.5}, {146.8, 240.4, 7.0},
@@ -89,13 +50,8 @@ TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp
   img->encoding(msg::kEncodingMono8);
   std::copy(pixels.begin(), pixels.end(), img->data().begin());
   // Images are best effort: the first one may be dropped while the shared-memory ports open, so
-  // it is sent again (up to 20 times) until a blob set comes back.
-  bool answered = false;
-  for (int attempt = 0; attempt < 20 && !answered; ++attempt) {
-    ASSERT_TRUE((*pub)->Publish(*img));
-    answered = got.WaitFor(1, std::chrono::milliseconds(500));
-  }
-  ASSERT_TRUE(answered) << "no blob set for the image";
+  // it is sent again until a blob set comes back.
+  ASSERT_TRUE(PublishUntil(**pub, *img, [&] { return got.size() >= 1; })) << "no blob set for the image";
   const msg::BlobSet s = got.samples()[0];
   EXPECT_EQ(s.header().stamp_ns(), 123'456'789);
   EXPECT_EQ(s.header().seq(), 7u);
@@ -117,29 +73,24 @@ TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp
   const msg::BlobSet bad = got.samples()[before];
   EXPECT_EQ(bad.header().seq(), 8u);
   EXPECT_TRUE(bad.blobs().empty());
-  EXPECT_EQ((*comp)->bad_images(), 1u);
-  EXPECT_NE((*comp)->last_error().find("320x480"), std::string::npos) << (*comp)->last_error();
-  (*comp)->Shutdown();
+  EXPECT_EQ(comp->bad_images(), 1u);
+  EXPECT_NE(comp->last_error().find("320x480"), std::string::npos) << comp->last_error();
+  h.ShutdownComponents();
 }
 
 TEST(BlobExtractorComponentTest, SxgaConfigListensToTheSxgaImageTopic) {
-  Harness h;
-  ASSERT_TRUE(h.rig && h.node);
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
   blob_extractor::BlobExtractorComponentConfig cfg;
-  cfg.topic_suffix = h.suffix;
   cfg.extractor.width_px = 1280;
   cfg.extractor.height_px = 1024;
   cfg.extractor.cross = blob_extractor::CrossTemplate::k9x9;
-  auto comp = blob_extractor::BlobExtractorComponent::Create(cfg, h.node);
-  ASSERT_TRUE(comp) << comp.error().ToString();
-  ASSERT_TRUE((*comp)->Configure());
-  ASSERT_TRUE((*comp)->Activate());
+  auto* comp = h.Start<blob_extractor::BlobExtractorComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
   Collector<msg::BlobSet> got;
-  auto sub = h.rig->CreateSubscriber<msg::BlobSet>(h.T(framework::topics::kBlobs), got.Handler());
-  auto pub = h.rig->CreatePublisher<msg::ComplexImageSxga>(h.T(framework::topics::kComplexImageSxga));
-  ASSERT_TRUE(sub && pub);
-  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*sub)->WaitForMatch(1, kMatchTimeoutNs));
+  auto sub = h.Collect(framework::topics::kBlobs, got);
+  auto pub = h.Writer<msg::ComplexImageSxga>(framework::topics::kComplexImageSxga);
+  ASSERT_TRUE(AllMatched(pub, sub));
   blob_extractor::testing::RenderOptions opt;
   opt.width_px = 1280;
   opt.height_px = 1024;
@@ -151,46 +102,32 @@ TEST(BlobExtractorComponentTest, SxgaConfigListensToTheSxgaImageTopic) {
   img->height(1024);
   img->encoding(msg::kEncodingMono8);
   std::copy(pixels.begin(), pixels.end(), img->data().begin());
-  bool answered = false;
-  for (int attempt = 0; attempt < 20 && !answered; ++attempt) {
-    ASSERT_TRUE((*pub)->Publish(*img));
-    answered = got.WaitFor(1, std::chrono::milliseconds(500));
-  }
-  ASSERT_TRUE(answered) << "no blob set for the image";
+  ASSERT_TRUE(PublishUntil(**pub, *img, [&] { return got.size() >= 1; })) << "no blob set for the image";
   const msg::BlobSet s = got.samples()[0];
   EXPECT_EQ(s.width(), 1280u);
   ASSERT_EQ(s.blobs().size(), 2u);
   EXPECT_NEAR(s.blobs()[0].u_grey_px(), 400.4, 0.02);
   EXPECT_NEAR(s.blobs()[1].v_grey_px(), 510.2, 0.02);
-  (*comp)->Shutdown();
+  h.ShutdownComponents();
 }
 
 TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
-  Harness h;
-  ASSERT_TRUE(h.rig && h.node);
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
   pbvs_controller::PbvsComponentConfig cfg;
-  cfg.topic_suffix = h.suffix;
   cfg.hand_eye_xyz_mm = {0.0, 80.0, 120.0};
   cfg.hand_eye_ypr_deg = {90.0, 5.0, 0.0};
-  auto comp = pbvs_controller::PbvsComponent::Create(cfg, h.node);
-  ASSERT_TRUE(comp) << comp.error().ToString();
-  ASSERT_TRUE((*comp)->Configure());
-  ASSERT_TRUE((*comp)->Activate());
+  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
 
   Collector<msg::FlangeScrew> screws;
   Collector<msg::ControllerStatus> status;
-  auto screw_sub = h.rig->CreateSubscriber<msg::FlangeScrew>(h.T(framework::topics::kFlangeScrew), screws.Handler());
-  auto status_sub =
-      h.rig->CreateSubscriber<msg::ControllerStatus>(h.T(framework::topics::kControllerStatus), status.Handler());
-  auto tob_pub = h.rig->CreatePublisher<msg::TobState>(h.T(framework::topics::kTobState));
-  auto robot_pub = h.rig->CreatePublisher<msg::RobotState>(h.T(framework::topics::kRobotState));
-  auto settings_pub = h.rig->CreatePublisher<msg::ControllerSettings>(h.T(framework::topics::kControllerSettings));
-  ASSERT_TRUE(screw_sub && status_sub && tob_pub && robot_pub && settings_pub);
-  ASSERT_TRUE((*tob_pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*robot_pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*settings_pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*screw_sub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*status_sub)->WaitForMatch(1, kMatchTimeoutNs));
+  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
+  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  auto settings_pub = h.Writer<msg::ControllerSettings>(framework::topics::kControllerSettings);
+  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, settings_pub, screw_sub, status_sub));
 
   // The TOB 12 mm off D sideways and turned by 4 deg.
   const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
@@ -203,13 +140,13 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   tob.sources_seen(3);
   tob.c_g(ToMsg(X_C_G));
   tob.w_f(ToMsg(X_W_F));
-  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 1; }));
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= 1; }));
   msg::RobotState robot;
   robot.header().stamp_ns(1'010'000'000);
   robot.w_f(ToMsg(X_W_F));
   // The component's readers and writers may complete their side of a match a moment after ours:
   // resend the (idempotent) robot state until the first screw and status arrive.
-  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return !screws.samples().empty() && !status.samples().empty(); }));
+  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
 
   // The same cycle through the algorithm directly (the message round trip of the poses is exact
   // to about 1e-12).
@@ -234,7 +171,7 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   // Lost: zero screw in the very next cycle.
   tob.status(msg::kTobLost);
   tob.sources_seen(0);
-  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 2; }));
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= 2; }));
   robot.header().stamp_ns(1'038'000'000);
   const std::size_t screws_before = screws.samples().size();
   const std::size_t status_before = status.samples().size();
@@ -253,11 +190,11 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   settings.zcamera_offset_mm(550.0);
   settings.stop_on_current_location(true);
   ASSERT_TRUE((*settings_pub)->Publish(settings));
-  ASSERT_TRUE(WaitUntil([&] { return (*comp)->settings_applied() >= 1; }));
+  ASSERT_TRUE(WaitUntil([&] { return comp->settings_applied() >= 1; }));
   tob.status(msg::kTobFull);
   tob.sources_seen(3);
   tob.header().stamp_ns(1'050'000'000);
-  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= 3; }));
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= 3; }));
   robot.header().stamp_ns(1'066'000'000);
   const std::size_t status_tracking = status.samples().size();
   ASSERT_TRUE((*robot_pub)->Publish(robot));
@@ -268,33 +205,26 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   const double e = std::sqrt(st.error_f()[0] * st.error_f()[0] + st.error_f()[1] * st.error_f()[1] +
                              st.error_f()[2] * st.error_f()[2]);
   EXPECT_NEAR(e, std::hypot(12.0, 50.0), 1e-6);
-  (*comp)->Shutdown();
+  h.ShutdownComponents();
 }
 
 TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStreamsSetPoints) {
-  Harness h;
-  ASSERT_TRUE(h.rig && h.node);
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
   path_store::PathStoreComponentConfig cfg;
-  cfg.topic_suffix = h.suffix;
   cfg.record_on_start = true;
   cfg.recorder.record_of = path_store::PathOf::kP;
   cfg.playback.tool_xyz_mm = {0.0, 0.0, 200.0};
-  auto comp = path_store::PathStoreComponent::Create(cfg, h.node);
-  ASSERT_TRUE(comp) << comp.error().ToString();
-  ASSERT_TRUE((*comp)->Configure());
-  ASSERT_TRUE((*comp)->Activate());
+  auto* comp = h.Start<path_store::PathStoreComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
 
   Collector<msg::PathPoint> points;
   Collector<msg::PathSetPoint> set_points;
-  auto point_sub = h.rig->CreateSubscriber<msg::PathPoint>(h.T(framework::topics::kPathPoint), points.Handler());
-  auto sp_sub = h.rig->CreateSubscriber<msg::PathSetPoint>(h.T(framework::topics::kPathSetPoint), set_points.Handler());
-  auto tob_pub = h.rig->CreatePublisher<msg::TobState>(h.T(framework::topics::kTobState));
-  auto robot_pub = h.rig->CreatePublisher<msg::RobotState>(h.T(framework::topics::kRobotState));
-  ASSERT_TRUE(point_sub && sp_sub && tob_pub && robot_pub);
-  ASSERT_TRUE((*tob_pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*robot_pub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*point_sub)->WaitForMatch(1, kMatchTimeoutNs));
-  ASSERT_TRUE((*sp_sub)->WaitForMatch(1, kMatchTimeoutNs));
+  auto point_sub = h.Collect(framework::topics::kPathPoint, points);
+  auto sp_sub = h.Collect(framework::topics::kPathSetPoint, set_points);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, point_sub, sp_sub));
 
   // Ten frames of a tip at x = 100 + 0.1 k mm: one vector at the mean, x = 100.45.
   for (int k = 0; k < 10; ++k) {
@@ -305,7 +235,7 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
     const Pose X_W_P = MakePose(RotationFromEulerZYX(0.1, 0.0, 3.1), Eigen::Vector3d(100.0 + 0.1 * k, 1300.0, 200.0));
     tob.w_p(ToMsg(X_W_P));
     tob.w_g(ToMsg(X_W_P * MakeTranslation(0, 0, 120)));
-    ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return (*comp)->tob_samples() >= static_cast<std::uint64_t>(k + 1); }));
+    ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= static_cast<std::uint64_t>(k + 1); }));
   }
   ASSERT_TRUE(points.WaitFor(1));
   const msg::PathPoint p = points.samples()[0];
@@ -315,7 +245,7 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   EXPECT_EQ(p.sources_seen(), 3u);
   EXPECT_NEAR(p.w().x_mm(), 100.45, 1e-9);
   EXPECT_NEAR(p.w().y_mm(), 1300.0, 1e-9);
-  ASSERT_EQ((*comp)->path().points.size(), 1u);
+  ASSERT_EQ(comp->path().points.size(), 1u);
 
   // Playback of a 2-point path from the current tool pose: set points every RobotState, ending
   // on the last point.
@@ -324,7 +254,7 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   path.points[0].w = {100.0, 1300.0, 200.0, 0.0, 0.0, 180.0};
   path.points[1].w = {105.6, 1300.0, 200.0, 0.0, 0.0, 180.0};  // 5.6 mm at 50 mm/s: 4 cycles
   const Pose X_W_T0 = ToPose(path.points[0].w);
-  ASSERT_TRUE((*comp)->StartPlayback(path));
+  ASSERT_TRUE(comp->StartPlayback(path));
   msg::RobotState robot;
   robot.w_f(ToMsg(X_W_T0 * cfg.playback.X_F_T().inverse()));  // the tool already on point 0
   // The start, point 0 (no move: no cycle), then 4 cycles to point 1: 5 set points.
@@ -336,14 +266,14 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   }
   robot.header().stamp_ns(static_cast<TimeNs>(kSetPoints) * 28 * kNsPerMs);
   ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(WaitUntil([&] { return !(*comp)->playing(); }));
+  ASSERT_TRUE(WaitUntil([&] { return !comp->playing(); }));
   const auto sps = set_points.samples();
   ASSERT_EQ(sps.size(), kSetPoints);
   EXPECT_NEAR(sps.front().w_t().x_mm(), 100.0, 1e-9);
   EXPECT_NEAR(sps[2].w_t().x_mm(), 100.0 + 5.6 * 2.0 / 4.0, 1e-9);
   EXPECT_NEAR(sps.back().w_t().x_mm(), 105.6, 1e-9);
   EXPECT_EQ(sps.back().index(), 1u);
-  (*comp)->Shutdown();
+  h.ShutdownComponents();
 }
 
 }  // namespace

@@ -47,6 +47,11 @@ class Collector {
     std::unique_lock<std::mutex> lock(mutex_);
     return cv_.wait_for(lock, timeout, [&] { return samples_.size() >= n; });
   }
+  /// Samples collected so far.
+  std::size_t size() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return samples_.size();
+  }
   std::vector<T> samples() {
     std::lock_guard<std::mutex> lock(mutex_);
     return samples_;
