@@ -94,6 +94,9 @@ function(hpt_add_benchmark)
   target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings benchmark::benchmark ${ARG_DEPS})
 endfunction()
 
+# The sanitizers of the fuzz preset: fuzz targets and the instrumented copies they link.
+set(HPT_FUZZ_SANITIZERS address,undefined)
+
 # hpt_add_fuzzer(NAME <name> SOURCES <files...> [DEPS ...]): a libFuzzer target (clang only,
 # HPT_BUILD_FUZZERS=ON), built with address and undefined-behaviour sanitizers into
 # ${CMAKE_BINARY_DIR}/fuzz. tools/run_fuzzers.sh builds and runs every one for a bounded count.
@@ -106,7 +109,31 @@ function(hpt_add_fuzzer)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/fuzz")
-  target_compile_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
-  target_link_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_compile_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,${HPT_FUZZ_SANITIZERS} -fno-sanitize-recover=all)
+  target_link_options(${ARG_NAME} PRIVATE -fsanitize=fuzzer,${HPT_FUZZ_SANITIZERS})
   target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings ${ARG_DEPS})
+endfunction()
+
+# hpt_add_fuzzable(NAME <name> SOURCES <files...> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
+#                  [PRIVATE_INCLUDE_DIRS ...])
+# A module's codec sources compiled again with libFuzzer's coverage instrumentation and the
+# sanitizers (fuzz preset only; nothing otherwise), so that a fuzz target gets coverage feedback
+# from the code it attacks and not only from its entry point. A library as hpt_add_library makes
+# it (hpt_<name>_fuzzable, alias hpt::<name>_fuzzable, public headers in
+# ${CMAKE_CURRENT_SOURCE_DIR}/include). Link it from hpt_add_fuzzer(... DEPS hpt::<name>_fuzzable).
+function(hpt_add_fuzzable)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;PRIVATE_INCLUDE_DIRS" ${ARGN})
+  _hpt_fail_on_unparsed(ARG)
+  if(NOT ARG_NAME OR NOT ARG_SOURCES)
+    message(FATAL_ERROR "hpt_add_fuzzable needs NAME and SOURCES")
+  endif()
+  if(NOT HPT_BUILD_FUZZERS)
+    return()
+  endif()
+  hpt_add_library(NAME ${ARG_NAME}_fuzzable SOURCES ${ARG_SOURCES}
+    PUBLIC_DEPS ${ARG_PUBLIC_DEPS} PRIVATE_DEPS ${ARG_PRIVATE_DEPS})
+  if(ARG_PRIVATE_INCLUDE_DIRS)
+    target_include_directories(hpt_${ARG_NAME}_fuzzable PRIVATE ${ARG_PRIVATE_INCLUDE_DIRS})
+  endif()
+  target_compile_options(hpt_${ARG_NAME}_fuzzable PRIVATE -fsanitize=fuzzer-no-link,${HPT_FUZZ_SANITIZERS})
 endfunction()

@@ -14,11 +14,4 @@ hpt_add_component(NAME puma_alter_dds
 
 # The byte codecs again, instrumented for libFuzzer and the sanitizers (fuzz preset only), so that
 # tests/fuzz/fuzz_ddcmp gets coverage feedback from the decoder it attacks.
-if(HPT_BUILD_FUZZERS)
-  add_library(hpt_puma_alter_fuzzable STATIC src/ddcmp.cc src/ddcmp_link.cc src/alter.cc)
-  add_library(hpt::puma_alter_fuzzable ALIAS hpt_puma_alter_fuzzable)
-  target_include_directories(hpt_puma_alter_fuzzable PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-  target_compile_features(hpt_puma_alter_fuzzable PUBLIC cxx_std_20)
-  target_compile_options(hpt_puma_alter_fuzzable PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-  target_link_libraries(hpt_puma_alter_fuzzable PUBLIC hpt::core PRIVATE hpt::warnings)
-endif()
+hpt_add_fuzzable(NAME puma_alter SOURCES src/ddcmp.cc src/ddcmp_link.cc src/alter.cc PUBLIC_DEPS hpt::core)

@@ -29,15 +29,10 @@ target_include_directories(hpt_recorder PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src
 
 # The reader again, instrumented for libFuzzer (tests/fuzz/CMakeLists.txt: fuzz_mcap_reader), so
 # that coverage guidance reaches the parsing code and not only the fuzz entry point.
-if(HPT_BUILD_FUZZERS)
-  add_library(hpt_recorder_fuzzable STATIC ${HPT_RECORDER_SOURCES} "${embedded}")
-  add_library(hpt::recorder_fuzzable ALIAS hpt_recorder_fuzzable)
-  target_include_directories(hpt_recorder_fuzzable PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
-    PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-  target_compile_features(hpt_recorder_fuzzable PUBLIC cxx_std_20)
-  target_compile_options(hpt_recorder_fuzzable PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-  target_link_libraries(hpt_recorder_fuzzable PUBLIC hpt::core Threads::Threads PRIVATE hpt::warnings PkgConfig::ZSTD PkgConfig::LZ4)
-endif()
+hpt_add_fuzzable(NAME recorder SOURCES ${HPT_RECORDER_SOURCES} "${embedded}"
+  PUBLIC_DEPS hpt::core Threads::Threads
+  PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LZ4
+  PRIVATE_INCLUDE_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/src")
 
 # hpt::recorder_dds: the DDS shells of record and replay (raw endpoints of hpt::framework).
 hpt_add_component(NAME recorder_dds
