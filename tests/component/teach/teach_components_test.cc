@@ -3,8 +3,11 @@
 // delivery off, a per-process domain and topic suffix).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/state_vector.h"
@@ -26,6 +29,19 @@ using testing::ComponentHarness;
 using testing::PublishUntil;
 using testing::WaitUntil;
 
+// A mono8 complex image of `width` x `height` pixels (row-major) with header seq `seq`.
+template <typename Image>
+std::unique_ptr<Image> MonoImage(const std::vector<std::uint8_t>& pixels, std::uint32_t width, std::uint32_t height,
+                                 std::uint64_t seq) {
+  auto img = std::make_unique<Image>();
+  img->header().seq(seq);
+  img->width(width);
+  img->height(height);
+  img->encoding(msg::kEncodingMono8);
+  std::copy(pixels.begin(), pixels.end(), img->data().begin());
+  return img;
+}
+
 TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp) {
   ComponentHarness h("teach");
   ASSERT_TRUE(h.ok());
@@ -42,13 +58,8 @@ TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp
       {100.3, 200.7, 6.0}, {150.1, 190.2, 6.5}, {146.8, 240.4, 7.0},
       {300.6, 200.9, 6.0}, {350.4, 190.1, 6.5}, {347.2, 240.6, 7.0}};
   const auto pixels = blob_extractor::testing::RenderDiscs(discs, {});
-  auto img = std::make_unique<msg::ComplexImageVga>();
+  auto img = MonoImage<msg::ComplexImageVga>(pixels, 640, 480, 7);
   img->header().stamp_ns(123'456'789);
-  img->header().seq(7);
-  img->width(640);
-  img->height(480);
-  img->encoding(msg::kEncodingMono8);
-  std::copy(pixels.begin(), pixels.end(), img->data().begin());
   // Images are best effort: the first one may be dropped while the shared-memory ports open, so
   // it is sent again until a blob set comes back.
   ASSERT_TRUE(PublishUntil(**pub, *img, [&] { return got.size() >= 1; })) << "no blob set for the image";
@@ -96,12 +107,7 @@ TEST(BlobExtractorComponentTest, SxgaConfigListensToTheSxgaImageTopic) {
   opt.height_px = 1024;
   const std::vector<blob_extractor::testing::Disc> discs = {{400.4, 500.6, 14.0}, {800.7, 510.2, 13.0}};
   const auto pixels = blob_extractor::testing::RenderDiscs(discs, opt);
-  auto img = std::make_unique<msg::ComplexImageSxga>();
-  img->header().seq(3);
-  img->width(1280);
-  img->height(1024);
-  img->encoding(msg::kEncodingMono8);
-  std::copy(pixels.begin(), pixels.end(), img->data().begin());
+  auto img = MonoImage<msg::ComplexImageSxga>(pixels, 1280, 1024, 3);
   ASSERT_TRUE(PublishUntil(**pub, *img, [&] { return got.size() >= 1; })) << "no blob set for the image";
   const msg::BlobSet s = got.samples()[0];
   EXPECT_EQ(s.width(), 1280u);
