@@ -3,6 +3,8 @@
 /// The teaching session's configuration: one YAML file read by hpt_client (the client PC: grabber
 /// twin, blob extractor, triangulator, TOB tracker, PBVS controller, path store) and by hpt_world
 /// (the virtual operator), so that both sides agree on the rig (camera, TOB, hand-eye X_F_C).
+/// The operator's script (`operator`, hpt::sim_world::SimWorldConfig) is placed by hpt_world
+/// with SimWorld::Place at the TOB's start pose in front of the camera; its tip_mm is the twin's.
 ///
 /// Frames: W world (the robot's), F flange, C camera, G TOB, P driver tip, T torch tip. Lengths
 /// mm, angles deg (yaw, pitch, roll, Z-Y-X). The twin's camera, TOB and X_F_C are the truth of
@@ -16,9 +18,9 @@
 #include "hpt/path_store/path_store_component.h"
 #include "hpt/pbvs_controller/pbvs_config.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/sim_world/sim_world.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
-#include "operator.h"
 
 namespace hpt::client {
 
@@ -66,7 +68,7 @@ struct SessionConfig {
   tob_tracker::TobTrackerConfig tracker;         ///< camera, tob and x_f_c are taken from twin
   pbvs_controller::PbvsConfig pbvs;
   path_store::PathStoreComponentConfig path_store;
-  world::OperatorConfig operator_path;           ///< the virtual operator (hpt_world)
+  sim_world::SimWorldConfig operator_script;     ///< the virtual operator (hpt_world), key `operator`
   SessionSettings session;
 
   template <typename A>
@@ -77,12 +79,14 @@ struct SessionConfig {
     a->Visit("tracker", &tracker);
     a->Visit("pbvs", &pbvs);
     a->Visit("path_store", &path_store);
-    a->Visit("operator", &operator_path);
+    a->Visit("operator", &operator_script);
     a->Visit("session", &session);
   }
 
-  /// Copies the rig truth (twin.camera, twin.tob, twin.x_f_c_*) into the algorithm configs.
+  /// Copies the rig truth (twin.camera, twin.tob, twin.x_f_c_*) into the algorithm configs and
+  /// the TOB's tip into the operator's script.
   void Complete() {
+    operator_script.tip_mm = twin.tob.tip_mm;
     triangulator.camera = twin.camera;
     triangulator.tob = twin.tob;
     tracker.camera = twin.camera;
@@ -106,7 +110,7 @@ struct SessionConfig {
     p.Merge("tracker", tracker.Validate());
     p.Merge("pbvs", pbvs.Validate());
     p.Merge("path_store", path_store.Validate());
-    p.Merge("operator", operator_path.Validate());
+    p.Merge("operator", operator_script.Validate());
     p.Merge("session", session.Validate());
     return p.ToStatus("session config");
   }

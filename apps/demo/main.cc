@@ -2,12 +2,14 @@
 // emulated PUMA 761 controller on a pseudo-terminal (hpt_puma_sim), the ALTER adapter (the server,
 // hpt_alter_adapter), the simulated world (hpt_world) and the client (hpt_client), all over DDS
 // shared memory and the pty, started and watched by the launcher. The virtual operator traces
-// the trapezium of section 6 with the driver tip; the client teaches it, saves the path and plays
+// the trapezium of section 6 with the driver tip (or, with --path, the arc of section 6, a
+// stationary hold, a line or a CSV of poses); the client teaches it, saves the path and plays
 // it back on the emulated robot. Progress is printed every second; at the end the output folder
 // holds the path files, the error tables, the latency table, the PNG plots and a summary.
 //
 //   hpt_demo                                  (the whole trapezium, into out/demo/)
 //   hpt_demo --length-mm 60 --out /tmp/d      (a short run: the first 60 mm of the path)
+//   hpt_demo --path arc --out /tmp/arc        (the arc of section 6, placed in front of the camera)
 //   hpt_demo --scale 6                        (a path beyond the robot's reach: stops safely)
 //
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed), 2 bad command
@@ -57,13 +59,15 @@ const char* ModeName(std::uint32_t m) {
 int main(int argc, char** argv) {
   CLI::App app{"HumanPT demo: teach the trapezium by showing, then play it back on the emulated PUMA 761"};
   std::string out_dir = "out/demo", session_path = std::string(HPT_CONFIG_DIR) + "/deploy/teach_demo_session.yaml";
-  std::string bin_dir, path_kind;
+  std::string bin_dir, path_kind, csv_file;
   double length_mm = -1, speed_mm_s = -1, scale = -1, timeout_s = 400;
   int domain = -1;
   bool no_playback = false;
   app.add_option("--out", out_dir, "output folder (created)");
   app.add_option("--session", session_path, "session file (keys of SessionConfig)");
-  app.add_option("--path", path_kind, "operator path: trapezium, line, stationary (default from the session file)");
+  app.add_option("--path", path_kind,
+                 "operator path: trapezium, arc, stationary, line, csv (default from the session file)");
+  app.add_option("--csv", csv_file, "timed poses of the TOB for --path csv (time_s,x_mm,...,roll_deg)");
   app.add_option("--length-mm", length_mm, "teach only the first L mm of the path (0 = all)");
   app.add_option("--speed-mm-s", speed_mm_s, "operator speed, mm/s");
   app.add_option("--scale", scale, "scale the operator's path (large values leave the robot's reach)");
@@ -79,19 +83,24 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "demo: %s\n", session.error().ToString().c_str());
     return 2;
   }
+  auto& script = session->operator_script;
+  if (!csv_file.empty()) {
+    script.script = hpt::sim_world::Script::kCsv;
+    script.csv_file = std::filesystem::absolute(csv_file).string();
+  }
   if (!path_kind.empty()) {
     bool known = false;
-    for (const auto& e : EnumNames(hpt::world::OperatorPathKind{})) {
-      if (path_kind == e.name) session->operator_path.path = e.value, known = true;
+    for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
+      if (path_kind == e.name) script.script = e.value, known = true;
     }
     if (!known) {
-      std::fprintf(stderr, "demo: --path '%s': expected trapezium, line or stationary\n", path_kind.c_str());
+      std::fprintf(stderr, "demo: --path '%s': expected trapezium, arc, stationary, line or csv\n", path_kind.c_str());
       return 2;
     }
   }
-  if (length_mm >= 0) session->operator_path.length_mm = length_mm;
-  if (speed_mm_s > 0) session->operator_path.speed_mm_s = speed_mm_s;
-  if (scale > 0) session->operator_path.scale = scale;
+  if (length_mm >= 0) script.length_mm = length_mm;
+  if (speed_mm_s > 0) script.speed.speed_mm_s = speed_mm_s;
+  if (scale > 0) script.scale = scale;
   if (no_playback) session->session.playback = false;
   session->Complete();
   if (auto s = session->Validate(); !s) {
@@ -159,9 +168,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "demo: %s\n", monitor.error().ToString().c_str());
     return 2;
   }
-  std::printf("demo: teaching the %s (%.0f mm/s) on DDS domain %d, pty %s; files into %s\n",
-              session->operator_path.path == hpt::world::OperatorPathKind::kTrapezium ? "trapezium" : "operator path",
-              session->operator_path.speed_mm_s, domain, pty.c_str(), out.c_str());
+  std::string script_name = "operator path";
+  for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
+    if (e.value == script.script) script_name = std::string(e.name) + (e.value == hpt::sim_world::Script::kCsv ? " path" : "");
+  }
+  std::printf("demo: teaching the %s (%.0f mm/s) on DDS domain %d, pty %s; files into %s\n", script_name.c_str(),
+              script.speed.speed_mm_s, domain, pty.c_str(), out.c_str());
   std::fflush(stdout);
 
   std::atomic<bool> finished{false};

@@ -1,14 +1,18 @@
-// hpt_world: the simulated world. A virtual operator moves the TOB along a scripted path
-// (operator.h) and the world publishes the ground truth hpt::msg::SimTruth once per robot cycle:
+// hpt_world: the simulated world. A virtual operator (hpt::sim_world, the session's `operator`
+// section) moves the TOB or its driver tip along a scripted path (stationary, the section 6 arc
+// or trapezium, a line, or a CSV of poses) with a speed profile and hand jitter, and the world
+// publishes the ground truth hpt::msg::SimTruth once per robot cycle:
 // it is also the camera trigger of the client's grabber twin (one exposure per truth sample, at
 // the robot state's STATUS instant, with the arm's flange pose of that instant).
 //
 //   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml]
 //
-// The TOB is placed at the controller's desired point D in front of the camera at the first
-// robot state (the operator holds it where the robot looks), and the script starts once the
-// PBVS loop reports tracking (the operator starts moving once the robot has locked on). The
-// path's plane is square to the camera's axis at that instant: the trapezium's bases run along
+// At the first robot state the script is placed rigidly (SimWorld::Place) so that the TOB
+// starts at the controller's desired point D in front of the camera (the operator holds it where
+// the robot looks), and the script's clock starts once the PBVS loop reports tracking (the
+// operator starts moving once the robot has locked on). The path keeps its relation to the TOB:
+// with the session's TOB orientation (tob_ypr_deg [90, 0, 0], G facing the camera at D) the
+// script's horizontal plane is square to the camera's axis, and the trapezium's bases run along
 // the camera's y axis (for the default arm pose, sideways: the arm turns about J1 rather than
 // stretching out, which the 451 mm base would not allow), its height along the camera's x axis.
 //
@@ -30,7 +34,7 @@
 #include "hpt/msg/sim.h"
 #include "hpt/msg/teach.h"
 #include "hpt/pbvs_controller/pbvs_controller.h"
-#include "operator.h"
+#include "hpt/sim_world/sim_world.h"
 #include "session_config.h"
 
 namespace {
@@ -56,7 +60,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "world: %s\n", cfg.error().ToString().c_str());
     return 2;
   }
-  auto op = hpt::world::VirtualOperator::Create(cfg->operator_path);
+  auto op = hpt::sim_world::SimWorld::Create(cfg->operator_script);
   if (!op) {
     std::fprintf(stderr, "world: %s\n", op.error().ToString().c_str());
     return 2;
@@ -68,7 +72,6 @@ int main(int argc, char** argv) {
   }
   const hpt::Pose X_C_D = (*pbvs)->DesiredInCamera();
   const hpt::Pose X_F_C = cfg->X_F_C();
-  const hpt::Pose X_G_P = hpt::MakeTranslation(cfg->twin.tob.tip_mm.x(), cfg->twin.tob.tip_mm.y(), cfg->twin.tob.tip_mm.z());
 
   hpt::framework::ParticipantConfig pcfg;
   if (!participant_path.empty()) {
@@ -96,7 +99,7 @@ int main(int argc, char** argv) {
   std::atomic<bool> tracking{false};
   std::uint64_t seq = 0;
   bool said_done = false;
-  hpt::world::VirtualOperator& oper = *op;
+  hpt::sim_world::SimWorld& oper = *op;
   auto status_sub = (*participant)->CreateSubscriber<hpt::msg::ControllerStatus>(
       hpt::framework::topics::kControllerStatus, [&](const hpt::msg::ControllerStatus& s, const hpt::framework::SampleMeta&) {
         if (s.mode() == hpt::msg::kControlTracking) tracking = true;
@@ -117,15 +120,11 @@ int main(int argc, char** argv) {
         const hpt::TimeNs t = r.header().stamp_ns();
         if (!anchored) {
           const hpt::Pose X_W_C = X_W_F * X_F_C;
-          // The path's plane: e1 (the trapezium's bases) along the camera's y axis, e2 (its
-          // height) along the camera's x axis, e3 = -z_C toward the camera (a right-handed frame).
-          const Eigen::Matrix3d R_C = X_W_C.linear();
-          Eigen::Matrix3d R_W_A;
-          R_W_A << R_C.col(1), R_C.col(0), -R_C.col(2);
-          oper.Anchor(X_W_C * X_C_D, R_W_A, X_G_P);
+          oper.Place(X_W_C * X_C_D);
           anchored = true;
           std::printf("world: TOB placed at the desired point, %s; path %.1f mm, script %.1f s\n",
-                      hpt::ToString(hpt::ToStateVector(X_W_C * X_C_D), 1).c_str(), oper.length_mm(), oper.duration_s());
+                      hpt::ToString(hpt::ToStateVector(X_W_C * X_C_D), 1).c_str(), oper.path_length_mm(),
+                      oper.duration_s());
           std::fflush(stdout);
         }
         if (!script_start_ns && tracking) {
@@ -133,8 +132,9 @@ int main(int argc, char** argv) {
           std::printf("world: the robot tracks the TOB: the operator starts\n");
           std::fflush(stdout);
         }
-        const double ts = script_start_ns ? static_cast<double>(t - *script_start_ns) * 1e-9 : -1.0;
-        const hpt::world::OperatorSample s = oper.At(ts);
+        // Before the operator starts, the script's start (its clock at -1 s).
+        const hpt::TimeNs ts = script_start_ns ? t - *script_start_ns : -hpt::SecondsToNs(1.0);
+        const hpt::sim_world::TruthSample s = oper.At(ts);
         hpt::msg::SimTruth m;
         m.header().stamp_ns(t);
         m.header().seq(seq++);
@@ -174,8 +174,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::string path_name = "?";
-  for (const auto& e : EnumNames(hpt::world::OperatorPathKind{})) {
-    if (e.value == cfg->operator_path.path) path_name = e.name;
+  for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
+    if (e.value == cfg->operator_script.script) path_name = e.name;
   }
   std::printf("world: waiting for the robot; operator path %s\n", path_name.c_str());
   std::fflush(stdout);

@@ -22,10 +22,25 @@ path_store:
     tool_ypr_deg: [0.0, 0.0, 180.0]
     speed_fraction: 0.5
 operator:
-  path: trapezium                 # b1 = 451, b2 = 361, h = 45 mm (section 6)
-  speed_mm_s: 25.0
-  accel_mm_s2: 60.0
-  hold_start_s: 1.5
-  hold_end_s: 1.0
+  # The virtual operator: keys of hpt::sim_world::SimWorldConfig (components/sim_world). The
+  # world places the script rigidly so that the TOB starts at the desired point D in front of the
+  # camera (G facing the camera); the path keeps its relation to the TOB, so with the TOB yawed
+  # 90 deg in the script the script's horizontal plane is square to the camera's axis and the
+  # trapezium's bases run along the camera's y axis (sideways for the arm), its height along x.
+  script: trapezium               # b1 = 451, b2 = 361, h = 45 mm (section 6), traced by the tip
+  trapezium_start: base_midpoint  # from the middle of the long base round and back: 939 mm
+  tob_ypr_deg: [90.0, 0.0, 0.0]
+  stationary_duration_s: 29.68    # --path stationary: the paper's 106 vectors of 10 cycles
+  start_dwell_s: 1.5
+  end_dwell_s: 1.0
+  speed:
+    speed_mm_s: 25.0
+    accel_mm_s2: 60.0
+    vertex_dwell_s: 0.0           # the operator stops at each vertex and goes on at once
+  jitter:                         # a steady hand, part of the truth
+    position_sigma_mm: 0.05
+    angle_sigma_deg: 0.02
+    band_hz: 4.5
+    seed: 7
 session:
   playback: true

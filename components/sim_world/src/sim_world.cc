@@ -13,7 +13,14 @@ std::span<const EnumName<Script>> EnumNames(Script) {
   static constexpr EnumName<Script> kNames[] = {{Script::kStationary, "stationary"},
                                                 {Script::kArc, "arc"},
                                                 {Script::kTrapezium, "trapezium"},
-                                                {Script::kCsv, "csv"}};
+                                                {Script::kCsv, "csv"},
+                                                {Script::kLine, "line"}};
+  return kNames;
+}
+
+std::span<const EnumName<TrapeziumStart>> EnumNames(TrapeziumStart) {
+  static constexpr EnumName<TrapeziumStart> kNames[] = {{TrapeziumStart::kCorner, "corner"},
+                                                        {TrapeziumStart::kBaseMidpoint, "base_midpoint"}};
   return kNames;
 }
 
@@ -57,6 +64,13 @@ Status SimWorldConfig::Validate() const {
   p.Check(trapezium_b2_mm > 0 && trapezium_b2_mm < trapezium_b1_mm, "trapezium_b2_mm",
           ValueToString(trapezium_b2_mm) + " must be in (0, trapezium_b1_mm)");
   p.Check(trapezium_h_mm > 0, "trapezium_h_mm", ValueToString(trapezium_h_mm) + " must be > 0");
+  p.Check(line_start_mm.allFinite(), "line_start_mm", "must be finite");
+  p.Check(line_direction.allFinite() && line_direction.norm() > 1e-9, "line_direction",
+          "must be finite and not zero");
+  p.Check(std::isfinite(line_length_mm) && line_length_mm > 0, "line_length_mm",
+          ValueToString(line_length_mm) + " must be > 0");
+  p.Check(std::isfinite(scale) && scale > 0, "scale", ValueToString(scale) + " must be > 0");
+  p.Check(std::isfinite(length_mm) && length_mm >= 0, "length_mm", ValueToString(length_mm) + " must be >= 0");
   p.Check(script != Script::kCsv || !csv_file.empty(), "csv_file", "must name a file for script csv");
   p.Merge("speed", speed.Validate());
   p.Merge("jitter", jitter.Validate());
@@ -160,20 +174,34 @@ Expected<std::vector<TimedPose>> ParsePoseCsv(std::string_view text, std::string
 
 Pose SimWorld::X_G_P() const { return MakeTranslation(config_.tip_mm.x(), config_.tip_mm.y(), config_.tip_mm.z()); }
 
+namespace {
+
+/// Duration of a line or arc segment under the speed profile.
+double MotionDuration(double length_mm, const SpeedProfileConfig& sp) {
+  return TrapezoidalProfile(length_mm, sp.speed_mm_s, sp.accel_mm_s2).duration_s();
+}
+
+/// Arc length of the sample polyline.
+double SamplesLength(const std::vector<TimedPose>& samples) {
+  double l = 0.0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    l += (samples[i].X.translation() - samples[i - 1].X.translation()).norm();
+  }
+  return l;
+}
+
+}  // namespace
+
 Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
   HPT_TRY(config.Validate());
   SimWorld w;
   w.config_ = config;
   w.R_W_G_ = RotationFromEulerZYX(DegToRad(config.tob_ypr_deg.x()), DegToRad(config.tob_ypr_deg.y()),
                                   DegToRad(config.tob_ypr_deg.z()));
+  w.arc_end_rad_ = DegToRad(config.arc_end_deg);
   const auto& sp = config.speed;
-  double t = 0.0;
-  auto add = [&](Segment s) {
-    s.t0_s = t;
-    t += s.duration_s;
-    w.path_length_mm_ += s.length_mm;
-    w.segments_.push_back(s);
-  };
+  // The segments of the motion, first without their start times (scale and cut come next).
+  auto add = [&](const Segment& s) { w.segments_.push_back(s); };
   auto dwell = [&](const Eigen::Vector3d& p, double d) {
     Segment s;
     s.kind = Segment::Kind::kDwell;
@@ -187,7 +215,7 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
     s.a = a;
     s.b = b;
     s.length_mm = (b - a).norm();
-    s.duration_s = TrapezoidalProfile(s.length_mm, sp.speed_mm_s, sp.accel_mm_s2).duration_s();
+    s.duration_s = MotionDuration(s.length_mm, sp);
     add(s);
   };
   switch (config.script) {
@@ -203,7 +231,7 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
       s.angle0_rad = DegToRad(config.arc_start_deg);
       s.angle1_rad = DegToRad(config.arc_end_deg);
       s.length_mm = s.radius_mm * std::abs(s.angle1_rad - s.angle0_rad);
-      s.duration_s = TrapezoidalProfile(s.length_mm, sp.speed_mm_s, sp.accel_mm_s2).duration_s();
+      s.duration_s = MotionDuration(s.length_mm, sp);
       const Eigen::Vector3d start =
           s.a + s.radius_mm * Eigen::Vector3d(std::sin(s.angle0_rad), -std::cos(s.angle0_rad), 0.0);
       dwell(start, config.start_dwell_s);
@@ -215,14 +243,25 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
       const Eigen::Vector3d c = config.trapezium_centre_mm;
       const double b1 = config.trapezium_b1_mm / 2.0, b2 = config.trapezium_b2_mm / 2.0,
                    h = config.trapezium_h_mm / 2.0;
-      const std::array<Eigen::Vector3d, 5> v{c + Eigen::Vector3d(-b1, -h, 0), c + Eigen::Vector3d(b1, -h, 0),
-                                             c + Eigen::Vector3d(b2, h, 0), c + Eigen::Vector3d(-b2, h, 0),
-                                             c + Eigen::Vector3d(-b1, -h, 0)};
+      std::vector<Eigen::Vector3d> v{c + Eigen::Vector3d(-b1, -h, 0), c + Eigen::Vector3d(b1, -h, 0),
+                                     c + Eigen::Vector3d(b2, h, 0), c + Eigen::Vector3d(-b2, h, 0),
+                                     c + Eigen::Vector3d(-b1, -h, 0)};
+      if (config.trapezium_start == TrapeziumStart::kBaseMidpoint) {
+        const Eigen::Vector3d m = c + Eigen::Vector3d(0, -h, 0);
+        v = {m, v[1], v[2], v[3], v[0], m};
+      }
       dwell(v[0], config.start_dwell_s);
       for (std::size_t i = 0; i + 1 < v.size(); ++i) {
         line(v[i], v[i + 1]);
         if (i + 2 < v.size() && sp.vertex_dwell_s > 0) dwell(v[i + 1], sp.vertex_dwell_s);
       }
+      break;
+    }
+    case Script::kLine: {
+      w.driven_tip_ = true;
+      const Eigen::Vector3d a = config.line_start_mm;
+      dwell(a, config.start_dwell_s);
+      line(a, a + config.line_length_mm * config.line_direction.normalized());
       break;
     }
     case Script::kCsv: {
@@ -233,12 +272,18 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
       Segment s;
       s.kind = Segment::Kind::kSamples;
       s.duration_s = w.samples_.back().time_s - w.samples_.front().time_s;
-      for (std::size_t i = 1; i < w.samples_.size(); ++i) {
-        s.length_mm += (w.samples_[i].X.translation() - w.samples_[i - 1].X.translation()).norm();
-      }
+      s.length_mm = SamplesLength(w.samples_);
       add(s);
       break;
     }
+  }
+  if (config.scale != 1.0) w.ScaleAboutStart(config.scale);
+  if (config.length_mm > 0.0) w.CutAfter(config.length_mm);
+  double t = 0.0;
+  for (Segment& s : w.segments_) {
+    s.t0_s = t;
+    t += s.duration_s;
+    w.path_length_mm_ += s.length_mm;
   }
   w.motion_start_s_ = config.start_dwell_s;
   w.motion_end_s_ = t;
@@ -246,7 +291,13 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
   {
     int seg = 0;
     const Pose last = w.Nominal(t, &seg);
-    dwell(last.translation(), config.end_dwell_s);
+    Segment s;
+    s.kind = Segment::Kind::kDwell;
+    s.a = last.translation();
+    s.duration_s = config.end_dwell_s;
+    s.t0_s = t;
+    t += s.duration_s;
+    w.segments_.push_back(s);
   }
   w.duration_s_ = t;
   // Jitter sinusoids (seeded, fixed for the world's lifetime).
@@ -265,6 +316,86 @@ Expected<SimWorld> SimWorld::Create(const SimWorldConfig& config) {
   return w;
 }
 
+void SimWorld::ScaleAboutStart(double k) {
+  const Eigen::Vector3d p0 = segments_.front().a;  // every script starts with its start dwell
+  auto scale = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return p0 + k * (p - p0); };
+  for (Segment& s : segments_) {
+    s.a = scale(s.a);
+    s.b = scale(s.b);
+    s.radius_mm *= k;
+    s.length_mm *= k;
+    if (s.kind == Segment::Kind::kLine || s.kind == Segment::Kind::kArc) s.duration_s = MotionDuration(s.length_mm, config_.speed);
+  }
+  for (TimedPose& tp : samples_) tp.X.translation() = scale(tp.X.translation());
+}
+
+void SimWorld::CutAfter(double length_mm) {
+  double done_mm = 0.0;
+  std::size_t keep = segments_.size();
+  for (std::size_t i = 0; i < segments_.size(); ++i) {
+    Segment& s = segments_[i];
+    if (s.kind == Segment::Kind::kDwell) continue;
+    if (done_mm + s.length_mm < length_mm) {
+      done_mm += s.length_mm;
+      continue;
+    }
+    // The cut falls in this segment: shorten it to the remaining length and drop what follows.
+    const double rest = length_mm - done_mm;
+    const double f = s.length_mm > 0 ? rest / s.length_mm : 1.0;
+    switch (s.kind) {
+      case Segment::Kind::kLine:
+        s.b = s.a + f * (s.b - s.a);
+        s.duration_s = MotionDuration(rest, config_.speed);
+        break;
+      case Segment::Kind::kArc:
+        s.angle1_rad = s.angle0_rad + f * (s.angle1_rad - s.angle0_rad);
+        arc_end_rad_ = s.angle1_rad;
+        s.duration_s = MotionDuration(rest, config_.speed);
+        break;
+      case Segment::Kind::kSamples: {
+        // The row where the polyline reaches the remaining length; the last kept row is
+        // interpolated onto the cut.
+        double l = 0.0;
+        std::size_t k = 1;
+        for (; k < samples_.size(); ++k) {
+          const double d = (samples_[k].X.translation() - samples_[k - 1].X.translation()).norm();
+          if (l + d >= rest) {
+            const double g = d > 0 ? (rest - l) / d : 1.0;
+            TimedPose cut;
+            cut.time_s = samples_[k - 1].time_s + g * (samples_[k].time_s - samples_[k - 1].time_s);
+            cut.X = InterpolatePose(samples_[k - 1].X, samples_[k].X, g);
+            samples_.resize(k);
+            if (cut.time_s > samples_.back().time_s) samples_.push_back(cut);
+            break;
+          }
+          l += d;
+        }
+        s.duration_s = samples_.back().time_s - samples_.front().time_s;
+        break;
+      }
+      case Segment::Kind::kDwell:
+        break;
+    }
+    s.length_mm = rest;
+    keep = i + 1;
+    break;
+  }
+  segments_.resize(keep);
+}
+
+void SimWorld::Place(const Pose& X_W_G_start) {
+  placed_ = false;
+  X_place_ = X_W_G_start * StartPose().inverse();
+  placed_ = true;
+}
+
+Pose SimWorld::StartPose() const {
+  int seg = 0;
+  const Pose driven = Nominal(0.0, &seg);
+  const Pose placed = placed_ ? X_place_ * driven : driven;
+  return driven_tip_ ? placed * X_G_P().inverse() : placed;
+}
+
 Pose SimWorld::Nominal(double t_s, int* segment) const {
   // The last segment whose start is not after t (the first before the start).
   std::size_t i = 0;
@@ -281,7 +412,7 @@ Pose SimWorld::Nominal(double t_s, int* segment) const {
         // The csv's dwell poses keep the file's orientation at the nearest end.
         R = (t_s < motion_start_s_ ? samples_.front().X : samples_.back().X).linear();
       } else if (config_.script == Script::kArc && config_.rotate_with_base) {
-        const double a = t_s < motion_start_s_ ? DegToRad(config_.arc_start_deg) : DegToRad(config_.arc_end_deg);
+        const double a = t_s < motion_start_s_ ? DegToRad(config_.arc_start_deg) : arc_end_rad_;
         R = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_W_G_;
       }
       break;
@@ -324,7 +455,8 @@ TruthSample SimWorld::At(TimeNs t_ns) const {
   const double t = NsToSeconds(t_ns);
   TruthSample out;
   out.stamp_ns = t_ns;
-  const Pose nominal = Nominal(t, &out.segment);
+  Pose nominal = Nominal(t, &out.segment);
+  if (placed_) nominal = X_place_ * nominal;
   // Jitter in W: the position offset adds, the rotation turns about the driven point.
   const Pose j = Jitter(t);
   const Pose driven = MakePose(j.linear() * nominal.linear(), nominal.translation() + j.translation());

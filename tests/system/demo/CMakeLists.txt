@@ -7,9 +7,3 @@ hpt_add_test(NAME demo_system_test
   TIMEOUT 600
   SERIAL)
 add_dependencies(demo_system_test hpt_path_tool hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch)
-
-hpt_add_test(NAME demo_operator_test
-  SOURCES operator_test.cc ${PROJECT_SOURCE_DIR}/apps/world/operator.cc
-  DEPS hpt::core
-  LABELS unit)
-target_include_directories(demo_operator_test PRIVATE ${PROJECT_SOURCE_DIR}/apps/world)

@@ -19,9 +19,26 @@
 ///    `rotate_with_base` turns its yaw with the base instead.
 ///  - trapezium (section 6): b1 = 451, b2 = 361, h = 45 mm, isosceles, traced by the tip P in the
 ///    horizontal plane z = centre.z (the long base b1 along x_W nearest the robot, at -y), the
-///    TOB facing up, driven corner to corner counter-clockwise seen from above, starting at the
-///    -x end of b1, with a dwell at each vertex (an operator stops at a corner).
+///    TOB facing up, driven corner to corner counter-clockwise seen from above, with a dwell at
+///    each vertex (an operator stops at a corner). `trapezium_start` corner: from the -x end of
+///    b1 round to it; base_midpoint: from the midpoint of b1 toward +x, round, and back to the
+///    midpoint (the same 939 mm, with the arm's sideways travel halved).
+///  - line: the tip P from `line_start_mm` along `line_direction` for `line_length_mm`.
 ///  - csv: timed poses of G (or P), linearly interpolated in time (slerp for the rotation).
+///
+/// Shaping, applied in this order:
+///  - `scale` multiplies the geometry about the script's start point (arc radius, trapezium
+///    sides, line length, csv positions; the start point and every orientation stay; the
+///    speed profile then runs over the scaled lengths, while csv rows keep their times);
+///  - `length_mm` > 0 cuts the motion after that arc length of the driven point (a short run;
+///    the operator comes to rest at the cut with the usual deceleration).
+///
+/// Placement: the script is written at the paper's fixed world coordinates. `Place(X_W_G_start)`
+/// moves the whole script rigidly, X_W_G'(t) = X_place * X_W_G(t) with
+/// X_place = X_W_G_start * X_W_G(0)^-1 (the same for P), so that the TOB starts at X_W_G_start
+/// and the path keeps its relation to the TOB: its plane, directions and distances seen in the
+/// TOB's start frame G0 are those of the script (the live world places the script at the
+/// controller's desired point in front of the camera). The jitter is added after the placement.
 ///
 /// Speed profile of each line or arc segment: trapezoidal velocity (accelerate at accel_mm_s2 to
 /// speed_mm_s, cruise, decelerate to rest; a triangle when the segment is too short to reach
@@ -52,8 +69,12 @@
 namespace hpt::sim_world {
 
 /// Which script the operator follows.
-enum class Script { kStationary, kArc, kTrapezium, kCsv };
+enum class Script { kStationary, kArc, kTrapezium, kCsv, kLine };
 std::span<const EnumName<Script>> EnumNames(Script);
+
+/// Where the trapezium's tip starts (and ends).
+enum class TrapeziumStart { kCorner, kBaseMidpoint };
+std::span<const EnumName<TrapeziumStart>> EnumNames(TrapeziumStart);
 
 /// Which frame the script drives (the other follows through X_G_P).
 enum class Driven { kG, kP };
@@ -122,6 +143,15 @@ struct SimWorldConfig {
   double trapezium_b1_mm = 451.0;
   double trapezium_b2_mm = 361.0;
   double trapezium_h_mm = 45.0;
+  TrapeziumStart trapezium_start = TrapeziumStart::kCorner;
+  /// line: the tip's start (mm), direction (any non-zero length; normalised) and length (mm > 0).
+  Eigen::Vector3d line_start_mm{236.0, 1248.0, -35.0};
+  Eigen::Vector3d line_direction{1.0, 0.0, 0.0};
+  double line_length_mm = 300.0;
+  /// Factor on the script's geometry about its start point, > 0 (see the file comment).
+  double scale = 1.0;
+  /// Cut the motion after this arc length of the driven point, mm, >= 0 (0 = the whole path).
+  double length_mm = 0.0;
   /// csv: the file (columns time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg with a header) and
   /// the frame its poses give.
   std::string csv_file;
@@ -147,6 +177,12 @@ struct SimWorldConfig {
     a->Visit("trapezium_b1_mm", &trapezium_b1_mm);
     a->Visit("trapezium_b2_mm", &trapezium_b2_mm);
     a->Visit("trapezium_h_mm", &trapezium_h_mm);
+    a->Visit("trapezium_start", &trapezium_start);
+    a->Visit("line_start_mm", &line_start_mm);
+    a->Visit("line_direction", &line_direction);
+    a->Visit("line_length_mm", &line_length_mm);
+    a->Visit("scale", &scale);
+    a->Visit("length_mm", &length_mm);
     a->Visit("csv_file", &csv_file);
     a->Visit("csv_of", &csv_of);
     a->Visit("speed", &speed);
@@ -192,7 +228,7 @@ struct TruthSample {
   bool done = false;               ///< past the end of the script
 };
 
-/// The simulated world. Immutable after Create; At() is const, pure and never throws.
+/// The simulated world. Immutable after Create and Place; At() is const, pure and never throws.
 class SimWorld {
  public:
   /// Validates the config and builds the script (reads the CSV for Script::kCsv: kNotFound,
@@ -202,18 +238,24 @@ class SimWorld {
   /// The truth at `t_ns` (simulated time from the script's start; before 0 the start pose,
   /// after the end the end pose with done set).
   TruthSample At(TimeNs t_ns) const;
+  /// Moves the whole script rigidly so that the TOB starts (without jitter) at `X_W_G_start`
+  /// (see the file comment). Each call replaces the previous placement. Not concurrent with At().
+  void Place(const Pose& X_W_G_start);
+  /// The TOB's start pose without jitter (after the placement, if any).
+  Pose StartPose() const;
   /// Total script time including the dwells, s.
   double duration_s() const { return duration_s_; }
   /// Start and end of the motion, s (start_dwell_s and duration - end_dwell_s).
   double motion_start_s() const { return motion_start_s_; }
   double motion_end_s() const { return motion_end_s_; }
-  /// Length of the driven point's path, mm.
+  /// Length of the driven point's path, mm (after scale and cut).
   double path_length_mm() const { return path_length_mm_; }
   const SimWorldConfig& config() const { return config_; }
   /// X_G_P of the config.
   Pose X_G_P() const;
 
-  /// A segment of the script (internal; exposed for tests of the shapes).
+  /// A segment of the script (internal; exposed for tests of the shapes), in the script's
+  /// coordinates (before the placement).
   struct Segment {
     enum class Kind { kDwell, kLine, kArc, kSamples } kind = Kind::kDwell;
     double t0_s = 0.0;         ///< start time
@@ -227,6 +269,10 @@ class SimWorld {
 
  private:
   SimWorld() = default;
+  /// Shaping of the built segments (before their start times are set): `scale` about the start
+  /// point, and the cut after `length_mm` of motion.
+  void ScaleAboutStart(double k);
+  void CutAfter(double length_mm);
   /// The driven frame's pose without jitter at t (s), and the segment index.
   Pose Nominal(double t_s, int* segment) const;
   Pose Jitter(double t_s) const;
@@ -236,6 +282,9 @@ class SimWorld {
   std::vector<TimedPose> samples_;
   Eigen::Matrix3d R_W_G_ = Eigen::Matrix3d::Identity();
   bool driven_tip_ = false;
+  bool placed_ = false;
+  Pose X_place_ = Pose::Identity();  // the rigid placement (identity and unused until Place)
+  double arc_end_rad_ = 0.0;         // the arc's last base angle (after the cut)
   double duration_s_ = 0.0;
   double motion_start_s_ = 0.0;
   double motion_end_s_ = 0.0;
