@@ -154,6 +154,27 @@ TEST(SimWorldTest, CsvPathIsInterpolatedBetweenRows) {
   EXPECT_NEAR(s.x_mm, 110.0, 1e-9);
   EXPECT_NEAR(s.yaw_deg, 5.0, 1e-9);
   EXPECT_NEAR(w->duration_s(), 1.0 + 2.0 + c.end_dwell_s, 1e-12);
+  // Cut after 5 of its 20 mm: the rows end at the cut, a quarter of the way (0.5 s, yaw 2.5 deg).
+  c.length_mm = 5.0;
+  auto cut = SimWorld::Create(c);
+  ASSERT_TRUE(cut.has_value()) << cut.error().message;
+  EXPECT_NEAR(cut->path_length_mm(), 5.0, 1e-9);
+  EXPECT_NEAR(cut->motion_end_s() - cut->motion_start_s(), 0.5, 1e-9);
+  const StateVector e = ToStateVector(cut->At(SecondsToNs(cut->duration_s())).X_W_G);
+  EXPECT_NEAR(e.x_mm, 105.0, 1e-9);
+  EXPECT_NEAR(e.yaw_deg, 2.5, 1e-9);
+  // Scaled by 3 about the first row, placed anywhere: the rows keep their times.
+  c.length_mm = 0.0;
+  c.scale = 3.0;
+  auto scaled = SimWorld::Create(c);
+  ASSERT_TRUE(scaled.has_value()) << scaled.error().message;
+  EXPECT_NEAR(scaled->path_length_mm(), 60.0, 1e-9);
+  EXPECT_NEAR(ToStateVector(scaled->At(SecondsToNs(2.0)).X_W_G).x_mm, 130.0, 1e-9);
+  const Pose X_start = MakePose(RotationFromEulerZYX(1.0, 0.2, -0.1), Eigen::Vector3d(5.0, 6.0, 7.0));
+  scaled->Place(X_start);
+  EXPECT_EIGEN_NEAR(scaled->At(0).X_W_G.matrix(), X_start.matrix(), 1e-9);
+  EXPECT_EIGEN_NEAR(scaled->At(SecondsToNs(3.0)).X_W_G.translation(),
+                    X_start * Eigen::Vector3d(60.0, 0.0, 0.0), 1e-9);  // the file's yaw is 0 at its start
 }
 
 TEST(SimWorldTest, CsvRowWithABadNumberNamesTheLineAndColumn) {
