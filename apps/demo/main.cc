@@ -170,7 +170,8 @@ int main(int argc, char** argv) {
   }
   std::string script_name = "operator path";
   for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
-    if (e.value == script.script) script_name = std::string(e.name) + (e.value == hpt::sim_world::Script::kCsv ? " path" : "");
+    if (e.value != script.script) continue;
+    script_name = std::string(e.name) + (e.value == hpt::sim_world::Script::kCsv ? " path" : "");
   }
   std::printf("demo: teaching the %s (%.0f mm/s) on DDS domain %d, pty %s; files into %s\n", script_name.c_str(),
               script.speed.speed_mm_s, domain, pty.c_str(), out.c_str());

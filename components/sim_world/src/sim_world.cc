@@ -324,7 +324,9 @@ void SimWorld::ScaleAboutStart(double k) {
     s.b = scale(s.b);
     s.radius_mm *= k;
     s.length_mm *= k;
-    if (s.kind == Segment::Kind::kLine || s.kind == Segment::Kind::kArc) s.duration_s = MotionDuration(s.length_mm, config_.speed);
+    if (s.kind == Segment::Kind::kLine || s.kind == Segment::Kind::kArc) {
+      s.duration_s = MotionDuration(s.length_mm, config_.speed);
+    }
   }
   for (TimedPose& tp : samples_) tp.X.translation() = scale(tp.X.translation());
 }

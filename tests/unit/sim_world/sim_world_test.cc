@@ -375,14 +375,17 @@ TEST(SimWorldTest, TheLiveSessionsTrapeziumLiesSquareToTheCameraWithItsBasesAlon
   // The live world places the TOB at the desired point D, 600 mm along the camera's z, facing
   // the camera (R_C_D = diag(1, -1, -1)).
   const Pose X_W_C = MakePose(RotationFromEulerZYX(0.4, 0.1, -2.8), Eigen::Vector3d(300.0, 700.0, 900.0));
-  const Pose X_C_D = MakePose(Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal().toDenseMatrix(), Eigen::Vector3d(0, 0, 600.0));
+  const Pose X_C_D =
+      MakePose(Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal().toDenseMatrix(), Eigen::Vector3d(0, 0, 600.0));
   SimWorld w = MakeWorld(LiveTrapezium());
   w.Place(X_W_C * X_C_D);
   const Eigen::Matrix3d R_C = X_W_C.linear();
   const Eigen::Vector3d p0 = w.At(0).X_W_P.translation();
   // The tip starts 120 mm beyond D from the camera.
   EXPECT_EIGEN_NEAR(p0, (X_W_C * MakeTranslation(0, 0, 720.0)).translation(), 1e-9);
-  auto in_camera = [&](double t) -> Eigen::Vector3d { return R_C.transpose() * (w.At(SecondsToNs(t)).X_W_P.translation() - p0); };
+  auto in_camera = [&](double t) -> Eigen::Vector3d {
+    return R_C.transpose() * (w.At(SecondsToNs(t)).X_W_P.translation() - p0);
+  };
   for (double t = 0.0; t <= w.duration_s(); t += 0.29) EXPECT_NEAR(in_camera(t).z(), 0.0, 1e-9) << "t = " << t;
   // First the base toward +y_C, then the leg toward +x_C.
   const SimWorld script_world = MakeWorld(LiveTrapezium());
