@@ -9,7 +9,7 @@ hpt_add_library(NAME lockstep_harness
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs hpt::recorder hpt::msgs hpt::framework)
 add_library(hpt::lockstep ALIAS hpt_lockstep_harness)
 # The app reads the live session's file (apps/client/session_config.h) for --recording.
-hpt_add_app(NAME lockstep SOURCES src/main.cc ../world/operator.cc
+hpt_add_app(NAME lockstep SOURCES src/main.cc
   DEPS hpt::lockstep hpt::path_store_component)
-target_include_directories(hpt_lockstep PRIVATE ${PROJECT_SOURCE_DIR}/apps/client ${PROJECT_SOURCE_DIR}/apps/world)
+target_include_directories(hpt_lockstep PRIVATE ${PROJECT_SOURCE_DIR}/apps/client)
 target_compile_definitions(hpt_lockstep PRIVATE HPT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

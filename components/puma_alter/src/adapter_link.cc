@@ -136,7 +136,7 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   const TimeNs wait_ns = config_.adapter.CommandWaitNs();
   if (wait_ns > 0 && adapter_.AwaitsFreshCommand()) {
     const TimeNs start = MonotonicNowNs();
-    const TimeNs left = rx_ns + wait_ns - start;
+    const TimeNs left = adapter_.CommandWaitUntilNs() - start;
     if (left > 0) {
       command_cv_.wait_for(lock, std::chrono::nanoseconds(left),
                            [&] { return stop_.load() || !adapter_.AwaitsFreshCommand(); });

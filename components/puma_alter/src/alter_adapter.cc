@@ -43,6 +43,8 @@ void AlterAdapter::Reset() {
   set_point_.reset();
   have_cycle_ = false;
   last_missed_ = 0;
+  phase_count_ = 0;
+  phase_next_ = 0;
 }
 
 AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bool link_up) {
@@ -58,6 +60,13 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
     cycle32_ += static_cast<std::uint16_t>(s.cycle - last_cycle16_);
   }
   last_cycle16_ = s.cycle;
+  // The cycle's phase: the earliest reception of the window, relative to the cycle count.
+  const TimeNs cycle_offset_ns = static_cast<TimeNs>(cycle32_) * config_.profile.CycleNs();
+  phases_[phase_next_] = received_ns - cycle_offset_ns;
+  phase_next_ = (phase_next_ + 1) % kPhaseWindow;
+  phase_count_ = std::min(phase_count_ + 1, kPhaseWindow);
+  status_end_estimate_ns_ = *std::min_element(phases_.begin(), phases_.begin() + static_cast<std::ptrdiff_t>(phase_count_)) +
+                            cycle_offset_ns;
   // Misses: the controller reports the consecutive count; add each rise to the total.
   if (s.flags.missed > last_missed_) total_missed_ += static_cast<std::uint32_t>(s.flags.missed - last_missed_);
   last_missed_ = s.flags.missed;

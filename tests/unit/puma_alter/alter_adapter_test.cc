@@ -224,5 +224,28 @@ TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
   }
 }
 
+TEST(AlterAdapterTest, WaitEndsAtTheCyclesPhaseNotAfterALateReception) {
+  AlterAdapter a = Make();
+  const TimeNs t0 = 5000 * kMs, cycle = 28 * kMs;
+  // Receptions 0.1 to 0.4 ms after the end of STATUS; cycle 7's arrives 5 ms late.
+  const TimeNs delay_us[10] = {300, 100, 400, 200, 300, 100, 200, 5000, 300, 200};
+  for (std::uint16_t k = 0; k < 10; ++k) {
+    const TimeNs rx = t0 + k * cycle + delay_us[k] * 1000;
+    a.BeginCycle(InAlter(static_cast<std::uint16_t>(100 + k)), rx, true);
+    if (k == 0) {
+      EXPECT_EQ(a.CommandWaitUntilNs(), rx + 8 * kMs) << "no history: the reception itself";
+    }
+    if (k == 7) {
+      // The earliest phase seen is 0.1 ms: the wait ends 8 ms after t0 + 7 cycles + 0.1 ms.
+      EXPECT_EQ(a.CommandWaitUntilNs(), t0 + 7 * cycle + 100000 + 8 * kMs);
+      EXPECT_EQ(a.status_lateness_ns(), 4900000);
+    }
+  }
+  // A restarted line forgets the phase.
+  a.Reset();
+  a.BeginCycle(InAlter(1), t0 + 3 * kMs, true);
+  EXPECT_EQ(a.CommandWaitUntilNs(), t0 + 3 * kMs + 8 * kMs);
+}
+
 }  // namespace
 }  // namespace hpt::puma_alter

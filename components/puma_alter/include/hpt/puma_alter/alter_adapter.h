@@ -21,12 +21,22 @@
 /// (alter_profile.h: at 38 400 bps the CORRECTION takes 9.90 ms of the 20 ms); so capture ->
 /// CORRECTION is the vision latency instead of one whole cycle more.
 ///
+/// The deadline runs from the end of STATUS on the line, which the adapter sees late by however
+/// long the serial driver took to hand the bytes over. So the wait ends at a fixed phase of the
+/// controller's cycle, not at a fixed time after reception: the earliest reception of the last
+/// kPhaseWindow cycles (reception minus cycle x cycle_ms, minimised) estimates the end of
+/// STATUS of each cycle, and the wait ends CommandWaitNs() after that estimate
+/// (CommandWaitUntilNs). A STATUS received 5 ms late leaves 3 ms of an 8 ms wait; one received
+/// 8 ms late is answered at once.
+///
 /// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
 /// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
 /// world-frame screw; a set point gives the world-mode correction from the STATUS pose to the
 /// target. Both are scaled (direction kept) to step_margin times the per-cycle limits, so the
 /// controller never has to clamp. Incremental mode throughout.
 
+#include <array>
+#include <cstddef>
 #include <optional>
 
 #include "hpt/core/config.h"
@@ -136,6 +146,14 @@ class AlterAdapter {
 
   /// First half of a cycle: the robot state of a STATUS received at `received_ns`.
   RobotStateSample BeginCycle(const AlterStatus& status, TimeNs received_ns, bool link_up);
+  /// When the wait for this cycle's screw ends, adapter clock (see the file comment). Valid after
+  /// BeginCycle.
+  TimeNs CommandWaitUntilNs() const { return status_end_estimate_ns_ + config_.CommandWaitNs(); }
+  /// How late this cycle's STATUS arrived against the cycle's phase estimate, ns (>= 0).
+  TimeNs status_lateness_ns() const { return state_.stamp_ns - status_end_estimate_ns_; }
+  /// Cycles over which the earliest reception phase is taken.
+  static constexpr std::size_t kPhaseWindow = 64;
+
   /// True between BeginCycle and FinishCycle while waiting can help: the cycle is in ALTER, no
   /// leave is pending, and the latest command is a screw from an image captured before this
   /// STATUS.
@@ -163,6 +181,11 @@ class AlterAdapter {
   // The cycle between BeginCycle and FinishCycle.
   AlterStatus status_;
   RobotStateSample state_;
+  // Reception phase of the last kPhaseWindow cycles (received - cycle * cycle_ns), a ring.
+  std::array<TimeNs, kPhaseWindow> phases_{};
+  std::size_t phase_count_ = 0;
+  std::size_t phase_next_ = 0;
+  TimeNs status_end_estimate_ns_ = 0;
 };
 
 }  // namespace hpt::puma_alter
