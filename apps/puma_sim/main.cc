@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
   std::string config_path, link_path;
   int baud = 0;
   int rt_priority = -1;
+  int cpu = -2;
+  std::string line_writes;
   double duration_s = 0;
   bool no_pace = false;
   std::vector<std::string> faults;
@@ -96,7 +98,9 @@ int main(int argc, char** argv) {
   app.add_option("--baud", baud, "line rate, 19200 or 38400 (default from the config: 38400)");
   app.add_option("--fault", faults, "inject kind@cycle[:value]: bad_crc, drop_status, delay_status, garbage, "
                                     "drop_correction, hang_up");
-  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off)");
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off; default from the config: 20)");
+  app.add_option("--cpu", cpu, "run the cycle loop on this CPU (-1 = any; default from the config: any)");
+  app.add_option("--line-writes", line_writes, "per_message (default) or per_byte: how paced bytes reach the pty");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
   std::string participant_path, topic_suffix;
@@ -120,6 +124,15 @@ int main(int argc, char** argv) {
   if (!link_path.empty()) cfg.link_path = link_path;
   if (baud != 0) cfg.controller.profile.baud_bps = baud;
   if (rt_priority >= 0) cfg.realtime_priority = rt_priority;
+  if (cpu >= -1) cfg.cpu = cpu;
+  if (line_writes == "per_byte") {
+    cfg.line_writes = hpt::puma_alter::LineWrites::kPerByte;
+  } else if (line_writes == "per_message") {
+    cfg.line_writes = hpt::puma_alter::LineWrites::kPerMessage;
+  } else if (!line_writes.empty()) {
+    std::fprintf(stderr, "puma_sim: --line-writes '%s' is neither per_message nor per_byte\n", line_writes.c_str());
+    return 2;
+  }
   if (no_pace) cfg.pace_line = false;
   for (const auto& f : faults) {
     auto spec = ParseFault(f);

@@ -5,6 +5,7 @@
 #include <poll.h>
 #include <stdlib.h>
 #include <sys/prctl.h>
+#include <sys/timerfd.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -32,6 +33,12 @@ std::span<const EnumName<FaultKind>> EnumNames(FaultKind) {
   return kNames;
 }
 
+std::span<const EnumName<LineWrites>> EnumNames(LineWrites) {
+  static constexpr EnumName<LineWrites> kNames[] = {{LineWrites::kPerByte, "per_byte"},
+                                                    {LineWrites::kPerMessage, "per_message"}};
+  return kNames;
+}
+
 Status FaultSpec::Validate() const {
   ConfigProblems p;
   p.Check(cycle >= 0, "cycle", ValueToString(cycle) + " must be >= 0");
@@ -48,6 +55,8 @@ Status EmulatorConfig::Validate() const {
   p.Merge("ddcmp", ddcmp.Validate());
   p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority", ValueToString(realtime_priority) + " is outside 0..99");
   p.Check(max_status_delay_ms >= 0, "max_status_delay_ms", ValueToString(max_status_delay_ms) + " must be >= 0");
+  p.Check(spin_us >= 0 && spin_us <= 2000, "spin_us", ValueToString(spin_us) + " is outside 0..2000");
+  p.Check(cpu >= -1, "cpu", ValueToString(cpu) + " must be -1 (any) or a CPU number >= 0");
   for (std::size_t i = 0; i < faults.size(); ++i) p.Merge("faults[" + std::to_string(i) + "]", faults[i].Validate());
   return p.ToStatus("PUMA emulator");
 }
@@ -56,6 +65,8 @@ struct PumaEmulator::Impl {
   struct OutByte {
     std::uint8_t b;
     TimeNs due;
+    bool last;                  // last byte of its message
+    std::int64_t status_cycle;  // the STATUS this byte ends, -1 otherwise
   };
   struct Arrived {
     AlterCorrection c;
@@ -69,6 +80,8 @@ struct PumaEmulator::Impl {
   DdcmpStreamDecoder decoder;
   int master = -1;
   int held_slave = -1;
+  bool peer = false;  // master is a connected stream descriptor, not a pty
+  StatusWriteObserver on_status_write;
   std::string slave_path;
   TimeNs char_ns = 0;
   TimeNs tx_free_ns = 0;  // when the output line is free (virtual)
@@ -132,28 +145,50 @@ struct PumaEmulator::Impl {
     held_slave = master = -1;
   }
 
-  void Enqueue(const std::vector<std::uint8_t>& bytes, TimeNs now, TimeNs extra_delay = 0) {
-    if (line_down) return;
+  void Enqueue(const std::vector<std::uint8_t>& bytes, TimeNs now, TimeNs extra_delay = 0, std::int64_t status_cycle = -1) {
+    if (line_down || bytes.empty()) return;
     TimeNs t = std::max(now + extra_delay, tx_free_ns);
     for (std::uint8_t b : bytes) {
       t += cfg.pace_line ? char_ns : 0;
-      out.push_back(OutByte{b, t});
+      out.push_back(OutByte{b, t, false, -1});
     }
+    out.back().last = true;
+    out.back().status_cycle = status_cycle;
     tx_free_ns = t;
   }
 
+  // When the next write is due: the front byte per_byte, the end of the front message per_message.
+  TimeNs NextWriteDue() const {
+    if (out.empty()) return kNever;
+    if (cfg.line_writes == LineWrites::kPerByte) return out.front().due;
+    for (const OutByte& o : out) {
+      if (o.last) return o.due;
+    }
+    return out.back().due;
+  }
+
+  // Writes every byte that is due: per_byte each due byte, per_message each message whose last
+  // byte is due. Reports the STATUS whose last byte went out.
   void Flush(TimeNs now) {
-    std::uint8_t buf[256];
-    while (!out.empty() && out.front().due <= now) {
+    std::uint8_t buf[512];
+    while (!out.empty() && NextWriteDue() <= now) {
       std::size_t n = 0;
+      StatusWrite done{-1, 0, 0};
       while (n < sizeof(buf) && !out.empty() && out.front().due <= now) {
-        buf[n++] = out.front().b;
+        const OutByte o = out.front();
+        buf[n++] = o.b;
         out.pop_front();
+        if (o.status_cycle >= 0) done = StatusWrite{o.status_cycle, o.due, 0};
+        if (o.last && cfg.line_writes == LineWrites::kPerMessage && NextWriteDue() > now) break;
       }
       if (master >= 0) {
         // A full tty buffer (nobody reading the slave) drops the bytes, as a UART would.
         const ssize_t w = ::write(master, buf, n);
         (void)w;
+      }
+      if (done.cycle >= 0 && on_status_write) {
+        done.written_ns = MonotonicNowNs();
+        on_status_write(done);
       }
     }
   }
@@ -340,7 +375,7 @@ struct PumaEmulator::Impl {
           if (bad_crc) tx[8 + 5] ^= 0x5Au;  // a data byte: the data CRC fails, the header is fine
           TimeNs end = start + LineTimeNs(static_cast<int>(tx.size()), cfg.controller.profile.baud_bps);
           if (!drop) {
-            Enqueue(tx, t, delay);
+            Enqueue(tx, t, delay, alter_cycle);
             end = tx_free_ns;
           }
           pending.push_back(Pending{alter_cycle, echo, end + ctl.config().profile.DeadlineNs(), end});
@@ -379,11 +414,38 @@ Expected<std::unique_ptr<PumaEmulator>> PumaEmulator::Create(const EmulatorConfi
   return emu;
 }
 
+Expected<std::unique_ptr<PumaEmulator>> PumaEmulator::CreateOnPeer(const EmulatorConfig& config, int fd) {
+  if (fd < 0) return MakeError(ErrorCode::kInvalidArgument, "PUMA emulator peer: descriptor " + std::to_string(fd) + " is not open");
+  HPT_TRY(config.Validate());
+  ConfigProblems p;
+  p.Check(config.link_path.empty(), "link_path", "'" + config.link_path + "' cannot be linked: a peer descriptor has no device");
+  for (std::size_t i = 0; i < config.faults.size(); ++i) {
+    p.Check(config.faults[i].kind != FaultKind::kHangUp, "faults[" + std::to_string(i) + "].kind",
+            "hang_up needs a pty to reopen, not a peer descriptor");
+  }
+  HPT_TRY(p.ToStatus("PUMA emulator on a peer"));
+  HPT_ASSIGN_OR_RETURN(AlterController ctl, AlterController::Create(config.controller));
+  std::unique_ptr<PumaEmulator> emu(new PumaEmulator(config, std::move(ctl)));
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) != 0) {
+    return MakeError(ErrorCode::kInvalidArgument, "PUMA emulator peer: descriptor " + std::to_string(fd) + ": " + std::strerror(errno));
+  }
+  emu->impl_->master = fd;
+  emu->impl_->peer = true;
+  return emu;
+}
+
+void PumaEmulator::SetStatusWriteObserver(StatusWriteObserver observer) { impl_->on_status_write = std::move(observer); }
+
 std::string PumaEmulator::device_path() const {
   return impl_->cfg.link_path.empty() ? impl_->slave_path : impl_->cfg.link_path;
 }
 
 void PumaEmulator::InjectFault(FaultSpec fault) {
+  if (impl_->peer && fault.kind == FaultKind::kHangUp) {
+    std::fprintf(stderr, "puma_sim: hang_up ignored: a peer descriptor cannot be reopened\n");
+    return;
+  }
   std::lock_guard<std::mutex> lock(impl_->mu);
   impl_->injected.push_back(fault);
 }
@@ -395,10 +457,12 @@ EmulatorSnapshot PumaEmulator::Snapshot() const {
 
 void PumaEmulator::Run(const std::atomic<bool>& stop) {
   Impl& m = *impl_;
-  ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake on time: the cycle grid is sub-millisecond
-  if (m.cfg.realtime_priority > 0) {
-    if (Status s = MakeThreadRealtime(m.cfg.realtime_priority); !s) std::fprintf(stderr, "puma_sim: %s\n", s.error().message.c_str());
-  }
+  EnterRealtime("puma_sim", m.cfg.realtime_priority, m.cfg.lock_memory, m.cfg.cpu);
+  // The absolute timer of every wait: an event at t wakes the loop at t - spin on the grid of
+  // CLOCK_MONOTONIC (no relative sleep computed from a clock read that may itself be late).
+  const int timer = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (timer < 0) std::fprintf(stderr, "puma_sim: timerfd_create failed (%s), waiting with relative timeouts\n", std::strerror(errno));
+  const TimeNs spin_ns = static_cast<TimeNs>(m.cfg.spin_us * 1e3);
   const TimeNs cycle_ns = m.ctl.config().profile.CycleNs();
   TimeNs next_cycle = MonotonicNowNs() + cycle_ns;
   std::uint64_t restarts = 0;
@@ -440,17 +504,41 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
     }
     // Sleep until the next absolute event: cycle tick, byte due, link timer, or the stop check.
     TimeNs wake = std::min(next_cycle, now + kStopCheckNs);
-    if (!m.out.empty()) wake = std::min(wake, m.out.front().due);
+    wake = std::min(wake, m.NextWriteDue());
     wake = std::min(wake, m.link.NextTimerNs());
     if (m.line_down) wake = std::min(wake, m.hangup_until_ns);
     if (!m.pending.empty()) wake = std::min(wake, m.pending.front().deadline);
-    for (const auto& a : m.arrived) wake = std::min(wake, a.arrival);
+    // A CORRECTION still on the line is decided when its last byte is in (one already in waits
+    // for its cycle and needs no wake-up).
+    for (const auto& a : m.arrived) {
+      if (a.arrival > now) wake = std::min(wake, a.arrival);
+    }
     now = MonotonicNowNs();
-    const TimeNs left = std::max<TimeNs>(0, wake - now);
-    timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
-    pollfd p{m.master, POLLIN, 0};
-    ::ppoll(&p, m.master >= 0 ? 1 : 0, &ts, nullptr);
+    if (wake - now <= spin_ns) {
+      // Close to the event: spin (the loop reads the input on every pass) instead of sleeping,
+      // so that the event is served within microseconds of its time.
+      continue;
+    }
+    pollfd p[2] = {{m.master, POLLIN, 0}, {timer, POLLIN, 0}};
+    const nfds_t nfds = m.master >= 0 ? 2 : 1;
+    pollfd* first = m.master >= 0 ? &p[0] : &p[1];
+    if (timer >= 0) {
+      const TimeNs at = wake - spin_ns;
+      itimerspec its{};
+      its.it_value.tv_sec = static_cast<time_t>(at / kNsPerSecond);
+      its.it_value.tv_nsec = static_cast<long>(at % kNsPerSecond);
+      ::timerfd_settime(timer, TFD_TIMER_ABSTIME, &its, nullptr);
+      ::ppoll(first, nfds, nullptr, nullptr);
+      std::uint64_t expirations = 0;
+      const ssize_t r = ::read(timer, &expirations, sizeof(expirations));
+      (void)r;
+    } else {
+      const TimeNs left = wake - spin_ns - now;
+      timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
+      ::ppoll(first, nfds - 1, &ts, nullptr);
+    }
   }
+  if (timer >= 0) ::close(timer);
 }
 
 }  // namespace hpt::puma_alter

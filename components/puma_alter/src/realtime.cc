@@ -3,12 +3,35 @@
 #include <errno.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <string>
 
 namespace hpt::puma_alter {
+namespace {
+
+// True when the process may lock any amount of memory: CAP_IPC_LOCK (bit 14 of CapEff in
+// /proc/self/status) or an unlimited RLIMIT_MEMLOCK. With MCL_FUTURE and a finite limit, every
+// later allocation beyond the limit would fail, so only an unlimited lock is attempted.
+bool MayLockAllMemory() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_MEMLOCK, &r) == 0 && r.rlim_cur == RLIM_INFINITY) return true;
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("CapEff:", 0) != 0) continue;
+    const unsigned long long caps = std::stoull(line.substr(7), nullptr, 16);
+    return (caps >> 14) & 1ULL;
+  }
+  return false;
+}
+
+}  // namespace
 
 Status MakeThreadRealtime(int priority) {
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
@@ -20,9 +43,66 @@ Status MakeThreadRealtime(int priority) {
   const int rc = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p);
   if (rc != 0) {
     return MakeError(ErrorCode::kPermissionDenied,
-                     "SCHED_FIFO priority " + std::to_string(priority) + " refused: " + std::strerror(rc));
+                     "SCHED_FIFO priority " + std::to_string(priority) + " refused (" + std::strerror(rc) +
+                         "; needs CAP_SYS_NICE or an RLIMIT_RTPRIO >= " + std::to_string(priority) +
+                         "): running at normal priority, the cycle timing will follow the machine's load "
+                         "(set realtime_priority to 0 to silence this)");
   }
   return Ok();
+}
+
+Status LockProcessMemory() {
+  if (!MayLockAllMemory()) {
+    return MakeError(ErrorCode::kPermissionDenied,
+                     "mlockall not attempted (needs CAP_IPC_LOCK or an unlimited RLIMIT_MEMLOCK): pages may be faulted "
+                     "in during a cycle (set lock_memory to false to silence this)");
+  }
+  if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return Ok();
+  const int err = errno;
+  if (err == EPERM || err == ENOMEM || err == EAGAIN) {
+    return MakeError(ErrorCode::kPermissionDenied,
+                     std::string("mlockall refused (") + std::strerror(err) +
+                         "; needs CAP_IPC_LOCK or a larger RLIMIT_MEMLOCK): pages may be faulted in during a cycle "
+                         "(set lock_memory to false to silence this)");
+  }
+  return MakeError(ErrorCode::kIoError, std::string("mlockall failed: ") + std::strerror(err));
+}
+
+Status PinThreadToCpu(int cpu) {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return MakeError(ErrorCode::kInvalidArgument, "cpu " + std::to_string(cpu) + " does not exist");
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  const int rc = ::pthread_setaffinity_np(::pthread_self(), sizeof(set), &set);
+  if (rc != 0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "cpu " + std::to_string(cpu) + " refused (" + std::strerror(rc) + "): not a CPU this process may use");
+  }
+  return Ok();
+}
+
+bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu) {
+  bool all = true;
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+  if (cpu >= 0) {
+    if (Status s = PinThreadToCpu(cpu); !s) {
+      std::fprintf(stderr, "%s: %s; running on any CPU\n", who, s.error().message.c_str());
+      all = false;
+    }
+  }
+  if (priority > 0) {
+    if (Status s = MakeThreadRealtime(priority); !s) {
+      std::fprintf(stderr, "%s: %s\n", who, s.error().message.c_str());
+      all = false;
+    }
+  }
+  if (lock_memory) {
+    if (Status s = LockProcessMemory(); !s) {
+      std::fprintf(stderr, "%s: %s\n", who, s.error().message.c_str());
+      all = false;
+    }
+  }
+  return all;
 }
 
 }  // namespace hpt::puma_alter

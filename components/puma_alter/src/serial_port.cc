@@ -104,6 +104,18 @@ Expected<SerialPort> SerialPort::Open(const std::string& device, int baud_bps) {
   return port;
 }
 
+Expected<SerialPort> SerialPort::AdoptPeer(int fd, std::string name, int baud_bps) {
+  if (fd < 0) return MakeError(ErrorCode::kInvalidArgument, "peer line " + name + ": descriptor " + std::to_string(fd) + " is not open");
+  SerialPort port(fd, std::move(name), baud_bps);
+  HPT_TRY(CheckBaudRate(baud_bps));
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) != 0) {
+    const int err = errno;
+    return MakeError(ErrorCode::kInvalidArgument, "peer line " + port.device_ + ": " + ErrnoText(err));
+  }
+  return port;
+}
+
 SerialPort::SerialPort(SerialPort&& o) noexcept : fd_(o.fd_), device_(std::move(o.device_)), baud_bps_(o.baud_bps_) { o.fd_ = -1; }
 
 SerialPort& SerialPort::operator=(SerialPort&& o) noexcept {

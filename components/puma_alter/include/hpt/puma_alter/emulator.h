@@ -10,10 +10,20 @@
 /// never accumulates): at t_k it starts STATUS k; cycle k ends when its CORRECTION has arrived
 /// before deadline_k (alter_profile.h), or at deadline_k as a miss (AlterController::EndCycle).
 ///
-/// Line model: output bytes leave at the configured rate (each byte is written to the pty when its
-/// 10 bit times have elapsed); input bytes are stamped with the time they would have finished
-/// arriving at that rate (arrival_i = max(read time, arrival_{i-1}) + char time). A STATUS that
-/// cannot start within `max_status_delay_ms` of t_k because the line is still busy is skipped.
+/// Line model: output bytes leave at the configured rate, byte i of a message being due when its
+/// 10 bit times have elapsed; no byte reaches the host before it is due. With `line_writes`
+/// per_byte each byte is written to the pty when it is due; with per_message (the default) a
+/// message (a STATUS, an ACK, a burst of garbage) is written in one piece when its last byte is
+/// due, so the host completes the message at the same time with one kernel hand-over instead of
+/// one per byte. Input bytes are stamped with the time they would have finished arriving at that
+/// rate (arrival_i = max(read time, arrival_{i-1}) + char time). A STATUS that cannot start
+/// within `max_status_delay_ms` of t_k because the line is still busy is skipped.
+///
+/// Timing: the loop waits for the next event (cycle tick, write due, link timer, deadline) on an
+/// absolute CLOCK_MONOTONIC timer (timerfd, TFD_TIMER_ABSTIME) together with the line's input,
+/// wakes `spin_us` early and spins (polling the input) for the rest, under SCHED_FIFO
+/// `realtime_priority` with its memory locked (`lock_memory`), on CPU `cpu` if set, as far as
+/// the process may.
 ///
 /// Faults (config or InjectFault): a bad data CRC in STATUS k, a dropped STATUS, a delayed STATUS,
 /// garbage bytes before STATUS, dropped CORRECTIONs (the controller ignores the next n), and a
@@ -29,6 +39,7 @@
 #include "hpt/core/config.h"
 #include "hpt/puma_alter/alter_controller.h"
 #include "hpt/puma_alter/ddcmp_link.h"
+#include "hpt/puma_alter/realtime.h"
 
 namespace hpt::puma_alter {
 
@@ -57,15 +68,30 @@ struct FaultSpec {
   Status Validate() const;
 };
 
+/// How paced output reaches the pty (see the line model above).
+enum class LineWrites { kPerByte, kPerMessage };
+std::span<const EnumName<LineWrites>> EnumNames(LineWrites);
+
 /// The emulator's configuration (YAML: the keys below).
 struct EmulatorConfig {
   ControllerConfig controller;
   DdcmpLinkConfig ddcmp = AlterDdcmpDefaults();  ///< latest-value resending
   /// SCHED_FIFO priority of the Run() thread (1..99), 0 = normal scheduling. Needs
   /// CAP_SYS_NICE; when refused the loop runs at normal priority and says so once on stderr.
-  int realtime_priority = 0;
+  int realtime_priority = kDefaultRealtimePriority;
+  /// Lock the process's memory (mlockall) when Run() starts; refused without CAP_IPC_LOCK or an
+  /// unlimited RLIMIT_MEMLOCK (said once on stderr, the loop runs on).
+  bool lock_memory = true;
+  /// Run the loop on this CPU (>= 0), -1 = any. The host's loop on the same CPU makes every
+  /// hand-over a local wake-up (realtime.h); refused for a CPU the process may not use (said
+  /// once on stderr, the loop runs on any CPU).
+  int cpu = -1;
+  /// Wake this long before each timed event and spin for the rest, us, 0..2000 (0: sleep to the
+  /// event). Costs about spin_us of CPU per event (three or four events per cycle per_message).
+  double spin_us = 200;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
+  LineWrites line_writes = LineWrites::kPerMessage;  ///< see the line model
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
   std::vector<FaultSpec> faults;    ///< faults to inject
   std::uint64_t seed = 1;           ///< garbage bytes generator seed
@@ -75,8 +101,12 @@ struct EmulatorConfig {
     a->Visit("controller", &controller);
     a->Visit("ddcmp", &ddcmp);
     a->Visit("realtime_priority", &realtime_priority);
+    a->Visit("lock_memory", &lock_memory);
+    a->Visit("cpu", &cpu);
+    a->Visit("spin_us", &spin_us);
     a->Visit("link_path", &link_path);
     a->Visit("pace_line", &pace_line);
+    a->Visit("line_writes", &line_writes);
     a->Visit("max_status_delay_ms", &max_status_delay_ms);
     a->Visit("faults", &faults);
     a->Visit("seed", &seed);
@@ -132,14 +162,30 @@ struct EmulatorSnapshot {
 /// Called in the emulator thread after every cycle with the cycle's report and the state.
 using CycleObserver = std::function<void(std::int64_t cycle, const CycleReport&, const EmulatorSnapshot&)>;
 
+/// When the last byte of a STATUS went to the line (for benchmarks that split the host's cycle
+/// jitter into the emulator's lateness and the transfer to the host).
+struct StatusWrite {
+  std::int64_t cycle = 0;  ///< cycle of the STATUS
+  TimeNs due_ns = 0;       ///< when its last byte is due by the line model (CLOCK_MONOTONIC)
+  TimeNs written_ns = 0;   ///< when write() of its last byte returned (CLOCK_MONOTONIC)
+};
+using StatusWriteObserver = std::function<void(const StatusWrite&)>;
+
 /// The emulated controller on a pseudo-terminal.
 class PumaEmulator {
  public:
   /// Validates, opens the pty and links it. Errors: kInvalidConfig, kIoError (pty, symlink).
   static Expected<std::unique_ptr<PumaEmulator>> Create(const EmulatorConfig& config);
+
+  /// The same controller on a connected stream descriptor instead of a pty (one end of a
+  /// socketpair; the emulator owns and closes it): a peer link for benchmarks that measure what
+  /// the pseudo-terminal adds. `link_path` must be empty and no hang-up fault can be injected
+  /// (there is no device to reopen). Errors: kInvalidConfig (also for those two), kInvalidArgument
+  /// for a negative descriptor.
+  static Expected<std::unique_ptr<PumaEmulator>> CreateOnPeer(const EmulatorConfig& config, int fd);
   ~PumaEmulator();
 
-  /// The device the host should open (the link path if set, else the slave).
+  /// The device the host should open (the link path if set, else the slave; "" on a peer).
   std::string device_path() const;
 
   /// Runs the loop in the calling thread until `stop` becomes true (checked at least every 5 ms).
@@ -150,6 +196,8 @@ class PumaEmulator {
 
   /// Called after each cycle; set before Run.
   void SetCycleObserver(CycleObserver observer) { observer_ = std::move(observer); }
+  /// Called after the last byte of each STATUS is written; set before Run.
+  void SetStatusWriteObserver(StatusWriteObserver observer);
 
   /// Thread-safe copy of the state.
   EmulatorSnapshot Snapshot() const;

@@ -41,6 +41,13 @@ class SerialPort {
   /// 8N1 at `baud_bps` with no flow control, and discards stale input and output.
   static Expected<SerialPort> Open(const std::string& device, int baud_bps);
 
+  /// Wraps an open, connected stream descriptor that is not a tty (one end of a socketpair: the
+  /// peer link benchmarks use to measure what a pseudo-terminal adds). Takes ownership and sets
+  /// O_NONBLOCK; `name` stands for the device in errors. No termios: the speed is only recorded
+  /// (CheckBaudRate still applies). Errors: kInvalidArgument for a closed descriptor or an
+  /// unsupported baud rate.
+  static Expected<SerialPort> AdoptPeer(int fd, std::string name, int baud_bps);
+
   SerialPort(SerialPort&& other) noexcept;
   SerialPort& operator=(SerialPort&& other) noexcept;
   SerialPort(const SerialPort&) = delete;
