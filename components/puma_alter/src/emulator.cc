@@ -55,7 +55,7 @@ Status EmulatorConfig::Validate() const {
   p.Merge("ddcmp", ddcmp.Validate());
   p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority", ValueToString(realtime_priority) + " is outside 0..99");
   p.Check(max_status_delay_ms >= 0, "max_status_delay_ms", ValueToString(max_status_delay_ms) + " must be >= 0");
-  p.Check(spin_us >= 0 && spin_us <= 2000, "spin_us", ValueToString(spin_us) + " is outside 0..2000");
+  p.Check(spin_us >= 0 && spin_us <= 5000, "spin_us", ValueToString(spin_us) + " is outside 0..5000");
   p.Check(cpu >= -1, "cpu", ValueToString(cpu) + " must be -1 (any) or a CPU number >= 0");
   for (std::size_t i = 0; i < faults.size(); ++i) p.Merge("faults[" + std::to_string(i) + "]", faults[i].Validate());
   return p.ToStatus("PUMA emulator");
@@ -502,9 +502,13 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
       std::lock_guard<std::mutex> lock(m.mu);
       m.snap.link_restarts = restarts;
     }
-    // Sleep until the next absolute event: cycle tick, byte due, link timer, or the stop check.
+    // Sleep until the next absolute event: cycle tick, write due, link timer, deadline, or the
+    // stop check. Only writes are time-critical (the host sees them; everything else is computed
+    // on the grid or the line model, so waking late there changes nothing): the loop wakes
+    // spin_us before a write and spins to it, since waking from a sleep can itself be late by
+    // hundreds of microseconds on a loaded machine.
+    const TimeNs write_due = m.NextWriteDue();
     TimeNs wake = std::min(next_cycle, now + kStopCheckNs);
-    wake = std::min(wake, m.NextWriteDue());
     wake = std::min(wake, m.link.NextTimerNs());
     if (m.line_down) wake = std::min(wake, m.hangup_until_ns);
     if (!m.pending.empty()) wake = std::min(wake, m.pending.front().deadline);
@@ -514,16 +518,12 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
       if (a.arrival > now) wake = std::min(wake, a.arrival);
     }
     now = MonotonicNowNs();
-    if (wake - now <= spin_ns) {
-      // Close to the event: spin (the loop reads the input on every pass) instead of sleeping,
-      // so that the event is served within microseconds of its time.
-      continue;
-    }
+    if (wake <= now || write_due - now <= spin_ns) continue;  // due now, or spinning to a write
+    const TimeNs at = std::min(wake, write_due - spin_ns);
     pollfd p[2] = {{m.master, POLLIN, 0}, {timer, POLLIN, 0}};
     const nfds_t nfds = m.master >= 0 ? 2 : 1;
     pollfd* first = m.master >= 0 ? &p[0] : &p[1];
     if (timer >= 0) {
-      const TimeNs at = wake - spin_ns;
       itimerspec its{};
       its.it_value.tv_sec = static_cast<time_t>(at / kNsPerSecond);
       its.it_value.tv_nsec = static_cast<long>(at % kNsPerSecond);
@@ -533,7 +533,7 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
       const ssize_t r = ::read(timer, &expirations, sizeof(expirations));
       (void)r;
     } else {
-      const TimeNs left = wake - spin_ns - now;
+      const TimeNs left = at - now;
       timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
       ::ppoll(first, nfds - 1, &ts, nullptr);
     }

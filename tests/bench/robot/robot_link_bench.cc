@@ -20,7 +20,7 @@
 // 0 = off), HPT_BENCH_LEGS (comma list of adapter,pty,peer; default all), HPT_BENCH_LINE_WRITES
 // (per_message or per_byte, the emulator's default per_message), HPT_BENCH_SPIN_US (the
 // emulator's spin_us, default its default), HPT_BENCH_CPU (pin both ends to this CPU, default
-// unpinned).
+// the last one, -1 unpinned).
 #include <benchmark/benchmark.h>
 #include <pthread.h>
 #include <sched.h>
@@ -355,7 +355,8 @@ void BM_LiveLink(benchmark::State& state) {
   if (writes == "per_byte") base.line_writes = LineWrites::kPerByte;
   if (writes == "per_message") base.line_writes = LineWrites::kPerMessage;
   if (std::getenv("HPT_BENCH_SPIN_US") != nullptr) base.spin_us = EnvInt("HPT_BENCH_SPIN_US", 0);
-  const int cpu = EnvInt("HPT_BENCH_CPU", -1);
+  // Both ends on the last CPU by default (local hand-overs, see realtime.h); -1 unpinned.
+  const int cpu = EnvInt("HPT_BENCH_CPU", static_cast<int>(std::thread::hardware_concurrency()) - 1);
   for (auto _ : state) {
     std::map<std::string, Leg> done;
     std::printf("\nALTER link, adapter vs emulator, 38400 bps, %d cycles per leg, SCHED_FIFO %d, emulator writes %s, spin %.0f us, %s\n",

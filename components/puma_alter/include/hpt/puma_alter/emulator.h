@@ -21,7 +21,7 @@
 ///
 /// Timing: the loop waits for the next event (cycle tick, write due, link timer, deadline) on an
 /// absolute CLOCK_MONOTONIC timer (timerfd, TFD_TIMER_ABSTIME) together with the line's input,
-/// wakes `spin_us` early and spins (polling the input) for the rest, under SCHED_FIFO
+/// wakes `spin_us` before a write and spins (polling the input) to its due time, under SCHED_FIFO
 /// `realtime_priority` with its memory locked (`lock_memory`), on CPU `cpu` if set, as far as
 /// the process may.
 ///
@@ -86,9 +86,12 @@ struct EmulatorConfig {
   /// hand-over a local wake-up (realtime.h); refused for a CPU the process may not use (said
   /// once on stderr, the loop runs on any CPU).
   int cpu = -1;
-  /// Wake this long before each timed event and spin for the rest, us, 0..2000 (0: sleep to the
-  /// event). Costs about spin_us of CPU per event (three or four events per cycle per_message).
-  double spin_us = 200;
+  /// Wake this long before each write and spin to its due time, us, 0..5000 (0: sleep to the
+  /// write). Waking from a sleep is late by up to the machine's scheduling latency (measured
+  /// p99 0.3-0.5 ms on a loaded 2-core virtual machine), spinning is not; other events are
+  /// computed on the grid and need no spin. Costs about spin_us of CPU per message written
+  /// (one or two per cycle per_message, every byte per_byte).
+  double spin_us = 1000;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
   LineWrites line_writes = LineWrites::kPerMessage;  ///< see the line model
