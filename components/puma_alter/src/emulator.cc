@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <stdlib.h>
+#include <sys/ioctl.h>
 #include <sys/prctl.h>
 #include <sys/timerfd.h>
 #include <termios.h>
@@ -36,6 +37,11 @@ std::span<const EnumName<FaultKind>> EnumNames(FaultKind) {
 std::span<const EnumName<LineWrites>> EnumNames(LineWrites) {
   static constexpr EnumName<LineWrites> kNames[] = {{LineWrites::kPerByte, "per_byte"},
                                                     {LineWrites::kPerMessage, "per_message"}};
+  return kNames;
+}
+
+std::span<const EnumName<PtyInput>> EnumNames(PtyInput) {
+  static constexpr EnumName<PtyInput> kNames[] = {{PtyInput::kInject, "inject"}, {PtyInput::kMaster, "master"}};
   return kNames;
 }
 
@@ -81,6 +87,7 @@ struct PumaEmulator::Impl {
   int master = -1;
   int held_slave = -1;
   bool peer = false;  // master is a connected stream descriptor, not a pty
+  bool inject = false;  // hand output to the slave's line discipline (TIOCSTI) instead of the master
   StatusWriteObserver on_status_write;
   std::string slave_path;
   TimeNs char_ns = 0;
@@ -103,6 +110,7 @@ struct PumaEmulator::Impl {
   Impl(const EmulatorConfig& c, AlterController controller)
       : cfg(c), ctl(std::move(controller)), link(c.ddcmp), decoder(static_cast<std::size_t>(c.ddcmp.max_data_bytes)), rng(c.seed), faults(c.faults) {
     char_ns = CharTimeNs(cfg.controller.profile.baud_bps);
+    inject = c.pty_input == PtyInput::kInject;
     snap.joints = ctl.joints();
     snap.X_W_F = ctl.X_W_F();
     snap.in_alter = ctl.in_alter();
@@ -167,11 +175,13 @@ struct PumaEmulator::Impl {
     return out.back().due;
   }
 
-  // Writes every byte that is due: per_byte each due byte, per_message each message whose last
-  // byte is due. Reports the STATUS whose last byte went out.
+  // Writes every byte that is due. per_byte wakes for each byte; per_message wakes for the end
+  // of each message (NextWriteDue) and, being awake, sends whatever is due by then: waking
+  // spin_us early sends the due head of the message in one hand-over, and the spin to the last
+  // byte sends the few bytes that fall due meanwhile. Reports the STATUS whose last byte went out.
   void Flush(TimeNs now) {
     std::uint8_t buf[512];
-    while (!out.empty() && NextWriteDue() <= now) {
+    while (!out.empty() && out.front().due <= now) {
       std::size_t n = 0;
       StatusWrite done{-1, 0, 0};
       while (n < sizeof(buf) && !out.empty() && out.front().due <= now) {
@@ -179,17 +189,39 @@ struct PumaEmulator::Impl {
         buf[n++] = o.b;
         out.pop_front();
         if (o.status_cycle >= 0) done = StatusWrite{o.status_cycle, o.due, 0};
-        if (o.last && cfg.line_writes == LineWrites::kPerMessage && NextWriteDue() > now) break;
       }
-      if (master >= 0) {
-        // A full tty buffer (nobody reading the slave) drops the bytes, as a UART would.
-        const ssize_t w = ::write(master, buf, n);
-        (void)w;
-      }
+      Send(buf, n);
       if (done.cycle >= 0 && on_status_write) {
         done.written_ns = MonotonicNowNs();
         on_status_write(done);
       }
+    }
+  }
+
+  // Hands bytes to the host. Injected into the slave's line discipline (TIOCSTI on the held
+  // slave) they are in the host's input queue when the call returns; written to the master they
+  // wait for the kernel's flip-buffer worker, a normal-priority thread that a loaded machine runs
+  // milliseconds late. Injection needs CAP_SYS_ADMIN; refused once, the master is used from then.
+  void Send(const std::uint8_t* buf, std::size_t n) {
+    std::size_t done = 0;
+    if (inject && !peer && held_slave >= 0) {
+      for (; done < n; ++done) {
+        if (::ioctl(held_slave, TIOCSTI, &buf[done]) != 0) {
+          const int err = errno;
+          inject = false;
+          std::fprintf(stderr,
+                       "puma_sim: pty_input inject refused (TIOCSTI: %s; needs CAP_SYS_ADMIN): writing to the pty master, "
+                       "whose bytes reach the host through the kernel's flip-buffer worker (set pty_input: master to "
+                       "silence this)\n",
+                       std::strerror(err));
+          break;
+        }
+      }
+    }
+    if (done < n && master >= 0) {
+      // A full tty buffer (nobody reading the slave) drops the bytes, as a UART would.
+      const ssize_t w = ::write(master, buf + done, n - done);
+      (void)w;
     }
   }
 

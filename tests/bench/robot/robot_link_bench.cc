@@ -378,6 +378,11 @@ void BM_LiveLink(benchmark::State& state) {
       PrintRow("emulator: jitter of its writes [ms]", Q(leg.emu_jitter_ms), "ms", "");
       PrintRow("transfer written -> received [us]", Q(leg.transfer_us), "us", "");
       PrintRow("machine: FIFO 1 ms timer wakes late [us]", Q(leg.probe_us), "us", "");
+      const auto worst = std::max_element(leg.period_ms.begin(), leg.period_ms.end());
+      if (worst != leg.period_ms.end() && *worst > 29.0) {
+        std::printf("    longest period %.3f ms at reception %zu of %zu\n", *worst, static_cast<std::size_t>(worst - leg.period_ms.begin()),
+                    leg.period_ms.size());
+      }
       std::printf("    emulator: %llu missed cycles, %llu late corrections, %llu STATUS skipped, min slack %.3f ms\n",
                   static_cast<unsigned long long>(leg.missed), static_cast<unsigned long long>(leg.late),
                   static_cast<unsigned long long>(leg.skipped), leg.min_slack_ms);

@@ -20,7 +20,7 @@
 namespace hpt::puma_alter {
 namespace {
 
-TEST(EmulatorTimingTest, DefaultsRunRealtimeWithWholeMessagesAndASpin) {
+TEST(EmulatorTimingTest, DefaultsRunRealtimePerMessageWithASpin) {
   const EmulatorConfig e;
   EXPECT_EQ(e.realtime_priority, kDefaultRealtimePriority);
   EXPECT_TRUE(e.lock_memory);
@@ -103,9 +103,10 @@ TEST(SerialPortPeerTest, AdoptsAConnectedDescriptorButNotAClosedOneOrABadRate) {
 }
 
 // The emulator on a socketpair, a DDCMP host on the other end: the link comes up, STATUS
-// messages arrive in cycle order, each read ends on a frame boundary (whole-message writes), and
-// no STATUS is received before its last byte is due by the line model.
-TEST(EmulatorPeerTest, WritesEachMessageWholeAndNeverBeforeItIsDue) {
+// messages arrive in cycle order, and the line model holds byte by byte: whenever a read
+// returns, no byte of a STATUS frame is in that is not yet due (byte i of an n-byte frame is due
+// (n - 1 - i) character times before the last). Causality only: a slow reader passes as well.
+TEST(EmulatorPeerTest, SendsOnlyWhatIsDueAndNeverAStatusBeforeItsLastByte) {
   int sv[2];
   ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv), 0);
   EmulatorConfig cfg;
@@ -133,7 +134,13 @@ TEST(EmulatorPeerTest, WritesEachMessageWholeAndNeverBeforeItIsDue) {
   ASSERT_TRUE(port->WriteAll(tx, MonotonicNowNs() + kNsPerSecond));
   std::vector<std::int64_t> cycles;
   std::vector<TimeNs> received;
-  std::uint64_t fed = 0, reads = 0, reads_mid_frame = 0;
+  std::uint64_t fed = 0;
+  std::vector<std::pair<TimeNs, std::uint64_t>> read_log;  // (time after the read, bytes in so far)
+  struct Frame {
+    std::int64_t cycle;
+    std::uint64_t offset, end;
+  };
+  std::vector<Frame> frames;
   const TimeNs give_up = MonotonicNowNs() + 10 * kNsPerSecond;
   std::uint8_t buf[512];
   while (cycles.size() < 6 && MonotonicNowNs() < give_up) {
@@ -144,11 +151,17 @@ TEST(EmulatorPeerTest, WritesEachMessageWholeAndNeverBeforeItIsDue) {
     std::vector<DecodeEvent> events;
     decoder.Feed(std::span<const std::uint8_t>(buf, *n), &events);
     fed += *n;
-    ++reads;
-    if (events.empty() || events.back().end_offset != fed) ++reads_mid_frame;
+    read_log.emplace_back(now, fed);
     tx.clear();
     std::vector<std::vector<std::uint8_t>> delivered;
-    for (const DecodeEvent& e : events) link.OnEvent(e, now, &tx, &delivered);
+    for (const DecodeEvent& e : events) {
+      const std::size_t before = delivered.size();
+      link.OnEvent(e, now, &tx, &delivered);
+      if (delivered.size() > before) {
+        auto st = DecodeStatus(delivered.back());
+        if (st) frames.push_back(Frame{st->cycle, e.offset, e.end_offset});
+      }
+    }
     for (const auto& payload : delivered) {
       auto st = DecodeStatus(payload);
       ASSERT_TRUE(st) << st.error().message;
@@ -164,8 +177,8 @@ TEST(EmulatorPeerTest, WritesEachMessageWholeAndNeverBeforeItIsDue) {
   ASSERT_EQ(cycles.size(), 6u);
   EXPECT_TRUE(link.running());
   for (std::size_t i = 1; i < cycles.size(); ++i) EXPECT_EQ(cycles[i], cycles[i - 1] + 1);
-  EXPECT_GT(reads, 0u);
-  EXPECT_EQ(reads_mid_frame, 0u) << reads << " reads";
+  ASSERT_EQ(frames.size(), cycles.size());
+  const TimeNs char_ns = CharTimeNs(38400);
   std::lock_guard<std::mutex> lock(mu);
   ASSERT_GE(writes.size(), cycles.size());
   for (std::size_t i = 0; i < cycles.size(); ++i) {
@@ -173,6 +186,13 @@ TEST(EmulatorPeerTest, WritesEachMessageWholeAndNeverBeforeItIsDue) {
     ASSERT_NE(w, writes.end()) << "cycle " << cycles[i];
     EXPECT_GE(w->written_ns, w->due_ns) << "cycle " << cycles[i];
     EXPECT_GE(received[i], w->due_ns) << "cycle " << cycles[i];
+    const Frame& f = frames[i];
+    for (const auto& [t, in] : read_log) {
+      if (in <= f.offset || in > f.end) continue;
+      const TimeNs last_in_due = w->due_ns - static_cast<TimeNs>(f.end - in) * char_ns;
+      EXPECT_GE(t, last_in_due) << "cycle " << cycles[i] << ": byte " << (in - f.offset - 1) << " of " << (f.end - f.offset)
+                                << " was in before it was due";
+    }
   }
 }
 

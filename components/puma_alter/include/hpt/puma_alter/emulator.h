@@ -12,12 +12,21 @@
 ///
 /// Line model: output bytes leave at the configured rate, byte i of a message being due when its
 /// 10 bit times have elapsed; no byte reaches the host before it is due. With `line_writes`
-/// per_byte each byte is written to the pty when it is due; with per_message (the default) a
-/// message (a STATUS, an ACK, a burst of garbage) is written in one piece when its last byte is
-/// due, so the host completes the message at the same time with one kernel hand-over instead of
-/// one per byte. Input bytes are stamped with the time they would have finished arriving at that
+/// per_byte the loop wakes for every byte and writes it when it is due; with per_message (the
+/// default) it wakes once per message (a STATUS, an ACK, a burst of garbage), `spin_us` before
+/// its last byte is due, hands over every byte due by then in one piece and the rest as each falls
+/// due while it spins to the last: the host completes the message at the same time with a few
+/// hand-overs instead of one per byte and one wake-up instead of sixty. Input bytes are stamped with the time they would have finished arriving at that
 /// rate (arrival_i = max(read time, arrival_{i-1}) + char time). A STATUS that cannot start
 /// within `max_status_delay_ms` of t_k because the line is still busy is skipped.
+///
+/// Hand-over: bytes written to a pty master reach the slave's reader only after the kernel's
+/// flip-buffer worker (a kworker at normal priority) has run, which a loaded machine delays by
+/// milliseconds (measured up to 22 ms at load 7 on 2 cores). With `pty_input` inject (the
+/// default) the emulator puts its bytes straight into the slave's input queue with TIOCSTI on the
+/// slave it holds open (the call returns with the bytes readable by the host, no worker); this
+/// needs CAP_SYS_ADMIN and falls back to writing the master, saying so once. The host's bytes
+/// (CORRECTION) still come through the master and its worker.
 ///
 /// Timing: the loop waits for the next event (cycle tick, write due, link timer, deadline) on an
 /// absolute CLOCK_MONOTONIC timer (timerfd, TFD_TIMER_ABSTIME) together with the line's input,
@@ -72,6 +81,10 @@ struct FaultSpec {
 enum class LineWrites { kPerByte, kPerMessage };
 std::span<const EnumName<LineWrites>> EnumNames(LineWrites);
 
+/// Where the emulator's output enters the pty (see the hand-over above).
+enum class PtyInput { kInject, kMaster };
+std::span<const EnumName<PtyInput>> EnumNames(PtyInput);
+
 /// The emulator's configuration (YAML: the keys below).
 struct EmulatorConfig {
   ControllerConfig controller;
@@ -90,11 +103,12 @@ struct EmulatorConfig {
   /// write). Waking from a sleep is late by up to the machine's scheduling latency (measured
   /// p99 0.3-0.5 ms on a loaded 2-core virtual machine), spinning is not; other events are
   /// computed on the grid and need no spin. Costs about spin_us of CPU per message written
-  /// (one or two per cycle per_message, every byte per_byte).
-  double spin_us = 1000;
+  /// (one per cycle per_message: 7 % of a CPU at 2 ms; every byte per_byte).
+  double spin_us = 2000;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
   LineWrites line_writes = LineWrites::kPerMessage;  ///< see the line model
+  PtyInput pty_input = PtyInput::kInject;            ///< see the hand-over
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
   std::vector<FaultSpec> faults;    ///< faults to inject
   std::uint64_t seed = 1;           ///< garbage bytes generator seed
@@ -110,6 +124,7 @@ struct EmulatorConfig {
     a->Visit("link_path", &link_path);
     a->Visit("pace_line", &pace_line);
     a->Visit("line_writes", &line_writes);
+    a->Visit("pty_input", &pty_input);
     a->Visit("max_status_delay_ms", &max_status_delay_ms);
     a->Visit("faults", &faults);
     a->Visit("seed", &seed);
