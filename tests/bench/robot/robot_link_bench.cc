@@ -1,23 +1,26 @@
 // Robot link benchmarks.
 //  - BM_LiveLink: the ALTER adapter against the controller emulator at 38 400 bps for 2000
-//    cycles (56 s) per leg, three legs in one run:
+//    cycles (56 s) per leg, four legs in one run:
 //      adapter/pty   the product: AdapterLink on the emulator's pseudo-terminal;
 //      loop/pty      the adapter's loop (SerialPort, DDCMP, AlterAdapter, as AdapterLink::Run)
 //                    on a pseudo-terminal;
+//      loop/pty-master  the same, the emulator writing the pty master (its bytes then wait for
+//                    the kernel's flip-buffer worker) instead of injecting into the slave;
 //      loop/peer     the same loop and the same emulator on a socketpair instead of the pty.
 //    Per leg: the period between STATUS receptions at the adapter, its jitter |period - 28 ms|,
 //    the adapter's processing per cycle (from the read that completed STATUS to the CORRECTION
 //    handed to the device, without the wait for the line), the emulator's lateness (the last
 //    byte of STATUS written after it was due by the line model) and the transfer (written by the
 //    emulator -> received by the adapter: the kernel's hand-over and the adapter's wake-up), each
-//    p50/p99/max, and the emulator's missed cycles. The pty's share is the ratio loop/pty over
-//    loop/peer of the same quantity in the same run. Targets: jitter p99 <= 1 ms, processing
-//    <= 100 us.
+//    p50/p99/max, the emulator's missed cycles, and the machine's floor (how late a SCHED_FIFO
+//    thread wakes from 1 ms absolute sleeps meanwhile). The pty's share is the ratio of each pty
+//    leg over loop/peer of the same quantity in the same run. Targets: jitter p99 <= 1 ms,
+//    processing <= 100 us.
 //  - BM_AdapterOnStatus, BM_StatusDecode, BM_ControllerCycle, BM_Puma761SolveNearest: the
 //    per-cycle algorithms alone.
 // Run: build/<dir>/bench/robot_link_bench [--benchmark_filter=...]. Environment:
 // HPT_BENCH_CYCLES (2000), HPT_BENCH_RT_PRIORITY (SCHED_FIFO priority of both ends, default 20,
-// 0 = off), HPT_BENCH_LEGS (comma list of adapter,pty,peer; default all), HPT_BENCH_LINE_WRITES
+// 0 = off), HPT_BENCH_LEGS (comma list of adapter,pty,master,peer; default all), HPT_BENCH_LINE_WRITES
 // (per_message or per_byte, the emulator's default per_message), HPT_BENCH_SPIN_US (the
 // emulator's spin_us, default its default), HPT_BENCH_CPU (pin both ends to this CPU, default
 // the last one, -1 unpinned).
@@ -186,15 +189,35 @@ struct Leg {
   double min_slack_ms = 0;
 };
 
-enum class LegKind { kAdapterPty, kLoopPty, kLoopPeer };
+enum class LegKind { kAdapterPty, kLoopPty, kLoopPtyMaster, kLoopPeer };
+
+const char* LegName(LegKind k) {
+  switch (k) {
+    case LegKind::kAdapterPty: return "adapter/pty";
+    case LegKind::kLoopPty: return "loop/pty";
+    case LegKind::kLoopPtyMaster: return "loop/pty-master";
+    case LegKind::kLoopPeer: return "loop/peer";
+  }
+  return "?";
+}
+const char* LegKey(LegKind k) {
+  switch (k) {
+    case LegKind::kAdapterPty: return "adapter";
+    case LegKind::kLoopPty: return "pty";
+    case LegKind::kLoopPtyMaster: return "master";
+    case LegKind::kLoopPeer: return "peer";
+  }
+  return "?";
+}
 
 Leg RunLeg(LegKind kind, int cycles, int prio, const EmulatorConfig& base, int cpu) {
   Leg leg;
-  leg.name = kind == LegKind::kAdapterPty ? "adapter/pty" : kind == LegKind::kLoopPty ? "loop/pty" : "loop/peer";
+  leg.name = LegName(kind);
   const auto dir = std::filesystem::temp_directory_path() / ("hpt_robot_bench_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   EmulatorConfig ecfg = base;
   ecfg.realtime_priority = prio;
+  if (kind == LegKind::kLoopPtyMaster) ecfg.pty_input = PtyInput::kMaster;
   Expected<std::unique_ptr<PumaEmulator>> emu = MakeError(ErrorCode::kInvalidArgument, "no leg");
   int host_fd = -1;
   if (kind == LegKind::kLoopPeer) {
@@ -349,7 +372,7 @@ double Ratio(double a, double b) { return b > 0 ? a / b : 0; }
 void BM_LiveLink(benchmark::State& state) {
   const int cycles = EnvInt("HPT_BENCH_CYCLES", 2000);
   const int prio = EnvInt("HPT_BENCH_RT_PRIORITY", kDefaultRealtimePriority);
-  const std::string legs = EnvString("HPT_BENCH_LEGS", "adapter,pty,peer");
+  const std::string legs = EnvString("HPT_BENCH_LEGS", "adapter,pty,master,peer");
   EmulatorConfig base;
   const std::string writes = EnvString("HPT_BENCH_LINE_WRITES", "");
   if (writes == "per_byte") base.line_writes = LineWrites::kPerByte;
@@ -362,8 +385,8 @@ void BM_LiveLink(benchmark::State& state) {
     std::printf("\nALTER link, adapter vs emulator, 38400 bps, %d cycles per leg, SCHED_FIFO %d, emulator writes %s, spin %.0f us, %s\n",
                 cycles, prio, base.line_writes == LineWrites::kPerByte ? "per byte" : "per message", base.spin_us,
                 cpu < 0 ? "threads unpinned" : ("both ends on CPU " + std::to_string(cpu)).c_str());
-    for (LegKind kind : {LegKind::kAdapterPty, LegKind::kLoopPty, LegKind::kLoopPeer}) {
-      const char* key = kind == LegKind::kAdapterPty ? "adapter" : kind == LegKind::kLoopPty ? "pty" : "peer";
+    for (LegKind kind : {LegKind::kAdapterPty, LegKind::kLoopPty, LegKind::kLoopPtyMaster, LegKind::kLoopPeer}) {
+      const char* key = LegKey(kind);
       if (legs.find(key) == std::string::npos) continue;
       Leg leg = RunLeg(kind, cycles, prio, base, cpu);
       if (!leg.ok) {
@@ -387,7 +410,9 @@ void BM_LiveLink(benchmark::State& state) {
                   static_cast<unsigned long long>(leg.missed), static_cast<unsigned long long>(leg.late),
                   static_cast<unsigned long long>(leg.skipped), leg.min_slack_ms);
       std::fflush(stdout);
-      const std::string c = leg.name.substr(0, leg.name.find('/')) + "_" + leg.name.substr(leg.name.find('/') + 1) + "_";
+      std::string c = leg.name + "_";
+      std::replace(c.begin(), c.end(), '/', '_');
+      std::replace(c.begin(), c.end(), '-', '_');
       state.counters[c + "jitter_p99_ms"] = Q(leg.jitter_ms).p99;
       state.counters[c + "jitter_max_ms"] = Q(leg.jitter_ms).max;
       state.counters[c + "proc_p99_us"] = Q(leg.proc_us).p99;
@@ -395,18 +420,23 @@ void BM_LiveLink(benchmark::State& state) {
       state.counters[c + "missed"] = static_cast<double>(leg.missed);
       done[key] = std::move(leg);
     }
-    if (done.count("pty") != 0 && done.count("peer") != 0) {
-      const Leg& a = done["pty"];
+    // The pty's share: each pty leg over the peer leg (same loop, same emulator, same run).
+    for (const char* key : {"pty", "master"}) {
+      if (done.count(key) == 0 || done.count("peer") == 0) continue;
+      const Leg& a = done[key];
       const Leg& b = done["peer"];
-      std::printf("  the pty's share (loop/pty over loop/peer, same loop and emulator):\n");
+      std::printf("  the pty's share, %s over %s (same loop and emulator):\n", a.name.c_str(), b.name.c_str());
       std::printf("    jitter p99 %.3f / %.3f ms = %.1fx, max %.3f / %.3f ms = %.1fx\n", Q(a.jitter_ms).p99, Q(b.jitter_ms).p99,
                   Ratio(Q(a.jitter_ms).p99, Q(b.jitter_ms).p99), Q(a.jitter_ms).max, Q(b.jitter_ms).max, Ratio(Q(a.jitter_ms).max, Q(b.jitter_ms).max));
-      std::printf("    transfer p50 %.1f / %.1f us = %.1fx, p99 %.1f / %.1f us = %.1fx; processing p99 %.1f / %.1f us = %.1fx; misses %llu / %llu\n",
-                  Q(a.transfer_us).p50, Q(b.transfer_us).p50, Ratio(Q(a.transfer_us).p50, Q(b.transfer_us).p50), Q(a.transfer_us).p99,
-                  Q(b.transfer_us).p99, Ratio(Q(a.transfer_us).p99, Q(b.transfer_us).p99), Q(a.proc_us).p99, Q(b.proc_us).p99,
+      std::printf("    transfer p50 %.1f / %.1f us = %.1fx, p99 %.1f / %.1f us = %.1fx, max %.1f / %.1f us = %.1fx\n", Q(a.transfer_us).p50,
+                  Q(b.transfer_us).p50, Ratio(Q(a.transfer_us).p50, Q(b.transfer_us).p50), Q(a.transfer_us).p99, Q(b.transfer_us).p99,
+                  Ratio(Q(a.transfer_us).p99, Q(b.transfer_us).p99), Q(a.transfer_us).max, Q(b.transfer_us).max,
+                  Ratio(Q(a.transfer_us).max, Q(b.transfer_us).max));
+      std::printf("    processing p99 %.1f / %.1f us = %.1fx; misses %llu / %llu\n", Q(a.proc_us).p99, Q(b.proc_us).p99,
                   Ratio(Q(a.proc_us).p99, Q(b.proc_us).p99), static_cast<unsigned long long>(a.missed), static_cast<unsigned long long>(b.missed));
-      state.counters["pty_over_peer_jitter_p99"] = Ratio(Q(a.jitter_ms).p99, Q(b.jitter_ms).p99);
-      state.counters["pty_over_peer_transfer_p99"] = Ratio(Q(a.transfer_us).p99, Q(b.transfer_us).p99);
+      const std::string k = std::string(key) + "_over_peer_";
+      state.counters[k + "jitter_p99"] = Ratio(Q(a.jitter_ms).p99, Q(b.jitter_ms).p99);
+      state.counters[k + "transfer_p99"] = Ratio(Q(a.transfer_us).p99, Q(b.transfer_us).p99);
     }
     std::printf("\n");
     std::fflush(stdout);
