@@ -187,6 +187,7 @@ struct Leg {
   std::vector<double> period_ms, jitter_ms, proc_us, late_us, transfer_us, emu_jitter_ms;
   std::uint64_t missed = 0, late = 0, skipped = 0;
   double min_slack_ms = 0;
+  std::vector<EmulatorSnapshot::Late> late_log;
 };
 
 enum class LegKind { kAdapterPty, kLoopPty, kLoopPtyMaster, kLoopPeer };
@@ -354,6 +355,7 @@ Leg RunLeg(LegKind kind, int cycles, int prio, const EmulatorConfig& base, int c
   leg.late = snap.corrections_late;
   leg.skipped = snap.statuses_skipped;
   leg.min_slack_ms = NsToSeconds(snap.min_margin_ns) * 1e3;
+  leg.late_log = snap.late_log;
   leg.ok = t.size() > static_cast<std::size_t>(cycles);
   if (!leg.ok) leg.error = "only " + std::to_string(t.size()) + " cycles in ALTER";
   return leg;
@@ -409,6 +411,14 @@ void BM_LiveLink(benchmark::State& state) {
       std::printf("    emulator: %llu missed cycles, %llu late corrections, %llu STATUS skipped, min slack %.3f ms\n",
                   static_cast<unsigned long long>(leg.missed), static_cast<unsigned long long>(leg.late),
                   static_cast<unsigned long long>(leg.skipped), leg.min_slack_ms);
+      if (!leg.late_log.empty()) {
+        // A CORRECTION is 9.9 ms on the line and due 20 ms after STATUS: read more than ~10 ms
+        // after STATUS it was held up before the emulator could read it (host or kernel), not on
+        // the line.
+        std::printf("    late corrections, read by the emulator after the end of their STATUS [ms]:");
+        for (const auto& l : leg.late_log) std::printf(" %.1f", NsToSeconds(l.read_after_status_ns) * 1e3);
+        std::printf("\n");
+      }
       std::fflush(stdout);
       std::string c = leg.name + "_";
       std::replace(c.begin(), c.end(), '/', '_');
