@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
                                     "drop_correction, hang_up");
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off; default from the config: 20)");
   app.add_option("--cpu", cpu, "run the cycle loop on this CPU (-1 = any; default from the config: any)");
-  app.add_option("--line-writes", line_writes, "per_message (default) or per_byte: how paced bytes reach the pty");
+  app.add_option("--line-writes", line_writes, "per_byte (default) or per_message: how often the loop wakes to pace bytes");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
   std::string participant_path, topic_suffix;

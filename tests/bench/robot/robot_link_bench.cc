@@ -21,8 +21,8 @@
 // Run: build/<dir>/bench/robot_link_bench [--benchmark_filter=...]. Environment:
 // HPT_BENCH_CYCLES (2000), HPT_BENCH_RT_PRIORITY (SCHED_FIFO priority of both ends, default 20,
 // 0 = off), HPT_BENCH_LEGS (comma list of adapter,pty,master,peer; default all), HPT_BENCH_LINE_WRITES
-// (per_message or per_byte, the emulator's default per_message), HPT_BENCH_SPIN_US (the
-// emulator's spin_us, default its default), HPT_BENCH_CPU (pin both ends to this CPU, default
+// (per_message or per_byte, default per_message), HPT_BENCH_SPIN_US (the emulator's spin_us,
+// default 2000), HPT_BENCH_CPU (pin both ends to this CPU, default
 // the last one, -1 unpinned).
 #include <benchmark/benchmark.h>
 #include <pthread.h>
@@ -376,6 +376,9 @@ void BM_LiveLink(benchmark::State& state) {
   const int prio = EnvInt("HPT_BENCH_RT_PRIORITY", kDefaultRealtimePriority);
   const std::string legs = EnvString("HPT_BENCH_LEGS", "adapter,pty,master,peer");
   EmulatorConfig base;
+  // The emulator at its most punctual: one wake-up per message, 2 ms of spin before it is due.
+  base.line_writes = LineWrites::kPerMessage;
+  base.spin_us = 2000;
   const std::string writes = EnvString("HPT_BENCH_LINE_WRITES", "");
   if (writes == "per_byte") base.line_writes = LineWrites::kPerByte;
   if (writes == "per_message") base.line_writes = LineWrites::kPerMessage;

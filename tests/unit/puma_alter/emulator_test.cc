@@ -20,12 +20,13 @@
 namespace hpt::puma_alter {
 namespace {
 
-TEST(EmulatorTimingTest, DefaultsRunRealtimePerMessageWithASpin) {
+TEST(EmulatorTimingTest, DefaultsRunRealtimeAndInjectIntoThePty) {
   const EmulatorConfig e;
   EXPECT_EQ(e.realtime_priority, kDefaultRealtimePriority);
   EXPECT_TRUE(e.lock_memory);
-  EXPECT_EQ(e.line_writes, LineWrites::kPerMessage);
-  EXPECT_GT(e.spin_us, 0);
+  EXPECT_EQ(e.pty_input, PtyInput::kInject);
+  EXPECT_EQ(e.line_writes, LineWrites::kPerByte);
+  EXPECT_EQ(e.spin_us, 0);
   EXPECT_EQ(e.cpu, -1);
   EXPECT_TRUE(e.Validate());
 }
@@ -113,6 +114,7 @@ TEST(EmulatorPeerTest, SendsOnlyWhatIsDueAndNeverAStatusBeforeItsLastByte) {
   cfg.realtime_priority = 0;
   cfg.lock_memory = false;
   cfg.line_writes = LineWrites::kPerMessage;
+  cfg.spin_us = 2000;
   auto emu = PumaEmulator::CreateOnPeer(cfg, sv[0]);
   ASSERT_TRUE(emu) << emu.error().message;
   EXPECT_EQ((*emu)->device_path(), "");

@@ -12,8 +12,8 @@
 ///
 /// Line model: output bytes leave at the configured rate, byte i of a message being due when its
 /// 10 bit times have elapsed; no byte reaches the host before it is due. With `line_writes`
-/// per_byte the loop wakes for every byte and writes it when it is due; with per_message (the
-/// default) it wakes once per message (a STATUS, an ACK, a burst of garbage), `spin_us` before
+/// per_byte (the default) the loop wakes for every byte and writes it when it is due; with
+/// per_message it wakes once per message (a STATUS, an ACK, a burst of garbage), `spin_us` before
 /// its last byte is due, hands over every byte due by then in one piece and the rest as each falls
 /// due while it spins to the last: the host completes the message at the same time with a few
 /// hand-overs instead of one per byte and one wake-up instead of sixty. Input bytes are stamped with the time they would have finished arriving at that
@@ -99,15 +99,18 @@ struct EmulatorConfig {
   /// hand-over a local wake-up (realtime.h); refused for a CPU the process may not use (said
   /// once on stderr, the loop runs on any CPU).
   int cpu = -1;
-  /// Wake this long before each write and spin to its due time, us, 0..5000 (0: sleep to the
-  /// write). Waking from a sleep is late by up to the machine's scheduling latency (measured
+  /// Wake this long before each write and spin to its due time, us, 0..5000 (0, the default:
+  /// sleep to the write; robot_link_bench uses 2000 with per_message). Waking from a sleep is late by up to the machine's scheduling latency (measured
   /// p99 0.3-0.5 ms on a loaded 2-core virtual machine), spinning is not; other events are
   /// computed on the grid and need no spin. Costs about spin_us of CPU per message written
   /// (one per cycle per_message: 7 % of a CPU at 2 ms; every byte per_byte).
-  double spin_us = 2000;
+  double spin_us = 0;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
-  LineWrites line_writes = LineWrites::kPerMessage;  ///< see the line model
+  /// See the line model. per_byte stays the default: with per_message and a 2 ms spin the live
+  /// demo's playback (tests/system/demo) passed its 0.5 mm bound in only half of its runs, for a
+  /// reason not yet found; robot_link_bench sets per_message.
+  LineWrites line_writes = LineWrites::kPerByte;
   PtyInput pty_input = PtyInput::kInject;            ///< see the hand-over
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
   std::vector<FaultSpec> faults;    ///< faults to inject
