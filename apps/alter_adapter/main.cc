@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   std::string config_path, device, pattern = "none", participant_path, suffix;
   int baud = 0, rt_priority = -1;
   double command_wait_ms = -1;
+  int cpu = -2;
   double duration_s = 0, speed_mm_s = 20;
   bool no_dds = false;
   app.add_option("--config", config_path, "adapter config (YAML, keys of AdapterLinkConfig)");
@@ -39,7 +40,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "circle", "line"}));
   app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
-  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off)");
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)");
+  app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)");
   app.add_option("--command-wait-ms", command_wait_ms,
                  "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)");
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
   if (baud != 0) cfg.adapter.profile.baud_bps = baud;
   if (rt_priority >= 0) cfg.realtime_priority = rt_priority;
   if (command_wait_ms >= 0) cfg.adapter.command_wait_ms = command_wait_ms;
+  if (cpu >= -1) cfg.cpu = cpu;
   auto link = hpt::puma_alter::AdapterLink::Open(cfg);
   if (!link) {
     std::fprintf(stderr, "alter_adapter: %s\n", link.error().message.c_str());

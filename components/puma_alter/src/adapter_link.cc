@@ -17,6 +17,7 @@ Status AdapterLinkConfig::Validate() const {
   p.Merge("ddcmp", ddcmp.Validate());
   p.Check(reconnect_interval_ms > 0, "reconnect_interval_ms", ValueToString(reconnect_interval_ms) + " must be > 0");
   p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority", ValueToString(realtime_priority) + " is outside 0..99");
+  p.Check(cpu >= -1, "cpu", ValueToString(cpu) + " must be a CPU number or -1 (no pinning)");
   p.Check(leave_timeout_ms >= 0, "leave_timeout_ms", ValueToString(leave_timeout_ms) + " must be >= 0");
   return p.ToStatus("ALTER adapter link");
 }
@@ -161,11 +162,7 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
 
 void AdapterLink::Run() {
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
-  if (config_.realtime_priority > 0) {
-    if (Status s = MakeThreadRealtime(config_.realtime_priority); !s) {
-      std::fprintf(stderr, "alter_adapter: %s\n", s.error().message.c_str());
-    }
-  }
+  (void)EnterRealtime("alter_adapter", config_.realtime_priority, config_.lock_memory, config_.cpu);
   StartLink(MonotonicNowNs());
   std::uint8_t buf[512];
   std::vector<DecodeEvent> events;

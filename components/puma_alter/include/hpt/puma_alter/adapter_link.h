@@ -23,6 +23,7 @@
 
 #include "hpt/puma_alter/alter_adapter.h"
 #include "hpt/puma_alter/ddcmp_link.h"
+#include "hpt/puma_alter/realtime.h"
 #include "hpt/puma_alter/serial_port.h"
 
 namespace hpt::puma_alter {
@@ -33,8 +34,15 @@ struct AdapterLinkConfig {
   AdapterConfig adapter;
   DdcmpLinkConfig ddcmp = AlterDdcmpDefaults();  ///< latest-value resending
   /// SCHED_FIFO priority of the Run() thread (1..99), 0 = normal scheduling. Needs
-  /// CAP_SYS_NICE; when refused the loop runs at normal priority and says so once on stderr.
-  int realtime_priority = 0;
+  /// CAP_SYS_NICE; when refused the loop runs at normal priority and says so once on stderr
+  /// (realtime.h).
+  int realtime_priority = kDefaultRealtimePriority;
+  /// Lock the process's memory (mlockall) when Run() starts; refused without CAP_IPC_LOCK or an
+  /// unlimited RLIMIT_MEMLOCK, with a note on stderr.
+  bool lock_memory = true;
+  /// Pin the Run() thread to this CPU (-1: no pinning). Pinning both ends of a link to one CPU
+  /// makes every hand-over a local wake-up (realtime.h).
+  int cpu = -1;
   double reconnect_interval_ms = 100;  ///< retry period while the device is gone, ms, > 0
   double leave_timeout_ms = 500;       ///< wait for the controller to leave ALTER on Stop, ms, >= 0
 
@@ -44,6 +52,8 @@ struct AdapterLinkConfig {
     a->Visit("adapter", &adapter);
     a->Visit("ddcmp", &ddcmp);
     a->Visit("realtime_priority", &realtime_priority);
+    a->Visit("lock_memory", &lock_memory);
+    a->Visit("cpu", &cpu);
     a->Visit("reconnect_interval_ms", &reconnect_interval_ms);
     a->Visit("leave_timeout_ms", &leave_timeout_ms);
   }
