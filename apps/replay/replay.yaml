@@ -8,7 +8,8 @@ player:
   loop: false
   step: false        # one message per line on stdin
   pacing: spin       # spin: sleep until spin_ms before each due time, then poll the clock; sleep: only sleep
-  spin_ms: 2.0        # (0.5 costs less CPU; on a loaded kernel without full preemption wake-ups come ms late)
+  spin_ms: 0.5      # on a quiet 2-core machine 0.5 ms gave the subscribers p99 0.63 ms against 1.94 ms
+                    # with 2 ms (whose spin takes a core from them); under load 2 ms did better (1.18 ms)
   timer_slack_ns: 1  # PR_SET_TIMERSLACK of the playing thread (0 = leave the default 50 us)
   realtime_priority: 50  # SCHED_FIFO priority of the playing thread (0 = normal); refused without CAP_SYS_NICE
   read_ahead_mib: 64 # read and decompress ahead on another thread (0 = in the playing thread)
