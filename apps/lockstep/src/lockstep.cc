@@ -8,6 +8,7 @@
 #include "hpt/blob_extractor/blob_extractor.h"
 #include "hpt/pbvs_controller/pbvs_controller.h"
 #include "hpt/puma_alter/alter.h"
+#include "observe.h"
 
 namespace hpt::lockstep {
 namespace {
@@ -289,21 +290,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
       PendingFrame pf;
       pf.stamp_ns = t_c;
       pf.cycle = k;
-      if (extractor->Extract(view, &blobs).has_value()) {
-        centroids.clear();
-        for (int i = 0; i < blobs.count; ++i) {
-          const auto& b = blobs.blobs[static_cast<std::size_t>(i)];
-          centroids.push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-        }
-        const triangulator::TriangulationResult tr = tri.Process(centroids);
-        for (const auto& sp : tr.points) {
-          tob_tracker::PointObservation o;
-          o.p_C_mm = sp.p_C_mm;
-          o.cov_mm2 = sp.cov_mm2;
-          o.rectified = sp.rectified;
-          pf.points.push_back(o);
-        }
-      }
+      pf.points = internal::ObservePoints(*extractor, tri, view, &blobs, &centroids);
       pf.compute_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - c0).count();
       pending = std::move(pf);
     }

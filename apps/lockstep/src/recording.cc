@@ -15,6 +15,7 @@
 #include "hpt/msg/vision.h"
 #include "hpt/recorder/mcap_reader.h"
 #include "hpt/recorder/typed_reading.h"
+#include "observe.h"
 
 namespace hpt::lockstep {
 namespace {
@@ -107,22 +108,8 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
       ++result.images;
       const auto stamp = static_cast<TimeNs>(img->header().stamp_ns());
       const blob_extractor::ImageView view{img->data().data(), 640, 480, 640};
-      std::vector<tob_tracker::PointObservation> points;
-      if (extractor->Extract(view, &blobs).has_value()) {
-        centroids.clear();
-        for (int i = 0; i < blobs.count; ++i) {
-          const auto& b = blobs.blobs[static_cast<std::size_t>(i)];
-          centroids.push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-        }
-        const triangulator::TriangulationResult tr = tri.Process(centroids);
-        for (const auto& sp : tr.points) {
-          tob_tracker::PointObservation o;
-          o.p_C_mm = sp.p_C_mm;
-          o.cov_mm2 = sp.cov_mm2;
-          o.rectified = sp.rectified;
-          points.push_back(o);
-        }
-      }
+      const std::vector<tob_tracker::PointObservation> points =
+          internal::ObservePoints(*extractor, tri, view, &blobs, &centroids);
       const tob_tracker::TobEstimate est = tracker.Process(stamp, points);
       // Without a flange pose at the capture time the world poses are unknown: lost (as live).
       const bool lost = est.status == tob_tracker::TobStatus::kLost || !est.world_valid;

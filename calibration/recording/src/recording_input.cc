@@ -5,8 +5,6 @@
 #include <vector>
 
 #include <Eigen/Geometry>
-#include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
 
 #include "hpt/core/state_vector.h"
 #include "hpt/msg/robot.h"
@@ -52,19 +50,6 @@ std::string TopicsOf(recorder::McapReader& reader) {
   return out.empty() ? "(none)" : out;
 }
 
-// The CDR payload with its encapsulation header, as Fast DDS 2.9 writes it (DDS_CDR, host
-// endianness, then the type's serialize()).
-template <typename T>
-std::vector<uint8_t> EncodeCdr(const T& sample) {
-  std::vector<uint8_t> buf(T::getCdrSerializedSize(sample) + 4 + 8);
-  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(buf.data()), buf.size());
-  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
-  ser.serialize_encapsulation();
-  sample.serialize(ser);
-  buf.resize(ser.getSerializedDataLength());
-  return buf;
-}
-
 }  // namespace
 
 struct RecordingWriter::Impl {
@@ -106,7 +91,7 @@ Status RecordingWriter::AddImage(int64_t stamp_ns, uint64_t seq, const cv::Mat& 
   img->height(480);
   img->encoding(msg::kEncodingMono8);
   std::copy(image.data, image.data + image.total(), img->data().begin());
-  const auto cdr = EncodeCdr(*img);
+  const auto cdr = recorder::EncodeCdr(*img);
   if (!impl_->rec->Offer(impl_->image_topic, log_ns, static_cast<uint64_t>(stamp_ns), cdr))
     return MakeError(ErrorCode::kUnavailable, "RecordingWriter: image seq " + std::to_string(seq) + " was dropped");
   return Ok();
@@ -125,7 +110,7 @@ Status RecordingWriter::AddRobotState(int64_t stamp_ns, uint32_t cycle, const Po
   r.w_f().yaw_deg(sv.yaw_deg);
   r.w_f().pitch_deg(sv.pitch_deg);
   r.w_f().roll_deg(sv.roll_deg);
-  const auto cdr = EncodeCdr(r);
+  const auto cdr = recorder::EncodeCdr(r);
   if (!impl_->rec->Offer(impl_->robot_topic, log_ns, static_cast<uint64_t>(stamp_ns), cdr))
     return MakeError(ErrorCode::kUnavailable, "RecordingWriter: robot state " + std::to_string(cycle) + " was dropped");
   return Ok();

@@ -24,15 +24,6 @@
 
 namespace {
 
-std::map<std::string, double> ReadMetrics(const std::filesystem::path& file) {
-  std::map<std::string, double> m;
-  std::ifstream in(file);
-  std::string key;
-  double value = 0;
-  while (in >> key >> value) m[key] = value;
-  return m;
-}
-
 void BM_LiveDemoLoopLatency(benchmark::State& state) {
   const char* len = std::getenv("HPT_DEMO_LENGTH_MM");
   const std::string length = len ? len : "240";
@@ -47,7 +38,7 @@ void BM_LiveDemoLoopLatency(benchmark::State& state) {
       state.SkipWithError(("hpt_demo failed: " + r.output.substr(r.output.size() > 2000 ? r.output.size() - 2000 : 0)).c_str());
       return;
     }
-    m = ReadMetrics(out / "metrics.txt");
+    m = hpt::testing::ReadMetrics(out / "metrics.txt");
   }
   state.counters["corr_p50_ms"] = m["latency_correction_p50_ms"];
   state.counters["corr_p99_ms"] = m["latency_correction_p99_ms"];

@@ -22,16 +22,8 @@ namespace hpt {
 namespace {
 
 using testing::AppPath;
+using testing::ReadMetrics;
 using testing::RunProcess;
-
-std::map<std::string, double> ReadMetrics(const std::filesystem::path& file) {
-  std::map<std::string, double> m;
-  std::ifstream in(file);
-  std::string key;
-  double value = 0;
-  while (in >> key >> value) m[key] = value;
-  return m;
-}
 
 std::string Session() { return testing::SourceDir().string() + "/config/deploy/teach_demo_session.yaml"; }
 

@@ -46,6 +46,7 @@ namespace {
 namespace fs = std::filesystem;
 using Bytes = std::vector<uint8_t>;
 using testing::AppPath;
+using testing::ReadMetrics;
 
 // The teaching loop's topics, as the client, the adapter and the world publish them.
 const std::vector<framework::Topic>& SessionTopics() {
@@ -125,15 +126,6 @@ const Session& RecordedSession() {
     return s;
   }();
   return session;
-}
-
-std::map<std::string, double> ReadMetrics(const fs::path& file) {
-  std::map<std::string, double> m;
-  std::ifstream in(file);
-  std::string key;
-  double value = 0;
-  while (in >> key >> value) m[key] = value;
-  return m;
 }
 
 Bytes PadTo4(Bytes b) {

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 
 #include "hpt/testing/env.h"
 
@@ -98,5 +99,14 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, std::chrono::mill
 }
 
 std::string AppPath(const std::string& name) { return (BinaryDir() / "bin" / ("hpt_" + name)).string(); }
+
+std::map<std::string, double> ReadMetrics(const std::filesystem::path& file) {
+  std::map<std::string, double> m;
+  std::ifstream in(file);
+  std::string key;
+  double value = 0;
+  while (in >> key >> value) m[key] = value;
+  return m;
+}
 
 }  // namespace hpt::testing

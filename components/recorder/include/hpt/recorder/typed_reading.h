@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Typed access to recordings for offline tools (calibration, the lockstep harness): decode the
-/// recorded CDR payloads back into the fastddsgen types of hpt::msgs.
+/// recorded CDR payloads back into the fastddsgen types of hpt::msgs, and encode them.
 ///
 /// Header-only, so that hpt::recorder itself stays free of the wire types; include it from code
 /// that links hpt::msgs.
@@ -41,6 +41,20 @@ Expected<T> DecodeCdr(std::span<const uint8_t> cdr, const std::string& type_name
                                                     type_name + ": " + e.what());
   }
   return sample;
+}
+
+/// Encodes a T as Fast DDS puts it on the wire and a recording holds it: the 4-byte
+/// encapsulation header, then the CDR body (the inverse of DecodeCdr; for writing recordings in
+/// tools and tests).
+template <typename T>
+std::vector<uint8_t> EncodeCdr(const T& sample) {
+  std::vector<uint8_t> buf(T::getCdrSerializedSize(sample) + 4 + 8);
+  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(buf.data()), buf.size());
+  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  ser.serialize_encapsulation();
+  sample.serialize(ser);
+  buf.resize(ser.getSerializedDataLength());
+  return buf;
 }
 
 /// Calls `callback` with every message whose channel carries `type_name` (metadata "dds_type",

@@ -6,6 +6,8 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,5 +49,9 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, std::chrono::mill
 
 /// The path of an app built by this tree (build/<preset>/bin/hpt_<name>).
 std::string AppPath(const std::string& name);
+
+/// An app's "key value" metrics file (hpt_demo's metrics.txt): one number per key. A missing or
+/// unreadable file gives an empty map (the test's lookup of a key then fails, naming it).
+std::map<std::string, double> ReadMetrics(const std::filesystem::path& file);
 
 }  // namespace hpt::testing

@@ -7,37 +7,25 @@
 /// `getSerializedDataLength()`, header included.
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
-#include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
+#include "hpt/recorder/typed_reading.h"
 
 namespace hpt::recorder_testing {
 
 /// Serializes `sample` (a fastddsgen type of hpt::msgs) with its encapsulation header.
 template <typename T>
 std::vector<uint8_t> SerializeCdr(const T& sample) {
-  std::vector<uint8_t> buf(T::getCdrSerializedSize(sample) + 4 + 8);
-  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(buf.data()), buf.size());
-  eprosima::fastcdr::Cdr ser(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
-  ser.serialize_encapsulation();
-  sample.serialize(ser);
-  buf.resize(ser.getSerializedDataLength());
-  return buf;
+  return recorder::EncodeCdr(sample);
 }
 
 /// Deserializes bytes made by SerializeCdr (or by Fast DDS). Returns false on short input.
 template <typename T>
 bool DeserializeCdr(const std::vector<uint8_t>& bytes, T* sample) {
-  std::vector<uint8_t> copy = bytes;
-  eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(copy.data()), copy.size());
-  eprosima::fastcdr::Cdr de(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
-  try {
-    de.read_encapsulation();
-    sample->deserialize(de);
-  } catch (const eprosima::fastcdr::exception::Exception&) {
-    return false;
-  }
+  auto decoded = recorder::DecodeCdr<T>(bytes, "sample");
+  if (!decoded) return false;
+  *sample = std::move(*decoded);
   return true;
 }
 

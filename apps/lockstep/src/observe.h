@@ -1,0 +1,37 @@
+#pragma once
+// The vision chain of one image as the lockstep harness runs it (live, and over a recording):
+// blobs (blob_extractor), their stereo pairs triangulated in C (eq. 4), as the tracker's point
+// observations (p_C in mm with its covariance in mm^2). No blobs found: no observations.
+
+#include <vector>
+
+#include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/tob_tracker/tob_tracker.h"
+#include "hpt/triangulator/triangulator.h"
+
+namespace hpt::lockstep::internal {
+
+/// `blobs` and `centroids` are the caller's scratch buffers, reused from image to image.
+inline std::vector<tob_tracker::PointObservation> ObservePoints(blob_extractor::BlobExtractor& extractor,
+                                                                const triangulator::Triangulator& tri,
+                                                                const blob_extractor::ImageView& view,
+                                                                blob_extractor::BlobSet* blobs,
+                                                                std::vector<triangulator::BlobCentroid>* centroids) {
+  std::vector<tob_tracker::PointObservation> points;
+  if (!extractor.Extract(view, blobs).has_value()) return points;
+  centroids->clear();
+  for (int i = 0; i < blobs->count; ++i) {
+    const auto& b = blobs->blobs[static_cast<std::size_t>(i)];
+    centroids->push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
+  }
+  for (const auto& sp : tri.Process(*centroids).points) {
+    tob_tracker::PointObservation o;
+    o.p_C_mm = sp.p_C_mm;
+    o.cov_mm2 = sp.cov_mm2;
+    o.rectified = sp.rectified;
+    points.push_back(o);
+  }
+  return points;
+}
+
+}  // namespace hpt::lockstep::internal
