@@ -117,16 +117,8 @@ std::optional<path_store::ErrorTable> PaperTable(std::string_view name) {
 Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   HPT_TRY(config_in.Validate());
   LockstepConfig config = config_in;
-  // One calibration for every stage.
-  config.triangulator.camera = config.twin.camera;
-  config.triangulator.tob = config.twin.tob;
-  config.tracker.camera = config.twin.camera;
-  config.tracker.tob = config.twin.tob;
-  config.tracker.x_f_c_mm = config.twin.x_f_c_mm;
-  config.tracker.x_f_c_ypr_deg = config.twin.x_f_c_ypr_deg;
+  internal::ShareTwinCalibration(&config);
   config.world.tip_mm = config.twin.tob.tip_mm;
-  config.blobs.width_px = config.twin.camera.image_width_px;
-  config.blobs.height_px = config.twin.camera.image_height_px;
   config.playback.cycle_ms = config.robot.profile.cycle_ms;
 
   HPT_ASSIGN_OR_RETURN(const sim_world::SimWorld world, sim_world::SimWorld::Create(config.world));

@@ -1,5 +1,6 @@
 #pragma once
-// The vision chain of one image as the lockstep harness runs it (live, and over a recording):
+// What the lockstep harness and its recording mode share: one calibration for every stage, and
+// the vision chain of one image (live, and over a recording):
 // blobs (blob_extractor), their stereo pairs triangulated in C (eq. 4), as the tracker's point
 // observations (p_C in mm with its covariance in mm^2). No blobs found: no observations.
 
@@ -10,6 +11,20 @@
 #include "hpt/triangulator/triangulator.h"
 
 namespace hpt::lockstep::internal {
+
+/// Gives every stage the twin's one calibration (camera, TOB, X_F_C, image size), as the live
+/// client does. `C` is any config with twin, triangulator, tracker and blobs members.
+template <typename C>
+void ShareTwinCalibration(C* c) {
+  c->triangulator.camera = c->twin.camera;
+  c->triangulator.tob = c->twin.tob;
+  c->tracker.camera = c->twin.camera;
+  c->tracker.tob = c->twin.tob;
+  c->tracker.x_f_c_mm = c->twin.x_f_c_mm;
+  c->tracker.x_f_c_ypr_deg = c->twin.x_f_c_ypr_deg;
+  c->blobs.width_px = c->twin.camera.image_width_px;
+  c->blobs.height_px = c->twin.camera.image_height_px;
+}
 
 /// `blobs` and `centroids` are the caller's scratch buffers, reused from image to image.
 inline std::vector<tob_tracker::PointObservation> ObservePoints(blob_extractor::BlobExtractor& extractor,

@@ -48,15 +48,7 @@ std::string StatesCsv(const std::vector<StateVector>& v, const std::vector<path_
 
 Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const RecordingRunConfig& config_in) {
   RecordingRunConfig config = config_in;
-  // One calibration for every stage, as the live client does.
-  config.triangulator.camera = config.twin.camera;
-  config.triangulator.tob = config.twin.tob;
-  config.tracker.camera = config.twin.camera;
-  config.tracker.tob = config.twin.tob;
-  config.tracker.x_f_c_mm = config.twin.x_f_c_mm;
-  config.tracker.x_f_c_ypr_deg = config.twin.x_f_c_ypr_deg;
-  config.blobs.width_px = config.twin.camera.image_width_px;
-  config.blobs.height_px = config.twin.camera.image_height_px;
+  internal::ShareTwinCalibration(&config);
   {
     ConfigProblems p;
     p.Merge("twin", config.twin.Validate());
