@@ -9,9 +9,8 @@
 #include "hpt/core/config.h"
 
 namespace hpt::calib {
-namespace {
 
-models::PsvsCameraConfig SyntheticTruth() {
+models::PsvsCameraConfig SyntheticPsvsTruth() {
   models::PsvsCameraConfig c;
   c.a_u_px = 1000.0;
   c.a_v_px = 995.0;
@@ -28,8 +27,6 @@ models::PsvsCameraConfig SyntheticTruth() {
   c.v0_left_px = 238.7;
   return c;
 }
-
-}  // namespace
 
 Expected<PsvsToolReport> RunPsvsCalibration(const PsvsToolOptions& options) {
   PsvsCalibrationOptions po;
@@ -97,7 +94,7 @@ Expected<int> SynthesizePsvsDataset(const std::filesystem::path& dir, std::uint6
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return MakeError(ErrorCode::kIoError, "cannot create folder " + dir.string() + ": " + ec.message());
-  const models::PsvsCameraConfig truth = SyntheticTruth();
+  const models::PsvsCameraConfig truth = SyntheticPsvsTruth();
   HPT_ASSIGN_OR_RETURN(const models::PsvsCamera cam, models::PsvsCamera::Create(truth));
   const ChessboardSpec board{7, 5, 20.0};
   const auto corners = BoardCorners(board);

@@ -155,9 +155,9 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   // the 3 s reply timer, so that the sequence recovers within a few cycles. (One uncovered
   // CORRECTION is only late; asking would add traffic to a full line.)
   if (link_.unacked() >= 2) link_.SendRep(decided, tx);
-  std::vector<std::uint8_t> payload;
-  EncodeCorrection(cyc.correction, &payload);
-  (void)link_.SendData(payload, decided, tx);
+  payload_.clear();
+  EncodeCorrection(cyc.correction, &payload_);
+  (void)link_.SendData(payload_, decided, tx);
 }
 
 void AdapterLink::Run() {

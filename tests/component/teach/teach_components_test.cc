@@ -20,8 +20,8 @@
 namespace hpt {
 namespace {
 
-Pose FromMsg(const msg::StateVector& s) { return framework::PoseFromMsg(s); }
-msg::StateVector ToMsg(const Pose& X) { return framework::PoseToMsg(X); }
+using framework::PoseFromMsg;
+using framework::PoseToMsg;
 
 using testing::AllMatched;
 using testing::Collector;
@@ -144,12 +144,12 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   tob.header().stamp_ns(1'000'000'000);
   tob.status(msg::kTobFull);
   tob.sources_seen(3);
-  tob.c_g(ToMsg(X_C_G));
-  tob.w_f(ToMsg(X_W_F));
+  tob.c_g(PoseToMsg(X_C_G));
+  tob.w_f(PoseToMsg(X_W_F));
   ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= 1; }));
   msg::RobotState robot;
   robot.header().stamp_ns(1'010'000'000);
-  robot.w_f(ToMsg(X_W_F));
+  robot.w_f(PoseToMsg(X_W_F));
   // The component's readers and writers may complete their side of a match a moment after ours:
   // resend the (idempotent) robot state until the first screw and status arrive.
   ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
@@ -159,9 +159,9 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   auto direct = std::move(pbvs_controller::PbvsController::Create(cfg.controller)).value();
   pbvs_controller::ControllerInput in;
   in.now_ns = 1'010'000'000;
-  in.X_W_F = FromMsg(ToMsg(X_W_F));
+  in.X_W_F = PoseFromMsg(PoseToMsg(X_W_F));
   in.X_F_C = cfg.X_F_C();
-  in.target = pbvs_controller::Measurement{FromMsg(ToMsg(X_C_G)), false, 1'000'000'000, FromMsg(ToMsg(X_W_F))};
+  in.target = pbvs_controller::Measurement{PoseFromMsg(PoseToMsg(X_C_G)), false, 1'000'000'000, PoseFromMsg(PoseToMsg(X_W_F))};
   const auto expected = direct->Step(in);
   const msg::FlangeScrew s = screws.samples()[0];
   EXPECT_EQ(s.header().stamp_ns(), 1'000'000'000);  // the image's capture time
@@ -239,8 +239,8 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
     tob.status(msg::kTobFull);
     tob.sources_seen(3);
     const Pose X_W_P = MakePose(RotationFromEulerZYX(0.1, 0.0, 3.1), Eigen::Vector3d(100.0 + 0.1 * k, 1300.0, 200.0));
-    tob.w_p(ToMsg(X_W_P));
-    tob.w_g(ToMsg(X_W_P * MakeTranslation(0, 0, 120)));
+    tob.w_p(PoseToMsg(X_W_P));
+    tob.w_g(PoseToMsg(X_W_P * MakeTranslation(0, 0, 120)));
     ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= static_cast<std::uint64_t>(k + 1); }));
   }
   ASSERT_TRUE(points.WaitFor(1));
@@ -262,7 +262,7 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   const Pose X_W_T0 = ToPose(path.points[0].w);
   ASSERT_TRUE(comp->StartPlayback(path));
   msg::RobotState robot;
-  robot.w_f(ToMsg(X_W_T0 * cfg.playback.X_F_T().inverse()));  // the tool already on point 0
+  robot.w_f(PoseToMsg(X_W_T0 * cfg.playback.X_F_T().inverse()));  // the tool already on point 0
   // The start, point 0 (no move: no cycle), then 4 cycles to point 1: 5 set points.
   constexpr std::size_t kSetPoints = 5;
   for (std::size_t cycle = 0; cycle < kSetPoints; ++cycle) {

@@ -17,8 +17,8 @@
 namespace hpt {
 namespace {
 
-Pose FromMsg(const msg::StateVector& s) { return framework::PoseFromMsg(s); }
-msg::StateVector ToMsg(const Pose& X) { return framework::PoseToMsg(X); }
+using framework::PoseFromMsg;
+using framework::PoseToMsg;
 
 using testing::AllMatched;
 using testing::Collector;
@@ -121,7 +121,7 @@ TEST(TobTrackerComponentTest, PointsAndFlangePoseInGiveTheWorldPoseOut) {
   ASSERT_TRUE(AllMatched(robot, pts, sub));
   const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
   msg::RobotState rs;
-  rs.w_f(ToMsg(X_W_F));
+  rs.w_f(PoseToMsg(X_W_F));
   TimeNs robot_stamp = 990'000;
   ASSERT_TRUE(SendUntil(
       [&] {
@@ -148,10 +148,10 @@ TEST(TobTrackerComponentTest, PointsAndFlangePoseInGiveTheWorldPoseOut) {
   EXPECT_EQ(out.header().frame_id(), 1u);
   const Pose X_F_C = MakeTranslation(0.0, 0.0, 100.0);
   const Pose X_W_G = X_W_F * X_F_C * kXCG;
-  EXPECT_LT((FromMsg(out.w_g()).translation() - X_W_G.translation()).norm(), 1e-6);
-  EXPECT_LT(RotationAngleBetween(FromMsg(out.w_g()).linear(), X_W_G.linear()), 1e-8);
-  EXPECT_LT((FromMsg(out.c_g()).translation() - kXCG.translation()).norm(), 1e-6);
-  EXPECT_LT((FromMsg(out.w_p()).translation() - X_W_G * Eigen::Vector3d(0, 0, -120)).norm(), 1e-6);
+  EXPECT_LT((PoseFromMsg(out.w_g()).translation() - X_W_G.translation()).norm(), 1e-6);
+  EXPECT_LT(RotationAngleBetween(PoseFromMsg(out.w_g()).linear(), X_W_G.linear()), 1e-8);
+  EXPECT_LT((PoseFromMsg(out.c_g()).translation() - kXCG.translation()).norm(), 1e-6);
+  EXPECT_LT((PoseFromMsg(out.w_p()).translation() - X_W_G * Eigen::Vector3d(0, 0, -120)).norm(), 1e-6);
   EXPECT_NEAR(out.position_sigma_mm()[2], std::sqrt(0.04 * 3) / 3, 1e-6);
   h.ShutdownComponents();
 }
@@ -172,7 +172,7 @@ TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPos
   const msg::TobState out = got.samples()[0];
   EXPECT_EQ(out.header().stamp_ns(), 42);
   ASSERT_EQ(out.status(), msg::kTobFull);
-  const Pose X = FromMsg(out.c_g());
+  const Pose X = PoseFromMsg(out.c_g());
   EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
   EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
   h.ShutdownComponents();

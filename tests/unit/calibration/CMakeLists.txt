@@ -9,6 +9,6 @@ hpt_add_test(NAME calib_corners_test SOURCES corners_test.cc
 hpt_add_test(NAME calib_tools_test SOURCES tools_test.cc
   DEPS hpt::calib_tools opencv_imgcodecs LABELS unit)
 hpt_add_test(NAME calib_psvs_test SOURCES psvs_calibration_test.cc
-  DEPS hpt::calib_psvs hpt::calib_synthetic LABELS unit)
+  DEPS hpt::calib_psvs hpt::calib_synthetic hpt::calib_tools LABELS unit)
 hpt_add_test(NAME calib_recording_test SOURCES recording_test.cc
   DEPS hpt::calib_tools hpt::calib_recording LABELS unit)

@@ -5,28 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include "hpt/calib/psvs_tool.h"
 #include "hpt/calib/synthetic_board.h"
 
 namespace hpt::calib {
 namespace {
 
-models::PsvsCameraConfig TrueConfig() {
-  models::PsvsCameraConfig c;
-  c.a_u_px = 1000.0;
-  c.a_v_px = 995.0;
-  c.u0_px = 322.0;
-  c.v0_px = 241.0;
-  c.k1 = -0.12;
-  c.k2 = 0.05;
-  c.p1 = 0.0005;
-  c.p2 = -0.0003;
-  c.baseline_mm = 100.0;
-  c.u0_right_px = 318.0;
-  c.v0_right_px = 240.5;
-  c.u0_left_px = 325.0;
-  c.v0_left_px = 238.7;
-  return c;
-}
+models::PsvsCameraConfig TrueConfig() { return SyntheticPsvsTruth(); }
 
 const ChessboardSpec kBoard{7, 5, 20.0};
 

@@ -68,6 +68,16 @@ bool Isolated(const TwinTruth& t, int s, int view, double margin) {
   return true;
 }
 
+// Calls f(disc) for every disc of `t` rendered wholly inside the image, 8 px clear of the others.
+template <typename F>
+void ForEachIsolatedDisc(const TwinTruth& t, F&& f) {
+  for (int s = 0; s < 3; ++s)
+    for (int view = 0; view < 2; ++view) {
+      const DiscTruth& d = t.discs[static_cast<std::size_t>(s)][static_cast<std::size_t>(view)];
+      if (d.rendered && d.inside_image && Isolated(t, s, view, 8.0)) f(d);
+    }
+}
+
 TEST(ComplexImageTwinTest, GreyCentroidOfTheRenderedDiscMatchesTheExactAreaCentroid) {
   auto twin = *ComplexImageTwin::Create(NoiseFreeConfig());
   std::mt19937 rng(31337);
@@ -76,18 +86,15 @@ TEST(ComplexImageTwinTest, GreyCentroidOfTheRenderedDiscMatchesTheExactAreaCentr
   int n = 0;
   for (int i = 0; i < 60; ++i) {
     const TwinTruth t = twin->RenderFloat(RandomFacingPose(rng, 45.0), &img);
-    for (int s = 0; s < 3; ++s)
-      for (int view = 0; view < 2; ++view) {
-        const DiscTruth& d = t.discs[static_cast<std::size_t>(s)][static_cast<std::size_t>(view)];
-        if (!d.rendered || !d.inside_image || !Isolated(t, s, view, 8.0)) continue;
-        const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 5);
-        const double err = (c.head<2>() - d.area_centroid_px).norm();
-        max_err = std::max(max_err, err);
-        sum2 += err * err;
-        max_area_rel = std::max(max_area_rel, std::abs(c.z() / 230.0 - d.area_px2) / d.area_px2);
-        max_bias = std::max(max_bias, (d.area_centroid_px - d.centre_px).norm());
-        ++n;
-      }
+    ForEachIsolatedDisc(t, [&](const DiscTruth& d) {
+      const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 5);
+      const double err = (c.head<2>() - d.area_centroid_px).norm();
+      max_err = std::max(max_err, err);
+      sum2 += err * err;
+      max_area_rel = std::max(max_area_rel, std::abs(c.z() / 230.0 - d.area_px2) / d.area_px2);
+      max_bias = std::max(max_bias, (d.area_centroid_px - d.centre_px).norm());
+      ++n;
+    });
   }
   ASSERT_GT(n, 200);
   RecordProperty("max_centroid_error_px", std::to_string(max_err));
@@ -109,16 +116,13 @@ TEST(ComplexImageTwinTest, MomentPreservingBlurRemovesThePixelSamplingBias) {
   int n = 0;
   for (int i = 0; i < 30; ++i) {
     const TwinTruth t = twin->RenderFloat(RandomFacingPose(rng, 45.0), &img);
-    for (int s = 0; s < 3; ++s)
-      for (int view = 0; view < 2; ++view) {
-        const DiscTruth& d = t.discs[static_cast<std::size_t>(s)][static_cast<std::size_t>(view)];
-        if (!d.rendered || !d.inside_image || !Isolated(t, s, view, 8.0)) continue;
-        const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 5);
-        max_err = std::max(max_err, (c.head<2>() - d.area_centroid_px).norm());
-        area_sum += c.z() / 230.0;
-        truth_sum += d.area_px2;
-        ++n;
-      }
+    ForEachIsolatedDisc(t, [&](const DiscTruth& d) {
+      const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 5);
+      max_err = std::max(max_err, (c.head<2>() - d.area_centroid_px).norm());
+      area_sum += c.z() / 230.0;
+      truth_sum += d.area_px2;
+      ++n;
+    });
   }
   ASSERT_GT(n, 100);
   std::printf("moment-preserving blur: max centroid error %.6f px over %d discs\n", max_err, n);
@@ -137,14 +141,11 @@ TEST(ComplexImageTwinTest, QuantisedNoiseFreeImageStaysCloseToTheAreaCentroid) {
   for (int i = 0; i < 30; ++i) {
     const TwinTruth t = twin->Render(RandomFacingPose(rng, 45.0), &img8);
     img8.convertTo(img, CV_32F);
-    for (int s = 0; s < 3; ++s)
-      for (int view = 0; view < 2; ++view) {
-        const DiscTruth& d = t.discs[static_cast<std::size_t>(s)][static_cast<std::size_t>(view)];
-        if (!d.rendered || !d.inside_image || !Isolated(t, s, view, 8.0)) continue;
-        const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 4);
-        sum2 += (c.head<2>() - d.area_centroid_px).squaredNorm();
-        ++n;
-      }
+    ForEachIsolatedDisc(t, [&](const DiscTruth& d) {
+      const Eigen::Vector3d c = WindowCentroid(img, d.bbox_px, 20.0, 4);
+      sum2 += (c.head<2>() - d.area_centroid_px).squaredNorm();
+      ++n;
+    });
   }
   const double rms = std::sqrt(sum2 / n);
   std::printf("8-bit, noise off: grey centroid RMS %.5f px over %d discs\n", rms, n);

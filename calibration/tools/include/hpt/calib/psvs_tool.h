@@ -34,6 +34,10 @@ struct PsvsToolReport {
 /// fewer than 3 views, solver failure.
 Expected<PsvsToolReport> RunPsvsCalibration(const PsvsToolOptions& options);
 
+/// The true PSVS of the synthetic data set (intrinsics in px, distortion, baseline in mm, the
+/// two view centres in px): what SynthesizePsvsDataset writes as truth.yaml, and the tests' rig.
+models::PsvsCameraConfig SyntheticPsvsTruth();
+
 /// Writes corners.csv (20 views, 0.3 px noise), nominal.yaml (the uncalibrated defaults) and
 /// truth.yaml (the true PSVS) into `dir`.
 Expected<int> SynthesizePsvsDataset(const std::filesystem::path& dir, std::uint64_t seed);

@@ -138,6 +138,7 @@ class AdapterLink {
   std::condition_variable command_cv_;  // a command arrived (SetScrew/SetSetPoint)
   AdapterLinkStats stats_;
   std::optional<CorrectionSample> pending_correction_;  // written with the next tx, reported after
+  std::vector<std::uint8_t> payload_;  // the CORRECTION payload, reused every cycle
   std::function<void(const RobotStateSample&)> on_state_;
   std::function<void(const AdapterCycleTiming&)> on_timing_;
   std::function<void(const CorrectionSample&)> on_correction_;
