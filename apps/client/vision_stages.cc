@@ -25,6 +25,7 @@ Status GrabberTwinStage::Configure() {
   HPT_TRY(open.Writer(framework::topics::kComplexImageVga, &image_pub_));
   HPT_TRY(open.Reader(framework::topics::kSimTruth, &truth_sub_, this, &GrabberTwinStage::OnTruth));
   image_ = std::make_unique<msg::ComplexImageVga>();
+  twin_->PrepareNextFrame();
   thread_ = std::thread([this] { Loop(); });
   return Ok();
 }
@@ -90,6 +91,8 @@ void GrabberTwinStage::Loop() {
     if (loan) (void)image_pub_->Publish(std::move(*loan));
     else (void)image_pub_->Publish(*image_);
     ++frames_;
+    // The next frame's noise and background now, while the loop waits for the next exposure.
+    twin_->PrepareNextFrame();
   }
 }
 

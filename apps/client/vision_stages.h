@@ -9,7 +9,9 @@
 ///   output: msg::ComplexImageVga on topics::kComplexImageVga, stamp = the truth's stamp (the
 ///           exposure instant, CLOCK_MONOTONIC), seq from 0, source_id 1
 ///   Rendering runs on the stage's own thread (latest truth wins, none queued), so a slow frame
-///   never blocks the middleware's threads.
+///   never blocks the middleware's threads; after each frame the thread prepares the next one's
+///   noise and background (ComplexImageTwin::PrepareNextFrame), so an exposure renders only
+///   the windows around the discs.
 ///
 /// TrackerStage (triangulator + TOB tracker)
 ///   inputs: msg::BlobSet on topics::kBlobs; msg::RobotState on topics::kRobotState (flange poses

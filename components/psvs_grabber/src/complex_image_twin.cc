@@ -158,6 +158,8 @@ ComplexImageTwin::ComplexImageTwin(const TwinConfig& config, models::PsvsCamera 
   if (config.blur_sigma_px > 0.0) BlurKernels(config.blur_sigma_px, &kernel_g_, &kernel_d_);
   blurred_ = cv::Mat::zeros(h, w, CV_32F);
   noise_ = cv::Mat::zeros(h, w, CV_32F);
+  background_ = cv::Mat::zeros(h, w, CV_32F);
+  background_u8_ = cv::Mat::zeros(h, w, CV_8UC1);
   composed_ = cv::Mat::zeros(h, w, CV_32F);
   base_ = cv::Mat(h, w, CV_32F);
   const double uc = (w - 1) / 2.0, vc = (h - 1) / 2.0;
@@ -171,7 +173,10 @@ ComplexImageTwin::ComplexImageTwin(const TwinConfig& config, models::PsvsCamera 
   dirty_ = cv::Rect(0, 0, 0, 0);
 }
 
-void ComplexImageTwin::Reseed(std::uint64_t seed) { rng_ = cv::RNG(seed); }
+void ComplexImageTwin::Reseed(std::uint64_t seed) {
+  rng_ = cv::RNG(seed);
+  prepared_ = false;
+}
 
 DiscTruth ComplexImageTwin::DiscGeometry(const models::PsvsCamera& camera, int view, const Eigen::Vector3d& centre_C,
                                          const Eigen::Matrix3d& R_C_G, double radius_mm, int width_px, int height_px) {
@@ -299,56 +304,76 @@ TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
   return truth;
 }
 
-void ComplexImageTwin::Compose(cv::Mat* out_float) {
-  const int W = width(), H = height();
+void ComplexImageTwin::PrepareNextFrame() {
+  if (prepared_) return;
   // Read noise over the whole frame, then the background.
   if (config_.read_noise_dn > 0.0) {
     rng_.fill(noise_, cv::RNG::NORMAL, 0.0, config_.read_noise_dn);
-    cv::add(base_, noise_, composed_);
+    cv::add(base_, noise_, background_);
   } else {
-    base_.copyTo(composed_);
+    base_.copyTo(background_);
   }
-  if (dirty_.area() > 0) {
-    cv::Mat src = signal_(dirty_);
-    cv::Mat blurred = blurred_(dirty_);
-    if (config_.blur_sigma_px > 0.0) {
-      cv::sepFilter2D(src, blurred, CV_32F, kernel_g_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
-      if (config_.moment_preserving_blur) {
-        cv::Mat tmp = scratch_(dirty_);
-        cv::sepFilter2D(moment_u_(dirty_), tmp, CV_32F, kernel_d_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
-        blurred += tmp;
-        cv::sepFilter2D(moment_v_(dirty_), tmp, CV_32F, kernel_g_, kernel_d_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
-        blurred += tmp;
-      }
-    } else {
-      src.copyTo(blurred);
-    }
-    cv::scaleAdd(blurred, config_.peak_dn, composed_(dirty_), composed_(dirty_));
-  }
+  // The pixels no disc reaches: background + noise + glints, quantised (convertTo rounds to
+  // nearest and saturates to [0, 255]).
+  background_.copyTo(composed_);
+  AddGlints(cv::Rect(0, 0, width(), height()), composed_);
+  composed_.convertTo(background_u8_, CV_8U);
+  prepared_ = true;
+}
+
+void ComplexImageTwin::AddGlints(const cv::Rect& roi, cv::Mat image) const {
   for (const Glint& g : config_.glints) {
     const int rad = static_cast<int>(std::ceil(4.0 * g.sigma_px));
-    const int u0 = std::max(0, static_cast<int>(std::floor(g.u_px)) - rad);
-    const int u1 = std::min(W - 1, static_cast<int>(std::ceil(g.u_px)) + rad);
-    const int v0 = std::max(0, static_cast<int>(std::floor(g.v_px)) - rad);
-    const int v1 = std::min(H - 1, static_cast<int>(std::ceil(g.v_px)) + rad);
+    const int u0 = std::max(roi.x, static_cast<int>(std::floor(g.u_px)) - rad);
+    const int u1 = std::min(roi.x + roi.width - 1, static_cast<int>(std::ceil(g.u_px)) + rad);
+    const int v0 = std::max(roi.y, static_cast<int>(std::floor(g.v_px)) - rad);
+    const int v1 = std::min(roi.y + roi.height - 1, static_cast<int>(std::ceil(g.v_px)) + rad);
     const double k = -0.5 / (g.sigma_px * g.sigma_px);
     for (int v = v0; v <= v1; ++v) {
-      float* row = composed_.ptr<float>(v);
+      float* row = image.ptr<float>(v - roi.y);
       for (int u = u0; u <= u1; ++u) {
         const double du = u - g.u_px, dv = v - g.v_px;
-        row[u] += static_cast<float>(g.peak_dn * std::exp(k * (du * du + dv * dv)));
+        row[u - roi.x] += static_cast<float>(g.peak_dn * std::exp(k * (du * du + dv * dv)));
       }
     }
   }
-  if (out_float) composed_.copyTo(*out_float);
+}
+
+void ComplexImageTwin::ComposeWindow() {
+  if (dirty_.area() <= 0) return;
+  cv::Mat out = composed_(dirty_);
+  background_(dirty_).copyTo(out);
+  cv::Mat src = signal_(dirty_);
+  cv::Mat blurred = blurred_(dirty_);
+  if (config_.blur_sigma_px > 0.0) {
+    cv::sepFilter2D(src, blurred, CV_32F, kernel_g_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+    if (config_.moment_preserving_blur) {
+      cv::Mat tmp = scratch_(dirty_);
+      cv::sepFilter2D(moment_u_(dirty_), tmp, CV_32F, kernel_d_, kernel_g_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+      blurred += tmp;
+      cv::sepFilter2D(moment_v_(dirty_), tmp, CV_32F, kernel_g_, kernel_d_, cv::Point(-1, -1), 0.0, cv::BORDER_CONSTANT);
+      blurred += tmp;
+    }
+  } else {
+    src.copyTo(blurred);
+  }
+  cv::scaleAdd(blurred, config_.peak_dn, out, out);
+  AddGlints(dirty_, out);
 }
 
 TwinTruth ComplexImageTwin::Render(const Pose& X_C_G, cv::Mat* out) {
   TwinTruth truth = RenderSignal(X_C_G);
-  Compose(nullptr);
+  PrepareNextFrame();
   if (out->rows != height() || out->cols != width() || out->type() != CV_8UC1) out->create(height(), width(), CV_8UC1);
-  // convertTo rounds to nearest and saturates to [0, 255].
-  composed_.convertTo(*out, CV_8U);
+  // Outside the discs' windows the prepared frame; inside, background + blurred signal + glints,
+  // summed in the same order as there, so the image is what one full-frame pass would give.
+  background_u8_.copyTo(*out);
+  if (dirty_.area() > 0) {
+    ComposeWindow();
+    cv::Mat window = (*out)(dirty_);
+    composed_(dirty_).convertTo(window, CV_8U);
+  }
+  prepared_ = false;
   return truth;
 }
 
@@ -358,7 +383,12 @@ TwinTruth ComplexImageTwin::RenderFromWorld(const Pose& X_W_G, const Pose& X_W_F
 
 TwinTruth ComplexImageTwin::RenderFloat(const Pose& X_C_G, cv::Mat* out_float) {
   TwinTruth truth = RenderSignal(X_C_G);
-  Compose(out_float);
+  PrepareNextFrame();
+  background_.copyTo(composed_);
+  AddGlints(cv::Rect(0, 0, width(), height()), composed_);
+  ComposeWindow();
+  composed_.copyTo(*out_float);
+  prepared_ = false;
   if (config_.quantise) {
     for (int v = 0; v < out_float->rows; ++v) {
       float* row = out_float->ptr<float>(v);

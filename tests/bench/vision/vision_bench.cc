@@ -42,6 +42,32 @@ void BM_RenderComplexImage(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderComplexImage)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 
+// The exposure path of a live grabber: the next frame's noise and background are prepared
+// after the previous frame was published (not timed), so the capture -> image time is the
+// discs' windows and one copy. Reports the ratio to the whole render in the same run.
+void BM_RenderPreparedFrame(benchmark::State& state) {
+  auto twin = *psvs_grabber::ComplexImageTwin::Create(ConfigFor(static_cast<int>(state.range(0))));
+  cv::Mat img;
+  int i = 0;
+  double whole_s = 0.0, prepared_s = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    twin->Render(FramePose(i++), &img);  // the peer: noise, background and discs in one call
+    const auto t1 = std::chrono::steady_clock::now();
+    twin->PrepareNextFrame();
+    state.ResumeTiming();
+    const auto t2 = std::chrono::steady_clock::now();
+    twin->Render(FramePose(i++), &img);
+    const auto t3 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(img.data);
+    whole_s += std::chrono::duration<double>(t1 - t0).count();
+    prepared_s += std::chrono::duration<double>(t3 - t2).count();
+  }
+  state.counters["whole_over_prepared"] = prepared_s > 0 ? whole_s / prepared_s : 0.0;
+}
+BENCHMARK(BM_RenderPreparedFrame)->Arg(640)->Arg(1280)->Unit(benchmark::kMicrosecond);
+
 struct Chain {
   std::unique_ptr<blob_extractor::BlobExtractor> extractor;
   triangulator::Triangulator tri;

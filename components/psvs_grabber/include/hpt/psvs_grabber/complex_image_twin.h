@@ -149,6 +149,13 @@ class ComplexImageTwin {
   /// Restarts the read-noise sequence.
   void Reseed(std::uint64_t seed);
 
+  /// Draws the next frame's read noise and composes its background (base, gradient, glints,
+  /// noise, quantised) ahead of the exposure, so that Render only touches the windows around the
+  /// discs: a live grabber calls it after publishing each frame, off the capture -> image path.
+  /// Render calls it itself when it was not called; either way frame k gets the k-th noise draw,
+  /// so the images are the same bit for bit. Idempotent until the next Render.
+  void PrepareNextFrame();
+
   /// Renders the TOB at X_C_G into `out` (mono8, width x height; reallocated when it has
   /// another size or type, so a loaned buffer wrapped in a cv::Mat of the right size is written
   /// in place). Returns the truth.
@@ -168,7 +175,11 @@ class ComplexImageTwin {
  private:
   explicit ComplexImageTwin(const TwinConfig& config, models::PsvsCamera camera, models::TobModel tob);
   TwinTruth RenderSignal(const Pose& X_C_G);
-  void Compose(cv::Mat* out_float);
+  /// Blurs the signal of the dirty window and adds it (and the glints over the window) to the
+  /// prepared background+noise there, into composed_(dirty_).
+  void ComposeWindow();
+  /// Adds the glints that fall inside `roi` to `image` (CV_32F, the roi's own pixels).
+  void AddGlints(const cv::Rect& roi, cv::Mat image) const;
 
   TwinConfig config_;
   models::PsvsCamera camera_;
@@ -183,6 +194,9 @@ class ComplexImageTwin {
   cv::Mat blurred_;     // CV_32F
   cv::Mat base_;        // CV_32F background + gradient
   cv::Mat noise_;       // CV_32F
+  cv::Mat background_;  // CV_32F base + noise of the next frame (PrepareNextFrame)
+  cv::Mat background_u8_;  // mono8 background + glints + noise of the next frame, quantised
+  bool prepared_ = false;  // background_ / background_u8_ hold the next frame's noise draw
   cv::Mat composed_;    // CV_32F
   cv::Rect dirty_;      // region of signal_ written by the last render
   std::vector<Eigen::Vector3d> corners_;     // scratch: disc-plane coordinates of a window's pixel corners
