@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "hpt/core/realtime.h"
 #include "hpt/puma_alter/alter_dds_shell.h"
 
 namespace {
@@ -42,12 +43,20 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)");
   app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)");
+  int process_rt_priority = 0;
+  app.add_option("--process-rt-priority", process_rt_priority,
+                 "SCHED_FIFO priority of the process's other threads (the middleware's, which deliver the screws; "
+                 "0 = normal scheduling); keep it below --rt-priority")
+      ->check(CLI::Range(0, 99));
   app.add_option("--command-wait-ms", command_wait_ms,
                  "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)");
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
   app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");
   CLI11_PARSE(app, argc, argv);
+  // Before any thread exists, so that the middleware's threads inherit it (the link loop then
+  // takes its own priority).
+  if (process_rt_priority > 0) (void)hpt::EnterRealtime("alter_adapter", process_rt_priority, false);
 
   hpt::puma_alter::AdapterLinkConfig cfg;
   if (!config_path.empty()) {

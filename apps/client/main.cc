@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
+#include "hpt/core/realtime.h"
 #include "hpt/core/time.h"
 #include "hpt/framework/topics.h"
 #include "hpt/path_store/path.h"
@@ -264,7 +265,14 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "folder for the taught path files");
   app.add_option("--play", play_file, "play this path file back (CSV or paper text) instead of teaching");
   app.add_flag("--no-playback", no_playback, "teach only");
+  int rt_priority = 0;
+  app.add_option("--rt-priority", rt_priority,
+                 "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
+      ->check(CLI::Range(0, 99));
   CLI11_PARSE(app, argc, argv);
+  // Before any thread exists, so that all of them (the middleware's reception threads, the
+  // grabber's render thread: the whole image -> screw path) inherit it.
+  if (rt_priority > 0) (void)hpt::EnterRealtime("client", rt_priority, false);
 
   auto cfg = hpt::client::LoadSessionConfig(config_path);
   if (!cfg) {

@@ -5,7 +5,7 @@
 // it is also the camera trigger of the client's grabber twin (one exposure per truth sample, at
 // the robot state's STATUS instant, with the arm's flange pose of that instant).
 //
-//   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml]
+//   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml] [--rt-priority 10]
 //
 // At the first robot state the script is placed rigidly (SimWorld::Place) so that the TOB
 // starts at the controller's desired point D in front of the camera (the operator holds it where
@@ -27,6 +27,7 @@
 #include <optional>
 #include <thread>
 
+#include "hpt/core/realtime.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
@@ -53,7 +54,14 @@ int main(int argc, char** argv) {
   std::string config_path, participant_path;
   app.add_option("--config", config_path, "session file (YAML, keys of SessionConfig)")->required();
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
+  int rt_priority = 0;
+  app.add_option("--rt-priority", rt_priority,
+                 "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
+      ->check(CLI::Range(0, 99));
   CLI11_PARSE(app, argc, argv);
+  // Before any thread exists, so that all of them (the middleware's reception threads and the
+  // truth worker: the capture -> image path) inherit it.
+  if (rt_priority > 0) (void)hpt::EnterRealtime("world", rt_priority, false);
 
   auto cfg = hpt::client::LoadSessionConfig(config_path);
   if (!cfg) {

@@ -3,7 +3,7 @@
 # algorithm with its link driver (apps/alter_adapter). No DDS here: the DDS shell is separate.
 hpt_add_library(NAME puma_alter
   SOURCES src/ddcmp.cc src/ddcmp_link.cc src/alter.cc src/alter_profile.cc src/serial_port.cc
-          src/alter_controller.cc src/emulator.cc src/alter_adapter.cc src/adapter_link.cc src/realtime.cc
+          src/alter_controller.cc src/emulator.cc src/alter_adapter.cc src/adapter_link.cc
   PUBLIC_DEPS hpt::core hpt::robot_models Threads::Threads)
 
 # hpt::puma_alter_dds: the thin DDS shell of the adapter (RobotState out, FlangeScrew and

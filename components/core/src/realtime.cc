@@ -1,4 +1,4 @@
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -12,7 +12,7 @@
 #include <fstream>
 #include <string>
 
-namespace hpt::puma_alter {
+namespace hpt {
 namespace {
 
 // True when the process may lock any amount of memory: CAP_IPC_LOCK (bit 14 of CapEff in
@@ -105,4 +105,4 @@ bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu) {
   return all;
 }
 
-}  // namespace hpt::puma_alter
+}  // namespace hpt

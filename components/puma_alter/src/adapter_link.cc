@@ -1,6 +1,6 @@
 #include "hpt/puma_alter/adapter_link.h"
 
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 
 #include <sys/prctl.h>
 #include <unistd.h>

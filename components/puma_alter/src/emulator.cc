@@ -17,7 +17,7 @@
 #include <limits>
 #include <random>
 
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 #include "hpt/puma_alter/serial_port.h"
 
 namespace hpt::puma_alter {

@@ -45,7 +45,7 @@
 
 #include "hpt/puma_alter/adapter_link.h"
 #include "hpt/puma_alter/emulator.h"
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 
 namespace hpt::puma_alter {
 namespace {

@@ -14,7 +14,7 @@
 
 #include "hpt/core/config.h"
 #include "hpt/puma_alter/alter.h"
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 #include "hpt/puma_alter/serial_port.h"
 
 namespace hpt::puma_alter {

@@ -1,22 +1,23 @@
 #pragma once
 /// @file
-/// Real-time scheduling for the link loops (the 28 ms cycle leaves under 2 ms of slack at
-/// 38 400 bps, see alter_profile.h).
+/// Real-time scheduling for the project's time-critical threads and processes.
 ///
-/// Both ends of the ALTER link (apps/puma_sim and apps/alter_adapter) run their cycle loop
-/// under SCHED_FIFO when they may: a loop at normal priority shares the CPU with every other
-/// process and wakes a scheduler slice (up to a 4 ms tick) late under load. Memory is locked
-/// (mlockall) so that a page fault never stalls a cycle. Both need privileges (CAP_SYS_NICE or an
-/// RLIMIT_RTPRIO at least the priority; CAP_IPC_LOCK or a large RLIMIT_MEMLOCK); without them the
-/// loop keeps running at normal priority and says so once.
+/// Both ends of the ALTER link (apps/puma_sim and apps/alter_adapter) run their cycle loop under
+/// SCHED_FIFO when they may (the 28 ms cycle leaves under 2 ms of slack at 38 400 bps, see
+/// puma_alter/alter_profile.h), and so may the processes of the capture -> CORRECTION chain (the
+/// world, the client, the adapter's middleware threads: `--rt-priority`) and a replay's
+/// subscribers: a thread at normal priority shares the CPU with every other process and wakes a
+/// scheduler slice (up to a 4 ms tick) late under load. A thread created by a SCHED_FIFO thread
+/// inherits its policy (the default of pthread_create), so a process that enters real time at
+/// the top of main, before it creates its participant, runs its middleware's reception and event
+/// threads and its own threads at that priority. Memory is locked (mlockall) so that a page fault
+/// never stalls a cycle. Both need privileges (CAP_SYS_NICE or an RLIMIT_RTPRIO at least the
+/// priority; CAP_IPC_LOCK or a large RLIMIT_MEMLOCK); without them the thread keeps running at
+/// normal priority and says so once.
 
 #include "hpt/core/expected.h"
 
-namespace hpt::puma_alter {
-
-/// The default SCHED_FIFO priority of the link loops: above every normal process, below the
-/// kernel's own real-time threads (threaded interrupts run at 50, migration and watchdog at 99).
-constexpr int kDefaultRealtimePriority = 20;
+namespace hpt {
 
 /// Puts the calling thread under SCHED_FIFO at `priority` (1..99) and sets its timer slack to
 /// 1 ns. Errors: kInvalidArgument for a priority outside 1..99, kPermissionDenied without
@@ -36,10 +37,10 @@ Status LockProcessMemory();
 /// kInvalidArgument for a CPU that does not exist or is not allowed to the process.
 Status PinThreadToCpu(int cpu);
 
-/// What a link loop does at start: CPU `cpu` when >= 0, SCHED_FIFO at `priority` when > 0 and,
+/// What a real-time thread (a link loop, or a process's main thread before it starts any other) does at start: CPU `cpu` when >= 0, SCHED_FIFO at `priority` when > 0 and,
 /// when `lock_memory`, mlockall. Each refusal is printed once on stderr prefixed by `who`
 /// ("puma_sim: ..."); the loop runs on either way. Returns true when everything asked for was
 /// granted.
 bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu = -1);
 
-}  // namespace hpt::puma_alter
+}  // namespace hpt

@@ -23,7 +23,7 @@
 
 #include "hpt/puma_alter/alter_adapter.h"
 #include "hpt/puma_alter/ddcmp_link.h"
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 #include "hpt/puma_alter/serial_port.h"
 
 namespace hpt::puma_alter {

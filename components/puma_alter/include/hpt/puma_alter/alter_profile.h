@@ -22,6 +22,11 @@
 
 namespace hpt::puma_alter {
 
+/// The default SCHED_FIFO priority of the link loops (hpt/core/realtime.h): above every normal
+/// process and the vision chain's processes, below the kernel's own real-time threads (threaded
+/// interrupts run at 50, migration and watchdog at 99).
+constexpr int kDefaultRealtimePriority = 20;
+
 /// DDCMP overhead of a data message: 8 header bytes (with CRC) + 2 data CRC bytes.
 constexpr int kDdcmpDataOverheadBytes = 10;
 /// STATUS frame on the wire, bytes.

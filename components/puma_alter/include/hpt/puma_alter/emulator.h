@@ -48,7 +48,7 @@
 #include "hpt/core/config.h"
 #include "hpt/puma_alter/alter_controller.h"
 #include "hpt/puma_alter/ddcmp_link.h"
-#include "hpt/puma_alter/realtime.h"
+#include "hpt/core/realtime.h"
 
 namespace hpt::puma_alter {
 
