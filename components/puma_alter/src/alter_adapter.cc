@@ -41,6 +41,8 @@ void AlterAdapter::SetSetPoint(const SetPointCommand& cmd) {
 void AlterAdapter::Reset() {
   screw_.reset();
   set_point_.reset();
+  nominal_.reset();
+  last_target_.reset();
   have_cycle_ = false;
   last_missed_ = 0;
   phase_count_ = 0;
@@ -60,6 +62,16 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
     cycle32_ += static_cast<std::uint16_t>(s.cycle - last_cycle16_);
   }
   last_cycle16_ = s.cycle;
+  // The nominal location: the pose of the first STATUS in ALTER after one out of it (no motion
+  // is sent before the adapter sees ALTER). Unknown when the adapter starts in the middle of ALTER.
+  if (!s.flags.in_alter) {
+    nominal_.reset();
+    last_target_.reset();
+    seen_out_of_alter_ = true;
+  } else if (!nominal_ && seen_out_of_alter_) {
+    nominal_ = ToPose(s.w_f);
+    seen_out_of_alter_ = false;
+  }
   // The cycle's phase: the earliest reception of the window, relative to the cycle count.
   const TimeNs cycle_offset_ns = static_cast<TimeNs>(cycle32_) * config_.profile.CycleNs();
   phases_[phase_next_] = received_ns - cycle_offset_ns;
@@ -88,8 +100,9 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
 }
 
 bool AlterAdapter::AwaitsFreshCommand() const {
-  return status_.flags.in_alter && !leave_requested_ && screw_ && screw_->capture_ns > 0 &&
-         screw_->capture_ns < state_.stamp_ns;
+  if (!status_.flags.in_alter || leave_requested_) return false;
+  if (screw_) return screw_->capture_ns > 0 && screw_->capture_ns < state_.stamp_ns;
+  return set_point_ && set_point_->status_ns > 0 && set_point_->status_ns < state_.stamp_ns;
 }
 
 AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
@@ -127,17 +140,36 @@ AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
   } else if (set_point_) {
     if (usable(set_point_->received_ns)) {
       const Pose X_W_F_target = set_point_->is_tool ? set_point_->X_W_target * X_F_T_.inverse() : set_point_->X_W_target;
-      const AlterCorrection to = CorrectionBetween(ToPose(s.w_f), X_W_F_target, /*tool_frame=*/false);
-      c.d_mm = to.d_mm;
-      c.r_deg = to.r_deg;
+      if (nominal_) {
+        // Cumulative: the step from where the arm is headed (the last target, else the STATUS
+        // pose) is limited, and the CORRECTION carries the whole offset from the nominal location.
+        const Pose from = last_target_ ? *last_target_ : ToPose(s.w_f);
+        AlterCorrection step = CorrectionBetween(from, X_W_F_target, /*tool_frame=*/false);
+        ClampCorrection(&step, max_mm, max_deg);
+        const Pose reached = ComposeCorrection(from, step);
+        const AlterCorrection offset = CorrectionBetween(*nominal_, reached, /*tool_frame=*/false);
+        c.cumulative = true;
+        c.d_mm = offset.d_mm;
+        c.r_deg = offset.r_deg;
+        last_target_ = reached;
+      } else {
+        const AlterCorrection to = CorrectionBetween(ToPose(s.w_f), X_W_F_target, /*tool_frame=*/false);
+        c.d_mm = to.d_mm;
+        c.r_deg = to.r_deg;
+      }
       out.command_used = true;
       out.set_point = true;
       out.command_received_ns = set_point_->received_ns;
+      out.same_cycle = set_point_->status_ns >= status_ns;
     } else {
       out.stale_command = true;
     }
   }
-  ClampCorrection(&c, max_mm, max_deg);
+  if (!c.cumulative) {
+    ClampCorrection(&c, max_mm, max_deg);
+    // Any other motion than a cumulative set point moves the arm away from the last target.
+    if (!c.IsZero()) last_target_.reset();
+  }
   c = QuantizeCorrection(c);
   return out;
 }

@@ -72,6 +72,7 @@ SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns) {
   c.index = m.index();
   c.X_W_target = framework::PoseFromMsg(m.w_t());
   c.received_ns = received_ns;
+  c.status_ns = m.header().stamp_ns();
   return c;
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hpt/puma_alter/alter_controller.h"
 #include "hpt/testing/eigen.h"
 
 namespace hpt::puma_alter {
@@ -222,6 +223,77 @@ TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
     a.RequestLeave();
     EXPECT_FALSE(a.AwaitsFreshCommand());
   }
+}
+
+TEST(AlterAdapterTest, ASetPointOfAnEarlierStatusIsWaitedForAndThisStatussIsUsed) {
+  const TimeNs status_ns = 1000 * kMs;
+  AlterAdapter a = Make();
+  SetPointCommand sp;
+  sp.X_W_target = ToPose(InAlter(1).w_f) * MakeTranslation(0.5, 0, 0);
+  sp.is_tool = false;
+  sp.status_ns = status_ns - 28 * kMs;  // computed for the previous robot state
+  sp.received_ns = status_ns - 27 * kMs;
+  a.SetSetPoint(sp);
+  a.BeginCycle(InAlter(1), status_ns, true);
+  EXPECT_TRUE(a.AwaitsFreshCommand());
+  sp.status_ns = status_ns;  // the set point of this robot state arrives
+  sp.received_ns = status_ns + kMs;
+  a.SetSetPoint(sp);
+  EXPECT_FALSE(a.AwaitsFreshCommand());
+  const AdapterCycle c = a.FinishCycle(status_ns + kMs);
+  EXPECT_TRUE(c.set_point);
+  EXPECT_TRUE(c.same_cycle);
+}
+
+// Playback against the controller when each STATUS is composed before the previous cycle's
+// CORRECTION is applied (a CORRECTION may arrive after the next cycle started: the deadline runs
+// from the end of STATUS). The set points advance 1.2 mm per cycle along x; the arm must follow
+// them one for one, never holding a cycle and double-stepping the next.
+TEST(AlterAdapterTest, SetPointsAreCumulativeSoAStatusThatLagsOneCorrectionDoesNotDoubleStep) {
+  ControllerConfig ccfg;
+  AlterController ctl = *AlterController::Create(ccfg);
+  AlterAdapter a = Make();
+  std::optional<AlterCorrection> in_flight;
+  const Pose X0 = ctl.X_W_F();
+  std::vector<double> x;
+  for (std::uint16_t k = 0; k < 40; ++k) {
+    const AlterStatus s = ctl.MakeStatus(k);  // composed first ...
+    if (in_flight) ctl.EndCycle(in_flight);   // ... then the last CORRECTION lands
+    const TimeNs t = 1000 * kMs + k * 28 * kMs;
+    a.BeginCycle(s, t, true);
+    if (s.flags.in_alter) {
+      SetPointCommand sp;
+      sp.is_tool = false;
+      sp.X_W_target = MakeTranslation(1.2 * (k - 2), 0, 0) * X0;  // world x, from the entry pose
+      sp.status_ns = t;
+      sp.received_ns = t;
+      a.SetSetPoint(sp);
+      x.push_back(ctl.X_W_F().translation().x() - X0.translation().x());
+    }
+    const AdapterCycle c = a.FinishCycle(t + kMs);
+    if (s.flags.in_alter) {
+      EXPECT_TRUE(c.correction.cumulative) << "cycle " << k;
+    }
+    in_flight = c.correction;
+  }
+  ASSERT_GT(x.size(), 30u);
+  // After the entry cycles, the arm is where the set point of two cycles before put it.
+  for (std::size_t i = 3; i < x.size(); ++i) {
+    EXPECT_NEAR(x[i] - x[i - 1], 1.2, 0.011) << "cycle " << i << ": a hold or a double step";
+  }
+  EXPECT_EQ(ctl.refusals(), 0u);
+}
+
+TEST(AlterAdapterTest, AnAdapterStartedInsideAlterSendsSetPointsIncrementally) {
+  AlterAdapter a = Make();
+  SetPointCommand sp;
+  sp.is_tool = false;
+  sp.X_W_target = MakeTranslation(1, 0, 0) * ToPose(InAlter(1).w_f);
+  sp.received_ns = 1000 * kMs;
+  a.SetSetPoint(sp);
+  const AlterCorrection c = a.OnStatus(InAlter(1), 1000 * kMs, true).correction;
+  EXPECT_FALSE(c.cumulative);
+  EXPECT_EIGEN_NEAR(c.d_mm, Eigen::Vector3d(1, 0, 0), 0.006);
 }
 
 TEST(AlterAdapterTest, WaitEndsAtTheCyclesPhaseNotAfterALateReception) {

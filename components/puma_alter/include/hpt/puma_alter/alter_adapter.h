@@ -19,7 +19,12 @@
 /// the screw of this cycle's image before it finishes the cycle with whatever it then holds. The
 /// wait is bounded so that the CORRECTION still reaches the controller 1 ms before its deadline
 /// (alter_profile.h: at 38 400 bps the CORRECTION takes 9.90 ms of the 20 ms); so capture ->
-/// CORRECTION is the vision latency instead of one whole cycle more.
+/// CORRECTION is the vision latency instead of one whole cycle more. A path set point computed
+/// for a robot state (status_ns = that state's stamp) is waited for the same way: playback sends
+/// one set point per robot state, and the CORRECTION of each STATUS takes the set point of that
+/// STATUS. Without the wait, a set point that sometimes beats the CORRECTION and sometimes not
+/// makes the arm hold one cycle and double-step the next (a jerk of one set-point spacing, about
+/// 1.2 mm at playback speed).
 ///
 /// The deadline runs from the end of STATUS on the line, which the adapter sees late by however
 /// long the serial driver took to hand the bytes over. So the wait ends at a fixed phase of the
@@ -31,9 +36,20 @@
 ///
 /// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
 /// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
-/// world-frame screw; a set point gives the world-mode correction from the STATUS pose to the
-/// target. Both are scaled (direction kept) to step_margin times the per-cycle limits, so the
-/// controller never has to clamp. Incremental mode throughout.
+/// world-frame screw. Both are scaled (direction kept) to step_margin times the per-cycle limits,
+/// so the controller never has to clamp; screws are sent in incremental mode.
+///
+/// Set points are sent in cumulative mode (world frame: the whole offset from the nominal
+/// location, where ALTER was entered), because the STATUS of the next cycle may not show the
+/// last CORRECTION yet: the deadline runs from the end of STATUS (16.1 ms on the line at
+/// 38 400 bps) and so past the next cycle's start, and a CORRECTION that arrives after that start
+/// is applied after the next STATUS was composed. An incremental "target minus STATUS pose"
+/// would then count it twice (the arm holds one cycle and double-steps the next); a cumulative
+/// target does not depend on which corrections the STATUS shows. The step from the last target
+/// (the STATUS pose for the first) is limited as above. The nominal location is the pose of the
+/// first STATUS in ALTER after one out of it (no motion is sent before); an adapter that starts
+/// while the controller is already in ALTER does not know it and sends set points incrementally
+/// from the STATUS pose.
 
 #include <array>
 #include <cstddef>
@@ -99,6 +115,9 @@ struct SetPointCommand {
   Pose X_W_target = Pose::Identity();
   std::uint32_t index = 0;        ///< path point index
   TimeNs received_ns = 0;
+  /// Stamp of the robot state the set point was computed for (adapter clock): the STATUS whose
+  /// CORRECTION should carry it. 0: not tied to a cycle (never waited for).
+  TimeNs status_ns = 0;
 };
 
 /// The robot state of one cycle (what the DDS shell publishes as hpt::msg::RobotState).
@@ -120,7 +139,7 @@ struct AdapterCycle {
   bool command_used = false;   ///< a fresh command shaped the correction
   bool stale_command = false;  ///< a command existed but was too old
   bool set_point = false;      ///< the command used was a set point (else a screw)
-  bool same_cycle = false;     ///< the command used came from this cycle's image
+  bool same_cycle = false;     ///< the command used came from this cycle's image (or was its set point)
   TimeNs command_capture_ns = 0;   ///< capture_ns of the screw used (0: none or a set point)
   TimeNs command_received_ns = 0;  ///< reception of the command used (0: none)
 };
@@ -156,7 +175,7 @@ class AlterAdapter {
 
   /// True between BeginCycle and FinishCycle while waiting can help: the cycle is in ALTER, no
   /// leave is pending, and the latest command is a screw from an image captured before this
-  /// STATUS.
+  /// STATUS or a set point computed for an earlier STATUS.
   bool AwaitsFreshCommand() const;
   /// Second half: the CORRECTION from the commands held at `now_ns` (>= the STATUS reception).
   /// A command counts when it was received by now_ns and is at most max_command_age_ms older
@@ -171,6 +190,9 @@ class AlterAdapter {
   Pose X_F_T_;
   std::optional<ScrewCommand> screw_;
   std::optional<SetPointCommand> set_point_;
+  std::optional<Pose> nominal_;      // where ALTER was entered (cumulative set points)
+  std::optional<Pose> last_target_;  // the flange target of the last cumulative set point
+  bool seen_out_of_alter_ = false;   // a STATUS out of ALTER was seen (so the entry will be)
   bool leave_requested_ = false;
   bool have_cycle_ = false;
   std::uint16_t last_cycle16_ = 0;
