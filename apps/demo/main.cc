@@ -42,6 +42,10 @@ namespace {
 
 /// SCHED_FIFO priority of the emulator's and the adapter's link loops.
 constexpr int kLinkPriority = 30;
+/// SCHED_FIFO priority of the capture -> CORRECTION chain's other threads: the world, the
+/// client and the adapter's middleware. Below the link loops (a CORRECTION on the line comes
+/// first), above every normal process (the demo's own monitor, builds, ...).
+constexpr int kChainPriority = 10;
 
 const char* ModeName(std::uint32_t m) {
   switch (m) {
@@ -114,7 +118,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "demo: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
     return 2;
   }
-  for (const char* f : {"taught_path.txt", "taught_path.csv", "summary.txt", "metrics.txt"}) std::filesystem::remove(out / f, ec);
+  for (const char* f : {"taught_path.txt", "taught_path.csv", "played_path.csv", "summary.txt", "metrics.txt"}) {
+    std::filesystem::remove(out / f, ec);
+  }
 
   // The session's files: session, participant, adapter (its tool = the playback tool), deployment.
   if (domain < 0) domain = 100 + static_cast<int>(getpid() % 100);
@@ -143,11 +149,17 @@ int main(int argc, char** argv) {
   d.name = "teach demo";
   d.stop_grace_ms = 4000;
   d.processes.push_back({"robot", "puma_sim", {"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}, false, 0});
+  const std::string chain = std::to_string(kChainPriority);
   d.processes.push_back({"server", "alter_adapter",
-                         {"--device", pty, "--config", f_adapter.string(), "--participant", f_part.string()}, false, 700});
-  d.processes.push_back({"world", "world", {"--config", f_session.string(), "--participant", f_part.string()}, false, 0});
+                         {"--device", pty, "--config", f_adapter.string(), "--participant", f_part.string(),
+                          "--process-rt-priority", chain},
+                         false, 700});
+  d.processes.push_back({"world", "world",
+                         {"--config", f_session.string(), "--participant", f_part.string(), "--rt-priority", chain}, false, 0});
   d.processes.push_back({"client", "client",
-                         {"--config", f_session.string(), "--participant", f_part.string(), "--out", out.string()}, true, 0});
+                         {"--config", f_session.string(), "--participant", f_part.string(), "--out", out.string(),
+                          "--rt-priority", chain},
+                         true, 0});
   if (auto s = hpt::SaveConfig(f_deploy, d); !s) {
     std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
     return 2;

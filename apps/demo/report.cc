@@ -74,7 +74,9 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     const TimeNs start = d.set_points.front().rx_ns;
     std::vector<Pose> tool;
     for (const auto& s : d.robot) {
-      if (s.stamp_ns >= start) tool.push_back(s.X_W_F * X_F_T);
+      if (s.stamp_ns < start) continue;
+      tool.push_back(s.X_W_F * X_F_T);
+      r.played_path.push_back({s.stamp_ns, s.cycle, ToStateVector(tool.back())});
     }
     if (!tool.empty()) {
       std::vector<StateVector> nearest;
@@ -88,9 +90,10 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
           if (dist < best_d) best_d = dist, best = i;
         }
         nearest.push_back(ToStateVector(tool[best]));
-        // The deviation: distance to the played path (the polyline through the robot states
-        // around the nearest one), not only to the nearest state (states lie 1-2 mm apart).
-        for (std::size_t i = best > 0 ? best - 1 : 0; i + 1 < tool.size() && i <= best; ++i) {
+        // The deviation: distance to the played path (the polyline through the robot states),
+        // not only to the nearest state (states lie 1-2 mm apart, and a STATUS composed before
+        // the last CORRECTION landed repeats the one before: alter_adapter.h).
+        for (std::size_t i = 0; i + 1 < tool.size(); ++i) {
           const Eigen::Vector3d a = tool[i].translation(), b = tool[i + 1].translation();
           const double len2 = (b - a).squaredNorm();
           const double u = len2 > 0 ? std::clamp((q - a).dot(b - a) / len2, 0.0, 1.0) : 0.0;
@@ -212,6 +215,19 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                 r.screw_corrections);
   lat << same;
   HPT_TRY(WriteFileAtomically(out / "latency.txt", lat.str()));
+  if (!r.played_path.empty()) {
+    std::ostringstream csv;
+    csv << "time_s,cycle,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg\n";
+    char row[256];
+    for (const auto& p : r.played_path) {
+      const auto a = p.X_W_T.ToArray();
+      std::snprintf(row, sizeof(row), "%.6f,%u,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f\n",
+                    static_cast<double>(p.stamp_ns - r.played_path.front().stamp_ns) * 1e-9, p.cycle, a[0], a[1], a[2],
+                    a[3], a[4], a[5]);
+      csv << row;
+    }
+    HPT_TRY(WriteFileAtomically(out / "played_path.csv", csv.str()));
+  }
 
   const int kT = 2, kR = 1;
   std::vector<Panel> xy(1), zy(1), ang(3);
@@ -288,7 +304,7 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   s << buf;
   s << "files in " << out.string()
     << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png "
-       "metrics.txt summary.txt\n";
+    << (r.played_path.empty() ? "" : "played_path.csv ") << "metrics.txt summary.txt\n";
   HPT_TRY(WriteFileAtomically(out / "summary.txt", s.str()));
   return s.str();
 }

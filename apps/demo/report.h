@@ -14,7 +14,9 @@
 /// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
 /// first set point on; each taught vector is paired with the nearest (in position) tool pose of
 /// that path, and the table gives played - taught. The deviation (RMS, max) is each taught
-/// position's distance to the played path: the polyline through consecutive robot states.
+/// position's distance to the played path: the polyline through consecutive robot states (a
+/// STATUS may repeat the pose of the one before when it was composed before the last CORRECTION
+/// landed, so the nearest state alone can be a set-point spacing away).
 ///
 /// Latency (capture -> CORRECTION). A screw carries its image's capture time (the stamp of the
 /// robot state that triggered the camera); the ALTER adapter reports every CORRECTION it hands to
@@ -60,13 +62,22 @@ struct DemoReport {
   std::size_t lost_states = 0, tob_states = 0;
   // Series for the plots (tip positions in W and angles).
   std::vector<StateVector> taught, truth, played;
+  /// The played-back tool path: every robot state from the first set point on (played_path.csv).
+  struct PlayedState {
+    TimeNs stamp_ns = 0;
+    std::uint32_t cycle = 0;
+    StateVector X_W_T;
+  };
+  std::vector<PlayedState> played_path;
 };
 
 /// Analyses a session. `taught` is the saved path; `delay_cycles` the recording delay N.
 DemoReport Analyse(const MonitorData& data, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles);
 
 /// Writes errors.txt, latency.txt, plot_y_vs_x.png, plot_z_vs_y.png, plot_angles.png,
-/// metrics.txt (one "key value" per line) and summary.txt into `out`; returns the summary text.
+/// played_path.csv (time from the first set point, s; robot cycle; X_W_T in mm, deg; with a
+/// header) when there was a playback, metrics.txt (one "key value" per line) and summary.txt
+/// into `out`; returns the summary text.
 Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline);
 
 }  // namespace hpt::demo

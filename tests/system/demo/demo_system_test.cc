@@ -43,7 +43,7 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_FALSE(r.timed_out) << r.output;
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"taught_path.txt", "taught_path.csv", "errors.txt", "latency.txt", "plot_y_vs_x.png",
-                        "plot_z_vs_y.png", "plot_angles.png", "summary.txt", "metrics.txt"}) {
+                        "plot_z_vs_y.png", "plot_angles.png", "played_path.csv", "summary.txt", "metrics.txt"}) {
     EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / f)) << f;
   }
   const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
