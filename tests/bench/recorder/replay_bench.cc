@@ -10,18 +10,18 @@
 //    Pacings: 0 sleep (the peer: a condition-variable wait until the due time, reading and
 //    decompressing in the playing thread, the default timer slack), 1 the same with read-ahead,
 //    2 spin (timer slack 1 ns, sleep to 0.5 ms before the due time, then poll the clock) with
-//    read-ahead, 3 = 2 at SCHED_FIFO 50, 4 = 3 spinning the last 2 ms (apps/replay/replay.yaml).
+//    read-ahead, 3 = 2 at SCHED_FIFO 50, 4 = 3 spinning the last 2 ms (3 is apps/replay/replay.yaml's).
 //    cpu_pct is this process's CPU (player, read-ahead, DDS and the subscribers) over the replay.
 //    $HPT_BENCH_SINK_FIFO=1 creates the subscribers' participant at SCHED_FIFO 40 (its Fast DDS
-//    threads inherit it), to separate the subscriber's own wake-up delay from the player's.
+//    threads inherit it), to separate the subscriber's own wake-up delay from the player's;
+//    $HPT_BENCH_PLAYER_FIFO=1 the player's participant at SCHED_FIFO 45 (its writers' locks are
+//    then never held by a preempted normal-priority thread).
 //    Run with --benchmark_enable_random_interleaving=true --benchmark_repetitions=N to spread
 //    the machine's load over the pacings.
 //  - BM_RecordVgaOverDds: ComplexImageVga published at increasing rates, recorded by DdsRecorder
 //    (zstd, lz4, none): received vs published, queue drops, MB/s.
 // Domain: 200 + pid % 30 (override with $HPT_BENCH_DOMAIN). Output: $HPT_BENCH_DIR or ./recorder_bench_out.
 #include <benchmark/benchmark.h>
-#include <pthread.h>
-#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"
@@ -67,9 +68,7 @@ std::shared_ptr<framework::Participant> MakeParticipant(const std::string& name,
     // Fast DDS's threads inherit the scheduling of the thread that creates the participant.
     std::shared_ptr<framework::Participant> p;
     std::thread t([&] {
-      sched_param sp{};
-      sp.sched_priority = fifo_priority;
-      if (::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0) p = MakeParticipant(name);
+      if (MakeThreadRealtime(fifo_priority)) p = MakeParticipant(name);
     });
     t.join();
     return p;
@@ -171,7 +170,7 @@ void BM_ReplayTiming(benchmark::State& state) {
   const double seconds = 6.0;
   static std::vector<Recorded> recorded;
   static const std::string path = WriteTimingRecording(seconds, &recorded);
-  static auto player_p = MakeParticipant("bench_player");
+  static auto player_p = MakeParticipant("bench_player", std::getenv("HPT_BENCH_PLAYER_FIFO") ? 45 : 0);
   static auto sink_p = MakeParticipant("bench_sink", std::getenv("HPT_BENCH_SINK_FIFO") ? 40 : 0);
   if (!player_p || !sink_p) return state.SkipWithError("no participant");
   struct Arrival {
