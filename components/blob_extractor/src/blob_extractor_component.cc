@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "hpt/framework/endpoint_opener.h"
+
 namespace hpt::blob_extractor {
 
 Status BlobExtractorComponentConfig::Validate() const {
@@ -29,24 +31,15 @@ BlobExtractorComponent::BlobExtractorComponent(const BlobExtractorComponentConfi
 BlobExtractorComponent::~BlobExtractorComponent() { Shutdown(); }
 
 Status BlobExtractorComponent::Configure() {
-  auto pub = participant_->CreatePublisher<msg::BlobSet>(framework::topics::kBlobs.WithSuffix(config_.topic_suffix));
-  if (!pub) return Unexpected(pub.error());
-  publisher_ = std::move(*pub);
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kBlobs, &publisher_));
   const bool sxga = config_.extractor.width_px == 1280 && config_.extractor.height_px == 1024;
   if (sxga) {
-    auto sub = participant_->CreateSubscriber<msg::ComplexImageSxga>(
-        framework::topics::kComplexImageSxga.WithSuffix(config_.topic_suffix),
-        [this](const msg::ComplexImageSxga& img, const framework::SampleMeta&) { OnImage(img); });
-    if (!sub) return Unexpected(sub.error());
-    sxga_subscriber_ = std::move(*sub);
-  } else {
-    auto sub = participant_->CreateSubscriber<msg::ComplexImageVga>(
-        framework::topics::kComplexImageVga.WithSuffix(config_.topic_suffix),
-        [this](const msg::ComplexImageVga& img, const framework::SampleMeta&) { OnImage(img); });
-    if (!sub) return Unexpected(sub.error());
-    vga_subscriber_ = std::move(*sub);
+    return open.Reader(framework::topics::kComplexImageSxga, &sxga_subscriber_, this,
+                       &BlobExtractorComponent::OnImage<msg::ComplexImageSxga>);
   }
-  return Ok();
+  return open.Reader(framework::topics::kComplexImageVga, &vga_subscriber_, this,
+                     &BlobExtractorComponent::OnImage<msg::ComplexImageVga>);
 }
 
 Status BlobExtractorComponent::Activate() {

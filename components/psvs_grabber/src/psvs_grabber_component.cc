@@ -3,6 +3,7 @@
 #include <cstring>
 #include <utility>
 
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/psvs_grabber/frame_source.h"
 
 namespace hpt::psvs_grabber {
@@ -27,17 +28,12 @@ Expected<std::unique_ptr<PsvsGrabberComponent>> PsvsGrabberComponent::Create(
 PsvsGrabberComponent::~PsvsGrabberComponent() { Shutdown(); }
 
 Status PsvsGrabberComponent::Configure() {
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
   if (twin_->width() == 1280) {
-    auto pub = participant_->CreatePublisher<msg::ComplexImageSxga>(
-        framework::topics::kComplexImageSxga.WithSuffix(config_.topic_suffix));
-    if (!pub) return Unexpected(pub.error());
-    sxga_ = std::move(*pub);
+    HPT_TRY(open.Writer(framework::topics::kComplexImageSxga, &sxga_));
     sxga_copy_ = std::make_unique<msg::ComplexImageSxga>();
   } else {
-    auto pub = participant_->CreatePublisher<msg::ComplexImageVga>(
-        framework::topics::kComplexImageVga.WithSuffix(config_.topic_suffix));
-    if (!pub) return Unexpected(pub.error());
-    vga_ = std::move(*pub);
+    HPT_TRY(open.Writer(framework::topics::kComplexImageVga, &vga_));
     vga_copy_ = std::make_unique<msg::ComplexImageVga>();
   }
   return Ok();

@@ -1,5 +1,6 @@
 #include "hpt/puma_alter/alter_dds_shell.h"
 
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 
 namespace hpt::puma_alter {
@@ -81,22 +82,17 @@ Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<f
                                                                std::uint32_t source_id) {
   std::unique_ptr<AlterDdsShell> shell(new AlterDdsShell());
   shell->participant_ = participant;
-  HPT_ASSIGN_OR_RETURN(shell->state_pub_,
-                       participant->CreatePublisher<msg::RobotState>(framework::topics::kRobotState.WithSuffix(topic_suffix)));
-  HPT_ASSIGN_OR_RETURN(shell->correction_pub_, participant->CreatePublisher<msg::CorrectionReport>(
-                                                   framework::topics::kRobotCorrection.WithSuffix(topic_suffix)));
-  HPT_ASSIGN_OR_RETURN(shell->screw_sub_,
-                       participant->CreateSubscriber<msg::FlangeScrew>(
-                           framework::topics::kFlangeScrew.WithSuffix(topic_suffix),
-                           [link](const msg::FlangeScrew& m, const framework::SampleMeta&) {
-                             link->SetScrew(FromMessage(m, MonotonicNowNs()));
-                           }));
-  HPT_ASSIGN_OR_RETURN(shell->set_point_sub_,
-                       participant->CreateSubscriber<msg::PathSetPoint>(
-                           framework::topics::kPathSetPoint.WithSuffix(topic_suffix),
-                           [link](const msg::PathSetPoint& m, const framework::SampleMeta&) {
-                             link->SetSetPoint(FromMessage(m, MonotonicNowNs()));
-                           }));
+  framework::EndpointOpener open(*participant, topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kRobotState, &shell->state_pub_));
+  HPT_TRY(open.Writer(framework::topics::kRobotCorrection, &shell->correction_pub_));
+  HPT_TRY(open.Reader(framework::topics::kFlangeScrew, &shell->screw_sub_,
+                      [link](const msg::FlangeScrew& m, const framework::SampleMeta&) {
+                        link->SetScrew(FromMessage(m, MonotonicNowNs()));
+                      }));
+  HPT_TRY(open.Reader(framework::topics::kPathSetPoint, &shell->set_point_sub_,
+                      [link](const msg::PathSetPoint& m, const framework::SampleMeta&) {
+                        link->SetSetPoint(FromMessage(m, MonotonicNowNs()));
+                      }));
   AlterDdsShell* raw = shell.get();
   link->SetStateCallback([raw, source_id](const RobotStateSample& s) {
     if (raw->state_pub_->Publish(ToMessage(s, source_id))) ++raw->published_;

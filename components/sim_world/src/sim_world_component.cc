@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 
@@ -27,14 +28,14 @@ Expected<std::unique_ptr<SimWorldComponent>> SimWorldComponent::Create(
 }
 
 Status SimWorldComponent::Configure() {
-  HPT_ASSIGN_OR_RETURN(truth_pub_, participant_->CreatePublisher<msg::SimTruth>(framework::topics::kSimTruth.WithSuffix(config_.topic_suffix)));
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kSimTruth, &truth_pub_));
   if (config_.subscribe_robot_state) {
-    HPT_ASSIGN_OR_RETURN(robot_sub_, participant_->CreateSubscriber<msg::RobotState>(
-                                         framework::topics::kRobotState.WithSuffix(config_.topic_suffix),
-                                         [this](const msg::RobotState& s, const framework::SampleMeta&) {
-                                           std::lock_guard<std::mutex> lock(mutex_);
-                                           latest_w_f_ = s.w_f();
-                                         }));
+    HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_,
+                        [this](const msg::RobotState& s, const framework::SampleMeta&) {
+                          std::lock_guard<std::mutex> lock(mutex_);
+                          latest_w_f_ = s.w_f();
+                        }));
   }
   return Ok();
 }

@@ -3,6 +3,7 @@
 #include <utility>
 #include <vector>
 
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 
 namespace hpt::tob_tracker {
@@ -27,20 +28,10 @@ Expected<std::unique_ptr<TobTrackerComponent>> TobTrackerComponent::Create(
 TobTrackerComponent::~TobTrackerComponent() { Shutdown(); }
 
 Status TobTrackerComponent::Configure() {
-  auto pub = participant_->CreatePublisher<msg::TobState>(framework::topics::kTobState.WithSuffix(config_.topic_suffix));
-  if (!pub) return Unexpected(pub.error());
-  publisher_ = std::move(*pub);
-  auto robot = participant_->CreateSubscriber<msg::RobotState>(
-      framework::topics::kRobotState.WithSuffix(config_.topic_suffix),
-      [this](const msg::RobotState& s, const framework::SampleMeta&) { OnRobot(s); });
-  if (!robot) return Unexpected(robot.error());
-  robot_subscriber_ = std::move(*robot);
-  auto pts = participant_->CreateSubscriber<msg::StereoPoints>(
-      framework::topics::kStereoPoints.WithSuffix(config_.topic_suffix),
-      [this](const msg::StereoPoints& p, const framework::SampleMeta&) { OnPoints(p); });
-  if (!pts) return Unexpected(pts.error());
-  points_subscriber_ = std::move(*pts);
-  return Ok();
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kTobState, &publisher_));
+  HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_subscriber_, this, &TobTrackerComponent::OnRobot));
+  return open.Reader(framework::topics::kStereoPoints, &points_subscriber_, this, &TobTrackerComponent::OnPoints);
 }
 
 Status TobTrackerComponent::Activate() {

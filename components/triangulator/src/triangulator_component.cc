@@ -3,6 +3,8 @@
 #include <utility>
 #include <vector>
 
+#include "hpt/framework/endpoint_opener.h"
+
 namespace hpt::triangulator {
 
 Status TriangulatorComponentConfig::Validate() const {
@@ -22,15 +24,9 @@ Expected<std::unique_ptr<TriangulatorComponent>> TriangulatorComponent::Create(
 TriangulatorComponent::~TriangulatorComponent() { Shutdown(); }
 
 Status TriangulatorComponent::Configure() {
-  auto pub = participant_->CreatePublisher<msg::StereoPoints>(framework::topics::kStereoPoints.WithSuffix(config_.topic_suffix));
-  if (!pub) return Unexpected(pub.error());
-  publisher_ = std::move(*pub);
-  auto sub = participant_->CreateSubscriber<msg::BlobSet>(
-      framework::topics::kBlobs.WithSuffix(config_.topic_suffix),
-      [this](const msg::BlobSet& b, const framework::SampleMeta&) { OnBlobs(b); });
-  if (!sub) return Unexpected(sub.error());
-  subscriber_ = std::move(*sub);
-  return Ok();
+  framework::EndpointOpener open(*participant_, config_.topic_suffix);
+  HPT_TRY(open.Writer(framework::topics::kStereoPoints, &publisher_));
+  return open.Reader(framework::topics::kBlobs, &subscriber_, this, &TriangulatorComponent::OnBlobs);
 }
 
 Status TriangulatorComponent::Activate() {
