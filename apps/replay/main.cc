@@ -3,6 +3,7 @@
 //   hpt_replay session.mcap --rate 0.5 --start-s 10 --end-s 20 --deny 'hpt/vision/complex_image*'
 //   hpt_replay session.mcap --loop
 //   hpt_replay session.mcap --step        Enter (or a count) sends the next message(s), q quits
+//   hpt_replay session.mcap --process-rt-priority 45   the middleware's threads under SCHED_FIFO too
 // Signals: SIGINT/SIGTERM stop; SIGUSR1 pauses and resumes.
 // Exit codes: 0 played, 1 runtime error (type clash on the domain, damaged file), 2 bad command line.
 // g++ 12 at -O3 reports a false -Wmaybe-uninitialized inside LoadConfigFromString<T> for this
@@ -24,6 +25,7 @@
 #include <string>
 #include <thread>
 
+#include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
 #include "hpt/recorder/dds_replayer.h"
 
@@ -74,10 +76,19 @@ int main(int argc, char** argv) {
   app.add_option("--wait-s", wait_s, "how long to wait for them, s");
   app.add_option("--realtime-priority", realtime_priority,
                  "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)");
+  int process_rt_priority = 0;
+  app.add_option("--process-rt-priority", process_rt_priority,
+                 "SCHED_FIFO priority of the process's other threads (the middleware's, which carry every write; "
+                 "0 = normal scheduling); keep it below the playing thread's")
+      ->check(CLI::Range(0, 99));
   app.add_option("--pacing", pacing, "spin (sleep, then poll the clock before each due time) or sleep");
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
   CLI11_PARSE(app, argc, argv);
+  // Before any thread exists, so that the middleware's threads and the read-ahead thread inherit
+  // it (a writer's lock is then never held by a preempted normal-priority thread); the playing
+  // thread takes its own priority.
+  if (process_rt_priority > 0) (void)hpt::EnterRealtime("replay", process_rt_priority, false);
 
   hpt::recorder::DdsReplayerConfig cfg;
   if (!config_path.empty()) {

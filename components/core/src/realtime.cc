@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <thread>
 
 namespace hpt {
 namespace {
@@ -79,6 +80,16 @@ Status PinThreadToCpu(int cpu) {
                      "cpu " + std::to_string(cpu) + " refused (" + std::strerror(rc) + "): not a CPU this process may use");
   }
   return Ok();
+}
+
+Status RunWithRealtimeInheritance(int priority, const std::function<void()>& fn) {
+  Status result = Ok();
+  std::thread t([&] {
+    result = MakeThreadRealtime(priority);
+    fn();
+  });
+  t.join();
+  return result;
 }
 
 bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu) {

@@ -67,10 +67,7 @@ std::shared_ptr<framework::Participant> MakeParticipant(const std::string& name,
   if (fifo_priority > 0) {
     // Fast DDS's threads inherit the scheduling of the thread that creates the participant.
     std::shared_ptr<framework::Participant> p;
-    std::thread t([&] {
-      if (MakeThreadRealtime(fifo_priority)) p = MakeParticipant(name);
-    });
-    t.join();
+    if (!RunWithRealtimeInheritance(fifo_priority, [&] { p = MakeParticipant(name); })) p.reset();
     return p;
   }
   framework::ParticipantConfig c;

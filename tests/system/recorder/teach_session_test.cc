@@ -26,6 +26,7 @@
 #include <thread>
 
 #include "hpt/core/config.h"
+#include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"
@@ -197,10 +198,19 @@ void CheckReplay(const Session& s) {
   framework::ParticipantConfig pc;
   pc.domain_id = testing::UniqueDomainId();  // the demo's processes have ended
   pc.intraprocess = false;
-  pc.name = "components";
-  auto typed_p = framework::Participant::Create(pc);
-  pc.name = "observer";  // raw readers need their own participant (one registration per type name)
-  auto raw_p = framework::Participant::Create(pc);
+  // The subscribers' participants are created at SCHED_FIFO 40 (below the replay's 45 and its
+  // playing thread's 50), as a deployment's time-critical consumers are: their reception threads
+  // inherit it (on this 2-core machine a normal-priority thread woken across CPUs is p99 0.8-3 ms
+  // late under load, one at SCHED_FIFO 0.2 ms). Refused without CAP_SYS_NICE: then normal.
+  Expected<std::shared_ptr<framework::Participant>> typed_p = MakeError(ErrorCode::kUnavailable, "not created");
+  Expected<std::shared_ptr<framework::Participant>> raw_p = MakeError(ErrorCode::kUnavailable, "not created");
+  const Status fifo = RunWithRealtimeInheritance(40, [&] {
+    pc.name = "components";
+    typed_p = framework::Participant::Create(pc);
+    pc.name = "observer";  // raw readers need their own participant (one registration per type name)
+    raw_p = framework::Participant::Create(pc);
+  });
+  if (!fifo) std::printf("subscribers at normal priority: %s\n", fifo.error().message.c_str());
   ASSERT_TRUE(typed_p && raw_p);
 
   struct RawSink {
@@ -238,7 +248,8 @@ void CheckReplay(const Session& s) {
   // Each writer of the replay waits for both of its readers: nothing is sent before they match.
   std::vector<std::string> argv = {AppPath("replay"), s.mcap, "--config",
                                    (testing::SourceDir() / "apps/replay/replay.yaml").string(), "--domain",
-                                   std::to_string(pc.domain_id), "--wait-for-readers", "2", "--wait-s", "30"};
+                                   std::to_string(pc.domain_id), "--wait-for-readers", "2", "--wait-s", "30",
+                                   "--process-rt-priority", "45"};
   argv.insert(argv.end(), allow_args.begin(), allow_args.end());
   const auto r = testing::RunProcess(argv, std::chrono::seconds(120), {"SKIP_DEFAULT_XML_FILE=1"});
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -15,6 +15,8 @@
 /// priority; CAP_IPC_LOCK or a large RLIMIT_MEMLOCK); without them the thread keeps running at
 /// normal priority and says so once.
 
+#include <functional>
+
 #include "hpt/core/expected.h"
 
 namespace hpt {
@@ -36,6 +38,12 @@ Status LockProcessMemory();
 /// that CPU, which a virtual machine under load may deliver milliseconds late. Errors:
 /// kInvalidArgument for a CPU that does not exist or is not allowed to the process.
 Status PinThreadToCpu(int cpu);
+
+/// Runs `fn` on a new thread put under SCHED_FIFO `priority` (1..99) and waits for it: what `fn`
+/// creates (a participant, and with it the middleware's reception and event threads) inherits
+/// the policy, while the caller keeps its own. Returns the refusal (MakeThreadRealtime's errors;
+/// `fn` then ran at normal priority) or Ok.
+Status RunWithRealtimeInheritance(int priority, const std::function<void()>& fn);
 
 /// What a real-time thread (a link loop, or a process's main thread before it starts any other) does at start: CPU `cpu` when >= 0, SCHED_FIFO at `priority` when > 0 and,
 /// when `lock_memory`, mlockall. Each refusal is printed once on stderr prefixed by `who`
