@@ -207,13 +207,14 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   std::ostringstream lat;
   lat << "Latency and cycle times of the live loop (ms)\n";
   lat << "what                               n       p50       p90       p99       max      mean\n";
-  lat << StatsRow("capture -> TobState", r.capture_to_tob) << StatsRow("capture -> FlangeScrew", r.capture_to_screw)
+  lat << StatsRow("capture -> TobState *", r.capture_to_tob) << StatsRow("capture -> FlangeScrew *", r.capture_to_screw)
       << StatsRow("capture -> CORRECTION", r.capture_to_correction) << StatsRow("robot cycle (STATUS period)", r.robot_cycle)
       << StatsRow("screw period", r.screw_period) << StatsRow("adapter wait for the screw", r.adapter_wait);
   char same[160];
   std::snprintf(same, sizeof(same), "images answered in their own ALTER cycle: %zu of %zu\n", r.same_cycle_corrections,
                 r.screw_corrections);
   lat << same;
+  lat << "* arrival at the demo's monitor, a normal-priority process (the chain runs under SCHED_FIFO where allowed)\n";
   HPT_TRY(WriteFileAtomically(out / "latency.txt", lat.str()));
   if (!r.played_path.empty()) {
     std::ostringstream csv;
