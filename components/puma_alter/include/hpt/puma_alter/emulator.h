@@ -107,9 +107,9 @@ struct EmulatorConfig {
   double spin_us = 0;
   std::string link_path;            ///< symlink to the pty slave ("" none), replaced atomically
   bool pace_line = true;            ///< model the line rate (false: bytes go out at once)
-  /// See the line model. per_byte stays the default: with per_message and a 2 ms spin the live
-  /// demo's playback (tests/system/demo) passed its 0.5 mm bound in only half of its runs, for a
-  /// reason not yet found; robot_link_bench sets per_message.
+  /// See the line model. per_byte is the default; robot_link_bench sets per_message. (With
+  /// per_message the live demo's playback once failed its 0.5 mm bound in half of its runs: the
+  /// STATUS pose lagging one CORRECTION, which cumulative set points no longer count twice.)
   LineWrites line_writes = LineWrites::kPerByte;
   PtyInput pty_input = PtyInput::kInject;            ///< see the hand-over
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
