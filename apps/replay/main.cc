@@ -85,9 +85,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
   CLI11_PARSE(app, argc, argv);
-  // Before any thread exists, so that the middleware's threads and the read-ahead thread inherit
-  // it (a writer's lock is then never held by a preempted normal-priority thread); the playing
-  // thread takes its own priority.
+  // Before any thread exists, so that the middleware's threads inherit it (a writer's lock is then
+  // never held by a preempted normal-priority thread); the playing thread takes its own priority,
+  // the read-ahead thread stays at normal priority.
   if (process_rt_priority > 0) (void)hpt::EnterRealtime("replay", process_rt_priority, false);
 
   hpt::recorder::DdsReplayerConfig cfg;

@@ -131,6 +131,12 @@ class Player::ReadAhead {
     }
     cv_.notify_all();
   }
+  // Waits until the queue holds half its capacity, or the reader has finished or was stopped: the
+  // first messages' due times then never wait on a cold read of the file.
+  void WaitPrimed() {
+    std::unique_lock lock(mutex_);
+    cv_.wait(lock, [&] { return stopped_ || finished_ || 2 * bytes_ >= capacity_bytes_; });
+  }
   // The next message or end-of-pass marker; nullopt when stopped or when the reader has finished.
   std::optional<Queued> Pop() {
     std::unique_lock lock(mutex_);
@@ -157,6 +163,10 @@ class Player::ReadAhead {
   }
   void Read() {
     Finish finish{this};
+    // Normal priority whatever the creating thread's (a process under SCHED_FIFO): the queue
+    // absorbs its delays, and a chunk's decompression must not take a CPU from the subscribers.
+    sched_param normal{};
+    (void)::pthread_setschedparam(::pthread_self(), SCHED_OTHER, &normal);
     std::map<uint16_t, std::shared_ptr<const Channel>> channels;
     std::map<uint16_t, std::shared_ptr<const Schema>> schemas;
     for (;;) {
@@ -377,11 +387,12 @@ Status Player::Run() {
   window.end_ns = config_.end_s > 0.0 ? t_first + static_cast<uint64_t>(config_.end_s * 1e9)
                                       : std::numeric_limits<uint64_t>::max();
 
-  // The read-ahead thread starts before this thread's priority is raised, so it does not inherit it.
+  // The read-ahead thread runs at normal priority (ReadAhead::Read).
   std::unique_ptr<ReadAhead> read_ahead;
   if (config_.read_ahead_mib > 0.0) {
     read_ahead = std::make_unique<ReadAhead>(reader_, window, &filter_,
                                              static_cast<size_t>(config_.read_ahead_mib * 1024.0 * 1024.0), config_.loop);
+    read_ahead->WaitPrimed();
   }
   bool realtime = false;
   std::string notes;

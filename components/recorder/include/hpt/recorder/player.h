@@ -69,7 +69,9 @@ struct PlayerConfig {
   /// SCHED_FIFO priority of the playing thread, [0, 99]; 0 = the normal (SCHED_OTHER) policy.
   int realtime_priority = 0;
   /// Bytes of messages read ahead by the read-ahead thread, MiB, [0, 4096]; 0 reads in the
-  /// playing thread (a chunk's decompression then delays the message that needs it).
+  /// playing thread (a chunk's decompression then delays the message that needs it). Playing
+  /// starts once half of it is filled (or the window is read whole), so the first due times
+  /// never wait on a cold read.
   double read_ahead_mib = 64.0;
 
   template <typename A>
