@@ -60,10 +60,14 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   EXPECT_GT(m.at("screw_corrections"), 0.0) << r.output;
   EXPECT_GT(m.at("same_cycle_corrections"), 0.0) << r.output;
   EXPECT_LE(m.at("same_cycle_corrections"), m.at("screw_corrections"));
-  // The playback passes through every taught point (path_player.h): the robot's tool reaches
-  // each within the arm's per-cycle resolution; 0.5 mm allows the nearest robot state to lie
-  // half a cycle off at the playback speed's slowest approach.
+  // The playback passes through every taught point (path_player.h): the played tool path (the
+  // polyline through the robot states) passes each within the wire resolution (measured 0.006-0.064
+  // mm RMS). A STATUS that lags one CORRECTION made incremental set points hold a cycle and
+  // double-step the next (0.41-0.50 mm RMS over whole trapezium runs); the set points are
+  // cumulative for that reason (alter_adapter.h; tests/unit/puma_alter covers it
+  // deterministically). The maximum allows a missed cycle.
   ASSERT_EQ(m.at("have_playback"), 1.0) << r.output;
+  EXPECT_LE(m.at("played_rms_deviation_mm"), 0.1) << r.output;
   EXPECT_LE(m.at("played_max_deviation_mm"), 0.5) << r.output;
   EXPECT_EQ(m.at("limit_cycles"), 0.0);
   // The saved files agree with each other.
