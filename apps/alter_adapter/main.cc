@@ -5,6 +5,8 @@
 //   hpt_puma_sim --link /tmp/puma &
 //   hpt_alter_adapter --device /tmp/puma                      (DDS, shm transport, domain 0)
 //   hpt_alter_adapter --device /tmp/puma --pattern circle --duration-s 10 --no-dds
+//   hpt_alter_adapter --device /tmp/puma --process-rt-priority 10   (the DDS threads under SCHED_FIFO 10,
+//                                                                    the link loop at its own 20)
 //
 // Exit codes: 0 done (ALTER left cleanly), 2 bad command line or config, 3 the device could not be
 // opened (missing, permission, not a tty, unsupported baud rate), 4 DDS set-up failed.

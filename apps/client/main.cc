@@ -5,6 +5,7 @@
 //
 //   hpt_client --config config/deploy/teach_demo_session.yaml --out out/demo
 //   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
+//   hpt_client --config ... --rt-priority 10   (every thread under SCHED_FIFO 10, as in the demo)
 //
 // Exit codes: 0 done, 2 bad command line or config, 3 no robot (not in ALTER in time),
 // 4 the TOB was never tracked, 5 the robot reached a limit (out of reach: stopped safely),

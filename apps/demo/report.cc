@@ -83,22 +83,19 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       double sum2 = 0;
       for (const auto& p : taught.points) {
         const Eigen::Vector3d q(p.w.x_mm, p.w.y_mm, p.w.z_mm);
-        std::size_t best = 0;
-        double best_d = 1e300;
-        for (std::size_t i = 0; i < tool.size(); ++i) {
-          const double dist = (tool[i].translation() - q).norm();
-          if (dist < best_d) best_d = dist, best = i;
-        }
-        nearest.push_back(ToStateVector(tool[best]));
-        // The deviation: distance to the played path (the polyline through the robot states),
-        // not only to the nearest state (states lie 1-2 mm apart, and a STATUS composed before
-        // the last CORRECTION landed repeats the one before: alter_adapter.h).
+        // The nearest point of the played path (the polyline through the robot states, poses
+        // interpolated along it), not the nearest state: states lie 1-2 mm apart, and a STATUS
+        // composed before the last CORRECTION landed repeats the one before (alter_adapter.h).
+        Pose best_pose = tool.front();
+        double best_d = (tool.front().translation() - q).norm();
         for (std::size_t i = 0; i + 1 < tool.size(); ++i) {
           const Eigen::Vector3d a = tool[i].translation(), b = tool[i + 1].translation();
           const double len2 = (b - a).squaredNorm();
           const double u = len2 > 0 ? std::clamp((q - a).dot(b - a) / len2, 0.0, 1.0) : 0.0;
-          best_d = std::min(best_d, (a + u * (b - a) - q).norm());
+          const double d_seg = (a + u * (b - a) - q).norm();
+          if (d_seg < best_d) best_d = d_seg, best_pose = InterpolatePose(tool[i], tool[i + 1], u);
         }
+        nearest.push_back(ToStateVector(best_pose));
         r.played_max_deviation_mm = std::max(r.played_max_deviation_mm, best_d);
         sum2 += best_d * best_d;
       }
@@ -198,8 +195,8 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   }
   if (r.have_playback) {
     errors << path_store::FormatErrorTable(r.played_vs_taught,
-                                           "Played-back torch tip T against the taught path (mm, deg), nearest robot "
-                                           "state to each vector",
+                                           "Played-back torch tip T against the taught path (mm, deg), nearest point "
+                                           "of the played path to each vector",
                                            "T", 4)
            << "\n";
   }

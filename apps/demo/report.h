@@ -12,11 +12,11 @@
 /// averaging of a moving target.
 ///
 /// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
-/// first set point on; each taught vector is paired with the nearest (in position) tool pose of
-/// that path, and the table gives played - taught. The deviation (RMS, max) is each taught
-/// position's distance to the played path: the polyline through consecutive robot states (a
-/// STATUS may repeat the pose of the one before when it was composed before the last CORRECTION
-/// landed, so the nearest state alone can be a set-point spacing away).
+/// first set point on, as the polyline through consecutive states (poses interpolated along each
+/// segment); each taught vector is paired with its nearest point (in position) on that path, and
+/// the table gives played - taught; the deviation (RMS, max) is the distance. Not the nearest
+/// state: states lie 1-2 mm apart, and a STATUS composed before the last CORRECTION landed repeats
+/// the pose of the one before.
 ///
 /// Latency (capture -> CORRECTION). A screw carries its image's capture time (the stamp of the
 /// robot state that triggered the camera); the ALTER adapter reports every CORRECTION it hands to
