@@ -315,9 +315,13 @@ void ComplexImageTwin::PrepareNextFrame() {
   }
   // The pixels no disc reaches: background + noise + glints, quantised (convertTo rounds to
   // nearest and saturates to [0, 255]).
-  background_.copyTo(composed_);
-  AddGlints(cv::Rect(0, 0, width(), height()), composed_);
-  composed_.convertTo(background_u8_, CV_8U);
+  if (config_.glints.empty()) {
+    background_.convertTo(background_u8_, CV_8U);
+  } else {
+    background_.copyTo(composed_);
+    AddGlints(cv::Rect(0, 0, width(), height()), composed_);
+    composed_.convertTo(background_u8_, CV_8U);
+  }
   prepared_ = true;
 }
 
