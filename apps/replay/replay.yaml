@@ -13,6 +13,8 @@ player:
   timer_slack_ns: 1  # PR_SET_TIMERSLACK of the playing thread (0 = leave the default 50 us)
   realtime_priority: 50  # SCHED_FIFO priority of the playing thread (0 = normal); refused without CAP_SYS_NICE
   read_ahead_mib: 64 # read and decompress ahead on another thread (0 = in the playing thread)
+  wake_ahead_ms: 2.0 # keep the CPUs awake (SCHED_IDLE pollers) from 2 ms before each due time to 1 ms after:
+                     # a halted (v)CPU wakes the player and the subscribers up to ms late (0 = off)
 topic_suffix: ""
 wait_for_readers: 0  # readers each writer waits for before playing
 wait_s: 2.0

@@ -6,7 +6,11 @@
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <time.h>
+#include <fcntl.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -114,6 +118,86 @@ bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu) {
     }
   }
   return all;
+}
+
+std::vector<int> AllowedCpus() {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  std::vector<int> cpus;
+  if (::pthread_getaffinity_np(::pthread_self(), sizeof(allowed), &allowed) != 0) return cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &allowed)) cpus.push_back(cpu);
+  }
+  return cpus;
+}
+
+KeepCpusAwake::KeepCpusAwake(const std::vector<int>& cpus) {
+  const std::vector<int> allowed = AllowedCpus();
+  for (int cpu : cpus) {
+    if (std::find(allowed.begin(), allowed.end(), cpu) == allowed.end()) {
+      if (!notes_.empty()) notes_ += "; ";
+      notes_ += "CPU " + std::to_string(cpu) + " is not one this thread may use: not polled";
+      continue;
+    }
+    threads_.emplace_back([this, cpu] { Poll(cpu); });
+  }
+  pm_qos_fd_ = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  const int32_t zero_us = 0;
+  if (pm_qos_fd_ < 0 || ::write(pm_qos_fd_, &zero_us, sizeof(zero_us)) != static_cast<ssize_t>(sizeof(zero_us))) {
+    if (!notes_.empty()) notes_ += "; ";
+    notes_ += std::string("no PM QoS request: /dev/cpu_dma_latency: ") + std::strerror(errno);
+    if (pm_qos_fd_ >= 0) ::close(pm_qos_fd_);
+    pm_qos_fd_ = -1;
+  }
+}
+
+void KeepCpusAwake::Poll(int cpu) {
+  sched_param idle{};  // first: a thread created by a SCHED_FIFO one inherits its policy
+  (void)::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &idle);
+  (void)PinThreadToCpu(cpu);
+  constexpr TimeNs kMaxNapNs = 20'000'000;  // a nap before a far window is cut to see new ones
+  for (;;) {
+    const uint64_t seen = generation_.load(std::memory_order_acquire);
+    if (stop_.load(std::memory_order_acquire)) return;
+    const TimeNs now = MonotonicNowNs();
+    const TimeNs from = from_ns_.load(std::memory_order_acquire);
+    if (now < until_ns_.load(std::memory_order_acquire)) {
+      if (now < from) {
+        const TimeNs wake = std::min(from, now + kMaxNapNs);
+        const timespec ts{static_cast<time_t>(wake / kNsPerSecond), static_cast<long>(wake % kNsPerSecond)};
+        ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+        continue;
+      }
+      while (!stop_.load(std::memory_order_relaxed) && MonotonicNowNs() < until_ns_.load(std::memory_order_relaxed)) {
+        CpuRelax();
+      }
+      continue;
+    }
+    generation_.wait(seen, std::memory_order_acquire);
+  }
+}
+
+void KeepCpusAwake::During(TimeNs from_ns, TimeNs until_ns) {
+  const TimeNs now = MonotonicNowNs();
+  const TimeNs until = until_ns_.load(std::memory_order_relaxed);
+  if (until > now && from_ns <= until) {
+    until_ns_.store(std::max(until, until_ns), std::memory_order_release);  // the open window goes on
+  } else {
+    // A new window; start before end: a poller that reads the new end with the old start only
+    // starts polling early.
+    from_ns_.store(from_ns, std::memory_order_release);
+    until_ns_.store(until_ns, std::memory_order_release);
+  }
+  generation_.fetch_add(1, std::memory_order_acq_rel);
+  generation_.notify_all();
+}
+
+KeepCpusAwake::~KeepCpusAwake() {
+  stop_.store(true, std::memory_order_release);
+  generation_.fetch_add(1, std::memory_order_acq_rel);
+  generation_.notify_all();
+  for (auto& t : threads_) t.join();
+  if (pm_qos_fd_ >= 0) ::close(pm_qos_fd_);  // closing the device withdraws the request
 }
 
 }  // namespace hpt

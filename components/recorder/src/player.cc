@@ -14,20 +14,17 @@
 #include <optional>
 #include <thread>
 
+#include "hpt/core/realtime.h"
+
 namespace hpt::recorder {
 
 namespace {
 
 constexpr EnumName<Pacing> kPacingNames[] = {{Pacing::kSleep, "sleep"}, {Pacing::kSpin, "spin"}};
 constexpr size_t kLatenessBuckets = 50'001;  // 1 us each up to 50 ms; the last one holds the rest
-
-void CpuRelax() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#elif defined(__aarch64__)
-  asm volatile("yield");
-#endif
-}
+// With wake_ahead_ms, how long the CPUs stay awake after a due time: for the subscribers'
+// reception (a VGA frame's delivery took p50 0.1 / p99 0.3 ms in recorder_bench).
+constexpr TimeNs kAwakeAfterDueNs = 1'000'000;
 
 // The playing thread's timer slack and scheduling policy for the duration of Run(), restored at
 // the end. What is refused is described in `notes`.
@@ -91,6 +88,8 @@ Status PlayerConfig::Validate() const {
           ValueToString(timer_slack_ns) + " must be in [0, 1e9]");
   p.Check(realtime_priority >= 0 && realtime_priority <= 99, "realtime_priority",
           ValueToString(realtime_priority) + " must be in [0, 99]");
+  p.Check(wake_ahead_ms >= 0.0 && wake_ahead_ms <= 50.0, "wake_ahead_ms",
+          ValueToString(wake_ahead_ms) + " must be in [0, 50]");
   p.Check(read_ahead_mib >= 0.0 && read_ahead_mib <= 4096.0, "read_ahead_mib",
           ValueToString(read_ahead_mib) + " must be in [0, 4096]");
   return p.ToStatus("PlayerConfig");
@@ -320,6 +319,10 @@ bool Player::WaitForStep() {
 bool Player::WaitUntilDue(TimeNs due_ns) {
   const TimeNs spin_ns = config_.pacing == Pacing::kSpin ? static_cast<TimeNs>(config_.spin_ms * 1e6) : 0;
   std::unique_lock lock(mutex_);
+  if (awake_) {
+    const TimeNs due_mono = MonotonicNowNs() + (due_ns - (clock_.NowNs() - pause_total_));
+    awake_->During(due_mono - static_cast<TimeNs>(config_.wake_ahead_ms * 1e6), due_mono + kAwakeAfterDueNs);
+  }
   for (;;) {
     if (stopped_) return false;
     if (paused_) {
@@ -397,6 +400,14 @@ Status Player::Run() {
   bool realtime = false;
   std::string notes;
   const ThreadSettings settings(config_, &realtime, &notes);
+  if (config_.wake_ahead_ms > 0.0) {
+    awake_ = std::make_unique<KeepCpusAwake>(AllowedCpus());
+    if (!awake_->notes().empty()) notes += (notes.empty() ? "" : "; ") + awake_->notes();
+  }
+  struct EndAwake {
+    std::unique_ptr<KeepCpusAwake>* awake;
+    ~EndAwake() { awake->reset(); }
+  } end_awake{&awake_};
   {
     std::lock_guard lock(mutex_);
     stats_.realtime = realtime;

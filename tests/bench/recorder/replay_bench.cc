@@ -10,7 +10,8 @@
 //    Pacings: 0 sleep (the peer: a condition-variable wait until the due time, reading and
 //    decompressing in the playing thread, the default timer slack), 1 the same with read-ahead,
 //    2 spin (timer slack 1 ns, sleep to 0.5 ms before the due time, then poll the clock) with
-//    read-ahead, 3 = 2 at SCHED_FIFO 50, 4 = 3 spinning the last 2 ms (3 is apps/replay/replay.yaml's).
+//    read-ahead, 3 = 2 at SCHED_FIFO 50, 4 = 3 spinning the last 2 ms, 5 = 3 keeping the CPUs
+//    awake from 2 ms before each due time to 1 ms after (wake_ahead_ms; apps/replay/replay.yaml's).
 //    cpu_pct is this process's CPU (player, read-ahead, DDS and the subscribers) over the replay.
 //    $HPT_BENCH_SINK_FIFO=1 creates the subscribers' participant at SCHED_FIFO 40 (its Fast DDS
 //    threads inherit it), to separate the subscriber's own wake-up delay from the player's;
@@ -18,6 +19,9 @@
 //    then never held by a preempted normal-priority thread).
 //    Run with --benchmark_enable_random_interleaving=true --benchmark_repetitions=N to spread
 //    the machine's load over the pacings.
+//  - BM_HandOffFloor/<awake>: the machine's floor for the above in the same run: the schedule
+//    handed from one SCHED_FIFO thread to another through a futex, without DDS (awake 1 keeps
+//    the CPUs awake around each due time, as pacing 5).
 //  - BM_RecordVgaOverDds: ComplexImageVga published at increasing rates, recorded by DdsRecorder
 //    (zstd, lz4, none): received vs published, queue drops, MB/s.
 // Domain: 200 + pid % 30 (override with $HPT_BENCH_DOMAIN). Output: $HPT_BENCH_DIR or ./recorder_bench_out.
@@ -28,11 +32,13 @@
 #include <time.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -207,7 +213,8 @@ void BM_ReplayTiming(benchmark::State& state) {
     pc.timer_slack_ns = pacing >= 2 ? 1 : 0;
     pc.read_ahead_mib = pacing >= 1 ? 64.0 : 0.0;
     pc.realtime_priority = pacing >= 3 ? 50 : 0;
-    pc.spin_ms = pacing >= 4 ? 2.0 : 0.5;
+    pc.spin_ms = pacing == 4 ? 2.0 : 0.5;
+    pc.wake_ahead_ms = pacing == 5 ? 2.0 : 0.0;
     auto rep = recorder::DdsReplayer::Create(player_p, path, cfg);
     if (!rep) return state.SkipWithError(rep.error().message.c_str());
     rusage ru0{};
@@ -259,6 +266,73 @@ void BM_ReplayTiming(benchmark::State& state) {
     state.counters["late_max_ms"] = static_cast<double>(st.max_lateness_ns) * 1e-6;
     state.counters["fifo"] = st.realtime ? 1 : 0;
     state.counters["cpu_pct"] = 100.0 * (cpu_s(ru1) - cpu_s(ru0)) / wall_s;  // this process, every thread
+  }
+}
+
+// The machine's floor for BM_ReplayTiming, measured in the same run: the same schedule handed
+// from a SCHED_FIFO 50 "player" thread (timer slack 1 ns, sleep to 0.5 ms before each due time,
+// then spin) to a SCHED_FIFO 40 "subscriber" thread through a futex, without DDS, files or
+// copies; with awake = 1 the CPUs are kept awake from 2 ms before each due time to 1 ms after
+// (hpt::KeepCpusAwake, as wake_ahead_ms does). Same counters as BM_ReplayTiming.
+void BM_HandOffFloor(benchmark::State& state) {
+  const bool awake_windows = state.range(0) != 0;
+  const double seconds = 6.0;
+  std::vector<Recorded> recorded;
+  (void)WriteTimingRecording(seconds, &recorded);
+  for (auto _ : state) {
+    std::atomic<uint64_t> sent{0};
+    std::atomic<bool> done{false};
+    std::vector<TimeNs> arrival(recorded.size(), 0);
+    std::thread subscriber([&] {
+      (void)MakeThreadRealtime(40);
+      uint64_t seen = 0;
+      while (seen < recorded.size()) {
+        sent.wait(seen, std::memory_order_acquire);
+        const TimeNs now = MonotonicNowNs();
+        const uint64_t upto = sent.load(std::memory_order_acquire);
+        for (; seen < upto; ++seen) arrival[seen] = now;
+      }
+      done = true;
+    });
+    std::vector<TimeNs> due(recorded.size(), 0);
+    {
+      std::optional<KeepCpusAwake> awake;
+      if (awake_windows) awake.emplace(AllowedCpus());
+      std::thread player([&] {
+        (void)MakeThreadRealtime(50);
+        const TimeNs w0 = MonotonicNowNs() + 10'000'000;
+        for (size_t i = 0; i < recorded.size(); ++i) {
+          due[i] = w0 + static_cast<TimeNs>(recorded[i].log_time - recorded[0].log_time);
+          if (awake) awake->During(due[i] - 2'000'000, due[i] + 1'000'000);
+          const TimeNs wake = due[i] - 500'000;
+          if (MonotonicNowNs() < wake) {
+            const timespec ts{static_cast<time_t>(wake / kNsPerSecond), static_cast<long>(wake % kNsPerSecond)};
+            ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+          }
+          while (MonotonicNowNs() < due[i]) CpuRelax();
+          sent.fetch_add(1, std::memory_order_release);
+          sent.notify_one();
+        }
+      });
+      player.join();
+    }
+    subscriber.join();
+    std::vector<double> err;
+    for (size_t topic = 0; topic < std::size(kTimingTopics); ++topic) {
+      std::optional<size_t> prev;
+      for (size_t i = 0; i < recorded.size(); ++i) {
+        if (recorded[i].topic != topic) continue;
+        if (prev) {
+          const auto dt_rec = static_cast<double>(recorded[i].log_time - recorded[*prev].log_time);
+          err.push_back(std::abs(static_cast<double>(arrival[i] - arrival[*prev]) - dt_rec) * 1e-6);
+        }
+        prev = i;
+      }
+    }
+    state.counters["n"] = static_cast<double>(err.size());
+    state.counters["p50_ms"] = Percentile(err, 0.5);
+    state.counters["p99_ms"] = Percentile(err, 0.99);
+    state.counters["max_ms"] = Percentile(err, 1.0);
   }
 }
 
@@ -323,10 +397,11 @@ void DdsRateArgs(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_ReplayTiming)
     ->ArgName("pacing")
-    ->DenseRange(0, 4)
+    ->DenseRange(0, 5)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(BM_HandOffFloor)->ArgName("awake")->DenseRange(0, 1)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RecordVgaOverDds)->Apply(DdsRateArgs)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -160,36 +161,49 @@ void CheckRecording(const Session& s) {
   EXPECT_EQ(static_cast<double>(s.messages.at(framework::topics::kPathPoint.name).size()), m.at("taught_points"));
 }
 
-// Typed subscribers of one topic (the components' way of reading it) that keep each sample
-// re-serialized with the generated serializer.
+// Typed subscribers of one topic (the components' way of reading it) that keep each decoded
+// sample in storage allocated and touched before the replay (a time-critical component does
+// not allocate in its reception thread: a fresh 300 KB buffer costs its page faults there, up to
+// a millisecond on this virtual machine, and delays every sample queued behind it). Samples are
+// re-serialized with the generated serializer after the replay.
 struct TypedSink {
   std::mutex m;
-  std::vector<Bytes> got;
-  std::shared_ptr<void> subscriber;  // keeps the framework::Subscriber<T> alive
+  size_t count = 0;
+  size_t overflow = 0;                           // samples beyond the storage: a failure
+  std::function<Bytes(size_t)> serialize;        // the i-th kept sample's CDR
+  std::shared_ptr<void> storage;                 // the std::vector<T> of kept samples
+  std::shared_ptr<void> subscriber;              // keeps the framework::Subscriber<T> alive
 };
 
 template <typename T>
-Status SubscribeTyped(framework::Participant& p, const framework::Topic& topic, TypedSink* sink) {
-  HPT_ASSIGN_OR_RETURN(auto sub, p.CreateSubscriber<T>(topic, [sink](const T& sample, const framework::SampleMeta&) {
-    Bytes b = recorder_testing::SerializeCdr(sample);
+Status SubscribeTyped(framework::Participant& p, const framework::Topic& topic, size_t capacity, TypedSink* sink) {
+  auto kept = std::make_shared<std::vector<T>>(capacity, T{});  // copies of T{}: every page touched
+  sink->storage = kept;
+  sink->serialize = [kept](size_t i) { return recorder_testing::SerializeCdr((*kept)[i]); };
+  HPT_ASSIGN_OR_RETURN(auto sub, p.CreateSubscriber<T>(topic, [sink, kept](const T& sample, const framework::SampleMeta&) {
     std::lock_guard lock(sink->m);
-    sink->got.push_back(std::move(b));
+    if (sink->count == kept->size()) {
+      ++sink->overflow;
+      return;
+    }
+    (*kept)[sink->count++] = sample;
   }));
   sink->subscriber = std::shared_ptr<void>(std::move(sub));
   return Ok();
 }
 
-Status SubscribeTypedByName(framework::Participant& p, const framework::Topic& topic, TypedSink* sink) {
+Status SubscribeTypedByName(framework::Participant& p, const framework::Topic& topic, size_t capacity,
+                            TypedSink* sink) {
   namespace t = framework::topics;
-  if (topic.name == t::kRobotState.name) return SubscribeTyped<msg::RobotState>(p, topic, sink);
-  if (topic.name == t::kComplexImageVga.name) return SubscribeTyped<msg::ComplexImageVga>(p, topic, sink);
-  if (topic.name == t::kBlobs.name) return SubscribeTyped<msg::BlobSet>(p, topic, sink);
-  if (topic.name == t::kTobState.name) return SubscribeTyped<msg::TobState>(p, topic, sink);
-  if (topic.name == t::kFlangeScrew.name) return SubscribeTyped<msg::FlangeScrew>(p, topic, sink);
-  if (topic.name == t::kControllerStatus.name) return SubscribeTyped<msg::ControllerStatus>(p, topic, sink);
-  if (topic.name == t::kControllerSettings.name) return SubscribeTyped<msg::ControllerSettings>(p, topic, sink);
-  if (topic.name == t::kPathPoint.name) return SubscribeTyped<msg::PathPoint>(p, topic, sink);
-  if (topic.name == t::kSimTruth.name) return SubscribeTyped<msg::SimTruth>(p, topic, sink);
+  if (topic.name == t::kRobotState.name) return SubscribeTyped<msg::RobotState>(p, topic, capacity, sink);
+  if (topic.name == t::kComplexImageVga.name) return SubscribeTyped<msg::ComplexImageVga>(p, topic, capacity, sink);
+  if (topic.name == t::kBlobs.name) return SubscribeTyped<msg::BlobSet>(p, topic, capacity, sink);
+  if (topic.name == t::kTobState.name) return SubscribeTyped<msg::TobState>(p, topic, capacity, sink);
+  if (topic.name == t::kFlangeScrew.name) return SubscribeTyped<msg::FlangeScrew>(p, topic, capacity, sink);
+  if (topic.name == t::kControllerStatus.name) return SubscribeTyped<msg::ControllerStatus>(p, topic, capacity, sink);
+  if (topic.name == t::kControllerSettings.name) return SubscribeTyped<msg::ControllerSettings>(p, topic, capacity, sink);
+  if (topic.name == t::kPathPoint.name) return SubscribeTyped<msg::PathPoint>(p, topic, capacity, sink);
+  if (topic.name == t::kSimTruth.name) return SubscribeTyped<msg::SimTruth>(p, topic, capacity, sink);
   return MakeError(ErrorCode::kInvalidArgument, "no typed subscriber for " + topic.name);
 }
 
@@ -213,10 +227,22 @@ void CheckReplay(const Session& s) {
   if (!fifo) std::printf("subscribers at normal priority: %s\n", fifo.error().message.c_str());
   ASSERT_TRUE(typed_p && raw_p);
 
+  // Raw readers keep each sample's bytes in one arena allocated and touched before the replay
+  // (see TypedSink).
   struct RawSink {
     std::mutex m;
-    std::vector<Bytes> got;
+    std::vector<uint8_t> arena;
+    size_t used = 0;
+    size_t overflow = 0;                           // samples beyond the arena: a failure
+    std::vector<std::pair<size_t, size_t>> spans;  // (offset, size) in the arena
     std::vector<TimeNs> arrival_ns;
+    std::vector<TimeNs> source_ns;  // the replay's write times (wall clock)
+    std::vector<Bytes> got() {
+      std::lock_guard lock(m);
+      std::vector<Bytes> out;
+      for (const auto& [offset, size] : spans) out.emplace_back(arena.begin() + offset, arena.begin() + offset + size);
+      return out;
+    }
   };
   std::map<std::string, std::unique_ptr<TypedSink>> typed;
   std::map<std::string, std::unique_ptr<RawSink>> raw;
@@ -224,8 +250,9 @@ void CheckReplay(const Session& s) {
   std::vector<std::string> allow_args;
   for (const auto& t : SessionTopics()) {
     ASSERT_TRUE(s.messages.count(t.name)) << t.name;
+    const auto& recorded = s.messages.at(t.name);
     auto& ts = typed[t.name] = std::make_unique<TypedSink>();
-    ASSERT_TRUE(SubscribeTypedByName(**typed_p, t, ts.get())) << t.name;
+    ASSERT_TRUE(SubscribeTypedByName(**typed_p, t, recorded.size(), ts.get())) << t.name;
     auto q = recorder::QosDescription::Parse(s.qos.at(t.name));
     ASSERT_TRUE(q) << s.qos.at(t.name);
     framework::RawQos rq;
@@ -233,12 +260,26 @@ void CheckReplay(const Session& s) {
     rq.transient_local = false;
     rq.depth = 64;
     auto& rs = raw[t.name] = std::make_unique<RawSink>();
+    size_t bytes = 0;
+    for (const auto& m : recorded) bytes += m.data.size() + 4;  // with the DATA padding
+    rs->arena.assign(bytes, 0);
+    rs->spans.reserve(recorded.size());
+    rs->arrival_ns.reserve(recorded.size());
+    rs->source_ns.reserve(recorded.size());
     auto sub = framework::RawSubscriber::Create(*raw_p, t.name, s.types.at(t.name), rq,
-                                                [sink = rs.get()](std::span<const uint8_t> cdr, const framework::SampleMeta&) {
+                                                [sink = rs.get()](std::span<const uint8_t> cdr, const framework::SampleMeta& meta) {
                                                   const TimeNs now = MonotonicNowNs();
                                                   std::lock_guard lock(sink->m);
-                                                  sink->got.emplace_back(cdr.begin(), cdr.end());
+                                                  if (sink->used + cdr.size() > sink->arena.size() ||
+                                                      sink->spans.size() == sink->spans.capacity()) {
+                                                    ++sink->overflow;
+                                                    return;
+                                                  }
+                                                  std::memcpy(sink->arena.data() + sink->used, cdr.data(), cdr.size());
+                                                  sink->spans.emplace_back(sink->used, cdr.size());
+                                                  sink->used += cdr.size();
                                                   sink->arrival_ns.push_back(now);
+                                                  sink->source_ns.push_back(meta.source_timestamp_ns);
                                                 });
     ASSERT_TRUE(sub) << sub.error().ToString();
     raw_subs.push_back(std::move(*sub));
@@ -265,17 +306,19 @@ void CheckReplay(const Session& s) {
       size_t have_typed = 0;
       {
         std::lock_guard lock(raw[t.name]->m);
-        have_raw = raw[t.name]->got.size();
+        have_raw = raw[t.name]->spans.size();
       }
       {
         std::lock_guard lock(typed[t.name]->m);
-        have_typed = typed[t.name]->got.size();
+        have_typed = typed[t.name]->count;
       }
       if (have_raw >= want && have_typed >= want) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
   std::printf("topic                              recorded      raw    typed  inter-arrival error vs recorded (ms)\n");
+  std::vector<double> all_err_ms;
+  std::vector<double> all_send_err_ms;
   for (const auto& t : SessionTopics()) {
     const auto& rec = s.messages.at(t.name);
     const bool reliable = recorder::QosDescription::Parse(s.qos.at(t.name))->reliable;
@@ -285,17 +328,21 @@ void CheckReplay(const Session& s) {
       want.push_back(m.data);
       want_padded.push_back(PadTo4(m.data));
     }
-    std::vector<Bytes> got_raw;
+    const std::vector<Bytes> got_raw = raw[t.name]->got();
     std::vector<TimeNs> arrivals;
+    std::vector<TimeNs> sources;
     {
       std::lock_guard lock(raw[t.name]->m);
-      got_raw = raw[t.name]->got;
+      EXPECT_EQ(raw[t.name]->overflow, 0u) << t.name << ": more samples than recorded";
       arrivals = raw[t.name]->arrival_ns;
+      sources = raw[t.name]->source_ns;
     }
     std::vector<Bytes> got_typed;
     {
-      std::lock_guard lock(typed[t.name]->m);
-      for (const auto& b : typed[t.name]->got) got_typed.push_back(PadTo4(b));
+      auto& sink = *typed[t.name];
+      std::lock_guard lock(sink.m);
+      EXPECT_EQ(sink.overflow, 0u) << t.name << ": more samples than recorded";
+      for (size_t i = 0; i < sink.count; ++i) got_typed.push_back(PadTo4(sink.serialize(i)));
     }
     EXPECT_FALSE(got_raw.empty()) << t.name;
     EXPECT_FALSE(got_typed.empty()) << t.name;
@@ -308,32 +355,50 @@ void CheckReplay(const Session& s) {
       EXPECT_TRUE(IsOrderedSubsequence(got_raw, want)) << t.name << ": best effort; what arrives is as recorded, in order";
       EXPECT_TRUE(IsOrderedSubsequence(got_typed, want_padded)) << t.name;
     }
-    // Timing, reported: inter-arrival times against the recorded ones, matched by content.
+    // Timing, reported: inter-arrival times against the recorded ones, matched by content; the
+    // same for the replay's write times (its pacing alone, seen through DDS).
     std::vector<double> err_ms;
+    std::vector<double> send_err_ms;
     size_t j = 0;
-    std::vector<std::pair<uint64_t, TimeNs>> pairs;  // (recorded log time, arrival)
+    struct Pair {
+      uint64_t recorded;
+      TimeNs arrival;
+      TimeNs source;
+    };
+    std::vector<Pair> pairs;
     for (size_t i = 0; i < got_raw.size(); ++i) {
       while (j < want.size() && want[j] != got_raw[i]) ++j;
       if (j == want.size()) break;
-      pairs.emplace_back(rec[j].log_time, arrivals[i]);
+      pairs.push_back({rec[j].log_time, arrivals[i], sources[i]});
       ++j;
     }
     for (size_t k = 1; k < pairs.size(); ++k) {
-      const double rec_dt = static_cast<double>(pairs[k].first - pairs[k - 1].first);
-      const double got_dt = static_cast<double>(pairs[k].second - pairs[k - 1].second);
-      err_ms.push_back(std::abs(got_dt - rec_dt) * 1e-6);
+      const double rec_dt = static_cast<double>(pairs[k].recorded - pairs[k - 1].recorded);
+      err_ms.push_back(std::abs(static_cast<double>(pairs[k].arrival - pairs[k - 1].arrival) - rec_dt) * 1e-6);
+      send_err_ms.push_back(std::abs(static_cast<double>(pairs[k].source - pairs[k - 1].source) - rec_dt) * 1e-6);
     }
+    all_err_ms.insert(all_err_ms.end(), err_ms.begin(), err_ms.end());
+    all_send_err_ms.insert(all_send_err_ms.end(), send_err_ms.begin(), send_err_ms.end());
     std::sort(err_ms.begin(), err_ms.end());
+    std::sort(send_err_ms.begin(), send_err_ms.end());
+    const auto p99 = [](const std::vector<double>& v) { return v[std::min(v.size() - 1, v.size() * 99 / 100)]; };
     char line[256];
     if (err_ms.empty()) {
       std::snprintf(line, sizeof line, "%-32s %9zu %8zu %8zu  -\n", t.name.c_str(), want.size(), got_raw.size(),
                     got_typed.size());
     } else {
-      std::snprintf(line, sizeof line, "%-32s %9zu %8zu %8zu  p50 %.3f  p99 %.3f  max %.3f\n", t.name.c_str(),
-                    want.size(), got_raw.size(), got_typed.size(), err_ms[err_ms.size() / 2],
-                    err_ms[std::min(err_ms.size() - 1, err_ms.size() * 99 / 100)], err_ms.back());
+      std::snprintf(line, sizeof line, "%-32s %9zu %8zu %8zu  p50 %.3f  p99 %.3f  max %.3f  (sent p99 %.3f)\n",
+                    t.name.c_str(), want.size(), got_raw.size(), got_typed.size(), err_ms[err_ms.size() / 2],
+                    p99(err_ms), err_ms.back(), p99(send_err_ms));
     }
     std::printf("%s", line);
+  }
+  std::sort(all_err_ms.begin(), all_err_ms.end());
+  std::sort(all_send_err_ms.begin(), all_send_err_ms.end());
+  if (!all_err_ms.empty()) {
+    std::printf("%-32s %9s %8zu %8s  p50 %.3f  p99 %.3f  max %.3f  (sent p99 %.3f)\n", "every topic", "", all_err_ms.size(),
+                "", all_err_ms[all_err_ms.size() / 2], all_err_ms[all_err_ms.size() * 99 / 100], all_err_ms.back(),
+                all_send_err_ms[all_send_err_ms.size() * 99 / 100]);
   }
 }
 

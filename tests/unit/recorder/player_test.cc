@@ -11,8 +11,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <thread>
 
+#include "hpt/core/realtime.h"
 #include "hpt/recorder/topic_filter.h"
 #include "hpt/testing/env.h"
 #include "recorder_test_util.h"
@@ -163,6 +165,44 @@ TEST(PlayerTest, ReadAheadAndReadingInThePlayingThreadSendTheSameMessagesForEver
   }
 }
 
+// The SCHED_IDLE threads of this process, from /proc/self/task.
+int IdleThreads() {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    if (::sched_getscheduler(std::stoi(e.path().filename())) == SCHED_IDLE) ++n;
+  }
+  return n;
+}
+
+TEST(PlayerTest, WakeAheadPollsOnEveryCpuWhilePlayingAndOnlyThen) {
+  const Recording rec = Make(36);
+  auto reader = McapReader::Open(rec.path);
+  ASSERT_TRUE(reader);
+  PlayerConfig cfg;
+  cfg.rate = 1000.0;
+  cfg.wake_ahead_ms = 2.0;
+  std::vector<test::Written> got;
+  const int idle_before = IdleThreads();
+  const int cpus = static_cast<int>(AllowedCpus().size());
+  int idle_while_playing = 0;
+  auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView& v) {
+    got.push_back(test::FromView(v));
+    if (got.size() == rec.written.size()) {
+      // Each poller sets SCHED_IDLE as it starts: wait for them (bounded: 10 s).
+      for (int i = 0; i < 1000 && idle_while_playing - idle_before != cpus; ++i) {
+        idle_while_playing = IdleThreads();
+        if (idle_while_playing - idle_before != cpus) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
+    return Ok();
+  });
+  ASSERT_TRUE(player);
+  ASSERT_TRUE((*player)->Run());
+  EXPECT_EQ(got, rec.written);
+  EXPECT_EQ(idle_while_playing - idle_before, cpus) << "one poller per CPU while playing";
+  EXPECT_EQ(IdleThreads(), idle_before) << "the pollers end with Run()";
+}
+
 TEST(PlayerTest, StopEndsARunWhoseReadAheadIsWaitingOnAFullQueue) {
   const Recording rec = Make(36);
   auto reader = McapReader::Open(rec.path);
@@ -278,9 +318,11 @@ TEST(PlayerTest, InvalidConfigNamesItsFields) {
   cfg.timer_slack_ns = -1;
   cfg.realtime_priority = 120;
   cfg.read_ahead_mib = -2;
+  cfg.wake_ahead_ms = 60;
   const Status s = cfg.Validate();
   ASSERT_FALSE(s);
-  for (const char* field : {"rate", "end_s", "spin_ms", "timer_slack_ns", "realtime_priority", "read_ahead_mib"}) {
+  for (const char* field :
+       {"rate", "end_s", "spin_ms", "timer_slack_ns", "realtime_priority", "read_ahead_mib", "wake_ahead_ms"}) {
     EXPECT_NE(s.error().message.find(field), std::string::npos) << field << " in " << s.error().message;
   }
   EXPECT_NE(s.error().message.find("120"), std::string::npos) << "the offending value";

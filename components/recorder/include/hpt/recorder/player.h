@@ -19,11 +19,18 @@
 /// RLIMIT_RTPRIO) the priority is refused, reported in stats().notes, and playing goes on at the
 /// normal priority. Thread settings are restored when Run() returns. The spin polls the given
 /// Clock: with a clock that only moves when told (ManualClock), use step mode or pacing kSleep.
+///
+/// With `wake_ahead_ms` > 0 every CPU the process may use is kept awake (hpt::KeepCpusAwake)
+/// from that long before each due time to 1 ms after it: a halted CPU wakes for the player's
+/// timer, and for the wake-ups its writes send to the subscribers' reception threads on the other
+/// CPUs, late (on the 2-vCPU virtual machine here a thread-to-thread hand-off of this schedule
+/// without DDS had an inter-arrival error p99 of 0.70-1.06 ms, and 0.036-0.047 ms kept awake).
 
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <span>
 #include <string>
@@ -34,6 +41,10 @@
 #include "hpt/core/time.h"
 #include "hpt/recorder/mcap_reader.h"
 #include "hpt/recorder/topic_filter.h"
+
+namespace hpt {
+class KeepCpusAwake;
+}  // namespace hpt
 
 namespace hpt::recorder {
 
@@ -73,6 +84,12 @@ struct PlayerConfig {
   /// starts once half of it is filled (or the window is read whole), so the first due times
   /// never wait on a cold read.
   double read_ahead_mib = 64.0;
+  /// Keeps every CPU the process may use awake from this long before each due time to 1 ms
+  /// after it, ms, [0, 50]; 0 = off (hpt::KeepCpusAwake: a SCHED_IDLE polling thread per CPU,
+  /// and the PM QoS wake-up latency request). A halted CPU wakes the playing thread, and the
+  /// subscribers' reception threads that its writes wake on the other CPUs, up to milliseconds
+  /// late; CPUs kept busy all the time instead get a virtual machine's vCPUs preempted by its host.
+  double wake_ahead_ms = 0.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -88,6 +105,7 @@ struct PlayerConfig {
     a->Visit("timer_slack_ns", &timer_slack_ns);
     a->Visit("realtime_priority", &realtime_priority);
     a->Visit("read_ahead_mib", &read_ahead_mib);
+    a->Visit("wake_ahead_ms", &wake_ahead_ms);
   }
   /// Every bad field, by name. Errors: kInvalidConfig.
   Status Validate() const;
@@ -159,6 +177,7 @@ class Player {
   std::atomic<bool> interrupt_{false};  // Pause/Stop: ends a spin at once
   PlayerStats stats_;
   std::vector<uint32_t> lateness_us_;  // histogram, 1 us buckets; the last holds the overflow
+  std::unique_ptr<KeepCpusAwake> awake_;  // while Run() plays with wake_ahead_ms > 0
 };
 
 }  // namespace hpt::recorder
