@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,29 +14,55 @@
 
 #include "hpt/testing/env.h"
 
+extern char** environ;
+
 namespace hpt::testing {
 
+// posix_spawn (glibc: clone with CLONE_VM | CLONE_VFORK) rather than fork: a fork write-protects
+// every private page of this process until the child execs, and each page this process writes
+// afterwards faults once more. A test that prepared its receive buffers before starting a
+// publisher process would pay that fault on every page of every sample it stores (about 75 per
+// 300 KB image, up to a millisecond on this machine's virtual CPUs).
 Process Process::Start(const std::vector<std::string>& argv, const std::vector<std::string>& env) {
   int pipe_fds[2];
   if (pipe2(pipe_fds, O_CLOEXEC) != 0) std::abort();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(pipe_fds[1], STDOUT_FILENO);
-    dup2(pipe_fds[1], STDERR_FILENO);
-    for (const auto& kv : env) putenv(const_cast<char*>(kv.c_str()));
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    std::fprintf(stderr, "cannot exec %s: %s\n", args[0], std::strerror(errno));
-    _exit(127);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDERR_FILENO);
+  // The environment: this process's, with each "K=V" of `env` replacing K.
+  std::vector<std::string> entries;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string entry = *e;
+    const std::string key = entry.substr(0, entry.find('=') + 1);
+    bool replaced = false;
+    for (const auto& kv : env) replaced = replaced || kv.rfind(key, 0) == 0;
+    if (!replaced) entries.push_back(entry);
+  }
+  entries.insert(entries.end(), env.begin(), env.end());
+  std::vector<char*> envp;
+  for (auto& e : entries) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), envp.data());
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    const std::string message = "cannot exec " + argv[0] + ": " + std::strerror(rc) + "\n";
+    (void)!write(pipe_fds[1], message.data(), message.size());
+    close(pipe_fds[1]);
+    Process failed(-1, pipe_fds[0]);
+    failed.spawn_failed_ = true;
+    return failed;
   }
   close(pipe_fds[1]);
   return Process(pid, pipe_fds[0]);
 }
 
 Process::Process(Process&& other) noexcept
-    : pid_(other.pid_), out_fd_(other.out_fd_), output_(std::move(other.output_)) {
+    : pid_(other.pid_), out_fd_(other.out_fd_), spawn_failed_(other.spawn_failed_), output_(std::move(other.output_)) {
   other.pid_ = -1;
   other.out_fd_ = -1;
 }
@@ -64,6 +91,12 @@ ProcessResult Process::Wait(std::chrono::milliseconds timeout) {
   ProcessResult r;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int status = 0;
+  if (spawn_failed_) {
+    Drain(&output_, 0);
+    r.output = output_;
+    r.exit_code = 127;  // as a shell reports a command it could not run
+    return r;
+  }
   while (true) {
     Drain(&output_, 20);
     const pid_t w = waitpid(pid_, &status, WNOHANG);

@@ -23,7 +23,9 @@ struct ProcessResult {
 /// A started child process. Destroying it kills the child (SIGKILL) if it still runs.
 class Process {
  public:
-  /// Starts `argv[0]` (a path) with the given arguments; extra environment entries "K=V".
+  /// Starts `argv[0]` (a path) with the given arguments (posix_spawn); extra environment entries
+  /// "K=V" replace this process's. A program that cannot be started gives exit code 127 and
+  /// "cannot exec <path>: <reason>" as its output.
   static Process Start(const std::vector<std::string>& argv, const std::vector<std::string>& env = {});
   Process(Process&& other) noexcept;
   Process& operator=(Process&&) = delete;
@@ -40,6 +42,7 @@ class Process {
   void Drain(std::string* out, int timeout_ms);
   pid_t pid_ = -1;
   int out_fd_ = -1;
+  bool spawn_failed_ = false;  // the output holds why; Wait() gives exit code 127
   std::string output_;
 };
 
