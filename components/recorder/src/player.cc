@@ -26,11 +26,12 @@ constexpr size_t kLatenessBuckets = 50'001;  // 1 us each up to 50 ms; the last 
 // reception (a VGA frame's delivery took p50 0.1 / p99 0.3 ms in recorder_bench).
 constexpr TimeNs kAwakeAfterDueNs = 1'000'000;
 
-// The playing thread's timer slack and scheduling policy for the duration of Run(), restored at
-// the end. What is refused is described in `notes`.
+// The playing thread's timer slack and scheduling policy, and the CPUs kept awake (into `awake`),
+// for the duration of Run(), restored at the end. What is refused is described in `notes`.
 class ThreadSettings {
  public:
-  ThreadSettings(const PlayerConfig& config, bool* realtime, std::string* notes) {
+  ThreadSettings(const PlayerConfig& config, bool* realtime, std::string* notes, std::unique_ptr<KeepCpusAwake>* awake)
+      : awake_(awake) {
     if (config.timer_slack_ns > 0) {
       const int old = ::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
       if (old >= 0 && ::prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(config.timer_slack_ns), 0, 0, 0) == 0) {
@@ -55,8 +56,13 @@ class ThreadSettings {
         }
       }
     }
+    if (config.wake_ahead_ms > 0.0) {
+      *awake_ = std::make_unique<KeepCpusAwake>(AllowedCpus());
+      if (!(*awake_)->notes().empty()) Note(notes, (*awake_)->notes());
+    }
   }
   ~ThreadSettings() {
+    awake_->reset();
     if (restore_policy_) ::pthread_setschedparam(::pthread_self(), old_policy_, &old_param_);
     if (old_slack_ >= 0) ::prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(old_slack_), 0, 0, 0);
   }
@@ -68,6 +74,7 @@ class ThreadSettings {
     if (!notes->empty()) *notes += "; ";
     *notes += what;
   }
+  std::unique_ptr<KeepCpusAwake>* awake_;
   int old_slack_ = -1;
   bool restore_policy_ = false;
   int old_policy_ = SCHED_OTHER;
@@ -399,15 +406,7 @@ Status Player::Run() {
   }
   bool realtime = false;
   std::string notes;
-  const ThreadSettings settings(config_, &realtime, &notes);
-  if (config_.wake_ahead_ms > 0.0) {
-    awake_ = std::make_unique<KeepCpusAwake>(AllowedCpus());
-    if (!awake_->notes().empty()) notes += (notes.empty() ? "" : "; ") + awake_->notes();
-  }
-  struct EndAwake {
-    std::unique_ptr<KeepCpusAwake>* awake;
-    ~EndAwake() { awake->reset(); }
-  } end_awake{&awake_};
+  const ThreadSettings settings(config_, &realtime, &notes, &awake_);
   {
     std::lock_guard lock(mutex_);
     stats_.realtime = realtime;

@@ -123,6 +123,35 @@ std::vector<uint8_t> Frame(uint64_t k) {
   return d;
 }
 
+// A teaching session's timing: RobotState every 4 ms; a VGA frame 1 ms and a TobState 3.5 ms into
+// each 28 ms robot cycle. In log-time order.
+std::vector<Recorded> TimingSchedule(double seconds) {
+  const uint64_t t0 = 1'000'000'000;
+  const auto span_ns = static_cast<uint64_t>(seconds * 1e9);
+  std::vector<Recorded> events;
+  for (uint64_t k = 0; k * 4'000'000 < span_ns; ++k) events.push_back({0, t0 + k * 4'000'000});
+  for (uint64_t k = 0; k * 28'000'000 < span_ns; ++k) {
+    events.push_back({1, t0 + k * 28'000'000 + 1'000'000});
+    events.push_back({2, t0 + k * 28'000'000 + 3'500'000});
+  }
+  std::stable_sort(events.begin(), events.end(), [](const Recorded& a, const Recorded& b) { return a.log_time < b.log_time; });
+  return events;
+}
+
+// The log times of one topic's messages, in order.
+std::vector<uint64_t> LogTimesOf(const std::vector<Recorded>& recorded, size_t topic) {
+  std::vector<uint64_t> t;
+  for (const auto& r : recorded) {
+    if (r.topic == topic) t.push_back(r.log_time);
+  }
+  return t;
+}
+
+// |interval between two consecutive arrivals - the recorded interval|, ms.
+double IntervalErrorMs(uint64_t rec0, uint64_t rec1, TimeNs got0, TimeNs got1) {
+  return std::abs(static_cast<double>(got1 - got0) - static_cast<double>(rec1 - rec0)) * 1e-6;
+}
+
 std::string WriteTimingRecording(double seconds, std::vector<Recorded>* recorded) {
   const std::string path = (OutDir() / "timing.mcap").string();
   recorder::McapWriterOptions o;
@@ -136,15 +165,7 @@ std::string WriteTimingRecording(double seconds, std::vector<Recorded>* recorded
     auto sc = (*w)->AddSchema(t.type, "omgidl", *recorder::IdlSchemaFor(t.type));
     channels.push_back(*(*w)->AddChannel(t.topic, "cdr", *sc, {{"dds_type", t.type}, {"qos", qos}}));
   }
-  const uint64_t t0 = 1'000'000'000;
-  const auto span_ns = static_cast<uint64_t>(seconds * 1e9);
-  std::vector<Recorded> events;
-  for (uint64_t k = 0; k * 4'000'000 < span_ns; ++k) events.push_back({0, t0 + k * 4'000'000});
-  for (uint64_t k = 0; k * 28'000'000 < span_ns; ++k) {
-    events.push_back({1, t0 + k * 28'000'000 + 1'000'000});
-    events.push_back({2, t0 + k * 28'000'000 + 3'500'000});
-  }
-  std::stable_sort(events.begin(), events.end(), [](const Recorded& a, const Recorded& b) { return a.log_time < b.log_time; });
+  const std::vector<Recorded> events = TimingSchedule(seconds);
   uint64_t k = 0;
   for (const auto& e : events) {
     const auto data = e.topic == 1 ? Frame(k) : Payload(e.topic == 0 ? kRobotStateBytes : kTobStateBytes, k);
@@ -236,18 +257,14 @@ void BM_ReplayTiming(benchmark::State& state) {
     {
       std::lock_guard lock(m);
       for (size_t i = 0; i < arrivals.size(); ++i) {
-        std::vector<uint64_t> rec;
-        for (const auto& r : recorded) {
-          if (r.topic == i) rec.push_back(r.log_time);
-        }
+        const std::vector<uint64_t> rec = LogTimesOf(recorded, i);
         const auto& a = arrivals[i];
         lost += static_cast<double>(rec.size()) - static_cast<double>(a.size());
         const size_t n = std::min(rec.size(), a.size());
         for (size_t k = 0; k < n; ++k) delivery.push_back(static_cast<double>(a[k].wall_ns - a[k].source_ns) * 1e-6);
         for (size_t k = 1; k < n; ++k) {
-          const auto dt_rec = static_cast<double>(rec[k] - rec[k - 1]);
-          arrival_err.push_back(std::abs(static_cast<double>(a[k].mono_ns - a[k - 1].mono_ns) - dt_rec) * 1e-6);
-          send_err.push_back(std::abs(static_cast<double>(a[k].source_ns - a[k - 1].source_ns) - dt_rec) * 1e-6);
+          arrival_err.push_back(IntervalErrorMs(rec[k - 1], rec[k], a[k - 1].mono_ns, a[k].mono_ns));
+          send_err.push_back(IntervalErrorMs(rec[k - 1], rec[k], a[k - 1].source_ns, a[k].source_ns));
         }
       }
     }
@@ -276,12 +293,9 @@ void BM_ReplayTiming(benchmark::State& state) {
 // (hpt::KeepCpusAwake, as wake_ahead_ms does). Same counters as BM_ReplayTiming.
 void BM_HandOffFloor(benchmark::State& state) {
   const bool awake_windows = state.range(0) != 0;
-  const double seconds = 6.0;
-  std::vector<Recorded> recorded;
-  (void)WriteTimingRecording(seconds, &recorded);
+  const std::vector<Recorded> recorded = TimingSchedule(6.0);
   for (auto _ : state) {
     std::atomic<uint64_t> sent{0};
-    std::atomic<bool> done{false};
     std::vector<TimeNs> arrival(recorded.size(), 0);
     std::thread subscriber([&] {
       (void)MakeThreadRealtime(40);
@@ -292,24 +306,22 @@ void BM_HandOffFloor(benchmark::State& state) {
         const uint64_t upto = sent.load(std::memory_order_acquire);
         for (; seen < upto; ++seen) arrival[seen] = now;
       }
-      done = true;
     });
-    std::vector<TimeNs> due(recorded.size(), 0);
     {
       std::optional<KeepCpusAwake> awake;
       if (awake_windows) awake.emplace(AllowedCpus());
       std::thread player([&] {
         (void)MakeThreadRealtime(50);
         const TimeNs w0 = MonotonicNowNs() + 10'000'000;
-        for (size_t i = 0; i < recorded.size(); ++i) {
-          due[i] = w0 + static_cast<TimeNs>(recorded[i].log_time - recorded[0].log_time);
-          if (awake) awake->During(due[i] - 2'000'000, due[i] + 1'000'000);
-          const TimeNs wake = due[i] - 500'000;
+        for (const Recorded& r : recorded) {
+          const TimeNs due = w0 + static_cast<TimeNs>(r.log_time - recorded[0].log_time);
+          if (awake) awake->During(due - 2'000'000, due + 1'000'000);
+          const TimeNs wake = due - 500'000;
           if (MonotonicNowNs() < wake) {
             const timespec ts{static_cast<time_t>(wake / kNsPerSecond), static_cast<long>(wake % kNsPerSecond)};
             ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
           }
-          while (MonotonicNowNs() < due[i]) CpuRelax();
+          while (MonotonicNowNs() < due) CpuRelax();
           sent.fetch_add(1, std::memory_order_release);
           sent.notify_one();
         }
@@ -319,15 +331,12 @@ void BM_HandOffFloor(benchmark::State& state) {
     subscriber.join();
     std::vector<double> err;
     for (size_t topic = 0; topic < std::size(kTimingTopics); ++topic) {
-      std::optional<size_t> prev;
+      const std::vector<uint64_t> rec = LogTimesOf(recorded, topic);
+      std::vector<TimeNs> got;
       for (size_t i = 0; i < recorded.size(); ++i) {
-        if (recorded[i].topic != topic) continue;
-        if (prev) {
-          const auto dt_rec = static_cast<double>(recorded[i].log_time - recorded[*prev].log_time);
-          err.push_back(std::abs(static_cast<double>(arrival[i] - arrival[*prev]) - dt_rec) * 1e-6);
-        }
-        prev = i;
+        if (recorded[i].topic == topic) got.push_back(arrival[i]);
       }
+      for (size_t k = 1; k < rec.size(); ++k) err.push_back(IntervalErrorMs(rec[k - 1], rec[k], got[k - 1], got[k]));
     }
     state.counters["n"] = static_cast<double>(err.size());
     state.counters["p50_ms"] = Percentile(err, 0.5);

@@ -207,6 +207,19 @@ Status SubscribeTypedByName(framework::Participant& p, const framework::Topic& t
   return MakeError(ErrorCode::kInvalidArgument, "no typed subscriber for " + topic.name);
 }
 
+// "p50 ... p99 ... max ... (sent p99 ...)" of inter-arrival errors (ms) and of the write-time
+// errors beside them; "-" when there are none.
+std::string TimingSummary(std::vector<double> err_ms, std::vector<double> send_err_ms) {
+  if (err_ms.empty()) return "-";
+  std::sort(err_ms.begin(), err_ms.end());
+  std::sort(send_err_ms.begin(), send_err_ms.end());
+  const auto p99 = [](const std::vector<double>& v) { return v[std::min(v.size() - 1, v.size() * 99 / 100)]; };
+  char text[128];
+  std::snprintf(text, sizeof text, "p50 %.3f  p99 %.3f  max %.3f  (sent p99 %.3f)", err_ms[err_ms.size() / 2],
+                p99(err_ms), err_ms.back(), p99(send_err_ms));
+  return text;
+}
+
 // The replay reaches component subscribers byte-identical in the recorded order.
 void CheckReplay(const Session& s) {
   framework::ParticipantConfig pc;
@@ -379,27 +392,11 @@ void CheckReplay(const Session& s) {
     }
     all_err_ms.insert(all_err_ms.end(), err_ms.begin(), err_ms.end());
     all_send_err_ms.insert(all_send_err_ms.end(), send_err_ms.begin(), send_err_ms.end());
-    std::sort(err_ms.begin(), err_ms.end());
-    std::sort(send_err_ms.begin(), send_err_ms.end());
-    const auto p99 = [](const std::vector<double>& v) { return v[std::min(v.size() - 1, v.size() * 99 / 100)]; };
-    char line[256];
-    if (err_ms.empty()) {
-      std::snprintf(line, sizeof line, "%-32s %9zu %8zu %8zu  -\n", t.name.c_str(), want.size(), got_raw.size(),
-                    got_typed.size());
-    } else {
-      std::snprintf(line, sizeof line, "%-32s %9zu %8zu %8zu  p50 %.3f  p99 %.3f  max %.3f  (sent p99 %.3f)\n",
-                    t.name.c_str(), want.size(), got_raw.size(), got_typed.size(), err_ms[err_ms.size() / 2],
-                    p99(err_ms), err_ms.back(), p99(send_err_ms));
-    }
-    std::printf("%s", line);
+    std::printf("%-32s %9zu %8zu %8zu  %s\n", t.name.c_str(), want.size(), got_raw.size(), got_typed.size(),
+                TimingSummary(err_ms, send_err_ms).c_str());
   }
-  std::sort(all_err_ms.begin(), all_err_ms.end());
-  std::sort(all_send_err_ms.begin(), all_send_err_ms.end());
-  if (!all_err_ms.empty()) {
-    std::printf("%-32s %9s %8zu %8s  p50 %.3f  p99 %.3f  max %.3f  (sent p99 %.3f)\n", "every topic", "", all_err_ms.size(),
-                "", all_err_ms[all_err_ms.size() / 2], all_err_ms[all_err_ms.size() * 99 / 100], all_err_ms.back(),
-                all_send_err_ms[all_send_err_ms.size() * 99 / 100]);
-  }
+  std::printf("%-32s %9s %8zu %8s  %s\n", "every topic", "", all_err_ms.size(), "",
+              TimingSummary(all_err_ms, all_send_err_ms).c_str());
 }
 
 // hpt_lockstep --recording re-teaches the path within the live bounds.

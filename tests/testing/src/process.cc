@@ -53,16 +53,14 @@ Process Process::Start(const std::vector<std::string>& argv, const std::vector<s
     const std::string message = "cannot exec " + argv[0] + ": " + std::strerror(rc) + "\n";
     (void)!write(pipe_fds[1], message.data(), message.size());
     close(pipe_fds[1]);
-    Process failed(-1, pipe_fds[0]);
-    failed.spawn_failed_ = true;
-    return failed;
+    return Process(-1, pipe_fds[0]);
   }
   close(pipe_fds[1]);
   return Process(pid, pipe_fds[0]);
 }
 
 Process::Process(Process&& other) noexcept
-    : pid_(other.pid_), out_fd_(other.out_fd_), spawn_failed_(other.spawn_failed_), output_(std::move(other.output_)) {
+    : pid_(other.pid_), out_fd_(other.out_fd_), output_(std::move(other.output_)) {
   other.pid_ = -1;
   other.out_fd_ = -1;
 }
@@ -91,7 +89,7 @@ ProcessResult Process::Wait(std::chrono::milliseconds timeout) {
   ProcessResult r;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int status = 0;
-  if (spawn_failed_) {
+  if (pid_ < 0) {  // never started (the output says why), or already waited for
     Drain(&output_, 0);
     r.output = output_;
     r.exit_code = 127;  // as a shell reports a command it could not run

@@ -24,7 +24,7 @@
 /// from that long before each due time to 1 ms after it: a halted CPU wakes for the player's
 /// timer, and for the wake-ups its writes send to the subscribers' reception threads on the other
 /// CPUs, late (on the 2-vCPU virtual machine here a thread-to-thread hand-off of this schedule
-/// without DDS had an inter-arrival error p99 of 0.70-1.06 ms, and 0.036-0.047 ms kept awake).
+/// without DDS had an inter-arrival error p99 of 0.62-1.06 ms, and 0.018-0.072 ms kept awake).
 
 #include <atomic>
 #include <condition_variable>

@@ -40,9 +40,8 @@ class Process {
  private:
   Process(pid_t pid, int out_fd) : pid_(pid), out_fd_(out_fd) {}
   void Drain(std::string* out, int timeout_ms);
-  pid_t pid_ = -1;
+  pid_t pid_ = -1;  // -1: not started (the output holds why) or waited for
   int out_fd_ = -1;
-  bool spawn_failed_ = false;  // the output holds why; Wait() gives exit code 127
   std::string output_;
 };
 
