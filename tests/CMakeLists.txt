@@ -10,3 +10,8 @@ add_subdirectory(bench)
 # bounded number of inputs each; a crash or sanitizer report fails this test.
 add_test(NAME FuzzTargets.RunBoundedInputsWithoutCrash COMMAND "${PROJECT_SOURCE_DIR}/tools/run_fuzzers.sh" 5000)
 set_tests_properties(FuzzTargets.RunBoundedInputsWithoutCrash PROPERTIES TIMEOUT 1500 LABELS fuzz)
+
+# tools/quiet_host.sh against a directory laid out as /sys (the machine's own monitors untouched).
+add_test(NAME QuietHost.PausesDamonMonitorsAroundACommandAndRestoresThem
+         COMMAND "${PROJECT_SOURCE_DIR}/tests/tools/quiet_host_test.sh")
+set_tests_properties(QuietHost.PausesDamonMonitorsAroundACommandAndRestoresThem PROPERTIES TIMEOUT 60 LABELS unit)

@@ -89,6 +89,7 @@ int main(int argc, char** argv) {
   // never held by a preempted normal-priority thread); the playing thread takes its own priority,
   // the read-ahead thread stays at normal priority.
   if (process_rt_priority > 0) (void)hpt::EnterRealtime("replay", process_rt_priority, false);
+  for (const std::string& note : hpt::HostTimingNotes()) std::fprintf(stderr, "hpt_replay: host: %s\n", note.c_str());
 
   hpt::recorder::DdsReplayerConfig cfg;
   if (!config_path.empty()) {

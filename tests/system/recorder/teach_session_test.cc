@@ -397,6 +397,7 @@ void CheckReplay(const Session& s) {
   }
   std::printf("%-32s %9s %8zu %8s  %s\n", "every topic", "", all_err_ms.size(), "",
               TimingSummary(all_err_ms, all_send_err_ms).c_str());
+  for (const std::string& note : HostTimingNotes()) std::printf("host: %s\n", note.c_str());
 }
 
 // hpt_lockstep --recording re-teaches the path within the live bounds.

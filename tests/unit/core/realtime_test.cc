@@ -85,12 +85,61 @@ TEST(KeepCpusAwakeTest, OneIdlePollerPinnedToEachAskedCpuPollingOnlyInsideItsWin
     awake.During(MonotonicNowNs(), MonotonicNowNs() + 2 * kNsPerSecond);
     EXPECT_TRUE(Eventually(all_in('R'))) << "inside the window every poller polls";
     EXPECT_TRUE(Eventually(all_in('S'))) << "after the window every poller sleeps";
+    // A later window announced while one is open (a player announces its next due time right
+    // after the last): the open one is polled to its end, then the pollers sleep until the next.
+    awake.During(MonotonicNowNs(), MonotonicNowNs() + 2 * kNsPerSecond);
+    ASSERT_TRUE(Eventually(all_in('R')));
+    awake.During(MonotonicNowNs() + 60 * kNsPerSecond, MonotonicNowNs() + 61 * kNsPerSecond);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_TRUE(all_in('R')()) << "the open window is kept to its end";
+    EXPECT_TRUE(Eventually(all_in('S'))) << "between two windows every poller sleeps";
     // A window far ahead: the pollers sleep until it, and the object ends without waiting for it.
     awake.During(MonotonicNowNs() + 60 * kNsPerSecond, MonotonicNowNs() + 61 * kNsPerSecond);
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     EXPECT_TRUE(Eventually(all_in('S'))) << "before the window every poller sleeps";
   }
   EXPECT_EQ(ThreadIds(), before) << "the pollers end with the object";
+}
+
+// A directory laid out as /sys with DAMON monitors in the given states ("" = no state file).
+class FakeSysfs {
+ public:
+  FakeSysfs() : root_(std::filesystem::temp_directory_path() / ("hpt_sysfs_" + std::to_string(::getpid()))) {}
+  ~FakeSysfs() { std::filesystem::remove_all(root_); }
+  void Monitor(int n, const std::string& state, const std::string& sample_us) {
+    const auto dir = Kdamond(n);
+    std::filesystem::create_directories(dir / "contexts/0/monitoring_attrs/intervals");
+    if (!state.empty()) std::ofstream(dir / "state") << state << "\n";
+    if (!sample_us.empty()) std::ofstream(dir / "contexts/0/monitoring_attrs/intervals/sample_us") << sample_us << "\n";
+  }
+  std::filesystem::path Kdamond(int n) const { return root_ / "kernel/mm/damon/admin/kdamonds" / std::to_string(n); }
+  std::string root() const { return root_.string(); }
+
+ private:
+  std::filesystem::path root_;
+};
+
+TEST(HostTimingNotesTest, NamesEachRunningDamonMonitorWithItsIntervalAndHowToStopIt) {
+  FakeSysfs sys;
+  sys.Monitor(0, "on", "500000");
+  sys.Monitor(1, "off", "100000");
+  sys.Monitor(2, "on", "not a number");
+  const std::vector<std::string> notes = HostTimingNotes(sys.root());
+  ASSERT_EQ(notes.size(), 2u) << "the two monitors that are on";
+  const std::string state0 = (sys.Kdamond(0) / "state").string();
+  EXPECT_NE(notes[0].find(state0 + " is on (samples every 500 ms)"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("echo off > " + state0), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("tools/quiet_host.sh"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find((sys.Kdamond(2) / "state").string() + " is on:"), std::string::npos)
+      << "an unreadable interval is left out: " << notes[1];
+}
+
+TEST(HostTimingNotesTest, NothingIsReportedWithoutMonitorsOrWithThemOff) {
+  FakeSysfs sys;
+  EXPECT_TRUE(HostTimingNotes(sys.root()).empty()) << "no DAMON directory at all";
+  sys.Monitor(0, "off", "500000");
+  sys.Monitor(1, "", "500000");
+  EXPECT_TRUE(HostTimingNotes(sys.root()).empty()) << "one off, one without a state file";
 }
 
 }  // namespace

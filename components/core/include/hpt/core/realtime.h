@@ -69,6 +69,16 @@ inline void CpuRelax() {
 /// The CPUs the calling thread may run on (its affinity mask), ascending; empty when it cannot be read.
 std::vector<int> AllowedCpus();
 
+/// What this machine runs that is known to stall real-time threads, one sentence each naming
+/// the setting and how to stop it; empty when nothing is found. Read under `sysfs_root`
+/// (normally /sys; a test passes a directory of its own). Found so far:
+///  - a running DAMON monitor (kernel/mm/damon/admin/kdamonds/<n>/state "on"). On the project's
+///    2-vCPU paravirtual machine each of its sampling passes (every 500 ms there) stalled the
+///    threads that touch shared memory for about 1.2 ms, the whole of a replay's timing error
+///    above 1 ms p99 (tests/system/recorder: with it on 2 of 6 runs within 1 ms, off 9 of 9).
+/// Reading never fails: what cannot be read is not reported.
+std::vector<std::string> HostTimingNotes(const std::string& sysfs_root = "/sys");
+
 /// Keeps CPUs from halting through windows of time announced ahead (During()). A halted CPU
 /// wakes late for its timer or for another CPU's wake-up interrupt: on the project's 2-vCPU
 /// virtual machine a SCHED_FIFO thread sleeping 28 ms woke p50 86 us / p99 0.74 ms late, and
@@ -92,8 +102,10 @@ class KeepCpusAwake {
   KeepCpusAwake& operator=(const KeepCpusAwake&) = delete;
 
   /// Keeps the CPUs awake from `from_ns` to `until_ns` (MonotonicNowNs time); a window that
-  /// overlaps the current one extends it. Each poller wakes on its own timer at `from_ns`, so
-  /// announce a window at least a wake-up latency ahead. Lock-free; one futex wake per call.
+  /// overlaps the current one extends it, a later one is polled after the open one ends and
+  /// the pollers sleep between the two. Windows are announced in time order. Each poller wakes
+  /// on its own timer at `from_ns`, so announce a window at least a wake-up latency ahead.
+  /// Lock-free; one futex wake per call.
   void During(TimeNs from_ns, TimeNs until_ns);
 
   /// Polling threads started (one per allowed CPU of `cpus`).
@@ -110,6 +122,7 @@ class KeepCpusAwake {
   std::atomic<uint64_t> generation_{0};  // bumped by each During() and by the destructor
   std::atomic<TimeNs> from_ns_{0};
   std::atomic<TimeNs> until_ns_{0};
+  std::atomic<TimeNs> hold_ns_{0};  // the end of an earlier window still open when a later one came
   std::vector<std::thread> threads_;
   int pm_qos_fd_ = -1;
   std::string notes_;
