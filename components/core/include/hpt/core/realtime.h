@@ -74,8 +74,9 @@ std::vector<int> AllowedCpus();
 /// (normally /sys; a test passes a directory of its own). Found so far:
 ///  - a running DAMON monitor (kernel/mm/damon/admin/kdamonds/<n>/state "on"). On the project's
 ///    2-vCPU paravirtual machine each of its sampling passes (every 500 ms there) stalled the
-///    threads that touch shared memory for about 1.2 ms, the whole of a replay's timing error
-///    above 1 ms p99 (tests/system/recorder: with it on 2 of 6 runs within 1 ms, off 9 of 9).
+///    replay's and its subscribers' threads for about 1.2 ms (the session replay of
+///    tests/system/recorder: inter-arrival p99 within 1 ms in 14 of 26 runs with it on, 16 of 18
+///    with it paused).
 /// Reading never fails: what cannot be read is not reported.
 std::vector<std::string> HostTimingNotes(const std::string& sysfs_root = "/sys");
 
