@@ -6,6 +6,7 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <cstring>
+#include <span>
 
 
 namespace hpt::framework {
@@ -13,8 +14,12 @@ namespace hpt::framework {
 namespace internal {
 namespace {
 
+// Encapsulation header + CDR body: owned when received, viewed when written (DataWriter::write
+// serializes before it returns, so a publisher need not copy the caller's bytes).
 struct RawSample {
-  std::vector<std::uint8_t> bytes;  // encapsulation header + CDR body
+  std::vector<std::uint8_t> bytes;
+  std::span<const std::uint8_t> view;
+  std::span<const std::uint8_t> cdr() const { return view.empty() ? std::span<const std::uint8_t>(bytes) : view; }
 };
 
 class RawType final : public dds::TopicDataType {
@@ -25,12 +30,12 @@ class RawType final : public dds::TopicDataType {
     m_isGetKeyDefined = false;
   }
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
-    const auto& s = *static_cast<RawSample*>(data);
-    if (s.bytes.size() < 4 || s.bytes.size() > payload->max_size) return false;
-    std::memcpy(payload->data, s.bytes.data(), s.bytes.size());
-    payload->length = static_cast<std::uint32_t>(s.bytes.size());
+    const std::span<const std::uint8_t> cdr = static_cast<RawSample*>(data)->cdr();
+    if (cdr.size() < 4 || cdr.size() > payload->max_size) return false;
+    std::memcpy(payload->data, cdr.data(), cdr.size());
+    payload->length = static_cast<std::uint32_t>(cdr.size());
     // Byte 1 of the encapsulation header: 0x00 CDR big endian, 0x01 CDR little endian.
-    payload->encapsulation = (s.bytes[1] & 1) != 0 ? CDR_LE : CDR_BE;
+    payload->encapsulation = (cdr[1] & 1) != 0 ? CDR_LE : CDR_BE;
     return true;
   }
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
@@ -39,7 +44,7 @@ class RawType final : public dds::TopicDataType {
     return true;
   }
   std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<std::uint32_t>(static_cast<RawSample*>(data)->bytes.size()); };
+    return [data] { return static_cast<std::uint32_t>(static_cast<RawSample*>(data)->cdr().size()); };
   }
   void* createData() override { return new RawSample(); }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
@@ -83,7 +88,7 @@ Status RawPublisher::Publish(std::span<const std::uint8_t> cdr) {
                      "a CDR payload of " + std::to_string(cdr.size()) + " bytes has no encapsulation header");
   }
   internal::RawSample sample;
-  sample.bytes.assign(cdr.begin(), cdr.end());
+  sample.view = cdr;
   return handle_->Write(&sample);
 }
 
