@@ -150,13 +150,14 @@ std::vector<std::string> HostTimingNotes(const std::string& sysfs_root) {
     return word;
   };
   for (const auto& m : monitors) {
-    if (first_word(m / "state") != "on") continue;
-    std::string note = "DAMON monitor " + (m / "state").string() + " is on";
+    const std::string state = (m / "state").string();
+    if (first_word(state) != "on") continue;
+    std::string note = "DAMON monitor " + state + " is on";
     const std::string sample_us = first_word(m / "contexts/0/monitoring_attrs/intervals/sample_us");
     if (!sample_us.empty() && sample_us.size() < 16 && sample_us.find_first_not_of("0123456789") == std::string::npos) {
       note += " (samples every " + std::to_string(std::strtoull(sample_us.c_str(), nullptr, 10) / 1000) + " ms)";
     }
-    note += ": its passes can stall real-time threads for about a millisecond (`echo off > " + (m / "state").string() +
+    note += ": its passes can stall real-time threads for about a millisecond (`echo off > " + state +
             "` stops it, `echo on` restarts it; tools/quiet_host.sh does both around a command)";
     notes.push_back(std::move(note));
   }
@@ -221,7 +222,8 @@ void KeepCpusAwake::During(TimeNs from_ns, TimeNs until_ns) {
     // A later window: the open one, if any (begun, not ended), is kept to its end; one not begun
     // is replaced. Start before end: a poller that reads the new end with the old start only
     // polls early.
-    if (until > now && from_ns_.load(std::memory_order_relaxed) <= now) hold_ns_.store(std::max(hold_ns_.load(std::memory_order_relaxed), until), std::memory_order_release);
+    const bool open = until > now && from_ns_.load(std::memory_order_relaxed) <= now;
+    if (open) hold_ns_.store(std::max(hold_ns_.load(std::memory_order_relaxed), until), std::memory_order_release);
     from_ns_.store(from_ns, std::memory_order_release);
     until_ns_.store(until_ns, std::memory_order_release);
   }

@@ -16,6 +16,7 @@
 /// normal priority and says so once.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <thread>
