@@ -120,7 +120,7 @@ void Print(const char* size, const Case& c) {
 int main(int argc, char** argv) {
   const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 40;
   const std::filesystem::path dir =
-      argc > 2 ? std::filesystem::path(argv[2]) : hpt::testing::SharedDataDir() / "psvs_frames";
+      argc > 2 ? std::filesystem::path(argv[2]) : hpt::testing::FixtureDir() / "psvs_frames";
   cv::setNumThreads(1);
   std::vector<cv::Mat> vga, vga_shift, sxga, sxga_shift;
   for (int i = 0;; ++i) {

@@ -16,7 +16,7 @@ std::filesystem::path FromEnv(const char* name, const char* fallback) {
 
 std::filesystem::path SourceDir() { return FromEnv("HPT_SOURCE_DIR", HPT_TESTING_SOURCE_DIR); }
 std::filesystem::path BinaryDir() { return FromEnv("HPT_BINARY_DIR", HPT_TESTING_BINARY_DIR); }
-std::filesystem::path SharedDataDir() { return SourceDir().parent_path() / "shared" / "data"; }
+std::filesystem::path FixtureDir() { return SourceDir() / "tests" / "data"; }
 
 std::filesystem::path MakeTempDir() {
   std::string name = "test";

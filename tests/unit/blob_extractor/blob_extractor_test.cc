@@ -503,7 +503,7 @@ TEST(BlobExtractorTest, SxgaImagesWithLargerDiscsAreMeasured) {
 // by the tilt bias, about 0.01-0.02 px).
 TEST(BlobExtractorTest, SharedIndependentFramesGiveSixBlobsNearTheProjectedCentres) {
   constexpr double kRmsTolPx = 0.1, kMaxTolPx = 0.3;
-  const auto dir = hpt::testing::SharedDataDir() / "psvs_frames";
+  const auto dir = hpt::testing::FixtureDir() / "psvs_frames";
   std::ifstream truth(dir / "truth.csv");
   ASSERT_TRUE(truth.good()) << (dir / "truth.csv");
   std::string line;

@@ -21,7 +21,7 @@ PsvsCamera DefaultCamera() { return *PsvsCamera::Create(PsvsCameraConfig{}); }
 
 /// The fixtures' rig: the default config with m and l as rig.json rounds them (0.329, 0.378).
 PsvsCamera FixtureCamera() {
-  const std::string json = testing::ReadAll(testing::SharedDataDir() / "psvs_frames" / "rig.json");
+  const std::string json = testing::ReadAll(testing::FixtureDir() / "psvs_frames" / "rig.json");
   PsvsCameraConfig cfg;
   cfg.m_mm = testing::JsonNumber(json, "m");
   cfg.l_mm = testing::JsonNumber(json, "l");
@@ -135,7 +135,7 @@ TEST(PsvsCameraTest, ParallelCamerasWithDifferentFocalLengthsRoundTrip) {
 }
 
 TEST(PsvsCameraTest, SharedProjectionVectorsMatchIdealAndDistortedPixels) {
-  const auto rows = testing::ReadCsv(testing::SharedDataDir() / "psvs_projection_vectors.csv");
+  const auto rows = testing::ReadCsv(testing::FixtureDir() / "psvs_projection_vectors.csv");
   ASSERT_GE(rows.size(), 10u);
   const PsvsCamera cam = FixtureCamera();
   for (const auto& r : rows) {
@@ -164,7 +164,7 @@ TEST(PsvsCameraTest, SharedProjectionVectorsMatchIdealAndDistortedPixels) {
 }
 
 TEST(PsvsCameraTest, DefaultConfigIsTheSharedRig) {
-  const std::string json = testing::ReadAll(testing::SharedDataDir() / "psvs_frames" / "rig.json");
+  const std::string json = testing::ReadAll(testing::FixtureDir() / "psvs_frames" / "rig.json");
   const PsvsCameraConfig c;
   EXPECT_EQ(c.a_u_px, testing::JsonNumber(json, "au"));
   EXPECT_EQ(c.a_v_px, testing::JsonNumber(json, "av"));

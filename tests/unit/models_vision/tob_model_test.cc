@@ -57,7 +57,7 @@ TEST(TobModelTest, CollinearSourcesHaveNoFrame) {
 TEST(TobModelTest, SharedFixtureFramesAgreeWithTheModelAndFaceTheCamera) {
   // The fixture's X_C_G applied to the model sources must reproduce its projected centres, and
   // eq. (7) on those 3D points must give back its X_C_G: same A/B/C, same u, v, w.
-  const auto rows = testing::ReadCsv(testing::SharedDataDir() / "psvs_frames" / "truth.csv");
+  const auto rows = testing::ReadCsv(testing::FixtureDir() / "psvs_frames" / "truth.csv");
   ASSERT_EQ(rows.size(), 24u);
   const TobModel tob = DefaultTob();
   PsvsCameraConfig cam_cfg;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Readers for the independently computed vision fixtures in /work/shared/data (CSV with a
+/// Readers for the independently computed vision fixtures in tests/data (CSV with a
 /// header line and '#' comments; the rig description rig.json), shared by the vision test suites.
 
 #include <fstream>

@@ -170,7 +170,7 @@ TEST(ComplexImageTwinTest, ProjectedCentresAreThoseOfTheCameraModel) {
 TEST(ComplexImageTwinTest, SharedFixtureFramesAreReproducedWithinTheirNoise) {
   // Same rig, same poses: our noise-free render and the independent renderer's noisy frame may
   // differ only by that frame's 2 DN read noise (and its quantisation).
-  const auto dir = testing::SharedDataDir() / "psvs_frames";
+  const auto dir = testing::FixtureDir() / "psvs_frames";
   const auto rows = testing::ReadCsv(dir / "truth.csv");
   TwinConfig cfg = NoiseFreeConfig();
   cfg.camera.m_mm = 0.329;

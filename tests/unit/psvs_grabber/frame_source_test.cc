@@ -17,7 +17,7 @@ constexpr std::uint32_t kMono8 = 1;  // kMono8 of idl/vision.idl
 bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST(ImageFolderSourceTest, SharedFramesAreReadInNameOrderWithStamps) {
-  auto src = OpenImageFolder(testing::SharedDataDir() / "psvs_frames", 36.0);
+  auto src = OpenImageFolder(testing::FixtureDir() / "psvs_frames", 36.0);
   ASSERT_TRUE(src) << src.error().ToString();
   int n = 0;
   std::string last;

@@ -1,4 +1,4 @@
-// The chain on the independently rendered frames of /work/shared/data/psvs_frames: a plain
+// The chain on the independently rendered frames of tests/data/psvs_frames: a plain
 // threshold + grey-weighted centroid written here, then the project's triangulator and tracker,
 // against truth.csv (X_C_G of each frame).
 
@@ -28,7 +28,7 @@ struct ChainResult {
 };
 
 ChainResult RunOnSharedFrames(int bias_iterations) {
-  const auto dir = testing::SharedDataDir() / "psvs_frames";
+  const auto dir = testing::FixtureDir() / "psvs_frames";
   const auto rows = testing::ReadCsv(dir / "truth.csv");
   const std::string rig = testing::ReadAll(dir / "rig.json");
   triangulator::TriangulatorConfig tcfg;

@@ -1,7 +1,7 @@
 %YAML:1.0
 ---
 # HumanPT PSVS calibration: the project's default rig (the synthetic twin's camera, identical to
-# /work/shared/data/psvs_frames/rig.json). OpenCV FileStorage YAML, read by
+# tests/data/psvs_frames/rig.json). OpenCV FileStorage YAML, read by
 # hpt::models::LoadPsvsCalibration. Every key is required except m_mm and l_mm.
 # Pixels: pixel (0,0) is centred at (0,0). Lengths: mm.
 image_width_px: 640        # complex image width, px

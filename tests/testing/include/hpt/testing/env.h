@@ -13,8 +13,9 @@ std::filesystem::path SourceDir();
 /// The build tree (HPT_BINARY_DIR).
 std::filesystem::path BinaryDir();
 
-/// `../shared/data` beside the source tree: the independently computed fixtures.
-std::filesystem::path SharedDataDir();
+/// `tests/data` of the source tree: the fixtures, among them the independently computed vision
+/// fixtures (`psvs_frames/`, `psvs_projection_vectors.csv`; see `tests/data/README.md`).
+std::filesystem::path FixtureDir();
 
 /// A fresh, empty folder for this test (under the build tree), named after the running test.
 std::filesystem::path MakeTempDir();
