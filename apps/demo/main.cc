@@ -79,7 +79,13 @@ int main(int argc, char** argv) {
   app.add_option("--timeout-s", timeout_s, "stop everything after this long, s");
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
   app.add_flag("--no-playback", no_playback, "teach only");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and friends exit 0; every other parse error is a bad command line (exit 2, as
+    // above), not CLI11's own code.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
 
   auto session = hpt::LoadConfig<hpt::client::SessionConfig>(session_path);
@@ -229,6 +235,7 @@ int main(int argc, char** argv) {
                 taught.error().ToString().c_str(), launch_code);
     return launch_code == 130 ? 130 : 1;
   }
+  taught->of = session->path_store.recorder.record_of;  // the file does not say what it records
   const auto report = hpt::demo::Analyse(data, *taught, tool.X_F_T(), session->path_store.recorder.recording_delay_cycles);
   const std::string headline = launch_code == 0 ? "demo: the session finished"
                                                 : "demo: the session stopped early (launcher exit " +

@@ -14,6 +14,10 @@
 
 namespace hpt::demo {
 
+std::string FrameName(path_store::PathOf of) {
+  return of == path_store::PathOf::kG ? "TOB frame G" : "driver tip P";
+}
+
 Stats ComputeStats(std::vector<double> v) {
   Stats s;
   s.n = v.size();
@@ -32,12 +36,18 @@ Stats ComputeStats(std::vector<double> v) {
 
 DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles) {
   DemoReport r;
+  r.of = taught.of;
   r.taught_points = taught.points.size();
   for (const auto& p : taught.points) {
+    const double step = r.taught.empty() ? 0.0
+                                         : std::hypot(p.w.x_mm - r.taught.back().x_mm, p.w.y_mm - r.taught.back().y_mm,
+                                                      p.w.z_mm - r.taught.back().z_mm);
+    r.taught_arc_mm.push_back(r.taught_arc_mm.empty() ? 0.0 : r.taught_arc_mm.back() + step);
     r.taught.push_back(p.w);
     if (p.sources_seen == 3) ++r.points_with_three_sources;
   }
-  // Truth of each taught vector: the combination of the truth of its window's frames.
+  // Truth of each taught vector: the combination of the truth of its window's frames, of the
+  // frame the path records (G, or P = G * X_G_P).
   std::vector<TruthSample> truth = d.truth;
   std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.stamp_ns < b.stamp_ns; });
   path_store::PathRecorderConfig mean_cfg;
@@ -46,6 +56,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   // a vector whose path point or truth was not seen is left out of the comparison (and counted).
   std::vector<StateVector> truth_of_taught;
   std::vector<StateVector> taught_with_truth;
+  std::vector<double> arc_with_truth;
   for (std::size_t k = 0; k < taught.points.size(); ++k) {
     const auto& p = taught.points[k];
     const PathPointSample* msg = nullptr;
@@ -58,9 +69,10 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     const auto n = std::min<std::ptrdiff_t>(delay_cycles, end - truth.begin());
     if (n <= 0) continue;
     std::vector<Pose> poses;
-    for (auto it = end - n; it != end; ++it) poses.push_back(it->X_W_P);
+    for (auto it = end - n; it != end; ++it) poses.push_back(taught.of == path_store::PathOf::kG ? it->X_W_G : it->X_W_P);
     truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
-    if (k < r.taught.size()) taught_with_truth.push_back(r.taught[k]);
+    taught_with_truth.push_back(r.taught[k]);
+    arc_with_truth.push_back(r.taught_arc_mm[k]);
   }
   if (!truth_of_taught.empty() && truth_of_taught.size() == taught_with_truth.size() &&
       truth_of_taught.size() * 10 >= r.taught.size() * 9) {
@@ -68,6 +80,8 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       r.taught_vs_truth = *t;
       r.have_truth = true;
       r.truth = truth_of_taught;
+      r.taught_with_truth = taught_with_truth;
+      r.truth_arc_mm = arc_with_truth;
     }
   }
   // Played back: the tool path from the first set point on.
@@ -171,27 +185,53 @@ std::string StatsRow(const char* name, const Stats& s) {
   return buf;
 }
 
-Series Make(const std::string& name, const std::vector<StateVector>& v, int ix, int iy, int b, int g, int rr, int thick,
-            bool x_is_sample = false) {
-  Series s;
+// A series of component `iy` of `v` (x, y, z, yaw, pitch, roll) against component `ix`, or
+// against `along` when given (the arc length of each vector).
+Series Make(const std::string& name, const std::vector<StateVector>& v, int ix, int iy, const Series& look,
+            const std::vector<double>* along = nullptr) {
+  Series s = look;
   s.name = name;
-  s.b = b, s.g = g, s.r = rr, s.thickness = thick;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const auto a = v[i].ToArray();
-    s.x.push_back(x_is_sample ? static_cast<double>(i) : a[static_cast<std::size_t>(ix)]);
+    s.x.push_back(along != nullptr && i < along->size() ? (*along)[i] : a[static_cast<std::size_t>(ix)]);
     s.y.push_back(a[static_cast<std::size_t>(iy)]);
   }
   return s;
 }
 
+// Component `i` of a - b against the arc length, for pairs a[k], b[k].
+Series Difference(const std::string& name, const std::vector<StateVector>& a, const std::vector<StateVector>& b,
+                  const std::vector<double>& arc_mm, int i, int bb, int gg, int rr) {
+  Series s;
+  s.name = name;
+  s.b = bb, s.g = gg, s.r = rr;
+  s.marker_radius_px = 2;
+  for (std::size_t k = 0; k < a.size() && k < b.size() && k < arc_mm.size(); ++k) {
+    s.x.push_back(arc_mm[k]);
+    s.y.push_back(a[k].ToArray()[static_cast<std::size_t>(i)] - b[k].ToArray()[static_cast<std::size_t>(i)]);
+  }
+  return s;
+}
+
+// The error panel's target bands.
+std::vector<Band> TargetBands() {
+  char mae[64], maxe[64];
+  std::snprintf(mae, sizeof(mae), "MAE target +-%.1f mm", kTargetMaeMm);
+  std::snprintf(maxe, sizeof(maxe), "MaxE limit +-%.1f mm", kTargetMaxEMm);
+  return {Band{mae, -kTargetMaeMm, kTargetMaeMm, 200, 235, 200, true, true},
+          Band{maxe, -kTargetMaxEMm, kTargetMaxEMm, 40, 40, 210, false, false}};
+}
+
 }  // namespace
 
-Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline) {
+std::string FormatErrorTables(const DemoReport& r) {
   std::ostringstream errors;
   if (r.have_truth) {
-    errors << path_store::FormatErrorTable(r.taught_vs_truth, "Taught driver tip P against the truth (mm, deg), " +
-                                                                  std::to_string(r.taught_vs_truth.count) + " vectors",
-                                           "P", 4)
+    const std::string frame = FrameName(r.of), short_name = r.of == path_store::PathOf::kG ? "G" : "P";
+    errors << path_store::FormatErrorTable(r.taught_vs_truth,
+                                           "Taught " + frame + " against the true " + short_name + " (mm, deg), " +
+                                               std::to_string(r.taught_vs_truth.count) + " vectors",
+                                           short_name, 4)
            << "\n";
   }
   if (r.have_playback) {
@@ -201,7 +241,11 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                                            "T", 4)
            << "\n";
   }
-  HPT_TRY(WriteFileAtomically(out / "errors.txt", errors.str()));
+  return errors.str();
+}
+
+Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline) {
+  HPT_TRY(WriteFileAtomically(out / "errors.txt", FormatErrorTables(r)));
   std::ostringstream lat;
   lat << "Latency and cycle times of the live loop (ms)\n";
   lat << "what                               n       p50       p90       p99       max      mean\n";
@@ -229,24 +273,59 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     HPT_TRY(WriteFileAtomically(out / "played_path.csv", csv.str()));
   }
 
-  const int kT = 2, kR = 1;
+  // The paths (Figures 7-9): true thick and light, taught dashed with a dot at each vector,
+  // played back thin and solid; each panel fitted to its data.
+  const std::string frame = FrameName(r.of);
+  Series true_look, taught_look, played_look;
+  true_look.b = 150, true_look.g = 210, true_look.r = 150, true_look.thickness = 5;
+  taught_look.b = 190, taught_look.g = 90, taught_look.r = 20, taught_look.style = LineStyle::kDashed;
+  taught_look.marker_radius_px = 2;
+  played_look.b = 30, played_look.g = 30, played_look.r = 210;
   std::vector<Panel> xy(1), zy(1), ang(3);
-  xy[0] = {"y vs x (driver tip, W)", "x (mm)", "y (mm)", {}, true};
-  zy[0] = {"z vs y (driver tip, W)", "y (mm)", "z (mm)", {}, false};
+  xy[0] = {"y vs x (" + frame + ", W)", "x (mm)", "y (mm)", {}, {}, Aspect::kEqualUnlessSliver, false};
+  zy[0] = {"z vs y (" + frame + ", W)", "y (mm)", "z (mm)", {}, {}, Aspect::kEqualUnlessSliver, false};
   const char* names[3] = {"yaw (deg)", "pitch (deg)", "roll (deg)"};
-  for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)] = {std::string(names[i]) + " vs recorded sample", "sample", names[i], {}, false};
-  auto add = [&](const std::vector<StateVector>& v, const std::string& name, int b, int g, int rr, int th) {
+  for (int i = 0; i < 3; ++i) {
+    ang[static_cast<std::size_t>(i)] = {std::string(names[i]) + " along the path (" + frame + ")",
+                                        "arc length along the taught path (mm)", names[i], {}, {}, Aspect::kFree, false};
+  }
+  auto add = [&](const std::vector<StateVector>& v, const std::vector<double>& arc, const std::string& name,
+                 const Series& look) {
     if (v.empty()) return;
-    xy[0].series.push_back(Make(name, v, 0, 1, b, g, rr, th));
-    zy[0].series.push_back(Make(name, v, 1, 2, b, g, rr, th));
-    for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)].series.push_back(Make(name, v, 0, 3 + i, b, g, rr, th, true));
+    xy[0].series.push_back(Make(name, v, 0, 1, look));
+    zy[0].series.push_back(Make(name, v, 1, 2, look));
+    for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)].series.push_back(Make(name, v, 0, 3 + i, look, &arc));
   };
-  add(r.truth, "true", 60, 160, 60, kT + 1);
-  add(r.taught, "taught", 200, 80, 20, kR);
-  add(r.played, "played back", 30, 30, 220, kR);
-  HPT_TRY(WritePlotPng(out / "plot_y_vs_x.png", xy));
-  HPT_TRY(WritePlotPng(out / "plot_z_vs_y.png", zy));
+  add(r.truth, r.truth_arc_mm, "true", true_look);
+  add(r.taught, r.taught_arc_mm, "taught", taught_look);
+  add(r.played, r.taught_arc_mm, "played back", played_look);
+  HPT_TRY(WritePlotPng(out / "plot_y_vs_x.png", xy, 1000, 560));
+  HPT_TRY(WritePlotPng(out / "plot_z_vs_y.png", zy, 1000, 560));
   HPT_TRY(WritePlotPng(out / "plot_angles.png", ang, 1000, 300));
+
+  // The errors along the path, position only (mm): what the path plots cannot show.
+  const std::string short_name = r.of == path_store::PathOf::kG ? "G" : "P";
+  std::vector<Panel> err(2);
+  err[0] = {"taught minus true, " + frame + " (W)", "arc length along the taught path (mm)", "error (mm)", {},
+            TargetBands(), Aspect::kFree, true};
+  err[1] = {"played minus taught, torch tip T (W), nearest point of the played path", "arc length along the taught path (mm)",
+            "error (mm)", {}, TargetBands(), Aspect::kFree, true};
+  const char* axes[3] = {"x", "y", "z"};
+  const int colour[3][3] = {{200, 100, 20}, {20, 140, 240}, {150, 40, 150}};
+  for (int i = 0; i < 3; ++i) {
+    const auto& c = colour[i];
+    if (r.have_truth) {
+      err[0].series.push_back(Difference(std::string(axes[i]) + " taught - true", r.taught_with_truth, r.truth,
+                                         r.truth_arc_mm, i, c[0], c[1], c[2]));
+    }
+    if (r.have_playback) {
+      err[1].series.push_back(Difference(std::string(axes[i]) + " played - taught", r.played, r.taught, r.taught_arc_mm, i,
+                                         c[0], c[1], c[2]));
+    }
+  }
+  if (!r.have_truth) err[0].title += ": no truth observed";
+  if (!r.have_playback) err[1].title += ": no playback";
+  HPT_TRY(WritePlotPng(out / "plot_errors.png", err, 1000, 380));
 
   std::ostringstream m;
   auto axis = [&](const char* prefix, const path_store::ErrorTable& t) {
@@ -259,6 +338,7 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   m.precision(9);
   m << "taught_points " << r.taught_points << "\n"
     << "points_with_three_sources " << r.points_with_three_sources << "\n"
+    << "path_of_g " << (r.of == path_store::PathOf::kG ? 1 : 0) << "\n"
     << "have_truth " << (r.have_truth ? 1 : 0) << "\n"
     << "have_playback " << (r.have_playback ? 1 : 0) << "\n"
     << "played_max_deviation_mm " << r.played_max_deviation_mm << "\n"
@@ -281,13 +361,14 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   std::ostringstream s;
   char buf[400];
   s << headline << "\n";
-  std::snprintf(buf, sizeof(buf), "taught: %zu vectors of the driver tip, %zu with all three sources seen\n", r.taught_points,
-                r.points_with_three_sources);
+  std::snprintf(buf, sizeof(buf), "taught: %zu vectors of the %s, %zu with all three sources seen\n", r.taught_points,
+                frame.c_str(), r.points_with_three_sources);
   s << buf;
   if (r.have_truth) {
     const auto& a = r.taught_vs_truth.axes;
-    std::snprintf(buf, sizeof(buf), "taught vs truth: MAE x %.3f y %.3f z %.3f mm, MaxE %.3f %.3f %.3f mm; angles MAE %.3f %.3f %.3f deg\n",
-                  a[0].mae, a[1].mae, a[2].mae, a[0].max_e, a[1].max_e, a[2].max_e, a[3].mae, a[4].mae, a[5].mae);
+    std::snprintf(buf, sizeof(buf),
+                  "taught %s vs true %s: MAE x %.3f y %.3f z %.3f mm, MaxE %.3f %.3f %.3f mm; angles MAE %.3f %.3f %.3f deg\n",
+                  short_name.c_str(), short_name.c_str(), a[0].mae, a[1].mae, a[2].mae, a[0].max_e, a[1].max_e, a[2].max_e, a[3].mae, a[4].mae, a[5].mae);
     s << buf;
   }
   if (r.have_playback) {
@@ -303,7 +384,7 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                 r.robot_cycle.p50, r.tracking_error_mean_mm, r.tracking_error_max_mm);
   s << buf;
   s << "files in " << out.string()
-    << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png "
+    << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png plot_errors.png "
     << (r.played_path.empty() ? "" : "played_path.csv ") << "metrics.txt summary.txt\n";
   HPT_TRY(WriteFileAtomically(out / "summary.txt", s.str()));
   return s.str();

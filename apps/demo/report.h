@@ -44,8 +44,19 @@ struct Stats {
 };
 Stats ComputeStats(std::vector<double> values_ms);
 
+/// The position targets the error plots draw (the lockstep bounds on the trapezium, mm): mean
+/// absolute error and largest error per axis.
+inline constexpr double kTargetMaeMm = 0.1;
+inline constexpr double kTargetMaxEMm = 0.5;
+
+/// What a path of `of` records, in words: "driver tip P" or "TOB frame G".
+std::string FrameName(path_store::PathOf of);
+
 /// The analysis.
 struct DemoReport {
+  /// What the taught path records (the session's record_of): its vectors are compared with the
+  /// truth of that same frame, X_W_G or X_W_P.
+  path_store::PathOf of = path_store::PathOf::kP;
   std::size_t taught_points = 0;
   std::size_t points_with_three_sources = 0;
   path_store::ErrorTable taught_vs_truth;
@@ -60,8 +71,13 @@ struct DemoReport {
   double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
   std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
   std::size_t lost_states = 0, tob_states = 0;
-  // Series for the plots (tip positions in W and angles).
-  std::vector<StateVector> taught, truth, played;
+  // Series for the plots (positions in W and angles of the recorded frame). `taught` and
+  // `played` (the nearest point of the played path to each taught vector) are aligned, and
+  // taught_arc_mm is the arc length of each along the taught path (mm, 0 at the first vector).
+  // `truth` pairs with `taught_with_truth` (the taught vectors whose truth was observed), and
+  // truth_arc_mm is their arc length along the taught path.
+  std::vector<StateVector> taught, played, truth, taught_with_truth;
+  std::vector<double> taught_arc_mm, truth_arc_mm;
   /// The played-back tool path: every robot state from the first set point on (played_path.csv).
   struct PlayedState {
     TimeNs stamp_ns = 0;
@@ -71,11 +87,17 @@ struct DemoReport {
   std::vector<PlayedState> played_path;
 };
 
-/// Analyses a session. `taught` is the saved path; `delay_cycles` the recording delay N.
+/// Analyses a session. `taught` is the saved path, its `of` set to what the session recorded
+/// (the file does not say); `delay_cycles` the recording delay N.
 DemoReport Analyse(const MonitorData& data, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles);
 
+/// The error tables of errors.txt: the taught vectors against the truth of the frame they
+/// record (captioned with its name), then the played-back tool path against the taught path.
+std::string FormatErrorTables(const DemoReport& r);
+
 /// Writes errors.txt, latency.txt, plot_y_vs_x.png, plot_z_vs_y.png, plot_angles.png,
-/// played_path.csv (time from the first set point, s; robot cycle; X_W_T in mm, deg; with a
+/// plot_errors.png (taught - true and played - taught, x, y, z in mm against the arc length along
+/// the taught path, with the targets kTargetMaeMm and kTargetMaxEMm drawn in), played_path.csv (time from the first set point, s; robot cycle; X_W_T in mm, deg; with a
 /// header) when there was a playback, metrics.txt (one "key value" per line) and summary.txt
 /// into `out`; returns the summary text.
 Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline);

@@ -2,8 +2,9 @@
 // the simulated world and the client as separate processes over DDS shared memory, teaches the
 // first 60 mm of the trapezium and plays it back. The test reads the demo's output folder
 // (metrics.txt, the path files) and checks them against the truth the world published.
-// Bad input: a path file with a malformed row (the client names the line) and an operator path
-// beyond the robot's reach (the session stops safely and says so).
+// A session recording the TOB frame G compares it with the true G and says so. Bad input: a bad
+// command line (exit 2, naming the option), a path file with a malformed row (the client names
+// the line) and an operator path beyond the robot's reach (the session stops safely and says so).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -12,6 +13,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "hpt/core/config.h"
 #include "hpt/path_store/path.h"
@@ -43,7 +45,8 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_FALSE(r.timed_out) << r.output;
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"taught_path.txt", "taught_path.csv", "errors.txt", "latency.txt", "plot_y_vs_x.png",
-                        "plot_z_vs_y.png", "plot_angles.png", "played_path.csv", "summary.txt", "metrics.txt"}) {
+                        "plot_z_vs_y.png", "plot_angles.png", "plot_errors.png", "played_path.csv", "summary.txt",
+                        "metrics.txt"}) {
     EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / f)) << f;
   }
   const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
@@ -51,6 +54,9 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_GE(m.at("taught_points"), 10.0) << r.output;
   EXPECT_EQ(m.at("points_with_three_sources"), m.at("taught_points")) << "the TOB left the view";
   ASSERT_EQ(m.at("have_truth"), 1.0);
+  EXPECT_EQ(m.at("path_of_g"), 0.0);
+  EXPECT_NE(ReadTextFile(std::filesystem::path(out) / "errors.txt").value_or("").find("Taught driver tip P against the true P"),
+            std::string::npos);
   for (const char* axis : {"x", "y", "z"}) {
     EXPECT_LE(m.at(std::string("taught_") + axis + "_mae"), kLiveMaeMm) << axis << "\n" << r.output;
     EXPECT_LE(m.at(std::string("taught_") + axis + "_maxe"), kLiveMaxEMm) << axis;
@@ -76,6 +82,49 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_TRUE(txt && csv);
   ASSERT_EQ(txt->points.size(), csv->points.size());
   std::cout << ReadTextFile(std::filesystem::path(out) / "summary.txt").value_or("") << std::endl;
+}
+
+TEST(DemoSystemTest, ASessionRecordingGComparesTheTaughtGWithTheTrueG) {
+  // The TOB frame G lies 120 mm from the tip P: compared with the truth of P, a path of G misses
+  // by that; compared with its own, it is as good as the tip's.
+  const std::string out = testing::MakeTempDir().string();
+  const std::string session = testing::SourceDir().string() + "/config/deploy/teach_demo_session_g.yaml";
+  const auto r = RunProcess({AppPath("demo"), "--session", session, "--out", out, "--length-mm", "30", "--timeout-s", "150"},
+                            std::chrono::seconds(200));
+  ASSERT_FALSE(r.timed_out) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string errors = ReadTextFile(std::filesystem::path(out) / "errors.txt").value_or("");
+  EXPECT_NE(errors.find("Taught TOB frame G against the true G"), std::string::npos) << errors;
+  EXPECT_EQ(errors.find("driver tip P"), std::string::npos) << errors;
+  const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
+  ASSERT_EQ(m.at("path_of_g"), 1.0) << r.output;
+  ASSERT_GE(m.at("taught_points"), 5.0) << r.output;
+  ASSERT_EQ(m.at("have_truth"), 1.0) << r.output;
+  for (const char* axis : {"x", "y", "z"}) {
+    EXPECT_LE(m.at(std::string("taught_") + axis + "_mae"), kLiveMaeMm) << axis << "\n" << r.output;
+    EXPECT_LE(m.at(std::string("taught_") + axis + "_maxe"), kLiveMaxEMm) << axis;
+  }
+  // The playback tool of the session is G's place on the flange: the arm retraces the path.
+  ASSERT_EQ(m.at("have_playback"), 1.0) << r.output;
+  EXPECT_LE(m.at("played_rms_deviation_mm"), 0.1) << r.output;
+}
+
+TEST(DemoSystemTest, ABadCommandLineExitsTwoNamingTheOption) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string named;
+  };
+  for (const Case& c : {Case{{"--no-such-option"}, "--no-such-option"}, Case{{"--length-mm", "sixty"}, "sixty"},
+                        Case{{"--out"}, "--out"}, Case{{"--path", "circle"}, "circle"}}) {
+    std::vector<std::string> argv{AppPath("demo")};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    const auto r = RunProcess(argv, std::chrono::seconds(30));
+    EXPECT_EQ(r.exit_code, 2) << c.args.front() << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.named), std::string::npos) << r.output;
+  }
+  const auto help = RunProcess({AppPath("demo"), "--help"}, std::chrono::seconds(30));
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  EXPECT_NE(help.output.find("--length-mm"), std::string::npos) << help.output;
 }
 
 TEST(DemoSystemTest, APathFileWithAMalformedRowIsRefusedNamingTheLine) {

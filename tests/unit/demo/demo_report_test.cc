@@ -1,0 +1,187 @@
+// The demo's report on a synthetic session: the taught vectors are compared with the truth of the
+// frame the session records (G or P) and the table says which; the plots fit their axes to the
+// data (a path's shape kept at one scale unless it would be a sliver); the files are written.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "hpt/core/config.h"
+#include "hpt/core/pose.h"
+#include "hpt/core/state_vector.h"
+#include "hpt/path_store/path_recorder.h"
+#include "hpt/testing/env.h"
+#include "plot.h"
+#include "report.h"
+
+namespace hpt::demo {
+namespace {
+
+constexpr int kWindow = 10;              // recording delay N, frames per vector
+constexpr int kVectors = 12;
+constexpr TimeNs kCycleNs = 28'000'000;  // one truth sample (camera frame) per robot cycle
+constexpr double kTipMm = -120.0;        // X_G_P: the driver tip 120 mm along -z of G
+constexpr double kBiasXMm = 0.02;        // what the synthetic "vision" adds to x
+
+// The TOB moves 1 mm a frame along W's y, turned half a turn about x (facing the camera), with a
+// small wobble of its angles; P follows through X_G_P. Each vector is the mean of its window's
+// truth of `of`, plus kBiasXMm on x.
+struct Synthetic {
+  MonitorData data;
+  path_store::Path path;
+};
+
+Synthetic MakeSession(path_store::PathOf of) {
+  Synthetic s;
+  const Pose X_G_P = MakeTranslation(0, 0, kTipMm);
+  for (int k = 0; k < kWindow * kVectors; ++k) {
+    TruthSample t;
+    t.stamp_ns = (k + 1) * kCycleNs;
+    const double wobble = 0.5 * std::sin(0.3 * k);
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(wobble * M_PI / 180, Eigen::Vector3d::UnitY()))
+                                  .toRotationMatrix();
+    t.X_W_G = MakePose(R, {300.0, 1000.0 + k, 80.0});
+    t.X_W_P = t.X_W_G * X_G_P;
+    s.data.truth.push_back(t);
+  }
+  path_store::PathRecorderConfig mean;
+  mean.filter = path_store::PathFilter::kMean;
+  s.path.of = of;
+  for (int m = 0; m < kVectors; ++m) {
+    std::vector<Pose> window;
+    for (int k = m * kWindow; k < (m + 1) * kWindow; ++k) {
+      const auto& t = s.data.truth[static_cast<std::size_t>(k)];
+      window.push_back(of == path_store::PathOf::kG ? t.X_W_G : t.X_W_P);
+    }
+    path_store::PathPoint p;
+    p.index = m;
+    p.w = ToStateVector(path_store::CombinePoses(window, mean));
+    p.w.x_mm += kBiasXMm;
+    p.sources_seen = 3;
+    p.frames_used = kWindow;
+    s.path.points.push_back(p);
+    PathPointSample msg;
+    msg.index = static_cast<std::uint32_t>(m);
+    msg.stamp_ns = s.data.truth[static_cast<std::size_t>((m + 1) * kWindow - 1)].stamp_ns;
+    msg.sources = 3;
+    msg.frames = kWindow;
+    s.data.points.push_back(msg);
+  }
+  return s;
+}
+
+TEST(DemoReportTest, APathOfGIsComparedWithTheTrueGAndTheTableSaysSo) {
+  const Synthetic s = MakeSession(path_store::PathOf::kG);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  ASSERT_TRUE(r.have_truth);
+  EXPECT_EQ(r.taught_vs_truth.count, kVectors);
+  EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
+  for (std::size_t i = 1; i < 6; ++i) EXPECT_LT(r.taught_vs_truth.axes[i].mae, 1e-6) << "axis " << i;
+  const std::string tables = FormatErrorTables(r);
+  EXPECT_NE(tables.find("Taught TOB frame G against the true G"), std::string::npos) << tables;
+  EXPECT_EQ(tables.find("driver tip P"), std::string::npos) << tables;
+}
+
+TEST(DemoReportTest, APathOfPIsComparedWithTheTruePAndTheTableSaysSo) {
+  const Synthetic s = MakeSession(path_store::PathOf::kP);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  ASSERT_TRUE(r.have_truth);
+  EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
+  for (std::size_t i = 1; i < 6; ++i) EXPECT_LT(r.taught_vs_truth.axes[i].mae, 1e-6) << "axis " << i;
+  const std::string tables = FormatErrorTables(r);
+  EXPECT_NE(tables.find("Taught driver tip P against the true P"), std::string::npos) << tables;
+}
+
+TEST(DemoReportTest, ThePathMustSayWhatItRecordsOrTheComparisonMissesByTheTipOffset) {
+  // The vectors of G read as a path of P: every one lies the tip's 120 mm (along W's z, G being
+  // turned half a turn about x) from its "truth". The report cannot tell; the path's `of` must.
+  Synthetic s = MakeSession(path_store::PathOf::kG);
+  s.path.of = path_store::PathOf::kP;
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  ASSERT_TRUE(r.have_truth);
+  EXPECT_GT(r.taught_vs_truth.axes[2].mae, 119.0);
+}
+
+TEST(DemoReportTest, ArcLengthRunsAlongTheTaughtPath) {
+  const Synthetic s = MakeSession(path_store::PathOf::kG);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  ASSERT_EQ(r.taught_arc_mm.size(), static_cast<std::size_t>(kVectors));
+  ASSERT_EQ(r.truth_arc_mm.size(), static_cast<std::size_t>(kVectors));
+  EXPECT_DOUBLE_EQ(r.taught_arc_mm.front(), 0.0);
+  // The windows' means lie kWindow frames of 1 mm apart.
+  EXPECT_NEAR(r.taught_arc_mm.back(), kWindow * (kVectors - 1), 1e-6);
+}
+
+TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
+  const Synthetic s = MakeSession(path_store::PathOf::kG);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const std::filesystem::path out = testing::MakeTempDir();
+  auto summary = WriteReport(out, r, "headline");
+  ASSERT_TRUE(summary) << summary.error().ToString();
+  EXPECT_NE(summary->find("taught G vs true G"), std::string::npos) << *summary;
+  for (const char* f : {"errors.txt", "latency.txt", "plot_y_vs_x.png", "plot_z_vs_y.png", "plot_angles.png",
+                        "plot_errors.png", "metrics.txt", "summary.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  const auto m = ReadTextFile(out / "metrics.txt");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->find("path_of_g 1\n"), std::string::npos) << *m;
+}
+
+Panel Points(double x_extent, double y_extent) {
+  Panel p;
+  p.aspect = Aspect::kEqualUnlessSliver;
+  Series s;
+  s.x = {0.0, x_extent};
+  s.y = {0.0, y_extent};
+  p.series.push_back(s);
+  return p;
+}
+
+TEST(PlotTest, ASpatialPlotKeepsOneScaleWhenTheShapeFits) {
+  // 450 x 300 mm in a 700 x 400 px area: the narrow extent keeps most of its axis.
+  const AxesFit f = FitAxes(Points(450, 300), 700, 400);
+  EXPECT_TRUE(f.equal_scale);
+  EXPECT_NEAR((f.x1 - f.x0) / 700, (f.y1 - f.y0) / 400, 1e-9);
+  EXPECT_LE(f.x0, 0.0);
+  EXPECT_GE(f.x1, 450.0);
+  EXPECT_LE(f.y0, 0.0);
+  EXPECT_GE(f.y1, 300.0);
+}
+
+TEST(PlotTest, ASliverGetsItsOwnScaleAndTheStretchIsReported) {
+  // The trapezium's 45 mm height against its 451 mm bases, height along y: at one scale it
+  // would fill 6 % of the axis.
+  const AxesFit f = FitAxes(Points(451, 45), 700, 400);
+  EXPECT_FALSE(f.equal_scale);
+  // Each axis fitted to its data with the 5 % margin.
+  EXPECT_NEAR(f.y1 - f.y0, 45 * 1.1, 1e-9);
+  EXPECT_NEAR(f.x1 - f.x0, 451 * 1.1, 1e-9);
+  EXPECT_NEAR(f.y_stretch, (451.0 / 700) / (45.0 / 400), 1e-9);
+  // And the other way round (height along x): x is the stretched one.
+  EXPECT_LT(FitAxes(Points(45, 451), 700, 400).y_stretch, 1.0);
+}
+
+TEST(PlotTest, AnErrorPlotIsSymmetricAndShowsTheBandsItFits) {
+  Panel p;
+  p.y_symmetric = true;
+  Series s;
+  s.x = {0, 100, 200};
+  s.y = {0.01, -0.03, 0.02};
+  p.series.push_back(s);
+  p.bands.push_back({"mae", -0.1, 0.1, 0, 0, 0, true, true});
+  p.bands.push_back({"maxe", -0.5, 0.5, 0, 0, 0, false, false});
+  const AxesFit f = FitAxes(p, 700, 300);
+  EXPECT_NEAR(f.y0, -f.y1, 1e-12);
+  EXPECT_GE(f.y1, 0.1);   // the fitted band is in view
+  EXPECT_LT(f.y1, 0.5);   // the other is not allowed to flatten the data
+  EXPECT_LE(f.x0, 0.0);
+  EXPECT_GE(f.x1, 200.0);
+}
+
+}  // namespace
+}  // namespace hpt::demo
