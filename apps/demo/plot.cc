@@ -12,7 +12,7 @@ namespace hpt::demo {
 namespace {
 
 // Margins of a panel around its plotting area, px; the legend sits in the right margin.
-constexpr int kLeftPx = 78, kRightPx = 200, kTopPx = 46, kBottomPx = 46;
+constexpr int kLeftPx = 78, kRightPx = 210, kTopPx = 46, kBottomPx = 46;
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 double NiceStep(double range, int ticks) {
@@ -113,7 +113,7 @@ void DrawPanel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
 
   // Labels; the stretched axis says so.
   std::string x_label = p.x_label, y_label = p.y_label;
-  if (!f.equal_scale && p.aspect == Aspect::kEqualUnlessSliver) {
+  if (!f.equal_scale && p.equal_scale) {
     char buf[96];
     if (f.y_stretch >= 1) {
       std::snprintf(buf, sizeof(buf), ", stretched %.1fx against %s", f.y_stretch, p.x_label.substr(0, 1).c_str());
@@ -167,8 +167,11 @@ void DrawPanel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
     } else {
       DrawStyled(img, {{static_cast<double>(lx), ly - 4.0}, {lx + 34.0, ly - 4.0}}, c, 1, LineStyle::kDashed);
     }
-    const bool off = b.hi > f.y1 && b.lo < f.y0;
-    cv::putText(img, b.name + (off ? " (off scale)" : ""), {lx + 42, ly}, kFont, 0.42, ink, 1, cv::LINE_AA);
+    cv::putText(img, b.name, {lx + 42, ly}, kFont, 0.42, ink, 1, cv::LINE_AA);
+    if (b.hi > f.y1 && b.lo < f.y0) {  // neither edge in view
+      ly += 16;
+      cv::putText(img, "(beyond the axis)", {lx + 42, ly}, kFont, 0.42, ink, 1, cv::LINE_AA);
+    }
     ly += 20;
   }
 }
@@ -203,7 +206,7 @@ AxesFit FitAxes(const Panel& p, int width_px, int height_px) {
   const double sx = (x1 - x0) / w, sy = (y1 - y0) / h;  // units per px of each axis fitted alone
   f.x0 = x0, f.x1 = x1, f.y0 = y0, f.y1 = y1;
   f.y_stretch = sx / sy;
-  if (p.aspect == Aspect::kEqualUnlessSliver) {
+  if (p.equal_scale) {
     const double s = std::max(sx, sy);
     // The share of its axis the narrower extent keeps under the common scale s.
     if (std::min(sx, sy) / s >= kSliverFraction) {

@@ -42,26 +42,21 @@ struct Band {
   double lo = 0, hi = 0; ///< y values, lo < hi
   int b = 0, g = 0, r = 0;
   bool filled = true;    ///< true: a light fill between lo and hi; false: dashed lines at lo and hi
-  bool fit = true;       ///< widen the y axis to show the band; false: the legend says "off scale" if it lies outside
+  bool fit = true;       ///< widen the y axis to show the band; false: the legend says so when it lies beyond the axis
 };
 
-/// How the axes of a panel are scaled.
-enum class Aspect {
-  kFree,   ///< each axis fitted to its own data
-  /// Same mm per pixel on both axes (a spatial projection), unless the data's narrow extent would
-  /// then fill less than kSliverFraction of its axis: then kFree, and the title says so.
-  kEqualUnlessSliver,
-};
-
-/// The narrow extent's least share of its axis under an equal scale (kEqualUnlessSliver).
+/// The narrow extent's least share of its axis under an equal scale (Panel::equal_scale).
 inline constexpr double kSliverFraction = 0.25;
 
 /// One panel of a figure.
 struct Panel {
   std::string title, x_label, y_label;
   std::vector<Series> series;
-  std::vector<Band> bands;
-  Aspect aspect = Aspect::kFree;
+  /// A spatial projection: the same units per pixel on both axes (the path's shape), unless the
+  /// data's narrow extent would then fill less than kSliverFraction of its axis; then each axis
+  /// is fitted alone and the stretched axis's label says by how much.
+  bool equal_scale = false;
+  std::vector<Band> bands{};  ///< drawn under the series
   bool y_symmetric = false;  ///< y axis symmetric about 0 (an error plot)
 };
 

@@ -216,8 +216,8 @@ Series Difference(const std::string& name, const std::vector<StateVector>& a, co
 // The error panel's target bands.
 std::vector<Band> TargetBands() {
   char mae[64], maxe[64];
-  std::snprintf(mae, sizeof(mae), "MAE target +-%.1f mm", kTargetMaeMm);
-  std::snprintf(maxe, sizeof(maxe), "MaxE limit +-%.1f mm", kTargetMaxEMm);
+  std::snprintf(mae, sizeof(mae), "MAE target %.1f mm", kTargetMaeMm);
+  std::snprintf(maxe, sizeof(maxe), "MaxE limit %.1f mm", kTargetMaxEMm);
   return {Band{mae, -kTargetMaeMm, kTargetMaeMm, 200, 235, 200, true, true},
           Band{maxe, -kTargetMaxEMm, kTargetMaxEMm, 40, 40, 210, false, false}};
 }
@@ -282,12 +282,12 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   taught_look.marker_radius_px = 2;
   played_look.b = 30, played_look.g = 30, played_look.r = 210;
   std::vector<Panel> xy(1), zy(1), ang(3);
-  xy[0] = {"y vs x (" + frame + ", W)", "x (mm)", "y (mm)", {}, {}, Aspect::kEqualUnlessSliver, false};
-  zy[0] = {"z vs y (" + frame + ", W)", "y (mm)", "z (mm)", {}, {}, Aspect::kEqualUnlessSliver, false};
+  xy[0] = {"y vs x (" + frame + ", W)", "x (mm)", "y (mm)", {}, true, {}, false};
+  zy[0] = {"z vs y (" + frame + ", W)", "y (mm)", "z (mm)", {}, true, {}, false};
   const char* names[3] = {"yaw (deg)", "pitch (deg)", "roll (deg)"};
   for (int i = 0; i < 3; ++i) {
     ang[static_cast<std::size_t>(i)] = {std::string(names[i]) + " along the path (" + frame + ")",
-                                        "arc length along the taught path (mm)", names[i], {}, {}, Aspect::kFree, false};
+                                        "arc length along the taught path (mm)", names[i], {}, false, {}, false};
   }
   auto add = [&](const std::vector<StateVector>& v, const std::vector<double>& arc, const std::string& name,
                  const Series& look) {
@@ -307,9 +307,9 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   const std::string short_name = r.of == path_store::PathOf::kG ? "G" : "P";
   std::vector<Panel> err(2);
   err[0] = {"taught minus true, " + frame + " (W)", "arc length along the taught path (mm)", "error (mm)", {},
-            TargetBands(), Aspect::kFree, true};
+            false, TargetBands(), true};
   err[1] = {"played minus taught, torch tip T (W), nearest point of the played path", "arc length along the taught path (mm)",
-            "error (mm)", {}, TargetBands(), Aspect::kFree, true};
+            "error (mm)", {}, false, TargetBands(), true};
   const char* axes[3] = {"x", "y", "z"};
   const int colour[3][3] = {{200, 100, 20}, {20, 140, 240}, {150, 40, 150}};
   for (int i = 0; i < 3; ++i) {

@@ -97,6 +97,7 @@ TEST(DemoSystemTest, ASessionRecordingGComparesTheTaughtGWithTheTrueG) {
   EXPECT_NE(errors.find("Taught TOB frame G against the true G"), std::string::npos) << errors;
   EXPECT_EQ(errors.find("driver tip P"), std::string::npos) << errors;
   const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
+  ASSERT_EQ(m.count("path_of_g"), 1u) << "metrics.txt does not say what the path records\n" << r.output;
   ASSERT_EQ(m.at("path_of_g"), 1.0) << r.output;
   ASSERT_GE(m.at("taught_points"), 5.0) << r.output;
   ASSERT_EQ(m.at("have_truth"), 1.0) << r.output;

@@ -134,7 +134,7 @@ TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
 
 Panel Points(double x_extent, double y_extent) {
   Panel p;
-  p.aspect = Aspect::kEqualUnlessSliver;
+  p.equal_scale = true;
   Series s;
   s.x = {0.0, x_extent};
   s.y = {0.0, y_extent};
