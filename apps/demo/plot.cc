@@ -229,7 +229,8 @@ Status WritePlotPng(const std::filesystem::path& file, const std::vector<Panel>&
     for (std::size_t i = 0; i < panels.size(); ++i) {
       DrawPanel(img, cv::Rect(0, static_cast<int>(i) * panel_height, width, panel_height), panels[i]);
     }
-    if (!cv::imwrite(file.string(), img)) return MakeError(ErrorCode::kIoError, file.string() + ": cannot write the PNG");
+    // Smallest files (lossless either way): a figure is written once and read many times.
+    if (!cv::imwrite(file.string(), img, {cv::IMWRITE_PNG_COMPRESSION, 9})) return MakeError(ErrorCode::kIoError, file.string() + ": cannot write the PNG");
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kIoError, file.string() + ": " + e.what());
   }

@@ -323,9 +323,15 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                                          c[0], c[1], c[2]));
     }
   }
-  if (!r.have_truth) err[0].title += ": no truth observed";
-  if (!r.have_playback) err[1].title += ": no playback";
-  HPT_TRY(WritePlotPng(out / "plot_errors.png", err, 1000, 380));
+  // A panel without data (no truth observed, no playback) is left out; with neither, one says so.
+  std::vector<Panel> shown;
+  if (r.have_truth) shown.push_back(err[0]);
+  if (r.have_playback) shown.push_back(err[1]);
+  if (shown.empty()) {
+    shown.push_back(err[0]);
+    shown.back().title = "errors along the path: no truth observed and no playback";
+  }
+  HPT_TRY(WritePlotPng(out / "plot_errors.png", shown, 1000, 380));
 
   std::ostringstream m;
   auto axis = [&](const char* prefix, const path_store::ErrorTable& t) {

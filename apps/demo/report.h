@@ -97,7 +97,8 @@ std::string FormatErrorTables(const DemoReport& r);
 
 /// Writes errors.txt, latency.txt, plot_y_vs_x.png, plot_z_vs_y.png, plot_angles.png,
 /// plot_errors.png (taught - true and played - taught, x, y, z in mm against the arc length along
-/// the taught path, with the targets kTargetMaeMm and kTargetMaxEMm drawn in), played_path.csv (time from the first set point, s; robot cycle; X_W_T in mm, deg; with a
+/// the taught path, with the targets kTargetMaeMm and kTargetMaxEMm drawn in; a panel only for
+/// what the session has), played_path.csv (time from the first set point, s; robot cycle; X_W_T in mm, deg; with a
 /// header) when there was a playback, metrics.txt (one "key value" per line) and summary.txt
 /// into `out`; returns the summary text.
 Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoReport& r, const std::string& headline);
