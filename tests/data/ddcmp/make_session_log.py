@@ -2,7 +2,7 @@
 """Writes session.hex and session.expected: a DDCMP byte log of an ALTER start-up and a few
 cycles as a host would read them, with reads that split frames, 0xFF fill, garbage between
 frames, a message with a bad data CRC and a header with a bad CRC. Written independently of the
-C++ codec (CRC-16/ARC bit by bit, frame layout from reference/puma-alter.md section 1) so that the
+C++ codec (CRC-16/ARC bit by bit, frame layout from docs/alter-link.md section 1) so that the
 decoder test compares against separate truth.
 
 session.hex: one read() per line, bytes in hex; '#' starts a comment.

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The ALTER payloads of this project's profile (`reference/puma-alter.md` section 2; an
+/// The ALTER payloads of this project's profile (`docs/alter-link.md` section 2; an
 /// assumption, not the VAL II layout, which is not public) and the composition of a correction
 /// with the current location. All fields little endian.
 ///

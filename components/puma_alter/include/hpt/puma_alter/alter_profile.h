@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The numbers of this project's ALTER profile (`reference/puma-alter.md` section 2), shared by
+/// The numbers of this project's ALTER profile (`docs/alter-link.md` section 2), shared by
 /// the controller emulator and the adapter, and the line-time arithmetic that shows which baud
 /// rates can carry one exchange per cycle.
 ///

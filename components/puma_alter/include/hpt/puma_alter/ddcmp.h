@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// DDCMP framing (`reference/puma-alter.md` section 1: DEC's Digital Data Communications Message
+/// DDCMP framing (`docs/alter-link.md` section 1: DEC's Digital Data Communications Message
 /// Protocol as Adept V+ runs it on a serial line). Pure functions on bytes and an incremental
 /// stream decoder; the link state machine is in ddcmp_link.h.
 ///

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The PUMA 761 arm: Craig's modified DH model of `reference/puma-alter.md` section 3, forward
+/// The PUMA 761 arm: Craig's modified DH model of `docs/alter-link.md` section 3, forward
 /// kinematics, the closed-form inverse kinematics with its eight configurations, joint limits,
 /// the geometric Jacobian and singularity detection.
 ///
