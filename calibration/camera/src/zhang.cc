@@ -100,7 +100,76 @@ Status ValidateViews(const std::vector<BoardView>& views, size_t min_views) {
   return Ok();
 }
 
+double Median(std::vector<double> x) {
+  const auto mid = x.begin() + static_cast<long>(x.size() / 2);
+  std::nth_element(x.begin(), mid, x.end());
+  return *mid;
+}
+
+// Below this a residual scale is numerical noise of an exact fit, not a pixel error (px^2).
+constexpr double kScaleFloorPx2 = 1e-12;
+
 }  // namespace
+
+int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probability,
+                 std::vector<std::vector<bool>>* outlier) {
+  // Under the noise model (each view v isotropic Gaussian, per-coordinate sigma_v), |r|^2 /
+  // sigma_v^2 is chi-square with 2 degrees of freedom: P(|r|^2 > t^2 sigma_v^2) = exp(-t^2 / 2),
+  // so t^2 = -2 ln(probability) (chi2_2 quantile).
+  const double t2 = -2.0 * std::log(probability);
+  // Median of chi2_2 is 2 ln 2; mean of chi2_2 truncated at t^2 (for the re-estimate from the
+  // points kept): 2 (1 - (1 + t^2/2) e^(-t^2/2)) / (1 - e^(-t^2/2)).
+  const double median_chi2 = 2.0 * std::log(2.0);
+  const double e = std::exp(-0.5 * t2);
+  const double truncated_mean_chi2 = 2.0 * (1.0 - (1.0 + 0.5 * t2) * e) / (1.0 - e);
+  std::vector<double> all;
+  for (const auto& v : q_px2) all.insert(all.end(), v.begin(), v.end());
+  outlier->assign(q_px2.size(), {});
+  if (all.empty()) return 0;
+  // Start: robust scales from medians, global and per view. A view's scale is never below the
+  // global one: corner errors differ between views (square size, blur, tilt), and a point is
+  // judged against the noise of its own view; a view cleaner than the rest keeps the global scale,
+  // so that a view with few points cannot shrink its own threshold.
+  double global2 = std::max(Median(all) / median_chi2, kScaleFloorPx2);
+  std::vector<double> scale2(q_px2.size());
+  for (size_t v = 0; v < q_px2.size(); ++v) {
+    scale2[v] = q_px2[v].empty() ? global2 : std::max(global2, Median(q_px2[v]) / median_chi2);
+  }
+  int count = -1;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    int n = 0;
+    for (size_t v = 0; v < q_px2.size(); ++v) {
+      (*outlier)[v].assign(q_px2[v].size(), false);
+      for (size_t i = 0; i < q_px2[v].size(); ++i) {
+        (*outlier)[v][i] = q_px2[v][i] > t2 * scale2[v];
+        n += (*outlier)[v][i] ? 1 : 0;
+      }
+    }
+    if (n == count) break;
+    count = n;
+    // Re-estimate the scales from the points kept (more efficient than the median; consistent
+    // for the truncated chi-square), with the same per-view rule.
+    double sum_all = 0.0;
+    int n_all = 0;
+    std::vector<double> view2(q_px2.size(), 0.0);
+    for (size_t v = 0; v < q_px2.size(); ++v) {
+      double sum = 0.0;
+      int m = 0;
+      for (size_t i = 0; i < q_px2[v].size(); ++i) {
+        if ((*outlier)[v][i]) continue;
+        sum += q_px2[v][i];
+        ++m;
+      }
+      sum_all += sum;
+      n_all += m;
+      view2[v] = m > 0 ? sum / m / truncated_mean_chi2 : 0.0;
+    }
+    if (n_all == 0) break;
+    global2 = std::max(sum_all / n_all / truncated_mean_chi2, kScaleFloorPx2);
+    for (size_t v = 0; v < q_px2.size(); ++v) scale2[v] = std::max(global2, view2[v]);
+  }
+  return count;
+}
 
 Expected<Eigen::Matrix3d> EstimateHomography(const BoardView& view) {
   const size_t n = view.board_points.size();
@@ -206,13 +275,14 @@ Expected<ZhangResult> ClosedFormZhang(const std::vector<BoardView>& views, int w
 
 Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int width_px,
                                      int height_px, const ZhangOptions& options) {
-  if (options.loss_scale_px <= 0.0 || options.outlier_threshold_sigma <= 0.0 ||
+  if (options.loss_scale_px <= 0.0 || !(options.outlier_probability > 0.0 && options.outlier_probability < 1.0) ||
       options.max_iterations <= 0 || options.num_threads <= 0) {
     return MakeError(ErrorCode::kInvalidConfig,
                      "ZhangOptions: loss_scale_px " + std::to_string(options.loss_scale_px) +
-                         ", outlier_threshold_sigma " + std::to_string(options.outlier_threshold_sigma) +
                          ", max_iterations " + std::to_string(options.max_iterations) +
-                         ", num_threads " + std::to_string(options.num_threads) + " must all be > 0");
+                         ", num_threads " + std::to_string(options.num_threads) +
+                         " must all be > 0 and outlier_probability " +
+                         std::to_string(options.outlier_probability) + " in (0, 1)");
   }
   HPT_ASSIGN_OR_RETURN(ZhangResult result,
                        ClosedFormZhang(views, width_px, height_px, options.estimate_skew));
@@ -270,8 +340,6 @@ Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int wi
     *out_problem = std::move(problem);
   };
 
-  // Robust sigma of the 2-D residual norm: for isotropic Gaussian noise |r| is Rayleigh with
-  // median sigma * sqrt(2 ln 2).
   auto residual_of = [&](size_t v, size_t i) {
     const Pose X = BlockToPose(poses[v]);
     Eigen::Vector2d uv;
@@ -283,19 +351,10 @@ Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int wi
   std::unique_ptr<ceres::Problem> problem;
   solve(options.loss != RobustLoss::kNone, &problem);
   {
-    std::vector<double> norms;
+    std::vector<std::vector<double>> q(views.size());
     for (size_t v = 0; v < views.size(); ++v)
-      for (size_t i = 0; i < views[v].board_points.size(); ++i) norms.push_back(residual_of(v, i).norm());
-    std::nth_element(norms.begin(), norms.begin() + static_cast<long>(norms.size() / 2), norms.end());
-    const double robust_sigma = norms[norms.size() / 2] / std::sqrt(2.0 * std::log(2.0));
-    const double threshold = options.outlier_threshold_sigma * std::max(robust_sigma, 1e-12);
-    result.num_outliers = 0;
-    for (size_t v = 0; v < views.size(); ++v) {
-      for (size_t i = 0; i < views[v].board_points.size(); ++i) {
-        outlier[v][i] = residual_of(v, i).norm() > threshold;
-        result.num_outliers += outlier[v][i] ? 1 : 0;
-      }
-    }
+      for (size_t i = 0; i < views[v].board_points.size(); ++i) q[v].push_back(residual_of(v, i).squaredNorm());
+    result.num_outliers = FlagOutliers(q, options.outlier_probability, &outlier);
   }
   // Flagged points are dropped only when asked; the final solve is then plain least squares.
   std::vector<std::vector<bool>> flagged = outlier;

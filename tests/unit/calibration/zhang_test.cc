@@ -1,6 +1,8 @@
 #include "hpt/calib/zhang.h"
 
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -155,14 +157,17 @@ TEST(ZhangTest, RobustLossWithRejectionKeepsIntrinsicsNearTheCleanErrorUnderGros
                      std::pow(c.cx_px - truth.cx_px, 2) + std::pow(c.cy_px - truth.cy_px, 2));
   };
   double clean_err = 0.0, dirty_err = 0.0;
-  int flagged = 0, planted = 0;
+  int planted = 0, caught = 0, false_flags = 0, clean_points = 0;
   for (int t = 0; t < kTrials; ++t) {
     const auto clean = MakeViews(15, kNoisePx, &rng);
     auto dirty = clean;
+    std::vector<std::vector<bool>> is_planted;
     std::uniform_real_distribution<double> u01(0.0, 1.0), shift(5.0, 30.0), ang(0.0, 2.0 * kPi);
     for (auto& v : dirty) {
+      is_planted.emplace_back();
       for (auto& p : v.image_points) {
-        if (u01(rng) < kOutlierFraction) {
+        is_planted.back().push_back(u01(rng) < kOutlierFraction);
+        if (is_planted.back().back()) {
           const double a = ang(rng), s = shift(rng);
           p += Eigen::Vector2d(s * std::cos(a), s * std::sin(a));
           ++planted;
@@ -179,10 +184,87 @@ TEST(ZhangTest, RobustLossWithRejectionKeepsIntrinsicsNearTheCleanErrorUnderGros
     ASSERT_TRUE(rc.has_value() && rd.has_value());
     clean_err += err(rc->camera) / kTrials;
     dirty_err += err(rd->camera) / kTrials;
-    flagged += rd->num_outliers;
+    for (size_t v = 0; v < dirty.size(); ++v) {
+      for (size_t i = 0; i < is_planted[v].size(); ++i) {
+        if (is_planted[v][i]) {
+          caught += rd->outlier[v][i] ? 1 : 0;
+        } else {
+          false_flags += rd->outlier[v][i] ? 1 : 0;
+          ++clean_points;
+        }
+      }
+    }
   }
   EXPECT_LE(dirty_err, 1.5 * clean_err) << "clean " << clean_err << " px, with outliers " << dirty_err << " px";
-  EXPECT_GE(flagged, planted * 9 / 10);
+  EXPECT_EQ(caught, planted) << "of " << planted << " planted outliers (5-30 px)";
+  EXPECT_LE(false_flags, clean_points / 100) << "of " << clean_points << " clean points";
+}
+
+// Per-view Gaussian noise with a per-view sigma (the corner error of a view depends on its square
+// size in pixels, blur and tilt: on rendered boards it varies 0.02-0.2 px between views).
+std::vector<BoardView> MakeViewsWithViewNoise(int n_views, double min_px, double max_px, std::mt19937_64* rng) {
+  auto views = MakeViews(n_views, 0.0, rng);
+  std::uniform_real_distribution<double> log_sigma(std::log(min_px), std::log(max_px));
+  for (auto& v : views) {
+    std::vector<BoardView> one = {v};
+    AddPixelNoise(std::exp(log_sigma(*rng)), rng, &one);
+    v = one[0];
+  }
+  return views;
+}
+
+// The false-flag rate on data without outliers, seeded Monte Carlo over 12 data sets of 15 views
+// (9720 corners) in three regimes: equal noise in every view; a sigma per view drawn
+// log-uniformly in 0.05-0.5 px; and noise-free corners under the robust loss (the residuals are
+// the solver's numerical noise). Each must stay at or below 1 %; a single global scale with a
+// 4 sigma cut flagged 0 %, 7.8 % and 2.3 % of these corners (now 0 %, 0 %, 0 %).
+TEST(ZhangTest, CleanDataHasAtMostOneFalseOutlierFlagInAHundredCorners) {
+  std::mt19937_64 rng(19);
+  struct Regime {
+    const char* name;
+    int trials;
+    std::function<std::vector<BoardView>()> make;
+    RobustLoss loss;
+  };
+  const std::vector<Regime> regimes = {
+      {"equal noise 0.3 px", 4, [&] { return MakeViews(15, 0.3, &rng); }, RobustLoss::kNone},
+      {"per-view noise 0.05-0.5 px", 6, [&] { return MakeViewsWithViewNoise(15, 0.05, 0.5, &rng); }, RobustLoss::kNone},
+      {"noise-free, Cauchy loss", 2, [&] { return MakeViews(15, 0.0, &rng); }, RobustLoss::kCauchy},
+  };
+  for (const auto& regime : regimes) {
+    int flagged = 0, points = 0;
+    for (int t = 0; t < regime.trials; ++t) {
+      const auto views = regime.make();
+      ZhangOptions opt;
+      opt.loss = regime.loss;
+      opt.compute_covariance = false;
+      const auto r = CalibrateZhang(views, 640, 480, opt);
+      ASSERT_TRUE(r.has_value()) << r.error().ToString();
+      flagged += r->num_outliers;
+      for (const auto& v : views) points += static_cast<int>(v.image_points.size());
+    }
+    std::printf("%-28s %d of %d corners flagged (%.2f %%)\n", regime.name, flagged, points, 100.0 * flagged / points);
+    EXPECT_LE(flagged, points / 100) << regime.name;
+  }
+}
+
+TEST(ZhangTest, FlagOutliersJudgesEachPointAgainstTheNoiseOfItsView) {
+  // Three views at sigma 0.1 px and one at 1 px (Gaussian squared norms); a 2.5 px point is an
+  // outlier in a 0.1 px view and within the noise (2.5 sigma) of the 1 px view.
+  std::mt19937_64 rng(20);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double sigma_px[4] = {0.1, 0.1, 0.1, 1.0};
+  std::vector<std::vector<double>> q(4);
+  for (size_t v = 0; v < 4; ++v) {
+    for (int i = 0; i < 200; ++i) q[v].push_back(std::pow(sigma_px[v], 2) * (std::pow(n01(rng), 2) + std::pow(n01(rng), 2)));
+  }
+  q[0].push_back(2.5 * 2.5);
+  q[3].push_back(2.5 * 2.5);
+  std::vector<std::vector<bool>> flags;
+  const int n = FlagOutliers(q, 1e-4, &flags);
+  EXPECT_TRUE(flags[0].back());
+  EXPECT_FALSE(flags[3].back());
+  EXPECT_EQ(n, 1);
 }
 
 TEST(ZhangTest, TooFewViewsIsRefusedWithACount) {

@@ -10,7 +10,9 @@
 /// is estimated); (3) per-view extrinsics from H (sec. 3.1, projected onto SO(3)); (4) a Ceres
 /// Levenberg-Marquardt refinement of the intrinsics, distortion and all view poses (angle-axis)
 /// minimising the sum of squared 2-D reprojection distances, optionally under a robust loss;
-/// (5) outlier flagging and optional rejection followed by a plain least-squares re-solve;
+/// (5) outlier flagging (FlagOutliers: a chi-square test on each point's residual against the
+/// robust noise scale of its view) and optional rejection followed by a plain least-squares
+/// re-solve;
 /// (6) parameter covariance from ceres::Covariance scaled by the residual variance
 /// sigma^2 = SSR / (M - P) (M scalar residuals, P free parameters), so the reported standard
 /// deviations follow from the data, not from an assumed noise level.
@@ -46,7 +48,9 @@ struct ZhangOptions {
   std::array<double, 5> initial_distortion{};  ///< Start (and fixed) values of the distortion.
   RobustLoss loss = RobustLoss::kNone;   ///< Robust loss for the first solve.
   double loss_scale_px = 1.0;            ///< Scale of the robust loss, px (> 0).
-  double outlier_threshold_sigma = 4.0;  ///< Points with |r| > this x robust sigma are flagged.
+  /// Probability with which a point that follows the noise model is flagged (in (0, 1)); see
+  /// FlagOutliers. 1e-4: threshold 4.29 sigma of the point's view.
+  double outlier_probability = 1e-4;
   bool reject_outliers = false;          ///< Drop flagged points and re-solve without robust loss.
   bool compute_covariance = true;        ///< Run ceres::Covariance for the standard deviations.
   int max_iterations = 200;              ///< Levenberg-Marquardt iteration cap.
@@ -82,6 +86,21 @@ Expected<Eigen::Matrix3d> EstimateHomography(const BoardView& view);
 /// kNotConverged (degenerate view set: B not positive definite).
 Expected<ZhangResult> ClosedFormZhang(const std::vector<BoardView>& views, int width_px,
                                       int height_px, bool estimate_skew);
+
+/// Flags outlier points from their squared 2-D residual norms q_px2[view][point] (px^2). Noise
+/// model: in view v each residual is isotropic Gaussian with per-coordinate sigma_v, so
+/// q / sigma_v^2 is chi-square with 2 degrees of freedom, and a point is flagged when
+/// q > -2 ln(probability) sigma_v^2 (the chi2_2 quantile: a point that follows the model is
+/// flagged with `probability`). sigma_v^2 = max(global scale, the view's scale): corner errors
+/// differ between views (square size in pixels, blur, tilt), and a view cleaner than the rest
+/// keeps the global scale. The scales start from medians (median of chi2_2 = 2 ln 2, robust to
+/// up to half the points being outliers) and are then re-estimated from the points kept (mean of
+/// the truncated chi2_2) until the flags no longer change. Scales are floored at 1e-6 px (below,
+/// residuals are the numerical noise of an exact fit). Writes the flags with q_px2's shape and
+/// returns their count. Residuals include the fit's own leverage (each point's residual variance
+/// is sigma^2 (1 - h), h ~ 2P/M); it only lowers the false-flag rate.
+int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probability,
+                 std::vector<std::vector<bool>>* outlier);
 
 /// Full calibration (closed form then Ceres refinement). Errors: those of ClosedFormZhang,
 /// kInvalidConfig for bad options, kNotConverged if the solver reports failure.
