@@ -9,23 +9,29 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Zhang camera calibration from chessboard images"};
-  std::string images, recording, image_topic = "hpt/vision/complex_image_vga", out = "camera.yaml", plot = "camera_residuals.png", detector = "template", synth;
+  std::string images, recording, image_topic = "hpt/vision/complex_image_vga", out = "camera.yaml", plot = "camera_residuals.png", detector = "auto", synth;
   int cols = 9, rows = 6, views = 15, stride = 1;
   double square_mm = 25.0;
-  bool robust = false;
+  bool robust = false, no_margin = false;
   app.add_option("--images", images, "folder of board images");
   app.add_option("--recording", recording, "recorded session (MCAP) to read the board images from");
   app.add_option("--image-topic", image_topic, "image topic in the recording (ComplexImageVga/Sxga)");
   app.add_option("--stride", stride, "use every n-th recorded image")->check(CLI::PositiveNumber);
   app.add_option("--out", out, "calibration YAML to write");
   app.add_option("--plot", plot, "residual plot PNG to write");
-  app.add_option("--detector", detector, "template | opencv | opencv_sb")->check(CLI::IsMember({"template", "opencv", "opencv_sb"}));
+  app.add_option("--detector", detector,
+                 "auto | template | opencv | opencv_sb; auto (default): the paper's template detector, and on an "
+                 "image where it finds no board (e.g. a board without a light margin) OpenCV's "
+                 "findChessboardCorners, then findChessboardCornersSB; the report counts the boards each found")
+      ->check(CLI::IsMember({"auto", "template", "opencv", "opencv_sb"}));
   app.add_option("--cols", cols, "inner corners per row");
   app.add_option("--rows", rows, "inner corners per column");
   app.add_option("--square-mm", square_mm, "square size, mm");
   app.add_flag("--robust", robust, "Cauchy loss, then reject flagged outliers and re-solve");
   app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
   app.add_option("--views", views, "views to synthesize");
+  app.add_flag("--no-margin", no_margin,
+               "with --synthesize: boards printed without a light margin that fill the image (e.g. --cols 7 --rows 5)");
   CLI11_PARSE(app, argc, argv);
 
   hpt::calib::ChessboardSpec board{cols, rows, square_mm};
@@ -36,7 +42,9 @@ int main(int argc, char** argv) {
     cam.cx_px = 324.5;
     cam.cy_px = 236.0;
     cam.distortion = {-0.21, 0.09, 0.0012, -0.0007, 0.0};
-    const auto n = hpt::calib::SynthesizeCameraDataset(synth, cam, board, views, 1, {});
+    hpt::calib::RenderOptions render;
+    if (no_margin) render.margin_squares = 0.0;
+    const auto n = hpt::calib::SynthesizeCameraDataset(synth, cam, board, views, 1, render, no_margin);
     if (!n) {
       std::fprintf(stderr, "error: %s\n", n.error().ToString().c_str());
       return 1;
@@ -54,9 +62,12 @@ int main(int argc, char** argv) {
   opt.recording_input.image_topic = image_topic;
   opt.recording_input.stride = stride;
   opt.board = board;
-  opt.detector = detector == "opencv" ? hpt::calib::CornerDetector::kOpenCv
-                 : detector == "opencv_sb" ? hpt::calib::CornerDetector::kOpenCvSectorBased
-                                           : hpt::calib::CornerDetector::kTemplate;
+  const auto parsed_detector = hpt::calib::ParseCornerDetector(detector);
+  if (!parsed_detector) {
+    std::fprintf(stderr, "error: --detector: %s\n", parsed_detector.error().ToString().c_str());
+    return 2;
+  }
+  opt.detector = *parsed_detector;
   if (robust) {
     opt.zhang.loss = hpt::calib::RobustLoss::kCauchy;
     opt.zhang.reject_outliers = true;

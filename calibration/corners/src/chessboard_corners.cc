@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <string>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -219,10 +220,61 @@ std::optional<Corners> DetectTemplate(const cv::Mat& gray, const CornerOptions& 
   return ordered;
 }
 
+// One concrete detector (not kAuto) on a grey image.
+std::optional<Corners> RunDetector(const cv::Mat& gray, CornerDetector detector, const CornerOptions& options) {
+  const cv::Size size(options.cols, options.rows);
+  switch (detector) {
+    case CornerDetector::kTemplate:
+      return DetectTemplate(gray, options);
+    case CornerDetector::kOpenCv: {
+      std::vector<cv::Point2f> c;
+      if (!cv::findChessboardCorners(gray, size, c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+        return std::nullopt;
+      Corners pts;
+      for (const auto& p : c) pts.emplace_back(p.x, p.y);
+      if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
+      return OrderGrid(pts, options.cols, options.rows);
+    }
+    case CornerDetector::kOpenCvSectorBased: {
+      std::vector<cv::Point2f> c;
+      if (!cv::findChessboardCornersSB(gray, size, c, cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE))
+        return std::nullopt;
+      Corners pts;
+      for (const auto& p : c) pts.emplace_back(p.x, p.y);
+      // The SB corners carry a position-dependent error of ~0.15 px RMS on rendered boards (not
+      // a constant offset); the same refinement as the other detectors removes it.
+      if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
+      return OrderGrid(pts, options.cols, options.rows);
+    }
+    case CornerDetector::kAuto:
+      break;
+  }
+  HPT_DEMAND(false, "RunDetector: kAuto is resolved by the caller");
+  return std::nullopt;
+}
+
 }  // namespace
 
-Expected<std::optional<std::vector<Eigen::Vector2d>>> DetectChessboard(const cv::Mat& image,
-                                                                       const CornerOptions& options) {
+const char* CornerDetectorName(CornerDetector detector) {
+  switch (detector) {
+    case CornerDetector::kTemplate: return "template";
+    case CornerDetector::kOpenCv: return "opencv";
+    case CornerDetector::kOpenCvSectorBased: return "opencv_sb";
+    case CornerDetector::kAuto: return "auto";
+  }
+  return "?";
+}
+
+Expected<CornerDetector> ParseCornerDetector(std::string_view name) {
+  for (const auto d : {CornerDetector::kAuto, CornerDetector::kTemplate, CornerDetector::kOpenCv,
+                       CornerDetector::kOpenCvSectorBased}) {
+    if (name == CornerDetectorName(d)) return d;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "detector '" + std::string(name) + "' is not one of auto, template, opencv, opencv_sb");
+}
+
+Expected<std::optional<ChessboardDetection>> FindChessboard(const cv::Mat& image, const CornerOptions& options) {
   if (image.empty()) return MakeError(ErrorCode::kInvalidArgument, "DetectChessboard: empty image");
   if (options.cols < 2 || options.rows < 2) {
     return MakeError(ErrorCode::kInvalidArgument, "DetectChessboard: cols " + std::to_string(options.cols) +
@@ -238,39 +290,27 @@ Expected<std::optional<std::vector<Eigen::Vector2d>>> DetectChessboard(const cv:
       return MakeError(ErrorCode::kInvalidArgument, "DetectChessboard: need 8-bit grey or BGR, got type " +
                                                         std::to_string(image.type()));
     }
-    const cv::Size size(options.cols, options.rows);
-    std::optional<Corners> out;
-    switch (options.detector) {
-      case CornerDetector::kTemplate:
-        out = DetectTemplate(gray, options);
-        break;
-      case CornerDetector::kOpenCv: {
-        std::vector<cv::Point2f> c;
-        if (!cv::findChessboardCorners(gray, size, c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
-          return std::optional<Corners>{};
-        Corners pts;
-        for (const auto& p : c) pts.emplace_back(p.x, p.y);
-        if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
-        out = OrderGrid(pts, options.cols, options.rows);
-        break;
-      }
-      case CornerDetector::kOpenCvSectorBased: {
-        std::vector<cv::Point2f> c;
-        if (!cv::findChessboardCornersSB(gray, size, c, cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE))
-          return std::optional<Corners>{};
-        Corners pts;
-        for (const auto& p : c) pts.emplace_back(p.x, p.y);
-        // The SB corners carry a position-dependent error of ~0.15 px RMS on rendered boards (not
-        // a constant offset); the same refinement as the other detectors removes it.
-        if (options.refine_subpixel) RefineSubpix(gray, WindowFor(pts, options), &pts);
-        out = OrderGrid(pts, options.cols, options.rows);
-        break;
-      }
+    // kAuto: the paper's detector first, OpenCV's as the fallback (see the header).
+    const std::vector<CornerDetector> order =
+        options.detector == CornerDetector::kAuto
+            ? std::vector<CornerDetector>{CornerDetector::kTemplate, CornerDetector::kOpenCv,
+                                          CornerDetector::kOpenCvSectorBased}
+            : std::vector<CornerDetector>{options.detector};
+    for (const CornerDetector d : order) {
+      auto corners = RunDetector(gray, d, options);
+      if (corners) return std::optional<ChessboardDetection>(ChessboardDetection{std::move(*corners), d});
     }
-    return out;
+    return std::optional<ChessboardDetection>{};
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("DetectChessboard: OpenCV failed: ") + e.what());
   }
+}
+
+Expected<std::optional<std::vector<Eigen::Vector2d>>> DetectChessboard(const cv::Mat& image,
+                                                                       const CornerOptions& options) {
+  HPT_ASSIGN_OR_RETURN(auto found, FindChessboard(image, options));
+  if (!found) return std::optional<Corners>{};
+  return std::optional<Corners>(std::move(found->corners));
 }
 
 }  // namespace hpt::calib

@@ -10,14 +10,41 @@ namespace hpt::calib {
 namespace {
 
 // Colour of the board at board-plane point (x, y): 0 dark, 1 light, -1 background.
-double BoardColor(const ChessboardSpec& spec, double x, double y) {
+double BoardColor(const ChessboardSpec& spec, double margin_squares, double x, double y) {
   const double sq = spec.square_mm;
-  const double fi = std::floor(x / sq), fj = std::floor(y / sq);
-  // Squares span i in [-1, cols], j in [-1, rows]; one light margin square around them.
-  if (fi < -2.0 || fj < -2.0 || fi > spec.cols + 0.5 || fj > spec.rows + 0.5) return -1.0;
+  // Squares span i in [-1, cols - 1], j in [-1, rows - 1] (x in [-sq, cols * sq]); the light
+  // margin is margin_squares wide around them.
+  const double gx = x / sq, gy = y / sq;
+  if (gx < -1.0 - margin_squares || gy < -1.0 - margin_squares || gx >= spec.cols + margin_squares ||
+      gy >= spec.rows + margin_squares) {
+    return -1.0;
+  }
+  const double fi = std::floor(gx), fj = std::floor(gy);
   if (fi < -1.0 || fj < -1.0 || fi > spec.cols - 0.5 || fj > spec.rows - 0.5) return 1.0;
   const auto parity = (static_cast<long>(fi) + static_cast<long>(fj)) & 1L;
   return parity == 0 ? 0.0 : 1.0;
+}
+
+// Whether every image border pixel's ray meets the board plane (in front of the camera) inside
+// the region of the squares, x in [-sq, cols * sq], y in [-sq, rows * sq]. The border is sampled
+// every 4 px (the squares span tens of pixels, so no gap between samples hides the margin).
+bool BorderSeesTheSquares(const PinholeCamera& camera, const ChessboardSpec& spec, const Pose& X_C_B) {
+  const Eigen::Matrix3d R = X_C_B.linear();
+  const Eigen::Vector3d t = X_C_B.translation(), n = R.col(2);
+  const double sq = spec.square_mm, W = camera.width_px - 0.5, H = camera.height_px - 0.5;
+  auto sees = [&](double u, double v) {
+    const Eigen::Vector2d xy = Unproject(camera, Eigen::Vector2d(u, v));
+    const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+    const double nd = n.dot(d);
+    if (std::abs(nd) < 1e-12 || n.dot(t) / nd <= 0.0) return false;
+    const Eigen::Vector3d p_B = R.transpose() * ((n.dot(t) / nd) * d - t);
+    return p_B.x() >= -sq && p_B.y() >= -sq && p_B.x() <= spec.cols * sq && p_B.y() <= spec.rows * sq;
+  };
+  for (double u = -0.5; u <= W; u += 4.0)
+    if (!sees(u, -0.5) || !sees(u, H)) return false;
+  for (double v = -0.5; v <= H; v += 4.0)
+    if (!sees(-0.5, v) || !sees(W, v)) return false;
+  return sees(W, -0.5) && sees(W, H);
 }
 
 }  // namespace
@@ -45,18 +72,18 @@ std::vector<Pose> RandomBoardPoses(const PinholeCamera& camera, const Chessboard
       const double tilt = DegToRad(options.max_tilt_deg) * std::sqrt(u01(*rng));
       const double phi = 2.0 * kPi * u01(*rng);
       const Eigen::Vector3d axis(std::cos(phi), std::sin(phi), 0.0);
-      const double spin = DegToRad(20.0) * unit(*rng);
+      const double spin = DegToRad(options.max_spin_deg) * unit(*rng);
       // Board faces the camera: board z axis along +z of the camera (camera looks at the face).
       const Eigen::Matrix3d R = RotationExp(tilt * axis) * RotationExp(Eigen::Vector3d(0, 0, spin));
       const double dist = options.min_distance_mm + (options.max_distance_mm - options.min_distance_mm) * u01(*rng);
-      const Eigen::Vector2d c_px(camera.cx_px + 0.25 * camera.width_px * unit(*rng),
-                                 camera.cy_px + 0.25 * camera.height_px * unit(*rng));
+      const Eigen::Vector2d c_px(camera.cx_px + options.centre_spread * camera.width_px * unit(*rng),
+                                 camera.cy_px + options.centre_spread * camera.height_px * unit(*rng));
       const Eigen::Vector3d dir((c_px.x() - camera.cx_px) / camera.fx_px, (c_px.y() - camera.cy_px) / camera.fy_px, 1.0);
       const Eigen::Vector3d centre_C = dist * dir.normalized();
       const Pose X = MakePose(R, centre_C - R * centre_B);
       ok = true;
       std::vector<Eigen::Vector3d> check = BoardCorners(spec);
-      check.insert(check.end(), hull.begin(), hull.end());
+      if (!options.fill_image) check.insert(check.end(), hull.begin(), hull.end());
       for (const auto& p : check) {
         const Eigen::Vector3d p_C = X * p;
         if (p_C.z() <= 1.0) { ok = false; break; }
@@ -67,6 +94,7 @@ std::vector<Pose> RandomBoardPoses(const PinholeCamera& camera, const Chessboard
           break;
         }
       }
+      if (ok && options.fill_image) ok = BorderSeesTheSquares(camera, spec, X);
       if (ok) poses.push_back(X);
     }
     HPT_DEMAND(ok, "RandomBoardPoses: no pose fits the image; check distance and margin options");
@@ -131,8 +159,9 @@ cv::Mat RenderBoard(const PinholeCamera& camera, const ChessboardSpec& spec, con
         continue;
       }
       const Eigen::Vector2d &a = grid[i00], &b = grid[i10], &c = grid[i01], &d = grid[i11];
-      const double c00 = BoardColor(spec, a.x(), a.y()), c10 = BoardColor(spec, b.x(), b.y());
-      const double c01 = BoardColor(spec, c.x(), c.y()), c11 = BoardColor(spec, d.x(), d.y());
+      const double m = options.margin_squares;
+      const double c00 = BoardColor(spec, m, a.x(), a.y()), c10 = BoardColor(spec, m, b.x(), b.y());
+      const double c01 = BoardColor(spec, m, c.x(), c.y()), c11 = BoardColor(spec, m, d.x(), d.y());
       // A pixel whose corners agree lies inside one square (squares span many pixels).
       if (c00 == c10 && c00 == c01 && c00 == c11) {
         img.at<double>(v, u) = to_dn(c00);
@@ -146,7 +175,7 @@ cv::Mat RenderBoard(const PinholeCamera& camera, const ChessboardSpec& spec, con
         for (int sx = 0; sx < S; ++sx) {
           const double fx = (sx + 0.5) / S;
           const Eigen::Vector2d p = (1 - fx) * (1 - fy) * a + fx * (1 - fy) * b + (1 - fx) * fy * c + fx * fy * d;
-          sum += to_dn(BoardColor(spec, p.x(), p.y()));
+          sum += to_dn(BoardColor(spec, m, p.x(), p.y()));
         }
       }
       img.at<double>(v, u) = sum / (S * S);

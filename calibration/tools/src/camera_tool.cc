@@ -1,5 +1,6 @@
 #include "hpt/calib/camera_tool.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -11,13 +12,33 @@
 namespace hpt::calib {
 namespace {
 
-const char* DetectorName(CornerDetector d) {
-  switch (d) {
-    case CornerDetector::kTemplate: return "template";
-    case CornerDetector::kOpenCv: return "opencv";
-    case CornerDetector::kOpenCvSectorBased: return "opencv_sb";
+constexpr CornerDetector kConcreteDetectors[3] = {CornerDetector::kTemplate, CornerDetector::kOpenCv,
+                                                  CornerDetector::kOpenCvSectorBased};
+
+// The report's detector line: how many boards each detector found and, with kAuto, the images on
+// which the template detector found none and a fallback did.
+std::string DetectorLine(const CameraToolOptions& options, const CameraToolReport& report) {
+  std::string line = "  boards found by";
+  bool first = true;
+  for (const CornerDetector d : kConcreteDetectors) {
+    if (options.detector != CornerDetector::kAuto && d != options.detector) continue;
+    const auto n = std::count(report.used_detectors.begin(), report.used_detectors.end(), d);
+    line += std::string(first ? " " : ", ") + CornerDetectorName(d) + " " + std::to_string(n);
+    first = false;
   }
-  return "?";
+  std::vector<std::string> fallback;
+  for (size_t i = 0; i < report.used.size(); ++i) {
+    if (report.used_detectors[i] != CornerDetector::kTemplate) {
+      fallback.push_back(report.used[i] + " (" + CornerDetectorName(report.used_detectors[i]) + ")");
+    }
+  }
+  if (options.detector == CornerDetector::kAuto && !fallback.empty()) {
+    constexpr size_t kListed = 4;
+    line += "; template found no board in " + std::to_string(fallback.size()) + ": ";
+    for (size_t i = 0; i < std::min(kListed, fallback.size()); ++i) line += (i > 0 ? ", " : "") + fallback[i];
+    if (fallback.size() > kListed) line += ", ... (" + std::to_string(fallback.size() - kListed) + " more)";
+  }
+  return line + "\n";
 }
 
 cv::Mat CameraMatrix(const PinholeCamera& c) {
@@ -89,16 +110,17 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
                        "image " + name + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but " +
                            first_name + " is " + std::to_string(size.width) + "x" + std::to_string(size.height));
     }
-    HPT_ASSIGN_OR_RETURN(const auto corners, DetectChessboard(img, co));
-    if (!corners) {
+    HPT_ASSIGN_OR_RETURN(auto found, FindChessboard(img, co));
+    if (!found) {
       report.skipped.push_back(name);
       return Ok();
     }
     BoardView v;
     v.board_points = board_pts;
-    v.image_points = *corners;
+    v.image_points = std::move(found->corners);
     views.push_back(std::move(v));
     report.used.push_back(name);
+    report.used_detectors.push_back(found->detector);
     return Ok();
   };
   if (!options.recording.empty()) {
@@ -139,19 +161,23 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
     fs << "views_skipped" << report.skipped;
     fs << "num_outliers" << r.num_outliers << "num_residuals" << r.num_residuals << "num_parameters" << r.num_parameters;
     fs << "solver_summary" << r.solver_summary;
-    fs << "detector" << DetectorName(options.detector);
+    fs << "detector" << CornerDetectorName(options.detector);
+    std::vector<std::string> view_detectors;
+    for (const CornerDetector d : report.used_detectors) view_detectors.emplace_back(CornerDetectorName(d));
+    fs << "view_detectors" << view_detectors;
     fs << "board_cols" << options.board.cols << "board_rows" << options.board.rows << "square_mm" << options.board.square_mm;
   }));
 
   char buf[2048];
   std::snprintf(buf, sizeof(buf),
-                "camera calibration (%s detector): %zu views used, %zu skipped, image %dx%d\n"
+                "camera calibration (%s detector): %zu views used, %zu skipped, image %dx%d\n%s"
                 "  fx %.3f +- %.3f  fy %.3f +- %.3f px\n"
                 "  cx %.3f +- %.3f  cy %.3f +- %.3f px\n"
                 "  k1 %.5f +- %.5f  k2 %.5f +- %.5f  p1 %.6f  p2 %.6f  k3 %.5f\n"
                 "  RMS %.4f px, sigma %.4f px, %d outliers flagged, M %d, P %d\n"
                 "  %s\n  wrote %s%s%s\n",
-                DetectorName(options.detector), views.size(), report.skipped.size(), size.width, size.height,
+                CornerDetectorName(options.detector), views.size(), report.skipped.size(), size.width, size.height,
+                DetectorLine(options, report).c_str(),
                 r.camera.fx_px, r.intrinsics_std[0], r.camera.fy_px, r.intrinsics_std[1], r.camera.cx_px,
                 r.intrinsics_std[2], r.camera.cy_px, r.intrinsics_std[3], r.camera.distortion[0], r.distortion_std[0],
                 r.camera.distortion[1], r.distortion_std[1], r.camera.distortion[2], r.camera.distortion[3],
@@ -164,15 +190,39 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
 
 Expected<int> SynthesizeCameraDataset(const std::filesystem::path& dir, const PinholeCamera& camera,
                                       const ChessboardSpec& board, int num_views, std::uint64_t seed,
-                                      const RenderOptions& render) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return MakeError(ErrorCode::kIoError, "cannot create folder " + dir.string() + ": " + ec.message());
-  std::mt19937_64 rng(seed);
+                                      const RenderOptions& render, bool fill_image) {
   RandomViewOptions vo;
   vo.min_distance_mm = 300.0;
   vo.max_distance_mm = 420.0;
   vo.max_tilt_deg = 35.0;
+  if (fill_image) {
+    // Distances at which the squares' region covers the image (upper bound, 5 % slack) and the
+    // inner corners stay 15 px inside it (lower bound), for a board facing the camera squarely.
+    const double sq = board.square_mm, margin_px = 15.0;
+    const double far_mm = 0.95 * std::min((board.cols + 1) * sq * camera.fx_px / camera.width_px,
+                                          (board.rows + 1) * sq * camera.fy_px / camera.height_px);
+    const double near_mm = 1.05 * std::max((board.cols - 1) * sq * camera.fx_px / (camera.width_px - 2 * margin_px),
+                                           (board.rows - 1) * sq * camera.fy_px / (camera.height_px - 2 * margin_px));
+    if (near_mm >= far_mm) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "a " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
+                           " board cannot fill a " + std::to_string(camera.width_px) + "x" +
+                           std::to_string(camera.height_px) +
+                           " image with its inner corners inside it (its aspect differs too much from "
+                           "the image's; e.g. 7x5 fills 640x480)");
+    }
+    vo.min_distance_mm = near_mm;
+    vo.max_distance_mm = far_mm;
+    vo.max_tilt_deg = 10.0;
+    vo.max_spin_deg = 3.0;
+    vo.centre_spread = 0.03;
+    vo.margin_px = margin_px;
+    vo.fill_image = true;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return MakeError(ErrorCode::kIoError, "cannot create folder " + dir.string() + ": " + ec.message());
+  std::mt19937_64 rng(seed);
   const auto poses = RandomBoardPoses(camera, board, num_views, vo, &rng);
   for (int i = 0; i < num_views; ++i) {
     RenderOptions ro = render;

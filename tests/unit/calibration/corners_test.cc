@@ -154,6 +154,71 @@ TEST(CornersTest, AnImageWithoutABoardYieldsNoCorners) {
   }
 }
 
+// A 7x5 board printed without a light margin that fills the 640x480 image (every border pixel
+// sees its squares): the paper's template detector needs the margin (its dark outer squares merge
+// with the image border) and finds none of 15; the default, kAuto, finds all 15 through
+// findChessboardCorners, says so, and locates the corners as accurately as on boards with a margin.
+TEST(CornersTest, TheDefaultFindsMarginLessBoardsThatFillTheImageByFallingBack) {
+  constexpr int kViews = 15;
+  const ChessboardSpec board{7, 5, 25.0};
+  std::mt19937_64 rng(43);
+  RandomViewOptions vo;
+  vo.fill_image = true;
+  vo.min_distance_mm = 215.0;
+  vo.max_distance_mm = 240.0;
+  vo.max_tilt_deg = 10.0;
+  vo.max_spin_deg = 3.0;
+  vo.centre_spread = 0.03;
+  vo.margin_px = 15.0;
+  const auto poses = RandomBoardPoses(Camera(), board, kViews, vo, &rng);
+  const auto truth = ProjectViews(Camera(), board, poses);
+  int by_template = 0, by_auto = 0, by_auto_opencv = 0;
+  double ssq = 0.0;
+  int n = 0;
+  for (size_t v = 0; v < poses.size(); ++v) {
+    RenderOptions ro;
+    ro.margin_squares = 0.0;
+    ro.seed = 4300 + v;
+    const cv::Mat img = RenderBoard(Camera(), board, poses[v], ro);
+    CornerOptions co;
+    co.cols = board.cols;
+    co.rows = board.rows;
+    EXPECT_EQ(co.detector, CornerDetector::kAuto);
+    const auto found = FindChessboard(img, co);
+    ASSERT_TRUE(found.has_value()) << found.error().ToString();
+    co.detector = CornerDetector::kTemplate;
+    const auto templ = DetectChessboard(img, co);
+    ASSERT_TRUE(templ.has_value());
+    by_template += templ->has_value() ? 1 : 0;
+    if (!found->has_value()) continue;
+    ++by_auto;
+    by_auto_opencv += (*found)->detector == CornerDetector::kOpenCv ? 1 : 0;
+    for (const auto& e : ErrorVectors((*found)->corners, truth[v].image_points)) {
+      ssq += e.squaredNorm();
+      ++n;
+    }
+  }
+  const double rms = n > 0 ? std::sqrt(ssq / n) : 1e9;
+  std::printf("margin-less boards filling the image: template %d/%d, auto %d/%d (%d by opencv), RMS %.4f px\n",
+              by_template, kViews, by_auto, kViews, by_auto_opencv, rms);
+  EXPECT_EQ(by_template, 0);
+  EXPECT_EQ(by_auto, kViews);
+  EXPECT_EQ(by_auto_opencv, kViews);
+  EXPECT_LE(rms, 0.05);
+}
+
+TEST(CornersTest, DetectorNamesRoundTripAndAnUnknownNameIsRefusedNamingIt) {
+  for (const auto d : {CornerDetector::kAuto, CornerDetector::kTemplate, CornerDetector::kOpenCv,
+                       CornerDetector::kOpenCvSectorBased}) {
+    const auto parsed = ParseCornerDetector(CornerDetectorName(d));
+    ASSERT_TRUE(parsed.has_value());
+    EXPECT_EQ(*parsed, d);
+  }
+  const auto bad = ParseCornerDetector("harris");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().message.find("'harris'"), std::string::npos) << bad.error().message;
+}
+
 TEST(CornersTest, AnEmptyImageIsAnError) {
   const auto r = DetectChessboard(cv::Mat(), {});
   ASSERT_FALSE(r.has_value());

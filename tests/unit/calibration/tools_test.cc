@@ -55,6 +55,49 @@ TEST(CameraToolTest, ARenderedFolderCalibratesAndTheWrittenFileLoadsBackNearTheT
   EXPECT_NE(r->text.find("8 views used"), std::string::npos) << r->text;
 }
 
+// Boards printed without a margin that fill the image (7x5 on 640x480): the default detector
+// finds all of them by falling back to OpenCV's, the report and the file say so, the estimate is
+// near the truth; the template detector alone finds none (the old default).
+TEST(CameraToolTest, TheDefaultCalibratesFromMarginLessBoardsAndReportsTheFallback) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  const ChessboardSpec board{7, 5, 25.0};
+  RenderOptions render;
+  render.margin_squares = 0.0;
+  ASSERT_TRUE(SynthesizeCameraDataset(dir / "images", SynthCamera(), board, 12, 6, render, true).has_value());
+  fs::remove(dir / "images" / "truth.yaml");
+  CameraToolOptions opt = CameraOptionsFor(dir);
+  opt.board = board;
+  EXPECT_EQ(opt.detector, CornerDetector::kAuto);
+  const auto r = RunCameraCalibration(opt);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->used.size(), 12u);
+  EXPECT_NE(r->text.find("(auto detector): 12 views used"), std::string::npos) << r->text;
+  EXPECT_NE(r->text.find("boards found by template 0, opencv 12, opencv_sb 0; template found no board in 12"),
+            std::string::npos)
+      << r->text;
+  EXPECT_NEAR(r->result.camera.fx_px, 812.0, 1.0);
+  EXPECT_NEAR(r->result.camera.cx_px, 324.5, 1.0);
+  cv::FileStorage fs((dir / "camera.yaml").string(), cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  EXPECT_EQ(static_cast<std::string>(fs["detector"]), "auto");
+  std::vector<std::string> view_detectors;
+  fs["view_detectors"] >> view_detectors;
+  EXPECT_EQ(view_detectors, std::vector<std::string>(12, "opencv"));
+  fs.release();
+
+  opt.detector = CornerDetector::kTemplate;
+  const auto t = RunCameraCalibration(opt);
+  ASSERT_FALSE(t.has_value());
+  EXPECT_NE(t.error().message.find("board found in 0 of 12 images"), std::string::npos) << t.error().message;
+}
+
+TEST(CameraToolTest, ABoardThatCannotFillTheImageIsRefusedNamingItsSize) {
+  const fs::path dir = hpt::testing::MakeTempDir();
+  const auto r = SynthesizeCameraDataset(dir / "images", SynthCamera(), {}, 3, 6, {}, true);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("9x6 board cannot fill a 640x480 image"), std::string::npos) << r.error().message;
+}
+
 TEST(CameraToolTest, AViewWithoutABoardIsSkippedAndCounted) {
   const fs::path dir = MakeCameraSet(5);
   cv::imwrite((dir / "images" / "view_99.png").string(), cv::Mat(480, 640, CV_8U, cv::Scalar(128)));

@@ -37,11 +37,18 @@ struct RandomViewOptions {
   double min_distance_mm = 350.0;  ///< Board centre distance from the camera, mm.
   double max_distance_mm = 650.0;  ///< Upper distance, mm.
   double max_tilt_deg = 40.0;      ///< Largest tilt of the board normal from the optical axis.
-  double margin_px = 20.0;         ///< Every board point (and the outer squares) stays this far inside.
+  double max_spin_deg = 20.0;      ///< Largest rotation about the board normal, deg.
+  double centre_spread = 0.25;     ///< Board centre within +- this fraction of the image size of (cx, cy).
+  double margin_px = 20.0;         ///< Every inner corner (and, unless fill_image, the outer squares) stays this far inside.
+  /// false: the whole board (its outer squares) lies inside the image. true: the board fills the
+  /// image: every pixel of the image border sees the board's squares (the region of the outer
+  /// squares, [-1, cols] x [-1, rows] squares), so no margin or background is visible.
+  bool fill_image = false;
 };
 
-/// Draws `count` random board poses X_C_B whose corners all project inside the image (with the
-/// margin). Rejection sampling; aborts after 10000 failed draws per view (a bug in the options).
+/// Draws `count` random board poses X_C_B whose inner corners all project inside the image (with
+/// the margin) and whose outer squares lie inside the image (or, with fill_image, cover it).
+/// Rejection sampling; aborts after 10000 failed draws per view (a bug in the options).
 std::vector<Pose> RandomBoardPoses(const PinholeCamera& camera, const ChessboardSpec& spec, int count,
                                    const RandomViewOptions& options, std::mt19937_64* rng);
 
@@ -56,7 +63,10 @@ void AddPixelNoise(double sigma_px, std::mt19937_64* rng, std::vector<BoardView>
 struct RenderOptions {
   double black_dn = 30.0;       ///< Dark square intensity, DN.
   double white_dn = 220.0;      ///< Light square and margin intensity, DN.
-  double background_dn = 90.0;  ///< Outside the board (beyond a one-square white margin), DN.
+  double background_dn = 90.0;  ///< Outside the board (beyond the light margin), DN.
+  /// Width of the light margin around the outer squares, in squares (>= 0); 0: a board printed
+  /// without a margin, the background meets the outer squares.
+  double margin_squares = 1.0;
   int supersampling = 16;       ///< Samples per pixel side on pixels that straddle an edge.
   double blur_sigma_px = 0.7;   ///< Gaussian blur (optics), px; 0 disables.
   double noise_dn = 2.0;        ///< Gaussian noise sigma, DN; 0 disables.

@@ -7,7 +7,13 @@
 /// Output YAML keys: image_width, image_height, camera_matrix (3x3), distortion_coefficients
 /// (1x5, k1 k2 p1 p2 k3), intrinsics_std (fx fy cx cy skew, px), distortion_std, rms_px,
 /// sigma_px, num_views, view_names, view_rms_px, views_skipped, num_outliers,
-/// num_residuals, num_parameters, solver_summary, detector, board_cols, board_rows, square_mm.
+/// num_residuals, num_parameters, solver_summary, detector (the one asked for: auto, template,
+/// opencv, opencv_sb), view_detectors (per used view, the detector that found its board),
+/// board_cols, board_rows, square_mm.
+///
+/// The report's second line counts the boards each detector found; with the default kAuto it also
+/// names the images on which the template detector found no board and a fallback did
+/// (chessboard_corners.h).
 
 #include <filesystem>
 #include <string>
@@ -27,7 +33,7 @@ struct CameraToolOptions {
   std::filesystem::path recording;   ///< Or: a recorded session (MCAP); used when not empty.
   RecordingInputOptions recording_input;  ///< Topics and stride for `recording` (robot poses unused).
   ChessboardSpec board;              ///< Inner corners and square size.
-  CornerDetector detector = CornerDetector::kTemplate;
+  CornerDetector detector = CornerDetector::kAuto;  ///< kAuto: template, then OpenCV's, per image.
   ZhangOptions zhang;                ///< Solver options.
   int min_views = 3;                 ///< Fewer usable views is an error.
   std::filesystem::path out_yaml;    ///< Calibration file to write.
@@ -38,6 +44,7 @@ struct CameraToolOptions {
 struct CameraToolReport {
   ZhangResult result;
   std::vector<std::string> used;     ///< Image names used, in order.
+  std::vector<CornerDetector> used_detectors;  ///< Per used image, the detector that found its board.
   std::vector<std::string> skipped;  ///< Image names without a detected board.
   std::string text;                  ///< The one-screen report.
 };
@@ -48,10 +55,13 @@ struct CameraToolReport {
 Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options);
 
 /// Renders `num_views` board images through `camera` into `dir` (view_00.png ...) plus
-/// truth.yaml with the true camera; returns the file count. Errors name the path.
+/// truth.yaml with the true camera; returns the file count. fill_image: boards that fill the
+/// image (RandomViewOptions::fill_image; tilt <= 10 deg, distance from the board and image sizes);
+/// combine with render.margin_squares = 0 for a board printed without a margin. Errors name the
+/// path; kInvalidArgument when fill_image is asked of a board that cannot fill the image.
 Expected<int> SynthesizeCameraDataset(const std::filesystem::path& dir, const PinholeCamera& camera,
                                       const ChessboardSpec& board, int num_views, std::uint64_t seed,
-                                      const RenderOptions& render);
+                                      const RenderOptions& render, bool fill_image = false);
 
 /// Writes a PinholeCamera as the camera YAML keys above (for truth files and tests).
 Status WriteCameraYaml(const std::filesystem::path& path, const PinholeCamera& camera);
