@@ -1,7 +1,9 @@
-// hpt_client: the client PC of the paper in one process. Composes the grabber (complex-image
-// twin driven by the simulated world's truth), the blob extractor, the triangulator, the TOB
-// tracker, the PBVS controller and the path store from one session file, runs the teaching
-// session, saves the taught path (paper text and CSV), then plays it back by publishing set points.
+// hpt_client: the client PC of the paper in one process. Composes the library components
+// through framework::Executor from one session file: the grabber (PsvsGrabberComponent, the
+// complex-image twin triggered by the simulated world's truth), the blob extractor, the
+// triangulator, the TOB tracker, the PBVS controller (stepped on each image or on each robot
+// state) and the path store; runs the teaching session's phases, saves the taught path (paper
+// text and CSV), then plays it back by publishing set points.
 //
 //   hpt_client --config config/deploy/teach_demo_session.yaml --out out/demo
 //   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
@@ -18,17 +20,24 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/realtime.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/component.h"
+#include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/topics.h"
+#include "hpt/msg/sim.h"
 #include "hpt/path_store/path.h"
 #include "hpt/path_store/path_store_component.h"
 #include "hpt/pbvs_controller/pbvs_component.h"
+#include "hpt/psvs_grabber/psvs_grabber_component.h"
+#include "hpt/tob_tracker/tob_tracker_component.h"
+#include "hpt/triangulator/triangulator_component.h"
 #include "session_config.h"
-#include "vision_stages.h"
 
 namespace {
 
@@ -45,19 +54,69 @@ void Say(const char* fmt, const std::string& a = "") {
   std::fflush(stdout);
 }
 
+// What the session's phase logic watches: the latest robot state (its flags), the latest truth
+// (the operator's `done`) and the TOB states (tracked at all, lost for how long). Readers only:
+// the stages themselves are the library components.
+class SessionWatch {
+ public:
+  hpt::Status Open(hpt::framework::Participant& p) {
+    hpt::framework::EndpointOpener open(p);
+    HPT_TRY(open.Reader<hpt::msg::RobotState>(hpt::framework::topics::kRobotState, &robot_sub_,
+                                              [this](const hpt::msg::RobotState& s, const hpt::framework::SampleMeta&) {
+                                                std::lock_guard<std::mutex> lock(mutex_);
+                                                robot_ = s;
+                                              }));
+    HPT_TRY(open.Reader<hpt::msg::SimTruth>(hpt::framework::topics::kSimTruth, &truth_sub_,
+                                            [this](const hpt::msg::SimTruth& t, const hpt::framework::SampleMeta&) {
+                                              std::lock_guard<std::mutex> lock(mutex_);
+                                              truth_ = t;
+                                            }));
+    return open.Reader<hpt::msg::TobState>(hpt::framework::topics::kTobState, &tob_sub_,
+                                           [this](const hpt::msg::TobState& s, const hpt::framework::SampleMeta&) {
+                                             ++states_;
+                                             if (s.status() == hpt::msg::kTobFull) ++full_;
+                                             latest_status_ = s.status();
+                                           });
+  }
+  void Close() {
+    tob_sub_.reset();
+    truth_sub_.reset();
+    robot_sub_.reset();
+  }
+  std::optional<hpt::msg::RobotState> robot() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return robot_;
+  }
+  std::optional<hpt::msg::SimTruth> truth() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return truth_;
+  }
+  std::uint64_t states() const { return states_.load(); }
+  std::uint64_t full_states() const { return full_.load(); }
+  /// The latest TobState's status; 0 before the first.
+  std::uint32_t latest_status() const { return latest_status_.load(); }
+
+ private:
+  mutable std::mutex mutex_;
+  std::optional<hpt::msg::RobotState> robot_;
+  std::optional<hpt::msg::SimTruth> truth_;
+  std::atomic<std::uint64_t> states_{0};
+  std::atomic<std::uint64_t> full_{0};
+  std::atomic<std::uint32_t> latest_status_{0};
+  std::unique_ptr<hpt::framework::Subscriber<hpt::msg::RobotState>> robot_sub_;
+  std::unique_ptr<hpt::framework::Subscriber<hpt::msg::SimTruth>> truth_sub_;
+  std::unique_ptr<hpt::framework::Subscriber<hpt::msg::TobState>> tob_sub_;
+};
+
 struct Client {
   SessionConfig cfg;
   std::shared_ptr<hpt::framework::Participant> participant;
-  std::unique_ptr<hpt::client::GrabberTwinStage> grabber;
-  std::unique_ptr<hpt::blob_extractor::BlobExtractorComponent> extractor;
-  std::unique_ptr<hpt::client::TrackerStage> tracker;
-  std::unique_ptr<hpt::framework::Component> pbvs;  // PbvsComponent or ImageLoopStage
-  std::unique_ptr<hpt::path_store::PathStoreComponent> store;
+  hpt::framework::Executor executor;  // owns the components, in pipeline order
+  hpt::psvs_grabber::PsvsGrabberComponent* grabber = nullptr;
+  hpt::pbvs_controller::PbvsComponent* pbvs = nullptr;
+  hpt::path_store::PathStoreComponent* store = nullptr;
+  SessionWatch watch;
   std::unique_ptr<hpt::framework::Publisher<hpt::msg::ControllerSettings>> settings_pub;
-
-  std::vector<hpt::framework::Component*> components() {
-    return {grabber.get(), extractor.get(), tracker.get(), pbvs.get(), store.get()};
-  }
 
   void PublishSettings(bool record) {
     hpt::msg::ControllerSettings s;
@@ -74,9 +133,47 @@ struct Client {
 
   // Robot flags of the latest state: 0 none, else the kRobot* bits that stop a session.
   std::uint32_t RobotFault() const {
-    const auto r = tracker->latest_robot();
+    const auto r = watch.robot();
     if (!r) return 0;
     return r->flags() & (hpt::msg::kRobotLimitHit | hpt::msg::kRobotError);
+  }
+
+  // Builds the components of the session file into the executor (not yet started).
+  hpt::Status Compose() {
+    hpt::psvs_grabber::PsvsGrabberComponentConfig gc;
+    gc.twin = cfg.twin;
+    gc.trigger = hpt::psvs_grabber::GrabberTrigger::kSimTruth;
+    gc.source_id = 1;
+    HPT_ASSIGN_OR_RETURN(auto g, hpt::psvs_grabber::PsvsGrabberComponent::Create(gc, participant));
+    hpt::blob_extractor::BlobExtractorComponentConfig ec;
+    ec.extractor = cfg.extractor;
+    HPT_ASSIGN_OR_RETURN(auto e, hpt::blob_extractor::BlobExtractorComponent::Create(ec, participant));
+    hpt::triangulator::TriangulatorComponentConfig trc;
+    trc.triangulator = cfg.triangulator;
+    HPT_ASSIGN_OR_RETURN(auto tri, hpt::triangulator::TriangulatorComponent::Create(trc, participant));
+    hpt::tob_tracker::TobTrackerComponentConfig tc;
+    tc.tracker = cfg.tracker;
+    HPT_ASSIGN_OR_RETURN(auto t, hpt::tob_tracker::TobTrackerComponent::Create(tc, participant));
+    hpt::pbvs_controller::PbvsComponentConfig pc;
+    pc.controller = cfg.pbvs;
+    pc.hand_eye_xyz_mm = cfg.twin.x_f_c_mm;
+    pc.hand_eye_ypr_deg = cfg.twin.x_f_c_ypr_deg;
+    pc.step_on = cfg.session.loop_on_image ? hpt::pbvs_controller::StepTrigger::kTobState
+                                           : hpt::pbvs_controller::StepTrigger::kRobotState;
+    HPT_ASSIGN_OR_RETURN(auto b, hpt::pbvs_controller::PbvsComponent::Create(pc, participant));
+    HPT_ASSIGN_OR_RETURN(auto s, hpt::path_store::PathStoreComponent::Create(cfg.path_store, participant));
+    HPT_ASSIGN_OR_RETURN(settings_pub,
+                         participant->CreatePublisher<hpt::msg::ControllerSettings>(hpt::framework::topics::kControllerSettings));
+    grabber = g.get();
+    pbvs = b.get();
+    store = s.get();
+    executor.Add(std::move(g));
+    executor.Add(std::move(e));
+    executor.Add(std::move(tri));
+    executor.Add(std::move(t));
+    executor.Add(std::move(b));
+    executor.Add(std::move(s));
+    return watch.Open(*participant);
   }
 };
 
@@ -94,7 +191,7 @@ class FaultWatch {
  public:
   explicit FaultWatch(int cycles) : cycles_(cycles) {}
   bool Tripped(const Client& c) {
-    const auto r = c.tracker->latest_robot();
+    const auto r = c.watch.robot();
     if (!r || r->cycle() == last_cycle_) return false;
     last_cycle_ = r->cycle();
     flags_ = r->flags();
@@ -194,13 +291,13 @@ int Playback(Client& c, const std::filesystem::path& file) {
 
 int Teach(Client& c, const std::filesystem::path& out) {
   Say("teaching: waiting for the TOB to be tracked");
-  if (!WaitFor([&] { return c.tracker->full_states() >= 3; }, c.cfg.session.acquire_timeout_s)) {
-    const auto r = c.tracker->latest_robot();
+  if (!WaitFor([&] { return c.watch.full_states() >= 3; }, c.cfg.session.acquire_timeout_s)) {
+    const auto r = c.watch.robot();
     std::printf("client: the TOB was never seen with its three sources (%llu images rendered, %llu TOB states, %llu "
                 "full; last robot cycle %u): is the world running, the TOB in view, and do robot states still "
                 "arrive?\n",
-                static_cast<unsigned long long>(c.grabber->frames()), static_cast<unsigned long long>(c.tracker->states()),
-                static_cast<unsigned long long>(c.tracker->full_states()), r ? r->cycle() : 0u);
+                static_cast<unsigned long long>(c.grabber->published()), static_cast<unsigned long long>(c.watch.states()),
+                static_cast<unsigned long long>(c.watch.full_states()), r ? r->cycle() : 0u);
     std::fflush(stdout);
     return 4;
   }
@@ -216,7 +313,7 @@ int Teach(Client& c, const std::filesystem::path& out) {
       code = 130;
       break;
     }
-    const auto truth = c.grabber->latest_truth();
+    const auto truth = c.watch.truth();
     if (truth && truth->done()) break;
     if (watch.Tripped(c)) {
       std::printf("client: the robot reported its %s: %s. Session stopped safely: the loop no longer moves the arm, "
@@ -225,7 +322,9 @@ int Teach(Client& c, const std::filesystem::path& out) {
       code = 5;
       break;
     }
-    const bool lost_now = c.tracker->latest_status() == hpt::msg::kTobLost;
+    // A TOB seen without a flange pose at its capture time moves nothing either: lost for the loop.
+    const std::uint32_t status = c.watch.latest_status();
+    const bool lost_now = status == hpt::msg::kTobLost || status == hpt::msg::kTobNoWorldPose;
     if (lost_now && !lost) lost_since = Clock::now();
     lost = lost_now;
     if (lost && Clock::now() - lost_since > std::chrono::duration<double>(c.cfg.session.lost_timeout_s)) {
@@ -313,50 +412,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "client: %s\n", e.ToString().c_str());
     return 2;
   };
-  {
-    auto g = hpt::client::GrabberTwinStage::Create(c.cfg.twin, c.participant);
-    if (!g) return fail(g.error());
-    c.grabber = std::move(*g);
-    hpt::blob_extractor::BlobExtractorComponentConfig ec;
-    ec.extractor = c.cfg.extractor;
-    auto e = hpt::blob_extractor::BlobExtractorComponent::Create(ec, c.participant);
-    if (!e) return fail(e.error());
-    c.extractor = std::move(*e);
-    auto t = hpt::client::TrackerStage::Create(c.cfg.triangulator, c.cfg.tracker, c.participant);
-    if (!t) return fail(t.error());
-    c.tracker = std::move(*t);
-    hpt::pbvs_controller::PbvsComponentConfig pc;
-    pc.controller = c.cfg.pbvs;
-    pc.hand_eye_xyz_mm = c.cfg.twin.x_f_c_mm;
-    pc.hand_eye_ypr_deg = c.cfg.twin.x_f_c_ypr_deg;
-    if (c.cfg.session.loop_on_image) {
-      auto b = hpt::client::ImageLoopStage::Create(c.cfg.pbvs, c.cfg.X_F_C(), c.participant);
-      if (!b) return fail(b.error());
-      c.pbvs = std::move(*b);
-    } else {
-      auto b = hpt::pbvs_controller::PbvsComponent::Create(pc, c.participant);
-      if (!b) return fail(b.error());
-      c.pbvs = std::move(*b);
-    }
-    auto s = hpt::path_store::PathStoreComponent::Create(c.cfg.path_store, c.participant);
-    if (!s) return fail(s.error());
-    c.store = std::move(*s);
-    auto sp = c.participant->CreatePublisher<hpt::msg::ControllerSettings>(hpt::framework::topics::kControllerSettings);
-    if (!sp) return fail(sp.error());
-    c.settings_pub = std::move(*sp);
-  }
-  for (auto* comp : c.components()) {
-    if (auto s = comp->Configure(); !s) return fail(s.error());
-  }
-  for (auto* comp : c.components()) {
-    if (auto s = comp->Activate(); !s) return fail(s.error());
-  }
+  if (auto s = c.Compose(); !s) return fail(s.error());
+  if (auto s = c.executor.Start(); !s) return fail(s.error());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  Say("components up (grabber twin, blob extractor, tracker, pbvs, path store); waiting for the robot");
+  Say(c.cfg.session.loop_on_image
+          ? "components up (grabber, blob extractor, triangulator, tob tracker, pbvs on each image, path store); "
+            "waiting for the robot"
+          : "components up (grabber, blob extractor, triangulator, tob tracker, pbvs on each robot cycle, path store); "
+            "waiting for the robot");
   int code = 0;
   if (!WaitFor([&] {
-        const auto r = c.tracker->latest_robot();
+        const auto r = c.watch.robot();
         return r && (r->flags() & hpt::msg::kRobotInAlter) != 0;
       }, c.cfg.session.robot_timeout_s)) {
     Say("no robot state in ALTER: is the ALTER adapter running on this domain?");
@@ -367,8 +434,8 @@ int main(int argc, char** argv) {
     code = Teach(c, out_dir);
     if (code == 0 && c.cfg.session.playback && !no_playback) code = Playback(c, std::filesystem::path(out_dir) / "taught_path.csv");
   }
-  for (auto* comp : c.components()) (void)comp->Deactivate();
-  for (auto* comp : c.components()) comp->Shutdown();
+  c.watch.Close();
+  c.executor.Stop();
   Say(code == 0 ? "session finished" : "session ended early");
   return code;
 }

@@ -33,8 +33,8 @@ struct SessionSettings {
   double lost_timeout_s = 2.0;      ///< the TOB lost this long stops the session, s > 0
   int limit_cycles = 3;             ///< consecutive robot cycles flagged limit or error that stop it, >= 1
   bool playback = true;             ///< play the taught path back after teaching
-  /// Step the PBVS controller on each image (ImageLoopStage: one cycle from capture to
-  /// CORRECTION) instead of on each robot state (PbvsComponent: two cycles).
+  /// Step the PBVS controller on each image (PbvsComponent step_on tob_state: one cycle from
+  /// capture to CORRECTION) instead of on each robot state (step_on robot_state: two cycles).
   bool loop_on_image = true;
 
   template <typename A>

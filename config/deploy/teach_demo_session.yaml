@@ -44,3 +44,4 @@ operator:
     seed: 7
 session:
   playback: true
+  loop_on_image: true            # the PBVS component steps on each image (step_on tob_state): one cycle to CORRECTION

@@ -91,7 +91,10 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
   ++tob_samples_;
   if (!recording_) return;
   std::optional<TobSample> sample;
-  if (s.status() != msg::kTobLost && s.sources_seen() > 0) {
+  // Only a state with world poses is a frame: kTobLost, kTobNoWorldPose (w_g / w_p zero, no
+  // flange pose at capture) and unknown statuses are cycles without one.
+  const bool has_world_pose = (s.status() == msg::kTobFull || s.status() == msg::kTobPositionOnly) && s.sources_seen() > 0;
+  if (has_world_pose) {
     TobSample t;
     t.stamp_ns = s.header().stamp_ns();
     t.X_W_G = PoseFromMsg(s.w_g());

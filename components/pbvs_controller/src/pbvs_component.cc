@@ -24,8 +24,18 @@ Pose PbvsComponentConfig::X_F_C() const {
                   hand_eye_xyz_mm);
 }
 
+std::span<const EnumName<StepTrigger>> EnumNames(StepTrigger) {
+  static constexpr EnumName<StepTrigger> kNames[] = {{StepTrigger::kRobotState, "robot_state"},
+                                                     {StepTrigger::kTobState, "tob_state"}};
+  return kNames;
+}
+
+bool TobHasWorldPose(const msg::TobState& s) {
+  return (s.status() == msg::kTobFull || s.status() == msg::kTobPositionOnly) && s.sources_seen() > 0;
+}
+
 std::optional<Measurement> MeasurementFromTob(const msg::TobState& s) {
-  if (s.status() == msg::kTobLost || s.sources_seen() == 0) return std::nullopt;
+  if (!TobHasWorldPose(s)) return std::nullopt;
   Measurement m;
   m.X_C_G = PoseFromMsg(s.c_g());
   m.position_only = s.status() != msg::kTobFull;
@@ -107,11 +117,33 @@ std::string PbvsComponent::last_error() const {
   return last_error_;
 }
 
+std::optional<Pose> PbvsComponent::initial_flange_pose() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return controller_->initial_flange_pose();
+}
+
 void PbvsComponent::OnTob(const msg::TobState& s) {
   std::lock_guard<std::mutex> lock(mutex_);
-  pending_ = MeasurementFromTob(s);
-  pending_lost_ = !pending_.has_value();
   ++tob_samples_;
+  if (config_.step_on == StepTrigger::kRobotState) {
+    pending_ = MeasurementFromTob(s);
+    pending_lost_ = !pending_.has_value();
+    return;
+  }
+  if (!active_) return;
+  ControllerInput in;
+  in.now_ns = s.header().stamp_ns();
+  in.X_F_C = X_F_C_;
+  in.target = MeasurementFromTob(s);
+  in.target_lost = !in.target.has_value();
+  if (in.target) {
+    in.X_W_F = *in.target->X_W_F_at_capture;  // the flange at the capture instant
+  } else if (latest_X_W_F_) {
+    in.X_W_F = *latest_X_W_F_;  // no world pose in the state: the robot's latest flange pose
+  } else {
+    in.flange_pose_known = false;  // none at all: hold, latch nothing
+  }
+  StepAndPublish(in, s.header().stamp_ns());
 }
 
 void PbvsComponent::OnSettings(const msg::ControllerSettings& s) {
@@ -131,6 +163,11 @@ void PbvsComponent::OnSettings(const msg::ControllerSettings& s) {
 void PbvsComponent::OnRobot(const msg::RobotState& s) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);
+  ++robot_samples_;
+  if (config_.step_on == StepTrigger::kTobState) {
+    latest_X_W_F_ = PoseFromMsg(s.w_f());
+    return;
+  }
   ControllerInput in;
   in.now_ns = s.header().stamp_ns();
   in.X_W_F = PoseFromMsg(s.w_f());
@@ -140,11 +177,15 @@ void PbvsComponent::OnRobot(const msg::RobotState& s) {
   const TimeNs image_stamp = pending_ ? pending_->stamp_ns : in.now_ns;
   pending_.reset();
   pending_lost_ = false;
-  const ControllerOutput out = controller_->Step(in);
+  StepAndPublish(in, image_stamp);
+}
 
-  const msg::FlangeScrew screw = FlangeScrewMsg(out, image_stamp, seq_);
+void PbvsComponent::StepAndPublish(const ControllerInput& in, TimeNs image_stamp_ns) {
+  const ControllerOutput out = controller_->Step(in);
+  const msg::FlangeScrew screw = FlangeScrewMsg(out, image_stamp_ns, seq_);
   const msg::ControllerStatus status = ControllerStatusMsg(out, in.now_ns, seq_);
   ++seq_;
+  ++steps_;
   if (screw_pub_) (void)screw_pub_->Publish(screw);
   if (status_pub_) (void)status_pub_->Publish(status);
 }

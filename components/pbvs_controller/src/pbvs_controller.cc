@@ -124,6 +124,17 @@ ControllerOutput PbvsController::Lost(const ControllerInput& in) {
 }
 
 ControllerOutput PbvsController::Step(const ControllerInput& in) {
+  if (!in.flange_pose_known) {
+    // Neither the measurement carried to the flange nor the return to the initial pose can be
+    // computed: a lost cycle that holds, and nothing is latched.
+    last_.reset();
+    good_streak_ = 0;
+    ControllerOutput out;
+    out.X_F_D = in.X_F_C * DesiredInCamera();
+    out.mode = mode_ == Mode::kIdle ? Mode::kIdle : Mode::kLostHold;
+    mode_ = out.mode;
+    return out;
+  }
   if (!initial_X_W_F_) initial_X_W_F_ = in.X_W_F;
   if (in.target_lost) {
     last_.reset();

@@ -4,9 +4,16 @@
 #include <utility>
 
 #include "hpt/framework/endpoint_opener.h"
+#include "hpt/framework/msg_conversions.h"
 #include "hpt/psvs_grabber/frame_source.h"
 
 namespace hpt::psvs_grabber {
+
+std::span<const EnumName<GrabberTrigger>> EnumNames(GrabberTrigger) {
+  static constexpr EnumName<GrabberTrigger> kNames[] = {{GrabberTrigger::kCall, "call"},
+                                                        {GrabberTrigger::kSimTruth, "sim_truth"}};
+  return kNames;
+}
 
 Status PsvsGrabberComponentConfig::Validate() const {
   ConfigProblems p;
@@ -36,7 +43,51 @@ Status PsvsGrabberComponent::Configure() {
     HPT_TRY(open.Writer(framework::topics::kComplexImageVga, &vga_));
     vga_copy_ = std::make_unique<msg::ComplexImageVga>();
   }
+  if (config_.trigger == GrabberTrigger::kSimTruth && !render_thread_.joinable()) {
+    twin_->PrepareNextFrame();
+    {
+      std::lock_guard<std::mutex> lock(truth_mutex_);
+      stop_ = false;
+    }
+    render_thread_ = std::thread([this] { RenderLoop(); });
+    HPT_TRY(open.Reader(framework::topics::kSimTruth, &truth_sub_, this, &PsvsGrabberComponent::OnTruth));
+  }
   return Ok();
+}
+
+void PsvsGrabberComponent::OnTruth(const msg::SimTruth& t) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(truth_mutex_);
+  pending_truth_ = t;  // the latest wins
+  truth_cv_.notify_one();
+}
+
+void PsvsGrabberComponent::RenderLoop() {
+  while (true) {
+    msg::SimTruth truth;
+    {
+      std::unique_lock<std::mutex> lock(truth_mutex_);
+      truth_cv_.wait(lock, [this] { return stop_ || pending_truth_.has_value(); });
+      if (stop_) return;
+      truth = *pending_truth_;
+      pending_truth_.reset();
+    }
+    const Status st = PublishSynthetic(framework::PoseFromMsg(truth.w_g()), framework::PoseFromMsg(truth.w_f()),
+                                       truth.header().stamp_ns());
+    if (!st) ++failed_;
+    // The next frame's noise and background now, while the thread waits for the next exposure.
+    std::lock_guard<std::mutex> lock(mutex_);
+    twin_->PrepareNextFrame();
+  }
+}
+
+void PsvsGrabberComponent::StopRenderThread() {
+  {
+    std::lock_guard<std::mutex> lock(truth_mutex_);
+    stop_ = true;
+    truth_cv_.notify_all();
+  }
+  if (render_thread_.joinable()) render_thread_.join();
 }
 
 Status PsvsGrabberComponent::Activate() {
@@ -51,6 +102,8 @@ Status PsvsGrabberComponent::Deactivate() {
 
 void PsvsGrabberComponent::Shutdown() {
   active_ = false;
+  truth_sub_.reset();
+  StopRenderThread();
   vga_.reset();
   sxga_.reset();
 }

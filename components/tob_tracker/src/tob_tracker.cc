@@ -142,7 +142,14 @@ void TobTracker::Finish(TimeNs stamp_ns, TobEstimate* e) const {
   } else {
     X_W_F = history_.At(stamp_ns, SecondsToNs(config_.max_flange_extrapolation_ms / 1000.0));
   }
-  if (!X_W_F) return;
+  if (!X_W_F) {
+    // No world pose: the wire status is kTobNoWorldPose (TobStatusCode), w_* stay identity.
+    if (!e->note.empty()) e->note += "; ";
+    e->note += history_.size() == 0 ? "no flange pose received yet"
+                                    : "no flange pose within " + ValueToString(config_.max_flange_extrapolation_ms) +
+                                          " ms of the capture time";
+    return;
+  }
   e->world_valid = true;
   e->X_W_F = *X_W_F;
   e->X_W_G = *X_W_F * X_F_C_ * e->X_C_G;  // step 8 of the paper

@@ -17,6 +17,12 @@ Status TobTrackerComponentConfig::Validate() const {
   return p.ToStatus("TOB tracker component config");
 }
 
+std::uint32_t TobStatusCode(const TobEstimate& e) {
+  if (e.status == TobStatus::kLost) return msg::kTobLost;
+  if (!e.world_valid) return msg::kTobNoWorldPose;
+  return e.status == TobStatus::kFull ? msg::kTobFull : msg::kTobPositionOnly;
+}
+
 Expected<std::unique_ptr<TobTrackerComponent>> TobTrackerComponent::Create(
     const TobTrackerComponentConfig& config, std::shared_ptr<framework::Participant> participant) {
   HPT_TRY(config.Validate());
@@ -55,9 +61,7 @@ void TobTrackerComponent::OnRobot(const msg::RobotState& s) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);
   ++robot_states_;
-  const msg::StateVector& w = s.w_f();
-  tracker_.AddFlangePose(s.header().stamp_ns(),
-                         PoseFromMsg(w));
+  tracker_.AddFlangePose(s.header().stamp_ns(), PoseFromMsg(s.w_f()));
 }
 
 void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {
@@ -78,8 +82,7 @@ void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {
   out_.header().seq(pts.header().seq());
   out_.header().source_id(pts.header().source_id());
   out_.header().frame_id(e.world_valid ? 1u : 3u);
-  out_.status(e.status == TobStatus::kFull ? msg::kTobFull
-                                           : e.status == TobStatus::kPositionOnly ? msg::kTobPositionOnly : msg::kTobLost);
+  out_.status(TobStatusCode(e));
   out_.sources_seen(static_cast<std::uint32_t>(e.sources_seen));
   out_.source_mask(e.source_mask);
   out_.c_g(ToMsg(e.c_g));

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -279,6 +280,170 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   EXPECT_NEAR(sps[2].w_t().x_mm(), 100.0 + 5.6 * 2.0 / 4.0, 1e-9);
   EXPECT_NEAR(sps.back().w_t().x_mm(), 105.6, 1e-9);
   EXPECT_EQ(sps.back().index(), 1u);
+  h.ShutdownComponents();
+}
+
+// The TOB 12 mm off D sideways, seen in C; with the world pose of the flange at `X_W_F` or, for
+// kTobNoWorldPose, without one (zero world state vectors, frame C), as the tracker sends it.
+msg::TobState TobSeen(TimeNs stamp_ns, std::uint32_t status, const Pose& X_W_F) {
+  msg::TobState tob;
+  tob.header().stamp_ns(stamp_ns);
+  tob.status(status);
+  tob.sources_seen(3);
+  tob.source_mask(7);
+  tob.c_g(PoseToMsg(MakePose(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), Eigen::Vector3d(12.0, 0.0, 600.0))));
+  if (status == msg::kTobNoWorldPose) {
+    tob.header().frame_id(3);
+  } else {
+    tob.header().frame_id(1);
+    tob.w_f(PoseToMsg(X_W_F));
+  }
+  return tob;
+}
+
+double Norm3(const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+
+TEST(PbvsComponentTest, StateWithoutAWorldPoseMovesNothing) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  pbvs_controller::PbvsComponentConfig cfg;
+  cfg.hand_eye_xyz_mm = {0.0, -80.0, 60.0};
+  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::FlangeScrew> screws;
+  Collector<msg::ControllerStatus> status;
+  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
+  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, screw_sub, status_sub));
+  const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
+  msg::RobotState robot;
+  robot.w_f(PoseToMsg(X_W_F));
+
+  // First state: seen but no world pose. The next cycle: zero screw, still idle.
+  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, X_W_F),
+                           [&] { return comp->tob_samples() >= 1; }));
+  robot.header().stamp_ns(1'010'000'000);
+  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
+  EXPECT_EQ(Norm3(screws.samples()[0].v_mm_s()), 0.0);
+  EXPECT_EQ(Norm3(screws.samples()[0].w_deg_s()), 0.0);
+  EXPECT_EQ(status.samples()[0].mode(), msg::kControlIdle);
+
+  // Tracking with a world pose, then a state without one: zero screw in the next cycle (hold).
+  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'020'000'000, msg::kTobFull, X_W_F), [&] { return comp->tob_samples() >= 2; }));
+  std::size_t n = status.size();
+  robot.header().stamp_ns(1'030'000'000);
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(status.WaitFor(n + 1));
+  ASSERT_TRUE(screws.WaitFor(n + 1));
+  EXPECT_EQ(status.samples()[n].mode(), msg::kControlTracking);
+  EXPECT_GT(Norm3(screws.samples()[n].v_mm_s()), 1.0);
+  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'040'000'000, msg::kTobNoWorldPose, X_W_F), [&] { return comp->tob_samples() >= 3; }));
+  n = status.size();
+  robot.header().stamp_ns(1'050'000'000);
+  ASSERT_TRUE((*robot_pub)->Publish(robot));
+  ASSERT_TRUE(status.WaitFor(n + 1));
+  ASSERT_TRUE(screws.WaitFor(n + 1));
+  EXPECT_EQ(status.samples()[n].mode(), msg::kControlLostHold);
+  EXPECT_FALSE(status.samples()[n].saturated());
+  EXPECT_EQ(Norm3(screws.samples()[n].v_mm_s()), 0.0);
+  EXPECT_EQ(Norm3(screws.samples()[n].w_deg_s()), 0.0);
+  h.ShutdownComponents();
+}
+
+TEST(PbvsComponentTest, StepOnEachImageLatchesOnlyAValidFlangePose) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  pbvs_controller::PbvsComponentConfig cfg;
+  cfg.hand_eye_xyz_mm = {0.0, -80.0, 60.0};
+  cfg.step_on = pbvs_controller::StepTrigger::kTobState;
+  cfg.controller.stop_on_current_location = false;  // lost: return to the initial flange pose
+  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::FlangeScrew> screws;
+  Collector<msg::ControllerStatus> status;
+  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
+  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, screw_sub, status_sub));
+  const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
+
+  // An image without a flange pose, before any robot state: one zero screw per image, idle,
+  // and the identity is not latched as the initial flange pose.
+  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, X_W_F),
+                           [&] { return screws.size() >= 1 && status.size() >= 1; }));
+  EXPECT_EQ(screws.samples()[0].header().stamp_ns(), 1'000'000'000);
+  EXPECT_EQ(Norm3(screws.samples()[0].v_mm_s()), 0.0);
+  EXPECT_EQ(status.samples()[0].mode(), msg::kControlIdle);
+  EXPECT_FALSE(comp->initial_flange_pose().has_value());
+
+  // An image with its flange pose: stepped at once, as the algorithm steps it; that pose latched.
+  std::size_t n = status.size();
+  ASSERT_TRUE((*tob_pub)->Publish(TobSeen(1'028'000'000, msg::kTobFull, X_W_F)));
+  ASSERT_TRUE(status.WaitFor(n + 1));
+  ASSERT_TRUE(screws.WaitFor(n + 1));
+  auto direct = std::move(pbvs_controller::PbvsController::Create(cfg.controller)).value();
+  pbvs_controller::ControllerInput in;
+  in.now_ns = 1'028'000'000;
+  in.X_W_F = PoseFromMsg(PoseToMsg(X_W_F));
+  in.X_F_C = cfg.X_F_C();
+  in.target = pbvs_controller::MeasurementFromTob(TobSeen(1'028'000'000, msg::kTobFull, X_W_F));
+  const auto expected = direct->Step(in);
+  EXPECT_EQ(status.samples()[n].mode(), msg::kControlTracking);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(screws.samples()[n].v_mm_s()[i], expected.screw_f[static_cast<Eigen::Index>(i)], 1e-9);
+  ASSERT_TRUE(comp->initial_flange_pose().has_value());
+  EXPECT_LT((comp->initial_flange_pose()->translation() - X_W_F.translation()).norm(), 1e-9);
+
+  // The robot moves on; an image without a flange pose is lost: the return policy drives from the
+  // robot's latest flange pose back to the latched one (not toward the world origin).
+  const Pose X_W_F2 = X_W_F * MakeTranslation(30.0, 0.0, 0.0);
+  msg::RobotState robot;
+  robot.header().stamp_ns(1'040'000'000);
+  robot.w_f(PoseToMsg(X_W_F2));
+  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return comp->robot_samples() >= 1; }));
+  n = status.size();
+  ASSERT_TRUE((*tob_pub)->Publish(TobSeen(1'056'000'000, msg::kTobNoWorldPose, X_W_F)));
+  ASSERT_TRUE(status.WaitFor(n + 1));
+  const msg::ControllerStatus back = status.samples()[n];
+  EXPECT_EQ(back.mode(), msg::kControlLostReturn);
+  EXPECT_NEAR(back.error_f()[0], -30.0, 1e-6);  // X_F_I = X_W_F2^-1 X_W_F: 30 mm back along F's x
+  EXPECT_NEAR(back.error_f()[1], 0.0, 1e-6);
+  EXPECT_NEAR(back.error_f()[2], 0.0, 1e-6);
+  h.ShutdownComponents();
+}
+
+TEST(PathStoreComponentTest, StatesWithoutAWorldPoseAreNeverRecorded) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  path_store::PathStoreComponentConfig cfg;
+  cfg.record_on_start = true;
+  cfg.recorder.recording_delay_cycles = 1;  // every usable frame is a path point
+  cfg.recorder.record_of = path_store::PathOf::kG;
+  cfg.recorder.accept_position_only = true;  // even position-only frames would be recorded
+  auto* comp = h.Start<path_store::PathStoreComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::PathPoint> points;
+  auto point_sub = h.Collect(framework::topics::kPathPoint, points);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  ASSERT_TRUE(AllMatched(tob_pub, point_sub));
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(k * 28 * kNsPerMs, msg::kTobNoWorldPose, Pose::Identity()),
+                             [&] { return comp->tob_samples() >= static_cast<std::uint64_t>(k + 1); }));
+  }
+  msg::TobState full = TobSeen(3 * 28 * kNsPerMs, msg::kTobFull, Pose::Identity());
+  full.w_g(PoseToMsg(MakePose(RotationFromEulerZYX(0.1, 0.0, 3.1), Eigen::Vector3d(100.0, 1300.0, 200.0))));
+  ASSERT_TRUE(PublishUntil(**tob_pub, full, [&] { return comp->tob_samples() >= 4; }));
+  ASSERT_TRUE(points.WaitFor(1));
+  // The one point is the state with a world pose; none at the world origin.
+  const msg::PathPoint p = points.samples()[0];
+  EXPECT_EQ(p.index(), 0u);
+  EXPECT_NEAR(p.w().x_mm(), 100.0, 1e-9);
+  EXPECT_NEAR(p.w().y_mm(), 1300.0, 1e-9);
+  const path_store::Path path = comp->path();
+  ASSERT_EQ(path.points.size(), 1u);
+  EXPECT_NEAR(path.points[0].w.x_mm, 100.0, 1e-9);
   h.ShutdownComponents();
 }
 

@@ -156,6 +156,59 @@ TEST(TobTrackerComponentTest, PointsAndFlangePoseInGiveTheWorldPoseOut) {
   h.ShutdownComponents();
 }
 
+TEST(TobTrackerComponentTest, NoFlangePoseNearTheCaptureTimeGivesNoWorldPose) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  tob_tracker::TobTrackerComponentConfig cfg;
+  cfg.tracker.bias_iterations = 0;
+  auto* comp = h.Start<tob_tracker::TobTrackerComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::TobState> got;
+  auto sub = h.Collect(framework::topics::kTobState, got);
+  auto robot = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  auto pts = h.Writer<msg::StereoPoints>(framework::topics::kStereoPoints);
+  ASSERT_TRUE(AllMatched(robot, pts, sub));
+  const auto tob = *models::TobModel::Create(cfg.tracker.tob);
+  msg::StereoPoints in;
+  for (const auto& s : tob.sources_G()) {
+    const Eigen::Vector3d p = kXCG * s;
+    msg::StereoPoint m;
+    m.x_mm(p.x());
+    m.y_mm(p.y());
+    m.z_mm(p.z());
+    m.cov_mm2({0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.04});
+    in.points().push_back(m);
+  }
+  const auto expect_no_world_pose = [&](const msg::TobState& out) {
+    EXPECT_EQ(out.status(), msg::kTobNoWorldPose);
+    EXPECT_EQ(out.sources_seen(), 3u);
+    EXPECT_EQ(out.header().frame_id(), 3u);  // C: no world frame
+    EXPECT_EQ(out.w_f().x_mm(), 0.0);
+    EXPECT_EQ(out.w_g().x_mm(), 0.0);
+    EXPECT_EQ(out.w_p().z_mm(), 0.0);
+    EXPECT_LT((PoseFromMsg(out.c_g()).translation() - kXCG.translation()).norm(), 1e-6);  // still seen in C
+  };
+  // Before any robot state.
+  in.header().stamp_ns(1'000'000'000);
+  ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() >= 1; }));
+  expect_no_world_pose(got.samples()[0]);
+  // A flange pose 200 ms before the image: beyond max_flange_extrapolation_ms (30 ms).
+  msg::RobotState rs;
+  rs.w_f(PoseToMsg(MakeTranslation(700.0, 200.0, 600.0)));
+  TimeNs robot_stamp = 800'000'000;
+  ASSERT_TRUE(SendUntil(
+      [&] {
+        rs.header().stamp_ns(robot_stamp += 1000);
+        return static_cast<bool>((*robot)->Publish(rs));
+      },
+      [&] { return comp->robot_states() > 0; }));
+  in.header().stamp_ns(robot_stamp + 200 * kNsPerMs);
+  const std::size_t before = got.size();
+  ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() > before; }));
+  expect_no_world_pose(got.samples()[before]);
+  h.ShutdownComponents();
+}
+
 TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPose) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());
@@ -171,7 +224,9 @@ TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPos
                         [&] { return got.size() >= 1; }));
   const msg::TobState out = got.samples()[0];
   EXPECT_EQ(out.header().stamp_ns(), 42);
-  ASSERT_EQ(out.status(), msg::kTobFull);
+  // All three sources seen; no robot state in this chain, so no world pose.
+  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);
+  EXPECT_EQ(out.sources_seen(), 3u);
   const Pose X = PoseFromMsg(out.c_g());
   EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
   EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));

@@ -6,6 +6,8 @@
 #include <string>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/framework/msg_conversions.h"
+#include "hpt/pbvs_controller/pbvs_component.h"
 #include "hpt/testing/eigen.h"
 
 namespace hpt::pbvs_controller {
@@ -388,6 +390,93 @@ TEST(PbvsControllerTest, IdleBeforeTheFirstMeasurement) {
   const ControllerOutput out = cell.Cycle(*c, false);
   EXPECT_EQ(out.mode, Mode::kIdle);
   EXPECT_EIGEN_NEAR(out.screw_f, Vector6d::Zero(), 0.0);
+}
+
+// A cycle stepped by an image without a flange pose at its capture time (a TobState of status
+// kTobNoWorldPose in the step-on-image loop): X_W_F is unknown and left at the identity.
+ControllerOutput CycleWithoutFlangePose(PbvsController& c, Cell& cell, bool with_target) {
+  ControllerInput in;
+  in.now_ns = cell.now_ns;
+  in.flange_pose_known = false;  // X_W_F stays the identity: meaningless
+  in.X_F_C = cell.X_F_C;
+  if (with_target) in.target = Measurement{cell.MeasuredX_C_G(), false, cell.now_ns, Pose::Identity()};
+  const ControllerOutput out = c.Step(in);
+  cell.X_W_F = IntegrateBodyTwist(cell.X_W_F, out.screw_f, kCycleS);
+  cell.now_ns += kCycleNs;
+  return out;
+}
+
+TEST(PbvsControllerTest, UnknownFlangePoseIsNeverLatchedAsTheInitialPose) {
+  PbvsConfig cfg;
+  cfg.stop_on_current_location = false;  // return to the initial pose when lost
+  auto c = Make(cfg);
+  Cell cell;
+  cell.Settle(*c);
+  // The first images carry no flange pose: idle, zero screw, nothing latched.
+  for (int n = 0; n < 3; ++n) {
+    const ControllerOutput out = CycleWithoutFlangePose(*c, cell, /*with_target=*/true);
+    EXPECT_EQ(out.mode, Mode::kIdle);
+    EXPECT_EIGEN_NEAR(out.screw_f, Vector6d::Zero(), 0.0);
+  }
+  EXPECT_FALSE(c->initial_flange_pose().has_value());
+  // The first known flange pose is the initial one.
+  const Pose X_W_F0 = cell.X_W_F;
+  cell.X_W_G = cell.X_W_G * MakeTranslation(40.0, -20.0, 10.0);
+  for (int n = 0; n < 100; ++n) cell.Cycle(*c);
+  ASSERT_TRUE(c->initial_flange_pose().has_value());
+  EXPECT_LT((c->initial_flange_pose()->translation() - X_W_F0.translation()).norm(), 1e-12);
+  ASSERT_GT((cell.X_W_F.translation() - X_W_F0.translation()).norm(), 30.0);
+  // Lost: the return goes back to that pose, not to the world origin.
+  for (int n = 0; n < 600; ++n) EXPECT_EQ(cell.Cycle(*c, /*seen=*/false).mode, Mode::kLostReturn);
+  EXPECT_LT((cell.X_W_F.translation() - X_W_F0.translation()).norm(), 0.06);
+}
+
+TEST(PbvsControllerTest, UnknownFlangePoseHoldsWhateverTheTargetAndPolicy) {
+  for (const bool stop : {true, false}) {
+    PbvsConfig cfg;
+    cfg.stop_on_current_location = stop;
+    auto c = Make(cfg);
+    Cell cell;
+    cell.Settle(*c);
+    cell.X_W_G = cell.X_W_G * MakeTranslation(60.0, 0.0, 0.0);
+    ASSERT_EQ(cell.Cycle(*c).mode, Mode::kTracking);
+    // A measurement arrives but the flange pose is unknown: no screw in a meaningless direction.
+    const ControllerOutput out = CycleWithoutFlangePose(*c, cell, /*with_target=*/true);
+    EXPECT_EQ(out.mode, Mode::kLostHold) << "stop " << stop;
+    EXPECT_EIGEN_NEAR(out.screw_f, Vector6d::Zero(), 0.0);
+    EXPECT_EIGEN_NEAR(out.error_f, Vector6d::Zero(), 0.0);
+    // The stale measurement is forgotten: the next known-pose cycle without a target is lost too.
+    EXPECT_NE(cell.Cycle(*c, /*seen=*/false).mode, Mode::kTracking);
+  }
+}
+
+TEST(MeasurementFromTobTest, OnlyStatesWithAWorldPoseAreMeasurements) {
+  msg::TobState s;
+  s.header().stamp_ns(5 * kNsPerMs);
+  s.sources_seen(3);
+  s.c_g(framework::PoseToMsg(MakeTranslation(10.0, 0.0, 600.0)));
+  const Pose X_W_F = MakeTranslation(500.0, 100.0, 300.0);
+  s.w_f(framework::PoseToMsg(X_W_F));
+  s.status(msg::kTobFull);
+  const auto full = MeasurementFromTob(s);
+  ASSERT_TRUE(full.has_value());
+  EXPECT_FALSE(full->position_only);
+  EXPECT_LT((full->X_W_F_at_capture->translation() - X_W_F.translation()).norm(), 1e-9);
+  s.status(msg::kTobPositionOnly);
+  ASSERT_TRUE(MeasurementFromTob(s).has_value());
+  EXPECT_TRUE(MeasurementFromTob(s)->position_only);
+  // Seen, but no flange pose at the capture time: w_f is zero and must not become X_W_F.
+  s.status(msg::kTobNoWorldPose);
+  s.w_f(msg::StateVector{});
+  EXPECT_FALSE(TobHasWorldPose(s));
+  EXPECT_FALSE(MeasurementFromTob(s).has_value());
+  s.status(msg::kTobLost);
+  EXPECT_FALSE(MeasurementFromTob(s).has_value());
+  s.status(99);  // an unknown status is no measurement either
+  EXPECT_FALSE(MeasurementFromTob(s).has_value());
+  s.status(msg::kTobFull);
+  s.sources_seen(0);
+  EXPECT_FALSE(MeasurementFromTob(s).has_value());
 }
 
 }  // namespace

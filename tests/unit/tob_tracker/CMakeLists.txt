@@ -2,7 +2,7 @@
 # the seeded Monte Carlo of the whole chain on the complex-image twin; the shared frames.
 hpt_add_test(NAME tob_tracker_unit_test
   SOURCES tob_tracker_test.cc
-  DEPS hpt::tob_tracker hpt::triangulator
+  DEPS hpt::tob_tracker hpt::tob_tracker_component hpt::triangulator
   LABELS unit)
 hpt_add_test(NAME vision_chain_unit_test
   SOURCES twin_monte_carlo_test.cc shared_frames_test.cc

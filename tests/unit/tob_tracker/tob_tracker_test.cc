@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <random>
 
 #include "hpt/testing/eigen.h"
+#include "hpt/tob_tracker/tob_tracker_component.h"
 #include "hpt/triangulator/triangulator.h"
 
 namespace hpt::tob_tracker {
@@ -130,6 +133,25 @@ TEST(TobTrackerTest, NoFlangePoseNearTheCaptureTimeLeavesTheWorldPoseInvalid) {
   const TobEstimate e = t.Process(SecondsToNs(1.0), obs);
   EXPECT_EQ(e.status, TobStatus::kFull);
   EXPECT_FALSE(e.world_valid);
+  EXPECT_NE(e.note.find("no flange pose within 30"), std::string::npos) << e.note;
+  // On the wire: seen, but without world poses (never kTobFull with identity world poses).
+  EXPECT_EQ(TobStatusCode(e), msg::kTobNoWorldPose);
+  // Before any flange pose: the same, and the note says so.
+  const TobEstimate first = DefaultTracker().Process(0, obs);
+  EXPECT_FALSE(first.world_valid);
+  EXPECT_EQ(TobStatusCode(first), msg::kTobNoWorldPose);
+  EXPECT_NE(first.note.find("no flange pose received yet"), std::string::npos) << first.note;
+  // Position only without a flange pose is also no world pose; a lost TOB stays lost.
+  TobEstimate po = e;
+  po.status = TobStatus::kPositionOnly;
+  EXPECT_EQ(TobStatusCode(po), msg::kTobNoWorldPose);
+  po.status = TobStatus::kLost;
+  EXPECT_EQ(TobStatusCode(po), msg::kTobLost);
+  // With the flange pose at the capture time: full, with the world pose.
+  t.AddFlangePose(SecondsToNs(1.0) - 10 * kNsPerMs, MakeTranslation(0, 0, 0));
+  const TobEstimate w = t.Process(SecondsToNs(1.0), obs);
+  EXPECT_TRUE(w.world_valid);
+  EXPECT_EQ(TobStatusCode(w), msg::kTobFull);
 }
 
 TEST(TobTrackerTest, IdentificationThroughTheChainIsCorrectOnTenThousandRandomPoses) {

@@ -4,7 +4,8 @@
 ///
 /// @system
 ///   inputs:  msg::TobState on topics::kTobState: each sample is one cycle of the recorder
-///            (kTobLost counts as a cycle without a frame);
+///            (kTobLost and kTobNoWorldPose, a TOB seen without a flange pose at its capture
+///            time whose world poses are zero, count as cycles without a frame: never recorded);
 ///            msg::ControllerSettings on topics::kControllerSettings: `record` starts and stops
 ///            recording, `record_of` and `recording_delay_cycles` set what and how often (a change
 ///            of either starts a new path);

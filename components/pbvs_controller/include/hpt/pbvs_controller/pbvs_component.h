@@ -3,23 +3,35 @@
 /// The PBVS controller's DDS shell.
 ///
 /// @system
-///   inputs:  msg::TobState on topics::kTobState (the latest one is used at the next cycle),
-///            msg::RobotState on topics::kRobotState (each sample is one control cycle: its
-///            stamp is the cycle time, its w_f the current flange pose X_W_F),
+///   inputs:  msg::TobState on topics::kTobState (step_on robot_state: the latest one is used at
+///            the next cycle; step_on tob_state: each sample is one control cycle),
+///            msg::RobotState on topics::kRobotState (step_on robot_state: each sample is one
+///            control cycle, its stamp the cycle time, its w_f the current flange pose X_W_F;
+///            step_on tob_state: the latest flange pose, used when a TobState carries none),
 ///            msg::ControllerSettings on topics::kControllerSettings (the GUI's live settings:
 ///            zcamera offset, X/Y/Z and yaw/pitch/roll offsets, "Stop on Current Location")
 ///   outputs: msg::FlangeScrew on topics::kFlangeScrew (frame kScrewFlange; header stamp = the
 ///            capture time of the image used, or the cycle time without one) and
-///            msg::ControllerStatus on topics::kControllerStatus, both once per RobotState
+///            msg::ControllerStatus on topics::kControllerStatus, both once per control cycle
 /// @endsystem
 /// Before the first TobState it publishes zero screws in mode kIdle. TobState status kTobFull is
-/// a full measurement, kTobPositionOnly a position, kTobLost a lost TOB. Handlers run on the
+/// a full measurement, kTobPositionOnly a position; kTobLost and kTobNoWorldPose (seen, but no
+/// flange pose at the capture time: its world poses are zero and never used) are a lost TOB,
+/// handled by the lost policy (hold, or return to the initial flange pose). Handlers run on the
 /// middleware's listener threads; the controller is guarded by one mutex.
+///
+/// Step triggers. step_on robot_state steps at each robot cycle: the screw of an image reaches
+/// the robot two cycles after its capture. step_on tob_state steps as soon as a TobState
+/// arrives, with X_W_F = the state's w_f (the flange pose at capture; with the camera triggered
+/// by each robot STATUS that is the current one): one cycle from capture to CORRECTION. There a
+/// state without a world pose steps with the latest RobotState's flange pose, or, before any,
+/// with no flange pose (PbvsController holds and latches nothing).
 
 #include <atomic>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "hpt/framework/component.h"
@@ -31,9 +43,22 @@
 
 namespace hpt::pbvs_controller {
 
+/// What starts a control cycle.
+enum class StepTrigger {
+  kRobotState,  ///< each RobotState (the robot's cycle)
+  kTobState,    ///< each TobState (each image)
+};
+std::span<const EnumName<StepTrigger>> EnumNames(StepTrigger);
+
+/// True when a TobState's world poses (w_g, w_p, w_f) are meaningful: status kTobFull or
+/// kTobPositionOnly with a source seen. False for kTobLost, kTobNoWorldPose and any unknown status.
+bool TobHasWorldPose(const msg::TobState& s);
+
 /// The component's config.
 struct PbvsComponentConfig {
   PbvsConfig controller;
+  /// robot_state | tob_state (see the file comment).
+  StepTrigger step_on = StepTrigger::kRobotState;
   /// Hand-eye calibration X_F_C: position mm and yaw, pitch, roll deg (finite).
   Eigen::Vector3d hand_eye_xyz_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d hand_eye_ypr_deg = Eigen::Vector3d::Zero();
@@ -43,6 +68,7 @@ struct PbvsComponentConfig {
   template <typename A>
   void Serialize(A* a) {
     a->Visit("controller", &controller);
+    a->Visit("step_on", &step_on);
     a->Visit("hand_eye_xyz_mm", &hand_eye_xyz_mm);
     a->Visit("hand_eye_ypr_deg", &hand_eye_ypr_deg);
     a->Visit("topic_suffix", &topic_suffix);
@@ -54,7 +80,7 @@ struct PbvsComponentConfig {
 
 /// The measurement a TobState carries for the controller: X_C_G = c_g (mm), position only
 /// unless the status is kTobFull, stamp = the image's capture time, X_W_F at capture = w_f.
-/// Empty for a lost TOB (status kTobLost or no source seen).
+/// Empty unless TobHasWorldPose(s) (a lost TOB, or one without a flange pose at capture).
 std::optional<Measurement> MeasurementFromTob(const msg::TobState& s);
 
 /// The wire form of one controller step's screw V_F: frame kScrewFlange (header frame_id 2 = F),
@@ -80,6 +106,12 @@ class PbvsComponent final : public framework::Component {
 
   /// TobState samples received so far.
   std::uint64_t tob_samples() const { return tob_samples_.load(); }
+  /// RobotState samples received so far (while active).
+  std::uint64_t robot_samples() const { return robot_samples_.load(); }
+  /// Control cycles stepped so far.
+  std::uint64_t steps() const { return steps_.load(); }
+  /// The initial flange pose the return policy goes back to, once latched.
+  std::optional<Pose> initial_flange_pose() const;
   /// Settings samples applied so far (a refused one is not counted; see last_error()).
   std::uint64_t settings_applied() const { return settings_applied_.load(); }
   std::string last_error() const;
@@ -90,6 +122,8 @@ class PbvsComponent final : public framework::Component {
   void OnTob(const msg::TobState& s);
   void OnRobot(const msg::RobotState& s);
   void OnSettings(const msg::ControllerSettings& s);
+  // One control cycle and its two messages (mutex_ held).
+  void StepAndPublish(const ControllerInput& in, TimeNs image_stamp_ns);
 
   PbvsComponentConfig config_;
   Pose X_F_C_;
@@ -103,9 +137,12 @@ class PbvsComponent final : public framework::Component {
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> tob_samples_{0};
   std::atomic<std::uint64_t> settings_applied_{0};
+  std::atomic<std::uint64_t> robot_samples_{0};
+  std::atomic<std::uint64_t> steps_{0};
   mutable std::mutex mutex_;
   std::optional<Measurement> pending_;
   bool pending_lost_ = false;
+  std::optional<Pose> latest_X_W_F_;  // step_on tob_state: the latest RobotState's flange pose
   std::uint64_t seq_ = 0;
   std::string last_error_;
 };

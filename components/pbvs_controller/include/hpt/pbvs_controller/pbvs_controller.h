@@ -33,7 +33,8 @@
 /// Limits: the screw is scaled by min(1, v_max/|v|, w_max/|w|) (direction kept), `saturated`
 /// reported. Lost TOB: stop on the current location (zero screw in the same cycle) or return to
 /// the initial flange pose (config); re-acquired after reacquire_cycles good measurements.
-/// One or two sources: position only (w = 0).
+/// One or two sources: position only (w = 0). A cycle without a known flange pose
+/// (ControllerInput::flange_pose_known false) is a lost cycle that holds (zero screw).
 
 #include <Eigen/Core>
 #include <memory>
@@ -75,7 +76,13 @@ struct Measurement {
 /// One control cycle's inputs.
 struct ControllerInput {
   TimeNs now_ns = 0;                     ///< This cycle's time, ns.
-  Pose X_W_F = Pose::Identity();         ///< Current flange pose, mm.
+  Pose X_W_F = Pose::Identity();         ///< Current flange pose, mm (meaningful only if known).
+  /// X_W_F is a real flange pose. False (a TobState of status kTobNoWorldPose stepping the loop:
+  /// no flange pose near its capture time): the cycle counts as a lost TOB whatever `target`
+  /// says, the screw is zero (kLostHold; kIdle before any TOB was seen, since neither a carried
+  /// measurement nor a return can be computed without the flange pose) and X_W_F is never
+  /// latched as the initial flange pose.
+  bool flange_pose_known = true;
   Pose X_F_C = Pose::Identity();         ///< Hand-eye calibration, mm.
   std::optional<Measurement> target;     ///< A new measurement this cycle, or none.
   bool target_lost = false;              ///< The tracker reported the TOB lost this cycle.
@@ -108,11 +115,14 @@ class PbvsController {
   Status Reconfigure(const PbvsConfig& config);
 
   /// The flange pose the return policy goes back to. Without a call, the flange pose of the first
-  /// Step() is used.
+  /// Step() whose flange pose is known (ControllerInput::flange_pose_known) is used.
   void SetInitialFlangePose(const Pose& X_W_F);
 
   /// Back to kIdle; forgets the last measurement and the initial pose.
   void Reset();
+
+  /// The flange pose the return policy goes back to, once latched or set.
+  const std::optional<Pose>& initial_flange_pose() const { return initial_X_W_F_; }
 
   /// X_C_D of the current settings.
   Pose DesiredInCamera() const;

@@ -3,37 +3,59 @@
 /// The grabber's DDS shell: publishes complex images from the twin or from a frame source.
 ///
 /// @system
-///   input:  none on DDS; the owner calls PublishSynthetic / PublishFrame once per capture
-///           (the app's executor or a lockstep stepper decides the rate)
+///   input:  trigger call: none on DDS; the owner calls PublishSynthetic / PublishFrame once
+///           per capture (the app's executor or a lockstep stepper decides the rate).
+///           trigger sim_truth: msg::SimTruth on topics::kSimTruth, one exposure of the twin per
+///           sample (the simulated world triggers the camera at each robot cycle), rendered
+///           from X_W_G = w_g and X_W_F = w_f at that instant, stamp = the truth's stamp
 ///   output: msg::ComplexImageVga on topics::kComplexImageVga (640x480 configs) or
 ///           msg::ComplexImageSxga on topics::kComplexImageSxga (1280x1024 configs), written
 ///           into a loaned sample when the writer offers loans (zero-copy with data sharing),
 ///           else copied; header stamp_ns = capture time, seq from 0, source_id from the config
 /// @endsystem
+/// With trigger sim_truth rendering runs on the component's own thread (latest truth wins, none
+/// queued) so that a slow frame never blocks the middleware's threads; after each frame the
+/// thread prepares the next one's noise and background (ComplexImageTwin::PrepareNextFrame), so
+/// an exposure renders only the windows around the discs. Truths arriving while not active are
+/// dropped.
 /// Nothing is published before the first call. Images of another size or encoding are refused
 /// with an error naming the origin and the wrong property.
 
 #include <atomic>
+#include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <string>
+#include <thread>
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
+#include "hpt/msg/sim.h"
 #include "hpt/msg/vision.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 
 namespace hpt::psvs_grabber {
 
+/// What triggers an exposure.
+enum class GrabberTrigger {
+  kCall,      ///< the owner's PublishSynthetic / PublishFrame calls
+  kSimTruth,  ///< each msg::SimTruth sample: the twin rendered at the truth's poses
+};
+std::span<const EnumName<GrabberTrigger>> EnumNames(GrabberTrigger);
+
 /// The component's config.
 struct PsvsGrabberComponentConfig {
   TwinConfig twin;            ///< the synthetic camera (its image size picks the topic)
+  GrabberTrigger trigger = GrabberTrigger::kCall;  ///< call | sim_truth
   std::uint32_t source_id = 0;  ///< camera id written into every header
   std::string topic_suffix;   ///< appended to every topic name (test isolation); usually empty
 
   template <typename A>
   void Serialize(A* a) {
     a->Visit("twin", &twin);
+    a->Visit("trigger", &trigger);
     a->Visit("source_id", &source_id);
     a->Visit("topic_suffix", &topic_suffix);
   }
@@ -61,9 +83,11 @@ class PsvsGrabberComponent final : public framework::Component {
   Status PublishSyntheticInCamera(const Pose& X_C_G, TimeNs stamp_ns, TwinTruth* truth = nullptr);
   /// Publishes a captured frame (from a FrameSource), after the complex image check.
   Status PublishFrame(const cv::Mat& mono8, TimeNs stamp_ns, const std::string& origin);
-  /// Images published so far; those sent through a loan.
+  /// Images published so far; those sent through a loan. Failed sim_truth exposures (not active,
+  /// no writer) are counted in `failed()`.
   std::uint64_t published() const { return published_.load(); }
   std::uint64_t loaned() const { return loaned_.load(); }
+  std::uint64_t failed() const { return failed_.load(); }
   ComplexImageTwin& twin() { return *twin_; }
 
  private:
@@ -74,19 +98,30 @@ class PsvsGrabberComponent final : public framework::Component {
   Status PublishWith(framework::Publisher<Msg>* pub, TimeNs stamp_ns, Fill&& fill);
   template <typename Fill>
   Status Publish(TimeNs stamp_ns, Fill&& fill);
+  void OnTruth(const msg::SimTruth& t);
+  void RenderLoop();
+  void StopRenderThread();
 
   PsvsGrabberComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
   std::unique_ptr<ComplexImageTwin> twin_;
   std::unique_ptr<framework::Publisher<msg::ComplexImageVga>> vga_;
   std::unique_ptr<framework::Publisher<msg::ComplexImageSxga>> sxga_;
+  std::unique_ptr<framework::Subscriber<msg::SimTruth>> truth_sub_;
   std::unique_ptr<msg::ComplexImageVga> vga_copy_;    // used when no loan is offered
   std::unique_ptr<msg::ComplexImageSxga> sxga_copy_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> published_{0};
   std::atomic<std::uint64_t> loaned_{0};
+  std::atomic<std::uint64_t> failed_{0};
   std::mutex mutex_;
   std::uint64_t seq_ = 0;
+  // trigger sim_truth: the render thread and its one-slot mailbox.
+  std::mutex truth_mutex_;
+  std::condition_variable truth_cv_;
+  std::optional<msg::SimTruth> pending_truth_;
+  bool stop_ = false;
+  std::thread render_thread_;
 };
 
 }  // namespace hpt::psvs_grabber

@@ -113,7 +113,9 @@ struct TobEstimate {
   TimeNs stamp_ns = 0;                  ///< capture time of the image
   Pose X_C_G = Pose::Identity();        ///< eq. (8); position-only: translation = mean of the points
   Pose X_C_P = Pose::Identity();        ///< X_C_G * X_G_P (full pose only)
-  bool world_valid = false;             ///< a flange pose was available at stamp_ns
+  /// A flange pose was available at stamp_ns. False: X_W_F, X_W_G, X_W_P and w_f, w_g, w_p are
+  /// the identity / zero and meaningless (the wire status kTobNoWorldPose, see TobStatusCode).
+  bool world_valid = false;
   Pose X_W_F = Pose::Identity();        ///< the flange pose used
   Pose X_W_G = Pose::Identity();        ///< X_W_F * X_F_C * X_C_G
   Pose X_W_P = Pose::Identity();        ///< X_W_G * X_G_P (eq. 9)

@@ -7,9 +7,12 @@
 ///           msg::RobotState on topics::kRobotState (flange pose X_W_F = w_f, stamped)
 ///   output: msg::TobState on topics::kTobState, one per StereoPoints, header stamp_ns = the
 ///           image's capture time; c_g always (position only: the mean of the seen points),
-///           w_g / w_p / w_f when a flange pose is known at that time (else zero, and the
-///           header's frame_id is 3 = C instead of 1 = W)
+///           w_g / w_p / w_f when a flange pose is known at that time (TobStatusCode)
 /// @endsystem
+/// No flange pose at capture (none within max_flange_extrapolation_ms of the image's stamp, or
+/// no robot state yet): a TOB seen in the image is published with status kTobNoWorldPose, header
+/// frame_id 3 (C) and zero w_g / w_p / w_f, never as kTobFull / kTobPositionOnly with identity
+/// world poses; consumers treat it as lost for the loop and never record it.
 /// Nothing is published before the first StereoPoints. Both inputs arrive on listener threads;
 /// a mutex serialises them.
 
@@ -25,6 +28,11 @@
 #include "hpt/tob_tracker/tob_tracker.h"
 
 namespace hpt::tob_tracker {
+
+/// The wire status of an estimate: kTobLost when nothing usable was seen, kTobNoWorldPose when
+/// the TOB was seen but no flange pose was known at the capture time (`world_valid` false), else
+/// kTobFull or kTobPositionOnly.
+std::uint32_t TobStatusCode(const TobEstimate& e);
 
 /// The component's config: the algorithm's plus the topic suffix.
 struct TobTrackerComponentConfig {
