@@ -1,9 +1,9 @@
 // hpt_client: the client PC of the paper in one process. Composes the library components
 // through framework::Executor from one session file: the grabber (PsvsGrabberComponent, the
-// complex-image twin triggered by the simulated world's truth), the blob extractor, the
-// triangulator, the TOB tracker, the PBVS controller (stepped on each image or on each robot
-// state) and the path store; runs the teaching session's phases, saves the taught path (paper
-// text and CSV), then plays it back by publishing set points.
+// complex-image twin triggered by the simulated world's truth), the blob extractor, the TOB
+// tracker (running the triangulator in its handler), the PBVS controller (stepped on each image
+// or on each robot state) and the path store; runs the teaching session's phases, saves the
+// taught path (paper text and CSV), then plays it back by publishing set points.
 //
 //   hpt_client --config config/deploy/teach_demo_session.yaml --out out/demo
 //   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
@@ -36,7 +36,6 @@
 #include "hpt/pbvs_controller/pbvs_component.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 #include "hpt/tob_tracker/tob_tracker_component.h"
-#include "hpt/triangulator/triangulator_component.h"
 #include "session_config.h"
 
 namespace {
@@ -148,11 +147,12 @@ struct Client {
     hpt::blob_extractor::BlobExtractorComponentConfig ec;
     ec.extractor = cfg.extractor;
     HPT_ASSIGN_OR_RETURN(auto e, hpt::blob_extractor::BlobExtractorComponent::Create(ec, participant));
-    hpt::triangulator::TriangulatorComponentConfig trc;
-    trc.triangulator = cfg.triangulator;
-    HPT_ASSIGN_OR_RETURN(auto tri, hpt::triangulator::TriangulatorComponent::Create(trc, participant));
+    // The triangulator runs inside the tracker's handler (no StereoPoints hop: the measured
+    // capture -> CORRECTION latency of the composed client stays that of one stage).
     hpt::tob_tracker::TobTrackerComponentConfig tc;
     tc.tracker = cfg.tracker;
+    tc.triangulate = true;
+    tc.triangulator = cfg.triangulator;
     HPT_ASSIGN_OR_RETURN(auto t, hpt::tob_tracker::TobTrackerComponent::Create(tc, participant));
     hpt::pbvs_controller::PbvsComponentConfig pc;
     pc.controller = cfg.pbvs;
@@ -169,7 +169,6 @@ struct Client {
     store = s.get();
     executor.Add(std::move(g));
     executor.Add(std::move(e));
-    executor.Add(std::move(tri));
     executor.Add(std::move(t));
     executor.Add(std::move(b));
     executor.Add(std::move(s));
@@ -417,10 +416,10 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   Say(c.cfg.session.loop_on_image
-          ? "components up (grabber, blob extractor, triangulator, tob tracker, pbvs on each image, path store); "
-            "waiting for the robot"
-          : "components up (grabber, blob extractor, triangulator, tob tracker, pbvs on each robot cycle, path store); "
-            "waiting for the robot");
+          ? "components up (grabber, blob extractor, tob tracker with its triangulator, pbvs on each image, path "
+            "store); waiting for the robot"
+          : "components up (grabber, blob extractor, tob tracker with its triangulator, pbvs on each robot cycle, "
+            "path store); waiting for the robot");
   int code = 0;
   if (!WaitFor([&] {
         const auto r = c.watch.robot();

@@ -6,4 +6,4 @@ hpt_add_library(NAME tob_tracker
 # Its DDS shell.
 hpt_add_component(NAME tob_tracker_component
   SOURCES src/tob_tracker_component.cc
-  PUBLIC_DEPS hpt::tob_tracker)
+  PUBLIC_DEPS hpt::tob_tracker hpt::triangulator hpt::triangulator_component)

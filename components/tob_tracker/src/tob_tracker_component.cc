@@ -5,6 +5,7 @@
 
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
+#include "hpt/triangulator/triangulator_component.h"
 
 namespace hpt::tob_tracker {
 
@@ -14,6 +15,7 @@ using framework::ToMsg;
 Status TobTrackerComponentConfig::Validate() const {
   ConfigProblems p;
   p.Merge("tracker", tracker.Validate());
+  if (triangulate) p.Merge("triangulator", triangulator.Validate());
   return p.ToStatus("TOB tracker component config");
 }
 
@@ -28,7 +30,13 @@ Expected<std::unique_ptr<TobTrackerComponent>> TobTrackerComponent::Create(
   HPT_TRY(config.Validate());
   if (!participant) return MakeError(ErrorCode::kInvalidArgument, "tob_tracker: no participant");
   HPT_ASSIGN_OR_RETURN(TobTracker tracker, TobTracker::Create(config.tracker));
-  return std::unique_ptr<TobTrackerComponent>(new TobTrackerComponent(config, std::move(participant), std::move(tracker)));
+  std::optional<triangulator::Triangulator> tri;
+  if (config.triangulate) {
+    HPT_ASSIGN_OR_RETURN(triangulator::Triangulator t, triangulator::Triangulator::Create(config.triangulator));
+    tri = std::move(t);
+  }
+  return std::unique_ptr<TobTrackerComponent>(
+      new TobTrackerComponent(config, std::move(participant), std::move(tracker), std::move(tri)));
 }
 
 TobTrackerComponent::~TobTrackerComponent() { Shutdown(); }
@@ -37,6 +45,7 @@ Status TobTrackerComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
   HPT_TRY(open.Writer(framework::topics::kTobState, &publisher_));
   HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_subscriber_, this, &TobTrackerComponent::OnRobot));
+  if (tri_) return open.Reader(framework::topics::kBlobs, &blobs_subscriber_, this, &TobTrackerComponent::OnBlobs);
   return open.Reader(framework::topics::kStereoPoints, &points_subscriber_, this, &TobTrackerComponent::OnPoints);
 }
 
@@ -53,6 +62,7 @@ Status TobTrackerComponent::Deactivate() {
 void TobTrackerComponent::Shutdown() {
   active_ = false;
   points_subscriber_.reset();
+  blobs_subscriber_.reset();
   robot_subscriber_.reset();
   publisher_.reset();
 }
@@ -68,19 +78,42 @@ void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);
   ++point_sets_;
-  std::vector<PointObservation> obs;
+  obs_.clear();
   for (const msg::StereoPoint& p : pts.points()) {
     PointObservation o;
     o.p_C_mm = {p.x_mm(), p.y_mm(), p.z_mm()};
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) o.cov_mm2(i, j) = p.cov_mm2()[static_cast<std::size_t>(3 * i + j)];
     o.rectified = models::StereoPixels{{p.u_right_px(), p.v_right_px()}, {p.u_left_px(), p.v_left_px()}};
-    obs.push_back(o);
+    obs_.push_back(o);
   }
-  const TobEstimate e = tracker_.Process(pts.header().stamp_ns(), obs);
-  out_.header().stamp_ns(pts.header().stamp_ns());
-  out_.header().seq(pts.header().seq());
-  out_.header().source_id(pts.header().source_id());
+  TrackAndPublish(pts.header(), obs_);
+}
+
+void TobTrackerComponent::OnBlobs(const msg::BlobSet& blobs) {
+  if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++point_sets_;
+  obs_.clear();
+  if (!blobs.overflow()) {  // an overflowing set triangulates to nothing, as in TriangulatorComponent
+    const triangulator::TriangulationResult r = tri_->Process(triangulator::CentroidsFromMsg(blobs));
+    for (const triangulator::StereoPoint& p : r.points) {
+      if (obs_.size() >= 8) break;  // the StereoPoints bound
+      PointObservation o;
+      o.p_C_mm = p.p_C_mm;
+      o.cov_mm2 = p.cov_mm2;
+      o.rectified = p.rectified;
+      obs_.push_back(o);
+    }
+  }
+  TrackAndPublish(blobs.header(), obs_);
+}
+
+void TobTrackerComponent::TrackAndPublish(const msg::Header& header, std::span<const PointObservation> obs) {
+  const TobEstimate e = tracker_.Process(header.stamp_ns(), obs);
+  out_.header().stamp_ns(header.stamp_ns());
+  out_.header().seq(header.seq());
+  out_.header().source_id(header.source_id());
   out_.header().frame_id(e.world_valid ? 1u : 3u);
   out_.status(TobStatusCode(e));
   out_.sources_seen(static_cast<std::uint32_t>(e.sources_seen));

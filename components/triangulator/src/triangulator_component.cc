@@ -7,6 +7,14 @@
 
 namespace hpt::triangulator {
 
+std::vector<BlobCentroid> CentroidsFromMsg(const msg::BlobSet& blobs) {
+  std::vector<BlobCentroid> c;
+  c.reserve(blobs.blobs().size());
+  for (const msg::Blob& b : blobs.blobs())
+    c.push_back({b.u_px(), b.v_px(), static_cast<double>(b.area_px()), b.u_grey_px(), b.v_grey_px()});
+  return c;
+}
+
 Status TriangulatorComponentConfig::Validate() const {
   ConfigProblems p;
   p.Merge("triangulator", triangulator.Validate());
@@ -57,10 +65,7 @@ void TriangulatorComponent::OnBlobs(const msg::BlobSet& blobs) {
   if (blobs.overflow()) {
     out_.unpaired_blobs(static_cast<std::uint32_t>(blobs.blobs().size()));
   } else {
-    std::vector<BlobCentroid> c;
-    c.reserve(blobs.blobs().size());
-    for (const msg::Blob& b : blobs.blobs()) c.push_back({b.u_px(), b.v_px(), static_cast<double>(b.area_px()), b.u_grey_px(), b.v_grey_px()});
-    const TriangulationResult r = tri_.Process(c);
+    const TriangulationResult r = tri_.Process(CentroidsFromMsg(blobs));
     out_.unpaired_blobs(static_cast<std::uint32_t>(r.unpaired_blobs));
     for (const StereoPoint& p : r.points) {
       if (out_.points().size() >= 8) break;

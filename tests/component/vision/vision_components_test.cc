@@ -233,5 +233,32 @@ TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPos
   h.ShutdownComponents();
 }
 
+TEST(TobTrackerComponentTest, WithTriangulateOnBlobSetsInGiveTheTobStateOfTheChain) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  auto* grabber = h.Start<psvs_grabber::PsvsGrabberComponent>(psvs_grabber::PsvsGrabberComponentConfig{}, h.rig);
+  ASSERT_NE(grabber, nullptr);
+  ASSERT_NE(h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{}), nullptr);
+  tob_tracker::TobTrackerComponentConfig cfg;
+  cfg.triangulate = true;
+  auto* tracker = h.Start<tob_tracker::TobTrackerComponent>(cfg);
+  ASSERT_NE(tracker, nullptr);
+  Collector<msg::TobState> got;
+  auto sub = h.Collect(framework::topics::kTobState, got);
+  ASSERT_TRUE(AllMatched(sub));
+  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, 77)); },
+                        [&] { return got.size() >= 1; }))
+      << "blob sets handled by the tracker: " << tracker->point_sets();
+  const msg::TobState out = got.samples()[0];
+  EXPECT_EQ(out.header().stamp_ns(), 77);
+  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);  // no robot state: seen in C only
+  EXPECT_EQ(out.sources_seen(), 3u);
+  const Pose X = PoseFromMsg(out.c_g());
+  EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
+  EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
+  EXPECT_GE(tracker->point_sets(), 1u);  // blob sets, triangulated in the tracker (no triangulator component)
+  h.ShutdownComponents();
+}
+
 }  // namespace
 }  // namespace hpt

@@ -3,7 +3,10 @@
 /// The TOB tracker's DDS shell.
 ///
 /// @system
-///   input:  msg::StereoPoints on topics::kStereoPoints (the points of one complex image)
+///   input:  msg::StereoPoints on topics::kStereoPoints (the points of one complex image), or,
+///           with `triangulate` on, msg::BlobSet on topics::kBlobs, triangulated in the
+///           handler by the triangulator algorithm (the triangulator and the tracker as one
+///           stage in one process: no StereoPoints hop between them)
 ///           msg::RobotState on topics::kRobotState (flange pose X_W_F = w_f, stamped)
 ///   output: msg::TobState on topics::kTobState, one per StereoPoints, header stamp_ns = the
 ///           image's capture time; c_g always (position only: the mean of the seen points),
@@ -19,13 +22,17 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/vision.h"
 #include "hpt/tob_tracker/tob_tracker.h"
+#include "hpt/triangulator/triangulator.h"
 
 namespace hpt::tob_tracker {
 
@@ -34,14 +41,20 @@ namespace hpt::tob_tracker {
 /// kTobFull or kTobPositionOnly.
 std::uint32_t TobStatusCode(const TobEstimate& e);
 
-/// The component's config: the algorithm's plus the topic suffix.
+/// The component's config: the algorithm's, the optional in-process triangulator and the topic
+/// suffix.
 struct TobTrackerComponentConfig {
   TobTrackerConfig tracker;
+  /// Read blob sets and triangulate them here (true) instead of reading stereo points (false).
+  bool triangulate = false;
+  triangulator::TriangulatorConfig triangulator;  ///< used when `triangulate` is on
   std::string topic_suffix;  ///< appended to every topic name (test isolation); usually empty
 
   template <typename A>
   void Serialize(A* a) {
     a->Visit("tracker", &tracker);
+    a->Visit("triangulate", &triangulate);
+    a->Visit("triangulator", &triangulator);
     a->Visit("topic_suffix", &topic_suffix);
   }
   Status Validate() const;
@@ -58,23 +71,29 @@ class TobTrackerComponent final : public framework::Component {
   Status Activate() override;
   Status Deactivate() override;
   void Shutdown() override;
-  /// Point sets handled so far.
+  /// Point sets (or, with `triangulate`, blob sets) handled so far.
   std::uint64_t point_sets() const { return point_sets_.load(); }
   /// Robot states received so far.
   std::uint64_t robot_states() const { return robot_states_.load(); }
 
  private:
   TobTrackerComponent(const TobTrackerComponentConfig& config, std::shared_ptr<framework::Participant> p,
-                      TobTracker tracker)
-      : config_(config), participant_(std::move(p)), tracker_(std::move(tracker)) {}
+                      TobTracker tracker, std::optional<triangulator::Triangulator> tri)
+      : config_(config), participant_(std::move(p)), tracker_(std::move(tracker)), tri_(std::move(tri)) {}
   void OnPoints(const msg::StereoPoints& points);
+  void OnBlobs(const msg::BlobSet& blobs);
+  // Tracks `obs` and publishes the TobState of the image of `header` (mutex_ held).
+  void TrackAndPublish(const msg::Header& header, std::span<const PointObservation> obs);
   void OnRobot(const msg::RobotState& state);
 
   TobTrackerComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
   TobTracker tracker_;
+  std::optional<triangulator::Triangulator> tri_;
   std::unique_ptr<framework::Publisher<msg::TobState>> publisher_;
   std::unique_ptr<framework::Subscriber<msg::StereoPoints>> points_subscriber_;
+  std::unique_ptr<framework::Subscriber<msg::BlobSet>> blobs_subscriber_;
+  std::vector<PointObservation> obs_;  // scratch, reused
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_subscriber_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> point_sets_{0};

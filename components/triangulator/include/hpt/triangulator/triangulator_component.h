@@ -16,6 +16,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
@@ -23,6 +24,9 @@
 #include "hpt/triangulator/triangulator.h"
 
 namespace hpt::triangulator {
+
+/// The blob centroids of a BlobSet message, in message order (the triangulator's input).
+std::vector<BlobCentroid> CentroidsFromMsg(const msg::BlobSet& blobs);
 
 /// The component's config: the algorithm's plus the topic suffix.
 struct TriangulatorComponentConfig {
