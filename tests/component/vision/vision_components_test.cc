@@ -9,6 +9,7 @@
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
+#include "hpt/msg/sim.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 #include "hpt/testing/component_harness.h"
 #include "hpt/tob_tracker/tob_tracker_component.h"
@@ -60,6 +61,48 @@ TEST(PsvsGrabberComponentTest, SyntheticFrameArrivesWithItsStampAndDiscs) {
   const Status bad = comp->PublishFrame(cv::Mat(240, 320, CV_8UC1), 1, "cam0.png");
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("cam0.png: size is 320x240"), std::string::npos) << bad.error().message;
+  h.ShutdownComponents();
+}
+
+TEST(PsvsGrabberComponentTest, SimTruthTriggerRendersOneExposurePerTruthSample) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  psvs_grabber::PsvsGrabberComponentConfig cfg;
+  cfg.trigger = psvs_grabber::GrabberTrigger::kSimTruth;
+  cfg.source_id = 1;
+  auto* comp = h.Start<psvs_grabber::PsvsGrabberComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  auto got = std::make_shared<Collector<std::shared_ptr<msg::ComplexImageVga>>>();
+  auto sub = h.rig->CreateSubscriber<msg::ComplexImageVga>(
+      h.T(framework::topics::kComplexImageVga),
+      [got](const msg::ComplexImageVga& m, const framework::SampleMeta&) { got->Add(std::make_shared<msg::ComplexImageVga>(m)); });
+  auto truth_pub = h.Writer<msg::SimTruth>(framework::topics::kSimTruth);
+  ASSERT_TRUE(AllMatched(sub, truth_pub));
+  // The TOB at kXCG in front of the camera, seen from a flange pose away from the origin.
+  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
+  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
+  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
+  msg::SimTruth truth;
+  truth.header().stamp_ns(4'242);
+  truth.w_f(PoseToMsg(X_W_F));
+  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  ASSERT_TRUE(PublishUntil(**truth_pub, truth, [&] { return got->size() >= 1; }));
+  const auto img = got->samples()[0];
+  EXPECT_EQ(img->header().stamp_ns(), 4'242);  // the exposure instant is the truth's
+  EXPECT_EQ(img->header().source_id(), 1u);
+  // Bright at both images of every source of the TOB at kXCG (the camera model's projection).
+  const auto cam = *models::PsvsCamera::Create(cfg.twin.camera);
+  const auto tob = *models::TobModel::Create(cfg.twin.tob);
+  for (const auto& src : tob.sources_G()) {
+    const auto px = cam.ProjectDistorted(kXCG * src);
+    ASSERT_TRUE(px.has_value());
+    for (const Eigen::Vector2d& q : {px->left_px, px->right_px}) {
+      const int u = static_cast<int>(std::lround(q.x())), v = static_cast<int>(std::lround(q.y()));
+      EXPECT_GT(img->data()[static_cast<std::size_t>(v * 640 + u)], 200) << "at " << u << ", " << v;
+    }
+  }
+  EXPECT_LT(img->data()[0], 40);
+  EXPECT_EQ(comp->failed(), 0u);
   h.ShutdownComponents();
 }
 
