@@ -9,6 +9,7 @@
 #include "hpt/blob_extractor/blob_extractor_component.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
+#include "hpt/msg/sim.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 #include "hpt/testing/component_harness.h"
 #include "hpt/tob_tracker/tob_tracker_component.h"
@@ -60,6 +61,48 @@ TEST(PsvsGrabberComponentTest, SyntheticFrameArrivesWithItsStampAndDiscs) {
   const Status bad = comp->PublishFrame(cv::Mat(240, 320, CV_8UC1), 1, "cam0.png");
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("cam0.png: size is 320x240"), std::string::npos) << bad.error().message;
+  h.ShutdownComponents();
+}
+
+TEST(PsvsGrabberComponentTest, SimTruthTriggerRendersOneExposurePerTruthSample) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  psvs_grabber::PsvsGrabberComponentConfig cfg;
+  cfg.trigger = psvs_grabber::GrabberTrigger::kSimTruth;
+  cfg.source_id = 1;
+  auto* comp = h.Start<psvs_grabber::PsvsGrabberComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  auto got = std::make_shared<Collector<std::shared_ptr<msg::ComplexImageVga>>>();
+  auto sub = h.rig->CreateSubscriber<msg::ComplexImageVga>(
+      h.T(framework::topics::kComplexImageVga),
+      [got](const msg::ComplexImageVga& m, const framework::SampleMeta&) { got->Add(std::make_shared<msg::ComplexImageVga>(m)); });
+  auto truth_pub = h.Writer<msg::SimTruth>(framework::topics::kSimTruth);
+  ASSERT_TRUE(AllMatched(sub, truth_pub));
+  // The TOB at kXCG in front of the camera, seen from a flange pose away from the origin.
+  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
+  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
+  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
+  msg::SimTruth truth;
+  truth.header().stamp_ns(4'242);
+  truth.w_f(PoseToMsg(X_W_F));
+  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  ASSERT_TRUE(PublishUntil(**truth_pub, truth, [&] { return got->size() >= 1; }));
+  const auto img = got->samples()[0];
+  EXPECT_EQ(img->header().stamp_ns(), 4'242);  // the exposure instant is the truth's
+  EXPECT_EQ(img->header().source_id(), 1u);
+  // Bright at both images of every source of the TOB at kXCG (the camera model's projection).
+  const auto cam = *models::PsvsCamera::Create(cfg.twin.camera);
+  const auto tob = *models::TobModel::Create(cfg.twin.tob);
+  for (const auto& src : tob.sources_G()) {
+    const auto px = cam.ProjectDistorted(kXCG * src);
+    ASSERT_TRUE(px.has_value());
+    for (const Eigen::Vector2d& q : {px->left_px, px->right_px}) {
+      const int u = static_cast<int>(std::lround(q.x())), v = static_cast<int>(std::lround(q.y()));
+      EXPECT_GT(img->data()[static_cast<std::size_t>(v * 640 + u)], 200) << "at " << u << ", " << v;
+    }
+  }
+  EXPECT_LT(img->data()[0], 40);
+  EXPECT_EQ(comp->failed(), 0u);
   h.ShutdownComponents();
 }
 
@@ -156,6 +199,59 @@ TEST(TobTrackerComponentTest, PointsAndFlangePoseInGiveTheWorldPoseOut) {
   h.ShutdownComponents();
 }
 
+TEST(TobTrackerComponentTest, NoFlangePoseNearTheCaptureTimeGivesNoWorldPose) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  tob_tracker::TobTrackerComponentConfig cfg;
+  cfg.tracker.bias_iterations = 0;
+  auto* comp = h.Start<tob_tracker::TobTrackerComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::TobState> got;
+  auto sub = h.Collect(framework::topics::kTobState, got);
+  auto robot = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  auto pts = h.Writer<msg::StereoPoints>(framework::topics::kStereoPoints);
+  ASSERT_TRUE(AllMatched(robot, pts, sub));
+  const auto tob = *models::TobModel::Create(cfg.tracker.tob);
+  msg::StereoPoints in;
+  for (const auto& s : tob.sources_G()) {
+    const Eigen::Vector3d p = kXCG * s;
+    msg::StereoPoint m;
+    m.x_mm(p.x());
+    m.y_mm(p.y());
+    m.z_mm(p.z());
+    m.cov_mm2({0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.04});
+    in.points().push_back(m);
+  }
+  const auto expect_no_world_pose = [&](const msg::TobState& out) {
+    EXPECT_EQ(out.status(), msg::kTobNoWorldPose);
+    EXPECT_EQ(out.sources_seen(), 3u);
+    EXPECT_EQ(out.header().frame_id(), 3u);  // C: no world frame
+    EXPECT_EQ(out.w_f().x_mm(), 0.0);
+    EXPECT_EQ(out.w_g().x_mm(), 0.0);
+    EXPECT_EQ(out.w_p().z_mm(), 0.0);
+    EXPECT_LT((PoseFromMsg(out.c_g()).translation() - kXCG.translation()).norm(), 1e-6);  // still seen in C
+  };
+  // Before any robot state.
+  in.header().stamp_ns(1'000'000'000);
+  ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() >= 1; }));
+  expect_no_world_pose(got.samples()[0]);
+  // A flange pose 200 ms before the image: beyond max_flange_extrapolation_ms (30 ms).
+  msg::RobotState rs;
+  rs.w_f(PoseToMsg(MakeTranslation(700.0, 200.0, 600.0)));
+  TimeNs robot_stamp = 800'000'000;
+  ASSERT_TRUE(SendUntil(
+      [&] {
+        rs.header().stamp_ns(robot_stamp += 1000);
+        return static_cast<bool>((*robot)->Publish(rs));
+      },
+      [&] { return comp->robot_states() > 0; }));
+  in.header().stamp_ns(robot_stamp + 200 * kNsPerMs);
+  const std::size_t before = got.size();
+  ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() > before; }));
+  expect_no_world_pose(got.samples()[before]);
+  h.ShutdownComponents();
+}
+
 TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPose) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());
@@ -171,10 +267,39 @@ TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPos
                         [&] { return got.size() >= 1; }));
   const msg::TobState out = got.samples()[0];
   EXPECT_EQ(out.header().stamp_ns(), 42);
-  ASSERT_EQ(out.status(), msg::kTobFull);
+  // All three sources seen; no robot state in this chain, so no world pose.
+  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);
+  EXPECT_EQ(out.sources_seen(), 3u);
   const Pose X = PoseFromMsg(out.c_g());
   EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
   EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
+  h.ShutdownComponents();
+}
+
+TEST(TobTrackerComponentTest, WithTriangulateOnBlobSetsInGiveTheTobStateOfTheChain) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  auto* grabber = h.Start<psvs_grabber::PsvsGrabberComponent>(psvs_grabber::PsvsGrabberComponentConfig{}, h.rig);
+  ASSERT_NE(grabber, nullptr);
+  ASSERT_NE(h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{}), nullptr);
+  tob_tracker::TobTrackerComponentConfig cfg;
+  cfg.triangulate = true;
+  auto* tracker = h.Start<tob_tracker::TobTrackerComponent>(cfg);
+  ASSERT_NE(tracker, nullptr);
+  Collector<msg::TobState> got;
+  auto sub = h.Collect(framework::topics::kTobState, got);
+  ASSERT_TRUE(AllMatched(sub));
+  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, 77)); },
+                        [&] { return got.size() >= 1; }))
+      << "blob sets handled by the tracker: " << tracker->point_sets();
+  const msg::TobState out = got.samples()[0];
+  EXPECT_EQ(out.header().stamp_ns(), 77);
+  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);  // no robot state: seen in C only
+  EXPECT_EQ(out.sources_seen(), 3u);
+  const Pose X = PoseFromMsg(out.c_g());
+  EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
+  EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
+  EXPECT_GE(tracker->point_sets(), 1u);  // blob sets, triangulated in the tracker (no triangulator component)
   h.ShutdownComponents();
 }
 
