@@ -1,5 +1,6 @@
 # Floors, from the ground up: core; models and framework; the components.
 add_subdirectory(core)
+add_subdirectory(host)
 add_subdirectory(models)
 add_subdirectory(framework)
 add_subdirectory(psvs_grabber)

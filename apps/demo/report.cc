@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "hpt/core/config.h"
-#include "hpt/core/realtime.h"
 #include "hpt/core/state_vector.h"
+#include "hpt/host/host_timing.h"
 #include "hpt/path_store/path_recorder.h"
 #include "plot.h"
 
@@ -213,7 +213,7 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                 r.screw_corrections);
   lat << same;
   lat << "* arrival at the demo's monitor, a normal-priority process (the chain runs under SCHED_FIFO where allowed)\n";
-  for (const std::string& note : HostTimingNotes()) lat << "host: " << note << "\n";
+  for (const std::string& note : host::HostTimingNotes()) lat << "host: " << note << "\n";
   HPT_TRY(WriteFileAtomically(out / "latency.txt", lat.str()));
   if (!r.played_path.empty()) {
     std::ostringstream csv;

@@ -22,11 +22,14 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <thread>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
+#include "hpt/host/host_timing.h"
 #include "hpt/recorder/dds_replayer.h"
 
 namespace {
@@ -65,31 +68,38 @@ int main(int argc, char** argv) {
   app.add_option("file", file, "MCAP recording")->required();
   app.add_option("--config", config_path, "DdsReplayerConfig YAML (player, wait_for_readers, ...)");
   app.add_option("--participant", participant_path, "ParticipantConfig YAML");
-  app.add_option("--rate", rate, "speed factor (2 = twice as fast)");
-  app.add_option("--start-s", start_s, "window start, s after the first message");
-  app.add_option("--end-s", end_s, "window end, s after the first message");
+  app.add_option("--rate", rate, "speed factor (2 = twice as fast)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--start-s", start_s, "window start, s after the first message")
+      ->check(hpt::cli::NonNegativeDuration());
+  app.add_option("--end-s", end_s, "window end, s after the first message")
+      ->check(hpt::cli::NonNegativeDuration());
   app.add_option("--allow", allow, "topic pattern to play (repeatable)");
   app.add_option("--deny", deny, "topic pattern not to play (repeatable)");
   app.add_flag("--loop", loop, "play the window again and again");
   app.add_flag("--step", step, "one message per line read from stdin");
-  app.add_option("--wait-for-readers", wait_for_readers, "readers each writer waits for before playing");
-  app.add_option("--wait-s", wait_s, "how long to wait for them, s");
+  app.add_option("--wait-for-readers", wait_for_readers, "readers each writer waits for before playing")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--wait-s", wait_s, "how long to wait for them, s")
+      ->check(hpt::cli::NonNegativeDuration());
   app.add_option("--realtime-priority", realtime_priority,
-                 "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)");
+                 "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)")
+      ->check(CLI::Range(0, 99));
   int process_rt_priority = 0;
   app.add_option("--process-rt-priority", process_rt_priority,
                  "SCHED_FIFO priority of the process's other threads (the middleware's, which carry every write; "
                  "0 = normal scheduling); keep it below the playing thread's")
       ->check(CLI::Range(0, 99));
   app.add_option("--pacing", pacing, "spin (sleep, then poll the clock before each due time) or sleep");
-  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that the middleware's threads inherit it (a writer's lock is then
   // never held by a preempted normal-priority thread); the playing thread takes its own priority,
   // the read-ahead thread stays at normal priority.
   if (process_rt_priority > 0) (void)hpt::EnterRealtime("replay", process_rt_priority, false);
-  for (const std::string& note : hpt::HostTimingNotes()) std::fprintf(stderr, "hpt_replay: host: %s\n", note.c_str());
+  for (const std::string& note : hpt::host::HostTimingNotes()) std::fprintf(stderr, "hpt_replay: host: %s\n", note.c_str());
 
   hpt::recorder::DdsReplayerConfig cfg;
   if (!config_path.empty()) {
@@ -169,6 +179,15 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, OnSignal);
   std::signal(SIGUSR1, OnSignal);
 
+  // wake_ahead_ms: the CPUs are kept awake in the windows the player announces, while it plays.
+  std::optional<hpt::host::KeepCpusAwake> awake;
+  if (cfg.player.wake_ahead_ms > 0.0) {
+    awake.emplace(hpt::AllowedCpus());
+    if (!awake->notes().empty()) std::fprintf(stderr, "hpt_replay: %s\n", awake->notes().c_str());
+    (*replayer)->player().SetAwakeWindowHook([&awake](hpt::TimeNs from_ns, hpt::TimeNs until_ns) {
+      awake->During(from_ns, until_ns);
+    });
+  }
   hpt::Status result = hpt::Ok();
   std::atomic<bool> done{false};
   std::thread player([&] {
@@ -207,6 +226,7 @@ int main(int argc, char** argv) {
     }
   }
   player.join();
+  awake.reset();
   const auto st = (*replayer)->player().stats();
   if (!st.notes.empty()) std::fprintf(stderr, "hpt_replay: %s\n", st.notes.c_str());
   std::printf("hpt_replay: sent %llu messages, %llu passes, lateness p50 %.3f p99 %.3f max %.3f ms (%s)\n",

@@ -1,5 +1,6 @@
 # Unit tests of the algorithms, one folder per module.
 add_subdirectory(core)
+add_subdirectory(host)
 add_subdirectory(framework)
 add_subdirectory(models_vision)
 add_subdirectory(models_robot)

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "hpt/core/realtime.h"
+#include "hpt/core/time.h"
 
 namespace hpt::recorder {
 
@@ -22,16 +23,15 @@ namespace {
 
 constexpr EnumName<Pacing> kPacingNames[] = {{Pacing::kSleep, "sleep"}, {Pacing::kSpin, "spin"}};
 constexpr size_t kLatenessBuckets = 50'001;  // 1 us each up to 50 ms; the last one holds the rest
-// With wake_ahead_ms, how long the CPUs stay awake after a due time: for the subscribers'
+// With wake_ahead_ms, how long an awake window lasts after a due time: for the subscribers'
 // reception (a VGA frame's delivery took p50 0.1 / p99 0.3 ms in recorder_bench).
 constexpr TimeNs kAwakeAfterDueNs = 1'000'000;
 
-// The playing thread's timer slack and scheduling policy, and the CPUs kept awake (into `awake`),
-// for the duration of Run(), restored at the end. What is refused is described in `notes`.
+// The playing thread's timer slack and scheduling policy for the duration of Run(), restored at
+// the end. What is refused is described in `notes`.
 class ThreadSettings {
  public:
-  ThreadSettings(const PlayerConfig& config, bool* realtime, std::string* notes, std::unique_ptr<KeepCpusAwake>* awake)
-      : awake_(awake) {
+  ThreadSettings(const PlayerConfig& config, bool* realtime, std::string* notes) {
     if (config.timer_slack_ns > 0) {
       const int old = ::prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
       if (old >= 0 && ::prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(config.timer_slack_ns), 0, 0, 0) == 0) {
@@ -56,13 +56,8 @@ class ThreadSettings {
         }
       }
     }
-    if (config.wake_ahead_ms > 0.0) {
-      *awake_ = std::make_unique<KeepCpusAwake>(AllowedCpus());
-      if (!(*awake_)->notes().empty()) Note(notes, (*awake_)->notes());
-    }
   }
   ~ThreadSettings() {
-    awake_->reset();
     if (restore_policy_) ::pthread_setschedparam(::pthread_self(), old_policy_, &old_param_);
     if (old_slack_ >= 0) ::prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(old_slack_), 0, 0, 0);
   }
@@ -74,7 +69,6 @@ class ThreadSettings {
     if (!notes->empty()) *notes += "; ";
     *notes += what;
   }
-  std::unique_ptr<KeepCpusAwake>* awake_;
   int old_slack_ = -1;
   bool restore_policy_ = false;
   int old_policy_ = SCHED_OTHER;
@@ -288,6 +282,11 @@ void Player::Stop() {
   cv_.notify_all();
 }
 
+void Player::SetAwakeWindowHook(AwakeWindowHook hook) {
+  std::lock_guard lock(mutex_);
+  awake_window_ = std::move(hook);
+}
+
 PlayerStats Player::stats() const {
   std::lock_guard lock(mutex_);
   PlayerStats s = stats_;
@@ -326,9 +325,9 @@ bool Player::WaitForStep() {
 bool Player::WaitUntilDue(TimeNs due_ns) {
   const TimeNs spin_ns = config_.pacing == Pacing::kSpin ? static_cast<TimeNs>(config_.spin_ms * 1e6) : 0;
   std::unique_lock lock(mutex_);
-  if (awake_) {
+  if (awake_window_ && config_.wake_ahead_ms > 0.0) {
     const TimeNs due_mono = MonotonicNowNs() + (due_ns - (clock_.NowNs() - pause_total_));
-    awake_->During(due_mono - static_cast<TimeNs>(config_.wake_ahead_ms * 1e6), due_mono + kAwakeAfterDueNs);
+    awake_window_(due_mono - static_cast<TimeNs>(config_.wake_ahead_ms * 1e6), due_mono + kAwakeAfterDueNs);
   }
   for (;;) {
     if (stopped_) return false;
@@ -406,7 +405,7 @@ Status Player::Run() {
   }
   bool realtime = false;
   std::string notes;
-  const ThreadSettings settings(config_, &realtime, &notes, &awake_);
+  const ThreadSettings settings(config_, &realtime, &notes);
   {
     std::lock_guard lock(mutex_);
     stats_.realtime = realtime;

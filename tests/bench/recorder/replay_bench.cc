@@ -46,6 +46,7 @@
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"
+#include "hpt/host/host_timing.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/vision.h"
 #include "hpt/recorder/dds_recorder.h"
@@ -238,6 +239,11 @@ void BM_ReplayTiming(benchmark::State& state) {
     pc.wake_ahead_ms = pacing == 5 ? 2.0 : 0.0;
     auto rep = recorder::DdsReplayer::Create(player_p, path, cfg);
     if (!rep) return state.SkipWithError(rep.error().message.c_str());
+    std::optional<host::KeepCpusAwake> awake;  // as apps/replay injects it
+    if (pc.wake_ahead_ms > 0.0) {
+      awake.emplace(AllowedCpus());
+      (*rep)->player().SetAwakeWindowHook([&awake](TimeNs from_ns, TimeNs until_ns) { awake->During(from_ns, until_ns); });
+    }
     rusage ru0{};
     ::getrusage(RUSAGE_SELF, &ru0);
     const TimeNs wall0 = MonotonicNowNs();
@@ -290,7 +296,7 @@ void BM_ReplayTiming(benchmark::State& state) {
 // from a SCHED_FIFO 50 "player" thread (timer slack 1 ns, sleep to 0.5 ms before each due time,
 // then spin) to a SCHED_FIFO 40 "subscriber" thread through a futex, without DDS, files or
 // copies; with awake = 1 the CPUs are kept awake from 2 ms before each due time to 1 ms after
-// (hpt::KeepCpusAwake, as wake_ahead_ms does). Same counters as BM_ReplayTiming.
+// (hpt::host::KeepCpusAwake, as apps/replay does with wake_ahead_ms). Same counters as BM_ReplayTiming.
 void BM_HandOffFloor(benchmark::State& state) {
   const bool awake_windows = state.range(0) != 0;
   const std::vector<Recorded> recorded = TimingSchedule(6.0);
@@ -308,7 +314,7 @@ void BM_HandOffFloor(benchmark::State& state) {
       }
     });
     {
-      std::optional<KeepCpusAwake> awake;
+      std::optional<host::KeepCpusAwake> awake;
       if (awake_windows) awake.emplace(AllowedCpus());
       std::thread player([&] {
         (void)MakeThreadRealtime(50);

@@ -27,10 +27,10 @@
 #include <thread>
 
 #include "hpt/core/config.h"
-#include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"
+#include "hpt/host/host_timing.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/sim.h"
 #include "hpt/msg/teach.h"
@@ -397,7 +397,7 @@ void CheckReplay(const Session& s) {
   }
   std::printf("%-32s %9s %8zu %8s  %s\n", "every topic", "", all_err_ms.size(), "",
               TimingSummary(all_err_ms, all_send_err_ms).c_str());
-  for (const std::string& note : HostTimingNotes()) std::printf("host: %s\n", note.c_str());
+  for (const std::string& note : host::HostTimingNotes()) std::printf("host: %s\n", note.c_str());
 }
 
 // hpt_lockstep --recording re-teaches the path within the live bounds.

@@ -13,8 +13,10 @@
 
 #include <filesystem>
 #include <thread>
+#include <utility>
+#include <vector>
 
-#include "hpt/core/realtime.h"
+#include "hpt/core/time.h"
 #include "hpt/recorder/topic_filter.h"
 #include "hpt/testing/env.h"
 #include "recorder_test_util.h"
@@ -165,42 +167,63 @@ TEST(PlayerTest, ReadAheadAndReadingInThePlayingThreadSendTheSameMessagesForEver
   }
 }
 
-// The SCHED_IDLE threads of this process, from /proc/self/task.
-int IdleThreads() {
-  int n = 0;
-  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
-    if (::sched_getscheduler(std::stoi(e.path().filename())) == SCHED_IDLE) ++n;
-  }
-  return n;
-}
+struct Window {
+  TimeNs from_ns = 0;
+  TimeNs until_ns = 0;
+};
 
-TEST(PlayerTest, WakeAheadPollsOnEveryCpuWhilePlayingAndOnlyThen) {
+TEST(PlayerTest, WakeAheadAnnouncesAWindowAroundEachDueTimeBeforeItsMessageIsSent) {
   const Recording rec = Make(36);
   auto reader = McapReader::Open(rec.path);
   ASSERT_TRUE(reader);
   PlayerConfig cfg;
   cfg.rate = 1000.0;
   cfg.wake_ahead_ms = 2.0;
+  std::vector<Window> windows;
   std::vector<test::Written> got;
-  const int idle_before = IdleThreads();
-  const int cpus = static_cast<int>(AllowedCpus().size());
-  int idle_while_playing = 0;
+  // For each message: the windows announced before its send, and the send's monotonic time.
+  std::vector<std::pair<size_t, TimeNs>> sends;
   auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView& v) {
+    sends.emplace_back(windows.size(), MonotonicNowNs());
     got.push_back(test::FromView(v));
-    if (got.size() == rec.written.size()) {
-      // Each poller sets SCHED_IDLE as it starts: wait for them (bounded: 10 s).
-      for (int i = 0; i < 1000 && idle_while_playing - idle_before != cpus; ++i) {
-        idle_while_playing = IdleThreads();
-        if (idle_while_playing - idle_before != cpus) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    }
     return Ok();
   });
   ASSERT_TRUE(player);
+  (*player)->SetAwakeWindowHook([&](TimeNs from_ns, TimeNs until_ns) { windows.push_back({from_ns, until_ns}); });
   ASSERT_TRUE((*player)->Run());
   EXPECT_EQ(got, rec.written);
-  EXPECT_EQ(idle_while_playing - idle_before, cpus) << "one poller per CPU while playing";
-  EXPECT_EQ(IdleThreads(), idle_before) << "the pollers end with Run()";
+  ASSERT_EQ(windows.size(), rec.written.size()) << "one window per timed message";
+  for (size_t i = 0; i < sends.size(); ++i) {
+    EXPECT_EQ(sends[i].first, i + 1) << "message " << i << "'s window is announced before it is sent";
+    const Window& w = windows[i];
+    EXPECT_EQ(w.until_ns - w.from_ns, 3'000'000) << "2 ms ahead of the due time to 1 ms after it";
+    EXPECT_GE(sends[i].second, w.from_ns + 2'000'000) << "message " << i << " is not sent before its due time";
+    if (i > 0) EXPECT_GE(w.from_ns, windows[i - 1].from_ns) << "windows in time order";
+  }
+}
+
+TEST(PlayerTest, NoWindowIsAnnouncedWithoutWakeAheadOrInStepMode) {
+  const Recording rec = Make(38);
+  for (const bool step : {false, true}) {
+    auto reader = McapReader::Open(rec.path);
+    ASSERT_TRUE(reader);
+    PlayerConfig cfg;
+    cfg.rate = 1000.0;
+    cfg.step = step;
+    cfg.wake_ahead_ms = step ? 2.0 : 0.0;
+    int windows = 0;
+    size_t sent = 0;
+    auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView&) {
+      ++sent;
+      return Ok();
+    });
+    ASSERT_TRUE(player);
+    (*player)->SetAwakeWindowHook([&](TimeNs, TimeNs) { ++windows; });
+    if (step) (*player)->Step(rec.written.size());
+    ASSERT_TRUE((*player)->Run());
+    EXPECT_EQ(sent, rec.written.size());
+    EXPECT_EQ(windows, 0) << (step ? "step mode has no due times" : "wake_ahead_ms 0");
+  }
 }
 
 TEST(PlayerTest, StopEndsARunWhoseReadAheadIsWaitingOnAFullQueue) {

@@ -20,11 +20,13 @@
 /// normal priority. Thread settings are restored when Run() returns. The spin polls the given
 /// Clock: with a clock that only moves when told (ManualClock), use step mode or pacing kSleep.
 ///
-/// With `wake_ahead_ms` > 0 every CPU the process may use is kept awake (hpt::KeepCpusAwake)
-/// from that long before each due time to 1 ms after it: a halted CPU wakes for the player's
-/// timer, and for the wake-ups its writes send to the subscribers' reception threads on the other
-/// CPUs, late (on the 2-vCPU virtual machine here a thread-to-thread hand-off of this schedule
-/// without DDS had an inter-arrival error p99 of 0.62-1.06 ms, and 0.018-0.072 ms kept awake).
+/// With `wake_ahead_ms` > 0 and an awake-window hook (SetAwakeWindowHook), the player announces
+/// to the hook, for each due time, the window from that long before it to 1 ms after it, so that
+/// the hook's owner keeps the CPUs awake then (apps/replay injects hpt::host::KeepCpusAwake): a
+/// halted CPU wakes for the player's timer, and for the wake-ups its writes send to the
+/// subscribers' reception threads on the other CPUs, late (on the 2-vCPU virtual machine here a
+/// thread-to-thread hand-off of this schedule without DDS had an inter-arrival error p99 of
+/// 0.62-1.06 ms, and 0.018-0.072 ms kept awake). The player itself does nothing to the host.
 
 #include <atomic>
 #include <condition_variable>
@@ -41,10 +43,6 @@
 #include "hpt/core/time.h"
 #include "hpt/recorder/mcap_reader.h"
 #include "hpt/recorder/topic_filter.h"
-
-namespace hpt {
-class KeepCpusAwake;
-}  // namespace hpt
 
 namespace hpt::recorder {
 
@@ -84,11 +82,13 @@ struct PlayerConfig {
   /// starts once half of it is filled (or the window is read whole), so the first due times
   /// never wait on a cold read.
   double read_ahead_mib = 64.0;
-  /// Keeps every CPU the process may use awake from this long before each due time to 1 ms
-  /// after it, ms, [0, 50]; 0 = off (hpt::KeepCpusAwake: a SCHED_IDLE polling thread per CPU,
-  /// and the PM QoS wake-up latency request). A halted CPU wakes the playing thread, and the
-  /// subscribers' reception threads that its writes wake on the other CPUs, up to milliseconds
-  /// late; CPUs kept busy all the time instead get a virtual machine's vCPUs preempted by its host.
+  /// How long before each due time the awake window announced to the awake-window hook opens,
+  /// ms, [0, 50]; 0 = no windows (it closes 1 ms after the due time). The replay keeps every CPU
+  /// the process may use awake in them (hpt::host::KeepCpusAwake: a SCHED_IDLE polling thread
+  /// per CPU, and the PM QoS wake-up latency request): a halted CPU wakes the playing thread, and
+  /// the subscribers' reception threads that its writes wake on the other CPUs, up to
+  /// milliseconds late; CPUs kept busy all the time instead get a virtual machine's vCPUs
+  /// preempted by its host. Without a hook it has no effect.
   double wake_ahead_ms = 0.0;
 
   template <typename A>
@@ -131,6 +131,11 @@ class Player {
  public:
   /// Receives each message: its channel (topic, metadata "dds_type", "qos"), schema, payload.
   using Sink = std::function<Status(const MessageView& message)>;
+  /// Receives, with wake_ahead_ms > 0, the window [from_ns, until_ns) on the monotonic clock
+  /// (MonotonicNowNs) around each timed message's due time: from wake_ahead_ms before it to 1 ms
+  /// after it. Called on the playing thread before it waits, windows in time order; it must
+  /// return at once (KeepCpusAwake::During is lock-free).
+  using AwakeWindowHook = std::function<void(TimeNs from_ns, TimeNs until_ns)>;
 
   /// Errors: kInvalidConfig.
   static Expected<std::unique_ptr<Player>> Create(McapReader* reader, const PlayerConfig& config, const Clock& clock,
@@ -148,6 +153,8 @@ class Player {
   void Step(uint64_t n = 1);
   /// Ends Run() as soon as possible.
   void Stop();
+  /// Installs the awake-window hook (see AwakeWindowHook); call before Run(). Null removes it.
+  void SetAwakeWindowHook(AwakeWindowHook hook);
   PlayerStats stats() const;
 
  private:
@@ -177,7 +184,7 @@ class Player {
   std::atomic<bool> interrupt_{false};  // Pause/Stop: ends a spin at once
   PlayerStats stats_;
   std::vector<uint32_t> lateness_us_;  // histogram, 1 us buckets; the last holds the overflow
-  std::unique_ptr<KeepCpusAwake> awake_;  // while Run() plays with wake_ahead_ms > 0
+  AwakeWindowHook awake_window_;  // called by WaitUntilDue with wake_ahead_ms > 0
 };
 
 }  // namespace hpt::recorder

@@ -1,4 +1,4 @@
-#include "hpt/core/realtime.h"
+#include "hpt/host/host_timing.h"
 
 #include <gtest/gtest.h>
 #include <sched.h>
@@ -13,7 +13,9 @@
 #include <sstream>
 #include <thread>
 
-namespace hpt {
+#include "hpt/core/realtime.h"
+
+namespace hpt::host {
 namespace {
 
 // The process's thread ids, from /proc/self/task.
@@ -143,4 +145,4 @@ TEST(HostTimingNotesTest, NothingIsReportedWithoutMonitorsOrWithThemOff) {
 }
 
 }  // namespace
-}  // namespace hpt
+}  // namespace hpt::host
