@@ -1,4 +1,5 @@
-# Thin mains that compose components, one folder each.
+# Thin mains that compose components, one folder each, and what their command lines share.
+add_subdirectory(common)
 add_subdirectory(demo)
 add_subdirectory(frame_check)
 add_subdirectory(launch)

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/puma_alter/alter_dds_shell.h"
 
@@ -38,24 +39,30 @@ int main(int argc, char** argv) {
   bool no_dds = false;
   app.add_option("--config", config_path, "adapter config (YAML, keys of AdapterLinkConfig)");
   app.add_option("--device", device, "serial device or the emulator's link path");
-  app.add_option("--baud", baud, "19200 or 38400 (default from the config: 38400)");
+  app.add_option("--baud", baud, "19200 or 38400 (default from the config: 38400)")
+      ->check(CLI::IsMember({19200, 38400}));
   app.add_option("--pattern", pattern, "internal command source: none, circle (a horizontal circle), line (back and forth)")
       ->check(CLI::IsMember({"none", "circle", "line"}));
-  app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s");
-  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
-  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)");
-  app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)");
+  app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
+      ->check(hpt::cli::NonNegativeDuration());
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)")
+      ->check(CLI::Range(-1, 4095));
   int process_rt_priority = 0;
   app.add_option("--process-rt-priority", process_rt_priority,
                  "SCHED_FIFO priority of the process's other threads (the middleware's, which deliver the screws; "
                  "0 = normal scheduling); keep it below --rt-priority")
       ->check(CLI::Range(0, 99));
   app.add_option("--command-wait-ms", command_wait_ms,
-                 "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)");
+                 "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)")
+      ->check(hpt::cli::NonNegativeDuration());
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
   app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that the middleware's threads inherit it (the link loop then
   // takes its own priority).
   if (process_rt_priority > 0) (void)hpt::EnterRealtime("alter_adapter", process_rt_priority, false);

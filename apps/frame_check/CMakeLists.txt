@@ -1,1 +1,1 @@
-hpt_add_app(NAME frame_check SOURCES main.cc DEPS hpt::framework CLI11::CLI11)
+hpt_add_app(NAME frame_check SOURCES main.cc DEPS hpt::framework hpt::cli)

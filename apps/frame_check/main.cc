@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/system.h"
@@ -253,13 +254,14 @@ int Main(int argc, char** argv) {
   app.add_option("--role", role, "source, check or both")->check(CLI::IsMember({"source", "check", "both"}));
   app.add_option("--participant", participant_file, "participant config YAML (default: shm profile, domain 0)");
   app.add_option("--transport", transport, "override the transport profile: shm, loopback or lan");
-  app.add_option("--domain", domain, "override the DDS domain id");
+  app.add_option("--domain", domain, "override the DDS domain id")
+      ->check(CLI::Range(0, 232));
   app.add_option("--width", resolution, "640 (640x480) or 1280 (1280x1024)")->check(CLI::IsMember({640, 1280}));
   app.add_option("--frames", source.frames, "frames to send / expect")->check(CLI::PositiveNumber);
   app.add_option("--rate", source.rate_hz, "frame rate, Hz")->check(CLI::Range(0.1, 1000.0));
   app.add_option("--corrupt-every", source.corrupt_every, "declare a wrong size on every N-th frame (tests)");
   app.add_option("--topic-suffix", topic_suffix, "appended to the image topic name (tests)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   framework::ParticipantConfig pc;
   if (!participant_file.empty()) {

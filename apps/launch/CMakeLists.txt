@@ -1,1 +1,1 @@
-hpt_add_app(NAME launch SOURCES main.cc launcher.cc DEPS hpt::core CLI11::CLI11)
+hpt_add_app(NAME launch SOURCES main.cc launcher.cc DEPS hpt::core hpt::cli)

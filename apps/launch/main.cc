@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "hpt/cli/command_line.h"
 #include "launcher.h"
 
 int main(int argc, char** argv) {
@@ -11,7 +12,7 @@ int main(int argc, char** argv) {
   std::string bin_dir;
   app.add_option("deployment", file, "deployment file (YAML)")->required();
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
 
   auto d = hpt::LoadConfig<hpt::apps::Deployment>(file);

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/framework/participant.h"
 #include "hpt/path_store/path.h"
 #include "hpt/path_store/path_errors.h"
@@ -60,7 +61,7 @@ int main(int argc, char** argv) {
   play->add_option("--tool-xyz-mm", tool_xyz, "X_F_T position, mm")->expected(3);
   play->add_option("--tool-ypr-deg", tool_ypr, "X_F_T yaw pitch roll, deg")->expected(3);
   play->add_option("--speed-fraction", speed_fraction, "fraction of 100 mm/s and 60 deg/s, (0, 1]");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   if (*ex) {
     auto p = Load(in);

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/participant.h"
@@ -95,22 +96,27 @@ int main(int argc, char** argv) {
   std::vector<std::string> faults;
   app.add_option("--config", config_path, "emulator config (YAML, keys of EmulatorConfig)");
   app.add_option("--link", link_path, "make PATH a symlink to the pseudo-terminal slave");
-  app.add_option("--baud", baud, "line rate, 19200 or 38400 (default from the config: 38400)");
+  app.add_option("--baud", baud, "line rate, 19200 or 38400 (default from the config: 38400)")
+      ->check(CLI::IsMember({19200, 38400}));
   app.add_option("--fault", faults, "inject kind@cycle[:value]: bad_crc, drop_status, delay_status, garbage, "
                                     "drop_correction, hang_up");
-  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off; default from the config: 20)");
-  app.add_option("--cpu", cpu, "run the cycle loop on this CPU (-1 = any; default from the config: any)");
+  app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off; default from the config: 20)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", cpu, "run the cycle loop on this CPU (-1 = any; default from the config: any)")
+      ->check(CLI::Range(-1, 4095));
   app.add_option("--line-writes", line_writes, "per_byte (default) or per_message: how often the loop wakes to pace bytes");
-  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)");
+  app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
+      ->check(hpt::cli::NonNegativeDuration());
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
   std::string participant_path, topic_suffix;
   int domain = -1;
   bool no_dds = false;
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
-  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--topic-suffix", topic_suffix, "suffix of the simulation topic (tests)");
   app.add_flag("--no-dds", no_dds, "do not publish the true flange pose on hpt/sim/flange");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   hpt::puma_alter::EmulatorConfig cfg;
   if (!config_path.empty()) {

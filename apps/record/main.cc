@@ -10,6 +10,7 @@
 // config type (T is value-initialized there); silenced for that header only, first included here.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "hpt/cli/command_line.h"
 #include "hpt/core/config.h"
 #pragma GCC diagnostic pop
 
@@ -115,14 +116,19 @@ int main(int argc, char** argv) {
   app.add_option("--topic", topics, "topic of topics.h to subscribe to at once (repeatable)");
   app.add_flag("--no-discover", no_discover, "record only the --topic list");
   app.add_flag("--wait-for-command", wait_for_command, "wait for kRecorderStart on the command topic");
-  app.add_option("--duration-s", duration_s, "stop after this many seconds (0 = until a signal)");
-  app.add_option("--rotate-mb", rotate_mb, "start a new file every this many MB");
-  app.add_option("--rotate-s", rotate_s, "start a new file every this many seconds of data");
+  app.add_option("--duration-s", duration_s, "stop after this many seconds (0 = until a signal)")
+      ->check(hpt::cli::NonNegativeDuration());
+  app.add_option("--rotate-mb", rotate_mb, "start a new file every this many MB")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--rotate-s", rotate_s, "start a new file every this many seconds of data")
+      ->check(hpt::cli::NonNegativeDuration());
   app.add_option("--calibration", calibration, "calibration file to attach (repeatable)");
-  app.add_option("--status-period-s", status_period_s, "live counts period, s (0 = quiet)");
-  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)");
+  app.add_option("--status-period-s", status_period_s, "live counts period, s (0 = quiet)")
+      ->check(hpt::cli::NonNegativeDuration());
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   hpt::recorder::DdsRecorderConfig cfg;
   if (!config_path.empty()) {

@@ -27,6 +27,7 @@
 #include <optional>
 #include <thread>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/msg_conversions.h"
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", rt_priority,
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
       ->check(CLI::Range(0, 99));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that all of them (the middleware's reception threads and the
   // truth worker: the capture -> image path) inherit it.
   if (rt_priority > 0) (void)hpt::EnterRealtime("world", rt_priority, false);

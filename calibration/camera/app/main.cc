@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hpt/calib/camera_tool.h"
+#include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Zhang camera calibration from chessboard images"};
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
   app.add_flag("--robust", robust, "Cauchy loss, then reject flagged outliers and re-solve");
   app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
   app.add_option("--views", views, "views to synthesize");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   hpt::calib::ChessboardSpec board{cols, rows, square_mm};
   if (!synth.empty()) {

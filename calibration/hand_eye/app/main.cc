@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hpt/calib/hand_eye_tool.h"
+#include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Hand-eye calibration (AX = YB refined on reprojection error, AX = XB for comparison)"};
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
   app.add_option("--pixel-sigma", opt.solver.noise.pixel_px, "corner noise, px");
   app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
   app.add_option("--stations", stations, "stations to synthesize");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (!synth.empty()) {
     const auto n = hpt::calib::SynthesizeHandEyeDataset(synth, stations, 1);
     if (!n) {

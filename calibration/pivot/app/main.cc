@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hpt/calib/pivot_tool.h"
+#include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Driver endpoint (pivot) calibration: least squares and the paper's averaging"};
@@ -19,7 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-scatter-mm", opt.solver.max_tip_scatter_mm, "tip scatter gate, mm");
   app.add_option("--synthesize", synth, "write a synthetic data set into this folder and exit");
   app.add_option("--stations", stations, "stations to synthesize");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (!synth.empty()) {
     const auto n = hpt::calib::SynthesizePivotDataset(synth, stations, 1);
     if (!n) {

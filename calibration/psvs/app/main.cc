@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hpt/calib/psvs_tool.h"
+#include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"PSVS joint calibration (both virtual views, shared real camera) and mirrors alignment check"};
@@ -14,7 +15,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "PSVS calibration file to write");
   app.add_option("--plot", plot, "residual plot PNG to write");
   app.add_option("--synthesize", synth, "write a synthetic data set into this folder and exit");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (!synth.empty()) {
     const auto n = hpt::calib::SynthesizePsvsDataset(synth, 1);
     if (!n) {
