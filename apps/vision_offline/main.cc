@@ -4,10 +4,19 @@
 //   c_g_{x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg}, c_p_{...}   (G and the tip P in C)
 //   w_g_{...}, w_p_{...}                                           (in W; empty without flange poses)
 //   sigma_{x,y,z}_mm                                               (1-sigma of G in C)
+// A lost row leaves every pose field empty. A position_only row (two sources seen: G's position
+// but no orientation) fills only c_g_{x,y,z}_mm, w_g_{x,y,z}_mm and sigma: its angles and both
+// tips are left empty, since the tracker has no orientation to put there (it would give 0 and a
+// tip equal to G, which a reader could take for a pose).
+// In an image folder, a file that cannot be read or decoded, or is not a complex image of the
+// calibration's size, is skipped with a warning naming it; the run goes on and the CSV is
+// written without its row.
 // Flange poses (optional) are a CSV with the header stamp_ns,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg
 // (X_W_F as the paper's state vector, stamps on the image time line: frame index / rate for a
 // folder, the video position for a video); the tracker interpolates them at each frame's time.
-// Exit codes: 0 done, 2 bad command line or configuration, 3 unreadable input, 4 output error.
+// Exit codes: 0 done, 2 bad command line or configuration, 3 unreadable input (a video frame, a
+// folder or file that cannot be opened), 4 output error, 5 the CSV was written but image files of
+// the folder were skipped (each named on stderr, their count in the last line).
 
 #include <CLI/CLI.hpp>
 
@@ -18,6 +27,7 @@
 #include <vector>
 
 #include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/cli/command_line.h"
 #include "hpt/core/config.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/models/psvs_camera.h"
@@ -81,12 +91,19 @@ hpt::Status LoadFlangePoses(const std::string& path, hpt::tob_tracker::TobTracke
   return hpt::Ok();
 }
 
-void Append(std::string* row, const hpt::StateVector& s) {
+// The six fields of `s`, or with `position_only` its three positions and three empty angles.
+void Append(std::string* row, const hpt::StateVector& s, bool position_only = false) {
   char buf[160];
-  std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", s.x_mm, s.y_mm, s.z_mm, s.yaw_deg, s.pitch_deg,
-                s.roll_deg);
+  if (position_only) {
+    std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,,,", s.x_mm, s.y_mm, s.z_mm);
+  } else {
+    std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", s.x_mm, s.y_mm, s.z_mm, s.yaw_deg, s.pitch_deg,
+                  s.roll_deg);
+  }
   *row += buf;
 }
+
+constexpr const char* kEmptyState = ",,,,,,";
 
 }  // namespace
 
@@ -104,7 +121,7 @@ int main(int argc, char** argv) {
   app.add_option("--tracker-config", tracker_cfg_path, "TOB tracker config YAML: TOB model, hand-eye X_F_C, flange mode");
   app.add_option("--rate-hz", rate_hz, "frame rate of an image folder, Hz (its time line)")->check(CLI::PositiveNumber);
   app.add_option("--max-frames", max_frames, "stop after this many frames (-1: all)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   auto camera = hpt::models::LoadPsvsCalibration(calibration);
   if (!camera) return Fail(2, camera.error().ToString());
@@ -135,25 +152,37 @@ int main(int argc, char** argv) {
 
   std::error_code ec;
   if (!std::filesystem::exists(input, ec)) return Fail(3, "input " + input + " does not exist (an image folder or a video file)");
-  auto source = std::filesystem::is_directory(input, ec) ? hpt::psvs_grabber::OpenImageFolder(input, rate_hz)
-                                                         : hpt::psvs_grabber::OpenVideoFile(input);
+  const bool folder = std::filesystem::is_directory(input, ec);
+  auto source = folder ? hpt::psvs_grabber::OpenImageFolder(input, rate_hz) : hpt::psvs_grabber::OpenVideoFile(input);
   if (!source) return Fail(3, source.error().ToString());
 
   std::string csv = "frame,time_s,status,sources_seen";
   for (const char* frame : {"c_g", "c_p", "w_g", "w_p"})
     for (const char* f : {"x_mm", "y_mm", "z_mm", "yaw_deg", "pitch_deg", "roll_deg"}) csv += std::string(",") + frame + "_" + f;
   csv += ",sigma_x_mm,sigma_y_mm,sigma_z_mm\n";
-  int frames = 0, full = 0;
+  int frames = 0, full = 0, skipped = 0;
+  // A folder's bad file is skipped (the folder source reads the next file on the next call); a
+  // video's bad frame ends the run.
+  const auto skip = [&](const hpt::Error& e) {
+    std::fprintf(stderr, "hpt_vision_offline: warning: skipped %s\n", e.ToString().c_str());
+    ++skipped;
+  };
   hpt::blob_extractor::BlobSet blobs;
   while (max_frames < 0 || frames < max_frames) {
     auto next = (*source)->Next();
+    if (!next && folder) {
+      skip(next.error());
+      continue;
+    }
     if (!next) return Fail(3, next.error().ToString());
     if (!*next) break;
     const hpt::psvs_grabber::Frame& frame = **next;
     if (auto s = hpt::psvs_grabber::CheckComplexImage(frame.image, camera->image_width_px, camera->image_height_px,
                                                        frame.origin);
         !s) {
-      return Fail(3, s.error().ToString());
+      if (!folder) return Fail(3, s.error().ToString());
+      skip(s.error());
+      continue;
     }
     const hpt::blob_extractor::ImageView view{frame.image.ptr<std::uint8_t>(0), frame.image.cols, frame.image.rows,
                                               static_cast<int>(frame.image.step[0])};
@@ -177,13 +206,16 @@ int main(int argc, char** argv) {
     if (est.status == hpt::tob_tracker::TobStatus::kLost) {
       row += ",,,,,,,,,,,,,,,,,,,,,,,,,,,";
     } else {
-      Append(&row, est.c_g);
-      Append(&row, est.c_p);
+      const bool position_only = est.status == hpt::tob_tracker::TobStatus::kPositionOnly;
+      Append(&row, est.c_g, position_only);
+      if (position_only) row += kEmptyState;
+      else Append(&row, est.c_p);
       if (world && est.world_valid) {
-        Append(&row, est.w_g);
-        Append(&row, est.w_p);
+        Append(&row, est.w_g, position_only);
+        if (position_only) row += kEmptyState;
+        else Append(&row, est.w_p);
       } else {
-        row += ",,,,,,,,,,,,";
+        row += std::string(kEmptyState) + kEmptyState;
       }
       char sig[96];
       std::snprintf(sig, sizeof(sig), ",%.5f,%.5f,%.5f", est.position_sigma_mm.x(), est.position_sigma_mm.y(),
@@ -197,5 +229,9 @@ int main(int argc, char** argv) {
   if (auto s = hpt::WriteFileAtomically(output, csv); !s) return Fail(4, s.error().ToString());
   std::fprintf(stderr, "hpt_vision_offline: %d frames from %s, %d with a full TOB pose, written to %s\n", frames,
                (*source)->Describe().c_str(), full, output.c_str());
+  if (skipped > 0) {
+    std::fprintf(stderr, "hpt_vision_offline: %d image file%s skipped (named above)\n", skipped, skipped == 1 ? "" : "s");
+    return 5;
+  }
   return 0;
 }
