@@ -55,6 +55,15 @@ Expected<double> ParseDouble(std::string_view s, std::string_view source, std::s
   return v;
 }
 
+// One of x y z yaw pitch roll (k = 0..5); an angle (k >= 3) must lie in [-kMaxAngleDeg, kMaxAngleDeg].
+Expected<double> ParseStateField(std::string_view s, std::string_view source, std::size_t line, std::size_t k) {
+  HPT_ASSIGN_OR_RETURN(const double v, ParseDouble(s, source, line, kStateNames[k]));
+  if (k >= 3 && std::abs(v) > kMaxAngleDeg) {
+    return LineError(source, line, std::string(kStateNames[k]) + ": " + Quoted(s) + " is outside [-360, 360] deg");
+  }
+  return v;
+}
+
 Expected<int> ParseInt(std::string_view s, std::string_view source, std::size_t line, const char* field, int lo,
                        int hi) {
   int v = 0;
@@ -127,7 +136,7 @@ Expected<Path> ParsePathText(std::string_view text, std::string_view source) {
     }
     std::array<double, 6> a{};
     for (std::size_t k = 0; k < 6; ++k) {
-      HPT_ASSIGN_OR_RETURN(a[k], ParseDouble(fields[k], source, ln + 1, kStateNames[k]));
+      HPT_ASSIGN_OR_RETURN(a[k], ParseStateField(fields[k], source, ln + 1, k));
     }
     PathPoint p;
     p.index = static_cast<int>(path.points.size());
@@ -164,7 +173,7 @@ Expected<Path> ParsePathCsv(std::string_view text, std::string_view source) {
     HPT_ASSIGN_OR_RETURN(p.time_s, ParseDouble(f[1], source, ln + 1, "time_s"));
     std::array<double, 6> a{};
     for (std::size_t k = 0; k < 6; ++k) {
-      HPT_ASSIGN_OR_RETURN(a[k], ParseDouble(f[2 + k], source, ln + 1, kStateNames[k]));
+      HPT_ASSIGN_OR_RETURN(a[k], ParseStateField(f[2 + k], source, ln + 1, k));
     }
     p.w = StateVector::FromArray(a);
     HPT_ASSIGN_OR_RETURN(p.sources_seen, ParseInt(f[8], source, ln + 1, "sources_seen", 0, 3));

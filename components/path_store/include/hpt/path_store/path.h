@@ -15,7 +15,10 @@
 ///
 /// Both are written atomically (WriteFileAtomically: a reader never sees half a file). Read
 /// errors are kProtocolError naming the file, the line number, the field and the bad value
-/// ("path.csv:12: z_mm: '1.2.3' is not a number"); a missing file is kNotFound.
+/// ("path.csv:12: z_mm: '1.2.3' is not a number"); a missing file is kNotFound. Every number must
+/// be finite, and an angle (yaw, pitch, roll) within [-kMaxAngleDeg, kMaxAngleDeg]
+/// ("path.txt:3: yaw_deg: '7200' is outside [-360, 360] deg"): a larger one is no pose this
+/// project writes, and compared modulo 360 it would pass for a small error.
 /// State vectors are in W: mm and degrees, R = Rz(yaw) Ry(pitch) Rx(roll) (state_vector.h).
 
 #include <filesystem>
@@ -48,6 +51,9 @@ struct Path {
   PathOf of = PathOf::kG;
   std::vector<PathPoint> points;
 };
+
+/// The largest magnitude of an angle a path file may hold, deg.
+inline constexpr double kMaxAngleDeg = 360.0;
 
 /// The CSV header line (without line end).
 inline constexpr std::string_view kCsvHeader =
