@@ -1,9 +1,15 @@
 // hpt_mcap_tool: inspect, dump, check and recover MCAP recordings.
-//   hpt_mcap_tool info <file>                        summary: channels, counts, chunks, attachments
+//   hpt_mcap_tool info <file> [--no-verify]          summary: channels, counts, chunks, attachments,
+//                                                    and a pass over the data comparing every CRC
 //   hpt_mcap_tool cat <file> [--topic T]... [--start-ns N] [--end-ns N] [--linear]
 //   hpt_mcap_tool check <file>                       linear pass with every CRC; problems with offsets
 //   hpt_mcap_tool recover <in> <out> [--compression zstd|lz4|none]
-// Exit codes: 0 fine, 1 problems found or the operation failed, 2 bad command line.
+// `info` reads the summary section for its figures, then (unless --no-verify) reads every record
+// to compare the CRCs the file holds: each chunk's, each attachment's and the data section's. Its
+// last line says which it compared ("crc:         verified ...") or that it did not; a CRC that
+// does not match is listed with the byte offset of its record and fails the command (exit 1).
+// Exit codes: 0 fine, 1 problems found (for info: a CRC mismatch or a damaged record too) or the
+// operation failed, 2 bad command line.
 #include <CLI/CLI.hpp>
 
 #include <cinttypes>
@@ -12,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "hpt/cli/command_line.h"
 #include "hpt/recorder/mcap_reader.h"
 #include "hpt/recorder/mcap_recovery.h"
 
@@ -25,7 +32,29 @@ std::string Seconds(uint64_t ns) {
   return buf;
 }
 
-int Info(const std::string& path) {
+// The CRC pass of `info`: compares every CRC the file holds and prints what it compared and
+// every problem met. Returns 0 when everything matched and no record was damaged, else 1.
+int ReportCrcs(const hpt::recorder::LinearScan& scan) {
+  std::printf("crc:         verified %" PRIu64 " chunk CRCs, %" PRIu64 " attachment CRCs, data section CRC %s: %s\n",
+              scan.chunk_crcs_checked, scan.attachment_crcs_checked, scan.data_crc_checked ? "compared" : "absent",
+              scan.crc_mismatches == 0 ? "all match" : (std::to_string(scan.crc_mismatches) + " do not match").c_str());
+  for (const auto& p : scan.problems) std::printf("problem: %s\n", p.ToString().c_str());
+  if (scan.problem_count > scan.problems.size()) {
+    std::printf("... and %" PRIu64 " more problems\n", scan.problem_count - scan.problems.size());
+  }
+  return scan.problem_count == 0 ? 0 : 1;
+}
+
+int VerifyCrcs(McapReader* reader) {
+  auto scan = reader->ReadLinear({}, [](const hpt::recorder::MessageView&) { return true; });
+  if (!scan) {
+    std::fprintf(stderr, "hpt_mcap_tool: %s\n", scan.error().message.c_str());
+    return 1;
+  }
+  return ReportCrcs(*scan);
+}
+
+int Info(const std::string& path, bool verify) {
   auto reader = McapReader::Open(path);
   if (!reader) {
     std::fprintf(stderr, "hpt_mcap_tool: %s\n", reader.error().message.c_str());
@@ -80,7 +109,11 @@ int Info(const std::string& path) {
       std::printf("  %s\n", m->name.c_str());
       for (const auto& [k, v] : m->metadata) std::printf("    %s: %s\n", k.c_str(), v.c_str());
     }
-    return 0;
+    if (!verify) {
+      std::printf("crc:         not verified (--no-verify)\n");
+      return 0;
+    }
+    return VerifyCrcs(reader->get());
   }
   std::printf("summary:     unavailable (%s); linear pass:\n", summary.error().message.c_str());
   std::map<uint16_t, uint64_t> counts;
@@ -97,7 +130,7 @@ int Info(const std::string& path) {
   for (const auto& [id, c] : scan->channels) {
     std::printf("  %3u %-36s %8" PRIu64 " msgs\n", id, c.topic.c_str(), counts[id]);
   }
-  for (const auto& p : scan->problems) std::printf("problem: %s\n", p.ToString().c_str());
+  (void)ReportCrcs(*scan);
   return 1;
 }
 
@@ -187,8 +220,10 @@ int main(int argc, char** argv) {
   uint64_t end_ns = UINT64_MAX;
   bool linear = false;
 
-  auto* info = app.add_subcommand("info", "summary of a recording");
+  bool no_verify = false;
+  auto* info = app.add_subcommand("info", "summary of a recording, and a pass comparing its CRCs");
   info->add_option("file", file, "MCAP file")->required();
+  info->add_flag("--no-verify", no_verify, "summary only: do not read the data to compare the CRCs");
   auto* cat = app.add_subcommand("cat", "one line per message (log time, topic, sequence, size, first bytes)");
   cat->add_option("file", file, "MCAP file")->required();
   cat->add_option("--topic", topics, "only these topics (repeatable)");
@@ -201,12 +236,8 @@ int main(int argc, char** argv) {
   recover->add_option("in", file, "damaged or cut MCAP file")->required();
   recover->add_option("out", out, "recovered MCAP file (must differ from in)")->required();
   recover->add_option("--compression", compression, "zstd, lz4 or none");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  if (*info) return Info(file);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
+  if (*info) return Info(file, !no_verify);
   if (*cat) return Cat(file, hpt::recorder::ReadFilter{topics, start_ns, end_ns}, linear);
   if (*check) return Check(file);
   if (*recover) return Recover(file, out, compression);

@@ -80,6 +80,12 @@ uint64_t Le64(const uint8_t* p) {
   return v;
 }
 
+uint32_t Le32(const uint8_t* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= uint32_t{p[i]} << (8 * i);
+  return v;
+}
+
 Error ProtocolError(uint64_t offset, const std::string& what) {
   return MakeError(ErrorCode::kProtocolError, "MCAP byte " + std::to_string(offset) + ": " + what);
 }
@@ -512,11 +518,13 @@ Expected<LinearScan> McapReader::ReadLinear(const ReadFilter& filter, const Mess
             break;
           }
           if (chunk->uncompressed_crc != 0) {
+            ++scan.chunk_crcs_checked;
             const uint32_t crc = ComputeCrc32(records);
             if (crc != chunk->uncompressed_crc) {
               problem(at, "Chunk CRC " + std::to_string(crc) + " does not match the stored " +
                               std::to_string(chunk->uncompressed_crc) + ": chunk skipped");
               ++scan.chunks_bad;
+              ++scan.crc_mismatches;
               break;
             }
           }
@@ -564,9 +572,19 @@ Expected<LinearScan> McapReader::ReadLinear(const ReadFilter& filter, const Mess
           break;
         }
         case Opcode::kAttachment: {
+          // The stored CRC is the content's last 4 bytes, over all before it (0 = none);
+          // DecodeAttachment compares it too and fails on a mismatch.
+          const uint32_t stored = c.size() >= 4 ? Le32(c.data() + c.size() - 4) : 0;
+          if (stored != 0) {
+            ++scan.attachment_crcs_checked;
+            if (ComputeCrc32(c.first(c.size() - 4)) != stored) ++scan.crc_mismatches;
+          }
           auto a = internal::DecodeAttachment(c);
-          if (!a) problem(at, a.error().message);
-          else scan.attachments.push_back(std::move(*a));
+          if (!a) {
+            problem(at, a.error().message);
+          } else {
+            scan.attachments.push_back(std::move(*a));
+          }
           break;
         }
         case Opcode::kMetadata: {
@@ -582,8 +600,10 @@ Expected<LinearScan> McapReader::ReadLinear(const ReadFilter& filter, const Mess
           if (!crc) {
             problem(at, crc.error().message);
           } else if (*crc != 0) {
+            scan.data_crc_checked = true;
             scan.data_crc_ok = *crc == data_crc.value();
             if (!scan.data_crc_ok) {
+              ++scan.crc_mismatches;
               problem(at, "data section CRC " + std::to_string(data_crc.value()) + " does not match DataEnd's " +
                               std::to_string(*crc));
             }

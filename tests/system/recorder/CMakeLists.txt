@@ -36,13 +36,14 @@ hpt_recorder_add_node_test(NAME recorder_js_independent_reader SCRIPT check_reco
        "${HPT_RECORDER_JS_SESSION}/session_zstd.mcap")
 
 # The real hpt_record killed with SIGKILL, then hpt_mcap_tool check and recover.
-hpt_add_test(NAME recorder_system_test SOURCES record_process_test.cc
+# hpt_mcap_tool info on a recording with a corrupted chunk.
+hpt_add_test(NAME recorder_system_test SOURCES record_process_test.cc mcap_tool_info_test.cc
   DEPS hpt::recorder hpt::framework LABELS system TIMEOUT 120)
 add_dependencies(recorder_system_test hpt_record hpt_mcap_tool)
 
 # A live teaching session (hpt_demo's processes) recorded by hpt_record, replayed by hpt_replay to
 # typed and raw subscribers, and re-taught by hpt_lockstep --recording. SERIAL: real time.
 hpt_add_test(NAME recorder_teach_session_test SOURCES teach_session_test.cc
-  DEPS hpt::recorder hpt::recorder_testing hpt::framework hpt::path_store LABELS system TIMEOUT 300 SERIAL)
+  DEPS hpt::recorder hpt::recorder_testing hpt::framework hpt::path_store hpt::host LABELS system TIMEOUT 300 SERIAL)
 add_dependencies(recorder_teach_session_test hpt_record hpt_replay hpt_lockstep hpt_demo hpt_client hpt_world
   hpt_puma_sim hpt_alter_adapter hpt_launch)

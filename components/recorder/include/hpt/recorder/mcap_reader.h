@@ -95,6 +95,10 @@ struct LinearScan {
   uint64_t unknown_records = 0; ///< records with an opcode unknown to this reader, skipped
   bool data_end_seen = false;   ///< the DataEnd record was reached
   bool data_crc_ok = false;     ///< DataEnd held a CRC and it matched (false when 0 / absent)
+  bool data_crc_checked = false;  ///< DataEnd held a CRC (not 0), compared with the data section's
+  uint64_t chunk_crcs_checked = 0;       ///< chunks whose stored CRC (not 0) was compared, matching or not
+  uint64_t attachment_crcs_checked = 0;  ///< attachments whose stored CRC (not 0) was compared
+  uint64_t crc_mismatches = 0;  ///< CRCs compared that did not match (each also a Problem)
   bool footer_seen = false;     ///< the Footer and trailing magic were found where they belong
   uint64_t valid_end = 0;       ///< file offset just after the last complete, well-formed record
   uint64_t problem_count = 0;   ///< all problems, including those not kept
