@@ -44,9 +44,9 @@ int main(int argc, char** argv) {
   app.add_option("--pattern", pattern, "internal command source: none, circle (a horizontal circle), line (back and forth)")
       ->check(CLI::IsMember({"none", "circle", "line"}));
   app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s")
-      ->check(CLI::PositiveNumber);
+      ->check(hpt::cli::Positive());
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)")
       ->check(CLI::Range(0, 99));
   app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)")
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 99));
   app.add_option("--command-wait-ms", command_wait_ms,
                  "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
   app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");

@@ -257,7 +257,7 @@ int Main(int argc, char** argv) {
   app.add_option("--domain", domain, "override the DDS domain id")
       ->check(CLI::Range(0, 232));
   app.add_option("--width", resolution, "640 (640x480) or 1280 (1280x1024)")->check(CLI::IsMember({640, 1280}));
-  app.add_option("--frames", source.frames, "frames to send / expect")->check(CLI::PositiveNumber);
+  app.add_option("--frames", source.frames, "frames to send / expect")->check(hpt::cli::Positive());
   app.add_option("--rate", source.rate_hz, "frame rate, Hz")->check(CLI::Range(0.1, 1000.0));
   app.add_option("--corrupt-every", source.corrupt_every, "declare a wrong size on every N-th frame (tests)");
   app.add_option("--topic-suffix", topic_suffix, "appended to the image topic name (tests)");

@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(-1, 4095));
   app.add_option("--line-writes", line_writes, "per_byte (default) or per_message: how often the loop wakes to pace bytes");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
   std::string participant_path, topic_suffix;
   int domain = -1;

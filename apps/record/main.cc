@@ -117,14 +117,14 @@ int main(int argc, char** argv) {
   app.add_flag("--no-discover", no_discover, "record only the --topic list");
   app.add_flag("--wait-for-command", wait_for_command, "wait for kRecorderStart on the command topic");
   app.add_option("--duration-s", duration_s, "stop after this many seconds (0 = until a signal)")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--rotate-mb", rotate_mb, "start a new file every this many MB")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hpt::cli::NonNegative());
   app.add_option("--rotate-s", rotate_s, "start a new file every this many seconds of data")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--calibration", calibration, "calibration file to attach (repeatable)");
   app.add_option("--status-period-s", status_period_s, "live counts period, s (0 = quiet)")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
       ->check(CLI::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");

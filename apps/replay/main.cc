@@ -69,19 +69,19 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "DdsReplayerConfig YAML (player, wait_for_readers, ...)");
   app.add_option("--participant", participant_path, "ParticipantConfig YAML");
   app.add_option("--rate", rate, "speed factor (2 = twice as fast)")
-      ->check(CLI::PositiveNumber);
+      ->check(hpt::cli::Positive());
   app.add_option("--start-s", start_s, "window start, s after the first message")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--end-s", end_s, "window end, s after the first message")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--allow", allow, "topic pattern to play (repeatable)");
   app.add_option("--deny", deny, "topic pattern not to play (repeatable)");
   app.add_flag("--loop", loop, "play the window again and again");
   app.add_flag("--step", step, "one message per line read from stdin");
   app.add_option("--wait-for-readers", wait_for_readers, "readers each writer waits for before playing")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hpt::cli::NonNegative());
   app.add_option("--wait-s", wait_s, "how long to wait for them, s")
-      ->check(hpt::cli::NonNegativeDuration());
+      ->check(hpt::cli::NonNegative());
   app.add_option("--realtime-priority", realtime_priority,
                  "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)")
       ->check(CLI::Range(0, 99));

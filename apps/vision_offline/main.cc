@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
   app.add_option("--extractor-config", extractor_cfg_path, "blob extractor config YAML (image size from the calibration)");
   app.add_option("--triangulator-config", triangulator_cfg_path, "triangulator config YAML (camera from the calibration)");
   app.add_option("--tracker-config", tracker_cfg_path, "TOB tracker config YAML: TOB model, hand-eye X_F_C, flange mode");
-  app.add_option("--rate-hz", rate_hz, "frame rate of an image folder, Hz (its time line)")->check(CLI::PositiveNumber);
+  app.add_option("--rate-hz", rate_hz, "frame rate of an image folder, Hz (its time line)")->check(hpt::cli::Positive());
   app.add_option("--max-frames", max_frames, "stop after this many frames (-1: all)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 

@@ -17,17 +17,26 @@ std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
   return std::nullopt;
 }
 
-CLI::Validator NonNegativeDuration() {
+namespace {
+
+// A validator of a finite number above `min` (or at least `min` when `inclusive`).
+CLI::Validator LowerBound(double min, bool inclusive, const char* name) {
+  const std::string bound = std::string(inclusive ? ">= " : "> ") + (min == 0.0 ? "0" : std::to_string(min));
   return CLI::Validator(
-      [](std::string& value) -> std::string {
+      [=](std::string& value) -> std::string {
         char* end = nullptr;
         const double v = std::strtod(value.c_str(), &end);
-        if (end == value.c_str() || *end != '\0' || !std::isfinite(v) || v < 0.0) {
-          return value + " must be >= 0 (a duration)";
-        }
+        const bool number = end != value.c_str() && *end == '\0' && std::isfinite(v);
+        if (!number || v < min || (!inclusive && v == min)) return value + " must be a number " + bound;
         return {};
       },
-      "NONNEGATIVE");
+      name);
 }
+
+}  // namespace
+
+CLI::Validator NonNegative() { return LowerBound(0.0, true, "NONNEGATIVE"); }
+
+CLI::Validator Positive() { return LowerBound(0.0, false, "POSITIVE"); }
 
 }  // namespace hpt::cli

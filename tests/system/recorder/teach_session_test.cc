@@ -27,6 +27,7 @@
 #include <thread>
 
 #include "hpt/core/config.h"
+#include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"

@@ -198,7 +198,9 @@ TEST(PlayerTest, WakeAheadAnnouncesAWindowAroundEachDueTimeBeforeItsMessageIsSen
     const Window& w = windows[i];
     EXPECT_EQ(w.until_ns - w.from_ns, 3'000'000) << "2 ms ahead of the due time to 1 ms after it";
     EXPECT_GE(sends[i].second, w.from_ns + 2'000'000) << "message " << i << " is not sent before its due time";
-    if (i > 0) EXPECT_GE(w.from_ns, windows[i - 1].from_ns) << "windows in time order";
+    if (i > 0) {
+      EXPECT_GE(w.from_ns, windows[i - 1].from_ns) << "windows in time order";
+    }
   }
 }
 

@@ -18,8 +18,12 @@ inline constexpr int kBadCommandLine = 2;
 /// nullopt when the command line was parsed and the app goes on.
 std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv);
 
-/// A validator for a duration, a period or a wait: a finite number >= 0. A rejected value fails
-/// the parse with "<option>: <value> must be >= 0 (a duration)".
-CLI::Validator NonNegativeDuration();
+/// A validator for a duration, a period, a wait or a count: a finite number >= 0. A rejected
+/// value fails the parse with "<option>: <value> must be a number >= 0".
+CLI::Validator NonNegative();
+
+/// A validator for a rate or a speed: a finite number > 0. A rejected value fails the parse with
+/// "<option>: <value> must be a number > 0".
+CLI::Validator Positive();
 
 }  // namespace hpt::cli
