@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "hpt/blob_extractor/blob_extractor_component.h"
+#include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/core/time.h"
 #include "hpt/framework/component.h"
@@ -368,7 +369,7 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", rt_priority,
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
       ->check(CLI::Range(0, 99));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that all of them (the middleware's reception threads, the
   // grabber's render thread: the whole image -> screw path) inherit it.
   if (rt_priority > 0) (void)hpt::EnterRealtime("client", rt_priority, false);

@@ -26,6 +26,7 @@
 #include <thread>
 
 #include "../launch/launcher.h"
+#include "hpt/cli/command_line.h"
 #include "hpt/core/config.h"
 #include "hpt/framework/participant.h"
 #include "hpt/path_store/path.h"
@@ -79,13 +80,7 @@ int main(int argc, char** argv) {
   app.add_option("--timeout-s", timeout_s, "stop everything after this long, s");
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
   app.add_flag("--no-playback", no_playback, "teach only");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help and friends exit 0; every other parse error is a bad command line (exit 2, as
-    // above), not CLI11's own code.
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
 
   auto session = hpt::LoadConfig<hpt::client::SessionConfig>(session_path);

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hpt/calib/camera_tool.h"
+#include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Zhang camera calibration from chessboard images"};
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("--views", views, "views to synthesize");
   app.add_flag("--no-margin", no_margin,
                "with --synthesize: boards printed without a light margin that fill the image (e.g. --cols 7 --rows 5)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   hpt::calib::ChessboardSpec board{cols, rows, square_mm};
   if (!synth.empty()) {
