@@ -112,7 +112,7 @@ constexpr double kScaleFloorPx2 = 1e-12;
 }  // namespace
 
 int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probability,
-                 std::vector<std::vector<bool>>* outlier) {
+                 std::vector<std::vector<bool>>* outlier, std::vector<double>* view_sigma_px) {
   // Under the noise model (each view v isotropic Gaussian, per-coordinate sigma_v), |r|^2 /
   // sigma_v^2 is chi-square with 2 degrees of freedom: P(|r|^2 > t^2 sigma_v^2) = exp(-t^2 / 2),
   // so t^2 = -2 ln(probability) (chi2_2 quantile).
@@ -125,6 +125,7 @@ int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probabili
   std::vector<double> all;
   for (const auto& v : q_px2) all.insert(all.end(), v.begin(), v.end());
   outlier->assign(q_px2.size(), {});
+  if (view_sigma_px != nullptr) view_sigma_px->assign(q_px2.size(), std::sqrt(kScaleFloorPx2));
   if (all.empty()) return 0;
   // Start: robust scales from medians, global and per view. A view's scale is never below the
   // global one: corner errors differ between views (square size, blur, tilt), and a point is
@@ -132,8 +133,11 @@ int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probabili
   // so that a view with few points cannot shrink its own threshold.
   double global2 = std::max(Median(all) / median_chi2, kScaleFloorPx2);
   std::vector<double> scale2(q_px2.size());
+  // Each view's own scale (px^2), before the max with the global one.
+  std::vector<double> view2(q_px2.size(), 0.0);
   for (size_t v = 0; v < q_px2.size(); ++v) {
-    scale2[v] = q_px2[v].empty() ? global2 : std::max(global2, Median(q_px2[v]) / median_chi2);
+    view2[v] = q_px2[v].empty() ? 0.0 : Median(q_px2[v]) / median_chi2;
+    scale2[v] = std::max(global2, view2[v]);
   }
   int count = -1;
   for (int iteration = 0; iteration < 20; ++iteration) {
@@ -151,7 +155,7 @@ int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probabili
     // for the truncated chi-square), with the same per-view rule.
     double sum_all = 0.0;
     int n_all = 0;
-    std::vector<double> view2(q_px2.size(), 0.0);
+    std::vector<double> kept2(q_px2.size(), 0.0);
     for (size_t v = 0; v < q_px2.size(); ++v) {
       double sum = 0.0;
       int m = 0;
@@ -162,13 +166,36 @@ int FlagOutliers(const std::vector<std::vector<double>>& q_px2, double probabili
       }
       sum_all += sum;
       n_all += m;
-      view2[v] = m > 0 ? sum / m / truncated_mean_chi2 : 0.0;
+      kept2[v] = m > 0 ? sum / m / truncated_mean_chi2 : 0.0;
     }
     if (n_all == 0) break;
+    view2 = kept2;
     global2 = std::max(sum_all / n_all / truncated_mean_chi2, kScaleFloorPx2);
     for (size_t v = 0; v < q_px2.size(); ++v) scale2[v] = std::max(global2, view2[v]);
   }
+  if (view_sigma_px != nullptr) {
+    for (size_t v = 0; v < q_px2.size(); ++v) (*view_sigma_px)[v] = std::sqrt(std::max(view2[v], kScaleFloorPx2));
+  }
   return count;
+}
+
+std::vector<bool> FlagNoisyViews(const std::vector<double>& view_sigma_px, double max_z, double min_ratio) {
+  std::vector<bool> noisy(view_sigma_px.size(), false);
+  if (view_sigma_px.empty()) return noisy;
+  const double floor_px = std::sqrt(kScaleFloorPx2);
+  std::vector<double> log_sigma;
+  for (const double s : view_sigma_px) {
+    log_sigma.push_back(std::log(std::isfinite(s) && s > floor_px ? s : floor_px));
+  }
+  const double m = Median(log_sigma);
+  std::vector<double> dev;
+  for (const double l : log_sigma) dev.push_back(std::abs(l - m));
+  // 1.4826 MAD: the standard deviation of normal log scales; floored so that a view within
+  // min_ratio of the median is never flagged (honest views differ by that much, and the MAD of
+  // 15 views can be small by chance).
+  const double spread = std::max(1.4826 * Median(dev), std::log(min_ratio) / max_z);
+  for (size_t v = 0; v < log_sigma.size(); ++v) noisy[v] = (log_sigma[v] - m) / spread > max_z;
+  return noisy;
 }
 
 Expected<Eigen::Matrix3d> EstimateHomography(const BoardView& view) {
@@ -276,12 +303,15 @@ Expected<ZhangResult> ClosedFormZhang(const std::vector<BoardView>& views, int w
 Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int width_px,
                                      int height_px, const ZhangOptions& options) {
   if (options.loss_scale_px <= 0.0 || !(options.outlier_probability > 0.0 && options.outlier_probability < 1.0) ||
-      options.max_iterations <= 0 || options.num_threads <= 0) {
+      options.max_iterations <= 0 || options.num_threads <= 0 || !(options.noisy_view_z > 0.0) ||
+      !(options.noisy_view_min_ratio > 1.0)) {
     return MakeError(ErrorCode::kInvalidConfig,
                      "ZhangOptions: loss_scale_px " + std::to_string(options.loss_scale_px) +
                          ", max_iterations " + std::to_string(options.max_iterations) +
                          ", num_threads " + std::to_string(options.num_threads) +
-                         " must all be > 0 and outlier_probability " +
+                         ", noisy_view_z " + std::to_string(options.noisy_view_z) +
+                         " must all be > 0, noisy_view_min_ratio " + std::to_string(options.noisy_view_min_ratio) +
+                         " > 1 and outlier_probability " +
                          std::to_string(options.outlier_probability) + " in (0, 1)");
   }
   HPT_ASSIGN_OR_RETURN(ZhangResult result,
@@ -354,14 +384,30 @@ Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int wi
     std::vector<std::vector<double>> q(views.size());
     for (size_t v = 0; v < views.size(); ++v)
       for (size_t i = 0; i < views[v].board_points.size(); ++i) q[v].push_back(residual_of(v, i).squaredNorm());
-    result.num_outliers = FlagOutliers(q, options.outlier_probability, &outlier);
+    result.num_outliers = FlagOutliers(q, options.outlier_probability, &outlier, &result.view_sigma_px);
   }
+  result.noisy_view = FlagNoisyViews(result.view_sigma_px, options.noisy_view_z, options.noisy_view_min_ratio);
+  result.num_noisy_views = static_cast<int>(std::count(result.noisy_view.begin(), result.noisy_view.end(), true));
   // Flagged points are dropped only when asked; the final solve is then plain least squares.
+  // Noisy views are dropped whole when asked (the final solve keeps the first solve's loss unless
+  // points are rejected too).
   std::vector<std::vector<bool>> flagged = outlier;
-  if (options.reject_outliers && result.num_outliers > 0) {
-    solve(false, &problem);
-  } else {
+  const bool reject_points = options.reject_outliers && result.num_outliers > 0;
+  if (!reject_points) {
     for (auto& o : outlier) std::fill(o.begin(), o.end(), false);
+  }
+  std::vector<std::vector<bool>> rejected_points = outlier;  // for the per-view RMS
+  std::vector<bool> excluded(views.size(), false);
+  if (options.exclude_noisy_views) {
+    for (size_t v = 0; v < views.size(); ++v) {
+      if (!result.noisy_view[v]) continue;
+      excluded[v] = true;
+      std::fill(outlier[v].begin(), outlier[v].end(), true);
+      ++result.num_excluded_views;
+    }
+  }
+  if (reject_points || result.num_excluded_views > 0) {
+    solve(!options.reject_outliers && options.loss != RobustLoss::kNone, &problem);
   }
   if (!summary.IsSolutionUsable()) {
     return MakeError(ErrorCode::kNotConverged, "Zhang refinement failed: " + summary.BriefReport());
@@ -382,17 +428,20 @@ Expected<ZhangResult> CalibrateZhang(const std::vector<BoardView>& views, int wi
     for (size_t i = 0; i < views[v].board_points.size(); ++i) {
       const Eigen::Vector2d r = residual_of(v, i);
       result.residuals_px[v].push_back(r);
-      if (outlier[v][i]) continue;
+      if (rejected_points[v][i]) continue;
       view_ssr += r.squaredNorm();
       ++view_n;
     }
+    // An excluded view's RMS is over its own points (against the first solve's pose), so that
+    // its noise shows in the report; it does not enter the totals.
     result.view_rms_px[v] = view_n > 0 ? std::sqrt(view_ssr / view_n) : 0.0;
+    if (excluded[v]) continue;
     ssr += view_ssr;
     n_in += view_n;
   }
   result.rms_px = std::sqrt(ssr / std::max(n_in, 1));
   result.num_residuals = 2 * n_in;
-  result.num_parameters = free_intr + free_dist + 6 * static_cast<int>(views.size());
+  result.num_parameters = free_intr + free_dist + 6 * (static_cast<int>(views.size()) - result.num_excluded_views);
   const int dof = result.num_residuals - result.num_parameters;
   if (dof <= 0) {
     return MakeError(ErrorCode::kInvalidArgument,

@@ -232,7 +232,7 @@ TEST(ZhangTest, CleanDataHasAtMostOneFalseOutlierFlagInAHundredCorners) {
       {"noise-free, Cauchy loss", 2, [&] { return MakeViews(15, 0.0, &rng); }, RobustLoss::kCauchy},
   };
   for (const auto& regime : regimes) {
-    int flagged = 0, points = 0;
+    int flagged = 0, points = 0, noisy_views = 0;
     for (int t = 0; t < regime.trials; ++t) {
       const auto views = regime.make();
       ZhangOptions opt;
@@ -241,10 +241,14 @@ TEST(ZhangTest, CleanDataHasAtMostOneFalseOutlierFlagInAHundredCorners) {
       const auto r = CalibrateZhang(views, 640, 480, opt);
       ASSERT_TRUE(r.has_value()) << r.error().ToString();
       flagged += r->num_outliers;
+      noisy_views += r->num_noisy_views;
       for (const auto& v : views) points += static_cast<int>(v.image_points.size());
     }
-    std::printf("%-28s %d of %d corners flagged (%.2f %%)\n", regime.name, flagged, points, 100.0 * flagged / points);
+    std::printf("%-28s %d of %d corners flagged (%.2f %%), %d of %d views noisy\n", regime.name, flagged, points,
+                100.0 * flagged / points, noisy_views, 15 * regime.trials);
     EXPECT_LE(flagged, points / 100) << regime.name;
+    // Honest views, however different their noise, are not thrown away.
+    EXPECT_EQ(noisy_views, 0) << regime.name;
   }
 }
 
@@ -265,6 +269,96 @@ TEST(ZhangTest, FlagOutliersJudgesEachPointAgainstTheNoiseOfItsView) {
   EXPECT_TRUE(flags[0].back());
   EXPECT_FALSE(flags[3].back());
   EXPECT_EQ(n, 1);
+}
+
+// A whole bad view (a board that moved during the exposure: every corner off by 1.5 px RMS while
+// the other views carry 0.06 px) is invisible to the per-point test, which judges each point
+// against its own view's scale. The per-view test flags it, and by default it is left out of
+// the final solve, which then equals the calibration without that view.
+TEST(ZhangTest, AViewWhoseCornersAreAllNoisyIsFlaggedAndExcluded) {
+  constexpr double kGoodPx = 0.06, kBadPx = 1.5;
+  constexpr size_t kBad = 4;
+  std::mt19937_64 rng(21);
+  auto views = MakeViews(15, 0.0, &rng);
+  for (size_t v = 0; v < views.size(); ++v) {
+    std::vector<BoardView> one = {views[v]};
+    AddPixelNoise(v == kBad ? kBadPx : kGoodPx, &rng, &one);
+    views[v] = one[0];
+  }
+  std::vector<BoardView> good = views;
+  good.erase(good.begin() + static_cast<long>(kBad));
+  const auto r = CalibrateZhang(views, 640, 480);
+  const auto r_good = CalibrateZhang(good, 640, 480);
+  ZhangOptions keep;
+  keep.exclude_noisy_views = false;
+  const auto r_kept = CalibrateZhang(views, 640, 480, keep);
+  ASSERT_TRUE(r.has_value() && r_good.has_value() && r_kept.has_value());
+  ASSERT_EQ(r->noisy_view.size(), views.size());
+  for (size_t v = 0; v < views.size(); ++v) EXPECT_EQ(r->noisy_view[v], v == kBad) << "view " << v;
+  EXPECT_EQ(r->num_noisy_views, 1);
+  EXPECT_EQ(r->num_excluded_views, 1);
+  EXPECT_GT(r->view_sigma_px[kBad], 10.0 * r->view_sigma_px[0]);
+  EXPECT_GT(r->view_rms_px[kBad], 1.0);  // reported, not hidden
+  EXPECT_EQ(r->num_residuals, r_good->num_residuals);
+  EXPECT_EQ(r->num_parameters, r_good->num_parameters);
+  // The estimate is that of the good views alone, and within 3 reported sigmas of the truth.
+  const PinholeCamera t = TrueCamera();
+  const double truth[4] = {t.fx_px, t.fy_px, t.cx_px, t.cy_px};
+  const double est[4] = {r->camera.fx_px, r->camera.fy_px, r->camera.cx_px, r->camera.cy_px};
+  const double est_good[4] = {r_good->camera.fx_px, r_good->camera.fy_px, r_good->camera.cx_px, r_good->camera.cy_px};
+  const double est_kept[4] = {r_kept->camera.fx_px, r_kept->camera.fy_px, r_kept->camera.cx_px, r_kept->camera.cy_px};
+  double z_kept = 0.0;
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(est[i], est_good[i], 1e-6) << i;
+    EXPECT_NEAR(est[i], truth[i], 3.0 * r->intrinsics_std[i]) << i;
+    z_kept = std::max(z_kept, std::abs(est_kept[i] - truth[i]) / r->intrinsics_std[i]);
+  }
+  EXPECT_NEAR(r->sigma_px, kGoodPx, 0.1 * kGoodPx);
+  // Only flagged: the view stays in, and its noise dominates the fit.
+  EXPECT_TRUE(r_kept->noisy_view[kBad]);
+  EXPECT_EQ(r_kept->num_excluded_views, 0);
+  EXPECT_GT(r_kept->sigma_px, 3.0 * kGoodPx);
+  std::printf("bad view sigma %.3f px vs %.3f px; kept in, the intrinsics are off by up to %.1f sigmas\n",
+              r->view_sigma_px[kBad], r->view_sigma_px[0], z_kept);
+}
+
+// The false-alarm rate of FlagNoisyViews at the defaults (max_z 3.5, min_ratio 8) on 15 views
+// whose log noise scales are normal with standard deviation 1 (documented: 3.3e-3 per view), and
+// no flag on log-uniform scales over a 10x range or on equal scales; a view 10x noisier than
+// closely agreeing views is flagged, one 7x noisier is not (the min_ratio allowance).
+TEST(ZhangTest, FlagNoisyViewsFalseAlarmRateMatchesItsDocumentation) {
+  constexpr int kSets = 20000, kViews = 15;
+  constexpr double kZ = 3.5, kRatio = 8.0;
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> log_sigma(std::log(0.1), 1.0);
+  int flagged = 0;
+  for (int s = 0; s < kSets; ++s) {
+    std::vector<double> sigma_px;
+    for (int v = 0; v < kViews; ++v) sigma_px.push_back(std::exp(log_sigma(rng)));
+    for (const bool f : FlagNoisyViews(sigma_px, kZ, kRatio)) flagged += f ? 1 : 0;
+  }
+  const double rate = static_cast<double>(flagged) / (kSets * kViews);
+  std::printf("FlagNoisyViews false alarms, normal log sigma (sd 1): %d of %d views (%.2e)\n", flagged,
+              kSets * kViews, rate);
+  EXPECT_GT(rate, 0.7 * 3.3e-3);
+  EXPECT_LT(rate, 1.4 * 3.3e-3);
+  int flagged_uniform = 0;
+  std::uniform_real_distribution<double> log_uniform(std::log(0.05), std::log(0.5));
+  for (int s = 0; s < kSets; ++s) {
+    std::vector<double> sigma_px;
+    for (int v = 0; v < kViews; ++v) sigma_px.push_back(std::exp(log_uniform(rng)));
+    for (const bool f : FlagNoisyViews(sigma_px, kZ, kRatio)) flagged_uniform += f ? 1 : 0;
+  }
+  EXPECT_EQ(flagged_uniform, 0);
+  for (const bool f : FlagNoisyViews(std::vector<double>(kViews, 0.1), kZ, kRatio)) EXPECT_FALSE(f);
+  std::vector<double> close(kViews, 0.1);
+  for (int v = 0; v < kViews; ++v) close[static_cast<size_t>(v)] *= 1.0 + 0.01 * v;
+  close[3] = 1.1;
+  close[7] = 0.75;
+  const auto f = FlagNoisyViews(close, kZ, kRatio);
+  EXPECT_TRUE(f[3]);
+  EXPECT_FALSE(f[7]);
+  EXPECT_FALSE(f[0]);
 }
 
 TEST(ZhangTest, TooFewViewsIsRefusedWithACount) {
