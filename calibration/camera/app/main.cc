@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   std::string images, recording, image_topic = "hpt/vision/complex_image_vga", out = "camera.yaml", plot = "camera_residuals.png", detector = "auto", synth;
   int cols = 9, rows = 6, views = 15, stride = 1;
   double square_mm = 25.0;
-  bool robust = false, no_margin = false;
+  bool robust = false, no_margin = false, keep_noisy_views = false;
   app.add_option("--images", images, "folder of board images");
   app.add_option("--recording", recording, "recorded session (MCAP) to read the board images from");
   app.add_option("--image-topic", image_topic, "image topic in the recording (ComplexImageVga/Sxga)");
@@ -28,6 +28,9 @@ int main(int argc, char** argv) {
   app.add_option("--rows", rows, "inner corners per column");
   app.add_option("--square-mm", square_mm, "square size, mm");
   app.add_flag("--robust", robust, "Cauchy loss, then reject flagged outliers and re-solve");
+  app.add_flag("--keep-noisy-views", keep_noisy_views,
+               "only flag, do not exclude, views whose noise is implausible against the rest (> 8x the median "
+               "view sigma and a robust z-score of ln sigma > 3.5)");
   app.add_option("--synthesize", synth, "render a synthetic data set into this folder and exit");
   app.add_option("--views", views, "views to synthesize");
   app.add_flag("--no-margin", no_margin,
@@ -72,6 +75,7 @@ int main(int argc, char** argv) {
     opt.zhang.loss = hpt::calib::RobustLoss::kCauchy;
     opt.zhang.reject_outliers = true;
   }
+  opt.zhang.exclude_noisy_views = !keep_noisy_views;
   opt.out_yaml = out;
   opt.out_plot = plot;
   const auto r = hpt::calib::RunCameraCalibration(opt);

@@ -145,6 +145,28 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
 
   std::vector<Eigen::Vector2d> all_res;
   for (const auto& v : r.residuals_px) all_res.insert(all_res.end(), v.begin(), v.end());
+  // Views whose noise scale is implausible against the rest (FlagNoisyViews), with their sigma.
+  std::vector<std::string> noisy_names;
+  std::string noisy_line;
+  {
+    std::vector<double> sorted = r.view_sigma_px;
+    std::sort(sorted.begin(), sorted.end());
+    const double median_px = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
+    for (size_t v = 0; v < r.noisy_view.size(); ++v) {
+      if (!r.noisy_view[v]) continue;
+      noisy_names.push_back(report.used[v]);
+      char item[256];
+      std::snprintf(item, sizeof(item), "%s%s (sigma %.3f px)", noisy_line.empty() ? "" : ", ", report.used[v].c_str(),
+                    r.view_sigma_px[v]);
+      noisy_line += item;
+    }
+    if (!noisy_line.empty()) {
+      char head[128];
+      std::snprintf(head, sizeof(head), "  %d noisy view(s) %s, median view sigma %.3f px: ", r.num_noisy_views,
+                    r.num_excluded_views > 0 ? "excluded" : "flagged, kept", median_px);
+      noisy_line = head + noisy_line + "\n";
+    }
+  }
   if (!options.out_plot.empty()) {
     const cv::Mat plot = Concatenate({PlotScatter(all_res, 3.0 * r.sigma_px, "reprojection residuals (px), circle 3 sigma"),
                                       PlotBars(r.view_rms_px, "per-view RMS", "px")});
@@ -159,6 +181,9 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
     fs << "view_names" << report.used;
     fs << "view_rms_px" << r.view_rms_px;
     fs << "views_skipped" << report.skipped;
+    fs << "view_sigma_px" << r.view_sigma_px;
+    fs << "noisy_views" << noisy_names;
+    fs << "num_noisy_views" << r.num_noisy_views << "num_excluded_views" << r.num_excluded_views;
     fs << "num_outliers" << r.num_outliers << "num_residuals" << r.num_residuals << "num_parameters" << r.num_parameters;
     fs << "solver_summary" << r.solver_summary;
     fs << "detector" << CornerDetectorName(options.detector);
@@ -175,6 +200,7 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
                 "  cx %.3f +- %.3f  cy %.3f +- %.3f px\n"
                 "  k1 %.5f +- %.5f  k2 %.5f +- %.5f  p1 %.6f  p2 %.6f  k3 %.5f\n"
                 "  RMS %.4f px, sigma %.4f px, %d outliers flagged, M %d, P %d\n"
+                "%s"
                 "  %s\n  wrote %s%s%s\n",
                 CornerDetectorName(options.detector), views.size(), report.skipped.size(), size.width, size.height,
                 DetectorLine(options, report).c_str(),
@@ -182,7 +208,7 @@ Expected<CameraToolReport> RunCameraCalibration(const CameraToolOptions& options
                 r.intrinsics_std[2], r.camera.cy_px, r.intrinsics_std[3], r.camera.distortion[0], r.distortion_std[0],
                 r.camera.distortion[1], r.distortion_std[1], r.camera.distortion[2], r.camera.distortion[3],
                 r.camera.distortion[4], r.rms_px, r.sigma_px, r.num_outliers, r.num_residuals, r.num_parameters,
-                r.solver_summary.c_str(), options.out_yaml.string().c_str(), options.out_plot.empty() ? "" : ", ",
+                noisy_line.c_str(), r.solver_summary.c_str(), options.out_yaml.string().c_str(), options.out_plot.empty() ? "" : ", ",
                 options.out_plot.string().c_str());
   report.text = buf;
   return report;

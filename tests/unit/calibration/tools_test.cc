@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "hpt/calib/camera_tool.h"
 #include "hpt/calib/hand_eye_tool.h"
@@ -89,6 +90,45 @@ TEST(CameraToolTest, TheDefaultCalibratesFromMarginLessBoardsAndReportsTheFallba
   const auto t = RunCameraCalibration(opt);
   ASSERT_FALSE(t.has_value());
   EXPECT_NE(t.error().message.find("board found in 0 of 12 images"), std::string::npos) << t.error().message;
+}
+
+// One image warped non-rigidly (a smooth 1.5 px displacement field, as from a board that moved
+// or bent during the exposure): every corner of that view is off, the per-point test cannot see
+// it, the per-view test flags it; the report and the YAML name it and it is left out.
+TEST(CameraToolTest, AWarpedImageIsReportedAsANoisyViewAndExcluded) {
+  const fs::path dir = MakeCameraSet(8);
+  const fs::path warped = dir / "images" / "view_03.png";
+  const cv::Mat img = cv::imread(warped.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(img.empty());
+  cv::Mat map_x(img.size(), CV_32F), map_y(img.size(), CV_32F);
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      map_x.at<float>(y, x) = static_cast<float>(x + 1.5 * std::sin(2.0 * kPi * y / 37.0));
+      map_y.at<float>(y, x) = static_cast<float>(y + 1.5 * std::cos(2.0 * kPi * x / 43.0));
+    }
+  }
+  cv::Mat out;
+  cv::remap(img, out, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+  ASSERT_TRUE(cv::imwrite(warped.string(), out));
+  const auto r = RunCameraCalibration(CameraOptionsFor(dir));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  ASSERT_EQ(r->used.size(), 8u);
+  EXPECT_EQ(r->result.num_noisy_views, 1);
+  EXPECT_EQ(r->result.num_excluded_views, 1);
+  EXPECT_NE(r->text.find("1 noisy view(s) excluded"), std::string::npos) << r->text;
+  EXPECT_NE(r->text.find("view_03.png (sigma"), std::string::npos) << r->text;
+  EXPECT_NEAR(r->result.camera.fx_px, 812.0, 0.5);
+  EXPECT_NEAR(r->result.camera.cy_px, 236.0, 0.5);
+  cv::FileStorage fs((dir / "camera.yaml").string(), cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  std::vector<std::string> noisy;
+  fs["noisy_views"] >> noisy;
+  EXPECT_EQ(noisy, std::vector<std::string>{"view_03.png"});
+  EXPECT_EQ(static_cast<int>(fs["num_excluded_views"]), 1);
+  std::vector<double> view_sigma_px;
+  fs["view_sigma_px"] >> view_sigma_px;
+  EXPECT_EQ(view_sigma_px.size(), 8u);
+  std::printf("%s", r->text.c_str());
 }
 
 TEST(CameraToolTest, ABoardThatCannotFillTheImageIsRefusedNamingItsSize) {

@@ -6,12 +6,15 @@
 ///
 /// Output YAML keys: image_width, image_height, camera_matrix (3x3), distortion_coefficients
 /// (1x5, k1 k2 p1 p2 k3), intrinsics_std (fx fy cx cy skew, px), distortion_std, rms_px,
-/// sigma_px, num_views, view_names, view_rms_px, views_skipped, num_outliers,
+/// sigma_px, num_views, view_names, view_rms_px, views_skipped, view_sigma_px (per used view, its
+/// robust noise scale, px), noisy_views (names of views flagged by FlagNoisyViews),
+/// num_noisy_views, num_excluded_views (of those, left out of the final solve), num_outliers,
 /// num_residuals, num_parameters, solver_summary, detector (the one asked for: auto, template,
 /// opencv, opencv_sb), view_detectors (per used view, the detector that found its board),
 /// board_cols, board_rows, square_mm.
 ///
-/// The report's second line counts the boards each detector found; with the default kAuto it also
+/// The report names the noisy views (with their sigma and the median view sigma) when there are
+/// any, and says whether they were excluded. The report's second line counts the boards each detector found; with the default kAuto it also
 /// names the images on which the template detector found no board and a fallback did
 /// (chessboard_corners.h).
 
