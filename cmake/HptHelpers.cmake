@@ -11,6 +11,27 @@ target_compile_options(hpt_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wnon-virtual-dtor -Woverloaded-virtual)
 add_library(hpt::warnings ALIAS hpt_warnings)
 
+# Executables link with lld where it is installed (about a sixth of ld.bfd's CPU time for the
+# tests' large static links); HPT_LINKER=bfd|gold|lld chooses, "default" keeps the compiler's own.
+find_program(HPT_LLD ld.lld)
+if(HPT_LLD)
+  set(_hpt_default_linker lld)
+else()
+  set(_hpt_default_linker default)
+endif()
+set(HPT_LINKER "${_hpt_default_linker}" CACHE STRING "Linker for executables: default, bfd, gold or lld")
+set_property(CACHE HPT_LINKER PROPERTY STRINGS default bfd gold lld)
+add_library(hpt_link_options INTERFACE)
+if(NOT HPT_LINKER STREQUAL "default")
+  target_link_options(hpt_link_options INTERFACE -fuse-ld=${HPT_LINKER})
+endif()
+
+# The code under test is the libraries', built with the build type's optimisation; a test's own
+# translation units (fixtures, expectations, GoogleTest's macros) are glue and compile at -O1 in
+# optimised builds, which takes about a quarter less time than -O2/-O3 and runs as fast where it
+# matters (inside the libraries).
+set(HPT_TEST_OPTIMIZATION "-O1" CACHE STRING "Optimisation of the tests' own sources in Release builds")
+
 function(_hpt_fail_on_unparsed prefix)
   if(${prefix}_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "unknown arguments: ${${prefix}_UNPARSED_ARGUMENTS}")
@@ -55,7 +76,30 @@ function(hpt_add_app)
   target_compile_features(hpt_${ARG_NAME} PRIVATE cxx_std_20)
   set_target_properties(hpt_${ARG_NAME} PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin" CXX_EXTENSIONS OFF)
-  target_link_libraries(hpt_${ARG_NAME} PRIVATE hpt::warnings ${ARG_DEPS})
+  target_link_libraries(hpt_${ARG_NAME} PRIVATE hpt::warnings hpt_link_options ${ARG_DEPS})
+endfunction()
+
+# The tests share one precompiled header of GoogleTest, GoogleMock, Eigen and the standard library
+# (their front end is about a third of a test's compile time). Every test compiles with the same
+# flags as this target; -Winvalid-pch makes a mismatch a warning, which the warning-free build
+# forbids. HPT_TEST_PCH=OFF compiles without it.
+option(HPT_TEST_PCH "Share one precompiled header among the tests" ON)
+function(_hpt_test_pch_target)
+  if(TARGET hpt_test_pch OR NOT HPT_TEST_PCH)
+    return()
+  endif()
+  set(src "${CMAKE_BINARY_DIR}/hpt_test_pch.cc")
+  if(NOT EXISTS "${src}")
+    file(WRITE "${src}" "// The translation unit that builds the tests' shared precompiled header.\n")
+  endif()
+  add_library(hpt_test_pch STATIC "${src}")
+  target_link_libraries(hpt_test_pch PRIVATE hpt::warnings GTest::gtest GTest::gmock Eigen3::Eigen)
+  target_compile_features(hpt_test_pch PRIVATE cxx_std_20)
+  target_compile_options(hpt_test_pch PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}> -Winvalid-pch)
+  target_precompile_headers(hpt_test_pch PRIVATE
+    <gtest/gtest.h> <gmock/gmock.h> <Eigen/Core> <Eigen/Geometry>
+    <algorithm> <chrono> <cmath> <cstdint> <cstdio> <filesystem> <functional> <map> <memory>
+    <optional> <random> <string> <thread> <vector>)
 endfunction()
 
 # hpt_add_test(NAME <name> SOURCES <files...> [DEPS ...] [LABELS ...] [TIMEOUT <s>] [SERIAL])
@@ -70,8 +114,15 @@ function(hpt_add_test)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
-  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt::testing GTest::gtest GTest::gmock
-    GTest::gtest_main ${ARG_DEPS})
+  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt_link_options hpt::testing GTest::gtest
+    GTest::gmock GTest::gtest_main ${ARG_DEPS})
+  target_compile_options(${ARG_NAME} PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}>)
+  if(HPT_TEST_PCH)
+    _hpt_test_pch_target()
+    target_link_libraries(${ARG_NAME} PRIVATE Eigen3::Eigen)
+    target_compile_options(${ARG_NAME} PRIVATE -Winvalid-pch)
+    target_precompile_headers(${ARG_NAME} REUSE_FROM hpt_test_pch)
+  endif()
   set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
     ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1;HPT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HPT_BINARY_DIR=${CMAKE_BINARY_DIR}")
   if(ARG_SERIAL)
@@ -91,7 +142,7 @@ function(hpt_add_benchmark)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
-  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings benchmark::benchmark ${ARG_DEPS})
+  target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt_link_options benchmark::benchmark ${ARG_DEPS})
 endfunction()
 
 # The sanitizers of the fuzz preset: fuzz targets and the instrumented copies they link.

@@ -27,9 +27,12 @@ hpt_add_library(NAME recorder
   PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LZ4)
 target_include_directories(hpt_recorder PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 
-# The reader again, instrumented for libFuzzer (tests/fuzz/CMakeLists.txt: fuzz_mcap_reader), so
-# that coverage guidance reaches the parsing code and not only the fuzz entry point.
-hpt_add_fuzzable(NAME recorder SOURCES ${HPT_RECORDER_SOURCES} "${embedded}"
+# The reader again (its sources alone), instrumented for libFuzzer (tests/fuzz/CMakeLists.txt:
+# fuzz_mcap_reader), so that coverage guidance reaches the parsing code and not only the fuzz
+# entry point.
+set(HPT_RECORDER_READER_SOURCES src/crc32.cc src/mcap_format.cc src/records.cc src/mcap_reader.cc)
+list(TRANSFORM HPT_RECORDER_READER_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+hpt_add_fuzzable(NAME recorder SOURCES ${HPT_RECORDER_READER_SOURCES}
   PUBLIC_DEPS hpt::core Threads::Threads
   PRIVATE_DEPS PkgConfig::ZSTD PkgConfig::LZ4
   PRIVATE_INCLUDE_DIRS "${CMAKE_CURRENT_SOURCE_DIR}/src")
