@@ -10,8 +10,6 @@
 //
 // Exit codes: 0 done (ALTER left cleanly), 2 bad command line or config, 3 the device could not be
 // opened (missing, permission, not a tty, unsupported baud rate), 4 DDS set-up failed.
-#include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -30,7 +28,7 @@ void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ALTER adapter: PUMA controller link and its DDS shell"};
+  hpt::cli::App app{"ALTER adapter: PUMA controller link and its DDS shell"};
   std::string config_path, device, pattern = "none", participant_path, suffix;
   int baud = 0, rt_priority = -1;
   double command_wait_ms = -1;
@@ -40,22 +38,22 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "adapter config (YAML, keys of AdapterLinkConfig)");
   app.add_option("--device", device, "serial device or the emulator's link path");
   app.add_option("--baud", baud, "19200 or 38400 (default from the config: 38400)")
-      ->check(CLI::IsMember({19200, 38400}));
+      ->check(hpt::cli::IsMember({19200, 38400}));
   app.add_option("--pattern", pattern, "internal command source: none, circle (a horizontal circle), line (back and forth)")
-      ->check(CLI::IsMember({"none", "circle", "line"}));
+      ->check(hpt::cli::IsMember({"none", "circle", "line"}));
   app.add_option("--speed-mm-s", speed_mm_s, "pattern speed, mm/s")
       ->check(hpt::cli::Positive());
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
       ->check(hpt::cli::NonNegative());
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the link loop (0 = off; default 20)")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   app.add_option("--cpu", cpu, "pin the link loop to this CPU (-1 = no pinning)")
-      ->check(CLI::Range(-1, 4095));
+      ->check(hpt::cli::Range(-1, 4095));
   int process_rt_priority = 0;
   app.add_option("--process-rt-priority", process_rt_priority,
                  "SCHED_FIFO priority of the process's other threads (the middleware's, which deliver the screws; "
                  "0 = normal scheduling); keep it below --rt-priority")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   app.add_option("--command-wait-ms", command_wait_ms,
                  "longest wait after STATUS for the screw of this cycle's image (default from the config: 8; 0 = answer at once)")
       ->check(hpt::cli::NonNegative());

@@ -12,8 +12,6 @@
 // Exit codes: 0 done, 2 bad command line or config, 3 no robot (not in ALTER in time),
 // 4 the TOB was never tracked, 5 the robot reached a limit (out of reach: stopped safely),
 // 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout.
-#include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -357,7 +355,7 @@ int Teach(Client& c, const std::filesystem::path& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"HumanPT client: grabber twin, blob extractor, triangulator, TOB tracker, PBVS and path store"};
+  hpt::cli::App app{"HumanPT client: grabber twin, blob extractor, triangulator, TOB tracker, PBVS and path store"};
   std::string config_path, participant_path, out_dir = "out/demo", play_file;
   bool no_playback = false;
   app.add_option("--config", config_path, "session file (YAML, keys of SessionConfig)")->required();
@@ -368,7 +366,7 @@ int main(int argc, char** argv) {
   int rt_priority = 0;
   app.add_option("--rt-priority", rt_priority,
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that all of them (the middleware's reception threads, the
   // grabber's render thread: the whole image -> screw path) inherit it.

@@ -14,8 +14,6 @@
 //
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed), 2 bad command
 // line or config, 3 an app is missing, 130 interrupted.
-#include <CLI/CLI.hpp>
-
 #include <unistd.h>
 
 #include <atomic>
@@ -62,7 +60,7 @@ const char* ModeName(std::uint32_t m) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"HumanPT demo: teach the trapezium by showing, then play it back on the emulated PUMA 761"};
+  hpt::cli::App app{"HumanPT demo: teach the trapezium by showing, then play it back on the emulated PUMA 761"};
   std::string out_dir = "out/demo", session_path = std::string(HPT_CONFIG_DIR) + "/deploy/teach_demo_session.yaml";
   std::string bin_dir, path_kind, csv_file;
   double length_mm = -1, speed_mm_s = -1, scale = -1, timeout_s = 400;

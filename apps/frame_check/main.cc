@@ -7,8 +7,6 @@
 // The source publishes mono8 frames (640x480 or 1280x1024) through loaned samples at a set rate,
 // each filled with a pattern derived from its sequence number; the checker verifies size,
 // encoding and pattern of every frame, counts gaps, and exits non-zero on any invalid frame.
-#include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -243,7 +241,7 @@ int Run(std::shared_ptr<Participant> participant, const framework::Topic& topic,
 }
 
 int Main(int argc, char** argv) {
-  CLI::App app{"Synthetic complex-image source and frame checker over DDS"};
+  hpt::cli::App app{"Synthetic complex-image source and frame checker over DDS"};
   std::string role = "both";
   std::string participant_file;
   std::string transport;
@@ -251,14 +249,14 @@ int Main(int argc, char** argv) {
   int resolution = 640;
   SourceConfig source;
   std::string topic_suffix;
-  app.add_option("--role", role, "source, check or both")->check(CLI::IsMember({"source", "check", "both"}));
+  app.add_option("--role", role, "source, check or both")->check(hpt::cli::IsMember({"source", "check", "both"}));
   app.add_option("--participant", participant_file, "participant config YAML (default: shm profile, domain 0)");
   app.add_option("--transport", transport, "override the transport profile: shm, loopback or lan");
   app.add_option("--domain", domain, "override the DDS domain id")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--width", resolution, "640 (640x480) or 1280 (1280x1024)")->check(CLI::IsMember({640, 1280}));
+      ->check(hpt::cli::Range(0, 232));
+  app.add_option("--width", resolution, "640 (640x480) or 1280 (1280x1024)")->check(hpt::cli::IsMember({640, 1280}));
   app.add_option("--frames", source.frames, "frames to send / expect")->check(hpt::cli::Positive());
-  app.add_option("--rate", source.rate_hz, "frame rate, Hz")->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--rate", source.rate_hz, "frame rate, Hz")->check(hpt::cli::Range(0.1, 1000.0));
   app.add_option("--corrupt-every", source.corrupt_every, "declare a wrong size on every N-th frame (tests)");
   app.add_option("--topic-suffix", topic_suffix, "appended to the image topic name (tests)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;

@@ -1,13 +1,11 @@
 // hpt_launch DEPLOYMENT.yaml: starts the processes of a deployment file and watches them.
-#include <CLI/CLI.hpp>
-
 #include <cstdio>
 
 #include "hpt/cli/command_line.h"
 #include "launcher.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Start, watch and stop a described set of HumanPT processes"};
+  hpt::cli::App app{"Start, watch and stop a described set of HumanPT processes"};
   std::string file;
   std::string bin_dir;
   app.add_option("deployment", file, "deployment file (YAML)")->required();

@@ -10,8 +10,6 @@
 // does not match is listed with the byte offset of its record and fails the command (exit 1).
 // Exit codes: 0 fine, 1 problems found (for info: a CRC mismatch or a damaged record too) or the
 // operation failed, 2 bad command line.
-#include <CLI/CLI.hpp>
-
 #include <cinttypes>
 #include <cstdio>
 #include <map>
@@ -210,7 +208,7 @@ int Recover(const std::string& in, const std::string& out, const std::string& co
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Inspect, dump, check and recover HumanPT MCAP recordings"};
+  hpt::cli::App app{"Inspect, dump, check and recover HumanPT MCAP recordings"};
   app.require_subcommand(1);
   std::string file;
   std::string out;

@@ -9,8 +9,6 @@
 //
 // Errors name the file and, for a malformed row, its line, field and value. Exit codes: 0 done,
 // 2 bad command line or file, 3 no robot state (play), 4 DDS set-up failed.
-#include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -39,7 +37,7 @@ int Fail(const hpt::Error& e) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"HumanPT path files: export, compare, plot, play back"};
+  hpt::cli::App app{"HumanPT path files: export, compare, plot, play back"};
   app.require_subcommand(1);
   std::string in, out, taught, truth, frame = "P", out_dir = ".", participant_path;
   std::vector<std::string> files;

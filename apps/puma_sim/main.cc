@@ -8,8 +8,6 @@
 // publishes the true flange pose of every cycle on hpt/sim/flange (unless --no-dds), and prints a
 // summary line every second and at the end. Exit codes: 0 done, 2 bad command line
 // or config, 3 the pseudo-terminal could not be made.
-#include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -85,7 +83,7 @@ void PrintSummary(const hpt::puma_alter::EmulatorSnapshot& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"PUMA 761 controller emulator: the ALTER port on a pseudo-terminal"};
+  hpt::cli::App app{"PUMA 761 controller emulator: the ALTER port on a pseudo-terminal"};
   std::string config_path, link_path;
   int baud = 0;
   int rt_priority = -1;
@@ -97,13 +95,13 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "emulator config (YAML, keys of EmulatorConfig)");
   app.add_option("--link", link_path, "make PATH a symlink to the pseudo-terminal slave");
   app.add_option("--baud", baud, "line rate, 19200 or 38400 (default from the config: 38400)")
-      ->check(CLI::IsMember({19200, 38400}));
+      ->check(hpt::cli::IsMember({19200, 38400}));
   app.add_option("--fault", faults, "inject kind@cycle[:value]: bad_crc, drop_status, delay_status, garbage, "
                                     "drop_correction, hang_up");
   app.add_option("--rt-priority", rt_priority, "SCHED_FIFO priority of the cycle loop (0 = off; default from the config: 20)")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   app.add_option("--cpu", cpu, "run the cycle loop on this CPU (-1 = any; default from the config: any)")
-      ->check(CLI::Range(-1, 4095));
+      ->check(hpt::cli::Range(-1, 4095));
   app.add_option("--line-writes", line_writes, "per_byte (default) or per_message: how often the loop wakes to pace bytes");
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
       ->check(hpt::cli::NonNegative());
@@ -113,7 +111,7 @@ int main(int argc, char** argv) {
   bool no_dds = false;
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
-      ->check(CLI::Range(0, 232));
+      ->check(hpt::cli::Range(0, 232));
   app.add_option("--topic-suffix", topic_suffix, "suffix of the simulation topic (tests)");
   app.add_flag("--no-dds", no_dds, "do not publish the true flange pose on hpt/sim/flange");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;

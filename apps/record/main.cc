@@ -14,7 +14,6 @@
 #include "hpt/core/config.h"
 #pragma GCC diagnostic pop
 
-#include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <atomic>
@@ -90,7 +89,7 @@ void PrintStatus(const hpt::recorder::RecorderStats& s, std::map<std::string, ui
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Record HumanPT DDS topics into MCAP files"};
+  hpt::cli::App app{"Record HumanPT DDS topics into MCAP files"};
   std::string config_path;
   std::string participant_path;
   std::string output;
@@ -126,7 +125,7 @@ int main(int argc, char** argv) {
   app.add_option("--status-period-s", status_period_s, "live counts period, s (0 = quiet)")
       ->check(hpt::cli::NonNegative());
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
-      ->check(CLI::Range(0, 232));
+      ->check(hpt::cli::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 

@@ -13,7 +13,6 @@
 #include "hpt/core/config.h"
 #pragma GCC diagnostic pop
 
-#include <CLI/CLI.hpp>
 #include <poll.h>
 #include <unistd.h>
 
@@ -48,7 +47,7 @@ void OnSignal(int sig) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Replay an MCAP recording onto its DDS topics"};
+  hpt::cli::App app{"Replay an MCAP recording onto its DDS topics"};
   std::string file;
   std::string config_path;
   std::string participant_path;
@@ -84,15 +83,15 @@ int main(int argc, char** argv) {
       ->check(hpt::cli::NonNegative());
   app.add_option("--realtime-priority", realtime_priority,
                  "SCHED_FIFO priority of the playing thread, 1-99 (0 = normal; refused without CAP_SYS_NICE)")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   int process_rt_priority = 0;
   app.add_option("--process-rt-priority", process_rt_priority,
                  "SCHED_FIFO priority of the process's other threads (the middleware's, which carry every write; "
                  "0 = normal scheduling); keep it below the playing thread's")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   app.add_option("--pacing", pacing, "spin (sleep, then poll the clock before each due time) or sleep");
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")
-      ->check(CLI::Range(0, 232));
+      ->check(hpt::cli::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that the middleware's threads inherit it (a writer's lock is then

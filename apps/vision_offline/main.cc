@@ -18,8 +18,6 @@
 // folder or file that cannot be opened), 4 output error, 5 the CSV was written but image files of
 // the folder were skipped (each named on stderr, their count in the last line).
 
-#include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -108,7 +106,7 @@ constexpr const char* kEmptyState = ",,,,,,";
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Runs the PSVS vision chain (blobs, eq. (4), eqs. (7)-(9)) on recorded complex images."};
+  hpt::cli::App app{"Runs the PSVS vision chain (blobs, eq. (4), eqs. (7)-(9)) on recorded complex images."};
   std::string input, calibration, output, flange_csv, extractor_cfg_path, triangulator_cfg_path, tracker_cfg_path;
   double rate_hz = 36.0;
   int max_frames = -1;

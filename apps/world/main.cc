@@ -17,8 +17,6 @@
 // stretching out, which the 451 mm base would not allow), its height along the camera's x axis.
 //
 // Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad command line or config, 4 DDS set-up failed.
-#include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <condition_variable>
 #include <csignal>
@@ -51,14 +49,14 @@ void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"HumanPT simulated world: the virtual operator and the ground truth"};
+  hpt::cli::App app{"HumanPT simulated world: the virtual operator and the ground truth"};
   std::string config_path, participant_path;
   app.add_option("--config", config_path, "session file (YAML, keys of SessionConfig)")->required();
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   int rt_priority = 0;
   app.add_option("--rt-priority", rt_priority,
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
-      ->check(CLI::Range(0, 99));
+      ->check(hpt::cli::Range(0, 99));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that all of them (the middleware's reception threads and the
   // truth worker: the capture -> image path) inherit it.

@@ -3,13 +3,11 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
 #include "hpt/calib/camera_tool.h"
 #include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Zhang camera calibration from chessboard images"};
+  hpt::cli::App app{"Zhang camera calibration from chessboard images"};
   std::string images, recording, image_topic = "hpt/vision/complex_image_vga", out = "camera.yaml", plot = "camera_residuals.png", detector = "auto", synth;
   int cols = 9, rows = 6, views = 15, stride = 1;
   double square_mm = 25.0;
@@ -17,14 +15,14 @@ int main(int argc, char** argv) {
   app.add_option("--images", images, "folder of board images");
   app.add_option("--recording", recording, "recorded session (MCAP) to read the board images from");
   app.add_option("--image-topic", image_topic, "image topic in the recording (ComplexImageVga/Sxga)");
-  app.add_option("--stride", stride, "use every n-th recorded image")->check(CLI::PositiveNumber);
+  app.add_option("--stride", stride, "use every n-th recorded image")->check(hpt::cli::PositiveNumber());
   app.add_option("--out", out, "calibration YAML to write");
   app.add_option("--plot", plot, "residual plot PNG to write");
   app.add_option("--detector", detector,
                  "auto | template | opencv | opencv_sb; auto (default): the paper's template detector, and on an "
                  "image where it finds no board (e.g. a board without a light margin) OpenCV's "
                  "findChessboardCorners, then findChessboardCornersSB; the report counts the boards each found")
-      ->check(CLI::IsMember({"auto", "template", "opencv", "opencv_sb"}));
+      ->check(hpt::cli::IsMember({"auto", "template", "opencv", "opencv_sb"}));
   app.add_option("--cols", cols, "inner corners per row");
   app.add_option("--rows", rows, "inner corners per column");
   app.add_option("--square-mm", square_mm, "square size, mm");

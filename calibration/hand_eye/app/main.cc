@@ -3,13 +3,11 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
 #include "hpt/calib/hand_eye_tool.h"
 #include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Hand-eye calibration (AX = YB refined on reprojection error, AX = XB for comparison)"};
+  hpt::cli::App app{"Hand-eye calibration (AX = YB refined on reprojection error, AX = XB for comparison)"};
   std::string poses, recording, synth_recording, images = ".", camera = "camera.yaml", out = "hand_eye.yaml", plot = "hand_eye_residuals.png", synth;
   int cols = 9, rows = 6, stations = 12;
   double square_mm = 25.0;
@@ -20,8 +18,8 @@ int main(int argc, char** argv) {
   app.add_option("--robot-topic", opt.recording_input.robot_topic, "RobotState topic in the recording");
   double max_gap_ms = 20.0;
   app.add_option("--max-robot-gap-ms", max_gap_ms, "largest distance of a bracketing robot state, ms")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--stride", opt.recording_input.stride, "use every n-th recorded image")->check(CLI::PositiveNumber);
+      ->check(hpt::cli::PositiveNumber());
+  app.add_option("--stride", opt.recording_input.stride, "use every n-th recorded image")->check(hpt::cli::PositiveNumber());
   app.add_option("--synthesize-recording", synth_recording,
                  "write a synthetic recorded session (MCAP, camera.yaml and truth.yaml beside it) and exit");
   app.add_option("--images", images, "folder of the images named in the CSV");

@@ -2,13 +2,11 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
 #include "hpt/calib/pivot_tool.h"
 #include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Driver endpoint (pivot) calibration: least squares and the paper's averaging"};
+  hpt::cli::App app{"Driver endpoint (pivot) calibration: least squares and the paper's averaging"};
   std::string poses, pattern, out = "pivot.yaml", plot = "pivot_residuals.png", synth;
   int stations = 100;
   hpt::calib::PivotToolOptions opt;

@@ -2,13 +2,11 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
 #include "hpt/calib/psvs_tool.h"
 #include "hpt/cli/command_line.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"PSVS joint calibration (both virtual views, shared real camera) and mirrors alignment check"};
+  hpt::cli::App app{"PSVS joint calibration (both virtual views, shared real camera) and mirrors alignment check"};
   std::string corners, nominal, out = "psvs.yaml", plot = "psvs_residuals.png", synth;
   app.add_option("--corners", corners, "corner CSV (view,x_mm,y_mm,uR,vR,uL,vL)");
   app.add_option("--nominal", nominal, "nominal PSVS file (image size, mirror geometry)");

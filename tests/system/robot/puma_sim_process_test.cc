@@ -108,7 +108,8 @@ TEST(PumaSimProcessTest, UnsupportedBaudRateExitsWithCodeTwoAndNamesIt) {
   const pid_t pid = Spawn({kSim, "--baud", "9600"}, log);
   ASSERT_GT(pid, 0);
   EXPECT_EQ(WaitExit(pid), 2);
-  EXPECT_NE(ReadAll(log).find("baud_bps: 9600"), std::string::npos) << ReadAll(log);
+  // Refused on the command line, naming the option, the value and the rates there are.
+  EXPECT_NE(ReadAll(log).find("--baud: 9600 not in {19200,38400}"), std::string::npos) << ReadAll(log);
 }
 
 }  // namespace
