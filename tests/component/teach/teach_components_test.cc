@@ -303,115 +303,117 @@ msg::TobState TobSeen(TimeNs stamp_ns, std::uint32_t status, const Pose& X_W_F) 
 
 double Norm3(const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
 
-TEST(PbvsComponentTest, StateWithoutAWorldPoseMovesNothing) {
-  ComponentHarness h("teach");
-  ASSERT_TRUE(h.ok());
-  pbvs_controller::PbvsComponentConfig cfg;
-  cfg.hand_eye_xyz_mm = {0.0, -80.0, 60.0};
-  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
-  ASSERT_NE(comp, nullptr);
+// A PBVS component on the test domain with its screw and status readers and its TOB and robot
+// state writers, every endpoint matched (`ok`), and the flange pose the tests publish.
+struct PbvsRig {
+  explicit PbvsRig(const pbvs_controller::PbvsComponentConfig& cfg)
+      : comp(h.Start<pbvs_controller::PbvsComponent>(cfg)),
+        screw_sub(h.Collect(framework::topics::kFlangeScrew, screws)),
+        status_sub(h.Collect(framework::topics::kControllerStatus, status)),
+        tob_pub(h.Writer<msg::TobState>(framework::topics::kTobState)),
+        robot_pub(h.Writer<msg::RobotState>(framework::topics::kRobotState)),
+        ok(h.ok() && comp != nullptr && AllMatched(tob_pub, robot_pub, screw_sub, status_sub)) {}
+  ComponentHarness h{"teach"};
+  pbvs_controller::PbvsComponent* comp;
   Collector<msg::FlangeScrew> screws;
   Collector<msg::ControllerStatus> status;
-  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
-  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
-  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
-  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
-  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, screw_sub, status_sub));
+  Expected<std::unique_ptr<framework::Subscriber<msg::FlangeScrew>>> screw_sub;
+  Expected<std::unique_ptr<framework::Subscriber<msg::ControllerStatus>>> status_sub;
+  Expected<std::unique_ptr<framework::Publisher<msg::TobState>>> tob_pub;
+  Expected<std::unique_ptr<framework::Publisher<msg::RobotState>>> robot_pub;
+  bool ok;
   const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
+};
+
+TEST(PbvsComponentTest, StateWithoutAWorldPoseMovesNothing) {
+  pbvs_controller::PbvsComponentConfig cfg;
+  cfg.hand_eye_xyz_mm = {0.0, -80.0, 60.0};
+  PbvsRig rig(cfg);
+  ASSERT_TRUE(rig.ok);
   msg::RobotState robot;
-  robot.w_f(PoseToMsg(X_W_F));
+  robot.w_f(PoseToMsg(rig.X_W_F));
 
   // First state: seen but no world pose. The next cycle: zero screw, still idle.
-  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, X_W_F),
-                           [&] { return comp->tob_samples() >= 1; }));
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, rig.X_W_F),
+                           [&] { return rig.comp->tob_samples() >= 1; }));
   robot.header().stamp_ns(1'010'000'000);
-  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
-  EXPECT_EQ(Norm3(screws.samples()[0].v_mm_s()), 0.0);
-  EXPECT_EQ(Norm3(screws.samples()[0].w_deg_s()), 0.0);
-  EXPECT_EQ(status.samples()[0].mode(), msg::kControlIdle);
+  ASSERT_TRUE(PublishUntil(**rig.robot_pub, robot, [&] { return rig.screws.size() >= 1 && rig.status.size() >= 1; }));
+  EXPECT_EQ(Norm3(rig.screws.samples()[0].v_mm_s()), 0.0);
+  EXPECT_EQ(Norm3(rig.screws.samples()[0].w_deg_s()), 0.0);
+  EXPECT_EQ(rig.status.samples()[0].mode(), msg::kControlIdle);
 
   // Tracking with a world pose, then a state without one: zero screw in the next cycle (hold).
-  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'020'000'000, msg::kTobFull, X_W_F), [&] { return comp->tob_samples() >= 2; }));
-  std::size_t n = status.size();
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, TobSeen(1'020'000'000, msg::kTobFull, rig.X_W_F), [&] { return rig.comp->tob_samples() >= 2; }));
+  std::size_t n = rig.status.size();
   robot.header().stamp_ns(1'030'000'000);
-  ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(status.WaitFor(n + 1));
-  ASSERT_TRUE(screws.WaitFor(n + 1));
-  EXPECT_EQ(status.samples()[n].mode(), msg::kControlTracking);
-  EXPECT_GT(Norm3(screws.samples()[n].v_mm_s()), 1.0);
-  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'040'000'000, msg::kTobNoWorldPose, X_W_F), [&] { return comp->tob_samples() >= 3; }));
-  n = status.size();
+  ASSERT_TRUE((*rig.robot_pub)->Publish(robot));
+  ASSERT_TRUE(rig.status.WaitFor(n + 1));
+  ASSERT_TRUE(rig.screws.WaitFor(n + 1));
+  EXPECT_EQ(rig.status.samples()[n].mode(), msg::kControlTracking);
+  EXPECT_GT(Norm3(rig.screws.samples()[n].v_mm_s()), 1.0);
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, TobSeen(1'040'000'000, msg::kTobNoWorldPose, rig.X_W_F), [&] { return rig.comp->tob_samples() >= 3; }));
+  n = rig.status.size();
   robot.header().stamp_ns(1'050'000'000);
-  ASSERT_TRUE((*robot_pub)->Publish(robot));
-  ASSERT_TRUE(status.WaitFor(n + 1));
-  ASSERT_TRUE(screws.WaitFor(n + 1));
-  EXPECT_EQ(status.samples()[n].mode(), msg::kControlLostHold);
-  EXPECT_FALSE(status.samples()[n].saturated());
-  EXPECT_EQ(Norm3(screws.samples()[n].v_mm_s()), 0.0);
-  EXPECT_EQ(Norm3(screws.samples()[n].w_deg_s()), 0.0);
-  h.ShutdownComponents();
+  ASSERT_TRUE((*rig.robot_pub)->Publish(robot));
+  ASSERT_TRUE(rig.status.WaitFor(n + 1));
+  ASSERT_TRUE(rig.screws.WaitFor(n + 1));
+  EXPECT_EQ(rig.status.samples()[n].mode(), msg::kControlLostHold);
+  EXPECT_FALSE(rig.status.samples()[n].saturated());
+  EXPECT_EQ(Norm3(rig.screws.samples()[n].v_mm_s()), 0.0);
+  EXPECT_EQ(Norm3(rig.screws.samples()[n].w_deg_s()), 0.0);
+  rig.h.ShutdownComponents();
 }
 
 TEST(PbvsComponentTest, StepOnEachImageLatchesOnlyAValidFlangePose) {
-  ComponentHarness h("teach");
-  ASSERT_TRUE(h.ok());
   pbvs_controller::PbvsComponentConfig cfg;
   cfg.hand_eye_xyz_mm = {0.0, -80.0, 60.0};
   cfg.step_on = pbvs_controller::StepTrigger::kTobState;
   cfg.controller.stop_on_current_location = false;  // lost: return to the initial flange pose
-  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
-  ASSERT_NE(comp, nullptr);
-  Collector<msg::FlangeScrew> screws;
-  Collector<msg::ControllerStatus> status;
-  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
-  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
-  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
-  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
-  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, screw_sub, status_sub));
-  const Pose X_W_F = MakePose(RotationFromEulerZYX(0.2, -0.1, 3.0), Eigen::Vector3d(200.0, 1200.0, 400.0));
+  PbvsRig rig(cfg);
+  ASSERT_TRUE(rig.ok);
 
   // An image without a flange pose, before any robot state: one zero screw per image, idle,
   // and the identity is not latched as the initial flange pose.
-  ASSERT_TRUE(PublishUntil(**tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, X_W_F),
-                           [&] { return screws.size() >= 1 && status.size() >= 1; }));
-  EXPECT_EQ(screws.samples()[0].header().stamp_ns(), 1'000'000'000);
-  EXPECT_EQ(Norm3(screws.samples()[0].v_mm_s()), 0.0);
-  EXPECT_EQ(status.samples()[0].mode(), msg::kControlIdle);
-  EXPECT_FALSE(comp->initial_flange_pose().has_value());
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, TobSeen(1'000'000'000, msg::kTobNoWorldPose, rig.X_W_F),
+                           [&] { return rig.screws.size() >= 1 && rig.status.size() >= 1; }));
+  EXPECT_EQ(rig.screws.samples()[0].header().stamp_ns(), 1'000'000'000);
+  EXPECT_EQ(Norm3(rig.screws.samples()[0].v_mm_s()), 0.0);
+  EXPECT_EQ(rig.status.samples()[0].mode(), msg::kControlIdle);
+  EXPECT_FALSE(rig.comp->initial_flange_pose().has_value());
 
   // An image with its flange pose: stepped at once, as the algorithm steps it; that pose latched.
-  std::size_t n = status.size();
-  ASSERT_TRUE((*tob_pub)->Publish(TobSeen(1'028'000'000, msg::kTobFull, X_W_F)));
-  ASSERT_TRUE(status.WaitFor(n + 1));
-  ASSERT_TRUE(screws.WaitFor(n + 1));
+  std::size_t n = rig.status.size();
+  ASSERT_TRUE((*rig.tob_pub)->Publish(TobSeen(1'028'000'000, msg::kTobFull, rig.X_W_F)));
+  ASSERT_TRUE(rig.status.WaitFor(n + 1));
+  ASSERT_TRUE(rig.screws.WaitFor(n + 1));
   auto direct = std::move(pbvs_controller::PbvsController::Create(cfg.controller)).value();
   pbvs_controller::ControllerInput in;
   in.now_ns = 1'028'000'000;
-  in.X_W_F = PoseFromMsg(PoseToMsg(X_W_F));
+  in.X_W_F = PoseFromMsg(PoseToMsg(rig.X_W_F));
   in.X_F_C = cfg.X_F_C();
-  in.target = pbvs_controller::MeasurementFromTob(TobSeen(1'028'000'000, msg::kTobFull, X_W_F));
+  in.target = pbvs_controller::MeasurementFromTob(TobSeen(1'028'000'000, msg::kTobFull, rig.X_W_F));
   const auto expected = direct->Step(in);
-  EXPECT_EQ(status.samples()[n].mode(), msg::kControlTracking);
-  for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(screws.samples()[n].v_mm_s()[i], expected.screw_f[static_cast<Eigen::Index>(i)], 1e-9);
-  ASSERT_TRUE(comp->initial_flange_pose().has_value());
-  EXPECT_LT((comp->initial_flange_pose()->translation() - X_W_F.translation()).norm(), 1e-9);
+  EXPECT_EQ(rig.status.samples()[n].mode(), msg::kControlTracking);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(rig.screws.samples()[n].v_mm_s()[i], expected.screw_f[static_cast<Eigen::Index>(i)], 1e-9);
+  ASSERT_TRUE(rig.comp->initial_flange_pose().has_value());
+  EXPECT_LT((rig.comp->initial_flange_pose()->translation() - rig.X_W_F.translation()).norm(), 1e-9);
 
   // The robot moves on; an image without a flange pose is lost: the return policy drives from the
   // robot's latest flange pose back to the latched one (not toward the world origin).
-  const Pose X_W_F2 = X_W_F * MakeTranslation(30.0, 0.0, 0.0);
+  const Pose X_W_F2 = rig.X_W_F * MakeTranslation(30.0, 0.0, 0.0);
   msg::RobotState robot;
   robot.header().stamp_ns(1'040'000'000);
   robot.w_f(PoseToMsg(X_W_F2));
-  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return comp->robot_samples() >= 1; }));
-  n = status.size();
-  ASSERT_TRUE((*tob_pub)->Publish(TobSeen(1'056'000'000, msg::kTobNoWorldPose, X_W_F)));
-  ASSERT_TRUE(status.WaitFor(n + 1));
-  const msg::ControllerStatus back = status.samples()[n];
+  ASSERT_TRUE(PublishUntil(**rig.robot_pub, robot, [&] { return rig.comp->robot_samples() >= 1; }));
+  n = rig.status.size();
+  ASSERT_TRUE((*rig.tob_pub)->Publish(TobSeen(1'056'000'000, msg::kTobNoWorldPose, rig.X_W_F)));
+  ASSERT_TRUE(rig.status.WaitFor(n + 1));
+  const msg::ControllerStatus back = rig.status.samples()[n];
   EXPECT_EQ(back.mode(), msg::kControlLostReturn);
-  EXPECT_NEAR(back.error_f()[0], -30.0, 1e-6);  // X_F_I = X_W_F2^-1 X_W_F: 30 mm back along F's x
+  EXPECT_NEAR(back.error_f()[0], -30.0, 1e-6);  // X_F_I = X_W_F2^-1 rig.X_W_F: 30 mm back along F's x
   EXPECT_NEAR(back.error_f()[1], 0.0, 1e-6);
   EXPECT_NEAR(back.error_f()[2], 0.0, 1e-6);
-  h.ShutdownComponents();
+  rig.h.ShutdownComponents();
 }
 
 TEST(PathStoreComponentTest, StatesWithoutAWorldPoseAreNeverRecorded) {

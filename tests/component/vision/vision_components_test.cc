@@ -252,55 +252,46 @@ TEST(TobTrackerComponentTest, NoFlangePoseNearTheCaptureTimeGivesNoWorldPose) {
   h.ShutdownComponents();
 }
 
-TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPose) {
+// The chain grabber -> blob extractor -> [triangulator ->] tracker on the test domain: the twin
+// renders one image of kXCG stamped `stamp_ns`; with `in_tracker` the tracker triangulates the
+// blob sets itself (no triangulator component). No robot state runs in this chain, so the TOB is
+// seen in C only: kTobNoWorldPose, with the camera-frame pose of the truth.
+void CheckChainRecoversTheTobInCamera(bool in_tracker, TimeNs stamp_ns) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());
   auto* grabber = h.Start<psvs_grabber::PsvsGrabberComponent>(psvs_grabber::PsvsGrabberComponentConfig{}, h.rig);
   ASSERT_NE(grabber, nullptr);
   ASSERT_NE(h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{}), nullptr);
-  ASSERT_NE(h.Start<triangulator::TriangulatorComponent>(triangulator::TriangulatorComponentConfig{}), nullptr);
-  ASSERT_NE(h.Start<tob_tracker::TobTrackerComponent>(tob_tracker::TobTrackerComponentConfig{}), nullptr);
-  Collector<msg::TobState> got;
-  auto sub = h.Collect(framework::topics::kTobState, got);
-  ASSERT_TRUE(AllMatched(sub));
-  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, 42)); },
-                        [&] { return got.size() >= 1; }));
-  const msg::TobState out = got.samples()[0];
-  EXPECT_EQ(out.header().stamp_ns(), 42);
-  // All three sources seen; no robot state in this chain, so no world pose.
-  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);
-  EXPECT_EQ(out.sources_seen(), 3u);
-  const Pose X = PoseFromMsg(out.c_g());
-  EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
-  EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
-  h.ShutdownComponents();
-}
-
-TEST(TobTrackerComponentTest, WithTriangulateOnBlobSetsInGiveTheTobStateOfTheChain) {
-  ComponentHarness h("vision");
-  ASSERT_TRUE(h.ok());
-  auto* grabber = h.Start<psvs_grabber::PsvsGrabberComponent>(psvs_grabber::PsvsGrabberComponentConfig{}, h.rig);
-  ASSERT_NE(grabber, nullptr);
-  ASSERT_NE(h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{}), nullptr);
+  if (!in_tracker) {
+    ASSERT_NE(h.Start<triangulator::TriangulatorComponent>(triangulator::TriangulatorComponentConfig{}), nullptr);
+  }
   tob_tracker::TobTrackerComponentConfig cfg;
-  cfg.triangulate = true;
+  cfg.triangulate = in_tracker;
   auto* tracker = h.Start<tob_tracker::TobTrackerComponent>(cfg);
   ASSERT_NE(tracker, nullptr);
   Collector<msg::TobState> got;
   auto sub = h.Collect(framework::topics::kTobState, got);
   ASSERT_TRUE(AllMatched(sub));
-  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, 77)); },
+  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, stamp_ns)); },
                         [&] { return got.size() >= 1; }))
-      << "blob sets handled by the tracker: " << tracker->point_sets();
+      << "sets handled by the tracker: " << tracker->point_sets();
   const msg::TobState out = got.samples()[0];
-  EXPECT_EQ(out.header().stamp_ns(), 77);
-  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);  // no robot state: seen in C only
+  EXPECT_EQ(out.header().stamp_ns(), stamp_ns);
+  ASSERT_EQ(out.status(), msg::kTobNoWorldPose);
   EXPECT_EQ(out.sources_seen(), 3u);
   const Pose X = PoseFromMsg(out.c_g());
   EXPECT_LT((X.translation() - kXCG.translation()).norm(), 0.3);
   EXPECT_LT(RotationAngleBetween(X.linear(), kXCG.linear()), DegToRad(1.0));
-  EXPECT_GE(tracker->point_sets(), 1u);  // blob sets, triangulated in the tracker (no triangulator component)
+  EXPECT_GE(tracker->point_sets(), 1u);
   h.ShutdownComponents();
+}
+
+TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPose) {
+  CheckChainRecoversTheTobInCamera(false, 42);
+}
+
+TEST(TobTrackerComponentTest, WithTriangulateOnBlobSetsInGiveTheTobStateOfTheChain) {
+  CheckChainRecoversTheTobInCamera(true, 77);
 }
 
 }  // namespace

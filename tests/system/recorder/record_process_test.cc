@@ -88,6 +88,15 @@ TEST(RecordProcessTest, RecorderKilledWithSigkillLeavesAFileThatRecoverKeepsChun
       if (fs::file_size(out, ec) >= kBytesBeforeKill) break;
     }
   }
+  // A few more, far less than a chunk (8 KiB, about 60 states): the file may have just closed a
+  // chunk holding everything sent so far, and these must be in the open chunk (or not yet
+  // received) when the kill lands, so that the cut loses something whatever the timing.
+  for (int extra = 0; extra < 10; ++extra, ++k) {
+    msg::RobotState s;
+    s.header().seq(k);
+    s.cycle(static_cast<uint32_t>(k));
+    ASSERT_TRUE((*pub)->Publish(s));
+  }
   ASSERT_EQ(::kill(rec, SIGKILL), 0);
   int status = 0;
   ::waitpid(rec, &status, 0);

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <string>
 
 namespace hpt::testing {
 
@@ -17,6 +18,13 @@ std::filesystem::path FromEnv(const char* name, const char* fallback) {
 std::filesystem::path SourceDir() { return FromEnv("HPT_SOURCE_DIR", HPT_TESTING_SOURCE_DIR); }
 std::filesystem::path BinaryDir() { return FromEnv("HPT_BINARY_DIR", HPT_TESTING_BINARY_DIR); }
 std::filesystem::path FixtureDir() { return SourceDir() / "tests" / "data"; }
+
+bool FullMonteCarlo() {
+  const char* v = std::getenv("HPT_FULL_MONTE_CARLO");
+  return v != nullptr && std::string(v) == "1";
+}
+
+int MonteCarloCount(int quick, int full) { return FullMonteCarlo() ? full : quick; }
 
 std::filesystem::path MakeTempDir() {
   std::string name = "test";

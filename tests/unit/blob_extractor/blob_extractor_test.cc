@@ -223,10 +223,12 @@ Accuracy MeasureAccuracy(const BlobExtractorConfig& cfg, int frames, std::uint32
 
 TEST(BlobExtractorTest, GreyWeightedCentroidMeetsTheRigAccuracyTargetOnBlurredNoisyDiscs) {
   constexpr double kGreyRmsPx = 0.02, kBinaryRmsPx = 0.12;
-  const Accuracy a = MeasureAccuracy(BlobExtractorConfig{}, 200, 4242);
+  // 80 seeded frames (480 blobs) by default, 200 with HPT_FULL_MONTE_CARLO=1.
+  const int frames = hpt::testing::MonteCarloCount(80, 200);
+  const Accuracy a = MeasureAccuracy(BlobExtractorConfig{}, frames, 4242);
   std::printf("local border mean estimator (default): %d blobs, grey-weighted RMS %.4f px, binary mean RMS %.4f px (2D)\n", a.count,
               a.grey_rms_px, a.binary_rms_px);
-  EXPECT_EQ(a.count, 1200);
+  EXPECT_EQ(a.count, 6 * frames);
   EXPECT_LE(a.grey_rms_px, kGreyRmsPx);
   EXPECT_LE(a.binary_rms_px, kBinaryRmsPx);
 }
@@ -237,7 +239,7 @@ TEST(BlobExtractorTest, ThresholdEstimatorIsWellBelowTheBinaryMeanError) {
   constexpr double kGreyRmsPx = 0.03;
   BlobExtractorConfig cfg;
   cfg.grey_background = GreyBackground::kThreshold;
-  const Accuracy a = MeasureAccuracy(cfg, 100, 777);
+  const Accuracy a = MeasureAccuracy(cfg, hpt::testing::MonteCarloCount(50, 100), 777);
   std::printf("threshold estimator: %d blobs, grey-weighted RMS %.4f px, binary mean RMS %.4f px\n", a.count,
               a.grey_rms_px, a.binary_rms_px);
   EXPECT_LE(a.grey_rms_px, kGreyRmsPx);

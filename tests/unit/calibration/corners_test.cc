@@ -54,31 +54,44 @@ struct Score {
   int found = 0;
 };
 
-Score RunDetector(CornerDetector det, double blur_px, int views, std::uint64_t seed, bool subpixel = true) {
+// Rendered views of kBoard with their true corners, drawn once and shared by every detector run.
+struct RenderedViews {
+  std::vector<BoardView> truth;
+  std::vector<cv::Mat> images;
+};
+
+RenderedViews RenderViews(double blur_px, int views, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   RandomViewOptions vo;
   vo.min_distance_mm = 300.0;
   vo.max_distance_mm = 420.0;
   vo.max_tilt_deg = 35.0;
   const auto poses = RandomBoardPoses(Camera(), kBoard, views, vo, &rng);
-  const auto truth = ProjectViews(Camera(), kBoard, poses);
-  Score s;
-  std::vector<Eigen::Vector2d> err;
+  RenderedViews out;
+  out.truth = ProjectViews(Camera(), kBoard, poses);
   for (size_t v = 0; v < poses.size(); ++v) {
-    EXPECT_GE(MinSquarePx(truth[v].image_points), 40.0 * 0.8);
+    EXPECT_GE(MinSquarePx(out.truth[v].image_points), 40.0 * 0.8);
     RenderOptions ro;
     ro.blur_sigma_px = blur_px;
     ro.noise_dn = 2.0;
     ro.seed = seed * 100 + v;
-    const cv::Mat img = RenderBoard(Camera(), kBoard, poses[v], ro);
+    out.images.push_back(RenderBoard(Camera(), kBoard, poses[v], ro));
+  }
+  return out;
+}
+
+Score RunDetector(CornerDetector det, const RenderedViews& views, bool subpixel) {
+  Score s;
+  std::vector<Eigen::Vector2d> err;
+  for (size_t v = 0; v < views.images.size(); ++v) {
     CornerOptions co;
     co.detector = det;
     co.refine_subpixel = subpixel;
-    const auto r = DetectChessboard(img, co);
+    const auto r = DetectChessboard(views.images[v], co);
     EXPECT_TRUE(r.has_value());
     if (!r.has_value() || !r->has_value()) continue;
     ++s.found;
-    for (const auto& e : ErrorVectors(**r, truth[v].image_points)) err.push_back(e);
+    for (const auto& e : ErrorVectors(**r, views.truth[v].image_points)) err.push_back(e);
   }
   if (err.empty()) {
     s.rms = s.rms_unbiased = s.max = 1e9;
@@ -114,11 +127,12 @@ constexpr const char* kNames[3] = {"template (paper)", "findChessboardCorners", 
 void CheckEveryDetector(double blur) {
   constexpr double kRmsPx = 0.05, kMaxPx = 0.15;
   constexpr int kViews = 8;
+  const RenderedViews views = RenderViews(blur, kViews, 41);
   for (int d = 0; d < 3; ++d) {
     const auto det = static_cast<CornerDetector>(d);
-    const Score raw = RunDetector(det, blur, kViews, 41, false);
+    const Score raw = RunDetector(det, views, false);
     Print(blur, (std::string(kNames[d]) + ", raw").c_str(), raw, kViews);
-    const Score s = RunDetector(det, blur, kViews, 41, true);
+    const Score s = RunDetector(det, views, true);
     Print(blur, (std::string(kNames[d]) + " + cornerSubPix").c_str(), s, kViews);
     EXPECT_EQ(raw.found, kViews) << kNames[d];
     EXPECT_EQ(s.found, kViews) << kNames[d];

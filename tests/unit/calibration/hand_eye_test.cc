@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "hpt/calib/synthetic_board.h"
 #include "hpt/calib/synthetic_hand_eye.h"
+#include "hpt/testing/env.h"
 
 namespace hpt::calib {
 namespace {
@@ -45,9 +48,13 @@ HandEyeOptions MetreOptions() {
 // (3200 trials) three trials exceed 35 mm, so the max bound holds at 13 of 16 seeds
 // (seeds 19, 21, 24: 38.5, 35.5, 39.3 mm). The test therefore asserts the means and the
 // comparison at every seed, the efficiency, and the tail as a fraction of the pooled trials; the
-// per-seed maxima are printed.
-constexpr int kTrials = 200;
-constexpr std::uint64_t kSeeds[] = {21, 22, 23, 24, 25};
+// per-seed maxima are printed. By default the suite runs the first two seeds at 100 trials each
+// (the same bounds; 200 pooled trials allow one above the tail bound); HPT_FULL_MONTE_CARLO=1
+// runs all five at 200 (hpt::testing::MonteCarloCount).
+const int kTrials = hpt::testing::MonteCarloCount(100, 200);
+constexpr std::uint64_t kAllSeeds[] = {21, 22, 23, 24, 25};
+const std::vector<std::uint64_t> kSeeds(std::begin(kAllSeeds),
+                                        std::begin(kAllSeeds) + hpt::testing::MonteCarloCount(2, 5));
 constexpr int kPoses = 10;
 constexpr double kMeanRotDeg = 0.12, kMaxRotDeg = 0.35, kMeanTransMm = 11.0, kMaxTransMm = 35.0;
 

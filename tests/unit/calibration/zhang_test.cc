@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "hpt/calib/synthetic_board.h"
+#include "hpt/testing/env.h"
 
 namespace hpt::calib {
 namespace {
@@ -116,7 +117,9 @@ TEST(ZhangTest, ClosedFormIsExactWithoutDistortionAndNoise) {
 
 TEST(ZhangTest, MonteCarloRmsAndReportedSigmasMatchTheNoise) {
   constexpr double kNoisePx = 0.5;
-  constexpr int kTrials = 120;
+  // 60 seeded trials by default (the spread's relative standard error is about 9 %, against the
+  // 25 % bound), 120 with HPT_FULL_MONTE_CARLO=1.
+  const int kTrials = hpt::testing::MonteCarloCount(60, 120);
   std::mt19937_64 rng(14);
   std::vector<std::array<double, 5>> estimates, reported;
   double mean_rms = 0.0, expected_rms = 0.0;

@@ -9,6 +9,7 @@
 
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/testing/eigen.h"
+#include "hpt/testing/env.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
 #include "simple_centroids.h"
@@ -26,7 +27,9 @@ using triangulator::TriangulatorConfig;
 constexpr int kThresholdDn = 80;
 constexpr double kBackgroundDn = 20.0;
 constexpr int kCalibrationFrames = 200;
-constexpr int kFrames = 1000;
+// 300 seeded frames by default, the 1000 of docs/validation.md with HPT_FULL_MONTE_CARLO=1: the
+// error / sigma ratios (about 1.03-1.06) have a standard error near 4 % at 300 frames.
+const int kFrames = hpt::testing::MonteCarloCount(300, 1000);
 constexpr double kCovarianceRatioBound = 1.2;
 
 Pose RandomFacingPose(std::mt19937& rng) {
@@ -116,7 +119,7 @@ std::pair<double, double> CentroidRms(const std::vector<Frame>& frames) {
   return {std::sqrt(g2 / (2 * n)), std::sqrt(b2 / (2 * n))};
 }
 
-TEST_F(TwinMonteCarlo, ChainMeetsItsPropagatedBoundsOnAThousandFrames) {
+TEST_F(TwinMonteCarlo, ChainMeetsItsPropagatedBoundsOnSeededTwinFrames) {
   // Calibration frames fix the centroid noise the covariances assume.
   std::mt19937 cal_rng(1001);
   std::vector<Frame> cal;

@@ -17,6 +17,16 @@ std::filesystem::path BinaryDir();
 /// fixtures (`psvs_frames/`, `psvs_projection_vectors.csv`; see `tests/data/README.md`).
 std::filesystem::path FixtureDir();
 
+/// Whether the full-size Monte Carlo runs are asked for: HPT_FULL_MONTE_CARLO=1 in the environment.
+/// The suite's seeded Monte Carlo tests then draw as many trials and seeds as the figures of
+/// docs/validation.md; by default they draw a smaller seeded subset with the same bounds, so that
+/// the whole suite stays within minutes (`HPT_FULL_MONTE_CARLO=1 ctest -R <test>` reproduces the
+/// published figures).
+bool FullMonteCarlo();
+
+/// `quick` by default, `full` when FullMonteCarlo(): a trial or seed count of a Monte Carlo test.
+int MonteCarloCount(int quick, int full);
+
 /// A fresh, empty folder for this test (under the build tree), named after the running test.
 std::filesystem::path MakeTempDir();
 
