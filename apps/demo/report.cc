@@ -126,7 +126,8 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   std::vector<double> tob_ms, screw_ms, corr_ms, cycle_ms, screw_period_ms;
   for (const auto& t : d.tob) {
     ++r.tob_states;
-    if (t.status == msg::kTobLost) ++r.lost_states;
+    // A TOB seen without a flange pose at its capture time has no world pose: lost for the path.
+    if (t.status == msg::kTobLost || t.status == msg::kTobNoWorldPose) ++r.lost_states;
     tob_ms.push_back(static_cast<double>(t.rx_ns - t.stamp_ns) * 1e-6);
   }
   std::vector<TimeNs> status_stamps;

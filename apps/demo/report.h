@@ -70,7 +70,7 @@ struct DemoReport {
   std::size_t same_cycle_corrections = 0;  ///< of them, answered in their own cycle
   double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
   std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
-  std::size_t lost_states = 0, tob_states = 0;
+  std::size_t lost_states = 0, tob_states = 0;  ///< TOB states lost or without a world pose, all
   // Series for the plots (positions in W and angles of the recorded frame). `taught` and
   // `played` (the nearest point of the played path to each taught vector) are aligned, and
   // taught_arc_mm is the arc length of each along the taught path (mm, 0 at the first vector).

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Lockstep mode (DESIGN.md section 5): the algorithm classes of every stage (the twin renderer,
+/// Lockstep mode (docs/architecture.md section 5): the algorithm classes of every stage (the twin renderer,
 /// blob extractor, triangulator, TOB tracker, PBVS controller, ALTER controller core with the
 /// PUMA 761 model, path recorder and player) driven in one process by a deterministic stepper on
 /// simulated time, with modelled latencies. No threads, no DDS, no wall clock in the logic.

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Hand-eye calibration of the PSVS camera on the robot flange (DESIGN.md section 8).
+/// Hand-eye calibration of the PSVS camera on the robot flange (docs/architecture.md section 8).
 ///
 /// Frames: W robot world (base), F flange, C camera, B calibration board (fixed in W).
 /// Inputs per station i: the robot pose X_W_F[i] (from the controller) and the board pose

@@ -39,7 +39,7 @@ enum class GreyBackground {
 };
 std::span<const EnumName<GreyBackground>> EnumNames(GreyBackground);
 
-/// Every knob of the extractor; defaults fit the default rig (DESIGN.md / issue 3): 640x480,
+/// Every knob of the extractor; defaults fit the default rig (docs/architecture.md section 3): 640x480,
 /// background about 20 DN, source peak about 250 DN, discs of radius 5-9 px, tilts up to 45 deg.
 struct BlobExtractorConfig {
   /// Expected image width and height, px. Any size in [16, 8192]; the rig uses 640x480 or

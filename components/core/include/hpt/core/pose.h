@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Rigid poses and rotations (DESIGN.md section 2).
+/// Rigid poses and rotations (docs/architecture.md section 2).
 ///
 /// A pose `X_a_b` is the pose of frame b in frame a: it maps b-coordinates to a-coordinates,
 /// p_a = X_a_b * p_b. Chains read inner names: X_W_G = X_W_F * X_F_C * X_C_G. Lengths are mm,

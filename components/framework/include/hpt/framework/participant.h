@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The DDS participant of a process and its transport profiles (DESIGN.md section 6).
+/// The DDS participant of a process and its transport profiles (docs/architecture.md section 6).
 ///
 /// One participant per process: apps create it from a ParticipantConfig and hand it to every
 /// component they compose. Profiles:

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Every HumanPT topic, its wire type and its QoS kind, in one place (DESIGN.md sections 4 and 6).
+/// Every HumanPT topic, its wire type and its QoS kind, in one place (docs/architecture.md sections 4 and 6).
 /// Components name topics through these constants, never through string literals.
 
 #include <string>

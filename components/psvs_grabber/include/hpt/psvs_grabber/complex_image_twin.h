@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The complex-image twin: a synthetic PSVS camera that renders mono8 complex images of the TOB
-/// through exactly the hpt::models::PsvsCamera model (DESIGN.md section 3, the paper's Figure 3b).
+/// through exactly the hpt::models::PsvsCamera model (docs/architecture.md section 3, the paper's Figure 3b).
 ///
 /// Image formation, in order:
 ///  1. each light source is a planar disc of the TOB model (centre in G, in G's u-v plane,

@@ -2,7 +2,7 @@
 /// @file
 /// The simulated world: a virtual operator moves the TOB (or its driver tip P) along a scripted
 /// path with a speed profile and a hand-jitter model, and the world reports the true X_W_G and
-/// X_W_P at any simulated time (DESIGN.md section 4, the paper's section 6 experiments).
+/// X_W_P at any simulated time (docs/architecture.md section 4, the paper's section 6 experiments).
 ///
 /// Frames: W world, G the TOB frame (eqs. 7-8), P the driver tip (eq. 9, X_W_P = X_W_G * X_G_P,
 /// P parallel to G). Lengths mm, angles deg in configs, radians inside, time s (TimeNs at the API).

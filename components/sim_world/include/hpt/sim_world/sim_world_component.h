@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The DDS shell of the simulated world, for the live demo (DESIGN.md section 4).
+/// The DDS shell of the simulated world, for the live demo (docs/architecture.md section 4).
 ///
 /// @system SimWorldComponent
 ///   input  hpt/robot/state (msg::RobotState, kRobotState): the emulated arm's X_W_F, copied

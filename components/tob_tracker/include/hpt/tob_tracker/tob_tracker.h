@@ -39,7 +39,7 @@ namespace hpt::tob_tracker {
 
 /// Which flange pose composes X_W_G.
 enum class FlangeMode {
-  kInterpolate,  ///< interpolated at the image capture time (DESIGN.md section 2)
+  kInterpolate,  ///< interpolated at the image capture time (docs/architecture.md section 2)
   kLatest,       ///< the newest pose received
 };
 std::span<const EnumName<FlangeMode>> EnumNames(FlangeMode);

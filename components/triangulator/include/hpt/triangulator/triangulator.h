@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The triangulator algorithm (section 4 of the paper, steps 4-5; DESIGN.md section 4): pairs
+/// The triangulator algorithm (section 4 of the paper, steps 4-5; docs/architecture.md section 4): pairs
 /// the two views of each light source in one complex image, orders each pair, undistorts it
 /// (the "Undistortion" switch), applies eq. (4) and attaches a 3x3 covariance propagated from
 /// the centroid noise through the Jacobian of eq. (4) and of the undistortion.

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The pseudo stereo vision system (PSVS) camera model: section 2 of the paper (Pachidis 2005),
-/// equations (1)-(6), and DESIGN.md section 3.
+/// equations (1)-(6), and docs/architecture.md section 3.
 ///
 /// Conventions (written down before the code):
 ///  - C is the real camera frame: origin at the optical centre, z along the optical axis (forward),
