@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev libcli11-dev
   libzstd-dev liblz4-dev zstd
   googletest libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev lld
   iproute2
 )
 

@@ -31,6 +31,23 @@ const Pose kXCG = MakePose(RotationExp({0.3, 0.0, 0.0}) * Eigen::Vector3d(1, -1,
                                RotationExp({0.0, 0.0, 0.5}),
                            {-40.0, 8.0, 620.0});
 
+// The TOB's three sources at kXCG as triangulated points in C (sigma 0.1 mm across, 0.2 mm in
+// depth), as the triangulator would publish them.
+msg::StereoPoints SourcesAtTheTruth(const models::TobModelConfig& tob_config) {
+  const auto tob = *models::TobModel::Create(tob_config);
+  msg::StereoPoints in;
+  for (const auto& s : tob.sources_G()) {
+    const Eigen::Vector3d p = kXCG * s;
+    msg::StereoPoint m;
+    m.x_mm(p.x());
+    m.y_mm(p.y());
+    m.z_mm(p.z());
+    m.cov_mm2({0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.04});
+    in.points().push_back(m);
+  }
+  return in;
+}
+
 TEST(PsvsGrabberComponentTest, SyntheticFrameArrivesWithItsStampAndDiscs) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());
@@ -172,18 +189,8 @@ TEST(TobTrackerComponentTest, PointsAndFlangePoseInGiveTheWorldPoseOut) {
         return static_cast<bool>((*robot)->Publish(rs));
       },
       [&] { return comp->robot_states() > 0; }));
-  const auto tob = *models::TobModel::Create(cfg.tracker.tob);
-  msg::StereoPoints in;
+  msg::StereoPoints in = SourcesAtTheTruth(cfg.tracker.tob);
   in.header().stamp_ns(1'000'000);
-  for (const auto& s : tob.sources_G()) {
-    const Eigen::Vector3d p = kXCG * s;
-    msg::StereoPoint m;
-    m.x_mm(p.x());
-    m.y_mm(p.y());
-    m.z_mm(p.z());
-    m.cov_mm2({0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.04});
-    in.points().push_back(m);
-  }
   ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() >= 1; }));
   const msg::TobState out = got.samples()[0];
   EXPECT_EQ(out.status(), msg::kTobFull);
@@ -211,17 +218,7 @@ TEST(TobTrackerComponentTest, NoFlangePoseNearTheCaptureTimeGivesNoWorldPose) {
   auto robot = h.Writer<msg::RobotState>(framework::topics::kRobotState);
   auto pts = h.Writer<msg::StereoPoints>(framework::topics::kStereoPoints);
   ASSERT_TRUE(AllMatched(robot, pts, sub));
-  const auto tob = *models::TobModel::Create(cfg.tracker.tob);
-  msg::StereoPoints in;
-  for (const auto& s : tob.sources_G()) {
-    const Eigen::Vector3d p = kXCG * s;
-    msg::StereoPoint m;
-    m.x_mm(p.x());
-    m.y_mm(p.y());
-    m.z_mm(p.z());
-    m.cov_mm2({0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.04});
-    in.points().push_back(m);
-  }
+  msg::StereoPoints in = SourcesAtTheTruth(cfg.tracker.tob);
   const auto expect_no_world_pose = [&](const msg::TobState& out) {
     EXPECT_EQ(out.status(), msg::kTobNoWorldPose);
     EXPECT_EQ(out.sources_seen(), 3u);
