@@ -5,6 +5,7 @@ add_subdirectory(unit)
 add_subdirectory(component)
 add_subdirectory(system)
 add_subdirectory(bench)
+add_subdirectory(tools/link_fault)
 
 # The libFuzzer targets (tests/fuzz), built with clang and sanitizers in build/fuzz and run for a
 # bounded number of inputs each; a crash or sanitizer report fails this test.
