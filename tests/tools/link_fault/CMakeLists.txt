@@ -8,3 +8,8 @@ hpt_add_app(NAME link_fault SOURCES link_fault_main.cc DEPS hpt::link_fault_mode
 # The fault model on made-up arrival times: no sockets, no clock.
 hpt_add_test(NAME link_fault_model_test SOURCES fault_model_test.cc DEPS hpt::link_fault_model LABELS unit TIMEOUT 60)
 
+# The forwarder in a wire namespace between two host namespaces (root and `ip netns` needed;
+# skipped otherwise), UDP on 10.77.0.0/24 only; and its command line.
+hpt_add_test(NAME link_fault_system_test SOURCES link_fault_system_test.cc DEPS hpt::link_fault_model
+  LABELS system TIMEOUT 180)
+add_dependencies(link_fault_system_test hpt_link_fault)

@@ -56,6 +56,9 @@ class FaultOptions {
     AddWith<T>(name, [member](DirectionOptions& o) -> T& { return o.faults.*member; }, help, check);
   }
 
+  /// The options as given: 0 the shared ones, 1 --a-to-b-*, 2 --b-to-a-*.
+  const DirectionOptions& source(int i) const { return i == 0 ? shared_ : per_direction_[i - 1]; }
+
   void Merge(const bool* shared_applies, DirectionOptions* out) const {
     for (const auto& m : merges_) m(shared_applies, out);
   }
@@ -145,7 +148,8 @@ int main(int argc, char** argv) {
   faults.AddFault("delay-ms", &DirectionConfig::delay_ms, "fixed one-way delay, ms", non_negative);
   faults.AddFault("jitter-ms", &DirectionConfig::jitter_ms, "jitter: uniform half-width or normal std dev, ms",
                   non_negative);
-  faults.Add("jitter-distribution", &DirectionOptions::jitter_distribution, "uniform or normal");
+  faults.Add("jitter-distribution", &DirectionOptions::jitter_distribution, "uniform or normal",
+             [](hpt::cli::Option* o) { o->check(hpt::cli::IsMember({"uniform", "normal"})); });
   faults.AddFault("jitter-reorders", &DirectionConfig::jitter_reorders,
                   "let jitter reorder frames (by default a frame never leaves before the one ahead of it)");
   faults.AddFault("loss", &DirectionConfig::loss_probability, "probability a frame is dropped", probability);
@@ -164,6 +168,17 @@ int main(int argc, char** argv) {
   if (a_to_b_only && b_to_a_only) {
     std::fprintf(stderr, "hpt_link_fault: --a-to-b-only and --b-to-a-only exclude each other\n");
     return hpt::cli::kBadCommandLine;
+  }
+
+  // Outages are checked where they were written, so that the message names the option given.
+  const char* const prefixes[3] = {"", "a-to-b-", "b-to-a-"};
+  for (int i = 0; i < 3; ++i) {
+    for (const auto& text : faults.source(i).outages) {
+      if (auto outage = hpt::link_fault::ParseOutage(text); !outage) {
+        std::fprintf(stderr, "hpt_link_fault: --%soutage: %s\n", prefixes[i], outage.error().message.c_str());
+        return hpt::cli::kBadCommandLine;
+      }
+    }
   }
 
   bool shared_applies[2] = {!b_to_a_only, !a_to_b_only};
