@@ -13,6 +13,8 @@
 // Root and `ip netns` are needed; without them the tests skip.
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
 #include <net/if.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -276,7 +278,9 @@ class WireTopology {
     StopForwarder();
     stats_file_ = testing::MakeTempDir() / ("stats." + std::to_string(forwarder_runs_++) + ".json");
     std::vector<std::string> argv{ip_, "netns", "exec", ns_w_, AppPath("link_fault"), "--a", if_w0_, "--b", if_w1_,
-                                  "--seed", "7", "--stats-file", stats_file_.string()};
+                                  "--seed", "7", "--stats-file", stats_file_.string(),
+                                  // A backstop: a forwarder orphaned by a killed test ends by itself.
+                                  "--duration-s", "120"};
     argv.insert(argv.end(), faults.begin(), faults.end());
     forwarder_.emplace(Process::Start(argv));
     const auto deadline = std::chrono::steady_clock::now() + seconds(20);
@@ -323,6 +327,36 @@ class WireTopology {
     return r.output;
   }
 
+  // Writes `frame` (a whole Ethernet frame) out of the wire's interface w0 (`side` 0, towards a)
+  // or w1 (1, towards b) from a packet socket of the test's own, as the wire namespace's stack or
+  // another program would. False with `error` set on failure.
+  bool SendFrameOutOfWire(int side, const std::vector<uint8_t>& frame, std::string* error) {
+    bool ok = false;
+    const std::string interface = side == 0 ? if_w0_ : if_w1_;
+    std::thread joiner([&] {
+      const int ns_fd = ::open(("/run/netns/" + ns_w_).c_str(), O_RDONLY | O_CLOEXEC);
+      if (ns_fd < 0 || ::setns(ns_fd, CLONE_NEWNET) != 0) {
+        *error = "join " + ns_w_ + ": " + std::strerror(errno);
+        if (ns_fd >= 0) ::close(ns_fd);
+        return;
+      }
+      ::close(ns_fd);
+      const int fd = ::socket(AF_PACKET, SOCK_RAW | SOCK_CLOEXEC, 0);
+      sockaddr_ll to{};
+      to.sll_family = AF_PACKET;
+      to.sll_ifindex = static_cast<int>(::if_nametoindex(interface.c_str()));
+      to.sll_halen = ETH_ALEN;
+      std::memcpy(to.sll_addr, frame.data(), ETH_ALEN);
+      ok = fd >= 0 && ::sendto(fd, frame.data(), frame.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) ==
+                          static_cast<ssize_t>(frame.size());
+      if (!ok) *error = "send on " + interface + ": " + std::strerror(errno);
+      if (fd >= 0) ::close(fd);
+    });
+    joiner.join();
+    return ok;
+  }
+
+  std::string MacOfB() { return MacOf(ns_b_, if_b_); }
   const std::string& ns_a() const { return ns_a_; }
   const std::string& ns_b() const { return ns_b_; }
   std::vector<std::string> namespaces() const { return {ns_a_, ns_w_, ns_b_}; }
@@ -761,6 +795,60 @@ TEST(LinkFaultSystemTest, DirectionDownForGoodDropsEverythingAfterItsStartAndLea
   }
   EXPECT_GT(before, 0);
   EXPECT_EQ(b_to_a.size(), sent_ms.size()) << "b->a must stay up";
+}
+
+// An Ethernet + IPv4 + UDP frame from 10.77.0.1:kPort to 10.77.0.2:kPort (destination MAC
+// `mac_b`) carrying a Payload with `seq`; UDP checksum 0 (none, allowed on IPv4).
+std::vector<uint8_t> UdpFrameToB(const std::string& mac_b, uint32_t seq) {
+  std::vector<uint8_t> f(kFrameOverheadBytes + sizeof(Payload), 0);
+  for (int i = 0; i < 6; ++i) f[static_cast<std::size_t>(i)] = static_cast<uint8_t>(std::stoul(mac_b.substr(static_cast<std::size_t>(3 * i), 2), nullptr, 16));
+  const uint8_t source_mac[6] = {0x02, 0, 0, 0x77, 0, 0x01};  // locally administered
+  std::memcpy(&f[6], source_mac, 6);
+  f[12] = 0x08;  // IPv4
+  uint8_t* ip = &f[14];
+  const auto ip_bytes = static_cast<uint16_t>(20 + 8 + sizeof(Payload));
+  ip[0] = 0x45;
+  ip[2] = static_cast<uint8_t>(ip_bytes >> 8);
+  ip[3] = static_cast<uint8_t>(ip_bytes);
+  ip[8] = 64;  // TTL
+  ip[9] = 17;  // UDP
+  ::inet_pton(AF_INET, kAddressA, &ip[12]);
+  ::inet_pton(AF_INET, kAddressB, &ip[16]);
+  uint32_t sum = 0;
+  for (int i = 0; i < 20; i += 2) sum += static_cast<uint32_t>(ip[i] << 8 | ip[i + 1]);
+  while (sum >> 16) sum = (sum & 0xffff) + (sum >> 16);
+  ip[10] = static_cast<uint8_t>(~sum >> 8);
+  ip[11] = static_cast<uint8_t>(~sum);
+  uint8_t* udp = ip + 20;
+  const auto udp_bytes = static_cast<uint16_t>(8 + sizeof(Payload));
+  udp[0] = udp[2] = static_cast<uint8_t>(kPort >> 8);
+  udp[1] = udp[3] = static_cast<uint8_t>(kPort & 0xff);
+  udp[4] = static_cast<uint8_t>(udp_bytes >> 8);
+  udp[5] = static_cast<uint8_t>(udp_bytes);
+  const Payload p{kMagic, seq, NowNs()};
+  std::memcpy(udp + 8, &p, sizeof p);
+  return f;
+}
+
+TEST(LinkFaultSystemTest, FramesSentOutOfTheWireItselfAreNeverForwarded) {
+  HPT_TOPOLOGY_OR_SKIP(wire);
+  const int b = wire->SocketB();
+  ASSERT_GE(b, 0);
+  wire->StartForwarder({});
+  const std::string mac_b = wire->MacOfB();
+  ASSERT_FALSE(mac_b.empty());
+  constexpr uint32_t kDirect = 1;     // written out of w1: reaches b straight (a well-formed frame)
+  constexpr uint32_t kTowardsA = 2;   // written out of w0: goes to a, and must not come back to b
+  Receiver receiver(b, 2);
+  std::string error;
+  ASSERT_TRUE(wire->SendFrameOutOfWire(0, UdpFrameToB(mac_b, kTowardsA), &error)) << error;
+  ASSERT_TRUE(wire->SendFrameOutOfWire(1, UdpFrameToB(mac_b, kDirect), &error)) << error;
+  const auto per_seq = CountPerSeq(receiver.Wait());
+  auto stats = wire->StopForwarderAndCount();
+  EXPECT_EQ(per_seq.count(kDirect), 1u) << "the control frame did not reach b: the frame is malformed";
+  EXPECT_EQ(per_seq.count(kTowardsA), 0u) << "a frame the wire sent towards a was forwarded to b";
+  EXPECT_EQ(stats["a_to_b.frames_in"], 0);
+  EXPECT_EQ(stats["b_to_a.frames_in"], 0);
 }
 
 TEST(LinkFaultSystemTest, BadOptionsExitTwoNamingTheOptionAndTheValue) {

@@ -6,11 +6,15 @@
 /// DirectionModel, and every frame read on b is written on a after those of b->a.
 ///
 /// Sockets: one AF_PACKET SOCK_RAW socket per interface, bound to its ifindex for ETH_P_ALL, in
-/// promiscuous membership, with PACKET_IGNORE_OUTGOING (so a frame the forwarder writes is never
-/// read back and forwarded again) and PACKET_VNET_HDR (a frame keeps its checksum-offload and
-/// segmentation state across the wire: a veth hands the sender's frames over with the UDP/TCP
-/// checksum still to be filled in, which a plain copy would deliver as corrupt). Root (or
-/// CAP_NET_RAW) is needed.
+/// promiscuous membership, with
+///  - PACKET_IGNORE_OUTGOING: only frames arriving from the peer are forwarded, never one that the
+///    wire namespace's stack or another program sends out of these interfaces. (Nothing the
+///    forwarder writes comes back in any case: the kernel never hands a socket its own writes,
+///    and the socket bound to a does not see what is written on b.)
+///  - PACKET_VNET_HDR: a frame keeps its checksum-offload and segmentation state across the wire.
+///    A veth hands the sender's frames over with the UDP/TCP checksum still to be filled in; a
+///    plain copy would deliver them with a wrong checksum, and the receiver would drop them all.
+/// Root (or CAP_NET_RAW) is needed.
 ///
 /// Scheduling: frames that pass the faults wait in one delay line, a binary heap ordered by
 /// release time then arrival order, bounded by `max_pending_frames` (beyond it a frame is dropped
