@@ -4,7 +4,8 @@
 //   ip netns exec wire hpt_link_fault --a veth-w0 --b veth-w1 --delay-ms 2 --jitter-ms 0.5
 //       --loss 0.05 --dup 0.01 --reorder 0.01 --rate-bps 100000000 --outage 2000:2000 --seed 7
 // The fault options apply to both directions (to one with --a-to-b-only / --b-to-a-only); each
-// has per-direction overrides, --a-to-b-<option> and --b-to-a-<option>. The model and the order
+// has per-direction overrides, --a-to-b-<option> and --b-to-a-<option>, which replace the shared
+// value for their direction (a list of --a-to-b-outage replaces the --outage list for a->b). The model and the order
 // of the faults are those of hpt/link_fault/fault_model.h.
 // Output: one line of flat JSON with the counters of both directions on stdout when it stops
 // (SIGINT, SIGTERM or --duration-s), and in --stats-file (atomically) once the sockets are bound,
@@ -96,28 +97,15 @@ class FaultOptions {
   std::vector<std::function<void(const bool*, DirectionOptions*)>> merges_;
 };
 
-// Turns the merged options of direction `prefix` into its config; false after printing an error.
-bool Finish(const DirectionOptions& in, const std::string& prefix, DirectionConfig* out) {
-  *out = in.faults;
-  if (in.jitter_distribution == "uniform") {
-    out->jitter_distribution = hpt::link_fault::JitterDistribution::kUniform;
-  } else if (in.jitter_distribution == "normal") {
-    out->jitter_distribution = hpt::link_fault::JitterDistribution::kNormal;
-  } else {
-    std::fprintf(stderr, "hpt_link_fault: --%sjitter-distribution: '%s' is not uniform or normal\n", prefix.c_str(),
-                 in.jitter_distribution.c_str());
-    return false;
-  }
-  out->outages.clear();
-  for (const auto& text : in.outages) {
-    auto outage = hpt::link_fault::ParseOutage(text);
-    if (!outage) {
-      std::fprintf(stderr, "hpt_link_fault: --%soutage: %s\n", prefix.c_str(), outage.error().message.c_str());
-      return false;
-    }
-    out->outages.push_back(*outage);
-  }
-  return true;
+// The config of one direction from its merged options, whose values were checked where they were
+// given (jitter distribution by the parser, outages in main): a bad value here is a bug.
+DirectionConfig ToConfig(const DirectionOptions& in) {
+  DirectionConfig out = in.faults;
+  out.jitter_distribution = in.jitter_distribution == "normal" ? hpt::link_fault::JitterDistribution::kNormal
+                                                               : hpt::link_fault::JitterDistribution::kUniform;
+  out.outages.clear();
+  for (const auto& text : in.outages) out.outages.push_back(hpt::link_fault::ParseOutage(text).value());
+  return out;
 }
 
 }  // namespace
@@ -184,9 +172,8 @@ int main(int argc, char** argv) {
   bool shared_applies[2] = {!b_to_a_only, !a_to_b_only};
   DirectionOptions merged[2];
   faults.Merge(shared_applies, merged);
-  if (!Finish(merged[0], "a-to-b-", &config.a_to_b) || !Finish(merged[1], "b-to-a-", &config.b_to_a)) {
-    return hpt::cli::kBadCommandLine;
-  }
+  config.a_to_b = ToConfig(merged[0]);
+  config.b_to_a = ToConfig(merged[1]);
 
   // SIGINT and SIGTERM are read from a signalfd, so the loop sees them between two polls.
   sigset_t stop_signals;
