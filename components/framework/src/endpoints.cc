@@ -6,8 +6,10 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <iterator>
 
 
 namespace hpt::framework {
@@ -35,6 +37,14 @@ struct Untyped {};
 
 TimeNs ToNs(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<TimeNs>(t.seconds()) * kNsPerSecond + static_cast<TimeNs>(t.nanosec());
+}
+
+// The GUID's bytes as the framework names a writer: the 12-byte prefix, then the entity id.
+WriterGuid ToWriterGuid(const eprosima::fastrtps::rtps::GUID_t& g) {
+  WriterGuid out{};
+  std::copy(std::begin(g.guidPrefix.value), std::end(g.guidPrefix.value), out.begin());
+  std::copy(std::begin(g.entityId.value), std::end(g.entityId.value), out.begin() + 12);
+  return out;
 }
 
 template <typename Qos>
@@ -203,6 +213,7 @@ struct ReaderHandle::State : public dds::DataReaderListener {
   int matched = 0;
   std::atomic<std::uint64_t> lost{0};
   std::atomic<std::uint64_t> received{0};
+  std::function<void(const WriterGuid&)> on_writer_lost;
 
   void on_data_available(dds::DataReader* r) override {
     std::lock_guard<std::mutex> lock(callback_mutex);
@@ -216,6 +227,7 @@ struct ReaderHandle::State : public dds::DataReaderListener {
         meta.source_timestamp_ns = ToNs(infos[i].source_timestamp);
         meta.reception_timestamp_ns = ToNs(infos[i].reception_timestamp);
         meta.writer_seq = infos[i].sample_identity.sequence_number().to64long();
+        meta.writer_guid = ToWriterGuid(infos[i].sample_identity.writer_guid());
         handler(data.buffer()[i], meta);
         received.fetch_add(1, std::memory_order_relaxed);
       }
@@ -226,9 +238,15 @@ struct ReaderHandle::State : public dds::DataReaderListener {
     lost.store(static_cast<std::uint64_t>(status.total_count), std::memory_order_relaxed);
   }
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& info) override {
-    std::lock_guard<std::mutex> lock(mutex);
-    matched = info.current_count;
-    cv.notify_all();
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      matched = info.current_count;
+      cv.notify_all();
+    }
+    if (info.current_count_change < 0 && on_writer_lost) {
+      std::lock_guard<std::mutex> lock(callback_mutex);
+      if (!closing) on_writer_lost(ToWriterGuid(eprosima::fastrtps::rtps::iHandle2GUID(info.last_publication_handle)));
+    }
   }
 };
 
@@ -255,6 +273,7 @@ Expected<std::unique_ptr<ReaderHandle>> ReaderHandle::Create(std::shared_ptr<Par
   state->topic_name = topic_name;
   state->type = dds::TypeSupport(type.make());
   state->handler = std::move(handler);
+  state->on_writer_lost = options.on_writer_lost;
   HPT_ASSIGN_OR_RETURN(dds::Topic * t, participant->impl().AcquireTopic(topic_name, state->type, type.raw));
   const bool sharing =
       type.plain && UseDataSharing(participant->config(), options.data_sharing, state->type->m_typeSize);

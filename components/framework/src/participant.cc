@@ -75,12 +75,51 @@ Status LanConfig::Validate() const {
   return p.ToStatus("lan");
 }
 
+std::int64_t HighestRtpsPort(const ParticipantConfig& config) {
+  using M = RtpsPortMapping;
+  const std::int64_t domain_base = M::kPortBase + std::int64_t{M::kDomainGain} * config.domain_id;
+  if (config.transport == TransportProfile::kShm) return domain_base + M::kOffsetD0;
+  return domain_base + M::kOffsetD3 + std::int64_t{M::kParticipantGain} * (config.max_participants_per_host - 1);
+}
+
+namespace {
+
+// The message for a domain whose ports do not fit: the value, the port and how it was computed,
+// and the highest domain that fits.
+std::string DomainPortProblem(const ParticipantConfig& c, std::int64_t port) {
+  using M = RtpsPortMapping;
+  const bool shm = c.transport == TransportProfile::kShm;
+  const int top_id = c.max_participants_per_host - 1;
+  const std::int64_t offsets = M::kPortBase + (shm ? M::kOffsetD0 : M::kOffsetD3 + M::kParticipantGain * top_id);
+  const std::int64_t highest_domain = (M::kMaxPort - offsets) / M::kDomainGain;
+  std::string profile = "?";
+  for (const auto& e : EnumNames(TransportProfile{})) {
+    if (e.value == c.transport) profile = std::string(e.name);
+  }
+  std::string how = std::to_string(M::kPortBase) + " + " + std::to_string(M::kDomainGain) + " x " + std::to_string(c.domain_id);
+  if (shm) {
+    how += " + " + std::to_string(M::kOffsetD0) + ": the discovery multicast port Fast DDS computes for every participant";
+  } else {
+    how += " + " + std::to_string(M::kOffsetD3) + " + " + std::to_string(M::kParticipantGain) + " x " + std::to_string(top_id) +
+           ": the user unicast port of participant id " + std::to_string(top_id) + ", the highest of max_participants_per_host " +
+           std::to_string(c.max_participants_per_host);
+  }
+  return ValueToString(c.domain_id) + " makes the '" + profile + "' profile use RTPS port " + std::to_string(port) + " (" +
+         how + "), above " + std::to_string(M::kMaxPort) + "; the highest domain id here is " + std::to_string(highest_domain);
+}
+
+}  // namespace
+
 Status ParticipantConfig::Validate() const {
   ConfigProblems p;
-  p.Check(domain_id >= 0 && domain_id <= 232, "domain_id", ValueToString(domain_id) + " is outside [0, 232]");
+  p.Check(domain_id >= 0, "domain_id", ValueToString(domain_id) + " is negative");
   p.Check(!name.empty(), "name", "must not be empty");
-  p.Check(max_participants_per_host >= 1 && max_participants_per_host <= 100, "max_participants_per_host",
-          ValueToString(max_participants_per_host) + " is outside [1, 100]");
+  const bool participants_ok = max_participants_per_host >= 1 && max_participants_per_host <= 100;
+  p.Check(participants_ok, "max_participants_per_host", ValueToString(max_participants_per_host) + " is outside [1, 100]");
+  if (domain_id >= 0 && participants_ok) {
+    const std::int64_t port = HighestRtpsPort(*this);
+    p.Check(port <= RtpsPortMapping::kMaxPort, "domain_id", DomainPortProblem(*this, port));
+  }
   p.Check(udp_buffer_kib >= 64 && udp_buffer_kib <= 65536, "udp_buffer_kib",
           ValueToString(udp_buffer_kib) + " is outside [64, 65536]");
   p.Check(shm_segment_mib >= 1 && shm_segment_mib <= 1024, "shm_segment_mib",

@@ -4,6 +4,8 @@
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
+#include "hpt/testing/dds.h"
 
 namespace hpt::framework {
 namespace {
@@ -50,6 +52,122 @@ TEST(ParticipantConfigTest, SaveThenLoadRoundTrips) {
   EXPECT_EQ(back->transport, TransportProfile::kLan);
   EXPECT_EQ(back->lan.peers, c.lan.peers);
   EXPECT_EQ(back->lan.discovery_server, c.lan.discovery_server);
+}
+
+// The RTPS port mapping (PB 7400, DG 250, PG 2, d0 0, d1 10, d2 1, d3 11): the highest port a
+// participant uses, and the domains whose ports do not fit in 16 bits.
+TEST(ParticipantConfigTest, HighestPortFollowsTheRtpsPortMapping) {
+  ParticipantConfig c;
+  c.domain_id = 232;
+  EXPECT_EQ(HighestRtpsPort(c), 7400 + 250 * 232 + 0);  // shm: the discovery multicast port
+  c.transport = TransportProfile::kLoopback;
+  c.max_participants_per_host = 32;
+  EXPECT_EQ(HighestRtpsPort(c), 7400 + 250 * 232 + 11 + 2 * 31);  // user unicast of id 31
+  c.transport = TransportProfile::kLan;
+  c.max_participants_per_host = 100;
+  c.domain_id = 0;
+  EXPECT_EQ(HighestRtpsPort(c), 7400 + 11 + 2 * 99);
+}
+
+TEST(ParticipantConfigTest, UdpDomainWhosePortsPass65535IsRefusedNamingPortAndBound) {
+  auto c = LoadConfigFromString<ParticipantConfig>("transport: loopback\ndomain_id: 233\n", "p.yaml");
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().message.find("domain_id: 233 makes the 'loopback' profile use RTPS port 65723 "
+                                   "(7400 + 250 x 233 + 11 + 2 x 31"),
+            std::string::npos)
+      << c.error().message;
+  EXPECT_NE(c.error().message.find("above 65535; the highest domain id here is 232"), std::string::npos)
+      << c.error().message;
+  // 232 fits 63 participants per host (highest port 65535), not 64 (65537).
+  ParticipantConfig lan;
+  lan.transport = TransportProfile::kLan;
+  lan.lan.interfaces = {"10.77.0.1"};
+  lan.lan.peers = {"10.77.0.2"};
+  lan.domain_id = 232;
+  lan.max_participants_per_host = 63;
+  EXPECT_TRUE(lan.Validate());
+  lan.max_participants_per_host = 64;
+  const Status s = lan.Validate();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("domain_id: 232 makes the 'lan' profile use RTPS port 65537"), std::string::npos)
+      << s.error().message;
+  EXPECT_NE(s.error().message.find("the highest domain id here is 231"), std::string::npos) << s.error().message;
+}
+
+TEST(ParticipantConfigTest, SharedMemoryKeepsTheDomainsFastDdsAccepts) {
+  ParticipantConfig c;
+  c.max_participants_per_host = 100;  // not used by shm
+  c.domain_id = 232;
+  EXPECT_TRUE(c.Validate());
+  c.domain_id = 233;  // Fast DDS computes 65650 for its discovery multicast port and exits
+  const Status s = c.Validate();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("domain_id: 233 makes the 'shm' profile use RTPS port 65650"), std::string::npos)
+      << s.error().message;
+  c.domain_id = -1;
+  EXPECT_FALSE(c.Validate());
+}
+
+// Fast DDS ends the process for a port above 65535; Create must refuse first and return.
+TEST(ParticipantConfigTest, CreateRefusesAnOversizedUdpDomainInsteadOfExiting) {
+  ParticipantConfig c;
+  c.transport = TransportProfile::kLoopback;
+  c.domain_id = 232;
+  c.max_participants_per_host = 64;
+  auto p = Participant::Create(c);
+  ASSERT_FALSE(p);
+  EXPECT_EQ(p.error().code, ErrorCode::kInvalidConfig);
+  EXPECT_NE(p.error().message.find("RTPS port 65537"), std::string::npos) << p.error().message;
+  // The bound is exact: 63 participants per host on domain 232 reach port 65535 and work.
+  c.max_participants_per_host = 63;
+  c.intraprocess = false;
+  auto ok = Participant::Create(c);
+  ASSERT_TRUE(ok) << ok.error().ToString();
+}
+
+// Over real shared memory: each sample names its writer, and a reader hears when a writer goes.
+TEST(SampleMetaTest, SamplesNameTheirWriterAndAReaderHearsAWriterLeave) {
+  auto participant = testing::MakeTestParticipant("writer_identity");
+  ASSERT_TRUE(participant);
+  const Topic topic = testing::TestTopic(topics::kFlangeScrew).WithSuffix("_identity");
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<WriterGuid> senders, lost;
+  EndpointOptions options;
+  options.on_writer_lost = [&](const WriterGuid& g) {
+    std::lock_guard<std::mutex> lock(mu);
+    lost.push_back(g);
+    cv.notify_all();
+  };
+  auto reader = participant->CreateSubscriber<msg::FlangeScrew>(
+      topic,
+      [&](const msg::FlangeScrew&, const SampleMeta& meta) {
+        std::lock_guard<std::mutex> lock(mu);
+        senders.push_back(meta.writer_guid);
+        cv.notify_all();
+      },
+      options);
+  ASSERT_TRUE(reader);
+  auto a = participant->CreatePublisher<msg::FlangeScrew>(topic);
+  auto b = participant->CreatePublisher<msg::FlangeScrew>(topic);
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE((*reader)->WaitForMatch(2, testing::kMatchTimeoutNs));
+  ASSERT_TRUE((*a)->Publish(msg::FlangeScrew{}));
+  const auto wait = [&](auto pred) {
+    std::unique_lock<std::mutex> lock(mu);
+    return cv.wait_for(lock, std::chrono::seconds(10), pred);
+  };
+  ASSERT_TRUE(wait([&] { return senders.size() == 1; }));
+  ASSERT_TRUE((*b)->Publish(msg::FlangeScrew{}));
+  ASSERT_TRUE(wait([&] { return senders.size() == 2; }));
+  const WriterGuid guid_a = senders[0], guid_b = senders[1];
+  EXPECT_NE(guid_a, WriterGuid{});
+  EXPECT_NE(guid_a, guid_b);
+  // One participant: the same 12-byte prefix, different entity ids.
+  EXPECT_TRUE(std::equal(guid_a.begin(), guid_a.begin() + 12, guid_b.begin()));
+  a->reset();
+  ASSERT_TRUE(wait([&] { return !lost.empty(); }));
+  EXPECT_EQ(lost.front(), guid_a);
 }
 
 // A component that records its life-cycle calls.

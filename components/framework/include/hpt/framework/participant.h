@@ -13,6 +13,7 @@
 /// variable SKIP_DEFAULT_XML_FILE is set to 1 before Fast DDS is first used, so a stray
 /// DEFAULT_FASTRTPS_PROFILES.xml in the working directory is never loaded.
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -52,7 +53,10 @@ struct LanConfig {
 
 /// How a participant is made.
 struct ParticipantConfig {
-  /// DDS domain id, [0, 232].
+  /// DDS domain id, >= 0, bounded by the port numbers it maps to (RtpsPortMapping): the highest
+  /// port the participant would use (HighestRtpsPort) must be at most 65535. On `shm` that is
+  /// [0, 232] (the bound Fast DDS itself enforces); on `loopback` and `lan` [0, 232] for up to
+  /// 63 participants per host and [0, 231] for 64..100 (max_participants_per_host).
   int domain_id = 0;
   /// Participant name, shown by discovery tools.
   std::string name = "hpt";
@@ -88,11 +92,41 @@ struct ParticipantConfig {
   Status Validate() const;
 };
 
+/// The RTPS well-known port mapping (RTPS 2.2, sec. 9.6.1.1, the default values Fast DDS
+/// uses): for domain d and participant id p,
+///   discovery multicast  PB + DG d + d0        discovery unicast  PB + DG d + d1 + PG p
+///   user multicast       PB + DG d + d2        user unicast       PB + DG d + d3 + PG p.
+/// A port above 65535 makes Fast DDS 2.9 end the whole process (exit 1, "Calculated port number
+/// is too high"), so ParticipantConfig::Validate refuses such a domain before Fast DDS sees it.
+struct RtpsPortMapping {
+  static constexpr int kPortBase = 7400;        ///< PB
+  static constexpr int kDomainGain = 250;       ///< DG
+  static constexpr int kParticipantGain = 2;    ///< PG
+  static constexpr int kOffsetD0 = 0;           ///< discovery multicast
+  static constexpr int kOffsetD1 = 10;          ///< discovery unicast
+  static constexpr int kOffsetD2 = 1;           ///< user multicast
+  static constexpr int kOffsetD3 = 11;          ///< user unicast
+  static constexpr int kMaxPort = 65535;        ///< the highest UDP port number
+};
+
+/// The highest RTPS port number a participant made from `config` would use (RtpsPortMapping).
+/// `shm`: PB + DG d + d0, the discovery multicast port that Fast DDS computes (and checks) for
+/// every participant whatever its transport. `loopback`, `lan`: PB + DG d + d3 + PG (N - 1), the
+/// user unicast port of the highest participant id N - 1 that unicast discovery probes, N =
+/// max_participants_per_host (above the discovery unicast ports of the same ids, d1 < d3).
+/// A plain computation: it does not validate the config and can exceed 65535.
+std::int64_t HighestRtpsPort(const ParticipantConfig& config);
+
+/// A DataWriter's identity: its RTPS GUID, the 12-byte GUID prefix of its participant then the
+/// 4-byte entity id. All zero: unknown (not from DDS).
+using WriterGuid = std::array<std::uint8_t, 16>;
+
 /// What a subscriber learns about a sample besides its data.
 struct SampleMeta {
   TimeNs source_timestamp_ns = 0;     ///< writer's wall-clock write time (Unix ns)
   TimeNs reception_timestamp_ns = 0;  ///< reader's wall-clock reception time (Unix ns)
   std::uint64_t writer_seq = 0;       ///< the writer's RTPS sequence number
+  WriterGuid writer_guid{};           ///< the writer that sent the sample
 };
 
 /// Data sharing (zero-copy between processes of one host) for an endpoint.
@@ -108,6 +142,9 @@ struct EndpointOptions {
   DataSharing data_sharing = DataSharing::kProfileDefault;
   /// History depth override (0 = the QoS kind's default).
   int depth = 0;
+  /// Readers only: called on a Fast DDS thread with the GUID of each writer that stops matching
+  /// the reader (it was deleted, or its participant left or its lease expired). Empty: no call.
+  std::function<void(const WriterGuid&)> on_writer_lost;
 };
 
 /// A remote endpoint seen by discovery (for tools: recorder, doctor).
