@@ -36,27 +36,41 @@ AdapterLink::AdapterLink(const AdapterLinkConfig& config, AlterAdapter adapter, 
       link_(config.ddcmp),
       decoder_(static_cast<std::size_t>(config.ddcmp.max_data_bytes)) {}
 
-void AdapterLink::SetScrew(ScrewCommand cmd) {
+std::optional<CommandProblem> AdapterLink::SetScrew(ScrewCommand cmd) {
   if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
+  std::optional<CommandProblem> problem;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    adapter_.SetScrew(cmd);
+    problem = adapter_.SetScrew(cmd);
   }
-  command_cv_.notify_all();
+  if (!problem) command_cv_.notify_all();
+  return problem;
 }
 
-void AdapterLink::SetSetPoint(SetPointCommand cmd) {
+std::optional<CommandProblem> AdapterLink::SetSetPoint(SetPointCommand cmd) {
   if (cmd.received_ns == 0) cmd.received_ns = MonotonicNowNs();
+  std::optional<CommandProblem> problem;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    adapter_.SetSetPoint(cmd);
+    problem = adapter_.SetSetPoint(cmd);
+  }
+  if (!problem) command_cv_.notify_all();
+  return problem;
+}
+
+void AdapterLink::WriterGone(const CommandSource& source) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    adapter_.WriterGone(source);
   }
   command_cv_.notify_all();
 }
 
 AdapterLinkStats AdapterLink::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return stats_;
+  AdapterLinkStats s = stats_;
+  s.commands = adapter_.command_counts();
+  return s;
 }
 
 void AdapterLink::StartLink(TimeNs now) {

@@ -21,7 +21,7 @@ void PutU16(std::uint16_t v, std::vector<std::uint8_t>* out) {
 // Rounds value / unit to the nearest int32, saturating.
 void PutScaled(double value, double unit, std::vector<std::uint8_t>* out) {
   double q = std::round(value / unit);
-  if (!(q == q)) q = 0.0;  // NaN sends zero
+  if (!(q == q)) q = 0.0;  // NaN sends zero (the last line of defence: commands are checked first)
   q = std::clamp(q, static_cast<double>(std::numeric_limits<std::int32_t>::min()),
                  static_cast<double>(std::numeric_limits<std::int32_t>::max()));
   const auto u = static_cast<std::uint32_t>(static_cast<std::int32_t>(q));
@@ -145,6 +145,12 @@ AlterCorrection CorrectionBetween(const Pose& from, const Pose& to, bool tool_fr
 }
 
 bool ClampCorrection(AlterCorrection* c, double max_mm, double max_deg) {
+  // A NaN norm compares false with everything, so the scaling below would never apply to it.
+  if (!c->d_mm.allFinite() || !c->r_deg.allFinite()) {
+    c->d_mm.setZero();
+    c->r_deg.setZero();
+    return true;
+  }
   const double t = c->d_mm.norm(), r = c->r_deg.norm();
   double f = 1.0;
   if (t > max_mm) f = std::min(f, max_mm / t);

@@ -1,13 +1,100 @@
 #include "hpt/puma_alter/alter_adapter.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 namespace hpt::puma_alter {
+
+namespace {
+
+constexpr double kRotationTolerance = 1e-6;  // |R^T R - I| per entry, for a set point's rotation
+
+// The first non-finite component of v, as a problem naming `names[i]`.
+std::optional<CommandProblem> FirstNonFinite(const Eigen::Vector3d& v, const char* const (&names)[3]) {
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(v[i])) return CommandProblem{CommandRefusal::kNonFinite, names[i], v[i]};
+  }
+  return std::nullopt;
+}
+
+std::string FormatMs(double ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", ms);
+  return buf;
+}
+
+}  // namespace
+
+std::string ToString(const CommandSource& source) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(32);
+  for (std::uint8_t b : source) {
+    out.push_back(kHex[b >> 4]);
+    out.push_back(kHex[b & 0xF]);
+  }
+  return out;
+}
+
+const char* ToString(CommandRefusal reason) {
+  switch (reason) {
+    case CommandRefusal::kOtherWriter: return "other writer";
+    case CommandRefusal::kNonFinite: return "non-finite";
+    case CommandRefusal::kNotARotation: return "not a rotation";
+    case CommandRefusal::kFutureStamp: return "stamped in the future";
+    case CommandRefusal::kStaleStamp: return "stale stamp";
+  }
+  return "?";
+}
+
+std::string CommandProblem::ToString() const {
+  switch (reason) {
+    case CommandRefusal::kOtherWriter:
+      return "writer " + hpt::puma_alter::ToString(writer) + " is not the latched writer " +
+             hpt::puma_alter::ToString(latched) + " (other writer)";
+    case CommandRefusal::kNonFinite: return std::string(field) + " = " + ValueToString(value) + " (non-finite)";
+    case CommandRefusal::kNotARotation:
+      return std::string(field) + " is not a rotation: " + (value < 0 ? "determinant " : "largest |R^T R - I| entry ") +
+             ValueToString(value) + " (not a rotation)";
+    case CommandRefusal::kFutureStamp:
+      return std::string(field) + " is " + FormatMs(value) + " ms after its reception, more than max_future_stamp_ms " +
+             ValueToString(bound) + " (stamped in the future)";
+    case CommandRefusal::kStaleStamp:
+      return std::string(field) + " is " + FormatMs(-value) + " ms before its reception, more than max_stamp_age_ms " +
+             ValueToString(bound) + " (stale stamp)";
+  }
+  return "?";
+}
+
+std::optional<CommandProblem> CheckScrewValues(const ScrewCommand& cmd) {
+  static constexpr const char* kV[3] = {"v_mm_s[0]", "v_mm_s[1]", "v_mm_s[2]"};
+  static constexpr const char* kW[3] = {"w_deg_s[0]", "w_deg_s[1]", "w_deg_s[2]"};
+  if (auto p = FirstNonFinite(cmd.v_mm_s, kV)) return p;
+  return FirstNonFinite(cmd.w_deg_s, kW);
+}
+
+std::optional<CommandProblem> CheckSetPointValues(const SetPointCommand& cmd) {
+  static constexpr const char* kT[3] = {"X_W_target.translation[0]", "X_W_target.translation[1]",
+                                        "X_W_target.translation[2]"};
+  if (auto p = FirstNonFinite(cmd.X_W_target.translation(), kT)) return p;
+  const Eigen::Matrix3d R = cmd.X_W_target.linear();
+  for (Eigen::Index k = 0; k < 9; ++k) {
+    if (!std::isfinite(R(k))) return CommandProblem{CommandRefusal::kNonFinite, "X_W_target.rotation", R(k)};
+  }
+  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (err > kRotationTolerance) return CommandProblem{CommandRefusal::kNotARotation, "X_W_target.rotation", err};
+  const double det = R.determinant();
+  if (det < 0) return CommandProblem{CommandRefusal::kNotARotation, "X_W_target.rotation", det};
+  return std::nullopt;
+}
 
 Status AdapterConfig::Validate() const {
   ConfigProblems p;
   p.Merge("profile", profile.Validate());
   p.Check(max_command_age_ms > 0, "max_command_age_ms", ValueToString(max_command_age_ms) + " must be > 0");
+  p.Check(max_stamp_age_ms > 0, "max_stamp_age_ms", ValueToString(max_stamp_age_ms) + " must be > 0");
+  p.Check(max_future_stamp_ms >= 0, "max_future_stamp_ms", ValueToString(max_future_stamp_ms) + " must be >= 0");
   p.Check(command_wait_ms >= 0, "command_wait_ms", ValueToString(command_wait_ms) + " must be >= 0");
   p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
   return p.ToStatus("ALTER adapter");
@@ -28,14 +115,71 @@ AlterAdapter::AlterAdapter(const AdapterConfig& config) : config_(config) {
   X_F_T_ = ToPose(StateVector{t[0], t[1], t[2], t[3], t[4], t[5]});
 }
 
-void AlterAdapter::SetScrew(const ScrewCommand& cmd) {
-  screw_ = cmd;
-  set_point_.reset();
+std::optional<CommandProblem> AlterAdapter::CheckSource(const CommandSource& source,
+                                                        const std::optional<CommandSource>& latch) const {
+  if (!LatchEnabled() || !latch || *latch == source) return std::nullopt;
+  CommandProblem p{CommandRefusal::kOtherWriter, "writer", 0};
+  p.latched = *latch;
+  return p;
 }
 
-void AlterAdapter::SetSetPoint(const SetPointCommand& cmd) {
+std::optional<CommandProblem> AlterAdapter::CheckStamp(TimeNs stamp_ns, TimeNs received_ns, const char* field) const {
+  if (stamp_ns == 0) return std::nullopt;  // not tied to an image or a robot state
+  const double ahead_ms = static_cast<double>(stamp_ns - received_ns) * 1e-6;
+  if (ahead_ms > config_.max_future_stamp_ms) {
+    CommandProblem p{CommandRefusal::kFutureStamp, field, ahead_ms};
+    p.bound = config_.max_future_stamp_ms;
+    return p;
+  }
+  if (-ahead_ms > config_.max_stamp_age_ms) {
+    CommandProblem p{CommandRefusal::kStaleStamp, field, ahead_ms};
+    p.bound = config_.max_stamp_age_ms;
+    return p;
+  }
+  return std::nullopt;
+}
+
+std::optional<CommandProblem> AlterAdapter::Refuse(CommandProblem problem, const CommandSource& source) {
+  problem.writer = source;
+  switch (problem.reason) {
+    case CommandRefusal::kOtherWriter: ++counts_.other_writer; break;
+    case CommandRefusal::kNonFinite: ++counts_.non_finite; break;
+    case CommandRefusal::kNotARotation: ++counts_.not_a_rotation; break;
+    case CommandRefusal::kFutureStamp: ++counts_.future_stamp; break;
+    case CommandRefusal::kStaleStamp: ++counts_.stale_stamp; break;
+  }
+  return problem;
+}
+
+std::optional<CommandProblem> AlterAdapter::SetScrew(const ScrewCommand& cmd) {
+  std::optional<CommandProblem> p = CheckSource(cmd.source, screw_writer_);
+  if (!p) p = CheckScrewValues(cmd);
+  if (!p) p = CheckStamp(cmd.capture_ns, cmd.received_ns, "capture_ns");
+  if (p) return Refuse(*p, cmd.source);
+  ++counts_.accepted;
+  if (LatchEnabled() && !screw_writer_) screw_writer_ = cmd.source;
+  screw_ = cmd;
+  set_point_.reset();
+  return std::nullopt;
+}
+
+std::optional<CommandProblem> AlterAdapter::SetSetPoint(const SetPointCommand& cmd) {
+  std::optional<CommandProblem> p = CheckSource(cmd.source, set_point_writer_);
+  if (!p) p = CheckSetPointValues(cmd);
+  if (!p) p = CheckStamp(cmd.status_ns, cmd.received_ns, "status_ns");
+  if (p) return Refuse(*p, cmd.source);
+  ++counts_.accepted;
+  if (LatchEnabled() && !set_point_writer_) set_point_writer_ = cmd.source;
   set_point_ = cmd;
   screw_.reset();
+  return std::nullopt;
+}
+
+void AlterAdapter::WriterGone(const CommandSource& source) {
+  if (screw_writer_ == source) screw_writer_.reset();
+  if (set_point_writer_ == source) set_point_writer_.reset();
+  if (screw_ && screw_->source == source) screw_.reset();
+  if (set_point_ && set_point_->source == source) set_point_.reset();
 }
 
 void AlterAdapter::Reset() {
@@ -68,6 +212,9 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
     nominal_.reset();
     last_target_.reset();
     seen_out_of_alter_ = true;
+    // ALTER left (or not entered yet): the next commander may be another writer.
+    screw_writer_.reset();
+    set_point_writer_.reset();
   } else if (!nominal_ && seen_out_of_alter_) {
     nominal_ = ToPose(s.w_f);
     seen_out_of_alter_ = false;

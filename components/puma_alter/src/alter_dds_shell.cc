@@ -3,6 +3,9 @@
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
 
+#include <cstdio>
+#include <type_traits>
+
 namespace hpt::puma_alter {
 
 msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id) {
@@ -57,8 +60,11 @@ msg::CorrectionReport ToMessage(const CorrectionSample& c, std::uint32_t source_
   return m;
 }
 
-ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns) {
+static_assert(std::is_same_v<CommandSource, framework::WriterGuid>, "a command's source is its writer's GUID");
+
+ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns, const CommandSource& source) {
   ScrewCommand c;
+  c.source = source;
   c.world_frame = m.frame() == msg::kScrewWorld;
   c.v_mm_s = Eigen::Vector3d(m.v_mm_s()[0], m.v_mm_s()[1], m.v_mm_s()[2]);
   c.w_deg_s = Eigen::Vector3d(m.w_deg_s()[0], m.w_deg_s()[1], m.w_deg_s()[2]);
@@ -67,8 +73,9 @@ ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns) {
   return c;
 }
 
-SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns) {
+SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns, const CommandSource& source) {
   SetPointCommand c;
+  c.source = source;
   c.is_tool = true;
   c.index = m.index();
   c.X_W_target = framework::PoseFromMsg(m.w_t());
@@ -77,23 +84,59 @@ SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns) {
   return c;
 }
 
+void AlterDdsShell::LogRefusal(const std::string& topic, const char* kind, const CommandProblem& problem) {
+  std::string line;
+  {
+    std::lock_guard<std::mutex> lock(log_mutex_);
+    TopicLog& t = topic == screw_topic_ ? screw_log_ : set_point_log_;
+    const TimeNs now = MonotonicNowNs();
+    if (t.logged && now - t.last_ns < kRefusalLogIntervalNs) {
+      ++t.suppressed;
+      return;
+    }
+    line = "alter_adapter: refused a " + std::string(kind) + " on " + topic + " from writer " + ToString(problem.writer) +
+           ": " + problem.ToString();
+    if (t.suppressed > 0) line += "; " + std::to_string(t.suppressed) + " more refused on this topic since the last line";
+    t.logged = true;
+    t.last_ns = now;
+    t.suppressed = 0;
+  }
+  log_(line);
+}
+
 Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<framework::Participant> participant,
                                                                AdapterLink* link, const std::string& topic_suffix,
-                                                               std::uint32_t source_id) {
+                                                               std::uint32_t source_id, LogSink log) {
   std::unique_ptr<AlterDdsShell> shell(new AlterDdsShell());
   shell->participant_ = participant;
+  shell->log_ = log ? std::move(log) : LogSink([](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
   framework::EndpointOpener open(*participant, topic_suffix);
+  shell->screw_topic_ = open.Name(framework::topics::kFlangeScrew).name;
+  shell->set_point_topic_ = open.Name(framework::topics::kPathSetPoint).name;
+  AlterDdsShell* self = shell.get();
+  // A writer that stops matching a command reader (deleted, its participant gone) releases its
+  // latch in the adapter.
+  framework::EndpointOptions command_options;
+  command_options.on_writer_lost = [link](const framework::WriterGuid& g) { link->WriterGone(g); };
   HPT_TRY(open.Writer(framework::topics::kRobotState, &shell->state_pub_));
   HPT_TRY(open.Writer(framework::topics::kRobotCorrection, &shell->correction_pub_));
-  HPT_TRY(open.Reader(framework::topics::kFlangeScrew, &shell->screw_sub_,
-                      [link](const msg::FlangeScrew& m, const framework::SampleMeta&) {
-                        link->SetScrew(FromMessage(m, MonotonicNowNs()));
-                      }));
-  HPT_TRY(open.Reader(framework::topics::kPathSetPoint, &shell->set_point_sub_,
-                      [link](const msg::PathSetPoint& m, const framework::SampleMeta&) {
-                        link->SetSetPoint(FromMessage(m, MonotonicNowNs()));
-                      }));
-  AlterDdsShell* raw = shell.get();
+  HPT_TRY(open.Reader(
+      framework::topics::kFlangeScrew, &shell->screw_sub_,
+      [link, self](const msg::FlangeScrew& m, const framework::SampleMeta& meta) {
+        if (auto problem = link->SetScrew(FromMessage(m, MonotonicNowNs(), meta.writer_guid))) {
+          self->LogRefusal(self->screw_topic_, "screw", *problem);
+        }
+      },
+      command_options));
+  HPT_TRY(open.Reader(
+      framework::topics::kPathSetPoint, &shell->set_point_sub_,
+      [link, self](const msg::PathSetPoint& m, const framework::SampleMeta& meta) {
+        if (auto problem = link->SetSetPoint(FromMessage(m, MonotonicNowNs(), meta.writer_guid))) {
+          self->LogRefusal(self->set_point_topic_, "set point", *problem);
+        }
+      },
+      command_options));
+  AlterDdsShell* raw = self;
   link->SetStateCallback([raw, source_id](const RobotStateSample& s) {
     if (raw->state_pub_->Publish(ToMessage(s, source_id))) ++raw->published_;
   });

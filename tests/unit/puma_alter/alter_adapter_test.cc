@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
 #include "hpt/puma_alter/alter_controller.h"
 #include "hpt/testing/eigen.h"
 
@@ -317,6 +322,292 @@ TEST(AlterAdapterTest, WaitEndsAtTheCyclesPhaseNotAfterALateReception) {
   a.Reset();
   a.BeginCycle(InAlter(1), t0 + 3 * kMs, true);
   EXPECT_EQ(a.CommandWaitUntilNs(), t0 + 3 * kMs + 8 * kMs);
+}
+
+// Command checks (alter_adapter.h): each refused command is counted, the one held before stays,
+// and every correction sent stays finite and within the per-cycle limits.
+
+// The per-cycle limits the adapter scales to (step_margin 0.99 of 2.8 mm and 1.68 deg).
+void ExpectFiniteAndBounded(const AlterCorrection& c, const std::string& where) {
+  EXPECT_TRUE(c.d_mm.allFinite() && c.r_deg.allFinite()) << where;
+  if (!c.cumulative) {
+    EXPECT_LE(c.d_mm.norm(), 2.8 * 0.99 + 0.01) << where;
+    EXPECT_LE(c.r_deg.norm(), 1.68 * 0.99 + 0.002) << where;
+  }
+}
+
+CommandSource Writer(std::uint8_t id) {
+  CommandSource s{};
+  s[0] = 0x01;
+  s[15] = id;
+  return s;
+}
+
+ScrewCommand WorldScrew(Eigen::Vector3d v_mm_s, TimeNs received_ns, CommandSource source = {}) {
+  ScrewCommand cmd;
+  cmd.world_frame = true;
+  cmd.v_mm_s = v_mm_s;
+  cmd.received_ns = received_ns;
+  cmd.source = source;
+  return cmd;
+}
+
+// An adapter that saw a STATUS out of ALTER and then the entry (so it knows the nominal location
+// and sends set points cumulatively); `*t` is the stamp of the last STATUS.
+AlterAdapter EnteredAlter(TimeNs* t) {
+  AlterAdapter a = Make();
+  AlterStatus out = InAlter(1);
+  out.flags.in_alter = false;
+  *t = 1000 * kMs;
+  a.OnStatus(out, *t, true);
+  *t += 28 * kMs;
+  a.OnStatus(InAlter(2), *t, true);
+  return a;
+}
+
+TEST(AdapterCommandCheckTest, NaNScrewComponentIsRefusedAndThePreviousScrewStays) {
+  AlterAdapter a = Make();
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, 990 * kMs)));
+  const auto problem = a.SetScrew(WorldScrew({20, std::nan(""), 0}, 995 * kMs));
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->reason, CommandRefusal::kNonFinite);
+  EXPECT_STREQ(problem->field, "v_mm_s[1]");
+  EXPECT_NE(problem->ToString().find("v_mm_s[1] = nan (non-finite)"), std::string::npos) << problem->ToString();
+  EXPECT_EQ(a.command_counts().non_finite, 1u);
+  EXPECT_EQ(a.command_counts().accepted, 1u);
+  const AdapterCycle c = a.OnStatus(InAlter(2), 1000 * kMs, true);
+  EXPECT_TRUE(c.command_used);
+  EXPECT_EQ(c.command_received_ns, 990 * kMs);  // the good screw, not the refused one
+  EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(1.4, 0, 0), 1e-9);
+  ExpectFiniteAndBounded(c.correction, "after the NaN screw");
+  // With no good screw before it, the arm holds.
+  AlterAdapter b = Make();
+  ScrewCommand inf = WorldScrew({0, 0, 0}, 995 * kMs);
+  inf.w_deg_s[2] = -std::numeric_limits<double>::infinity();
+  ASSERT_TRUE(b.SetScrew(inf));
+  const AdapterCycle held = b.OnStatus(InAlter(2), 1000 * kMs, true);
+  EXPECT_FALSE(held.command_used);
+  EXPECT_TRUE(held.correction.IsZero());
+  EXPECT_EQ(b.command_counts().non_finite, 1u);
+}
+
+TEST(AdapterCommandCheckTest, InfiniteSetPointIsRefusedAndLaterCumulativeOffsetsStayFinite) {
+  TimeNs t = 0;
+  AlterAdapter a = EnteredAlter(&t);
+  const Pose X0 = ToPose(InAlter(1).w_f);
+  SetPointCommand sp;
+  sp.is_tool = false;
+  std::vector<double> x;
+  for (std::uint16_t k = 3; k < 12; ++k) {
+    sp.X_W_target = MakeTranslation(0.5 * (k - 2), 0, 0) * X0;
+    sp.received_ns = t;
+    EXPECT_FALSE(a.SetSetPoint(sp)) << "cycle " << k;
+    if (k == 5) {
+      SetPointCommand bad = sp;
+      bad.X_W_target.translation().x() = std::numeric_limits<double>::infinity();
+      bad.received_ns = t + kMs;
+      const auto problem = a.SetSetPoint(bad);
+      ASSERT_TRUE(problem);
+      EXPECT_EQ(problem->reason, CommandRefusal::kNonFinite);
+      EXPECT_STREQ(problem->field, "X_W_target.translation[0]");
+      // A NaN angle on the wire becomes a NaN rotation.
+      bad = sp;
+      bad.X_W_target = ToPose(StateVector{800, 190, 500, std::nan(""), 90, 0});
+      const auto nan_rotation = a.SetSetPoint(bad);
+      ASSERT_TRUE(nan_rotation);
+      EXPECT_STREQ(nan_rotation->field, "X_W_target.rotation");
+    }
+    t += 28 * kMs;
+    const AdapterCycle c = a.OnStatus(InAlter(k), t, true);
+    ExpectFiniteAndBounded(c.correction, "cycle " + std::to_string(k));
+    EXPECT_TRUE(c.correction.cumulative);
+    x.push_back(c.correction.d_mm.x());
+  }
+  EXPECT_EQ(a.command_counts().non_finite, 2u);
+  // The offsets follow the good set points, 0.5 mm a cycle, before and after the refused ones.
+  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(x[i], 0.5 * static_cast<double>(i + 1), 0.006) << i;
+}
+
+// The matrix a client gets from a quaternion without normalising it (|q|^2 R for q = |q| q_unit):
+// zero for the zero quaternion, a scaled rotation for a non-unit one.
+Eigen::Matrix3d UnnormalisedQuaternionMatrix(double w, double x, double y, double z) {
+  Eigen::Matrix3d m;
+  m << w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+      2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),      //
+      2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z;
+  return m;
+}
+
+TEST(AdapterCommandCheckTest, ZeroOrNonUnitQuaternionSetPointIsRefused) {
+  AlterAdapter a = Make();
+  const Pose X_W_F = ToPose(InAlter(1).w_f);
+  SetPointCommand good;
+  good.is_tool = false;
+  good.X_W_target = MakeTranslation(1, 0, 0) * X_W_F;
+  good.received_ns = 990 * kMs;
+  EXPECT_FALSE(a.SetSetPoint(good));
+  SetPointCommand bad = good;
+  bad.received_ns = 995 * kMs;
+  bad.X_W_target.linear() = UnnormalisedQuaternionMatrix(0, 0, 0, 0);
+  auto problem = a.SetSetPoint(bad);
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->reason, CommandRefusal::kNotARotation);
+  EXPECT_NEAR(problem->value, 1.0, 1e-12);  // R^T R - I = -I
+  EXPECT_NE(problem->ToString().find("X_W_target.rotation is not a rotation"), std::string::npos) << problem->ToString();
+  bad.X_W_target.linear() = UnnormalisedQuaternionMatrix(1, 1, 0, 0);  // |q|^2 = 2
+  ASSERT_TRUE(a.SetSetPoint(bad));
+  bad.X_W_target.linear() = -Eigen::Matrix3d::Identity();  // orthonormal, a reflection
+  problem = a.SetSetPoint(bad);
+  ASSERT_TRUE(problem);
+  EXPECT_DOUBLE_EQ(problem->value, -1.0);
+  EXPECT_EQ(a.command_counts().not_a_rotation, 3u);
+  const AdapterCycle c = a.OnStatus(InAlter(1), 1000 * kMs, true);
+  EXPECT_EQ(c.command_received_ns, 990 * kMs);
+  EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(1, 0, 0), 0.006);
+  EXPECT_LT(c.correction.r_deg.norm(), 1e-9);
+}
+
+TEST(AdapterCommandCheckTest, StampsFromThePastOrTheFutureAreRefused) {
+  AlterAdapter a = Make();
+  const TimeNs rx = 1000 * kMs;
+  ScrewCommand good = WorldScrew({50, 0, 0}, rx - 2 * kMs);
+  good.capture_ns = rx - 6 * kMs;  // 4 ms of vision latency
+  EXPECT_FALSE(a.SetScrew(good));
+  ScrewCommand old = WorldScrew({-50, 0, 0}, rx - kMs);
+  old.capture_ns = old.received_ns - 150 * kMs;  // an image 150 ms old (a replay, a stalled client)
+  auto problem = a.SetScrew(old);
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->reason, CommandRefusal::kStaleStamp);
+  EXPECT_STREQ(problem->field, "capture_ns");
+  EXPECT_DOUBLE_EQ(problem->value, -150.0);
+  EXPECT_NE(problem->ToString().find("150.000 ms before its reception, more than max_stamp_age_ms 100"), std::string::npos)
+      << problem->ToString();
+  ScrewCommand ahead = WorldScrew({-50, 0, 0}, rx - kMs);
+  ahead.capture_ns = ahead.received_ns + 5 * kMs;
+  problem = a.SetScrew(ahead);
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->reason, CommandRefusal::kFutureStamp);
+  EXPECT_DOUBLE_EQ(problem->value, 5.0);
+  // Set points: status_ns the same way; 100 ms and 1 ms are still accepted (the bounds are inclusive).
+  SetPointCommand sp;
+  sp.is_tool = false;
+  sp.X_W_target = ToPose(InAlter(1).w_f);
+  sp.received_ns = rx;
+  sp.status_ns = rx - 101 * kMs;
+  EXPECT_EQ(a.SetSetPoint(sp)->reason, CommandRefusal::kStaleStamp);
+  EXPECT_EQ(a.command_counts().stale_stamp, 2u);
+  EXPECT_EQ(a.command_counts().future_stamp, 1u);
+  const AdapterCycle c = a.OnStatus(InAlter(1), rx, true);
+  EXPECT_FALSE(c.set_point);
+  EXPECT_EQ(c.command_capture_ns, rx - 6 * kMs);
+  EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(1.4, 0, 0), 1e-9);
+  sp.status_ns = rx - 100 * kMs;
+  EXPECT_FALSE(a.SetSetPoint(sp));
+  ScrewCommand edge = WorldScrew({50, 0, 0}, rx);
+  edge.capture_ns = rx + kMs;
+  EXPECT_FALSE(a.SetScrew(edge));
+  EXPECT_EQ(a.command_counts().accepted, 3u);
+}
+
+// The age at the cycle (existing semantics, made explicit): a held command counts when it was
+// received at most max_command_age_ms (28 ms) before the STATUS, and by the decision time.
+TEST(AdapterCommandCheckTest, HeldCommandAgeIsCheckedAtEveryCycle) {
+  for (const bool set_point : {false, true}) {
+    AlterAdapter a = Make();
+    const TimeNs rx = 1000 * kMs;
+    if (set_point) {
+      SetPointCommand sp;
+      sp.is_tool = false;
+      sp.X_W_target = MakeTranslation(1, 0, 0) * ToPose(InAlter(1).w_f);
+      sp.received_ns = rx;
+      ASSERT_FALSE(a.SetSetPoint(sp));
+    } else {
+      ASSERT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, rx)));
+    }
+    const AdapterCycle fresh = a.OnStatus(InAlter(1), rx + 28 * kMs, true);
+    EXPECT_TRUE(fresh.command_used);
+    EXPECT_FALSE(fresh.correction.IsZero());
+    const AdapterCycle stale = a.OnStatus(InAlter(2), rx + 28 * kMs + 1, true);
+    EXPECT_TRUE(stale.stale_command) << set_point;
+    EXPECT_TRUE(stale.correction.IsZero());
+    // Accepted commands are never refused later for their age: they go stale instead.
+    EXPECT_EQ(a.command_counts().refused(), 0u);
+  }
+}
+
+TEST(AdapterCommandCheckTest, ASecondWriterIsRefusedUntilTheFirstIsGoneOrAlterIsLeft) {
+  TimeNs t = 0;
+  AlterAdapter a = EnteredAlter(&t);
+  const CommandSource first = Writer(1), second = Writer(2);
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, t, first)));
+  ASSERT_TRUE(a.screw_writer());
+  EXPECT_EQ(*a.screw_writer(), first);
+  const auto problem = a.SetScrew(WorldScrew({-50, 0, 0}, t + kMs, second));
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->reason, CommandRefusal::kOtherWriter);
+  EXPECT_EQ(problem->writer, second);
+  EXPECT_EQ(problem->latched, first);
+  EXPECT_NE(problem->ToString().find("writer 01000000000000000000000000000002 is not the latched writer "
+                                     "01000000000000000000000000000001"),
+            std::string::npos)
+      << problem->ToString();
+  EXPECT_EQ(a.command_counts().other_writer, 1u);
+  t += 28 * kMs;
+  AdapterCycle c = a.OnStatus(InAlter(3), t, true);
+  ExpectFiniteAndBounded(c.correction, "first writer's screw");
+  EXPECT_NEAR(c.correction.d_mm.x(), 1.4, 1e-9);  // the first writer's screw
+  // Set points latch their own writer (playback after teaching).
+  SetPointCommand sp;
+  sp.is_tool = false;
+  sp.X_W_target = ToPose(InAlter(1).w_f);
+  sp.received_ns = t;
+  sp.source = Writer(3);
+  EXPECT_FALSE(a.SetSetPoint(sp));
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, t, first)));
+  // The first writer goes: its screw is dropped (the arm holds) and the second may command.
+  a.WriterGone(first);
+  EXPECT_FALSE(a.screw_writer());
+  t += 28 * kMs;
+  c = a.OnStatus(InAlter(4), t, true);
+  EXPECT_FALSE(c.command_used);
+  EXPECT_TRUE(c.correction.IsZero());
+  EXPECT_FALSE(a.SetScrew(WorldScrew({-50, 0, 0}, t, second)));
+  EXPECT_EQ(*a.screw_writer(), second);
+  EXPECT_TRUE(a.SetScrew(WorldScrew({50, 0, 0}, t, first)));  // now the first is the stranger
+  t += 28 * kMs;
+  c = a.OnStatus(InAlter(5), t, true);
+  EXPECT_NEAR(c.correction.d_mm.x(), -1.4, 1e-9);
+  // Leaving ALTER releases the latches; the next writer in ALTER latches.
+  AlterStatus out = InAlter(6);
+  out.flags.in_alter = false;
+  a.OnStatus(out, t + 28 * kMs, true);
+  EXPECT_FALSE(a.screw_writer());
+  EXPECT_FALSE(a.set_point_writer());
+  a.OnStatus(InAlter(7), t + 56 * kMs, true);
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, t + 56 * kMs, first)));
+  EXPECT_EQ(*a.screw_writer(), first);
+  EXPECT_EQ(a.command_counts().other_writer, 2u);
+}
+
+TEST(AdapterCommandCheckTest, NothingIsLatchedOutsideAlter) {
+  AlterAdapter a = Make();
+  AlterStatus out = InAlter(1);
+  out.flags.in_alter = false;
+  a.OnStatus(out, 1000 * kMs, true);
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, 1000 * kMs, Writer(1))));
+  EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, 1001 * kMs, Writer(2))));
+  EXPECT_FALSE(a.screw_writer());
+  EXPECT_EQ(a.command_counts().accepted, 2u);
+}
+
+TEST(AdapterCommandCheckTest, InvalidStampBoundsNameTheirFields) {
+  AdapterConfig cfg;
+  cfg.max_stamp_age_ms = 0;
+  cfg.max_future_stamp_ms = -1;
+  auto a = AlterAdapter::Create(cfg);
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("max_stamp_age_ms: 0 must be > 0"), std::string::npos) << a.error().message;
+  EXPECT_NE(a.error().message.find("max_future_stamp_ms: -1 must be >= 0"), std::string::npos) << a.error().message;
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "hpt/puma_alter/alter_profile.h"
 #include "hpt/testing/eigen.h"
 
@@ -127,6 +130,22 @@ TEST(AlterCompositionTest, ClampKeepsTheDirection) {
   EXPECT_NEAR(c.d_mm.norm(), 2.8, 1e-12);
   EXPECT_NEAR(c.d_mm.x() / c.d_mm.y(), 0.75, 1e-12);
   EXPECT_NEAR(c.r_deg.z(), 0.56, 1e-12);
+}
+
+TEST(AlterCompositionTest, ClampZeroesANonFiniteCorrectionAndSaysSo) {
+  AlterCorrection c;
+  c.d_mm = {std::nan(""), 0.5, 0};  // a NaN norm compares false with every limit
+  c.r_deg = {0, 0, 0.1};
+  EXPECT_TRUE(ClampCorrection(&c, 2.8, 1.68));
+  EXPECT_TRUE(c.IsZero());
+  c.d_mm = {0.1, 0, 0};
+  c.r_deg = {0, std::numeric_limits<double>::infinity(), 0};
+  EXPECT_TRUE(ClampCorrection(&c, 2.8, 1.68));
+  EXPECT_TRUE(c.IsZero());
+  c.d_mm = {1, 0, 0};  // within the limits: untouched
+  c.r_deg = {0, 0, 1};
+  EXPECT_FALSE(ClampCorrection(&c, 2.8, 1.68));
+  EXPECT_EQ(c.d_mm, Eigen::Vector3d(1, 0, 0));
 }
 
 // The profile's line arithmetic (alter_profile.h): 62 + 38 bytes of 10 bits.

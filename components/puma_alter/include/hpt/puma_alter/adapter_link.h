@@ -11,7 +11,7 @@
 /// while AlterAdapter::AwaitsFreshCommand(), wait for the screw of this cycle's image, at most
 /// AdapterConfig::CommandWaitNs() after the STATUS -> CORRECTION written -> correction callback.
 ///
-/// Threads: Run() in one thread; SetScrew/SetSetPoint/Stop/Stats from any thread.
+/// Threads: Run() in one thread; SetScrew/SetSetPoint/WriterGone/Stop/Stats from any thread.
 
 #include <atomic>
 #include <condition_variable>
@@ -74,6 +74,7 @@ struct AdapterLinkStats {
   std::uint64_t reps_sent = 0;
   std::uint64_t retransmissions = 0;
   std::uint64_t decode_errors = 0;    ///< bad STATUS payloads
+  CommandCounts commands;             ///< the command checks: accepted, refused per reason
   bool link_up = false;
   bool in_alter = false;
   std::string last_error;             ///< the last device error (line went away, reopen failed)
@@ -109,8 +110,13 @@ class AdapterLink {
   /// Asks Run() to leave ALTER and return.
   void Stop() { stop_.store(true); }
 
-  void SetScrew(ScrewCommand cmd);        ///< received_ns is set here if 0
-  void SetSetPoint(SetPointCommand cmd);  ///< received_ns is set here if 0
+  /// AlterAdapter::SetScrew under the lock (received_ns is set here if 0): nothing when
+  /// accepted, else what was wrong (counted in Stats().commands).
+  std::optional<CommandProblem> SetScrew(ScrewCommand cmd);
+  /// AlterAdapter::SetSetPoint under the lock, as SetScrew.
+  std::optional<CommandProblem> SetSetPoint(SetPointCommand cmd);
+  /// AlterAdapter::WriterGone under the lock.
+  void WriterGone(const CommandSource& source);
 
   /// Called in the Run() thread for every STATUS answered (after its CORRECTION is written).
   void SetStateCallback(std::function<void(const RobotStateSample&)> cb) { on_state_ = std::move(cb); }

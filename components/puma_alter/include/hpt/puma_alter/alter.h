@@ -92,7 +92,9 @@ Pose ComposeCorrection(const Pose& base, const AlterCorrection& c);
 AlterCorrection CorrectionBetween(const Pose& from, const Pose& to, bool tool_frame);
 
 /// Scales a correction so that |d| <= max_mm and |r| <= max_deg (one factor for both, so the
-/// direction of the screw is kept). Returns true when it had to scale.
+/// direction of the screw is kept). A correction with a NaN or infinite component becomes zero
+/// (no motion: no direction is left to keep), so nothing non-finite reaches the line from here.
+/// Returns true when it had to scale or zero it.
 bool ClampCorrection(AlterCorrection* c, double max_mm, double max_deg);
 
 /// Rounds a correction to the wire resolution (what the other end will see).

@@ -50,10 +50,40 @@
 /// first STATUS in ALTER after one out of it (no motion is sent before); an adapter that starts
 /// while the controller is already in ALTER does not know it and sends set points incrementally
 /// from the STATUS pose.
+///
+/// Command checks. Every screw and set point is checked when it arrives (SetScrew,
+/// SetSetPoint), before it touches the adapter's state; a refused command leaves the one held
+/// before in place (which ages out as usual, after which the arm holds: a zero correction), is
+/// counted per reason (CommandCounts) and is described (CommandProblem) for the caller's log.
+/// The checks, in this order, the first failure counted:
+///  1. Source. The first writer whose command the adapter accepts while the controller is in
+///     ALTER is latched, one per command kind (one screw writer, one set-point writer: teaching
+///     and playback are different writers); a command of that kind from any other writer is
+///     refused (kOtherWriter) until the latched writer is gone (WriterGone: the DDS shell calls
+///     it when the writer unmatches, i.e. it was deleted or its participant's lease expired) or
+///     a STATUS out of ALTER is seen. Out of ALTER nothing is latched (nothing moves the arm
+///     there). Without DDS Security a writer's GUID is not authenticated: this rule stops a
+///     second, stray commander (a forgotten test tool, a replay, a second client on the domain),
+///     not an attacker.
+///  2. Finite values (kNonFinite): every component of v_mm_s, w_deg_s, and of the set point's
+///     X_W_target (translation and rotation).
+///  3. A rotation (kNotARotation): the set point's rotation must be orthonormal with determinant
+///     +1 (|R^T R - I| <= 1e-6 in every entry), which a pose built from a zero or non-unit
+///     quaternion is not.
+///  4. Stamps, when given (capture_ns of a screw, status_ns of a set point; both on the adapter's
+///     clock, since they echo a robot state's stamp): refused when later than the reception by
+///     more than max_future_stamp_ms (kFutureStamp: no image is taken after its screw arrived)
+///     or older than the reception by more than max_stamp_age_ms (kStaleStamp: a screw from an
+///     old image, a replayed recording).
+/// A held command's age is checked again at every cycle, as before: it counts only when received
+/// by the decision time and at most max_command_age_ms before the STATUS (else stale_command,
+/// a zero correction). ClampCorrection zeroes any non-finite correction, and the encoder sends
+/// NaN as zero, as two last lines of defence.
 
 #include <array>
 #include <cstddef>
 #include <optional>
+#include <string>
 
 #include "hpt/core/config.h"
 #include "hpt/core/time.h"
@@ -73,6 +103,12 @@ constexpr std::uint32_t kStateLinkUp = 16;
 struct AdapterConfig {
   AlterProfileConfig profile;
   double max_command_age_ms = 28.0;  ///< a command older than this at STATUS is stale, ms, > 0
+  /// A stamped command whose stamp is older than its reception by more than this is refused, ms,
+  /// > 0 (the image or robot state it was computed for is too old to act on).
+  double max_stamp_age_ms = 100.0;
+  /// A stamped command whose stamp is later than its reception by more than this is refused,
+  /// ms, >= 0.
+  double max_future_stamp_ms = 1.0;
   /// Longest wait after STATUS for the screw of this cycle's image, ms, >= 0 (0: answer at once).
   /// Bounded at run time by the deadline (CommandWaitNs).
   double command_wait_ms = 8.0;
@@ -86,6 +122,8 @@ struct AdapterConfig {
   void Serialize(A* a) {
     a->Visit("profile", &profile);
     a->Visit("max_command_age_ms", &max_command_age_ms);
+    a->Visit("max_stamp_age_ms", &max_stamp_age_ms);
+    a->Visit("max_future_stamp_ms", &max_future_stamp_ms);
     a->Visit("command_wait_ms", &command_wait_ms);
     a->Visit("step_margin", &step_margin);
     a->Visit("auto_enter", &auto_enter);
@@ -98,6 +136,51 @@ struct AdapterConfig {
   TimeNs CommandWaitNs() const;
 };
 
+/// The writer a command came from: the DDS writer's GUID (framework::WriterGuid, 16 bytes). All
+/// zero: not from DDS (an in-process source, such as the adapter app's test pattern).
+using CommandSource = std::array<std::uint8_t, 16>;
+
+/// A command source as 32 hex digits (for log lines).
+std::string ToString(const CommandSource& source);
+
+/// Why a command was refused (see the file comment, "Command checks").
+enum class CommandRefusal {
+  kOtherWriter,    ///< not from the writer latched for its kind
+  kNonFinite,      ///< a NaN or infinite component
+  kNotARotation,   ///< a set point whose rotation is not orthonormal with determinant +1
+  kFutureStamp,    ///< stamped later than its reception by more than max_future_stamp_ms
+  kStaleStamp,     ///< stamped earlier than its reception by more than max_stamp_age_ms
+};
+
+/// A short name of the reason ("other writer", "non-finite", ...).
+const char* ToString(CommandRefusal reason);
+
+/// What was wrong with a refused command.
+struct CommandProblem {
+  CommandRefusal reason = CommandRefusal::kNonFinite;
+  const char* field = "";  ///< the command's field: "v_mm_s[1]", "X_W_target.rotation", "capture_ns"
+  /// The offending value: the component (kNonFinite), the largest |R^T R - I| entry or the
+  /// determinant when negative (kNotARotation), the stamp minus the reception in ms (stamps).
+  double value = 0;
+  /// "v_mm_s[1] = nan (non-finite)", or the stamp's age and its bound, or the writers.
+  std::string ToString() const;
+  CommandSource writer{};   ///< the refused command's source
+  CommandSource latched{};  ///< kOtherWriter: the latched writer
+  double bound = 0;         ///< stamps: the bound exceeded, ms
+};
+
+/// Counts of the command checks since the adapter was made (never reset).
+struct CommandCounts {
+  std::uint64_t accepted = 0;        ///< commands that passed every check
+  std::uint64_t other_writer = 0;    ///< refused: not the latched writer
+  std::uint64_t non_finite = 0;      ///< refused: NaN or infinite component
+  std::uint64_t not_a_rotation = 0;  ///< refused: set point rotation not a rotation
+  std::uint64_t future_stamp = 0;    ///< refused: stamped in the future
+  std::uint64_t stale_stamp = 0;     ///< refused: stamp too old
+  /// All refusals.
+  std::uint64_t refused() const { return other_writer + non_finite + not_a_rotation + future_stamp + stale_stamp; }
+};
+
 /// A commanded screw (the PBVS output V_F).
 struct ScrewCommand {
   bool world_frame = false;                              ///< false: F, true: W
@@ -107,6 +190,7 @@ struct ScrewCommand {
   /// Stamp of the image the screw was computed from: the stamp of the robot state that triggered
   /// the camera (so the adapter's clock). 0: not from an image (never waited for).
   TimeNs capture_ns = 0;
+  CommandSource source{};  ///< the writer it came from
 };
 
 /// A path set point.
@@ -118,7 +202,13 @@ struct SetPointCommand {
   /// Stamp of the robot state the set point was computed for (adapter clock): the STATUS whose
   /// CORRECTION should carry it. 0: not tied to a cycle (never waited for).
   TimeNs status_ns = 0;
+  CommandSource source{};  ///< the writer it came from
 };
+
+/// Checks a screw's values: every component finite (nothing when it passes).
+std::optional<CommandProblem> CheckScrewValues(const ScrewCommand& cmd);
+/// Checks a set point's values: finite, and a rotation (nothing when it passes).
+std::optional<CommandProblem> CheckSetPointValues(const SetPointCommand& cmd);
 
 /// The robot state of one cycle (what the DDS shell publishes as hpt::msg::RobotState).
 struct RobotStateSample {
@@ -149,14 +239,25 @@ class AlterAdapter {
  public:
   static Expected<AlterAdapter> Create(const AdapterConfig& config);
 
-  /// Latest screw wins (replaces a set point).
-  void SetScrew(const ScrewCommand& cmd);
-  /// Latest set point wins (replaces a screw).
-  void SetSetPoint(const SetPointCommand& cmd);
+  /// Latest screw wins (replaces a set point), once it passed the command checks (file
+  /// comment). Returns nothing when accepted, else what was wrong (the command held before
+  /// stays; the refusal is counted in command_counts()).
+  std::optional<CommandProblem> SetScrew(const ScrewCommand& cmd);
+  /// Latest set point wins (replaces a screw), once it passed the command checks; as SetScrew.
+  std::optional<CommandProblem> SetSetPoint(const SetPointCommand& cmd);
+  /// The writer `source` is gone: its latch is released and a command held from it is dropped
+  /// (the arm holds until another writer commands).
+  void WriterGone(const CommandSource& source);
+  /// The writers latched for screws and for set points (none: the next accepted one latches).
+  const std::optional<CommandSource>& screw_writer() const { return screw_writer_; }
+  const std::optional<CommandSource>& set_point_writer() const { return set_point_writer_; }
+  /// Counts of the command checks.
+  const CommandCounts& command_counts() const { return counts_; }
   /// From now on every correction carries LEAVE.
   void RequestLeave() { leave_requested_ = true; }
   bool leave_requested() const { return leave_requested_; }
-  /// Forget commands and the cycle counter (the line was re-established).
+  /// Forget commands and the cycle counter (the line was re-established). The writer latches
+  /// stay: the controller may still be in ALTER.
   void Reset();
 
   /// One STATUS received at `received_ns`, answered at once (BeginCycle then
@@ -186,7 +287,17 @@ class AlterAdapter {
 
  private:
   explicit AlterAdapter(const AdapterConfig& config);
+  // The source check of a command of one kind against its latch (nothing when it passes).
+  std::optional<CommandProblem> CheckSource(const CommandSource& source, const std::optional<CommandSource>& latch) const;
+  // The stamp checks (nothing when it passes or is unstamped).
+  std::optional<CommandProblem> CheckStamp(TimeNs stamp_ns, TimeNs received_ns, const char* field) const;
+  // Counts a refusal, returning it.
+  std::optional<CommandProblem> Refuse(CommandProblem problem, const CommandSource& source);
+  bool LatchEnabled() const { return have_cycle_ && status_.flags.in_alter; }
   AdapterConfig config_;
+  CommandCounts counts_;
+  std::optional<CommandSource> screw_writer_;
+  std::optional<CommandSource> set_point_writer_;
   Pose X_F_T_;
   std::optional<ScrewCommand> screw_;
   std::optional<SetPointCommand> set_point_;

@@ -9,12 +9,19 @@
 /// A screw's header stamp is the time of the image it came from (the stamp of the robot state
 /// that triggered the camera): the adapter waits for the screw of each cycle's image
 /// (alter_adapter.h, "Same-cycle answers").
+/// Each command carries the GUID of its DDS writer (SampleMeta::writer_guid) as its source, and
+/// a writer that unmatches a command reader releases its latch (AdapterLink::WriterGone;
+/// alter_adapter.h, "Command checks"). A refused command is counted in AdapterLink::Stats() and
+/// logged: one line naming the topic, the writer, the field and the value, then at most one line
+/// per kRefusalLogIntervalNs per topic, saying how many refusals were not logged in between.
 /// Outputs: hpt::msg::RobotState on topics::kRobotState, one per STATUS answered, stamped at the
 /// STATUS reception (frame_id 1 = W), published before the CORRECTION is written; and
 /// hpt::msg::CorrectionReport on topics::kRobotCorrection after each CORRECTION. Nothing is
 /// published before the first STATUS.
 
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "hpt/framework/participant.h"
@@ -27,26 +34,44 @@ namespace hpt::puma_alter {
 msg::RobotState ToMessage(const RobotStateSample& s, std::uint32_t source_id);
 /// Converts a state sample and its correction to the report.
 msg::CorrectionReport ToMessage(const CorrectionSample& c, std::uint32_t source_id);
-/// Converts a wire screw (received now, `received_ns`; capture_ns from its header stamp).
-ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns);
-/// Converts a wire set point (a torch tip target X_W_T).
-SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns);
+/// Converts a wire screw (received now, `received_ns`; capture_ns from its header stamp) sent
+/// by `source`. No checks here: the adapter checks every command (alter_adapter.h).
+ScrewCommand FromMessage(const msg::FlangeScrew& m, TimeNs received_ns, const CommandSource& source = {});
+/// Converts a wire set point (a torch tip target X_W_T; status_ns from its header stamp).
+SetPointCommand FromMessage(const msg::PathSetPoint& m, TimeNs received_ns, const CommandSource& source = {});
+
+/// Shortest interval between two refusal log lines of one topic, ns.
+constexpr TimeNs kRefusalLogIntervalNs = kNsPerSecond;
+/// Where refusal lines go (one line, no newline); the default writes them to stderr.
+using LogSink = std::function<void(const std::string& line)>;
 
 /// The shell. Owns its endpoints; `link` must outlive it.
 class AlterDdsShell {
  public:
   /// Creates the endpoints (topic names get `topic_suffix`) and installs the state callback on
   /// `link`. Errors: those of the participant's endpoint creation.
+  /// Refusal lines go to `log` (empty: stderr).
   static Expected<std::unique_ptr<AlterDdsShell>> Create(std::shared_ptr<framework::Participant> participant,
                                                          AdapterLink* link, const std::string& topic_suffix = "",
-                                                         std::uint32_t source_id = 1);
+                                                         std::uint32_t source_id = 1, LogSink log = {});
 
   /// Robot states published so far.
   std::uint64_t published() const { return published_; }
 
  private:
   AlterDdsShell() = default;
+  // Logs a refusal of a command on `topic`, rate limited per topic.
+  void LogRefusal(const std::string& topic, const char* kind, const CommandProblem& problem);
   std::shared_ptr<framework::Participant> participant_;
+  LogSink log_;
+  std::mutex log_mutex_;  // the two readers' threads log
+  struct TopicLog {
+    TimeNs last_ns = 0;
+    bool logged = false;
+    std::uint64_t suppressed = 0;
+  };
+  TopicLog screw_log_, set_point_log_;
+  std::string screw_topic_, set_point_topic_;
   std::unique_ptr<framework::Publisher<msg::RobotState>> state_pub_;
   std::unique_ptr<framework::Publisher<msg::CorrectionReport>> correction_pub_;
   std::unique_ptr<framework::Subscriber<msg::FlangeScrew>> screw_sub_;
