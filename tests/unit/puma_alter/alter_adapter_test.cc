@@ -336,6 +336,13 @@ void ExpectFiniteAndBounded(const AlterCorrection& c, const std::string& where) 
   }
 }
 
+// The refusal a call returned; a failure (and a stand-in that matches no expectation) when the
+// command was accepted, so that the checks of the corrections still run.
+CommandProblem Refused(const std::optional<CommandProblem>& p) {
+  EXPECT_TRUE(p) << "the command was accepted";
+  return p.value_or(CommandProblem{static_cast<CommandRefusal>(-1), "(accepted)", 0});
+}
+
 CommandSource Writer(std::uint8_t id) {
   CommandSource s{};
   s[0] = 0x01;
@@ -368,11 +375,10 @@ AlterAdapter EnteredAlter(TimeNs* t) {
 TEST(AdapterCommandCheckTest, NaNScrewComponentIsRefusedAndThePreviousScrewStays) {
   AlterAdapter a = Make();
   EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, 990 * kMs)));
-  const auto problem = a.SetScrew(WorldScrew({20, std::nan(""), 0}, 995 * kMs));
-  ASSERT_TRUE(problem);
-  EXPECT_EQ(problem->reason, CommandRefusal::kNonFinite);
-  EXPECT_STREQ(problem->field, "v_mm_s[1]");
-  EXPECT_NE(problem->ToString().find("v_mm_s[1] = nan (non-finite)"), std::string::npos) << problem->ToString();
+  const CommandProblem problem = Refused(a.SetScrew(WorldScrew({20, std::nan(""), 0}, 995 * kMs)));
+  EXPECT_EQ(problem.reason, CommandRefusal::kNonFinite);
+  EXPECT_STREQ(problem.field, "v_mm_s[1]");
+  EXPECT_NE(problem.ToString().find("v_mm_s[1] = nan (non-finite)"), std::string::npos) << problem.ToString();
   EXPECT_EQ(a.command_counts().non_finite, 1u);
   EXPECT_EQ(a.command_counts().accepted, 1u);
   const AdapterCycle c = a.OnStatus(InAlter(2), 1000 * kMs, true);
@@ -384,7 +390,7 @@ TEST(AdapterCommandCheckTest, NaNScrewComponentIsRefusedAndThePreviousScrewStays
   AlterAdapter b = Make();
   ScrewCommand inf = WorldScrew({0, 0, 0}, 995 * kMs);
   inf.w_deg_s[2] = -std::numeric_limits<double>::infinity();
-  ASSERT_TRUE(b.SetScrew(inf));
+  EXPECT_TRUE(b.SetScrew(inf));
   const AdapterCycle held = b.OnStatus(InAlter(2), 1000 * kMs, true);
   EXPECT_FALSE(held.command_used);
   EXPECT_TRUE(held.correction.IsZero());
@@ -397,35 +403,44 @@ TEST(AdapterCommandCheckTest, InfiniteSetPointIsRefusedAndLaterCumulativeOffsets
   const Pose X0 = ToPose(InAlter(1).w_f);
   SetPointCommand sp;
   sp.is_tool = false;
-  std::vector<double> x;
-  for (std::uint16_t k = 3; k < 12; ++k) {
-    sp.X_W_target = MakeTranslation(0.5 * (k - 2), 0, 0) * X0;
+  std::vector<double> x, rz;
+  // Set points 0.5 mm and 0.1 deg (about world z) apart; at cycle 5 an infinite one follows the
+  // good one, at cycle 8 one with a NaN angle (what a NaN yaw on the wire becomes).
+  for (std::uint16_t k = 3; k < 14; ++k) {
+    const double n = k - 2;
+    // World-mode composition (about the world z axis through the flange origin).
+    sp.X_W_target = MakePose(RotationExp({0, 0, DegToRad(0.1 * n)}) * X0.linear(), X0.translation() + Eigen::Vector3d(0.5 * n, 0, 0));
     sp.received_ns = t;
     EXPECT_FALSE(a.SetSetPoint(sp)) << "cycle " << k;
     if (k == 5) {
       SetPointCommand bad = sp;
       bad.X_W_target.translation().x() = std::numeric_limits<double>::infinity();
       bad.received_ns = t + kMs;
-      const auto problem = a.SetSetPoint(bad);
-      ASSERT_TRUE(problem);
-      EXPECT_EQ(problem->reason, CommandRefusal::kNonFinite);
-      EXPECT_STREQ(problem->field, "X_W_target.translation[0]");
-      // A NaN angle on the wire becomes a NaN rotation.
-      bad = sp;
+      const CommandProblem problem = Refused(a.SetSetPoint(bad));
+      EXPECT_EQ(problem.reason, CommandRefusal::kNonFinite);
+      EXPECT_STREQ(problem.field, "X_W_target.translation[0]");
+    }
+    if (k == 8) {
+      SetPointCommand bad = sp;
       bad.X_W_target = ToPose(StateVector{800, 190, 500, std::nan(""), 90, 0});
-      const auto nan_rotation = a.SetSetPoint(bad);
-      ASSERT_TRUE(nan_rotation);
-      EXPECT_STREQ(nan_rotation->field, "X_W_target.rotation");
+      bad.received_ns = t + kMs;
+      const CommandProblem problem = Refused(a.SetSetPoint(bad));
+      EXPECT_EQ(problem.reason, CommandRefusal::kNonFinite);
+      EXPECT_STREQ(problem.field, "X_W_target.rotation");
     }
     t += 28 * kMs;
     const AdapterCycle c = a.OnStatus(InAlter(k), t, true);
     ExpectFiniteAndBounded(c.correction, "cycle " + std::to_string(k));
     EXPECT_TRUE(c.correction.cumulative);
     x.push_back(c.correction.d_mm.x());
+    rz.push_back(c.correction.r_deg.z());
   }
   EXPECT_EQ(a.command_counts().non_finite, 2u);
-  // The offsets follow the good set points, 0.5 mm a cycle, before and after the refused ones.
-  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(x[i], 0.5 * static_cast<double>(i + 1), 0.006) << i;
+  // The offsets follow the good set points before and after the refused ones.
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(x[i], 0.5 * static_cast<double>(i + 1), 0.006) << "cycle " << i + 3;
+    EXPECT_NEAR(rz[i], 0.1 * static_cast<double>(i + 1), 0.0006) << "cycle " << i + 3;
+  }
 }
 
 // The matrix a client gets from a quaternion without normalising it (|q|^2 R for q = |q| q_unit):
@@ -449,17 +464,15 @@ TEST(AdapterCommandCheckTest, ZeroOrNonUnitQuaternionSetPointIsRefused) {
   SetPointCommand bad = good;
   bad.received_ns = 995 * kMs;
   bad.X_W_target.linear() = UnnormalisedQuaternionMatrix(0, 0, 0, 0);
-  auto problem = a.SetSetPoint(bad);
-  ASSERT_TRUE(problem);
-  EXPECT_EQ(problem->reason, CommandRefusal::kNotARotation);
-  EXPECT_NEAR(problem->value, 1.0, 1e-12);  // R^T R - I = -I
-  EXPECT_NE(problem->ToString().find("X_W_target.rotation is not a rotation"), std::string::npos) << problem->ToString();
+  CommandProblem problem = Refused(a.SetSetPoint(bad));
+  EXPECT_EQ(problem.reason, CommandRefusal::kNotARotation);
+  EXPECT_NEAR(problem.value, 1.0, 1e-12);  // R^T R - I = -I
+  EXPECT_NE(problem.ToString().find("X_W_target.rotation is not a rotation"), std::string::npos) << problem.ToString();
   bad.X_W_target.linear() = UnnormalisedQuaternionMatrix(1, 1, 0, 0);  // |q|^2 = 2
-  ASSERT_TRUE(a.SetSetPoint(bad));
+  EXPECT_TRUE(a.SetSetPoint(bad));
   bad.X_W_target.linear() = -Eigen::Matrix3d::Identity();  // orthonormal, a reflection
-  problem = a.SetSetPoint(bad);
-  ASSERT_TRUE(problem);
-  EXPECT_DOUBLE_EQ(problem->value, -1.0);
+  problem = Refused(a.SetSetPoint(bad));
+  EXPECT_DOUBLE_EQ(problem.value, -1.0);
   EXPECT_EQ(a.command_counts().not_a_rotation, 3u);
   const AdapterCycle c = a.OnStatus(InAlter(1), 1000 * kMs, true);
   EXPECT_EQ(c.command_received_ns, 990 * kMs);
@@ -475,26 +488,24 @@ TEST(AdapterCommandCheckTest, StampsFromThePastOrTheFutureAreRefused) {
   EXPECT_FALSE(a.SetScrew(good));
   ScrewCommand old = WorldScrew({-50, 0, 0}, rx - kMs);
   old.capture_ns = old.received_ns - 150 * kMs;  // an image 150 ms old (a replay, a stalled client)
-  auto problem = a.SetScrew(old);
-  ASSERT_TRUE(problem);
-  EXPECT_EQ(problem->reason, CommandRefusal::kStaleStamp);
-  EXPECT_STREQ(problem->field, "capture_ns");
-  EXPECT_DOUBLE_EQ(problem->value, -150.0);
-  EXPECT_NE(problem->ToString().find("150.000 ms before its reception, more than max_stamp_age_ms 100"), std::string::npos)
-      << problem->ToString();
+  CommandProblem problem = Refused(a.SetScrew(old));
+  EXPECT_EQ(problem.reason, CommandRefusal::kStaleStamp);
+  EXPECT_STREQ(problem.field, "capture_ns");
+  EXPECT_DOUBLE_EQ(problem.value, -150.0);
+  EXPECT_NE(problem.ToString().find("150.000 ms before its reception, more than max_stamp_age_ms 100"), std::string::npos)
+      << problem.ToString();
   ScrewCommand ahead = WorldScrew({-50, 0, 0}, rx - kMs);
   ahead.capture_ns = ahead.received_ns + 5 * kMs;
-  problem = a.SetScrew(ahead);
-  ASSERT_TRUE(problem);
-  EXPECT_EQ(problem->reason, CommandRefusal::kFutureStamp);
-  EXPECT_DOUBLE_EQ(problem->value, 5.0);
+  problem = Refused(a.SetScrew(ahead));
+  EXPECT_EQ(problem.reason, CommandRefusal::kFutureStamp);
+  EXPECT_DOUBLE_EQ(problem.value, 5.0);
   // Set points: status_ns the same way; 100 ms and 1 ms are still accepted (the bounds are inclusive).
   SetPointCommand sp;
   sp.is_tool = false;
   sp.X_W_target = ToPose(InAlter(1).w_f);
   sp.received_ns = rx;
   sp.status_ns = rx - 101 * kMs;
-  EXPECT_EQ(a.SetSetPoint(sp)->reason, CommandRefusal::kStaleStamp);
+  EXPECT_EQ(Refused(a.SetSetPoint(sp)).reason, CommandRefusal::kStaleStamp);
   EXPECT_EQ(a.command_counts().stale_stamp, 2u);
   EXPECT_EQ(a.command_counts().future_stamp, 1u);
   const AdapterCycle c = a.OnStatus(InAlter(1), rx, true);
@@ -542,15 +553,14 @@ TEST(AdapterCommandCheckTest, ASecondWriterIsRefusedUntilTheFirstIsGoneOrAlterIs
   EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, t, first)));
   ASSERT_TRUE(a.screw_writer());
   EXPECT_EQ(*a.screw_writer(), first);
-  const auto problem = a.SetScrew(WorldScrew({-50, 0, 0}, t + kMs, second));
-  ASSERT_TRUE(problem);
-  EXPECT_EQ(problem->reason, CommandRefusal::kOtherWriter);
-  EXPECT_EQ(problem->writer, second);
-  EXPECT_EQ(problem->latched, first);
-  EXPECT_NE(problem->ToString().find("writer 01000000000000000000000000000002 is not the latched writer "
+  const CommandProblem problem = Refused(a.SetScrew(WorldScrew({-50, 0, 0}, t + kMs, second)));
+  EXPECT_EQ(problem.reason, CommandRefusal::kOtherWriter);
+  EXPECT_EQ(problem.writer, second);
+  EXPECT_EQ(problem.latched, first);
+  EXPECT_NE(problem.ToString().find("writer 01000000000000000000000000000002 is not the latched writer "
                                      "01000000000000000000000000000001"),
             std::string::npos)
-      << problem->ToString();
+      << problem.ToString();
   EXPECT_EQ(a.command_counts().other_writer, 1u);
   t += 28 * kMs;
   AdapterCycle c = a.OnStatus(InAlter(3), t, true);
