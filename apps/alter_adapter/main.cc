@@ -136,11 +136,14 @@ int main(int argc, char** argv) {
     }
     if (now >= next_print) {
       const auto s = l->Stats();
-      std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu (same cycle %llu) stale %llu reconnects %llu "
-                  "NAKs sent %llu%s%s\n",
+      std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu (same cycle %llu) stale %llu refused %llu "
+                  "(non-finite %llu, not a rotation %llu, stamp %llu, other writer %llu) reconnects %llu NAKs sent %llu%s%s\n",
                   s.link_up ? "up" : "down", s.in_alter ? "in" : "out", static_cast<unsigned long long>(s.statuses),
                   static_cast<unsigned long long>(s.commands_used), static_cast<unsigned long long>(s.same_cycle),
-                  static_cast<unsigned long long>(s.stale_commands),
+                  static_cast<unsigned long long>(s.stale_commands), static_cast<unsigned long long>(s.commands.refused()),
+                  static_cast<unsigned long long>(s.commands.non_finite), static_cast<unsigned long long>(s.commands.not_a_rotation),
+                  static_cast<unsigned long long>(s.commands.stale_stamp + s.commands.future_stamp),
+                  static_cast<unsigned long long>(s.commands.other_writer),
                   static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.naks_sent),
                   s.last_error.empty() ? "" : " last error: ", s.last_error.c_str());
       std::fflush(stdout);

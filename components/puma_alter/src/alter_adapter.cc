@@ -29,10 +29,11 @@ std::string FormatMs(double ms) {
 std::string ToString(const CommandSource& source) {
   static constexpr char kHex[] = "0123456789abcdef";
   std::string out;
-  out.reserve(32);
-  for (std::uint8_t b : source) {
-    out.push_back(kHex[b >> 4]);
-    out.push_back(kHex[b & 0xF]);
+  out.reserve(33);
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (i == 12) out.push_back('.');  // GUID prefix . entity id
+    out.push_back(kHex[source[i] >> 4]);
+    out.push_back(kHex[source[i] & 0xF]);
   }
   return out;
 }

@@ -5,3 +5,12 @@ hpt_add_test(NAME puma_alter_test
           alter_adapter_test.cc config_test.cc emulator_test.cc
   DEPS hpt::puma_alter
   LABELS unit)
+
+# The command checks through the adapter's DDS shell over real shared memory, with the emulated
+# controller on a pseudo-terminal. SERIAL: the emulator paces the line in real time.
+hpt_add_test(NAME puma_alter_dds_test
+  SOURCES alter_dds_shell_test.cc
+  DEPS hpt::puma_alter_dds
+  LABELS unit
+  TIMEOUT 60
+  SERIAL)

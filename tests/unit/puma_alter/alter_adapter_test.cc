@@ -557,8 +557,8 @@ TEST(AdapterCommandCheckTest, ASecondWriterIsRefusedUntilTheFirstIsGoneOrAlterIs
   EXPECT_EQ(problem.reason, CommandRefusal::kOtherWriter);
   EXPECT_EQ(problem.writer, second);
   EXPECT_EQ(problem.latched, first);
-  EXPECT_NE(problem.ToString().find("writer 01000000000000000000000000000002 is not the latched writer "
-                                     "01000000000000000000000000000001"),
+  EXPECT_NE(problem.ToString().find("writer 010000000000000000000000.00000002 is not the latched writer "
+                                    "010000000000000000000000.00000001"),
             std::string::npos)
       << problem.ToString();
   EXPECT_EQ(a.command_counts().other_writer, 1u);

@@ -140,7 +140,8 @@ struct AdapterConfig {
 /// zero: not from DDS (an in-process source, such as the adapter app's test pattern).
 using CommandSource = std::array<std::uint8_t, 16>;
 
-/// A command source as 32 hex digits (for log lines).
+/// A command source as hex digits, the 12-byte GUID prefix and the entity id apart:
+/// "010f78fdad1d8bf800000000.00000603" (for log lines).
 std::string ToString(const CommandSource& source);
 
 /// Why a command was refused (see the file comment, "Command checks").
