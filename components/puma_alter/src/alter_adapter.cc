@@ -98,6 +98,10 @@ Status AdapterConfig::Validate() const {
   p.Check(max_future_stamp_ms >= 0, "max_future_stamp_ms", ValueToString(max_future_stamp_ms) + " must be >= 0");
   p.Check(command_wait_ms >= 0, "command_wait_ms", ValueToString(command_wait_ms) + " must be >= 0");
   p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
+  for (std::size_t i = 0; i < tool_f_t.size(); ++i) {
+    // A non-finite tool would turn every X_W_T set point into a non-finite flange target.
+    p.Check(std::isfinite(tool_f_t[i]), "tool_f_t[" + std::to_string(i) + "]", ValueToString(tool_f_t[i]) + " is not finite");
+  }
   return p.ToStatus("ALTER adapter");
 }
 

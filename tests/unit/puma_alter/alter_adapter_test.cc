@@ -610,12 +610,14 @@ TEST(AdapterCommandCheckTest, NothingIsLatchedOutsideAlter) {
   EXPECT_EQ(a.command_counts().accepted, 2u);
 }
 
-TEST(AdapterCommandCheckTest, InvalidStampBoundsNameTheirFields) {
+TEST(AdapterCommandCheckTest, InvalidStampBoundsAndANonFiniteToolNameTheirFields) {
   AdapterConfig cfg;
   cfg.max_stamp_age_ms = 0;
   cfg.max_future_stamp_ms = -1;
+  cfg.tool_f_t[4] = std::nan("");
   auto a = AlterAdapter::Create(cfg);
   ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("tool_f_t[4]: nan is not finite"), std::string::npos) << a.error().message;
   EXPECT_NE(a.error().message.find("max_stamp_age_ms: 0 must be > 0"), std::string::npos) << a.error().message;
   EXPECT_NE(a.error().message.find("max_future_stamp_ms: -1 must be >= 0"), std::string::npos) << a.error().message;
 }

@@ -163,11 +163,11 @@ struct CommandProblem {
   /// The offending value: the component (kNonFinite), the largest |R^T R - I| entry or the
   /// determinant when negative (kNotARotation), the stamp minus the reception in ms (stamps).
   double value = 0;
-  /// "v_mm_s[1] = nan (non-finite)", or the stamp's age and its bound, or the writers.
-  std::string ToString() const;
   CommandSource writer{};   ///< the refused command's source
   CommandSource latched{};  ///< kOtherWriter: the latched writer
   double bound = 0;         ///< stamps: the bound exceeded, ms
+  /// "v_mm_s[1] = nan (non-finite)", or the stamp's age and its bound, or the two writers.
+  std::string ToString() const;
 };
 
 /// Counts of the command checks since the adapter was made (never reset).

@@ -4,8 +4,9 @@
 ///
 /// Inputs: hpt::msg::FlangeScrew on topics::kFlangeScrew (v in mm/s, w in deg/s, frame F or W)
 /// and hpt::msg::PathSetPoint on topics::kPathSetPoint (X_W_T). Each is stamped with the time it
-/// was received here, on this host's monotonic clock: the adapter refuses commands older than one
-/// cycle (alter_adapter.h), whatever their header says.
+/// was received here, on this host's monotonic clock: the adapter uses a command only up to one
+/// cycle after its reception, and refuses on arrival one whose header stamp (on this host's clock,
+/// echoing a robot state) is too old or in the future (alter_adapter.h, "Command checks").
 /// A screw's header stamp is the time of the image it came from (the stamp of the robot state
 /// that triggered the camera): the adapter waits for the screw of each cycle's image
 /// (alter_adapter.h, "Same-cycle answers").
