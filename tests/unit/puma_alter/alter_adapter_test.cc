@@ -409,7 +409,8 @@ TEST(AdapterCommandCheckTest, InfiniteSetPointIsRefusedAndLaterCumulativeOffsets
   for (std::uint16_t k = 3; k < 14; ++k) {
     const double n = k - 2;
     // World-mode composition (about the world z axis through the flange origin).
-    sp.X_W_target = MakePose(RotationExp({0, 0, DegToRad(0.1 * n)}) * X0.linear(), X0.translation() + Eigen::Vector3d(0.5 * n, 0, 0));
+    sp.X_W_target =
+        MakePose(RotationExp({0, 0, DegToRad(0.1 * n)}) * X0.linear(), X0.translation() + Eigen::Vector3d(0.5 * n, 0, 0));
     sp.received_ns = t;
     EXPECT_FALSE(a.SetSetPoint(sp)) << "cycle " << k;
     if (k == 5) {
