@@ -38,11 +38,13 @@ function(_hpt_fail_on_unparsed prefix)
   endif()
 endfunction()
 
-# hpt_add_library(NAME <name> SOURCES <files...> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...] [INCLUDE_DIR <dir>])
+# hpt_add_library(NAME <name> SOURCES <files...> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...] [INCLUDE_DIR <dir>]
+#                 [NO_PCH])
 # Creates target hpt_<name> with alias hpt::<name>. Public headers live in <dir>/include/hpt/<name>/
-# (INCLUDE_DIR defaults to ${CMAKE_CURRENT_SOURCE_DIR}/include).
+# (INCLUDE_DIR defaults to ${CMAKE_CURRENT_SOURCE_DIR}/include). NO_PCH: the target's flags differ
+# from the shared precompiled header's (the fuzz preset's instrumented copies).
 function(hpt_add_library)
-  cmake_parse_arguments(ARG "" "NAME;INCLUDE_DIR" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_PCH" "NAME;INCLUDE_DIR" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   _hpt_fail_on_unparsed(ARG)
   if(NOT ARG_NAME OR NOT ARG_SOURCES)
     message(FATAL_ERROR "hpt_add_library needs NAME and SOURCES")
@@ -56,6 +58,9 @@ function(hpt_add_library)
   target_compile_features(hpt_${ARG_NAME} PUBLIC cxx_std_20)
   set_target_properties(hpt_${ARG_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
   target_link_libraries(hpt_${ARG_NAME} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE hpt::warnings ${ARG_PRIVATE_DEPS})
+  if(NOT ARG_NO_PCH)
+    _hpt_use_pch(hpt_${ARG_NAME} library)
+  endif()
 endfunction()
 
 # hpt_add_component(NAME ...): a component library (algorithm + config + DDS shell). Same arguments
@@ -77,36 +82,71 @@ function(hpt_add_app)
   set_target_properties(hpt_${ARG_NAME} PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin" CXX_EXTENSIONS OFF)
   target_link_libraries(hpt_${ARG_NAME} PRIVATE hpt::warnings hpt_link_options ${ARG_DEPS})
+  _hpt_use_pch(hpt_${ARG_NAME} app)
 endfunction()
 
-# The tests share one precompiled header of GoogleTest, GoogleMock, Eigen and the standard library
-# (their front end is about a third of a test's compile time). Every test compiles with the same
-# flags as this target; -Winvalid-pch makes a mismatch a warning, which the warning-free build
-# forbids. HPT_TEST_PCH=OFF compiles without it.
-option(HPT_TEST_PCH "Share one precompiled header among the tests" ON)
-function(_hpt_test_pch_target)
-  if(TARGET hpt_test_pch OR NOT HPT_TEST_PCH)
+# Precompiled headers. Eigen's Core alone takes about 2 s to parse, and most translation units
+# include it through the core's poses (and yaml-cpp and the standard library through its
+# configuration archives, OpenCV's core through the image types), so three shared headers are
+# built once each: one for the
+# libraries (position-independent), one for the apps and benchmarks, one for the tests (with
+# GoogleTest and GoogleMock, at the tests' optimisation). A target reusing one must compile with
+# its flags; -Winvalid-pch makes a mismatch a warning, which the warning-free build forbids.
+# HPT_PCH=OFF compiles every unit from its own headers.
+option(HPT_PCH "Share precompiled headers among the libraries, the apps and the tests" ON)
+set(_hpt_pch_common <Eigen/Core> <Eigen/Geometry> <yaml-cpp/yaml.h> <opencv2/core.hpp>
+  <algorithm> <array> <atomic> <chrono> <cmath> <cstdint> <cstdio> <cstring> <filesystem>
+  <functional> <map> <memory> <mutex> <optional> <span> <sstream> <string> <string_view> <thread>
+  <vector>)
+
+# _hpt_pch_target(<kind>): creates hpt_<kind>_pch (kind: library, app, test) once.
+function(_hpt_pch_target kind)
+  if(TARGET hpt_${kind}_pch)
     return()
   endif()
-  set(src "${CMAKE_BINARY_DIR}/hpt_test_pch.cc")
+  set(src "${CMAKE_BINARY_DIR}/hpt_${kind}_pch.cc")
   if(NOT EXISTS "${src}")
-    file(WRITE "${src}" "// The translation unit that builds the tests' shared precompiled header.\n")
+    file(WRITE "${src}" "// The translation unit that builds the ${kind}s' shared precompiled header.\n")
   endif()
-  add_library(hpt_test_pch STATIC "${src}")
-  target_link_libraries(hpt_test_pch PRIVATE hpt::warnings GTest::gtest GTest::gmock Eigen3::Eigen)
-  target_compile_features(hpt_test_pch PRIVATE cxx_std_20)
-  target_compile_options(hpt_test_pch PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}> -Winvalid-pch)
-  target_precompile_headers(hpt_test_pch PRIVATE
-    <gtest/gtest.h> <gmock/gmock.h> <Eigen/Core> <Eigen/Geometry>
-    <algorithm> <chrono> <cmath> <cstdint> <cstdio> <filesystem> <functional> <map> <memory>
-    <optional> <random> <string> <thread> <vector>)
+  add_library(hpt_${kind}_pch STATIC "${src}")
+  target_link_libraries(hpt_${kind}_pch PRIVATE hpt::warnings Eigen3::Eigen)
+  target_include_directories(hpt_${kind}_pch SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_features(hpt_${kind}_pch PRIVATE cxx_std_20)
+  target_compile_options(hpt_${kind}_pch PRIVATE -Winvalid-pch)
+  set(headers ${_hpt_pch_common})
+  if(kind STREQUAL "library")
+    set_target_properties(hpt_${kind}_pch PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+  elseif(kind STREQUAL "app")
+    set_target_properties(hpt_${kind}_pch PROPERTIES CXX_EXTENSIONS OFF)
+  else()
+    target_link_libraries(hpt_${kind}_pch PRIVATE GTest::gtest GTest::gmock)
+    target_compile_options(hpt_${kind}_pch PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}>)
+    list(PREPEND headers <gtest/gtest.h> <gmock/gmock.h>)
+    list(APPEND headers <random>)
+  endif()
+  target_precompile_headers(hpt_${kind}_pch PRIVATE ${headers})
 endfunction()
 
-# hpt_add_test(NAME <name> SOURCES <files...> [DEPS ...] [LABELS ...] [TIMEOUT <s>] [SERIAL])
-# A GoogleTest executable whose tests are discovered into CTest before they run. SERIAL marks
-# tests that must not run beside others (system tests that pace bytes on a pseudo-terminal).
+# _hpt_use_pch(<target> <kind>): <target> reuses the shared header of its kind.
+function(_hpt_use_pch target kind)
+  if(NOT HPT_PCH)
+    return()
+  endif()
+  _hpt_pch_target(${kind})
+  target_link_libraries(${target} PRIVATE Eigen3::Eigen)
+  target_include_directories(${target} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_options(${target} PRIVATE -Winvalid-pch)
+  target_precompile_headers(${target} REUSE_FROM hpt_${kind}_pch)
+endfunction()
+
+# hpt_add_test(NAME <name> SOURCES <files...> [DEPS ...] [LABELS ...] [TIMEOUT <s>] [REALTIME])
+# A GoogleTest executable whose tests are discovered into CTest before they run. REALTIME marks
+# tests that run in real time (bytes paced on a pseudo-terminal at the line rate, the live demo):
+# they run one at a time (a CTest resource lock) but beside the other tests, whose CPU they do not
+# need: their paced loops run under SCHED_FIFO where the machine allows it (as root, as in CI), so
+# a CPU-bound test beside them cannot delay a cycle.
 function(hpt_add_test)
-  cmake_parse_arguments(ARG "SERIAL" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "REALTIME" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   _hpt_fail_on_unparsed(ARG)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
@@ -117,16 +157,11 @@ function(hpt_add_test)
   target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt_link_options hpt::testing GTest::gtest
     GTest::gmock GTest::gtest_main ${ARG_DEPS})
   target_compile_options(${ARG_NAME} PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}>)
-  if(HPT_TEST_PCH)
-    _hpt_test_pch_target()
-    target_link_libraries(${ARG_NAME} PRIVATE Eigen3::Eigen)
-    target_compile_options(${ARG_NAME} PRIVATE -Winvalid-pch)
-    target_precompile_headers(${ARG_NAME} REUSE_FROM hpt_test_pch)
-  endif()
+  _hpt_use_pch(${ARG_NAME} test)
   set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
     ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1;HPT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HPT_BINARY_DIR=${CMAKE_BINARY_DIR}")
-  if(ARG_SERIAL)
-    list(APPEND props RUN_SERIAL TRUE)
+  if(ARG_REALTIME)
+    list(APPEND props RESOURCE_LOCK hpt_realtime)
   endif()
   gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
@@ -141,8 +176,10 @@ function(hpt_add_benchmark)
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
-  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
+  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench"
+    CXX_EXTENSIONS OFF)
   target_link_libraries(${ARG_NAME} PRIVATE hpt::warnings hpt_link_options benchmark::benchmark ${ARG_DEPS})
+  _hpt_use_pch(${ARG_NAME} app)
 endfunction()
 
 # The sanitizers of the fuzz preset: fuzz targets and the instrumented copies they link.
@@ -181,7 +218,7 @@ function(hpt_add_fuzzable)
   if(NOT HPT_BUILD_FUZZERS)
     return()
   endif()
-  hpt_add_library(NAME ${ARG_NAME}_fuzzable SOURCES ${ARG_SOURCES}
+  hpt_add_library(NAME ${ARG_NAME}_fuzzable SOURCES ${ARG_SOURCES} NO_PCH
     PUBLIC_DEPS ${ARG_PUBLIC_DEPS} PRIVATE_DEPS ${ARG_PRIVATE_DEPS})
   if(ARG_PRIVATE_INCLUDE_DIRS)
     target_include_directories(hpt_${ARG_NAME}_fuzzable PRIVATE ${ARG_PRIVATE_INCLUDE_DIRS})

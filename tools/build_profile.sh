@@ -32,8 +32,9 @@ awk -v u="$u" -v s="$s" -v k="$kind" -v o="${out#"$(dirname "$0")"/}" 'BEGIN { p
 exit $rc
 SH
 chmod +x "$launcher"
-cmake -S "$here" -B "$dir" -DCMAKE_BUILD_TYPE=Release -DHPT_BUILD_TESTS=ON -DHPT_BUILD_BENCHMARKS=ON \
-  -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_CXX_LINKER_LAUNCHER="$launcher" "$@" >/dev/null
+# The release preset's flags, in another binary directory.
+(cd "$here" && cmake --preset release -B "$dir" \
+  -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_CXX_LINKER_LAUNCHER="$launcher" "$@" >/dev/null)
 start=$(date +%s)
 cmake --build "$dir" -j "$(nproc)" >/dev/null
 end=$(date +%s)

@@ -42,8 +42,8 @@ hpt_add_test(NAME recorder_system_test SOURCES record_process_test.cc mcap_tool_
 add_dependencies(recorder_system_test hpt_record hpt_mcap_tool)
 
 # A live teaching session (hpt_demo's processes) recorded by hpt_record, replayed by hpt_replay to
-# typed and raw subscribers, and re-taught by hpt_lockstep --recording. SERIAL: real time.
+# typed and raw subscribers, and re-taught by hpt_lockstep --recording. REALTIME: real time.
 hpt_add_test(NAME recorder_teach_session_test SOURCES teach_session_test.cc
-  DEPS hpt::recorder hpt::recorder_testing hpt::framework hpt::path_store hpt::host LABELS system TIMEOUT 300 SERIAL)
+  DEPS hpt::recorder hpt::recorder_testing hpt::framework hpt::path_store hpt::host LABELS system TIMEOUT 300 REALTIME)
 add_dependencies(recorder_teach_session_test hpt_record hpt_replay hpt_lockstep hpt_demo hpt_client hpt_world
   hpt_puma_sim hpt_alter_adapter hpt_launch)

@@ -1,11 +1,11 @@
 # System tests of the robot link: the controller emulator and the ALTER adapter over a real
-# pseudo-terminal, at the line rates of the profile. SERIAL: they pace bytes in real time.
+# pseudo-terminal, at the line rates of the profile. REALTIME: they pace bytes in real time.
 hpt_add_test(NAME robot_link_system_test
   SOURCES robot_link_system_test.cc
   DEPS hpt::puma_alter
   LABELS system
   TIMEOUT 90
-  SERIAL)
+  REALTIME)
 
 # The adapter's DDS shell end to end: FlangeScrew in over shared memory, RobotState out, the
 # emulated flange moving on the pseudo-terminal link.
@@ -14,7 +14,7 @@ hpt_add_test(NAME robot_dds_system_test
   DEPS hpt::puma_alter_dds
   LABELS system
   TIMEOUT 60
-  SERIAL)
+  REALTIME)
 
 # apps/puma_sim as its own process, driven by the adapter link over the device it links.
 hpt_add_test(NAME puma_sim_process_test
@@ -22,5 +22,5 @@ hpt_add_test(NAME puma_sim_process_test
   DEPS hpt::puma_alter
   LABELS system
   TIMEOUT 60
-  SERIAL)
+  REALTIME)
 add_dependencies(puma_sim_process_test hpt_puma_sim)

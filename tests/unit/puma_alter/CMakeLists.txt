@@ -7,10 +7,10 @@ hpt_add_test(NAME puma_alter_test
   LABELS unit)
 
 # The command checks through the adapter's DDS shell over real shared memory, with the emulated
-# controller on a pseudo-terminal. SERIAL: the emulator paces the line in real time.
+# controller on a pseudo-terminal. REALTIME: the emulator paces the line in real time.
 hpt_add_test(NAME puma_alter_dds_test
   SOURCES alter_dds_shell_test.cc
   DEPS hpt::puma_alter_dds
   LABELS unit
   TIMEOUT 60
-  SERIAL)
+  REALTIME)

@@ -254,7 +254,9 @@ struct KeyReader {
       return;
     }
     if (!node.isInt() && !node.isReal()) {
-      problems.push_back(std::string("key '") + name + "' must be a number");
+      std::string problem = "key '";  // appended, not concatenated: GCC 12 -Warray-bounds false positive
+      problem.append(name).append("' must be a number");
+      problems.push_back(std::move(problem));
       return;
     }
     if constexpr (std::is_same_v<U, int>) {
