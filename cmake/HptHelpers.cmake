@@ -144,9 +144,13 @@ endfunction()
 # tests that run in real time (bytes paced on a pseudo-terminal at the line rate, the live demo):
 # they run one at a time (a CTest resource lock) but beside the other tests, whose CPU they do not
 # need: their paced loops run under SCHED_FIFO where the machine allows it (as root, as in CI), so
-# a CPU-bound test beside them cannot delay a cycle.
+# a CPU-bound test beside them cannot delay a cycle. They start first (a high CTest cost), so
+# that their wall time overlaps the CPU-bound tests'. ALONE <gtest filter>: the tests of this
+# executable that match run with nothing beside them (RUN_SERIAL, label `alone` instead of
+# LABELS; tools/hpt test runs them last, after the benchmarks' build): a long soak whose bound is
+# a count of late cycles, which a virtual machine's neighbours on its vCPUs would inflate.
 function(hpt_add_test)
-  cmake_parse_arguments(ARG "REALTIME" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "REALTIME" "NAME;TIMEOUT;ALONE" "SOURCES;DEPS;LABELS" ${ARGN})
   _hpt_fail_on_unparsed(ARG)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
@@ -158,23 +162,42 @@ function(hpt_add_test)
     GTest::gmock GTest::gtest_main ${ARG_DEPS})
   target_compile_options(${ARG_NAME} PRIVATE $<$<CONFIG:Release>:${HPT_TEST_OPTIMIZATION}>)
   _hpt_use_pch(${ARG_NAME} test)
-  set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
-    ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1;HPT_SOURCE_DIR=${PROJECT_SOURCE_DIR};HPT_BINARY_DIR=${CMAKE_BINARY_DIR}")
-  if(ARG_REALTIME)
-    list(APPEND props RESOURCE_LOCK hpt_realtime)
+  # gtest_discover_tests flattens list-valued properties into separate words (a second label or
+  # environment variable would become a property name), so each property here has one value:
+  # the test helpers find the trees from compile-time paths (hpt::testing::SourceDir).
+  list(LENGTH ARG_LABELS n_labels)
+  if(n_labels GREATER 1)
+    message(FATAL_ERROR "hpt_add_test(${ARG_NAME}): one label per test executable, got ${ARG_LABELS}")
   endif()
-  gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  set(env ENVIRONMENT SKIP_DEFAULT_XML_FILE=1)
+  set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" ${env})
+  if(ARG_REALTIME)
+    list(APPEND props RESOURCE_LOCK hpt_realtime COST 1000)
+  endif()
+  if(ARG_ALONE)
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_FILTER "-${ARG_ALONE}"
+      PROPERTIES ${props})
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_FILTER "${ARG_ALONE}"
+      PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS alone ${env} RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  endif()
 endfunction()
 
 # hpt_add_benchmark(NAME <name> SOURCES <files...> [DEPS ...]): a Google Benchmark program under
-# ${CMAKE_BINARY_DIR}/bench. Benchmarks are never registered as tests.
+# ${CMAKE_BINARY_DIR}/bench. Benchmarks are never registered as tests and are not part of `all`:
+# the target hpt_benchmarks builds them (tools/hpt test builds it beside the tests).
+if(HPT_BUILD_BENCHMARKS AND NOT TARGET hpt_benchmarks)
+  add_custom_target(hpt_benchmarks)
+endif()
 function(hpt_add_benchmark)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
   _hpt_fail_on_unparsed(ARG)
   if(NOT HPT_BUILD_BENCHMARKS)
     return()
   endif()
-  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  add_executable(${ARG_NAME} EXCLUDE_FROM_ALL ${ARG_SOURCES})
+  add_dependencies(hpt_benchmarks ${ARG_NAME})
   target_compile_features(${ARG_NAME} PRIVATE cxx_std_20)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench"
     CXX_EXTENSIONS OFF)

@@ -1,11 +1,13 @@
 # System tests of the robot link: the controller emulator and the ALTER adapter over a real
-# pseudo-terminal, at the line rates of the profile. REALTIME: they pace bytes in real time.
+# pseudo-terminal, at the line rates of the profile. REALTIME: they pace bytes in real time; the
+# thousand-cycle soak, whose bound is zero missed cycles, runs alone.
 hpt_add_test(NAME robot_link_system_test
   SOURCES robot_link_system_test.cc
   DEPS hpt::puma_alter
   LABELS system
   TIMEOUT 90
-  REALTIME)
+  REALTIME
+  ALONE "*ThousandCycles*")
 
 # The adapter's DDS shell end to end: FlangeScrew in over shared memory, RobotState out, the
 # emulated flange moving on the pseudo-terminal link.

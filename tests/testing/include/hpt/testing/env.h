@@ -7,10 +7,10 @@
 
 namespace hpt::testing {
 
-/// The source tree (HPT_SOURCE_DIR, set by CTest; falls back to the compile-time path).
+/// The source tree: HPT_SOURCE_DIR when set (to run a moved build tree), else the compile-time path.
 std::filesystem::path SourceDir();
 
-/// The build tree (HPT_BINARY_DIR).
+/// The build tree: HPT_BINARY_DIR when set, else the compile-time path.
 std::filesystem::path BinaryDir();
 
 /// `tests/data` of the source tree: the fixtures, among them the independently computed vision
