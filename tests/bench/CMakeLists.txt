@@ -1,5 +1,6 @@
 # Benchmarks (never run as tests), one folder per area.
 add_subdirectory(framework)
+add_subdirectory(security)
 add_subdirectory(vision)
 add_subdirectory(vision_blob)
 add_subdirectory(robot)

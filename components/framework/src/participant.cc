@@ -130,6 +130,7 @@ Status ParticipantConfig::Validate() const {
             "the lan profile needs unicast peers or a discovery_server (multicast is never used)");
     p.Merge("lan", lan.Validate());
   }
+  p.Merge("security", security.Validate());
   return p.ToStatus("participant config");
 }
 
@@ -222,11 +223,20 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
     }
   }
 
+  if (config.security.enabled) {
+    HPT_ASSIGN_OR_RETURN(const SecurityFiles files, config.security.ResolveFiles());
+    for (auto& [name, value] : SecurityProperties(files)) qos.properties().properties().emplace_back(name, value);
+  }
+
   participant_ = DomainParticipantFactory::get_instance()->create_participant(
       static_cast<dds::DomainId_t>(config.domain_id), qos, this, dds::StatusMask::none());
   if (participant_ == nullptr) {
-    return MakeError(ErrorCode::kUnavailable, std::string("Fast DDS refused a participant with the '") + profile +
-                                                  "' profile on domain " + std::to_string(config.domain_id));
+    return MakeError(ErrorCode::kUnavailable,
+                     std::string("Fast DDS refused a participant with the '") + profile + "' profile on domain " +
+                         std::to_string(config.domain_id) +
+                         (config.security.enabled ? " with security on (`tools/hpt_keys check " + config.security.keystore + " " +
+                                                       config.security.enclave + "` tells which file is wrong)"
+                                                 : std::string()));
   }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);

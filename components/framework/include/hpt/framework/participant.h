@@ -25,6 +25,7 @@
 #include "hpt/core/config.h"
 #include "hpt/core/expected.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/security.h"
 #include "hpt/framework/topics.h"
 
 namespace hpt::framework {
@@ -77,6 +78,10 @@ struct ParticipantConfig {
   bool intraprocess = true;
   /// `lan` settings (ignored by other profiles).
   LanConfig lan;
+  /// DDS Security (security.h): authentication, access control and encryption. Off by default.
+  /// Works on every profile. A secured participant discovers and talks only to participants
+  /// authenticated by the same identity CA, on the topics its permissions allow.
+  SecurityConfig security;
 
   template <typename A>
   void Serialize(A* a) {
@@ -88,6 +93,7 @@ struct ParticipantConfig {
     a->Visit("udp_buffer_kib", &udp_buffer_kib);
     a->Visit("intraprocess", &intraprocess);
     a->Visit("lan", &lan);
+    a->Visit("security", &security);
   }
   Status Validate() const;
 };
@@ -176,8 +182,9 @@ class Subscriber;
 /// publisher and subscriber, then the participant.
 class Participant : public std::enable_shared_from_this<Participant> {
  public:
-  /// Creates the participant. Errors: invalid config (names the field), Fast DDS refusing the
-  /// participant (names the profile and domain).
+  /// Creates the participant. Errors: invalid config (names the field; for `security`, the file
+  /// and what is wrong with it), Fast DDS refusing the participant (names the profile and
+  /// domain).
   static Expected<std::shared_ptr<Participant>> Create(const ParticipantConfig& config);
 
   ~Participant();
