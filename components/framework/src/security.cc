@@ -8,10 +8,13 @@
 #include <openssl/x509.h>
 #include <openssl/x509_vfy.h>
 
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string_view>
 #include <tuple>
 
@@ -111,23 +114,49 @@ std::optional<std::string> VerifySigned(const std::string& path, X509* ca, const
   return BioText(out.get());
 }
 
-// Every <subject_name> of a permissions document, trimmed.
-std::vector<std::string> GrantedSubjects(const std::string& xml) {
-  static constexpr std::string_view kOpen = "<subject_name>";
-  static constexpr std::string_view kClose = "</subject_name>";
-  std::vector<std::string> out;
+// The trimmed text of the first <tag>...</tag> in xml[from, to), empty if none.
+std::string Element(const std::string& xml, std::string_view tag, std::size_t from, std::size_t to) {
+  const std::string open = "<" + std::string(tag) + ">";
+  const std::string close = "</" + std::string(tag) + ">";
+  const std::size_t at = xml.find(open, from);
+  if (at == std::string::npos || at >= to) return {};
+  const std::size_t begin = at + open.size();
+  const std::size_t end = xml.find(close, begin);
+  if (end == std::string::npos || end > to) return {};
+  const std::string s = xml.substr(begin, end - begin);
+  const auto first = s.find_first_not_of(" \t\r\n");
+  const auto last = s.find_last_not_of(" \t\r\n");
+  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
+}
+
+// One <grant> of a permissions document.
+struct Grant {
+  std::string subject_name;
+  std::string not_before;  // xs:dateTime as written, e.g. 2026-12-19T05:00:00
+  std::string not_after;
+};
+
+std::vector<Grant> Grants(const std::string& xml) {
+  std::vector<Grant> out;
   std::size_t at = 0;
-  while ((at = xml.find(kOpen, at)) != std::string::npos) {
-    const std::size_t begin = at + kOpen.size();
-    const std::size_t end = xml.find(kClose, begin);
-    if (end == std::string::npos) break;
-    std::string s = xml.substr(begin, end - begin);
-    const auto first = s.find_first_not_of(" \t\r\n");
-    const auto last = s.find_last_not_of(" \t\r\n");
-    out.push_back(first == std::string::npos ? std::string() : s.substr(first, last - first + 1));
+  while ((at = xml.find("<grant", at)) != std::string::npos) {
+    std::size_t end = xml.find("</grant>", at);
+    if (end == std::string::npos) end = xml.size();
+    out.push_back(Grant{Element(xml, "subject_name", at, end), Element(xml, "not_before", at, end),
+                        Element(xml, "not_after", at, end)});
     at = end;
   }
   return out;
+}
+
+// A grant date as Fast DDS 2.9 reads it (std::get_time "%Y-%m-%dT%T", then mktime: local time).
+std::optional<std::time_t> GrantTime(const std::string& text) {
+  std::tm tm{};
+  std::istringstream in(text);
+  in >> std::get_time(&tm, "%Y-%m-%dT%T");
+  if (in.fail()) return std::nullopt;
+  tm.tm_isdst = -1;
+  return std::mktime(&tm);
 }
 
 std::string Absolute(const std::string& path) {
@@ -253,16 +282,30 @@ Status SecurityConfig::Validate() const {
       p.Add("permissions", "file " + Quoted(f.permissions) + " " + why);
     } else if (cert) {
       const std::string subject = NameRfc2253(X509_get_subject_name(cert.get()));
-      const auto granted = GrantedSubjects(*permissions_xml);
-      bool match = false;
+      const auto grants = Grants(*permissions_xml);
+      const Grant* grant = nullptr;
       std::string list;
-      for (const auto& g : granted) {
-        match = match || g == subject;
-        list += (list.empty() ? "'" : ", '") + g + "'";
+      for (const auto& g : grants) {
+        if (grant == nullptr && g.subject_name == subject) grant = &g;
+        list += (list.empty() ? "'" : ", '") + g.subject_name + "'";
       }
-      p.Check(match, "permissions",
+      p.Check(grant != nullptr, "permissions",
               "file " + Quoted(f.permissions) + " grants subject_name " + (list.empty() ? std::string("none") : list) +
                   ", not the subject '" + subject + "' of certificate " + Quoted(f.certificate));
+      if (grant != nullptr) {
+        const auto not_before = GrantTime(grant->not_before);
+        const auto not_after = GrantTime(grant->not_after);
+        const std::time_t now = std::time(nullptr);
+        const std::string where = "file " + Quoted(f.permissions) + ": the grant of '" + subject + "' ";
+        if (!not_before || !not_after) {
+          p.Add("permissions", where + "has no readable validity (not_before '" + grant->not_before + "', not_after '" +
+                                   grant->not_after + "', YYYY-MM-DDThh:mm:ss)");
+        } else if (now < *not_before) {
+          p.Add("permissions", where + "is not yet valid (not_before " + grant->not_before + ", local time)");
+        } else if (now > *not_after) {
+          p.Add("permissions", where + "has expired (not_after " + grant->not_after + ", local time)");
+        }
+      }
     }
   }
   return p.ToStatus("security");

@@ -430,6 +430,11 @@ TEST_F(SecurityTest, ValidateNamesAnExpiredCertificate) {
   EXPECT_NE(problems.find("security.certificate: certificate '" + Enclave("old", "cert.pem") + "' has expired"),
             std::string::npos)
       << problems;
+  // The tool dates the grant with the certificate: it has expired too.
+  EXPECT_NE(problems.find("security.permissions: file '" + Enclave("old", "permissions.p7s") +
+                          "': the grant of 'CN=old,O=HumanPT' has expired"),
+            std::string::npos)
+      << problems;
 }
 
 TEST_F(SecurityTest, ValidateNamesACertificateNotYetValid) {
@@ -437,6 +442,10 @@ TEST_F(SecurityTest, ValidateNamesACertificateNotYetValid) {
                     "20910101000000Z"}));
   const std::string problems = Problems(Secured("early"));
   EXPECT_NE(problems.find("security.certificate: certificate '" + Enclave("early", "cert.pem") + "' is not yet valid"),
+            std::string::npos)
+      << problems;
+  EXPECT_NE(problems.find("security.permissions: file '" + Enclave("early", "permissions.p7s") +
+                          "': the grant of 'CN=early,O=HumanPT' is not yet valid"),
             std::string::npos)
       << problems;
 }

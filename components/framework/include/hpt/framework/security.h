@@ -81,7 +81,8 @@ struct SecurityConfig {
   ///  - the certificate and both CA certificates are valid now (not expired, not yet valid);
   ///  - the private key is the certificate's;
   ///  - the governance and permissions documents verify against the permissions CA;
-  ///  - the permissions' subject_name equals the certificate's subject in RFC 2253 form.
+  ///  - the permissions' subject_name equals the certificate's subject in RFC 2253 form, and
+  ///    that grant is valid now (its dates read as local time, as Fast DDS 2.9 reads them).
   Status Validate() const;
 };
 
