@@ -3,6 +3,7 @@
 //   hpt_path_tool export taught_path.txt taught_path.csv      (text <-> CSV, by the extensions)
 //   hpt_path_tool compare taught_path.csv truth.csv [--frame P] (error table, paper's format)
 //   hpt_path_tool plot a.csv b.txt --out plots/               (y vs x, z vs y, angles vs sample)
+//   hpt_path_tool fit taught_path.csv [--tolerance-mm 0.3]      (lines, arcs, corners, sigmas)
 //   hpt_path_tool play taught_path.csv [--participant p.yaml] [--speed-fraction 0.5]
 //        (publishes set points on hpt/robot/set_point, one per robot state, through the path
 //         store's player; the tool X_F_T is given by --tool-xyz-mm / --tool-ypr-deg)
@@ -10,6 +11,7 @@
 // Errors name the file and, for a malformed row, its line, field and value. Exit codes: 0 done,
 // 2 bad command line or file, 3 no robot state (play), 4 DDS set-up failed.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
@@ -19,6 +21,7 @@
 #include "hpt/path_store/path.h"
 #include "hpt/path_store/path_errors.h"
 #include "hpt/path_store/path_store_component.h"
+#include "hpt/seam/seam.h"
 #include "plot.h"
 
 namespace {
@@ -34,10 +37,42 @@ int Fail(const hpt::Error& e) {
   return 2;
 }
 
+std::string Xyz(const Eigen::Vector3d& v) {
+  // Rounded to the printed micrometre first, so that a residue of -1e-12 prints as 0.000.
+  const auto um = [](double x) { return std::round(x * 1000.0) / 1000.0 + 0.0; };
+  char b[96];
+  std::snprintf(b, sizeof b, "(%.3f, %.3f, %.3f)", um(v.x()), um(v.y()), um(v.z()));
+  return b;
+}
+
+// The seam's primitives and corners, one line each.
+void PrintSeam(const hpt::seam::Seam& seam) {
+  using Kind = hpt::seam::Primitive::Kind;
+  for (std::size_t i = 0; i < seam.primitives.size(); ++i) {
+    const auto& p = seam.primitives[i];
+    if (p.kind == Kind::kLine) {
+      std::printf("  %zu line from %s to %s mm: length %.3f +- %.3f mm", i + 1, Xyz(p.line.start_mm).c_str(),
+                  Xyz(p.line.end_mm).c_str(), p.length_mm, p.length_sigma_mm);
+    } else {
+      std::printf("  %zu arc centre %s mm, radius %.3f +- %.3f mm, sweep %.2f deg: length %.3f +- %.3f mm", i + 1,
+                  Xyz(p.arc.centre_mm).c_str(), p.arc.radius_mm, p.radius_sigma_mm, p.arc.sweep_deg, p.length_mm,
+                  p.length_sigma_mm);
+    }
+    std::printf("; points %d-%d deviate %.3f RMS, %.3f max mm\n", p.first_point, p.last_point, p.rms_deviation_mm,
+                p.max_deviation_mm);
+  }
+  for (const auto& c : seam.corners) {
+    const std::size_t after = (static_cast<std::size_t>(c.before) + 1) % seam.primitives.size();
+    std::printf("  corner %d-%zu at %s +- (%.3f, %.3f, %.3f) mm, turning %.1f deg\n", c.before + 1, after + 1,
+                Xyz(c.position_mm).c_str(), std::sqrt(c.position_cov_mm2(0, 0)), std::sqrt(c.position_cov_mm2(1, 1)),
+                std::sqrt(c.position_cov_mm2(2, 2)), c.turn_deg);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  hpt::cli::App app{"HumanPT path files: export, compare, plot, play back"};
+  hpt::cli::App app{"HumanPT path files: export, compare, plot, fit, play back"};
   app.require_subcommand(1);
   std::string in, out, taught, truth, frame = "P", out_dir = ".", participant_path;
   std::vector<std::string> files;
@@ -53,6 +88,14 @@ int main(int argc, char** argv) {
   auto* plot = app.add_subcommand("plot", "PNG plots of one or more paths");
   plot->add_option("paths", files)->required();
   plot->add_option("--out", out_dir, "folder for plot_y_vs_x.png, plot_z_vs_y.png, plot_angles.png");
+  auto* fit = app.add_subcommand("fit", "the seam's lines, arcs and corners with their sigmas");
+  hpt::seam::SeamConfig seam_cfg;
+  fit->add_option("path", in)->required();
+  fit->add_option("--tolerance-mm", seam_cfg.tolerance_mm, "largest deviation of a point from its primitive, mm")
+      ->check(hpt::cli::PositiveNumber());
+  fit->add_option("--point-sigma-mm", seam_cfg.point_sigma_mm,
+                  "the points' standard deviation per axis, mm (0: from the residuals)")
+      ->check(hpt::cli::NonNegative());
   auto* play = app.add_subcommand("play", "play a path back on the robot (set points over DDS)");
   play->add_option("path", in)->required();
   play->add_option("--participant", participant_path, "DDS participant config (YAML)");
@@ -114,6 +157,20 @@ int main(int argc, char** argv) {
       if (!s) return Fail(s.error());
     }
     std::printf("path_tool: plots written to %s\n", out_dir.c_str());
+    return 0;
+  }
+  if (*fit) {
+    auto p = Load(in);
+    if (!p) return Fail(p.error());
+    std::vector<Eigen::Vector3d> xyz;
+    for (const auto& q : p->points) xyz.emplace_back(q.w.x_mm, q.w.y_mm, q.w.z_mm);
+    auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
+    if (!seam) return Fail(hpt::MakeError(seam.error().code, in + ": " + seam.error().message));
+    std::printf("path_tool: %s: %zu points, %s, %zu primitive%s within %.3f mm (point sigma %.4f mm%s)\n", in.c_str(),
+                xyz.size(), seam->closed ? "closed" : "open", seam->primitives.size(),
+                seam->primitives.size() == 1 ? "" : "s", seam_cfg.tolerance_mm, seam->point_sigma_mm,
+                seam_cfg.point_sigma_mm > 0 ? ", given" : ", from the residuals");
+    PrintSeam(*seam);
     return 0;
   }
   // play

@@ -420,7 +420,14 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
   std::vector<Piece> pieces;
   Split(points, 0, n - 1, config, &pieces);
   Merge(points, config, &pieces);
-  const bool closed = n >= 4 && pieces.size() > 1 && (points.back() - points.front()).norm() <= config.tolerance_mm;
+  // Closed when the seam ends within the tolerance, or within one median spacing of the taught
+  // vectors, of where it started: the recorder samples at its own rate, so the last vector of a
+  // closed seam falls anywhere within one spacing of the first.
+  std::vector<double> gaps;
+  for (int i = 1; i < n; ++i) gaps.push_back((points[static_cast<std::size_t>(i)] - points[static_cast<std::size_t>(i - 1)]).norm());
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+  const double closing = std::max(config.tolerance_mm, gaps[gaps.size() / 2]);
+  const bool closed = n >= 4 && pieces.size() > 1 && (points.back() - points.front()).norm() <= closing;
 
   Evaluated ev = Evaluate(points, pieces, closed);
   Seam seam;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -43,6 +44,7 @@ std::vector<BadLine> BadLines() {
       {"puma_sim", {"--no-dds"}, {"--no-such-option"}, "--no-such-option"},
       {"path_tool", {"compare", "a.csv", "b.csv"}, {"--no-such-option"}, "--no-such-option"},
       {"path_tool", {"play", "a.csv"}, {"--speed-fraction"}, "--speed-fraction"},
+      {"path_tool", {"fit", "a.csv"}, {"--tolerance-mm", "-1"}, "--tolerance-mm"},
       {"mcap_tool", {"info", "x.mcap"}, {"--no-such-option"}, "--no-such-option"},
       {"mcap_tool", {"info", "x.mcap"}, {"extra.mcap"}, "extra.mcap"},
       {"record", {}, {"--status-period-s", "-5"}, "--status-period-s"},
@@ -132,6 +134,35 @@ TEST(PathToolTest, AnglesOutsidePlusMinus360AreRejectedWithTheLineAndField) {
 
   r = RunApp("path_tool", {"export", (dir / "ok.txt").string(), (dir / "ok.csv").string()});
   EXPECT_EQ(r.exit_code, 0) << "+-360 itself is a valid angle: " << r.output;
+}
+
+TEST(PathToolTest, FitFindsTheTrapeziumsFourSidesAndCornersInAPlainTextPath) {
+  const fs::path dir = testing::MakeTempDir();
+  // The paper's trapezium (b1 451, b2 361, h 45 mm), a vector every 5 mm, as the plain text file.
+  const double v[5][2] = {{0, 0}, {451, 0}, {406, 45}, {45, 45}, {0, 0}};
+  {
+    std::ofstream out(dir / "trapezium.txt");
+    for (int side = 0; side < 4; ++side) {
+      const double dx = v[side + 1][0] - v[side][0], dy = v[side + 1][1] - v[side][1];
+      const int n = static_cast<int>(std::ceil(std::hypot(dx, dy) / 5.0));
+      for (int i = 0; i < n; ++i) out << v[side][0] + dx * i / n << " " << v[side][1] + dy * i / n << " 100 0 0 0\n";
+    }
+    out << "0 0 100 0 0 0\n";
+  }
+  auto r = RunApp("path_tool", {"fit", (dir / "trapezium.txt").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("closed, 4 primitives within 0.300 mm"), std::string::npos) << r.output;
+  for (const char* side : {"length 451.000", "length 63.640", "length 361.000"}) {
+    EXPECT_NE(r.output.find(side), std::string::npos) << side << " in\n" << r.output;
+  }
+  EXPECT_NE(r.output.find("corner 1-2 at (451.000, 0.000, 100.000)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("corner 4-1 at (0.000, 0.000, 100.000)"), std::string::npos) << r.output;
+
+  // One point is no seam: the error names the file.
+  std::ofstream(dir / "one.txt") << "1 2 3 0 0 0\n";
+  r = RunApp("path_tool", {"fit", (dir / "one.txt").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("one.txt: seam: a seam needs at least 2 points, got 1"), std::string::npos) << r.output;
 }
 
 // The rows of a CSV file as fields (header included).

@@ -78,7 +78,9 @@ struct Corner {
 struct Seam {
   std::vector<Primitive> primitives;
   std::vector<Corner> corners;  ///< primitives.size() - 1, or primitives.size() when closed
-  bool closed = false;          ///< the seam ends where it started (within the tolerance)
+  /// The seam ends where it started (within the tolerance or one median spacing of the points)
+  /// and has at least two primitives.
+  bool closed = false;
   /// The point sigma used for the covariances, mm (given, or estimated from the residuals).
   double point_sigma_mm = 0.0;
 };
