@@ -11,6 +11,7 @@ packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev lld
   iproute2
+  libssl-dev openssl
 )
 
 missing=()
