@@ -55,6 +55,8 @@ struct Registry {
     Add<msg::SimTruth, msg::SimTruthPubSubType>();
     Add<msg::RecorderCommand, msg::RecorderCommandPubSubType>();
     Add<msg::FrameReport, msg::FrameReportPubSubType>();
+    Add<msg::ClockRequest, msg::ClockRequestPubSubType>();
+    Add<msg::ClockReply, msg::ClockReplyPubSubType>();
   }
 };
 
@@ -114,6 +116,8 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kSimFlange, "hpt::msg::SimTruth"},
       {topics::kRecorderCommand, "hpt::msg::RecorderCommand"},
       {topics::kFrameReport, "hpt::msg::FrameReport"},
+      {topics::kClockRequest, "hpt::msg::ClockRequest"},
+      {topics::kClockReply, "hpt::msg::ClockReply"},
   };
   return all;
 }

@@ -60,6 +60,9 @@ inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                 
 inline const Topic kSimFlange{"hpt/sim/flange", QosKind::kState};
 inline const Topic kRecorderCommand{"hpt/tools/recorder_command", QosKind::kEvent};       ///< msg::RecorderCommand
 inline const Topic kFrameReport{"hpt/tools/frame_report", QosKind::kEvent};               ///< msg::FrameReport
+// Clocks across hosts (best effort: a late exchange is worthless, a retransmitted one worse).
+inline const Topic kClockRequest{"hpt/system/clock_request", QosKind::kSensor};           ///< msg::ClockRequest
+inline const Topic kClockReply{"hpt/system/clock_reply", QosKind::kSensor};               ///< msg::ClockReply
 }  // namespace topics
 
 }  // namespace hpt::framework
