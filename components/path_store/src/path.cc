@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "hpt/core/config.h"
 
@@ -80,26 +81,153 @@ Expected<int> ParseInt(std::string_view s, std::string_view source, std::size_t 
   return v;
 }
 
+Expected<TimeNs> ParseNs(std::string_view s, std::string_view source, std::size_t line) {
+  long long v = 0;
+  const char* end = s.data() + s.size();
+  const auto r = std::from_chars(s.data(), end, v);
+  if (s.empty() || r.ec != std::errc() || r.ptr != end || v < 0) {
+    return LineError(source, line, "origin_ns: " + Quoted(s) + " is not an integer >= 0");
+  }
+  return static_cast<TimeNs>(v);
+}
+
+// A break's fields (reason, start, end), `before_index` = points so far.
+Expected<PathBreak> ParseBreak(std::string_view reason, std::string_view start, std::string_view end,
+                               std::string_view source, std::size_t line, int before_index) {
+  PathBreak b;
+  b.before_index = before_index;
+  bool known = false;
+  std::string names;
+  for (const auto& e : EnumNames(BreakReason{})) {
+    if (!names.empty()) names += ", ";
+    names += e.name;
+    if (reason == e.name) b.reason = e.value, known = true;
+  }
+  if (!known) return LineError(source, line, "reason: " + Quoted(reason) + " is not one of " + names);
+  HPT_ASSIGN_OR_RETURN(b.start_time_s, ParseDouble(start, source, line, "start_time_s"));
+  HPT_ASSIGN_OR_RETURN(b.end_time_s, ParseDouble(end, source, line, "end_time_s"));
+  if (b.end_time_s < b.start_time_s) {
+    return LineError(source, line,
+                     "end_time_s: " + Quoted(end) + " is before start_time_s " + Quoted(start));
+  }
+  return b;
+}
+
+// Fields of `line` split on runs of spaces or tabs.
+std::vector<std::string_view> SplitBlank(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) fields.push_back(line.substr(start, i - start));
+  }
+  return fields;
+}
+
+std::vector<std::string_view> SplitComma(std::string_view line) {
+  std::vector<std::string_view> f;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    f.push_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return f;
+}
+
+// Breaks at `index` (their before_index), in order, from position *next on.
+template <typename F>
+void EmitBreaksAt(const Path& path, int index, std::size_t* next, F&& emit) {
+  while (*next < path.breaks.size() && path.breaks[*next].before_index <= index) emit(path.breaks[(*next)++]);
+}
+
 }  // namespace
+
+std::span<const EnumName<BreakReason>> EnumNames(BreakReason) {
+  static constexpr EnumName<BreakReason> kNames[] = {{BreakReason::kLinkLost, "link_lost"},
+                                                     {BreakReason::kTobLost, "tob_lost"},
+                                                     {BreakReason::kOperatorStop, "operator_stop"},
+                                                     {BreakReason::kEnd, "end"}};
+  return kNames;
+}
+
+std::string_view BreakReasonName(BreakReason reason) {
+  for (const auto& e : EnumNames(BreakReason{})) {
+    if (e.value == reason) return e.name;
+  }
+  return "?";
+}
+
+int SegmentCount(const Path& path) {
+  if (path.points.empty()) return 0;
+  int n = 1;
+  for (const PathBreak& b : path.breaks) {
+    if (b.before_index > 0 && b.before_index < static_cast<int>(path.points.size())) ++n;
+  }
+  return n;
+}
+
+void AssignSegments(Path* path) {
+  std::size_t next = 0;
+  int segment = 0;
+  for (std::size_t i = 0; i < path->points.size(); ++i) {
+    while (next < path->breaks.size() && path->breaks[next].before_index <= static_cast<int>(i)) {
+      if (path->breaks[next].before_index > 0) ++segment;
+      ++next;
+    }
+    path->points[i].segment = segment;
+  }
+}
 
 std::string FormatPathText(const Path& path) {
   std::string out;
   out.reserve(path.points.size() * 80);
-  for (const PathPoint& p : path.points) {
-    const auto a = p.w.ToArray();
+  if (path.origin_ns != 0) out += "# origin_ns " + std::to_string(path.origin_ns) + "\n";
+  std::size_t next = 0;
+  auto emit = [&](const PathBreak& b) {
+    out += "# break ";
+    out += BreakReasonName(b.reason);
+    out += ' ';
+    AppendFixed(&out, b.start_time_s);
+    out += ' ';
+    AppendFixed(&out, b.end_time_s);
+    out += '\n';
+  };
+  for (std::size_t k = 0; k < path.points.size(); ++k) {
+    EmitBreaksAt(path, static_cast<int>(k), &next, emit);
+    const auto a = path.points[k].w.ToArray();
     for (std::size_t i = 0; i < 6; ++i) {
       if (i > 0) out += ' ';
       AppendFixed(&out, a[i]);
     }
     out += '\n';
   }
+  EmitBreaksAt(path, std::numeric_limits<int>::max(), &next, emit);
   return out;
 }
 
 std::string FormatPathCsv(const Path& path) {
   std::string out(kCsvHeader);
   out += '\n';
-  for (const PathPoint& p : path.points) {
+  if (path.origin_ns != 0) out += "#origin_ns," + std::to_string(path.origin_ns) + "\n";
+  std::size_t next = 0;
+  int segment = 0;  // from the breaks written so far (AssignSegments' rule), whatever the points say
+  auto emit = [&](const PathBreak& b) {
+    if (b.before_index > 0) ++segment;
+    out += "#break,";
+    out += BreakReasonName(b.reason);
+    out += ',';
+    AppendFixed(&out, b.start_time_s);
+    out += ',';
+    AppendFixed(&out, b.end_time_s);
+    out += '\n';
+  };
+  for (std::size_t k = 0; k < path.points.size(); ++k) {
+    EmitBreaksAt(path, static_cast<int>(k), &next, emit);
+    const PathPoint& p = path.points[k];
     out += std::to_string(p.index);
     out += ',';
     AppendFixed(&out, p.time_s);
@@ -111,8 +239,11 @@ std::string FormatPathCsv(const Path& path) {
     out += std::to_string(p.sources_seen);
     out += ',';
     out += std::to_string(p.frames_used);
+    out += ',';
+    out += std::to_string(segment);
     out += '\n';
   }
+  EmitBreaksAt(path, std::numeric_limits<int>::max(), &next, emit);
   return out;
 }
 
@@ -120,15 +251,25 @@ Expected<Path> ParsePathText(std::string_view text, std::string_view source) {
   Path path;
   const auto lines = Lines(text);
   for (std::size_t ln = 0; ln < lines.size(); ++ln) {
-    std::vector<std::string_view> fields;
-    std::string_view line = lines[ln];
-    std::size_t i = 0;
-    while (i < line.size()) {
-      while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-      const std::size_t start = i;
-      while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-      if (i > start) fields.push_back(line.substr(start, i - start));
+    const std::string_view line = lines[ln];
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first != std::string_view::npos && line[first] == '#') {
+      const auto f = SplitBlank(line.substr(first + 1));
+      if (!f.empty() && f[0] == "break") {
+        if (f.size() != 4) {
+          return LineError(source, ln + 1,
+                           "expected '# break <reason> <start_time_s> <end_time_s>', got " +
+                               std::to_string(f.size() - 1) + " fields after 'break'");
+        }
+        HPT_ASSIGN_OR_RETURN(auto b, ParseBreak(f[1], f[2], f[3], source, ln + 1, static_cast<int>(path.points.size())));
+        path.breaks.push_back(b);
+      } else if (!f.empty() && f[0] == "origin_ns") {
+        if (f.size() != 2) return LineError(source, ln + 1, "expected '# origin_ns <integer>'");
+        HPT_ASSIGN_OR_RETURN(path.origin_ns, ParseNs(f[1], source, ln + 1));
+      }
+      continue;  // any other '#' line is a comment
     }
+    const std::vector<std::string_view> fields = SplitBlank(line);
     if (fields.empty()) continue;
     if (fields.size() != 6) {
       return LineError(source, ln + 1,
@@ -143,30 +284,48 @@ Expected<Path> ParsePathText(std::string_view text, std::string_view source) {
     p.w = StateVector::FromArray(a);
     path.points.push_back(p);
   }
+  AssignSegments(&path);
   return path;
 }
 
 Expected<Path> ParsePathCsv(std::string_view text, std::string_view source) {
   const auto lines = Lines(text);
-  if (lines.empty() || lines[0] != kCsvHeader) {
+  const bool v1 = !lines.empty() && lines[0] == kCsvHeaderV1;
+  if (lines.empty() || (lines[0] != kCsvHeader && !v1)) {
     return LineError(source, 1,
                      "header " + Quoted(lines.empty() ? std::string_view() : lines[0]) + " is not " +
-                         Quoted(kCsvHeader));
+                         Quoted(kCsvHeader) + " (or the older " + Quoted(kCsvHeaderV1) + ")");
   }
+  const std::size_t columns = v1 ? 10 : 11;
   Path path;
+  int segment_now = 0;  // the breaks between points so far
   for (std::size_t ln = 1; ln < lines.size(); ++ln) {
     const std::string_view line = lines[ln];
     if (line.empty()) continue;
-    std::vector<std::string_view> f;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      f.push_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
+    if (line[0] == '#') {
+      if (v1) return LineError(source, ln + 1, "a '#' row in a file with the old header " + Quoted(kCsvHeaderV1));
+      const auto f = SplitComma(line.substr(1));
+      if (f[0] == "break") {
+        if (f.size() != 4) {
+          return LineError(source, ln + 1,
+                           "expected '#break,<reason>,<start_time_s>,<end_time_s>', got " + std::to_string(f.size()) +
+                               " fields");
+        }
+        HPT_ASSIGN_OR_RETURN(auto b, ParseBreak(f[1], f[2], f[3], source, ln + 1, static_cast<int>(path.points.size())));
+        path.breaks.push_back(b);
+        if (b.before_index > 0) ++segment_now;
+      } else if (f[0] == "origin_ns") {
+        if (f.size() != 2) return LineError(source, ln + 1, "expected '#origin_ns,<integer>'");
+        HPT_ASSIGN_OR_RETURN(path.origin_ns, ParseNs(f[1], source, ln + 1));
+      } else {
+        return LineError(source, ln + 1, "row " + Quoted(f[0]) + ": expected '#break' or '#origin_ns'");
+      }
+      continue;
     }
-    if (f.size() != 10) {
-      return LineError(source, ln + 1, "expected 10 comma-separated fields, got " + std::to_string(f.size()));
+    const std::vector<std::string_view> f = SplitComma(line);
+    if (f.size() != columns) {
+      return LineError(source, ln + 1,
+                       "expected " + std::to_string(columns) + " comma-separated fields, got " + std::to_string(f.size()));
     }
     PathPoint p;
     HPT_ASSIGN_OR_RETURN(p.index, ParseInt(f[0], source, ln + 1, "index", 0, 1 << 30));
@@ -179,7 +338,16 @@ Expected<Path> ParsePathCsv(std::string_view text, std::string_view source) {
     HPT_ASSIGN_OR_RETURN(p.sources_seen, ParseInt(f[8], source, ln + 1, "sources_seen", 0, 3));
     HPT_ASSIGN_OR_RETURN(p.frames_used, ParseInt(f[9], source, ln + 1, "frames_used", 0, 1 << 30));
     path.points.push_back(p);
+    if (!v1) {
+      HPT_ASSIGN_OR_RETURN(const int segment, ParseInt(f[10], source, ln + 1, "segment", 0, 1 << 30));
+      if (segment != segment_now) {
+        return LineError(source, ln + 1,
+                         "segment: " + std::to_string(segment) + " differs from the " + std::to_string(segment_now) +
+                             " the '#break' rows above give");
+      }
+    }
   }
+  AssignSegments(&path);
   return path;
 }
 

@@ -46,6 +46,9 @@ Status PathRecorderConfig::Validate() const {
   p.Check(outlier_sigma > 0.0, "outlier_sigma", ValueToString(outlier_sigma) + " must be > 0");
   p.Check(gate_floor_mm > 0.0, "gate_floor_mm", ValueToString(gate_floor_mm) + " must be > 0");
   p.Check(gate_floor_deg > 0.0, "gate_floor_deg", ValueToString(gate_floor_deg) + " must be > 0");
+  p.Check(std::isfinite(max_cycle_gap_ms) && max_cycle_gap_ms > 0.0, "max_cycle_gap_ms",
+          ValueToString(max_cycle_gap_ms) + " must be finite and > 0");
+  p.Check(tob_lost_break_cycles >= 1, "tob_lost_break_cycles", ValueToString(tob_lost_break_cycles) + " must be >= 1");
   return p.ToStatus("path recorder config");
 }
 
@@ -100,21 +103,109 @@ PathRecorder::PathRecorder(const PathRecorderConfig& config) : config_(config) {
 
 void PathRecorder::Clear() {
   path_.points.clear();
+  path_.breaks.clear();
+  path_.origin_ns = 0;
   window_.clear();
   cycles_in_window_ = 0;
   t0_ns_.reset();
   last_rotation_.reset();
   rejected_ = 0;
+  last_cycle_ns_.reset();
+  last_frame_ns_.reset();
+  cycles_without_frame_ = 0;
+  open_ = held_ = resume_ = false;
+  open_index_ = -1;
 }
 
-std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::optional<TobSample>& sample) {
-  if (!t0_ns_) t0_ns_ = now_ns;
-  if (sample && sample->sources_seen > 0) window_.push_back(*sample);
-  if (++cycles_in_window_ < config_.recording_delay_cycles) return std::nullopt;
+double PathRecorder::RelativeS(TimeNs t) const { return NsToSeconds(t - t0_ns_.value_or(t)); }
+
+bool PathRecorder::Usable(const std::optional<TobSample>& sample) const {
+  if (!sample || sample->sources_seen <= 0) return false;
+  return !sample->position_only || (config_.accept_position_only && config_.record_of == PathOf::kG);
+}
+
+std::optional<PathPoint> PathRecorder::OpenBreak(BreakReason reason, TimeNs start_ns) {
   std::optional<PathPoint> p = CloseWindow();
   window_.clear();
   cycles_in_window_ = 0;
+  open_ = true;
+  resume_ = false;
+  open_index_ = -1;
+  const int before = static_cast<int>(path_.points.size());
+  if (before == 0) return p;  // nothing taught yet: no hole
+  if (!path_.breaks.empty() && path_.breaks.back().before_index == before) {
+    open_index_ = static_cast<int>(path_.breaks.size()) - 1;  // the same gap: extend that break
+    return p;
+  }
+  PathBreak b;
+  b.before_index = before;
+  b.reason = reason;
+  b.start_time_s = RelativeS(start_ns);
+  b.end_time_s = b.start_time_s;
+  path_.breaks.push_back(b);
+  open_index_ = static_cast<int>(path_.breaks.size()) - 1;
   return p;
+}
+
+void PathRecorder::CloseBreak(TimeNs end_ns) {
+  if (open_index_ >= 0) {
+    PathBreak& b = path_.breaks[static_cast<std::size_t>(open_index_)];
+    b.end_time_s = std::max(b.start_time_s, RelativeS(end_ns));
+  }
+  open_ = held_ = resume_ = false;
+  open_index_ = -1;
+  cycles_without_frame_ = 0;
+}
+
+void PathRecorder::BeginBreak(BreakReason reason) {
+  if (!open_) (void)OpenBreak(reason, last_cycle_ns_.value_or(t0_ns_.value_or(0)));
+  held_ = true;
+  resume_ = false;
+}
+
+void PathRecorder::EndBreak() {
+  if (open_ && held_) resume_ = true;
+}
+
+void PathRecorder::Finish(BreakReason reason, double open_for_s) {
+  BeginBreak(reason);
+  if (open_index_ >= 0) {
+    PathBreak& b = path_.breaks[static_cast<std::size_t>(open_index_)];
+    b.end_time_s = b.start_time_s + std::max(0.0, open_for_s);
+  }
+}
+
+std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::optional<TobSample>& sample) {
+  if (!t0_ns_) {
+    t0_ns_ = now_ns;
+    path_.origin_ns = now_ns;
+  }
+  std::optional<PathPoint> closed;
+  // The stream stopped for a while: one break spans the gap, this cycle starts the new segment.
+  if (last_cycle_ns_ && !held_ && NsToSeconds(now_ns - *last_cycle_ns_) * 1000.0 > config_.max_cycle_gap_ms) {
+    if (!open_) closed = OpenBreak(BreakReason::kLinkLost, *last_cycle_ns_);
+    CloseBreak(now_ns);
+  }
+  last_cycle_ns_ = now_ns;
+  const bool usable = Usable(sample);
+  if (open_) {
+    if (held_ && !resume_) return closed;  // held by the caller
+    if (!held_ && !usable) return closed;  // the TOB still lost
+    CloseBreak(now_ns);
+  } else if (!usable && ++cycles_without_frame_ >= config_.tob_lost_break_cycles) {
+    auto p = OpenBreak(BreakReason::kTobLost, last_frame_ns_.value_or(now_ns));
+    return p ? p : closed;
+  }
+  if (usable) {
+    cycles_without_frame_ = 0;
+    last_frame_ns_ = now_ns;
+  }
+  if (sample && sample->sources_seen > 0) window_.push_back(*sample);
+  if (++cycles_in_window_ < config_.recording_delay_cycles) return closed;
+  std::optional<PathPoint> p = CloseWindow();
+  window_.clear();
+  cycles_in_window_ = 0;
+  return p ? p : closed;
 }
 
 std::optional<PathPoint> PathRecorder::CloseWindow() {
@@ -149,6 +240,7 @@ std::optional<PathPoint> PathRecorder::CloseWindow() {
   }
   PathPoint p;
   p.index = static_cast<int>(path_.points.size());
+  p.segment = static_cast<int>(path_.breaks.size());  // every recorded break lies before this vector
   p.time_s = t_sum / static_cast<double>(kept.size());
   p.w = ToStateVector(X);
   p.sources_seen = fewest;

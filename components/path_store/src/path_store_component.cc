@@ -103,18 +103,45 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
     t.position_only = s.status() != msg::kTobFull;
     sample = t;
   }
-  const auto p = recorder_->AddCycle(s.header().stamp_ns(), sample);
-  if (!p || !point_pub_) return;
-  msg::PathPoint m;
-  m.header().stamp_ns(s.header().stamp_ns());
-  m.header().seq(static_cast<std::uint64_t>(p->index));
-  m.header().frame_id(1);  // W
-  m.index(static_cast<std::uint32_t>(p->index));
-  m.of(config_.recorder.record_of == PathOf::kG ? msg::kPathOfG : msg::kPathOfP);
-  m.sources_seen(static_cast<std::uint32_t>(p->sources_seen));
-  m.frames_used(static_cast<std::uint32_t>(p->frames_used));
-  m.w(ToMsg(p->w));
-  (void)point_pub_->Publish(m);
+  (void)recorder_->AddCycle(s.header().stamp_ns(), sample);
+  PublishNewPoints(s.header().stamp_ns());
+}
+
+void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
+  const Path& path = recorder_->path();
+  if (published_points_ > path.points.size()) published_points_ = 0;  // a new path
+  for (; published_points_ < path.points.size(); ++published_points_) {
+    const PathPoint& p = path.points[published_points_];
+    if (!point_pub_) continue;
+    msg::PathPoint m;
+    m.header().stamp_ns(stamp_ns);
+    m.header().seq(static_cast<std::uint64_t>(p.index));
+    m.header().frame_id(1);  // W
+    m.index(static_cast<std::uint32_t>(p.index));
+    m.of(config_.recorder.record_of == PathOf::kG ? msg::kPathOfG : msg::kPathOfP);
+    m.sources_seen(static_cast<std::uint32_t>(p.sources_seen));
+    m.frames_used(static_cast<std::uint32_t>(p.frames_used));
+    m.w(ToMsg(p.w));
+    m.segment(static_cast<std::uint32_t>(p.segment));
+    (void)point_pub_->Publish(m);
+  }
+}
+
+void PathStoreComponent::BeginBreak(BreakReason reason) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  recorder_->BeginBreak(reason);
+  PublishNewPoints(MonotonicNowNs());
+}
+
+void PathStoreComponent::EndBreak() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  recorder_->EndBreak();
+}
+
+void PathStoreComponent::FinishPath(BreakReason reason, double open_for_s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  recorder_->Finish(reason, open_for_s);
+  PublishNewPoints(MonotonicNowNs());
 }
 
 void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
@@ -128,7 +155,15 @@ void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
     if (auto r = PathRecorder::Create(rc)) {
       recorder_ = std::move(*r);
       config_.recorder = rc;
+      published_points_ = 0;
     }
+  }
+  // Switched off while recording: the gap until it is switched on again is a break.
+  if (recording_ && !s.record()) {
+    recorder_->BeginBreak(BreakReason::kOperatorStop);
+    PublishNewPoints(s.header().stamp_ns());
+  } else if (!recording_ && s.record()) {
+    recorder_->EndBreak();
   }
   recording_ = s.record();
 }

@@ -122,6 +122,20 @@ std::optional<Pose> PbvsComponent::initial_flange_pose() const {
   return controller_->initial_flange_pose();
 }
 
+void PbvsComponent::LinkLost() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const ControllerOutput out = controller_->LinkLost();
+  const TimeNs now = MonotonicNowNs();
+  if (screw_pub_) (void)screw_pub_->Publish(FlangeScrewMsg(out, now, seq_));
+  if (status_pub_) (void)status_pub_->Publish(ControllerStatusMsg(out, now, seq_));
+  ++seq_;
+}
+
+void PbvsComponent::LinkRestored() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  controller_->LinkRestored();
+}
+
 void PbvsComponent::OnTob(const msg::TobState& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++tob_samples_;

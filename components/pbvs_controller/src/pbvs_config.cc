@@ -32,6 +32,12 @@ Status PbvsConfig::Validate() const {
   p.Check(max_measurement_age_ms > 0.0, "max_measurement_age_ms",
           ValueToString(max_measurement_age_ms) + " must be > 0");
   p.Check(reacquire_cycles >= 1, "reacquire_cycles", ValueToString(reacquire_cycles) + " must be >= 1");
+  p.Check(std::isfinite(cycle_ms) && cycle_ms > 0.0, "cycle_ms", ValueToString(cycle_ms) + " must be > 0");
+  p.Check(max_step_gap_cycles >= 1, "max_step_gap_cycles", ValueToString(max_step_gap_cycles) + " must be >= 1");
+  p.Check(std::isfinite(resume_accel_mm_s2) && resume_accel_mm_s2 > 0.0, "resume_accel_mm_s2",
+          ValueToString(resume_accel_mm_s2) + " must be > 0");
+  p.Check(std::isfinite(resume_accel_deg_s2) && resume_accel_deg_s2 > 0.0, "resume_accel_deg_s2",
+          ValueToString(resume_accel_deg_s2) + " must be > 0");
   return p.ToStatus("pbvs controller config");
 }
 

@@ -33,6 +33,37 @@ void PbvsController::Reset() {
   last_.reset();
   initial_X_W_F_.reset();
   good_streak_ = 0;
+  link_lost_ = false;
+  ramping_ = false;
+  prev_screw_.setZero();
+  prev_now_ns_.reset();
+}
+
+ControllerOutput PbvsController::LinkLost() {
+  link_lost_ = true;
+  last_.reset();
+  good_streak_ = 0;
+  prev_screw_.setZero();  // the robot side holds the arm
+  mode_ = Mode::kLinkLost;
+  ControllerOutput out;
+  out.mode = mode_;
+  return out;
+}
+
+void PbvsController::LinkRestored() { link_lost_ = false; }
+
+void PbvsController::Ramp(ControllerOutput* out, double dt_s) {
+  const Vector6d d = out->screw_f - prev_screw_;
+  const double lin = d.head<3>().norm(), ang = d.tail<3>().norm();
+  double s = 1.0;
+  if (lin > config_.resume_accel_mm_s2 * dt_s) s = std::min(s, config_.resume_accel_mm_s2 * dt_s / lin);
+  if (ang > config_.resume_accel_deg_s2 * dt_s) s = std::min(s, config_.resume_accel_deg_s2 * dt_s / ang);
+  if (s >= 1.0) {
+    ramping_ = false;  // the law's screw is reached
+    return;
+  }
+  out->screw_f = prev_screw_ + s * d;
+  out->ramped = true;
 }
 
 Pose PbvsController::DesiredInCamera() const {
@@ -124,15 +155,25 @@ ControllerOutput PbvsController::Lost(const ControllerInput& in) {
 }
 
 ControllerOutput PbvsController::Step(const ControllerInput& in) {
-  if (!in.flange_pose_known) {
-    // Neither the measurement carried to the flange nor the return to the initial pose can be
-    // computed: a lost cycle that holds, and nothing is latched.
+  const double cycle_s = config_.cycle_ms * 1e-3;
+  const double dt_s = prev_now_ns_ ? NsToSeconds(in.now_ns - *prev_now_ns_) : cycle_s;
+  const bool gap = prev_now_ns_ && dt_s > config_.max_step_gap_cycles * cycle_s;
+  prev_now_ns_ = in.now_ns;
+  if (gap) {
+    prev_screw_.setZero();  // nothing reached the arm in between: it held
+    if (mode_ != Mode::kIdle) ramping_ = true;
+  }
+  if (link_lost_ || !in.flange_pose_known) {
+    // Link lost: hold until restored. No flange pose: neither the measurement carried to the
+    // flange nor the return to the initial pose can be computed: a lost cycle that holds, and
+    // nothing is latched.
     last_.reset();
     good_streak_ = 0;
     ControllerOutput out;
     out.X_F_D = in.X_F_C * DesiredInCamera();
-    out.mode = mode_ == Mode::kIdle ? Mode::kIdle : Mode::kLostHold;
+    out.mode = link_lost_ ? Mode::kLinkLost : (mode_ == Mode::kIdle ? Mode::kIdle : Mode::kLostHold);
     mode_ = out.mode;
+    prev_screw_.setZero();
     return out;
   }
   if (!initial_X_W_F_) initial_X_W_F_ = in.X_W_F;
@@ -149,18 +190,22 @@ ControllerOutput PbvsController::Step(const ControllerInput& in) {
   if (last_ && NsToSeconds(in.now_ns - last_->stamp_ns) * 1000.0 > config_.max_measurement_age_ms) last_.reset();
   if (!last_) good_streak_ = 0;
 
-  const bool was_lost = mode_ == Mode::kLostHold || mode_ == Mode::kLostReturn;
+  const bool was_lost = mode_ == Mode::kLostHold || mode_ == Mode::kLostReturn || mode_ == Mode::kLinkLost;
   ControllerOutput out;
   if (!last_ || (was_lost && good_streak_ < config_.reacquire_cycles)) {
     out = Lost(in);
+    ramping_ = out.mode != Mode::kIdle;  // a hold: the next tracking step starts on the ramp
   } else {
     // X_F_G now = X_W_F(now)^-1 X_W_F(capture) X_F_C X_C_G: the measurement carried to the
     // current flange pose.
     const Pose X_W_F_cap = last_->X_W_F_at_capture.value_or(in.X_W_F);
     const Pose X_F_G = in.X_W_F.inverse() * X_W_F_cap * in.X_F_C * last_->X_C_G;
     out = Track(in, X_F_G, last_->position_only || !config_.control_rotation);
+    if (was_lost) ramping_ = true;
+    if (ramping_) Ramp(&out, std::min(dt_s, cycle_s));
   }
   mode_ = out.mode;
+  prev_screw_ = out.screw_f;
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -83,7 +84,8 @@ TEST(PathFileTest, MalformedRowsNameTheFileLineFieldAndValue) {
     const char* text;
     const char* needle;
   };
-  const std::string header = std::string(kCsvHeader) + "\n";
+  // The old single-segment format (10 columns): its errors still name line, field and value.
+  const std::string header = std::string(kCsvHeaderV1) + "\n";
   const std::string good = "0,0.1,1,2,3,4,5,6,3,10\n";
   const Case csv_cases[] = {
       {"0,0.1,1,2,1.2.3,4,5,6,3,10\n", "bad.csv:3: z_mm: '1.2.3' is not a number"},
@@ -116,14 +118,127 @@ TEST(PathFileTest, MalformedRowsNameTheFileLineFieldAndValue) {
   EXPECT_NE(missing.error().message.find("/nonexistent/folder/path.csv"), std::string::npos);
 }
 
+// A path of two segments: a link_lost break before point 2, the end after point 4.
+Path SegmentedPath() {
+  Path p = SamplePath();
+  p.origin_ns = 1234567890123;
+  p.breaks.push_back({2, BreakReason::kLinkLost, 0.5, 2.75});
+  p.breaks.push_back({5, BreakReason::kEnd, 1.3, 1.3});
+  AssignSegments(&p);
+  return p;
+}
+
+void ExpectSameBreaks(const Path& a, const Path& b) {
+  ASSERT_EQ(a.breaks.size(), b.breaks.size());
+  for (std::size_t i = 0; i < a.breaks.size(); ++i) {
+    EXPECT_EQ(a.breaks[i].before_index, b.breaks[i].before_index) << i;
+    EXPECT_EQ(a.breaks[i].reason, b.breaks[i].reason) << i;
+    EXPECT_NEAR(a.breaks[i].start_time_s, b.breaks[i].start_time_s, 5e-7) << i;
+    EXPECT_NEAR(a.breaks[i].end_time_s, b.breaks[i].end_time_s, 5e-7) << i;
+  }
+  EXPECT_EQ(a.origin_ns, b.origin_ns);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (std::size_t i = 0; i < a.points.size(); ++i) EXPECT_EQ(a.points[i].segment, b.points[i].segment) << i;
+}
+
+TEST(PathFileTest, BreaksAndSegmentsRoundTripThroughBothFormats) {
+  const Path p = SegmentedPath();
+  EXPECT_EQ(SegmentCount(p), 2);
+  EXPECT_EQ(p.points[1].segment, 0);
+  EXPECT_EQ(p.points[2].segment, 1);
+  const auto dir = hpt::testing::MakeTempDir();
+  ASSERT_TRUE(WritePathCsv(dir / "p.csv", p));
+  ASSERT_TRUE(WritePathText(dir / "p.txt", p));
+  auto csv = ReadPathCsv(dir / "p.csv");
+  ASSERT_TRUE(csv) << csv.error().ToString();
+  ExpectSameBreaks(p, *csv);
+  auto txt = ReadPathText(dir / "p.txt");
+  ASSERT_TRUE(txt) << txt.error().ToString();
+  ExpectSameBreaks(p, *txt);
+  // The break lies where it happened, as a comment row the paper's readers skip.
+  const std::string text = FormatPathText(p);
+  EXPECT_EQ(text.substr(0, text.find('\n')), "# origin_ns 1234567890123");
+  EXPECT_NE(text.find("-5.035000\n# break link_lost 0.500000 2.750000\n167.746912"), std::string::npos) << text;
+  EXPECT_NE(text.find("\n# break end 1.300000 1.300000\n"), std::string::npos) << text;
+  const std::string table = FormatPathCsv(p);
+  EXPECT_NE(table.find(",2,9,0\n#break,link_lost,0.500000,2.750000\n2,"), std::string::npos) << table;
+  // Without breaks or origin the text file is the paper's plain list.
+  EXPECT_EQ(FormatPathText(SamplePath()).find('#'), std::string::npos);
+}
+
+TEST(PathFileTest, OldSingleListFilesStillReadAsOneSegment) {
+  // Files written before segments existed: the old CSV header and the plain text list.
+  const auto dir = hpt::testing::MakeTempDir();
+  {
+    std::ofstream(dir / "old.csv") << "index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used\n"
+                                   << "0,0.126000,147.5,1378.5,448,-2.598,-0.883,-4.535,3,10\n"
+                                   << "1,0.406000,157.6,1375.2,448,-1.598,-0.883,-5.035,3,10\n";
+    std::ofstream(dir / "old.txt") << "147.5 1378.5 448 -2.598 -0.883 -4.535\n157.6 1375.2 448 -1.598 -0.883 -5.035\n";
+  }
+  auto csv = ReadPathCsv(dir / "old.csv");
+  ASSERT_TRUE(csv) << csv.error().ToString();
+  auto txt = ReadPathText(dir / "old.txt");
+  ASSERT_TRUE(txt) << txt.error().ToString();
+  for (const Path* p : {&*csv, &*txt}) {
+    ASSERT_EQ(p->points.size(), 2u);
+    EXPECT_TRUE(p->breaks.empty());
+    EXPECT_EQ(p->origin_ns, 0);
+    EXPECT_EQ(SegmentCount(*p), 1);
+    EXPECT_EQ(p->points[1].segment, 0);
+    EXPECT_NEAR(p->points[1].w.x_mm, 157.6, 1e-9);
+  }
+  EXPECT_EQ(csv->points[1].frames_used, 10);
+}
+
+TEST(PathFileTest, MalformedBreaksNameTheFileLineFieldAndValue) {
+  const std::string header = std::string(kCsvHeader) + "\n";
+  const std::string good = "0,0.1,1,2,3,4,5,6,3,10,0\n";
+  struct Case {
+    std::string text;
+    const char* needle;
+  };
+  const Case csv_cases[] = {
+      {"#break,lunch,1,2\n", "b.csv:3: reason: 'lunch' is not one of link_lost, tob_lost, operator_stop, end"},
+      {"#break,link_lost,2,1\n", "b.csv:3: end_time_s: '1' is before start_time_s '2'"},
+      {"#break,link_lost,x,3\n", "b.csv:3: start_time_s: 'x' is not a number"},
+      {"#break,link_lost,1\n", "b.csv:3: expected '#break,<reason>,<start_time_s>,<end_time_s>', got 3 fields"},
+      {"#pause,1\n", "b.csv:3: row 'pause': expected '#break' or '#origin_ns'"},
+      {"#origin_ns,-5\n", "b.csv:3: origin_ns: '-5' is not an integer >= 0"},
+      {"1,0.2,1,2,3,4,5,6,3,10,1\n", "b.csv:3: segment: 1 differs from the 0 the '#break' rows above give"},
+      {"1,0.2,1,2,3,4,5,6,3,10\n", "b.csv:3: expected 11 comma-separated fields, got 10"},
+  };
+  for (const Case& c : csv_cases) {
+    auto r = ParsePathCsv(header + good + c.text, "b.csv");
+    ASSERT_FALSE(r) << c.text;
+    EXPECT_EQ(r.error().code, ErrorCode::kProtocolError);
+    EXPECT_NE(r.error().message.find(c.needle), std::string::npos) << r.error().message;
+  }
+  auto txt = ParsePathText("1 2 3 4 5 6\n# break tob_lost 1.0\n", "b.txt");
+  ASSERT_FALSE(txt);
+  EXPECT_NE(txt.error().message.find("b.txt:2: expected '# break <reason> <start_time_s> <end_time_s>'"),
+            std::string::npos)
+      << txt.error().message;
+  txt = ParsePathText("1 2 3 4 5 6\n# break stopped 1 2\n", "b.txt");
+  ASSERT_FALSE(txt);
+  EXPECT_NE(txt.error().message.find("b.txt:2: reason: 'stopped'"), std::string::npos) << txt.error().message;
+  // Other comments are skipped.
+  auto commented = ParsePathText("# taught on the bench\n1 2 3 4 5 6\n", "c.txt");
+  ASSERT_TRUE(commented) << commented.error().ToString();
+  EXPECT_EQ(commented->points.size(), 1u);
+}
+
 TEST(PathRecorderConfigTest, DefaultsAreValidAndInvalidValuesAreNamed) {
   EXPECT_TRUE(PathRecorderConfig{}.Validate());
   EXPECT_EQ(PathRecorderConfig{}.recording_delay_cycles, 10);
   PathRecorderConfig c;
   c.recording_delay_cycles = 0;
   c.outlier_sigma = -1;
+  c.max_cycle_gap_ms = 0;
+  c.tob_lost_break_cycles = 0;
   const Status s = c.Validate();
   ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("max_cycle_gap_ms: 0"), std::string::npos) << s.error().message;
+  EXPECT_NE(s.error().message.find("tob_lost_break_cycles: 0"), std::string::npos) << s.error().message;
   EXPECT_NE(s.error().message.find("recording_delay_cycles: 0"), std::string::npos) << s.error().message;
   EXPECT_NE(s.error().message.find("outlier_sigma: -1"), std::string::npos) << s.error().message;
   c = PathRecorderConfig{};
@@ -188,6 +303,128 @@ TEST(PathRecorderTest, UnseenAndPositionOnlyCyclesAreLeftOut) {
   // A window with nothing usable records nothing.
   for (int n = 10; n < 20; ++n) rec->AddCycle(n * kCycleNs, std::nullopt);
   EXPECT_EQ(rec->path().points.size(), 1u);
+}
+
+// The TOB moving along x at 25 mm/s (the demo's operator) from `origin`, seen at cycle time t.
+std::optional<TobSample> MovingAt(TimeNs t, TimeNs origin = 0) {
+  return SampleAt(t, MakePose(RotationFromEulerZYX(0.1, 0.2, 3.0), Eigen::Vector3d(25.0 * NsToSeconds(t - origin), 0, 0)));
+}
+
+// The largest distance between consecutive vectors of one segment, mm.
+double MaxStepInASegment(const Path& p) {
+  double m = 0;
+  for (std::size_t k = 1; k < p.points.size(); ++k) {
+    if (p.points[k].segment != p.points[k - 1].segment) continue;
+    const auto& a = p.points[k - 1].w;
+    const auto& b = p.points[k].w;
+    m = std::max(m, std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
+  }
+  return m;
+}
+
+TEST(PathRecorderTest, AGapInTheStatesBreaksThePathWithItsTimesAndResumesInANewSegment) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  const TimeNs t0 = 5'000'000'000;  // the stamps' clock: any origin
+  // 25 cycles, then nothing for 2 s (the link is down: no robot state, no image), then 40 cycles.
+  for (int n = 0; n < 25; ++n) rec->AddCycle(t0 + n * kCycleNs, MovingAt(t0 + n * kCycleNs, t0));
+  const TimeNs last_before = t0 + 24 * kCycleNs;
+  const TimeNs first_after = last_before + 2 * kNsPerSecond;
+  for (int n = 0; n < 40; ++n) rec->AddCycle(first_after + n * kCycleNs, MovingAt(first_after + n * kCycleNs, t0));
+  const Path& p = rec->path();
+  EXPECT_EQ(p.origin_ns, t0);
+  ASSERT_EQ(p.breaks.size(), 1u);
+  const PathBreak& b = p.breaks[0];
+  EXPECT_EQ(b.reason, BreakReason::kLinkLost);
+  EXPECT_NEAR(b.start_time_s, NsToSeconds(last_before - t0), 1e-9);
+  EXPECT_NEAR(b.end_time_s, NsToSeconds(first_after - t0), 1e-9);
+  // Cycles 0-19 made two vectors, the window of cycles 20-24 closed at the break a third; the
+  // new segment starts a fresh window with the cycle after the gap: 4 vectors.
+  ASSERT_EQ(p.points.size(), 7u);
+  EXPECT_EQ(b.before_index, 3);
+  EXPECT_EQ(p.points[2].frames_used, 5);
+  EXPECT_EQ(p.points[2].segment, 0);
+  EXPECT_EQ(p.points[3].segment, 1);
+  EXPECT_EQ(p.points[6].segment, 1);
+  EXPECT_GE(p.points[3].time_s, b.end_time_s);
+  EXPECT_LE(p.points[2].time_s, b.start_time_s);
+  EXPECT_EQ(SegmentCount(p), 2);
+  // No hole inside a segment: 10 cycles at 25 mm/s are 7 mm (the partial window's vector is closer).
+  EXPECT_LE(MaxStepInASegment(p), 7.0 + 1e-6);
+  // Without the break, the hole would have been 2 s of the operator's motion: 57 mm.
+  EXPECT_GT(std::hypot(p.points[3].w.x_mm - p.points[2].w.x_mm, p.points[3].w.y_mm - p.points[2].w.y_mm), 50.0);
+}
+
+TEST(PathRecorderTest, ABreakHeldByTheSessionEndsOnlyWhenItSaysAndKeepsItsReason) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  for (int n = 0; n < 20; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  rec->BeginBreak(BreakReason::kLinkLost);
+  EXPECT_TRUE(rec->in_break());
+  // Cycles while the break is held (the servo re-acquiring) are not recorded, gap or not.
+  for (int n = 20; n < 60; ++n) rec->AddCycle(n * kCycleNs + (n >= 30 ? 3 * kNsPerSecond : 0), MovingAt(n * kCycleNs));
+  EXPECT_EQ(rec->path().points.size(), 2u);
+  rec->EndBreak();
+  const TimeNs resume = 60 * kCycleNs + 3 * kNsPerSecond;
+  for (int n = 0; n < 20; ++n) rec->AddCycle(resume + n * kCycleNs, MovingAt(resume + n * kCycleNs));
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u) << "one gap, one break";
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kLinkLost);
+  EXPECT_NEAR(p.breaks[0].start_time_s, 19 * 0.028, 1e-9);
+  EXPECT_NEAR(p.breaks[0].end_time_s, NsToSeconds(resume), 1e-9);
+  ASSERT_EQ(p.points.size(), 4u);
+  EXPECT_EQ(p.points[2].segment, 1);
+  // The session ends: a last break (end) after the last vector; its end is how long it waited.
+  rec->Finish(BreakReason::kEnd, 0.5);
+  ASSERT_EQ(p.breaks.size(), 2u);
+  EXPECT_EQ(p.breaks[1].reason, BreakReason::kEnd);
+  EXPECT_EQ(p.breaks[1].before_index, 4);
+  EXPECT_NEAR(p.breaks[1].end_time_s - p.breaks[1].start_time_s, 0.5, 1e-12);
+  EXPECT_EQ(SegmentCount(p), 2);
+}
+
+TEST(PathRecorderTest, ALinkLostForGoodEndsThePathInThatBreak) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  for (int n = 0; n < 30; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  rec->BeginBreak(BreakReason::kLinkLost);
+  rec->Finish(BreakReason::kEnd, 5.0);  // the session waited 5 s, then ended
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u);
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kLinkLost);
+  EXPECT_EQ(p.breaks[0].before_index, 3);
+  EXPECT_NEAR(p.breaks[0].end_time_s, 29 * 0.028 + 5.0, 1e-9);
+}
+
+TEST(PathRecorderTest, ALostTobBreaksThePathUntilItIsSeenAgain) {
+  PathRecorderConfig cfg;
+  cfg.tob_lost_break_cycles = 5;
+  auto rec = std::move(PathRecorder::Create(cfg)).value();
+  for (int n = 0; n < 23; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  // Unseen for 12 cycles (the states keep coming: no link gap), then seen again.
+  for (int n = 23; n < 35; ++n) rec->AddCycle(n * kCycleNs, std::nullopt);
+  for (int n = 35; n < 55; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u);
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kTobLost);
+  EXPECT_NEAR(p.breaks[0].start_time_s, 22 * 0.028, 1e-9);  // the last cycle with a frame
+  EXPECT_NEAR(p.breaks[0].end_time_s, 35 * 0.028, 1e-9);    // the first one again
+  // 0-19: 2 vectors; 20-22 closed at the break: 1; 35-54: 2.
+  ASSERT_EQ(p.points.size(), 5u);
+  EXPECT_EQ(p.breaks[0].before_index, 3);
+  EXPECT_EQ(p.points[3].segment, 1);
+  EXPECT_LE(MaxStepInASegment(p), 7.0 + 1e-6);
+  // A short loss (fewer cycles than the threshold) is no break.
+  auto rec2 = std::move(PathRecorder::Create(cfg)).value();
+  for (int n = 0; n < 40; ++n) rec2->AddCycle(n * kCycleNs, n % 10 < 4 ? std::nullopt : MovingAt(n * kCycleNs));
+  EXPECT_TRUE(rec2->path().breaks.empty());
+}
+
+TEST(PathRecorderTest, NoBreakIsRecordedBeforeTheFirstVector) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  for (int n = 0; n < 30; ++n) rec->AddCycle(n * kCycleNs, std::nullopt);  // not seen yet
+  rec->AddCycle(30 * kCycleNs + kNsPerSecond, std::nullopt);                    // and a gap
+  for (int n = 0; n < 10; ++n) rec->AddCycle(2 * kNsPerSecond + n * kCycleNs, MovingAt(2 * kNsPerSecond + n * kCycleNs));
+  EXPECT_TRUE(rec->path().breaks.empty());
+  ASSERT_EQ(rec->path().points.size(), 1u);
+  EXPECT_EQ(rec->path().points[0].segment, 0);
 }
 
 // Noise of about one frame at the default rig: 0.15 mm per axis, 0.1 deg; plus 5 % gross outliers

@@ -86,11 +86,16 @@ TEST(PbvsConfigTest, EachInvalidValueIsNamed) {
   c.linear_limit_mm_s = 0.0;
   c.offset_deg[1] = 200.0;
   c.reacquire_cycles = 0;
+  c.cycle_ms = 0;
+  c.max_step_gap_cycles = 0;
+  c.resume_accel_mm_s2 = -1;
+  c.resume_accel_deg_s2 = 0;
   const Status s = c.Validate();
   ASSERT_FALSE(s);
   for (const char* needle :
        {"zcamera_offset_mm: -5", "gain_per_s: 0 on diagonal entry 4", "linear_limit_mm_s: 0", "offset_deg: 200",
-        "reacquire_cycles: 0"})
+        "reacquire_cycles: 0", "cycle_ms: 0", "max_step_gap_cycles: 0", "resume_accel_mm_s2: -1",
+        "resume_accel_deg_s2: 0"})
     EXPECT_NE(s.error().message.find(needle), std::string::npos) << s.error().message;
   EXPECT_FALSE(PbvsController::Create(c));
 }
@@ -269,6 +274,99 @@ TEST(PbvsControllerTest, LostTargetStopsWithinOneCycle) {
       EXPECT_EIGEN_NEAR(out.screw_f, Vector6d::Zero(), 0.0);
     }
   }
+}
+
+// The largest change of the linear (mm/s) and angular (deg/s) screw between consecutive outputs.
+struct ScrewSteps {
+  double lin = 0, ang = 0, v_max = 0, w_max = 0;
+  void Add(const Vector6d& prev, const Vector6d& now) {
+    lin = std::max(lin, (now - prev).head<3>().norm());
+    ang = std::max(ang, (now - prev).tail<3>().norm());
+    v_max = std::max(v_max, now.head<3>().norm());
+    w_max = std::max(w_max, now.tail<3>().norm());
+  }
+};
+
+TEST(PbvsControllerTest, NoScrewWhileTheLinkIsLostAndARampedScrewAfter) {
+  auto c = Make();
+  Cell cell;
+  cell.Settle(*c);
+  for (int n = 0; n < 10; ++n) EXPECT_EQ(cell.Cycle(*c).mode, Mode::kTracking);
+  // The link is lost: a zero screw at once and for every step until it is restored.
+  const ControllerOutput at_loss = c->LinkLost();
+  EXPECT_EQ(at_loss.mode, Mode::kLinkLost);
+  EXPECT_EIGEN_NEAR(at_loss.screw_f, Vector6d::Zero(), 0.0);
+  EXPECT_TRUE(c->link_lost());
+  // Meanwhile the operator carried the TOB 72 mm away (2 s at 36 mm/s), as in the trial.
+  cell.X_W_G = cell.X_W_G * MakeTranslation(60.0, 40.0, 0.0);
+  for (int n = 0; n < 5; ++n) {
+    const ControllerOutput held = cell.Cycle(*c);  // a stray state still steps: it holds
+    EXPECT_EQ(held.mode, Mode::kLinkLost);
+    EXPECT_EIGEN_NEAR(held.screw_f, Vector6d::Zero(), 0.0);
+  }
+  c->LinkRestored();
+  cell.now_ns += 2 * kNsPerSecond;  // the outage's time passes: the next step comes after a gap
+  const PbvsConfig& k = c->config();
+  const double dv = k.resume_accel_mm_s2 * kCycleS, dw = k.resume_accel_deg_s2 * kCycleS;
+  Vector6d prev = Vector6d::Zero();
+  ScrewSteps steps;
+  int ramped = 0;
+  for (int n = 0; n < 200; ++n) {
+    const ControllerOutput out = cell.Cycle(*c);
+    EXPECT_EQ(out.mode, Mode::kTracking) << n;
+    steps.Add(prev, out.screw_f);
+    if (out.ramped) ++ramped;
+    prev = out.screw_f;
+  }
+  // From zero, at most resume_accel * cycle per step, never beyond the speed limits, ...
+  EXPECT_LE(steps.lin, dv + 1e-9);
+  EXPECT_LE(steps.ang, dw + 1e-9);
+  EXPECT_LE(steps.v_max, k.linear_limit_mm_s + 1e-9);
+  EXPECT_LE(steps.w_max, k.angular_limit_deg_s + 1e-9);
+  // ... the ramp ran for the 0 -> 100 mm/s climb at least, and the loop still converges.
+  EXPECT_GE(ramped, static_cast<int>(k.linear_limit_mm_s / dv) - 1);
+  for (int n = 0; n < 300; ++n) cell.Cycle(*c);
+  EXPECT_LT(cell.PositionError(*c), 0.01);
+}
+
+TEST(PbvsControllerTest, WithoutTheRampTheScrewWouldJumpToTheLimit) {
+  // What the ramp prevents: the plain law's first screw after the TOB ran 72 mm away is the full
+  // 100 mm/s (the trial's catch-up).
+  auto c = Make();
+  Cell cell;
+  cell.Settle(*c);
+  cell.X_W_G = cell.X_W_G * MakeTranslation(60.0, 40.0, 0.0);
+  EXPECT_NEAR(cell.Cycle(*c).screw_f.head<3>().norm(), c->config().linear_limit_mm_s, 1e-6);  // from idle: no ramp
+}
+
+TEST(PbvsControllerTest, AGapBetweenStepsIsAHoldAndResumesOnTheRamp) {
+  // Nobody called LinkLost(): the steps themselves are 2 s apart (no robot state, no image).
+  auto c = Make();
+  Cell cell;
+  cell.Settle(*c);
+  for (int n = 0; n < 5; ++n) cell.Cycle(*c);
+  cell.X_W_G = cell.X_W_G * MakeTranslation(70.0, 0.0, 0.0);
+  cell.now_ns += 2 * kNsPerSecond;
+  const ControllerOutput first = cell.Cycle(*c);
+  EXPECT_EQ(first.mode, Mode::kTracking);
+  EXPECT_TRUE(first.ramped);
+  EXPECT_LE(first.screw_f.head<3>().norm(), c->config().resume_accel_mm_s2 * kCycleS + 1e-9);
+  const ControllerOutput second = cell.Cycle(*c);
+  EXPECT_LE((second.screw_f - first.screw_f).head<3>().norm(), c->config().resume_accel_mm_s2 * kCycleS + 1e-9);
+  EXPECT_GT(second.screw_f.head<3>().norm(), first.screw_f.head<3>().norm());
+}
+
+TEST(PbvsControllerTest, ALostTobResumesOnTheRampToo) {
+  auto c = Make();
+  Cell cell;
+  cell.Settle(*c);
+  cell.Cycle(*c);
+  EXPECT_EQ(cell.Cycle(*c, false).mode, Mode::kLostHold);
+  cell.X_W_G = cell.X_W_G * MakeTranslation(0.0, 80.0, 0.0);
+  const ControllerOutput back = cell.Cycle(*c);
+  EXPECT_EQ(back.mode, Mode::kTracking);
+  EXPECT_TRUE(back.ramped);
+  EXPECT_LE(back.screw_f.head<3>().norm(), c->config().resume_accel_mm_s2 * kCycleS + 1e-9);
 }
 
 TEST(PbvsControllerTest, ReusedMeasurementIsCarriedToTheCurrentFlangePose) {

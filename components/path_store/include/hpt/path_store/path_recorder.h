@@ -17,6 +17,20 @@
 ///     time, so the window adds no lag to the recorded time).
 /// kMean skips the rejection; kLastSample keeps only the window's last usable frame (the paper's
 /// plain sampling). A window with no usable frame records nothing.
+///
+/// Breaks (path.h). Teaching stops and resumes in a new segment, with the gap recorded:
+///  - link_lost, automatically: two consecutive cycles' stamps further apart than
+///    max_cycle_gap_ms (the TOB states stopped: no robot state, no image); the break spans the
+///    gap and the new segment starts with the later cycle. The session's own watchdog on the
+///    robot states (hpt_client) opens it sooner with BeginBreak.
+///  - tob_lost, automatically: tob_lost_break_cycles consecutive cycles without a usable frame;
+///    the break starts at the last cycle with one and ends at the next cycle with one.
+///  - any reason, by the caller: BeginBreak(reason) ... EndBreak(); Finish(reason) ends the path.
+/// Opening a break closes the window so far into a vector when it holds a usable frame (what was
+/// taught up to the break is kept); the next segment starts with a fresh window. No break is
+/// recorded before the first vector (there is no hole yet), and a gap is one break: a break
+/// opened where the last one lies (no vector between) extends it and keeps its reason.
+/// Times are the cycles' stamps (the TOB states' capture times), relative to the origin.
 
 #include <memory>
 #include <optional>
@@ -56,6 +70,12 @@ struct PathRecorderConfig {
   /// frame; their orientation is then the last recorded one. Off by default: their position is
   /// the mean of the sources seen, not G.
   bool accept_position_only = false;
+  /// Two consecutive cycles further apart than this break the path (link_lost), ms > 0. The
+  /// default, 9 ALTER cycles, keeps a few dropped images on a loaded machine from breaking it;
+  /// the client's robot-state watchdog detects a lost link within 3 cycles and breaks it first.
+  double max_cycle_gap_ms = 250.0;
+  /// Consecutive cycles without a usable frame that break the path (tob_lost), >= 1.
+  int tob_lost_break_cycles = 10;
 
   template <typename A>
   void Serialize(A* a) {
@@ -66,6 +86,8 @@ struct PathRecorderConfig {
     a->Visit("gate_floor_mm", &gate_floor_mm);
     a->Visit("gate_floor_deg", &gate_floor_deg);
     a->Visit("accept_position_only", &accept_position_only);
+    a->Visit("max_cycle_gap_ms", &max_cycle_gap_ms);
+    a->Visit("tob_lost_break_cycles", &tob_lost_break_cycles);
   }
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
@@ -86,11 +108,25 @@ class PathRecorder {
   static Expected<std::unique_ptr<PathRecorder>> Create(const PathRecorderConfig& config);
 
   /// One control cycle, with the TOB state of the cycle (empty: not seen). Every
-  /// recording_delay_cycles-th call closes a window; returns the vector recorded then, if any.
-  /// The first call sets the recording's time origin (its `now_ns`).
+  /// recording_delay_cycles-th call of a segment closes a window; returns the vector recorded
+  /// then, if any (the last one, when a break closed a window too: path() has them all). The
+  /// first call sets the recording's time origin (its `now_ns`, path().origin_ns). While a break
+  /// opened by BeginBreak is open, cycles are not recorded (their time still counts).
   std::optional<PathPoint> AddCycle(TimeNs now_ns, const std::optional<TobSample>& sample);
 
-  /// The vectors recorded so far.
+  /// Opens a break of `reason` at the last cycle; it stays open until EndBreak(). A break
+  /// already open (automatic or not) is kept, with its reason, and held open until EndBreak().
+  void BeginBreak(BreakReason reason);
+  /// Ends the break opened by BeginBreak: the next cycle is recorded, the first of a new segment
+  /// (the break's end time). No effect without one.
+  void EndBreak();
+  /// Ends the path: opens a break of `reason` at the last cycle (or keeps the open one) whose end
+  /// time is `open_for_s` (>= 0) after its start: how long the session waited before ending.
+  void Finish(BreakReason reason, double open_for_s = 0.0);
+  /// A break is open (automatic or not).
+  bool in_break() const { return open_; }
+
+  /// The vectors and breaks recorded so far.
   const Path& path() const { return path_; }
 
   /// Frames rejected as outliers so far.
@@ -102,6 +138,12 @@ class PathRecorder {
  private:
   explicit PathRecorder(const PathRecorderConfig& config);
   std::optional<PathPoint> CloseWindow();
+  bool Usable(const std::optional<TobSample>& sample) const;
+  // Opens a break at `start_ns` (closing the window so far); returns the vector it closed, if any.
+  std::optional<PathPoint> OpenBreak(BreakReason reason, TimeNs start_ns);
+  // Closes the open break at `end_ns`.
+  void CloseBreak(TimeNs end_ns);
+  double RelativeS(TimeNs t) const;
 
   PathRecorderConfig config_;
   Path path_;
@@ -110,6 +152,13 @@ class PathRecorder {
   std::optional<TimeNs> t0_ns_;
   std::optional<Eigen::Matrix3d> last_rotation_;
   int rejected_ = 0;
+  std::optional<TimeNs> last_cycle_ns_;  // the latest cycle's stamp
+  std::optional<TimeNs> last_frame_ns_;  // the latest cycle with a usable frame
+  int cycles_without_frame_ = 0;
+  bool open_ = false;       // a break is open: cycles are not recorded
+  bool held_ = false;       // ... opened or held by BeginBreak: it ends only through EndBreak
+  bool resume_ = false;     // EndBreak called: the next cycle ends the break
+  int open_index_ = -1;     // path_.breaks index of the open break, -1 when not recorded
 };
 
 /// The combination of a set of poses (steps 1-3 above for kRobustMean, the plain means for the

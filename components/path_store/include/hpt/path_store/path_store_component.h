@@ -7,11 +7,13 @@
 ///            (kTobLost and kTobNoWorldPose, a TOB seen without a flange pose at its capture
 ///            time whose world poses are zero, count as cycles without a frame: never recorded);
 ///            msg::ControllerSettings on topics::kControllerSettings: `record` starts and stops
-///            recording, `record_of` and `recording_delay_cycles` set what and how often (a change
-///            of either starts a new path);
+///            recording (stopping it while recording opens an operator_stop break, starting it
+///            again resumes in a new segment), `record_of` and `recording_delay_cycles` set what
+///            and how often (a change of either starts a new path);
 ///            msg::RobotState on topics::kRobotState: the cycle clock of playback and the flange
 ///            pose it starts from
-///   outputs: msg::PathPoint on topics::kPathPoint (reliable, transient local) per recorded vector;
+///   outputs: msg::PathPoint on topics::kPathPoint (reliable, transient local) per recorded vector,
+///            with its segment (breaks before it: path_recorder.h);
 ///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back
 /// @endsystem
 /// Publishes nothing before recording or playback starts. The component never touches files:
@@ -66,6 +68,14 @@ class PathStoreComponent final : public framework::Component {
 
   /// A copy of the path recorded so far.
   Path path() const;
+  /// Opens a break of `reason` in the path being recorded (PathRecorder::BeginBreak): cycles are
+  /// not recorded until EndBreak(). The session calls it when its watchdog finds the robot states
+  /// lost; thread-safe.
+  void BeginBreak(BreakReason reason);
+  /// Resumes recording after BeginBreak, in a new segment from the next cycle on; thread-safe.
+  void EndBreak();
+  /// Ends the path with a break of `reason` (PathRecorder::Finish); thread-safe.
+  void FinishPath(BreakReason reason, double open_for_s = 0.0);
   /// Plays `path` back from the next RobotState on, starting at that cycle's tool pose.
   /// Errors: an empty path (kInvalidArgument).
   Status StartPlayback(const Path& path);
@@ -80,6 +90,8 @@ class PathStoreComponent final : public framework::Component {
   void OnTob(const msg::TobState& s);
   void OnSettings(const msg::ControllerSettings& s);
   void OnRobot(const msg::RobotState& s);
+  // Publishes the vectors recorded since the last call (mutex_ held).
+  void PublishNewPoints(TimeNs stamp_ns);
 
   PathStoreComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
@@ -96,6 +108,7 @@ class PathStoreComponent final : public framework::Component {
   std::optional<Path> pending_playback_;
   std::unique_ptr<PathPlayer> player_;
   std::uint64_t set_point_seq_ = 0;
+  std::size_t published_points_ = 0;
 };
 
 }  // namespace hpt::path_store

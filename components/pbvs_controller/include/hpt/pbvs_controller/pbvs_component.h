@@ -20,6 +20,12 @@
 /// handled by the lost policy (hold, or return to the initial flange pose). Handlers run on the
 /// middleware's listener threads; the controller is guarded by one mutex.
 ///
+/// Link lost. The session's watchdog on the robot states calls LinkLost() when they stop: the
+/// component publishes a zero screw at once (the command topic keeps the last sample: the
+/// adapter, when it runs again, finds that one, not a stale correction) and a status of mode
+/// kControlLinkLost, and holds until LinkRestored(); then the controller re-acquires the TOB and
+/// resumes on its ramp (pbvs_controller.h).
+///
 /// Step triggers. step_on robot_state steps at each robot cycle: the screw of an image reaches
 /// the robot two cycles after its capture. step_on tob_state steps as soon as a TobState
 /// arrives, with X_W_F = the state's w_f (the flange pose at capture; with the camera triggered
@@ -115,6 +121,11 @@ class PbvsComponent final : public framework::Component {
   /// Settings samples applied so far (a refused one is not counted; see last_error()).
   std::uint64_t settings_applied() const { return settings_applied_.load(); }
   std::string last_error() const;
+  /// The robot states stopped: zero screw and status kControlLinkLost now, hold until
+  /// LinkRestored(); thread-safe.
+  void LinkLost();
+  /// The robot states arrive again: re-acquire and resume on the ramp; thread-safe.
+  void LinkRestored();
 
  private:
   PbvsComponent(const PbvsComponentConfig& config, std::shared_ptr<framework::Participant> p,

@@ -65,6 +65,17 @@ struct PbvsConfig {
   double max_measurement_age_ms = 100.0;
   /// Consecutive good measurements needed to re-acquire a lost TOB, >= 1.
   int reacquire_cycles = 1;
+  /// The control cycle, ms > 0 (the ALTER cycle, 28): the longest step the resume ramp credits.
+  double cycle_ms = 28.0;
+  /// Steps further apart than this many cycles mean the arm held in between (no robot state, no
+  /// correction: a lost link); the screw then resumes from zero, ramped. >= 1.
+  int max_step_gap_cycles = 3;
+  /// The resume ramp: after a hold (TOB lost, link lost, or a gap between steps) the screw's
+  /// change per step is at most accel * dt (dt the time since the previous step, at most
+  /// cycle_ms), linear mm/s^2 > 0 and angular deg/s^2 > 0, until the controller's screw is
+  /// reached. The defaults take a screw from 0 to the 100 mm/s limit in 0.4 s (15 cycles).
+  double resume_accel_mm_s2 = 250.0;
+  double resume_accel_deg_s2 = 150.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -85,6 +96,10 @@ struct PbvsConfig {
     a->Visit("return_tolerance_deg", &return_tolerance_deg);
     a->Visit("max_measurement_age_ms", &max_measurement_age_ms);
     a->Visit("reacquire_cycles", &reacquire_cycles);
+    a->Visit("cycle_ms", &cycle_ms);
+    a->Visit("max_step_gap_cycles", &max_step_gap_cycles);
+    a->Visit("resume_accel_mm_s2", &resume_accel_mm_s2);
+    a->Visit("resume_accel_deg_s2", &resume_accel_deg_s2);
   }
 
   /// Every problem at once, each naming its field and value (kInvalidConfig).

@@ -35,6 +35,17 @@
 /// the initial flange pose (config); re-acquired after reacquire_cycles good measurements.
 /// One or two sources: position only (w = 0). A cycle without a known flange pose
 /// (ControllerInput::flange_pose_known false) is a lost cycle that holds (zero screw).
+///
+/// Link lost and the resume ramp. LinkLost() (the session's watchdog found the robot states
+/// stopped) holds: zero screw, mode kLinkLost, the measurement forgotten, until LinkRestored().
+/// Steps further apart than max_step_gap_cycles * cycle_ms are a gap in which the arm held too.
+/// After any hold (kLostHold, kLostReturn, kLinkLost, a gap) the TOB is re-acquired after
+/// reacquire_cycles good measurements, and the screw then starts from the last one sent (zero
+/// after a hold or gap) and changes by at most resume_accel * dt per step until it meets the
+/// law's screw: the arm resumes from where it is, within the speed limits (the ramp is a convex
+/// combination of two screws within them) and the ramp's acceleration, instead of jumping to
+/// catch up with a target that moved during the hold. From kIdle (the first measurement) there
+/// is no ramp.
 
 #include <Eigen/Core>
 #include <memory>
@@ -57,6 +68,7 @@ enum class Mode {
   kPositionOnly = 2,  ///< One or two sources (or control_rotation off): position only.
   kLostHold = 3,      ///< Lost, "Stop on Current Location": zero screw.
   kLostReturn = 4,    ///< Lost, returning to (or resting at) the initial flange pose.
+  kLinkLost = 6,      ///< Robot states lost (LinkLost()): zero screw until LinkRestored(). (5 is playback.)
 };
 
 /// What the tracker measured in one image.
@@ -98,6 +110,7 @@ struct ControllerOutput {
   /// to its initial pose, in F. Zero when idle or holding.
   Vector6d error_f = Vector6d::Zero();
   bool saturated = false;     ///< The screw was scaled down to the limits.
+  bool ramped = false;        ///< The resume ramp limited the screw's change this step.
   double scale = 1.0;         ///< The factor applied, (0, 1].
   Pose X_F_D = Pose::Identity();  ///< The desired frame used.
 };
@@ -121,6 +134,14 @@ class PbvsController {
   /// Back to kIdle; forgets the last measurement and the initial pose.
   void Reset();
 
+  /// The robot states stopped: hold (zero screw, kLinkLost) until LinkRestored(); returns the
+  /// output to send now (a zero screw that replaces the last one the robot side holds).
+  ControllerOutput LinkLost();
+  /// Robot states arrive again: the next steps re-acquire the TOB and resume on the ramp.
+  void LinkRestored();
+  /// LinkLost() without LinkRestored() since.
+  bool link_lost() const { return link_lost_; }
+
   /// The flange pose the return policy goes back to, once latched or set.
   const std::optional<Pose>& initial_flange_pose() const { return initial_X_W_F_; }
 
@@ -135,12 +156,18 @@ class PbvsController {
   ControllerOutput Track(const ControllerInput& in, const Pose& X_F_G, bool position_only);
   ControllerOutput Lost(const ControllerInput& in);
   void Limit(ControllerOutput* out) const;
+  // The resume ramp on `out` (from prev_screw_ over dt_s).
+  void Ramp(ControllerOutput* out, double dt_s);
 
   PbvsConfig config_;
   Mode mode_ = Mode::kIdle;
   std::optional<Measurement> last_;
   std::optional<Pose> initial_X_W_F_;
   int good_streak_ = 0;
+  bool link_lost_ = false;
+  bool ramping_ = false;
+  Vector6d prev_screw_ = Vector6d::Zero();  // the screw of the previous step
+  std::optional<TimeNs> prev_now_ns_;       // the previous step's time
 };
 
 }  // namespace hpt::pbvs_controller
