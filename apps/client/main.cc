@@ -9,12 +9,23 @@
 //   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
 //   hpt_client --config ... --rt-priority 10   (every thread under SCHED_FIFO 10, as in the demo)
 //
+// Link loss. While teaching, a watchdog on the robot-state stream (session
+// robot_state_timeout_ms, 3 ALTER cycles by default) finds the link lost: recording stops with a
+// link_lost break in the path, the PBVS holds (a zero screw at once, status kControlLinkLost) and
+// the log says "link lost". When robot states return, the PBVS re-acquires the TOB and resumes on
+// its ramp; recording resumes in a new segment once the loop tracks again (session resume_cycles
+// statuses under resume_error_mm). A link lost for session link_lost_timeout_s (5 s) ends the
+// session: the path up to the break is saved (ending in that break) and the exit code is 9.
+//
 // Exit codes: 0 done, 2 bad command line or config, 3 no robot (not in ALTER in time),
 // 4 the TOB was never tracked, 5 the robot reached a limit (out of reach: stopped safely),
-// 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout.
+// 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout,
+// 9 the robot states stopped for link_lost_timeout_s while teaching (the ALTER adapter or its
+// link is down; the path up to the break is saved), 130 interrupted.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -57,13 +68,26 @@ void Say(const char* fmt, const std::string& a = "") {
 // the stages themselves are the library components.
 class SessionWatch {
  public:
-  hpt::Status Open(hpt::framework::Participant& p) {
+  /// `resume_error_mm`: the position error under which a tracking status counts as tracked.
+  hpt::Status Open(hpt::framework::Participant& p, double resume_error_mm) {
+    resume_error_mm_ = resume_error_mm;
     hpt::framework::EndpointOpener open(p);
     HPT_TRY(open.Reader<hpt::msg::RobotState>(hpt::framework::topics::kRobotState, &robot_sub_,
                                               [this](const hpt::msg::RobotState& s, const hpt::framework::SampleMeta&) {
                                                 std::lock_guard<std::mutex> lock(mutex_);
                                                 robot_ = s;
+                                                robot_rx_ = Clock::now();
                                               }));
+    HPT_TRY(open.Reader<hpt::msg::ControllerStatus>(
+        hpt::framework::topics::kControllerStatus, &status_sub_,
+        [this](const hpt::msg::ControllerStatus& s, const hpt::framework::SampleMeta&) {
+          const double e = std::hypot(s.error_f()[0], s.error_f()[1], s.error_f()[2]);
+          if (s.mode() == hpt::msg::kControlTracking && e < resume_error_mm_) {
+            ++tracked_streak_;
+          } else {
+            tracked_streak_ = 0;
+          }
+        }));
     HPT_TRY(open.Reader<hpt::msg::SimTruth>(hpt::framework::topics::kSimTruth, &truth_sub_,
                                             [this](const hpt::msg::SimTruth& t, const hpt::framework::SampleMeta&) {
                                               std::lock_guard<std::mutex> lock(mutex_);
@@ -77,6 +101,7 @@ class SessionWatch {
                                            });
   }
   void Close() {
+    status_sub_.reset();
     tob_sub_.reset();
     truth_sub_.reset();
     robot_sub_.reset();
@@ -93,10 +118,22 @@ class SessionWatch {
   std::uint64_t full_states() const { return full_.load(); }
   /// The latest TobState's status; 0 before the first.
   std::uint32_t latest_status() const { return latest_status_.load(); }
+  /// When the latest robot state arrived (empty before the first).
+  std::optional<Clock::time_point> robot_received() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return robot_rx_;
+  }
+  /// Consecutive controller statuses tracking under the resume bound.
+  int tracked_streak() const { return tracked_streak_.load(); }
+  void ResetTrackedStreak() { tracked_streak_ = 0; }
 
  private:
   mutable std::mutex mutex_;
   std::optional<hpt::msg::RobotState> robot_;
+  std::optional<Clock::time_point> robot_rx_;
+  double resume_error_mm_ = 0.0;
+  std::atomic<int> tracked_streak_{0};
+  std::unique_ptr<hpt::framework::Subscriber<hpt::msg::ControllerStatus>> status_sub_;
   std::optional<hpt::msg::SimTruth> truth_;
   std::atomic<std::uint64_t> states_{0};
   std::atomic<std::uint64_t> full_{0};
@@ -171,7 +208,7 @@ struct Client {
     executor.Add(std::move(t));
     executor.Add(std::move(b));
     executor.Add(std::move(s));
-    return watch.Open(*participant);
+    return watch.Open(*participant, cfg.session.resume_error_mm);
   }
 };
 
@@ -239,7 +276,12 @@ int SavePath(const Client& c, const hpt::path_store::Path& path, const std::file
     return 7;
   }
   (void)c;
-  std::printf("client: saved %zu path points to %s and %s\n", path.points.size(), txt.c_str(), csv.c_str());
+  std::printf("client: saved %zu path points in %d segment(s) to %s and %s\n", path.points.size(),
+              hpt::path_store::SegmentCount(path), txt.c_str(), csv.c_str());
+  for (const auto& b : path.breaks) {
+    std::printf("client: break before point %d: %s, from %.3f s to %.3f s\n", b.before_index,
+                std::string(hpt::path_store::BreakReasonName(b.reason)).c_str(), b.start_time_s, b.end_time_s);
+  }
   std::fflush(stdout);
   return 0;
 }
@@ -302,14 +344,87 @@ int Teach(Client& c, const std::filesystem::path& out) {
   c.PublishSettings(true);
   Say("teaching: recording (the operator moves the TOB)");
   FaultWatch watch(c.cfg.session.limit_cycles);
-  const auto deadline = Clock::now() + std::chrono::duration<double>(c.cfg.session.teach_timeout_s);
+  const auto& ss = c.cfg.session;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(ss.teach_timeout_s);
   auto lost_since = Clock::now();
   bool lost = false;
+  // The robot-state watchdog.
+  bool link_lost = false, reacquiring = false, states_back = false;
+  Clock::time_point link_lost_at{}, last_state_at{};
+  int segment = 0;
   int code = 0;
+  auto ms_since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
   while (true) {
     if (g_stop) {
       code = 130;
       break;
+    }
+    const auto rx = c.watch.robot_received();
+    const double age_ms = rx ? ms_since(*rx) : 0.0;
+    if (!link_lost && rx && age_ms > ss.robot_state_timeout_ms) {
+      link_lost = true;
+      reacquiring = false;
+      states_back = false;
+      link_lost_at = Clock::now();
+      last_state_at = *rx;
+      c.pbvs->LinkLost();
+      c.store->BeginBreak(hpt::path_store::BreakReason::kLinkLost);
+      c.watch.ResetTrackedStreak();
+      const auto r = c.watch.robot();
+      std::printf("client: link lost: no robot state for %.0f ms (%.1f ALTER cycles) after robot cycle %u: recording "
+                  "stopped (a link_lost break), the arm holds (zero screw, status link_lost)\n",
+                  age_ms, age_ms / 28.0, r ? r->cycle() : 0u);
+      std::fflush(stdout);
+    }
+    if (link_lost) {
+      // Back once robot states arrive again with the controller in ALTER: an outage longer than
+      // its missed-cycle limit made it hold the arm, leave ALTER and raise its error flag, which
+      // the adapter's ENTER clears. Until then the loop holds: the flags are the outage's, not a
+      // fault of the session.
+      const auto r = c.watch.robot();
+      if (rx && *rx > last_state_at && !states_back) {
+        states_back = true;
+        const bool in_alter = r && (r->flags() & hpt::msg::kRobotInAlter) != 0;
+        std::printf("client: robot states back after %.2f s (robot cycle %u)%s\n",
+                    std::chrono::duration<double>(*rx - last_state_at).count(), r ? r->cycle() : 0u,
+                    in_alter ? "" : "; the controller left ALTER during the outage: waiting for the adapter to re-enter");
+        std::fflush(stdout);
+      }
+      const bool ready = states_back && r && (r->flags() & hpt::msg::kRobotInAlter) != 0 &&
+                         (r->flags() & (hpt::msg::kRobotError | hpt::msg::kRobotLimitHit)) == 0 &&
+                         ms_since(*rx) <= ss.robot_state_timeout_ms;
+      if (ready) {
+        std::printf("client: link back after %.2f s (robot cycle %u, in ALTER): re-acquiring the TOB before recording "
+                    "resumes\n",
+                    std::chrono::duration<double>(Clock::now() - last_state_at).count(), r->cycle());
+        std::fflush(stdout);
+        link_lost = false;
+        states_back = false;
+        reacquiring = true;
+        c.watch.ResetTrackedStreak();
+        c.pbvs->LinkRestored();
+        watch = FaultWatch(ss.limit_cycles);
+        lost = false;  // the TOB-lost timer restarts with the link
+      } else if (Clock::now() - link_lost_at > std::chrono::duration<double>(ss.link_lost_timeout_s)) {
+        std::printf("client: link lost for good: %s for %.1f s (link_lost_timeout_s %.1f): session ended, the path up "
+                    "to the break is saved (exit 9)\n",
+                    states_back ? "robot states but the controller not back in ALTER" : "no robot state",
+                    ms_since(last_state_at) / 1000.0, ss.link_lost_timeout_s);
+        std::fflush(stdout);
+        code = 9;
+        break;
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        continue;
+      }
+    }
+    if (reacquiring && c.watch.tracked_streak() >= ss.resume_cycles) {
+      reacquiring = false;
+      c.store->EndBreak();
+      ++segment;
+      std::printf("client: TOB re-acquired (%d statuses tracking under %.1f mm): recording resumed in segment %d\n",
+                  ss.resume_cycles, ss.resume_error_mm, segment);
+      std::fflush(stdout);
     }
     const auto truth = c.watch.truth();
     if (truth && truth->done()) break;
@@ -325,10 +440,10 @@ int Teach(Client& c, const std::filesystem::path& out) {
     const bool lost_now = status == hpt::msg::kTobLost || status == hpt::msg::kTobNoWorldPose;
     if (lost_now && !lost) lost_since = Clock::now();
     lost = lost_now;
-    if (lost && Clock::now() - lost_since > std::chrono::duration<double>(c.cfg.session.lost_timeout_s)) {
+    if (lost && Clock::now() - lost_since > std::chrono::duration<double>(ss.lost_timeout_s)) {
       std::printf("client: the TOB has been lost for %.1f s: session stopped safely (the arm holds), the path so far is "
                   "saved.\n",
-                  c.cfg.session.lost_timeout_s);
+                  ss.lost_timeout_s);
       code = 6;
       break;
     }
@@ -337,8 +452,16 @@ int Teach(Client& c, const std::filesystem::path& out) {
       code = 8;
       break;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  // The path ends in a break saying why: the end of the operator's script, the link lost for
+  // good (the break that is open, as long as the session waited), the TOB lost, or a stop.
+  using hpt::path_store::BreakReason;
+  const BreakReason reason = code == 0 ? BreakReason::kEnd
+                             : code == 9 ? BreakReason::kLinkLost
+                             : code == 6 ? BreakReason::kTobLost
+                                         : BreakReason::kOperatorStop;
+  c.store->FinishPath(reason, code == 9 ? ms_since(last_state_at) / 1000.0 : 0.0);
   if (code != 0) (void)c.pbvs->Deactivate();  // zero screws: the adapter sends zero corrections
   c.PublishSettings(false);
   // Let the recorder see the settings before the path is read (reliable, usually < 1 ms).

@@ -36,6 +36,19 @@ struct SessionSettings {
   /// Step the PBVS controller on each image (PbvsComponent step_on tob_state: one cycle from
   /// capture to CORRECTION) instead of on each robot state (step_on robot_state: two cycles).
   bool loop_on_image = true;
+  /// The robot-state watchdog: no robot state for this long while teaching is a lost link
+  /// (recording stops with a link_lost break, the PBVS holds with a zero screw, the status says
+  /// kControlLinkLost), ms in (0, 1000]. The default, 3 ALTER cycles of 28 ms.
+  double robot_state_timeout_ms = 84.0;
+  /// A link lost this long ends the session: the path up to the break is saved and hpt_client
+  /// exits 9. s > 0, and longer than robot_state_timeout_ms.
+  double link_lost_timeout_s = 5.0;
+  /// After the link returns, recording resumes (a new segment) once this many consecutive
+  /// controller statuses are kControlTracking with a position error |E_F| under resume_error_mm;
+  /// cycles >= 1 and mm > 0. The operator's hand at 25 mm/s leaves the P loop (2/s) 12.5 mm
+  /// behind: the default bound is above that lag and far below a target that ran away.
+  int resume_cycles = 5;
+  double resume_error_mm = 20.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -47,6 +60,10 @@ struct SessionSettings {
     a->Visit("limit_cycles", &limit_cycles);
     a->Visit("playback", &playback);
     a->Visit("loop_on_image", &loop_on_image);
+    a->Visit("robot_state_timeout_ms", &robot_state_timeout_ms);
+    a->Visit("link_lost_timeout_s", &link_lost_timeout_s);
+    a->Visit("resume_cycles", &resume_cycles);
+    a->Visit("resume_error_mm", &resume_error_mm);
   }
   Status Validate() const {
     ConfigProblems p;
@@ -56,6 +73,13 @@ struct SessionSettings {
     p.Check(playback_timeout_s > 0, "playback_timeout_s", ValueToString(playback_timeout_s) + " must be > 0");
     p.Check(lost_timeout_s > 0, "lost_timeout_s", ValueToString(lost_timeout_s) + " must be > 0");
     p.Check(limit_cycles >= 1, "limit_cycles", ValueToString(limit_cycles) + " must be >= 1");
+    p.Check(robot_state_timeout_ms > 0 && robot_state_timeout_ms <= 1000, "robot_state_timeout_ms",
+            ValueToString(robot_state_timeout_ms) + " is outside (0, 1000]");
+    p.Check(link_lost_timeout_s > 0 && link_lost_timeout_s * 1000.0 > robot_state_timeout_ms, "link_lost_timeout_s",
+            ValueToString(link_lost_timeout_s) + " must be > 0 and longer than robot_state_timeout_ms (" +
+                ValueToString(robot_state_timeout_ms) + " ms)");
+    p.Check(resume_cycles >= 1, "resume_cycles", ValueToString(resume_cycles) + " must be >= 1");
+    p.Check(resume_error_mm > 0, "resume_error_mm", ValueToString(resume_error_mm) + " must be > 0");
     return p.ToStatus("session");
   }
 };

@@ -138,11 +138,18 @@ void DrawPanel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
   cv::Mat roi = img(plot);
   for (const auto& s : p.series) {
     const cv::Scalar c(s.b, s.g, s.r);
-    std::vector<cv::Point2d> pts;
+    // A non-finite point ends a run: the runs are drawn apart (a gap in the line).
+    std::vector<cv::Point2d> pts, run;
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-      if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) pts.emplace_back(X(s.x[i]) - plot.x, Y(s.y[i]) - plot.y);
+      if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) {
+        pts.emplace_back(X(s.x[i]) - plot.x, Y(s.y[i]) - plot.y);
+        run.push_back(pts.back());
+      } else {
+        DrawStyled(roi, run, c, s.thickness, s.style);
+        run.clear();
+      }
     }
-    DrawStyled(roi, pts, c, s.thickness, s.style);
+    DrawStyled(roi, run, c, s.thickness, s.style);
     const int radius = s.marker_radius_px > 0 ? s.marker_radius_px : (pts.size() == 1 ? 2 : 0);
     if (radius > 0) {
       for (const auto& q : pts) cv::circle(roi, {I(q.x), I(q.y)}, radius, c, cv::FILLED, cv::LINE_AA);

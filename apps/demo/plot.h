@@ -25,8 +25,8 @@ enum class LineStyle {
   kNone,    ///< markers only
 };
 
-/// One curve: points (x[i], y[i]) joined by lines; colour as B, G, R (0-255). Non-finite
-/// points are skipped.
+/// One curve: points (x[i], y[i]) joined by lines; colour as B, G, R (0-255). A non-finite
+/// point is not drawn and breaks the line there (a gap: a break between path segments).
 struct Series {
   std::string name;
   std::vector<double> x, y;

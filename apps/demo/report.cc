@@ -46,6 +46,32 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     r.taught.push_back(p.w);
     if (p.sources_seen == 3) ++r.points_with_three_sources;
   }
+  r.breaks = taught.breaks;
+  r.segments = path_store::SegmentCount(taught);
+  {
+    std::vector<double> steps;
+    for (std::size_t k = 1; k < taught.points.size(); ++k) {
+      if (taught.points[k].segment != taught.points[k - 1].segment) continue;
+      const auto& a = taught.points[k - 1].w;
+      const auto& b = taught.points[k].w;
+      steps.push_back(std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
+    }
+    if (!steps.empty()) {
+      r.max_segment_step_mm = *std::max_element(steps.begin(), steps.end());
+      std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+      r.median_step_mm = steps[steps.size() / 2];
+    }
+    for (const auto& b : taught.breaks) {
+      const auto k = static_cast<std::size_t>(b.before_index);
+      if (k == 0 || k >= taught.points.size()) {
+        r.break_gap_mm.push_back(0.0);
+        continue;
+      }
+      const auto& a = taught.points[k - 1].w;
+      const auto& c = taught.points[k].w;
+      r.break_gap_mm.push_back(std::hypot(c.x_mm - a.x_mm, c.y_mm - a.y_mm, c.z_mm - a.z_mm));
+    }
+  }
   // Truth of each taught vector: the combination of the truth of its window's frames, of the
   // frame the path records (G, or P = G * X_G_P).
   std::vector<TruthSample> truth = d.truth;
@@ -66,7 +92,12 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     if (msg == nullptr) continue;
     auto end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,
                                 [](TimeNs t, const TruthSample& s) { return t < s.stamp_ns; });
-    const auto n = std::min<std::ptrdiff_t>(delay_cycles, end - truth.begin());
+    // A window closed early by a break (the vector right before it) holds fewer cycles.
+    const bool before_break = std::any_of(taught.breaks.begin(), taught.breaks.end(), [&](const auto& b) {
+      return b.before_index == static_cast<int>(k) + 1;
+    });
+    const int window = before_break ? std::clamp(p.frames_used, 1, delay_cycles) : delay_cycles;
+    const auto n = std::min<std::ptrdiff_t>(window, end - truth.begin());
     if (n <= 0) continue;
     std::vector<Pose> poses;
     for (auto it = end - n; it != end; ++it) poses.push_back(taught.of == path_store::PathOf::kG ? it->X_W_G : it->X_W_P);
@@ -297,9 +328,54 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     zy[0].series.push_back(Make(name, v, 1, 2, look));
     for (int i = 0; i < 3; ++i) ang[static_cast<std::size_t>(i)].series.push_back(Make(name, v, 0, 3 + i, look, &arc));
   };
+  // The taught and played series (aligned with the taught vectors) break at each path break.
+  std::vector<std::size_t> gaps;
+  for (const auto& b : r.breaks) {
+    if (b.before_index > 0 && static_cast<std::size_t>(b.before_index) < r.taught.size()) {
+      gaps.push_back(static_cast<std::size_t>(b.before_index));
+    }
+  }
+  auto add_gapped = [&](const std::vector<StateVector>& v, const std::vector<double>& arc, const std::string& name,
+                        const Series& look) {
+    if (v.empty()) return;
+    const std::size_t first = xy[0].series.size();
+    add(v, arc, name, look);
+    auto split = [&](Series* s) {
+      for (auto it = gaps.rbegin(); it != gaps.rend(); ++it) {
+        if (*it >= s->x.size()) continue;
+        s->x.insert(s->x.begin() + static_cast<std::ptrdiff_t>(*it), std::nan(""));
+        s->y.insert(s->y.begin() + static_cast<std::ptrdiff_t>(*it), std::nan(""));
+      }
+    };
+    split(&xy[0].series[first]);
+    split(&zy[0].series.back());
+    for (auto& a : ang) split(&a.series.back());
+  };
   add(r.truth, r.truth_arc_mm, "true", true_look);
-  add(r.taught, r.taught_arc_mm, "taught", taught_look);
-  add(r.played, r.taught_arc_mm, "played back", played_look);
+  add_gapped(r.taught, r.taught_arc_mm, "taught", taught_look);
+  add_gapped(r.played, r.taught_arc_mm, "played back", played_look);
+  // A ring at both ends of each gap, one series per reason.
+  for (const auto& e : EnumNames(path_store::BreakReason{})) {
+    std::vector<StateVector> ends;
+    std::vector<double> ends_arc;
+    for (const auto& b : r.breaks) {
+      const auto k = static_cast<std::size_t>(b.before_index);
+      if (b.reason != e.value || k == 0 || k > r.taught.size()) continue;
+      for (std::size_t j : {k - 1, k}) {
+        if (j >= r.taught.size()) continue;
+        ends.push_back(r.taught[j]);
+        ends_arc.push_back(r.taught_arc_mm[j]);
+      }
+    }
+    if (ends.empty()) continue;
+    Series look;
+    look.b = 0, look.g = 0, look.r = 230;
+    if (e.value == path_store::BreakReason::kTobLost) look.g = 140;
+    if (e.value == path_store::BreakReason::kEnd) look.b = 120, look.r = 120;
+    look.style = LineStyle::kNone;
+    look.marker_radius_px = 6;
+    add(ends, ends_arc, "break: " + std::string(e.name), look);
+  }
   HPT_TRY(WritePlotPng(out / "plot_y_vs_x.png", xy, 1000, 560));
   HPT_TRY(WritePlotPng(out / "plot_z_vs_y.png", zy, 1000, 560));
   HPT_TRY(WritePlotPng(out / "plot_angles.png", ang, 1000, 300));
@@ -360,7 +436,15 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "tracking_error_mean_mm " << r.tracking_error_mean_mm << "\n"
     << "tracking_error_max_mm " << r.tracking_error_max_mm << "\n"
     << "limit_cycles " << r.limit_cycles << "\n"
-    << "lost_states " << r.lost_states << "\n";
+    << "lost_states " << r.lost_states << "\n"
+    << "segments " << r.segments << "\n"
+    << "breaks " << r.breaks.size() << "\n"
+    << "link_lost_breaks "
+    << std::count_if(r.breaks.begin(), r.breaks.end(),
+                     [](const path_store::PathBreak& b) { return b.reason == path_store::BreakReason::kLinkLost; })
+    << "\n"
+    << "max_segment_step_mm " << r.max_segment_step_mm << "\n"
+    << "median_step_mm " << r.median_step_mm << "\n";
   if (r.have_truth) axis("taught", r.taught_vs_truth);
   if (r.have_playback) axis("played", r.played_vs_taught);
   HPT_TRY(WriteFileAtomically(out / "metrics.txt", m.str()));
@@ -371,6 +455,16 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   std::snprintf(buf, sizeof(buf), "taught: %zu vectors of the %s, %zu with all three sources seen\n", r.taught_points,
                 frame.c_str(), r.points_with_three_sources);
   s << buf;
+  std::snprintf(buf, sizeof(buf), "segments: %d, breaks: %zu; vector spacing within a segment median %.2f mm, max %.2f mm\n",
+                r.segments, r.breaks.size(), r.median_step_mm, r.max_segment_step_mm);
+  s << buf;
+  for (std::size_t i = 0; i < r.breaks.size(); ++i) {
+    const auto& b = r.breaks[i];
+    std::snprintf(buf, sizeof(buf), "  break before vector %d: %s from %.3f s to %.3f s (%.2f s), gap %.1f mm\n",
+                  b.before_index, std::string(path_store::BreakReasonName(b.reason)).c_str(), b.start_time_s,
+                  b.end_time_s, b.end_time_s - b.start_time_s, i < r.break_gap_mm.size() ? r.break_gap_mm[i] : 0.0);
+    s << buf;
+  }
   if (r.have_truth) {
     const auto& a = r.taught_vs_truth.axes;
     std::snprintf(buf, sizeof(buf),

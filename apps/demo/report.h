@@ -8,8 +8,9 @@
 /// (the recording delay) into one vector (path_recorder.h). Its truth is the same combination of
 /// the true tip poses of those frames: the N truth samples up to the window's last image (one
 /// truth sample per frame: the world triggers the camera), mean position and chordal mean
-/// rotation (CombinePoses, kMean). So the table measures the vision and recording error, not the
-/// averaging of a moving target.
+/// rotation (CombinePoses, kMean); a window a break closed early (the vector right before the
+/// break) takes its frames_used samples. So the table measures the vision and recording error,
+/// not the averaging of a moving target.
 ///
 /// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
 /// first set point on, as the polyline through consecutive states (poses interpolated along each
@@ -25,6 +26,11 @@
 /// The adapter waits, within the cycle's deadline, for the screw of the cycle's own image
 /// (alter_adapter.h), so an image normally reaches the arm in the same cycle; the share of such
 /// same-cycle answers is reported. The line then takes 9.90 ms more to carry it at 38 400 bps.
+///
+/// Breaks. The taught path's segments and breaks (path.h) are listed in the summary (reason,
+/// times, the distance the gap spans) and counted in metrics.txt (segments, breaks,
+/// link_lost_breaks, and the largest and median spacing of consecutive vectors inside one
+/// segment); the plots draw each segment's line apart, with a ring marker at both ends of a gap.
 
 #include <filesystem>
 #include <string>
@@ -85,6 +91,14 @@ struct DemoReport {
     StateVector X_W_T;
   };
   std::vector<PlayedState> played_path;
+  /// The taught path's breaks (path.h) and segments.
+  std::vector<path_store::PathBreak> breaks;
+  int segments = 0;
+  /// Spacing of consecutive taught vectors within one segment, mm: the largest and the median
+  /// (0 with fewer than two vectors in any segment).
+  double max_segment_step_mm = 0, median_step_mm = 0;
+  /// For each break: the distance between the vectors either side of it, mm (0 at the path's end).
+  std::vector<double> break_gap_mm;
 };
 
 /// Analyses a session. `taught` is the saved path, its `of` set to what the session recorded

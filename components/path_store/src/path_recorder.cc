@@ -201,6 +201,7 @@ std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::option
     last_frame_ns_ = now_ns;
   }
   if (sample && sample->sources_seen > 0) window_.push_back(*sample);
+  window_last_ns_ = now_ns;
   if (++cycles_in_window_ < config_.recording_delay_cycles) return closed;
   std::optional<PathPoint> p = CloseWindow();
   window_.clear();
@@ -241,6 +242,7 @@ std::optional<PathPoint> PathRecorder::CloseWindow() {
   PathPoint p;
   p.index = static_cast<int>(path_.points.size());
   p.segment = static_cast<int>(path_.breaks.size());  // every recorded break lies before this vector
+  p.last_cycle_ns = window_last_ns_;
   p.time_s = t_sum / static_cast<double>(kept.size());
   p.w = ToStateVector(X);
   p.sources_seen = fewest;

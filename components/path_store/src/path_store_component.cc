@@ -114,7 +114,7 @@ void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
     const PathPoint& p = path.points[published_points_];
     if (!point_pub_) continue;
     msg::PathPoint m;
-    m.header().stamp_ns(stamp_ns);
+    m.header().stamp_ns(p.last_cycle_ns != 0 ? p.last_cycle_ns : stamp_ns);  // its window's last image
     m.header().seq(static_cast<std::uint64_t>(p.index));
     m.header().frame_id(1);  // W
     m.index(static_cast<std::uint32_t>(p.index));

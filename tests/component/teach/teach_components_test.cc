@@ -449,5 +449,106 @@ TEST(PathStoreComponentTest, StatesWithoutAWorldPoseAreNeverRecorded) {
   h.ShutdownComponents();
 }
 
+// A full TobState of the TOB at x = x_mm (G and P), stamped `stamp_ns`.
+msg::TobState FullAt(TimeNs stamp_ns, double x_mm) {
+  msg::TobState s = TobSeen(stamp_ns, msg::kTobFull, Pose::Identity());
+  const Pose X_W_G = MakePose(RotationFromEulerZYX(0.1, 0.0, 3.1), Eigen::Vector3d(x_mm, 1300.0, 200.0));
+  s.w_g(PoseToMsg(X_W_G));
+  s.w_p(PoseToMsg(X_W_G * MakeTranslation(0, 0, -120)));
+  return s;
+}
+
+TEST(PathStoreComponentTest, GapsInTheStatesAndTheSessionsBreaksGiveSegmentsWithTheirTimes) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  path_store::PathStoreComponentConfig cfg;
+  cfg.record_on_start = true;
+  cfg.recorder.recording_delay_cycles = 1;  // every frame is a point
+  auto* comp = h.Start<path_store::PathStoreComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::PathPoint> points;
+  auto point_sub = h.Collect(framework::topics::kPathPoint, points);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  ASSERT_TRUE(AllMatched(tob_pub, point_sub));
+  std::uint64_t sent = 0;
+  auto send = [&](TimeNs t, double x) {
+    ++sent;
+    return PublishUntil(**tob_pub, FullAt(t, x), [&] { return comp->tob_samples() >= sent; });
+  };
+  constexpr TimeNs kCycle = 28 * kNsPerMs;
+  // Segment 0: 5 states; then no state for 2 s (the link down); segment 1: 5 states.
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(send(k * kCycle, 100.0 + k));
+  const TimeNs resume = 4 * kCycle + 2 * kNsPerSecond;
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(send(resume + k * kCycle, 150.0 + k));
+  // The session's watchdog holds a break (states still arrive: the servo re-acquiring), then
+  // resumes: segment 2.
+  comp->BeginBreak(path_store::BreakReason::kLinkLost);
+  for (int k = 5; k < 8; ++k) ASSERT_TRUE(send(resume + k * kCycle, 150.0 + k));
+  comp->EndBreak();
+  for (int k = 8; k < 10; ++k) ASSERT_TRUE(send(resume + k * kCycle, 150.0 + k));
+  comp->FinishPath(path_store::BreakReason::kEnd);
+  ASSERT_TRUE(points.WaitFor(12));
+  const auto got = points.samples();
+  ASSERT_EQ(got.size(), 12u);
+  EXPECT_EQ(got[4].segment(), 0u);
+  EXPECT_EQ(got[5].segment(), 1u);
+  EXPECT_EQ(got[9].segment(), 1u);
+  EXPECT_EQ(got[10].segment(), 2u);
+  EXPECT_NEAR(got[10].w().x_mm(), 158.0, 1e-9);  // the states during the held break are not recorded
+  const path_store::Path path = comp->path();
+  ASSERT_EQ(path.breaks.size(), 3u);
+  EXPECT_EQ(path.breaks[0].reason, path_store::BreakReason::kLinkLost);
+  EXPECT_EQ(path.breaks[0].before_index, 5);
+  EXPECT_NEAR(path.breaks[0].start_time_s, NsToSeconds(4 * kCycle), 1e-9);
+  EXPECT_NEAR(path.breaks[0].end_time_s, NsToSeconds(resume), 1e-9);
+  EXPECT_EQ(path.breaks[1].before_index, 10);
+  EXPECT_NEAR(path.breaks[1].start_time_s, NsToSeconds(resume + 4 * kCycle), 1e-9);
+  EXPECT_NEAR(path.breaks[1].end_time_s, NsToSeconds(resume + 8 * kCycle), 1e-9);
+  EXPECT_EQ(path.breaks[2].reason, path_store::BreakReason::kEnd);
+  EXPECT_EQ(path.breaks[2].before_index, 12);
+  EXPECT_EQ(path_store::SegmentCount(path), 3);
+  h.ShutdownComponents();
+}
+
+TEST(PbvsComponentTest, LinkLostSendsAZeroScrewAndTheLinkLostStatusAtOnce) {
+  pbvs_controller::PbvsComponentConfig cfg;
+  cfg.step_on = pbvs_controller::StepTrigger::kTobState;
+  PbvsRig rig(cfg);
+  ASSERT_TRUE(rig.ok);
+  auto latest = [&] {
+    const auto v = rig.screws.samples();
+    return v.empty() ? msg::FlangeScrew() : v.back();
+  };
+  auto latest_mode = [&] {
+    const auto v = rig.status.samples();
+    return v.empty() ? 0xffffffffu : v.back().mode();
+  };
+  // Tracking a TOB 30 mm off D: a non-zero screw.
+  msg::TobState tob = TobSeen(0, msg::kTobFull, rig.X_W_F);
+  tob.c_g(PoseToMsg(MakePose(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), Eigen::Vector3d(30.0, 0.0, 600.0))));
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, tob, [&] { return Norm3(latest().v_mm_s()) > 10.0; }));
+  rig.comp->LinkLost();
+  ASSERT_TRUE(WaitUntil([&] { return latest_mode() == msg::kControlLinkLost; }));
+  const msg::FlangeScrew at_loss = latest();
+  EXPECT_EQ(Norm3(at_loss.v_mm_s()), 0.0);
+  EXPECT_EQ(Norm3(at_loss.w_deg_s()), 0.0);
+  // A state arriving while the link is lost steps, and holds.
+  tob.header().stamp_ns(28 * kNsPerMs);
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, tob, [&] { return latest().header().seq() > at_loss.header().seq(); }));
+  EXPECT_EQ(Norm3(latest().v_mm_s()), 0.0);
+  EXPECT_EQ(latest_mode(), msg::kControlLinkLost);
+  // Restored, after a 2 s gap: the screw resumes on the ramp (at most resume_accel * cycle from
+  // zero; repeated states of one stamp add nothing).
+  rig.comp->LinkRestored();
+  const std::uint64_t held_seq = latest().header().seq();
+  tob.header().stamp_ns(2 * kNsPerSecond);
+  ASSERT_TRUE(PublishUntil(**rig.tob_pub, tob, [&] { return latest().header().seq() > held_seq; }));
+  const double v = Norm3(latest().v_mm_s());
+  EXPECT_GT(v, 0.0);
+  EXPECT_LE(v, cfg.controller.resume_accel_mm_s2 * cfg.controller.cycle_ms * 1e-3 + 1e-9);
+  EXPECT_TRUE(WaitUntil([&] { return latest_mode() == msg::kControlTracking; })) << latest_mode();
+  rig.h.ShutdownComponents();
+}
+
 }  // namespace
 }  // namespace hpt

@@ -11,8 +11,9 @@ namespace hpt::framework {
 /// QoS presets, one per kind of stream (see qos in participant.cc for the exact policies).
 enum class QosKind {
   kSensor,    ///< images, blobs, points, TOB state: best effort, keep last 4, volatile
-  kState,     ///< robot state every cycle: reliable, keep last 8, volatile, 100 ms deadline
-  kCommand,   ///< screws and set points: reliable, keep last 1, volatile, 100 ms deadline
+  kState,     ///< robot state every cycle: reliable, keep last 8, volatile (no DDS deadline: hpt_client's
+              ///< watchdog finds a stopped robot-state stream within 3 ALTER cycles)
+  kCommand,   ///< screws and set points: reliable, keep last 1, volatile (no DDS deadline)
   kPath,      ///< path points: reliable, transient local, keep last 100000 (a late reader gets the path)
   kSettings,  ///< live settings: reliable, transient local, keep last 1
   kEvent,     ///< status, commands between tools, truth: reliable, keep last 64, volatile

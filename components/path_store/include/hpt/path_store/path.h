@@ -67,6 +67,9 @@ struct PathPoint {
   int sources_seen = 0;   ///< Fewest sources seen among the frames used (0..3).
   int frames_used = 0;    ///< Frames combined into this vector.
   int segment = 0;        ///< The segment it belongs to: the number of breaks before it.
+  /// Stamp of the last cycle of its window (the stamping host's monotonic clock, ns), as the
+  /// recorder saw it; not in the files (0 when read from one).
+  TimeNs last_cycle_ns = 0;
 };
 
 /// Why teaching stopped for a while (or for good).

@@ -153,6 +153,7 @@ class PathRecorder {
   std::optional<Eigen::Matrix3d> last_rotation_;
   int rejected_ = 0;
   std::optional<TimeNs> last_cycle_ns_;  // the latest cycle's stamp
+  TimeNs window_last_ns_ = 0;            // the latest cycle counted into the window
   std::optional<TimeNs> last_frame_ns_;  // the latest cycle with a usable frame
   int cycles_without_frame_ = 0;
   bool open_ = false;       // a break is open: cycles are not recorded
