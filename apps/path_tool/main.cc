@@ -3,13 +3,14 @@
 //   hpt_path_tool export taught_path.txt taught_path.csv      (text <-> CSV, by the extensions)
 //   hpt_path_tool compare taught_path.csv truth.csv [--frame P] (error table, paper's format)
 //   hpt_path_tool plot a.csv b.txt --out plots/               (y vs x, z vs y, angles vs sample)
-//   hpt_path_tool fit taught_path.csv [--tolerance-mm 0.3]      (lines, arcs, corners, sigmas)
+//   hpt_path_tool fit taught_path.csv [--tolerance-mm 0.3]      (lines, arcs, corners, sigmas; per segment)
 //   hpt_path_tool play taught_path.csv [--participant p.yaml] [--speed-fraction 0.5]
 //        (publishes set points on hpt/robot/set_point, one per robot state, through the path
 //         store's player; the tool X_F_T is given by --tool-xyz-mm / --tool-ypr-deg)
 //
 // Errors name the file and, for a malformed row, its line, field and value. Exit codes: 0 done,
 // 2 bad command line or file, 3 no robot state (play), 4 DDS set-up failed.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -162,15 +163,26 @@ int main(int argc, char** argv) {
   if (*fit) {
     auto p = Load(in);
     if (!p) return Fail(p.error());
-    std::vector<Eigen::Vector3d> xyz;
-    for (const auto& q : p->points) xyz.emplace_back(q.w.x_mm, q.w.y_mm, q.w.z_mm);
-    auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
-    if (!seam) return Fail(hpt::MakeError(seam.error().code, in + ": " + seam.error().message));
-    std::printf("path_tool: %s: %zu points, %s, %zu primitive%s within %.3f mm (point sigma %.4f mm%s)\n", in.c_str(),
-                xyz.size(), seam->closed ? "closed" : "open", seam->primitives.size(),
-                seam->primitives.size() == 1 ? "" : "s", seam_cfg.tolerance_mm, seam->point_sigma_mm,
-                seam_cfg.point_sigma_mm > 0 ? ", given" : ", from the residuals");
-    PrintSeam(*seam);
+    // Each segment is a seam of its own: a break is no corner.
+    const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
+    for (int seg = 0; seg < segments; ++seg) {
+      std::vector<Eigen::Vector3d> xyz;
+      for (const auto& q : p->points) {
+        if (q.segment == seg) xyz.emplace_back(q.w.x_mm, q.w.y_mm, q.w.z_mm);
+      }
+      const std::string name = segments == 1 ? in : in + " segment " + std::to_string(seg + 1);
+      if (xyz.size() < 2 && segments > 1) {
+        std::printf("path_tool: %s: %zu point, no seam\n", name.c_str(), xyz.size());
+        continue;
+      }
+      auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
+      if (!seam) return Fail(hpt::MakeError(seam.error().code, name + ": " + seam.error().message));
+      std::printf("path_tool: %s: %zu points, %s, %zu primitive%s within %.3f mm (point sigma %.4f mm%s)\n",
+                  name.c_str(), xyz.size(), seam->closed ? "closed" : "open", seam->primitives.size(),
+                  seam->primitives.size() == 1 ? "" : "s", seam_cfg.tolerance_mm, seam->point_sigma_mm,
+                  seam_cfg.point_sigma_mm > 0 ? ", given" : ", from the residuals");
+      PrintSeam(*seam);
+    }
     return 0;
   }
   // play

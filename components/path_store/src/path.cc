@@ -1,5 +1,7 @@
 #include "hpt/path_store/path.h"
 
+#include <algorithm>
+
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -14,9 +16,10 @@ namespace {
 constexpr std::array<const char*, 6> kStateNames = {"x_mm", "y_mm", "z_mm", "yaw_deg", "pitch_deg", "roll_deg"};
 
 void AppendFixed(std::string* out, double v) {
-  char buf[64];
+  // The largest double in %.6f is 309 digits, a sign, a point and 6 decimals.
+  char buf[328];
   const int n = std::snprintf(buf, sizeof(buf), "%.6f", v);
-  out->append(buf, static_cast<std::size_t>(n));
+  out->append(buf, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof(buf)) - 1)));
 }
 
 // Splits text into lines; strips one trailing '\r'.
