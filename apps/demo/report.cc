@@ -49,13 +49,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   r.breaks = taught.breaks;
   r.segments = path_store::SegmentCount(taught);
   {
-    std::vector<double> steps;
-    for (std::size_t k = 1; k < taught.points.size(); ++k) {
-      if (taught.points[k].segment != taught.points[k - 1].segment) continue;
-      const auto& a = taught.points[k - 1].w;
-      const auto& b = taught.points[k].w;
-      steps.push_back(std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
-    }
+    std::vector<double> steps = path_store::StepsWithinSegments(taught);
     if (!steps.empty()) {
       r.max_segment_step_mm = *std::max_element(steps.begin(), steps.end());
       std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());

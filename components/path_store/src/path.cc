@@ -1,7 +1,6 @@
 #include "hpt/path_store/path.h"
 
 #include <algorithm>
-
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -162,6 +161,17 @@ std::string_view BreakReasonName(BreakReason reason) {
     if (e.value == reason) return e.name;
   }
   return "?";
+}
+
+std::vector<double> StepsWithinSegments(const Path& path) {
+  std::vector<double> steps;
+  for (std::size_t k = 1; k < path.points.size(); ++k) {
+    if (path.points[k].segment != path.points[k - 1].segment) continue;
+    const StateVector& a = path.points[k - 1].w;
+    const StateVector& b = path.points[k].w;
+    steps.push_back(std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
+  }
+  return steps;
 }
 
 int SegmentCount(const Path& path) {

@@ -7,6 +7,7 @@
 // domain watches the robot states, the controller's status and the path points.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -194,15 +195,10 @@ double DetectionMs(const std::string& log) {
   return std::stod(m[1].str());
 }
 
+// The largest distance between consecutive vectors of one segment, mm.
 double MaxStepInASegment(const path_store::Path& p) {
-  double m = 0;
-  for (std::size_t k = 1; k < p.points.size(); ++k) {
-    if (p.points[k].segment != p.points[k - 1].segment) continue;
-    const auto& a = p.points[k - 1].w;
-    const auto& b = p.points[k].w;
-    m = std::max(m, std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
-  }
-  return m;
+  const std::vector<double> steps = path_store::StepsWithinSegments(p);
+  return steps.empty() ? 0.0 : *std::max_element(steps.begin(), steps.end());
 }
 
 TEST(LinkLossSystemTest, AStoppedAdapterBreaksThePathAndTheArmResumesWithoutAJump) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -312,14 +313,8 @@ std::optional<TobSample> MovingAt(TimeNs t, TimeNs origin = 0) {
 
 // The largest distance between consecutive vectors of one segment, mm.
 double MaxStepInASegment(const Path& p) {
-  double m = 0;
-  for (std::size_t k = 1; k < p.points.size(); ++k) {
-    if (p.points[k].segment != p.points[k - 1].segment) continue;
-    const auto& a = p.points[k - 1].w;
-    const auto& b = p.points[k].w;
-    m = std::max(m, std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm, b.z_mm - a.z_mm));
-  }
-  return m;
+  const std::vector<double> steps = StepsWithinSegments(p);
+  return steps.empty() ? 0.0 : *std::max_element(steps.begin(), steps.end());
 }
 
 TEST(PathRecorderTest, AGapInTheStatesBreaksThePathWithItsTimesAndResumesInANewSegment) {

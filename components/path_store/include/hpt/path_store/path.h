@@ -113,6 +113,10 @@ int SegmentCount(const Path& path);
 /// Sets every point's `segment` from `breaks` (the number of breaks at or before its index).
 void AssignSegments(Path* path);
 
+/// The distances between consecutive vectors of one segment (positions, mm), in path order; a
+/// break's gap is not among them.
+std::vector<double> StepsWithinSegments(const Path& path);
+
 /// The largest magnitude of an angle a path file may hold, deg.
 inline constexpr double kMaxAngleDeg = 360.0;
 
