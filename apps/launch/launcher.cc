@@ -6,9 +6,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <set>
 #include <thread>
@@ -18,31 +20,124 @@ namespace hpt::apps {
 Status ProcessSpec::Validate() const {
   ConfigProblems p;
   p.Check(!name.empty(), "name", "must not be empty");
-  p.Check(!app.empty() && app.find('/') == std::string::npos, "app", "'" + app + "' must be an app name such as puma_sim");
+  if (command.empty()) {
+    p.Check(!app.empty() && app.find('/') == std::string::npos, "app",
+            "'" + app + "' must be an app name such as puma_sim (or give a command instead)");
+  } else {
+    p.Check(app.empty(), "command", "'" + command + "' and app '" + app + "' are both given: a process runs one of them");
+  }
   p.Check(start_delay_ms >= 0 && start_delay_ms <= 60000, "start_delay_ms", ValueToString(start_delay_ms) + " is outside [0, 60000]");
   return p.ToStatus("process");
 }
 
+namespace {
+
+std::string HostList(const Deployment& d) {
+  std::string s;
+  for (const auto& h : d.hosts) s += (s.empty() ? "" : ", ") + h.name;
+  return s;
+}
+
+}  // namespace
+
 Status Deployment::Validate() const {
   ConfigProblems p;
   p.Check(!processes.empty(), "processes", "the deployment starts no process");
+  std::set<std::string> host_names;
+  for (std::size_t i = 0; i < hosts.size(); ++i) {
+    const std::string field = "hosts[" + std::to_string(i) + "]";
+    p.Check(!hosts[i].name.empty(), field + ".name", "must not be empty");
+    p.Check(host_names.insert(hosts[i].name).second, field + ".name", "'" + hosts[i].name + "' is used twice");
+    p.Check(!hosts[i].participant.empty(), field + ".participant", "host '" + hosts[i].name + "' needs a participant file");
+  }
   std::set<std::string> names;
   bool any_wait = false;
   for (std::size_t i = 0; i < processes.size(); ++i) {
-    p.Merge("processes[" + std::to_string(i) + "]", processes[i].Validate());
-    p.Check(names.insert(processes[i].name).second, "processes[" + std::to_string(i) + "].name",
-            "'" + processes[i].name + "' is used twice");
+    const std::string field = "processes[" + std::to_string(i) + "]";
+    p.Merge(field, processes[i].Validate());
+    p.Check(names.insert(processes[i].name).second, field + ".name", "'" + processes[i].name + "' is used twice");
+    if (hosts.empty()) {
+      p.Check(processes[i].host.empty(), field + ".host",
+              "'" + processes[i].host + "' names a host, but the deployment lists no hosts");
+    } else {
+      p.Check(host_names.count(processes[i].host) == 1, field + ".host",
+              "'" + processes[i].host + "' is not one of the deployment's hosts (" + HostList(*this) + ")");
+    }
     any_wait = any_wait || processes[i].wait;
   }
-  p.Check(any_wait || processes.empty(), "processes", "no process is marked wait: true, so the launch would never end");
+  p.Check(any_wait || processes.empty() || !hosts.empty(), "processes",
+          "no process is marked wait: true, so the launch would never end");
   p.Check(stop_grace_ms >= 0 && stop_grace_ms <= 60000, "stop_grace_ms", ValueToString(stop_grace_ms) + " is outside [0, 60000]");
   return p.ToStatus("deployment " + name);
 }
 
+Expected<Deployment> SelectHost(const Deployment& d, const std::string& host) {
+  if (host.empty()) {
+    if (!d.hosts.empty()) {
+      return MakeError(ErrorCode::kInvalidArgument, "deployment " + d.name + " runs on the hosts " + HostList(d) +
+                                                        ": choose the part of this machine with --host NAME");
+    }
+    return d;
+  }
+  const HostSpec* spec = nullptr;
+  for (const auto& h : d.hosts) {
+    if (h.name == host) spec = &h;
+  }
+  if (spec == nullptr) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "--host '" + host + "' is not a host of deployment " + d.name +
+                         (d.hosts.empty() ? std::string(" (it lists no hosts)") : " (its hosts: " + HostList(d) + ")"));
+  }
+  Deployment part = d;
+  part.name = d.name + " on " + host;
+  part.processes.clear();
+  for (const auto& p : d.processes) {
+    if (p.host != host) continue;
+    ProcessSpec q = p;
+    bool has_participant = false;
+    for (const auto& a : q.args) has_participant = has_participant || a == "--participant";
+    if (q.command.empty() && !has_participant) {
+      q.args.push_back("--participant");
+      q.args.push_back(spec->participant);
+    }
+    part.processes.push_back(std::move(q));
+  }
+  if (part.processes.empty()) {
+    return MakeError(ErrorCode::kInvalidArgument, "deployment " + d.name + " runs no process on host '" + host + "'");
+  }
+  return part;
+}
+
+std::filesystem::path ProgramPath(const ProcessSpec& p, const std::filesystem::path& bin_dir) {
+  if (p.command.empty()) return bin_dir / ("hpt_" + p.app);
+  if (p.command.find('/') != std::string::npos) return p.command;
+  const char* path_env = std::getenv("PATH");
+  const std::string path = path_env != nullptr ? path_env : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    const std::size_t colon = std::min(path.find(':', start), path.size());
+    const std::string dir = path.substr(start, colon - start);
+    const std::filesystem::path candidate = std::filesystem::path(dir.empty() ? "." : dir) / p.command;
+    if (access(candidate.c_str(), X_OK) == 0 && !std::filesystem::is_directory(candidate)) return candidate;
+    start = colon + 1;
+  }
+  return {};
+}
+
 Status CheckApps(const Deployment& d, const std::filesystem::path& bin_dir) {
   for (const auto& p : d.processes) {
-    const auto path = bin_dir / ("hpt_" + p.app);
+    const auto path = ProgramPath(p, bin_dir);
+    if (!p.command.empty() && path.empty()) {
+      const char* path_env = std::getenv("PATH");
+      return MakeError(ErrorCode::kNotFound, "process '" + p.name + "' runs command '" + p.command +
+                                                 "', which is not an executable on PATH (" +
+                                                 (path_env != nullptr ? path_env : "") + ")");
+    }
     if (access(path.c_str(), X_OK) != 0) {
+      if (!p.command.empty()) {
+        return MakeError(ErrorCode::kNotFound, "process '" + p.name + "' runs command '" + p.command +
+                                                   "', which does not exist or is not executable");
+      }
       return MakeError(ErrorCode::kNotFound, "process '" + p.name + "' names app '" + p.app + "', but " + path.string() +
                                                  " does not exist or is not executable");
     }
@@ -86,7 +181,7 @@ void ForwardOutput(Child& c, bool flush) {
 bool StartChild(Child& c, const std::filesystem::path& bin_dir) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return false;
-  const std::string path = (bin_dir / ("hpt_" + c.spec->app)).string();
+  const std::string path = ProgramPath(*c.spec, bin_dir).string();
   const pid_t pid = fork();
   if (pid == 0) {
     setpgid(0, 0);  // its own group: a terminal's Ctrl-C reaches the launcher, which forwards it
@@ -99,6 +194,12 @@ bool StartChild(Child& c, const std::filesystem::path& bin_dir) {
     std::fprintf(stderr, "cannot start %s: %s\n", path.c_str(), std::strerror(errno));
     _exit(127);
   }
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return false;
+  }
+  setpgid(pid, pid);  // as the child does: the group exists before the launcher signals it
   close(fds[1]);
   fcntl(fds[0], F_SETFL, O_NONBLOCK);
   c.pid = pid;
@@ -121,7 +222,7 @@ void Reap(std::vector<Child>& children, bool block) {
 
 void StopAll(std::vector<Child>& children, int grace_ms) {
   for (auto& c : children) {
-    if (c.running) kill(c.pid, SIGINT);
+    if (c.running) kill(-c.pid, SIGINT);
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(grace_ms);
   while (std::chrono::steady_clock::now() < deadline) {
@@ -137,7 +238,7 @@ void StopAll(std::vector<Child>& children, int grace_ms) {
   for (auto& c : children) {
     if (c.running) {
       std::printf("launch: %s did not stop within %d ms: killed\n", c.spec->name.c_str(), grace_ms);
-      kill(c.pid, SIGKILL);
+      kill(-c.pid, SIGKILL);
     }
   }
   Reap(children, true);
@@ -160,7 +261,8 @@ int RunDeployment(const Deployment& d, const std::filesystem::path& bin_dir) {
       StopAll(children, d.stop_grace_ms);
       return g_signal.load() != 0 ? 130 : 1;
     }
-    std::printf("launch: started %s (pid %d): hpt_%s\n", d.processes[i].name.c_str(), children[i].pid, d.processes[i].app.c_str());
+    const std::string program = d.processes[i].command.empty() ? "hpt_" + d.processes[i].app : d.processes[i].command;
+    std::printf("launch: started %s (pid %d): %s\n", d.processes[i].name.c_str(), children[i].pid, program.c_str());
   }
 
   while (true) {

@@ -203,10 +203,14 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
       udp->maxInitialPeersRange = static_cast<std::uint32_t>(config.max_participants_per_host);
       udp->sendBufferSize = udp->receiveBufferSize = static_cast<std::uint32_t>(config.udp_buffer_kib) * 1024u;
       transport.user_transports.push_back(udp);
-      for (const auto& ip : config.lan.interfaces) {
-        builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
-        qos.wire_protocol().default_unicast_locator_list.push_back(UdpLocator(ip, 0));
-      }
+      // Shared memory beside UDP: the processes of one host exchange their data through it (Fast
+      // DDS keeps only the SHM locators of a peer on this host), UDP carries it between hosts.
+      // The default (data) locators are left to the transports: SHM's, and UDP's on the listed
+      // interfaces (the whitelist). Discovery stays UDP unicast on the listed interfaces.
+      auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+      shm->segment_size(static_cast<std::uint32_t>(config.shm_segment_mib) * 1024u * 1024u);
+      transport.user_transports.push_back(shm);
+      for (const auto& ip : config.lan.interfaces) builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
       for (const auto& ip : config.lan.peers) builtin.initialPeersList.push_back(UdpLocator(ip, 0));
       if (!config.lan.discovery_server.empty()) {
         const auto colon = config.lan.discovery_server.rfind(':');

@@ -1,4 +1,6 @@
 // The launcher: a missing app is refused before anything starts; the first failure stops all.
+// Deployments on hosts: --host runs one host's part and hands its apps the host's participant
+// file; hosts without --host, an unknown host, a command not on PATH are refused naming them.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -43,6 +45,76 @@ TEST(LaunchTest, InvalidDeploymentNamesTheField) {
   const auto r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("processes[1].name: 'a' is used twice"), std::string::npos) << r.output;
+}
+
+TEST(LaunchTest, ACommandRunsFromThePathAndAMissingOneIsRefused) {
+  auto file = WriteDeployment("name: t\nprocesses:\n  - {name: say, command: sh, args: [-c, 'echo from sh'], wait: true}\n");
+  auto r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("launch: started say"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("[say] from sh"), std::string::npos) << r.output;
+
+  file = WriteDeployment("name: t\nprocesses:\n  - {name: ds, command: no_such_command_hpt, wait: true}\n");
+  r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("process 'ds' runs command 'no_such_command_hpt', which is not an executable on PATH"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("started"), std::string::npos) << r.output;
+
+  file = WriteDeployment("name: t\nprocesses:\n  - {name: both, app: frame_check, command: sh, wait: true}\n");
+  r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("processes[0].command: 'sh' and app 'frame_check' are both given"), std::string::npos) << r.output;
+}
+
+TEST(LaunchTest, HostRunsOnlyThatHostsProcessesWithItsParticipantFile) {
+  const auto dir = testing::MakeTempDir();
+  // The "b" host's participant file is invalid: its app fails naming the file's problem, which
+  // shows that the launcher handed it over; the "a" host's process is not started.
+  std::ofstream(dir / "b.yaml") << "transport: lan\nlan: {interfaces: [], peers: [127.0.0.1]}\n";
+  std::ofstream(dir / "a.yaml") << "transport: shm\n";
+  const std::string body = "name: t\nhosts:\n  - {name: a, participant: " + (dir / "a.yaml").string() +
+                           "}\n  - {name: b, participant: " + (dir / "b.yaml").string() +
+                           "}\nprocesses:\n  - {name: on_a, host: a, command: sh, args: [-c, 'echo on a'], wait: true}\n"
+                           "  - {name: on_b, host: b, app: frame_check, args: [--role, check], wait: true}\n";
+  const std::string file = (dir / "deploy.yaml").string();
+  std::ofstream(file) << body;
+  auto r = testing::RunProcess({testing::AppPath("launch"), "--host", "b", file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("lan.interfaces"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("on_a"), std::string::npos) << r.output;
+
+  r = testing::RunProcess({testing::AppPath("launch"), "--host", "a", file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("[on_a] on a"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("on_b"), std::string::npos) << r.output;
+
+  r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("runs on the hosts a, b: choose the part of this machine with --host NAME"), std::string::npos)
+      << r.output;
+  r = testing::RunProcess({testing::AppPath("launch"), "--host", "c", file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--host 'c' is not a host of deployment t (its hosts: a, b)"), std::string::npos) << r.output;
+}
+
+TEST(LaunchTest, HostsAreValidatedByName) {
+  auto file = WriteDeployment(
+      "name: t\nhosts:\n  - {name: a, participant: p.yaml}\n  - {name: a}\n"
+      "processes:\n  - {name: x, host: z, app: frame_check, wait: true}\n  - {name: y, app: frame_check}\n");
+  auto r = testing::RunProcess({testing::AppPath("launch"), "--host", "a", file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("hosts[1].name: 'a' is used twice"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("hosts[1].participant: host 'a' needs a participant file"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("processes[0].host: 'z' is not one of the deployment's hosts (a, a)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("processes[1].host: '' is not one of the deployment's hosts"), std::string::npos) << r.output;
+
+  file = WriteDeployment("name: t\nprocesses:\n  - {name: x, host: a, app: frame_check, wait: true}\n");
+  r = testing::RunProcess({testing::AppPath("launch"), file}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("processes[0].host: 'a' names a host, but the deployment lists no hosts"), std::string::npos)
+      << r.output;
 }
 
 }  // namespace

@@ -7,8 +7,10 @@
 ///  - `shm`: shared memory only. Sends nothing on any network interface. Tests and one-host runs.
 ///  - `loopback`: UDPv4 bound to 127.0.0.1 only, unicast discovery to 127.0.0.1 (no multicast).
 ///  - `lan`: UDPv4 on the named interface addresses with unicast peers, or as a client of a Fast
-///    DDS discovery server (fastdds-tools). The only profile that leaves the host, and only to the
-///    configured addresses.
+///    DDS discovery server (fastdds-tools), and shared memory: the processes of one host
+///    exchange their data over shared memory, UDP carries it between hosts (discovery is UDP
+///    unicast throughout, so each host's own address belongs in `lan.peers` beside the others').
+///    The only profile that leaves the host, and only to the configured addresses.
 /// Builtin transports are always off, so no profile sends multicast discovery. The environment
 /// variable SKIP_DEFAULT_XML_FILE is set to 1 before Fast DDS is first used, so a stray
 /// DEFAULT_FASTRTPS_PROFILES.xml in the working directory is never loaded.
@@ -62,7 +64,8 @@ struct ParticipantConfig {
   std::string name = "hpt";
   /// Transport profile.
   TransportProfile transport = TransportProfile::kShm;
-  /// Shared-memory segment size, MiB, [1, 1024]: must hold several of the largest samples.
+  /// Shared-memory segment size, MiB, [1, 1024] (`shm`, `lan`): must hold several of the largest
+  /// samples.
   int shm_segment_mib = 32;
   /// Unicast discovery probes the well-known ports of participant ids 0..N-1 on each peer
   /// address (`loopback`, `lan`), [1, 100]: at least the number of participants on one host
