@@ -253,6 +253,8 @@ int RunDeployment(const Deployment& d, const std::filesystem::path& bin_dir) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
+  bool any_wait = false;
+  for (const auto& p : d.processes) any_wait = any_wait || p.wait;
   std::vector<Child> children(d.processes.size());
   for (std::size_t i = 0; i < d.processes.size(); ++i) {
     children[i].spec = &d.processes[i];
@@ -288,7 +290,8 @@ int RunDeployment(const Deployment& d, const std::filesystem::path& bin_dir) {
         return 1;
       }
     }
-    bool waiting = false;
+    // Without a `wait` process (a robot-side PC) the launch runs until a signal or a failure.
+    bool waiting = !any_wait;
     for (const auto& c : children) waiting = waiting || (c.spec->wait && c.running);
     if (!waiting) {
       StopAll(children, d.stop_grace_ms);
