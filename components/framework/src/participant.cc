@@ -206,11 +206,15 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
       // Shared memory beside UDP: the processes of one host exchange their data through it (Fast
       // DDS keeps only the SHM locators of a peer on this host), UDP carries it between hosts.
       // The default (data) locators are left to the transports: SHM's, and UDP's on the listed
-      // interfaces (the whitelist). Discovery stays UDP unicast on the listed interfaces.
+      // interfaces (the whitelist). Peer-to-peer discovery stays UDP unicast on the listed
+      // interfaces; a client of a discovery server keeps the transports' metatraffic locators
+      // too (with explicit ones of port 0 a Fast DDS 2.9 client never reaches its server).
       auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
       shm->segment_size(static_cast<std::uint32_t>(config.shm_segment_mib) * 1024u * 1024u);
       transport.user_transports.push_back(shm);
-      for (const auto& ip : config.lan.interfaces) builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
+      if (config.lan.discovery_server.empty()) {
+        for (const auto& ip : config.lan.interfaces) builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
+      }
       for (const auto& ip : config.lan.peers) builtin.initialPeersList.push_back(UdpLocator(ip, 0));
       if (!config.lan.discovery_server.empty()) {
         const auto colon = config.lan.discovery_server.rfind(':');
@@ -259,6 +263,14 @@ Expected<dds::Topic*> ParticipantImpl::AcquireTopic(const std::string& topic_nam
     return it->second.topic;
   }
   if (!registered_types_.count(type_name)) {
+    // A client of a discovery server (`lan.discovery_server`) announces its endpoints without
+    // type objects: Fast DDS 2.9.1's discovery server (fast-discovery-server, the `fastdds
+    // discovery` tool) dereferences a null type identifier when it builds the type of a sequence
+    // it does not know from a type object, and crashes.
+    if (participant_->get_qos().wire_protocol().builtin.discovery_config.discoveryProtocol == rtps::DiscoveryProtocol_t::CLIENT) {
+      type->auto_fill_type_object(false);
+      type->auto_fill_type_information(false);
+    }
     if (type.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       return MakeError(ErrorCode::kInvalidArgument, "type " + type_name + " cannot be registered (another type has this name)");
     }
