@@ -11,16 +11,34 @@
 //   hpt_demo --length-mm 60 --out /tmp/d      (a short run: the first 60 mm of the path)
 //   hpt_demo --path arc --out /tmp/arc        (the arc of section 6, placed in front of the camera)
 //   hpt_demo --scale 6                        (a path beyond the robot's reach: stops safely)
+//   sudo hpt_demo --two-pc --length-mm 60     (split: the client PC and the server PC in two
+//                                              network namespaces joined by a veth pair)
 //
-// Exit codes: 0 the session finished, 1 it stopped early (the reason is printed), 2 bad command
-// line or config, 3 an app is missing, 130 interrupted.
+// With --two-pc (root only) the demo creates two network namespaces joined by a veth pair, the
+// client PC at 10.77.0.1/24 and the server PC at 10.77.0.2/24 (nothing else), and runs each PC's
+// part of the deployment inside its namespace with `ip netns exec NS hpt_launch --host ...`: the
+// emulator, the pty and the adapter on the server PC, the world and the client on the client PC,
+// over the `lan` profile (shared memory inside a PC, UDP between them; unicast peers, or with
+// --discovery server a Fast DDS discovery server on the server PC). The demo's own monitor runs
+// on the client PC (its main thread joins the client namespace before Fast DDS starts). The
+// namespaces are deleted on every way out, Ctrl-C included.
+//
+// Exit codes: 0 the session finished, 1 it stopped early (the reason is printed) or the
+// namespaces could not be made, 2 bad command line or config (--two-pc without root), 3 an app
+// (or for --two-pc, ip or fastdds) is missing, 130 interrupted.
+#include <fcntl.h>
+#include <sched.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <regex>
 #include <thread>
 
 #include "../launch/launcher.h"
@@ -57,6 +75,216 @@ const char* ModeName(std::uint32_t m) {
   }
 }
 
+/// The two PCs of --two-pc: addresses on the veth pair (10.77.0.0/24 only).
+constexpr const char* kClientAddress = "10.77.0.1";
+constexpr const char* kServerAddress = "10.77.0.2";
+/// The discovery server's port on the server PC (--discovery server).
+constexpr int kDiscoveryServerPort = 11811;
+
+std::atomic<int> g_setup_signal{0};
+extern "C" void OnSetupSignal(int sig) { g_setup_signal.store(sig); }
+
+/// Runs `argv` (argv[0] a path), waits; its exit code (127 not started), output into `output`.
+int RunProgram(const std::vector<std::string>& argv, std::string* output) {
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0) return 127;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(fds[1], STDOUT_FILENO);
+    dup2(fds[1], STDERR_FILENO);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  if (pid < 0) {
+    close(fds[0]);
+    return 127;
+  }
+  char buf[1024];
+  for (ssize_t n; (n = read(fds[0], buf, sizeof(buf))) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    output->append(buf, static_cast<std::size_t>(n));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// The client PC's and the server PC's network namespaces joined by a veth pair; the destructor
+/// returns this thread to the namespace it came from and deletes both namespaces (the veth
+/// pair goes with them).
+class TwoPcNamespaces {
+ public:
+  /// Creates the namespaces "hpt-demo-<pid>-client" and "-server" and the veth pair; nullopt
+  /// with `error` set (naming the failed `ip` command and its output) on failure, after
+  /// deleting what it created. First deletes namespaces of earlier demos that were killed.
+  static std::unique_ptr<TwoPcNamespaces> Create(const std::string& ip, std::string* error) {
+    RemoveStale(ip);
+    auto n = std::unique_ptr<TwoPcNamespaces>(new TwoPcNamespaces(ip));
+    if (!n->Build(error)) return nullptr;
+    return n;
+  }
+  TwoPcNamespaces(const TwoPcNamespaces&) = delete;
+  TwoPcNamespaces& operator=(const TwoPcNamespaces&) = delete;
+  ~TwoPcNamespaces() {
+    if (home_fd_ >= 0) {
+      if (setns(home_fd_, CLONE_NEWNET) != 0) std::fprintf(stderr, "demo: cannot return to the host's namespace: %s\n", std::strerror(errno));
+      close(home_fd_);
+    }
+    for (const auto& ns : created_) {
+      std::string out;
+      if (RunProgram({ip_, "netns", "del", ns}, &out) != 0) std::fprintf(stderr, "demo: ip netns del %s: %s", ns.c_str(), out.c_str());
+    }
+    if (!created_.empty()) std::printf("demo: deleted the network namespaces %s and %s\n", client_.c_str(), server_.c_str());
+  }
+
+  /// Moves the calling thread (and the threads it starts from now on) into the client PC's
+  /// namespace; false with `error` set on failure.
+  bool EnterClient(std::string* error) {
+    home_fd_ = open("/proc/self/ns/net", O_RDONLY | O_CLOEXEC);
+    const int fd = open(("/run/netns/" + client_).c_str(), O_RDONLY | O_CLOEXEC);
+    const bool ok = home_fd_ >= 0 && fd >= 0 && setns(fd, CLONE_NEWNET) == 0;
+    if (!ok) *error = "cannot join the network namespace " + client_ + ": " + std::strerror(errno);
+    if (fd >= 0) close(fd);
+    return ok;
+  }
+
+  const std::string& client() const { return client_; }
+  const std::string& server() const { return server_; }
+
+  /// Bytes the client PC's end of the veth has sent and received so far (`ip -s link`); -1
+  /// where unreadable.
+  std::pair<long long, long long> ClientTrafficBytes() const {
+    std::string out;
+    RunProgram({ip_, "-j", "-s", "-n", client_, "link", "show", "dev", veth_client_}, &out);
+    auto bytes = [&](const char* dir) {
+      std::smatch m;
+      const std::regex re(std::string("\"") + dir + "\":\\{\"bytes\":([0-9]+)");
+      return std::regex_search(out, m, re) ? std::stoll(m[1].str()) : -1LL;
+    };
+    return {bytes("tx"), bytes("rx")};
+  }
+
+ private:
+  explicit TwoPcNamespaces(std::string ip) : ip_(std::move(ip)) {
+    const std::string pid = std::to_string(getpid());
+    client_ = "hpt-demo-" + pid + "-client";
+    server_ = "hpt-demo-" + pid + "-server";
+    veth_client_ = "hd" + pid + "c";  // interface names: at most 15 characters
+    veth_server_ = "hd" + pid + "s";
+  }
+
+  bool Ip(const std::vector<std::string>& args, std::string* error) {
+    std::vector<std::string> argv{ip_};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::string out;
+    if (RunProgram(argv, &out) == 0) return true;
+    std::string cmd = "ip";
+    for (const auto& a : args) cmd += " " + a;
+    *error = cmd + " failed: " + out;
+    return false;
+  }
+
+  bool Build(std::string* error) {
+    for (const auto& ns : {client_, server_}) {
+      if (!Ip({"netns", "add", ns}, error)) return false;
+      created_.push_back(ns);
+    }
+    return Ip({"link", "add", veth_client_, "netns", client_, "type", "veth", "peer", "name", veth_server_, "netns", server_},
+              error) &&
+           Ip({"-n", client_, "addr", "add", std::string(kClientAddress) + "/24", "dev", veth_client_}, error) &&
+           Ip({"-n", server_, "addr", "add", std::string(kServerAddress) + "/24", "dev", veth_server_}, error) &&
+           Ip({"-n", client_, "link", "set", "lo", "up"}, error) && Ip({"-n", server_, "link", "set", "lo", "up"}, error) &&
+           Ip({"-n", client_, "link", "set", veth_client_, "up"}, error) &&
+           Ip({"-n", server_, "link", "set", veth_server_, "up"}, error) && WaitUntilUp(error);
+  }
+
+  // Waits until both ends of the veth are operationally up (carrier on both sides): before that
+  // their addresses are not offered to programs (Fast DDS filters out its interface whitelist).
+  bool WaitUntilUp(std::string* error) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (true) {
+      bool up = true;
+      for (const auto& [ns, veth] : {std::pair{client_, veth_client_}, std::pair{server_, veth_server_}}) {
+        std::string out;
+        RunProgram({ip_, "-j", "-n", ns, "link", "show", "dev", veth}, &out);
+        up = up && out.find("\"operstate\":\"UP\"") != std::string::npos;
+      }
+      if (up) return true;
+      if (std::chrono::steady_clock::now() > deadline) {
+        *error = "the veth pair " + veth_client_ + " / " + veth_server_ + " did not come up within 10 s";
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  // Namespaces of a demo that was killed (SIGKILL leaves them): this prefix, a pid that is gone.
+  static void RemoveStale(const std::string& ip) {
+    std::error_code ec;
+    static const std::regex kOurs("hpt-demo-([0-9]+)-(client|server)");
+    for (const auto& entry : std::filesystem::directory_iterator("/run/netns", ec)) {
+      const std::string name = entry.path().filename().string();
+      std::smatch m;
+      if (!std::regex_match(name, m, kOurs)) continue;
+      const pid_t pid = static_cast<pid_t>(std::stol(m[1].str()));
+      if (pid == getpid() || kill(pid, 0) == 0 || errno != ESRCH) continue;
+      std::string out;
+      RunProgram({ip, "netns", "del", name}, &out);
+    }
+  }
+
+  std::string ip_;
+  std::string client_, server_, veth_client_, veth_server_;
+  std::vector<std::string> created_;
+  int home_fd_ = -1;
+};
+
+/// A process of the demo's deployments.
+hpt::apps::ProcessSpec MakeProcess(std::string name, std::string app, std::vector<std::string> args, bool wait,
+                                   int start_delay_ms, std::string host, std::string command = "") {
+  hpt::apps::ProcessSpec p;
+  p.name = std::move(name);
+  p.app = std::move(app);
+  p.args = std::move(args);
+  p.wait = wait;
+  p.start_delay_ms = start_delay_ms;
+  p.host = std::move(host);
+  p.command = std::move(command);
+  return p;
+}
+
+/// iproute2's ip, or empty.
+std::string FindIp() {
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
+    if (access(p, X_OK) == 0) return p;
+  }
+  return {};
+}
+
+/// A PC's participant: the `lan` profile on its own address, unicast peers (its own address,
+/// so that its processes find each other, and the other PC's), or a client of the discovery
+/// server on the server PC.
+hpt::framework::ParticipantConfig PcParticipant(int domain, const std::string& own, const std::string& other,
+                                                bool discovery_server) {
+  hpt::framework::ParticipantConfig c;
+  c.domain_id = domain;
+  c.transport = hpt::framework::TransportProfile::kLan;
+  c.lan.interfaces = {own};
+  if (discovery_server) {
+    c.lan.discovery_server = std::string(kServerAddress) + ":" + std::to_string(kDiscoveryServerPort);
+  } else {
+    c.lan.peers = {own, other};
+  }
+  return c;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,7 +293,8 @@ int main(int argc, char** argv) {
   std::string bin_dir, path_kind, csv_file;
   double length_mm = -1, speed_mm_s = -1, scale = -1, timeout_s = 400;
   int domain = -1;
-  bool no_playback = false;
+  bool no_playback = false, two_pc = false;
+  std::string discovery = "peers";
   app.add_option("--out", out_dir, "output folder (created)");
   app.add_option("--session", session_path, "session file (keys of SessionConfig)");
   app.add_option("--path", path_kind,
@@ -78,8 +307,30 @@ int main(int argc, char** argv) {
   app.add_option("--timeout-s", timeout_s, "stop everything after this long, s");
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
   app.add_flag("--no-playback", no_playback, "teach only");
+  app.add_flag("--two-pc", two_pc,
+               "split: the client PC (10.77.0.1) and the server PC (10.77.0.2) in two network namespaces joined "
+               "by a veth pair (root only; deleted at the end)");
+  app.add_option("--discovery", discovery,
+                 "with --two-pc: peers (unicast discovery) or server (a Fast DDS discovery server on the server PC)")
+      ->check(hpt::cli::IsMember({"peers", "server"}));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+  std::string ip;
+  if (two_pc) {
+    if (geteuid() != 0) {
+      std::fprintf(stderr, "demo: --two-pc needs root: it creates two network namespaces and a veth pair (uid %d)\n",
+                   static_cast<int>(geteuid()));
+      return 2;
+    }
+    ip = FindIp();
+    if (ip.empty()) {
+      std::fprintf(stderr, "demo: --two-pc needs iproute2's ip (none in /usr/sbin, /sbin, /usr/bin, /bin)\n");
+      return 3;
+    }
+  } else if (discovery != "peers") {
+    std::fprintf(stderr, "demo: --discovery %s: only with --two-pc\n", discovery.c_str());
+    return 2;
+  }
 
   auto session = hpt::LoadConfig<hpt::client::SessionConfig>(session_path);
   if (!session) {
@@ -138,38 +389,119 @@ int main(int argc, char** argv) {
   acfg.realtime_priority = kLinkPriority;
   const auto f_session = out / "session.yaml", f_part = out / "participant.yaml", f_adapter = out / "adapter.yaml",
              f_deploy = out / "deployment.yaml";
-  for (auto s : {hpt::SaveConfig(f_session, *session), hpt::SaveConfig(f_part, pcfg), hpt::SaveConfig(f_adapter, acfg)}) {
+  // --two-pc: one participant file per PC (the lan profile on its veth address).
+  const bool use_discovery_server = discovery == "server";
+  const auto f_part_client = out / "participant_client.yaml", f_part_server = out / "participant_server.yaml";
+  const auto pcfg_client = PcParticipant(domain, kClientAddress, kServerAddress, use_discovery_server);
+  const auto pcfg_server = PcParticipant(domain, kServerAddress, kClientAddress, use_discovery_server);
+  for (auto s : {hpt::SaveConfig(f_session, *session), hpt::SaveConfig(f_adapter, acfg),
+                 two_pc ? hpt::SaveConfig(f_part_client, pcfg_client) : hpt::SaveConfig(f_part, pcfg),
+                 two_pc ? hpt::SaveConfig(f_part_server, pcfg_server) : hpt::Ok()}) {
     if (!s) {
       std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
       return 2;
     }
   }
+  // One host: every process gets the participant file. Two PCs: each process names its host,
+  // and the host's launcher gives it that host's file.
+  const std::vector<std::string> participant_args =
+      two_pc ? std::vector<std::string>{} : std::vector<std::string>{"--participant", f_part.string()};
+  auto with_participant = [&](std::vector<std::string> args) {
+    args.insert(args.end(), participant_args.begin(), participant_args.end());
+    return args;
+  };
+  const std::string server_host = two_pc ? "server" : "", client_host = two_pc ? "client" : "";
   hpt::apps::Deployment d;
   d.name = "teach demo";
   d.stop_grace_ms = 4000;
-  d.processes.push_back({"robot", "puma_sim", {"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}, false, 0});
+  if (two_pc) {
+    d.hosts = {{"client", f_part_client.string()}, {"server", f_part_server.string()}};
+    if (use_discovery_server) {
+      d.processes.push_back(MakeProcess("discovery", "",
+                                        {"discovery", "-i", "0", "-l", kServerAddress, "-p", std::to_string(kDiscoveryServerPort)},
+                                        false, 0, server_host, "fastdds"));
+    }
+  }
+  d.processes.push_back(MakeProcess("robot", "puma_sim",
+                                    with_participant({"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}), false,
+                                    use_discovery_server ? 500 : 0, server_host));
   const std::string chain = std::to_string(kChainPriority);
-  d.processes.push_back({"server", "alter_adapter",
-                         {"--device", pty, "--config", f_adapter.string(), "--participant", f_part.string(),
-                          "--process-rt-priority", chain},
-                         false, 700});
-  d.processes.push_back({"world", "world",
-                         {"--config", f_session.string(), "--participant", f_part.string(), "--rt-priority", chain}, false, 0});
-  d.processes.push_back({"client", "client",
-                         {"--config", f_session.string(), "--participant", f_part.string(), "--out", out.string(),
-                          "--rt-priority", chain},
-                         true, 0});
+  d.processes.push_back(MakeProcess("server", "alter_adapter",
+                                    with_participant({"--device", pty, "--config", f_adapter.string(),
+                                                      "--process-rt-priority", chain}),
+                                    false, 700, server_host));
+  d.processes.push_back(MakeProcess("world", "world", with_participant({"--config", f_session.string(), "--rt-priority", chain}),
+                                    false, 0, client_host));
+  d.processes.push_back(MakeProcess("client", "client",
+                                    with_participant({"--config", f_session.string(), "--out", out.string(), "--rt-priority", chain}),
+                                    true, 0, client_host));
   if (auto s = hpt::SaveConfig(f_deploy, d); !s) {
     std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
     return 2;
   }
-  if (auto s = hpt::apps::CheckApps(d, bin_dir); !s) {
+  // What the demo's launcher runs: the deployment itself, or with --two-pc each PC's part in its
+  // namespace (`ip netns exec NS hpt_launch --host NAME deployment.yaml`), the server PC first.
+  hpt::apps::Deployment run = d;
+  std::unique_ptr<TwoPcNamespaces> namespaces;
+  if (two_pc) {
+    for (const char* host : {"server", "client"}) {
+      auto part = hpt::apps::SelectHost(d, host);
+      if (!part) {
+        std::fprintf(stderr, "demo: %s\n", part.error().ToString().c_str());
+        return 2;
+      }
+      if (auto s = hpt::apps::CheckApps(*part, bin_dir); !s) {
+        std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
+        return 3;
+      }
+    }
+    // Ctrl-C from here on ends in the clean-up below; the launcher installs its own handler.
+    struct sigaction sa {};
+    sa.sa_handler = OnSetupSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    std::string error;
+    namespaces = TwoPcNamespaces::Create(ip, &error);
+    if (!namespaces) {
+      std::fprintf(stderr, "demo: --two-pc: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("demo: two PCs: network namespace %s (client PC, %s/24) and %s (server PC, %s/24), joined by a veth pair; "
+                "discovery %s\n",
+                namespaces->client().c_str(), kClientAddress, namespaces->server().c_str(), kServerAddress,
+                use_discovery_server ? "through a Fast DDS discovery server on the server PC, port 11811"
+                                     : "by unicast peers");
+    if (!namespaces->EnterClient(&error)) {
+      std::fprintf(stderr, "demo: --two-pc: %s\n", error.c_str());
+      return 1;
+    }
+    const std::string launch_app = (std::filesystem::path(bin_dir) / "hpt_launch").string();
+    run.hosts.clear();
+    run.processes.clear();
+    run.name = "teach demo on two PCs";
+    // Longer than each PC's launcher takes to stop its own processes (SIGINT, then SIGKILL).
+    run.stop_grace_ms = d.stop_grace_ms + 3000;
+    const std::vector<std::pair<std::string, std::string>> pcs{{"server", namespaces->server()},
+                                                               {"client", namespaces->client()}};
+    for (const auto& [pc, ns] : pcs) {
+      run.processes.push_back(MakeProcess(pc + " PC", "",
+                                          {"netns", "exec", ns, launch_app, "--bin-dir", bin_dir, "--host", pc, f_deploy.string()},
+                                          pc == "client", pc == "client" ? 700 : 0, "", ip));
+    }
+    if (g_setup_signal.load() != 0) {
+      std::printf("demo: signal %d: stopping\n", g_setup_signal.load());
+      return 130;
+    }
+  } else if (auto s = hpt::apps::CheckApps(d, bin_dir); !s) {
     std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
     return 3;
   }
 
-  pcfg.name = "demo_monitor";
-  auto participant = hpt::framework::Participant::Create(pcfg);
+  // The monitor: on the client PC with --two-pc (this thread is in its namespace now).
+  hpt::framework::ParticipantConfig monitor_cfg = two_pc ? pcfg_client : pcfg;
+  monitor_cfg.name = "demo_monitor";
+  auto participant = hpt::framework::Participant::Create(monitor_cfg);
   if (!participant) {
     std::fprintf(stderr, "demo: %s\n", participant.error().ToString().c_str());
     return 2;
@@ -191,7 +523,7 @@ int main(int argc, char** argv) {
   std::atomic<bool> finished{false};
   int launch_code = 0;
   std::thread launch([&] {
-    launch_code = hpt::apps::RunDeployment(d, bin_dir);
+    launch_code = hpt::apps::RunDeployment(run, bin_dir);
     finished = true;
   });
   const auto start = std::chrono::steady_clock::now();
@@ -221,6 +553,10 @@ int main(int argc, char** argv) {
   }
   launch.join();
 
+  if (namespaces) {
+    const auto [tx, rx] = namespaces->ClientTrafficBytes();
+    std::printf("demo: the veth between the PCs carried %lld bytes client -> server, %lld bytes server -> client\n", tx, rx);
+  }
   const hpt::demo::MonitorData data = (*monitor)->Snapshot();
   auto taught = hpt::path_store::ReadPathCsv(out / "taught_path.csv");
   if (!taught) {
@@ -230,8 +566,10 @@ int main(int argc, char** argv) {
   }
   taught->of = session->path_store.recorder.record_of;  // the file does not say what it records
   const auto report = hpt::demo::Analyse(data, *taught, tool.X_F_T(), session->path_store.recorder.recording_delay_cycles);
-  const std::string headline = launch_code == 0 ? "demo: the session finished"
-                                                : "demo: the session stopped early (launcher exit " +
+  const std::string layout =
+      two_pc ? std::string(" on two PCs (veth, ") + (use_discovery_server ? "discovery server" : "unicast peers") + ")" : "";
+  const std::string headline = launch_code == 0 ? "demo: the session finished" + layout
+                                                : "demo: the session stopped early" + layout + " (launcher exit " +
                                                       std::to_string(launch_code) + "); see the client's last lines above";
   auto summary = hpt::demo::WriteReport(out, report, headline);
   if (!summary) {

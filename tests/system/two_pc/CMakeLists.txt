@@ -1,0 +1,13 @@
+# The teaching session split over two "PCs": hpt_demo --two-pc puts the client PC and the server
+# PC in two network namespaces joined by a veth pair (10.77.0.1, 10.77.0.2) and runs each part
+# with hpt_launch --host. Root and `ip netns` are needed; without them the tests say so and skip.
+# REALTIME: they run in real time.
+hpt_add_test(NAME two_pc_system_test
+  SOURCES two_pc_system_test.cc
+  LABELS system
+  TIMEOUT 300
+  REALTIME)
+add_dependencies(two_pc_system_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch)
+
+# The lan profile on 127.0.0.1: shared memory inside a host, UDP unicast discovery (no root).
+hpt_add_test(NAME lan_profile_test SOURCES lan_profile_test.cc DEPS hpt::framework LABELS system TIMEOUT 60)
