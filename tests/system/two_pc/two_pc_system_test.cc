@@ -196,6 +196,13 @@ TEST(TwoPcSystemTest, ADeploymentNamingAnUnknownHostOrAHostItLacksIsRefused) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("choose the part of this machine with --host NAME"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("started"), std::string::npos) << r.output;
+  const std::string teach_ds = testing::SourceDir().string() + "/config/two_pc/teach_discovery_server.yaml";
+  r = RunProcess({AppPath("launch"), "--host", "robot", teach_ds}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--host 'robot' is not a host of deployment teach two PCs, discovery server (its hosts: client, "
+                          "server)"),
+            std::string::npos)
+      << r.output;
 }
 
 }  // namespace

@@ -10,7 +10,9 @@
 ///    DDS discovery server (fastdds-tools), and shared memory: the processes of one host
 ///    exchange their data over shared memory, UDP carries it between hosts (discovery is UDP
 ///    unicast throughout, so each host's own address belongs in `lan.peers` beside the others').
-///    The only profile that leaves the host, and only to the configured addresses.
+///    A client of a discovery server announces its endpoints without type objects (Fast DDS
+///    2.9.1's server crashes on them). The only profile that leaves the host, and only to the
+///    configured addresses.
 /// Builtin transports are always off, so no profile sends multicast discovery. The environment
 /// variable SKIP_DEFAULT_XML_FILE is set to 1 before Fast DDS is first used, so a stray
 /// DEFAULT_FASTRTPS_PROFILES.xml in the working directory is never loaded.
