@@ -3,7 +3,12 @@
 // file; hosts without --host, an unknown host, a command not on PATH are refused naming them.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
+#include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "hpt/testing/env.h"
 #include "hpt/testing/process.h"
@@ -115,6 +120,29 @@ TEST(LaunchTest, HostsAreValidatedByName) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("processes[0].host: 'a' names a host, but the deployment lists no hosts"), std::string::npos)
       << r.output;
+}
+
+TEST(LaunchTest, AHostPartWithoutAWaitProcessRunsUntilStopped) {
+  const auto dir = testing::MakeTempDir();
+  std::ofstream(dir / "a.yaml") << "transport: shm\n";
+  // The process marks that it runs, and again a while later: a launcher that ended the part at
+  // once would have stopped it before the second mark.
+  const auto marker = dir / "still_running";
+  const std::string file = (dir / "deploy.yaml").string();
+  std::ofstream(file) << "name: t\nhosts:\n  - {name: robot_pc, participant: " << (dir / "a.yaml").string()
+                      << "}\nprocesses:\n  - {name: arm, host: robot_pc, command: sh, args: [-c, 'sleep 0.5; touch " << marker.string()
+                      << "; exec sleep 60']}\n";
+  auto launch = testing::Process::Start({testing::AppPath("launch"), "--host", "robot_pc", file});
+  const auto deadline = std::chrono::steady_clock::now() + seconds(20);
+  while (!std::filesystem::exists(marker) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(std::filesystem::exists(marker)) << "the process was stopped (or never ran)";
+  launch.Signal(SIGINT);
+  const auto r = launch.Wait(seconds(30));
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("launch: signal 2: stopping every process"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("finished"), std::string::npos) << "it must not end by itself: " << r.output;
 }
 
 }  // namespace
