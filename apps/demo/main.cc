@@ -71,6 +71,7 @@ const char* ModeName(std::uint32_t m) {
     case hpt::msg::kControlPositionOnly: return "position-only";
     case hpt::msg::kControlLostHold: return "lost (hold)";
     case hpt::msg::kControlLostReturn: return "lost (return)";
+    case hpt::msg::kControlLinkLost: return "link lost";
     default: return "?";
   }
 }
