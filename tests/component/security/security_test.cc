@@ -258,9 +258,17 @@ TEST_F(SecurityTest, ImageOverSecuredSharedMemory) {
   image->width() = 640;
   image->height() = 480;
   for (std::size_t i = 0; i < 640; ++i) image->data()[i] = static_cast<std::uint8_t>(i * 7);
-  ASSERT_TRUE((*pub)->Publish(*image));
+  // Images are best effort, and a writer may match before the reader's crypto tokens have
+  // arrived (a sample sent then is dropped): send again every 100 ms until one arrives.
   std::unique_lock<std::mutex> lock(mutex);
-  ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(10), [&] { return !first_row.empty(); }));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (first_row.empty() && std::chrono::steady_clock::now() < deadline) {
+    lock.unlock();
+    ASSERT_TRUE((*pub)->Publish(*image));
+    lock.lock();
+    cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return !first_row.empty(); });
+  }
+  ASSERT_FALSE(first_row.empty()) << "no image in 10 s";
   for (std::size_t i = 0; i < 640; ++i) ASSERT_EQ(first_row[i], static_cast<std::uint8_t>(i * 7)) << "pixel " << i;
 }
 
@@ -302,8 +310,9 @@ TEST_F(SecurityTest, PayloadIsNotInClearOnTheWire) {
     auto pub = client->CreatePublisher<msg::FlangeScrew>(topics::kFlangeScrew);
     ASSERT_TRUE(sub && pub);
     ASSERT_TRUE((*pub)->WaitForMatch(1, testing::kMatchTimeoutNs));
+    // Commands keep the last sample only: of five in a row, at least the last arrives.
     for (int i = 0; i < 5; ++i) ASSERT_TRUE((*pub)->Publish(secret));
-    ASSERT_TRUE(got.WaitFor(5));
+    ASSERT_TRUE(got.WaitFor(1));
     EXPECT_EQ(got.samples()[0].v_mm_s(), secret.v_mm_s());
   }
   const auto all = sniffer->Payloads();
