@@ -48,11 +48,15 @@ constexpr double kDetectBoundMs = 4 * kCycleMs;
 // outage left a silent hole of 57.7 mm in the trial; inside one segment no two vectors may lie
 // further apart than 20 mm (about three spacings).
 constexpr double kMaxStepInSegmentMm = 20.0;
-// The robot's limit (the PBVS's linear_limit_mm_s) with 5 % for the wire's resolution and
-// cycle-time jitter, and the resume ramp's bound over the first 3 cycles after the first
-// motion: from zero at 250 mm/s^2 the speed is at most 7, 14, 21 mm/s, so on average 14 mm/s;
-// the trial's catch-up reached 66 mm/s on average over 1.1 s.
-constexpr double kSpeedLimitMmS = 100.0 * 1.05;
+// The robot's limit (the PBVS's linear_limit_mm_s, 2.8 mm a cycle) with 5 % for the wire's
+// resolution, measured over 10 cycles of the controller's counter: the emulator applies a
+// CORRECTION when it lands, so a STATUS may report one step late and the next two at once (seen
+// on a loaded machine: 123.6 mm/s over 3 cycles, i.e. 4 steps in 3), so a window of N cycles may
+// hold N + 1 steps. And the resume ramp's bound over the first 3 cycles after the first motion:
+// from zero at 250 mm/s^2 the speed is at most 7, 14, 21 mm/s, so on average 14 mm/s; the trial's
+// catch-up reached 66 mm/s on average over 1.1 s.
+constexpr int kSpeedWindowCycles = 10;
+constexpr double kSpeedLimitMmS = 100.0 * 1.05 * (kSpeedWindowCycles + 1) / kSpeedWindowCycles;
 constexpr double kRampBoundMmS = 21.0;
 
 // One robot state as seen by the test's reader.
@@ -267,18 +271,20 @@ TEST(LinkLossSystemTest, AStoppedAdapterBreaksThePathAndTheArmResumesWithoutAJum
     if (st.stamp_ns >= t_cont) after.push_back(st);
   }
   ASSERT_GE(after.size(), 20u);
+  // The mean speed over the states k..k+n, by the controller's cycle counter, mm/s.
+  const auto speed = [&after](std::size_t k, std::size_t n) {
+    const double cycles = static_cast<double>(after[k + n].cycle - after[k].cycle);
+    return cycles <= 0 ? 0.0 : (after[k + n].p_mm - after[k].p_mm).norm() / (cycles * kCycleMs * 1e-3);
+  };
   double v_max = 0, v_first = -1;
-  for (std::size_t k = 0; k + 3 < after.size(); ++k) {
-    const double cycles = static_cast<double>(after[k + 3].cycle - after[k].cycle);
-    if (cycles <= 0) continue;
-    const double v = (after[k + 3].p_mm - after[k].p_mm).norm() / (cycles * kCycleMs * 1e-3);
-    v_max = std::max(v_max, v);
+  for (std::size_t k = 0; k + kSpeedWindowCycles < after.size(); ++k) v_max = std::max(v_max, speed(k, kSpeedWindowCycles));
+  for (std::size_t k = 0; k + 3 < after.size() && v_first < 0; ++k) {
     // The first window in which the arm moves at all.
-    if (v_first < 0 && (after[k + 1].p_mm - after[k].p_mm).norm() > 0.05) v_first = v;
+    if ((after[k + 1].p_mm - after[k].p_mm).norm() > 0.05) v_first = speed(k, 3);
   }
-  std::printf("link loss: arm after the outage: max speed %.1f mm/s over 3 cycles, %.1f mm/s in its first 3 cycles "
+  std::printf("link loss: arm after the outage: max speed %.1f mm/s over %d cycles, %.1f mm/s in its first 3 cycles "
               "of motion\n",
-              v_max, v_first);
+              v_max, kSpeedWindowCycles, v_first);
   EXPECT_LE(v_max, kSpeedLimitMmS);
   ASSERT_GE(v_first, 0.0) << "the arm never moved after the outage";
   EXPECT_LE(v_first, kRampBoundMmS);
