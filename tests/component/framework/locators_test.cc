@@ -2,7 +2,6 @@
 // metatraffic or user data, unicast or multicast.
 #include <gtest/gtest.h>
 
-#include "hpt/msg/robot.h"
 #include "hpt/testing/dds.h"
 
 namespace hpt {
@@ -18,15 +17,7 @@ void ExpectOnlyLocalLocators(framework::TransportProfile profile, const char* ex
   auto a = testing::MakeTestParticipant("loc_a", profile);
   auto b = testing::MakeTestParticipant("loc_b", profile);
   ASSERT_TRUE(a && b);
-  const auto t = testing::TestTopic(framework::topics::kRobotState);
-  testing::Collector<msg::RobotState> got;
-  auto sub = b->CreateSubscriber<msg::RobotState>(t, got.Handler());
-  auto pub = a->CreatePublisher<msg::RobotState>(t);
-  ASSERT_TRUE(sub && pub);
-  ASSERT_TRUE((*pub)->WaitForMatch(1, testing::kMatchTimeoutNs)) << "no discovery with this profile";
-  ASSERT_TRUE((*sub)->WaitForMatch(1, testing::kMatchTimeoutNs)) << "no discovery with this profile";
-  ASSERT_TRUE((*pub)->Publish(msg::RobotState{}));
-  ASSERT_TRUE(got.WaitFor(1)) << "no delivery with this profile";
+  ASSERT_NO_FATAL_FAILURE(testing::ExpectOneSampleDelivered(*a, *b, "this profile"));
 
   for (const auto& participant : {a, b}) {
     const auto locators = participant->DiscoveredLocators();

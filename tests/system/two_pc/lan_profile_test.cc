@@ -6,7 +6,6 @@
 // is multicast; and a sample is delivered. Needs no root.
 #include <gtest/gtest.h>
 
-#include "hpt/msg/robot.h"
 #include "hpt/testing/dds.h"
 
 namespace hpt {
@@ -32,15 +31,7 @@ TEST(LanProfileTest, ParticipantsOfOneHostAnnounceSharedMemoryAndDiscoverOverUni
   auto a = MakeLanParticipant("lan_a");
   auto b = MakeLanParticipant("lan_b");
   ASSERT_TRUE(a && b);
-  const auto t = testing::TestTopic(framework::topics::kRobotState);
-  testing::Collector<msg::RobotState> got;
-  auto sub = b->CreateSubscriber<msg::RobotState>(t, got.Handler());
-  auto pub = a->CreatePublisher<msg::RobotState>(t);
-  ASSERT_TRUE(sub && pub);
-  ASSERT_TRUE((*pub)->WaitForMatch(1, testing::kMatchTimeoutNs)) << "no discovery with the lan profile";
-  ASSERT_TRUE((*sub)->WaitForMatch(1, testing::kMatchTimeoutNs)) << "no discovery with the lan profile";
-  ASSERT_TRUE((*pub)->Publish(msg::RobotState{}));
-  ASSERT_TRUE(got.WaitFor(1)) << "no delivery with the lan profile";
+  ASSERT_NO_FATAL_FAILURE(testing::ExpectOneSampleDelivered(*a, *b, "the lan profile"));
 
   for (const auto& participant : {a, b}) {
     bool endpoint_shm = false, endpoint_udp = false, participant_shm = false, participant_udp = false,

@@ -7,9 +7,13 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
 #include "hpt/testing/env.h"
 
 namespace hpt::testing {
@@ -68,5 +72,21 @@ class Collector {
 
 /// Ten seconds, the default wait for matching and data.
 constexpr TimeNs kMatchTimeoutNs = 10 * kNsPerSecond;
+
+/// Sends one robot state from `from` to `to` on a test topic; a fatal failure unless the two
+/// discover each other and it arrives (call it inside ASSERT_NO_FATAL_FAILURE). `profile` names
+/// the transport setting in the failure messages.
+inline void ExpectOneSampleDelivered(framework::Participant& from, framework::Participant& to,
+                                     const std::string& profile) {
+  const auto t = TestTopic(framework::topics::kRobotState);
+  Collector<msg::RobotState> got;
+  auto sub = to.CreateSubscriber<msg::RobotState>(t, got.Handler());
+  auto pub = from.CreatePublisher<msg::RobotState>(t);
+  ASSERT_TRUE(sub && pub);
+  ASSERT_TRUE((*pub)->WaitForMatch(1, kMatchTimeoutNs)) << "no discovery with " << profile;
+  ASSERT_TRUE((*sub)->WaitForMatch(1, kMatchTimeoutNs)) << "no discovery with " << profile;
+  ASSERT_TRUE((*pub)->Publish(msg::RobotState{}));
+  ASSERT_TRUE(got.WaitFor(1)) << "no delivery with " << profile;
+}
 
 }  // namespace hpt::testing
