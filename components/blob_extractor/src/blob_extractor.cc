@@ -70,9 +70,6 @@ int BlobExtractor::NextOnInRow(const std::uint8_t* row, int u, int u1) const {
 
 bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, BlobSet* stats, Blob* blob) {
   const int w = img.width_px;
-  const int half = config_.window_px / 2;
-  const int wu0 = u_start - half, wu1 = wu0 + config_.window_px;  // window [wu0, wu1) x [wv0, wv1)
-  const int wv0 = v_start - half, wv1 = wv0 + config_.window_px;
   const int h = CrossHalf(config_.cross);
   const bool invert = config_.invert;
   const int level = config_.threshold_dn;
@@ -126,9 +123,6 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
         continue;
       }
       if (!IsOn(img, a, b)) continue;
-      // A shape leaving the propagation window is rejected, but still filled to its end so that
-      // no remnant of it is taken for a blob later.
-      if (a < wu0 || a >= wu1 || b < wv0 || b >= wv1) truncated = true;
       const std::int32_t q = b * w + a;
       if (visited_[static_cast<std::size_t>(q)] == stamp_) continue;
       visited_[static_cast<std::size_t>(q)] = stamp_;
@@ -142,6 +136,13 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
   }
   if (truncated) {
     ++stats->rejected_truncated;
+    return false;
+  }
+  // The propagation window holds the shape wherever the scan first met it: the test is the
+  // shape's extent, so it does not depend on the row phase. A shape too large for it was still
+  // filled to its end, so no remnant of it is taken for a blob later.
+  if (umax - umin + 1 > config_.window_px || vmax - vmin + 1 > config_.window_px) {
+    ++stats->rejected_too_large;
     return false;
   }
   if (n < config_.min_area_px || n > config_.max_area_px) {

@@ -291,7 +291,7 @@ TEST(BlobExtractorTest, LargeBrightAreasAreRejectedAsTruncatedOrTooLarge) {
   BlobSet s;
   ASSERT_TRUE(ex->Extract(View(img, 640, 480), &s));
   EXPECT_EQ(s.count, 6);
-  EXPECT_GE(s.rejected_truncated, 1);
+  EXPECT_EQ(s.rejected_too_large, 1);
 }
 
 TEST(BlobExtractorTest, RowMaskHidesTheMaskedRows) {
@@ -544,6 +544,43 @@ TEST(BlobExtractorTest, SharedIndependentFramesGiveSixBlobsNearTheProjectedCentr
               max_err, std::sqrt(s2_binary / n));
   EXPECT_LE(rms, kRmsTolPx);
   EXPECT_LE(max_err, kMaxTolPx);
+}
+
+}  // namespace
+}  // namespace hpt::blob_extractor
+
+namespace hpt::blob_extractor {
+namespace {
+
+// A shape wider than half the propagation window but inside it is accepted wherever the row scan
+// first meets it: the window test is the shape's extent, not its distance from the first pixel
+// met (which, at the shape's left edge, made a 50 px shape in a 96 px window depend on the scan
+// phase). A shape wider than the window is rejected as too large at every phase.
+TEST(BlobExtractorTest, TheWindowBoundsTheShapesExtentWhereverTheScanMeetsIt) {
+  BlobExtractorConfig cfg;
+  cfg.window_px = 64;
+  cfg.max_area_px = 64 * 64;
+  cfg.tracking = false;
+  auto ex = MakeExtractor(cfg);
+  RenderOptions opt;
+  opt.noise_dn = 0.0;
+  for (int phase = 0; phase < 5; ++phase) {
+    // Radius 24 px: 49-50 px wide, more than half of 64.
+    const Disc fits{320.3 + 0.2 * phase, 200.0 + phase, 24.0};
+    const auto img = RenderDiscs({fits}, opt);
+    BlobSet s;
+    ASSERT_TRUE(ex->Extract(View(img, 640, 480), &s));
+    ASSERT_EQ(s.count, 1) << "phase " << phase << ": too large " << s.rejected_too_large << ", truncated "
+                          << s.rejected_truncated;
+    EXPECT_NEAR(s.blobs[0].u_grey_px, fits.u_px, 0.05);
+    EXPECT_NEAR(s.blobs[0].v_grey_px, fits.v_px, 0.05);
+    // Radius 34 px: about 69 px wide, more than the window.
+    const Disc too_wide{320.3, 200.0 + phase, 34.0};
+    const auto big = RenderDiscs({too_wide}, opt);
+    ASSERT_TRUE(ex->Extract(View(big, 640, 480), &s));
+    EXPECT_EQ(s.count, 0) << "phase " << phase;
+    EXPECT_EQ(s.rejected_too_large, 1) << "phase " << phase;
+  }
 }
 
 }  // namespace

@@ -11,13 +11,13 @@
 ///  1. Rows are scanned with a vectorised threshold test. Only every (2h+1)-th row is scanned
 ///     (h = cross half-length): a seed's vertical arm covers 2h+1 consecutive "on" rows, so every
 ///     shape that holds a seed meets a scanned row. Masked rows are never scanned nor entered.
-///  2. An unvisited "on" pixel of a scanned row starts a 4-connected flood fill bounded by a
-///     window_px square centred on it. While filling, the cross template is evaluated on the
-///     shape's pixels (only on them, and only until one passes): the first passing pixel is the
-///     seed. Shapes without a seed (noise specks, thin glints and scratches), shapes outside the
-///     area limits and shapes reaching the window's edge, the image border or a masked row are
-///     rejected (a shape leaving the window is still filled to its end, so that no remnant of a
-///     large bright area is taken for a blob).
+///  2. An unvisited "on" pixel of a scanned row starts a 4-connected flood fill of its shape.
+///     While filling, the cross template is evaluated on the shape's pixels (only on them, and
+///     only until one passes): the first passing pixel is the seed. Shapes without a seed (noise
+///     specks, thin glints and scratches), shapes outside the area limits, shapes wider or
+///     taller than window_px (the propagation window, which holds a shape wherever the scan met
+///     it) and shapes reaching the image border or a masked row are rejected. A rejected shape
+///     is still filled to its end, so that no remnant of a large bright area is taken for a blob.
 ///  3. Binary centroid = mean of the shape's pixel coordinates (the paper's). Grey-weighted
 ///     centroid = weighted mean with w = max(0, g - b), b per GreyBackground.
 ///  4. Tracking: if the previous image gave >= expected_blobs blobs, only windows around their
@@ -77,8 +77,10 @@ struct BlobSet {
   bool fell_back = false;  ///< Tracking was tried, a blob was missing, a full search followed.
   int rejected_no_seed = 0;    ///< Shapes without a full cross (specks, thin glints).
   int rejected_area = 0;       ///< Shapes outside [min_area_px, max_area_px].
-  int rejected_truncated = 0;  ///< Shapes reaching the propagation window's edge, the image
-                               ///< border or a masked row (their centroid would be biased).
+  int rejected_truncated = 0;  ///< Shapes reaching the image border or a masked row (their
+                               ///< centroid would be biased).
+  int rejected_too_large = 0;  ///< Shapes wider or taller than window_px (a reflection, a
+                               ///< saturated area).
 };
 
 /// Finds light blobs in mono8 images. Built only through Create().

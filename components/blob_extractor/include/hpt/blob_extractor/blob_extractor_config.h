@@ -58,9 +58,9 @@ struct BlobExtractorConfig {
   /// Seed template (Figure 6). The default is the 5x5 cross because at the default rig a 45 deg
   /// tilted disc at 750 mm has a minor semi-axis of 3.7 px, which the 9x9 cross (+-4 px) rejects.
   CrossTemplate cross = CrossTemplate::k5x5;
-  /// Side of the square window, centred on the pixel where a shape is first met, inside which the
-  /// seed is propagated, px in [8, 1024]. A shape reaching the window's edge is rejected as too
-  /// large (a reflection, a saturated area).
+  /// Side of the square propagation window, px in [8, 1024]: a shape wider or taller than it is
+  /// rejected as too large (a reflection, a saturated area). The test is the shape's extent, so a
+  /// shape up to window_px across is accepted wherever the row scan first meets it.
   int window_px = 96;
   /// Accepted shape area, px: min in [1, max], max in [min, window_px^2]. The smallest disc of
   /// the default rig (radius 5.3 px, 45 deg tilt) covers about 60 px; 30 rejects 5x5 glints.
