@@ -8,6 +8,12 @@
 //   hpt_alter_adapter --device /tmp/puma --process-rt-priority 10   (the DDS threads under SCHED_FIFO 10,
 //                                                                    the link loop at its own 20)
 //
+// Clock server. With DDS the adapter answers clock requests (hpt::framework::ClockSyncServer,
+// server id 1 = kAdapterClockServerId, --clock-server-id; 0 turns it off) with this host's
+// CLOCK_MONOTONIC, so that the vision client can put the robot states' stamps on its own clock
+// and its screws' image stamps on this one. The adapter itself never maps a stamp: every stamp
+// it checks is on its own clock (docs/architecture.md section 10, "Time across hosts").
+//
 // Exit codes: 0 done (ALTER left cleanly), 2 bad command line or config, 3 the device could not be
 // opened (missing, permission, not a tty, unsupported baud rate), 4 DDS set-up failed.
 #include <atomic>
@@ -18,6 +24,7 @@
 
 #include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
+#include "hpt/framework/clock_sync.h"
 #include "hpt/puma_alter/alter_dds_shell.h"
 
 namespace {
@@ -60,6 +67,10 @@ int main(int argc, char** argv) {
   app.add_option("--participant", participant_path, "DDS participant config (YAML); default shm, domain 0");
   app.add_option("--topic-suffix", suffix, "suffix for the robot topics (tests)");
   app.add_flag("--no-dds", no_dds, "run the link only (with --pattern as the command source)");
+  int clock_server_id = static_cast<int>(hpt::framework::kAdapterClockServerId);
+  app.add_option("--clock-server-id", clock_server_id,
+                 "answer clock requests as this server id (the vision client's clock_sync.server_id; 0 = no clock server)")
+      ->check(hpt::cli::Range(0, 1000000));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   // Before any thread exists, so that the middleware's threads inherit it (the link loop then
   // takes its own priority).
@@ -86,6 +97,7 @@ int main(int argc, char** argv) {
   }
   std::shared_ptr<hpt::framework::Participant> participant;
   std::unique_ptr<hpt::puma_alter::AlterDdsShell> shell;
+  std::unique_ptr<hpt::framework::ClockSyncServer> clock_server;
   if (!no_dds) {
     hpt::framework::ParticipantConfig pcfg;
     pcfg.name = "alter_adapter";
@@ -109,10 +121,20 @@ int main(int argc, char** argv) {
       return 4;
     }
     shell = std::move(*s);
+    if (clock_server_id > 0) {
+      auto c = hpt::framework::ClockSyncServer::Create(participant, static_cast<std::uint32_t>(clock_server_id), suffix);
+      if (!c) {
+        std::fprintf(stderr, "alter_adapter: %s\n", c.error().message.c_str());
+        return 4;
+      }
+      clock_server = std::move(*c);
+    }
   }
-  std::printf("alter_adapter: %s at %d bps, %s, pattern %s, waits up to %.2f ms for each cycle's screw\n", cfg.device.c_str(),
-              cfg.adapter.profile.baud_bps, no_dds ? "no DDS" : "DDS shell up", pattern.c_str(),
-              static_cast<double>(cfg.adapter.CommandWaitNs()) * 1e-6);
+  const std::string clock_note =
+      clock_server ? ", clock server id " + std::to_string(clock_server_id) : (no_dds ? "" : ", no clock server");
+  std::printf("alter_adapter: %s at %d bps, %s%s, pattern %s, waits up to %.2f ms for each cycle's screw\n",
+              cfg.device.c_str(), cfg.adapter.profile.baud_bps, no_dds ? "no DDS" : "DDS shell up", clock_note.c_str(),
+              pattern.c_str(), static_cast<double>(cfg.adapter.CommandWaitNs()) * 1e-6);
   std::fflush(stdout);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -153,6 +175,10 @@ int main(int argc, char** argv) {
   }
   l->Stop();
   loop.join();
+  if (clock_server) {
+    std::printf("alter_adapter: clock server answered %llu requests\n",
+                static_cast<unsigned long long>(clock_server->answered()));
+  }
   std::printf("alter_adapter: left ALTER, %llu states published\n",
               static_cast<unsigned long long>(shell ? shell->published() : 0));
   return 0;

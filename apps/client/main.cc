@@ -17,11 +17,22 @@
 // statuses under resume_error_mm). A link lost for session link_lost_timeout_s (5 s) ends the
 // session: the path up to the break is saved (ending in that break) and the exit code is 9.
 //
+// The robot host's clock (session clock_sync). Before it tracks, the client measures the offset
+// of the ALTER adapter's CLOCK_MONOTONIC from its own (the adapter's clock server, id 1) and
+// waits for an estimate within clock_sync.max_uncertainty_ms (1 ms); without one after
+// clock_sync.timeout_s it refuses to run (exit 10, naming the bound, the uncertainty reached and
+// the replies counted). It keeps measuring all session long; the tracker puts every robot-state
+// stamp on this host's clock (the camera's) before it enters the flange pose history, and the
+// PBVS puts its screws' image stamps on the robot host's clock, on which the adapter checks
+// them (docs/architecture.md section 10, "Time across hosts"). The link watchdog times robot
+// states by their arrival here, so it needs no mapping.
+//
 // Exit codes: 0 done, 2 bad command line or config, 3 no robot (not in ALTER in time),
 // 4 the TOB was never tracked, 5 the robot reached a limit (out of reach: stopped safely),
 // 6 the TOB was lost for too long, 7 the path could not be saved or loaded, 8 timeout,
 // 9 the robot states stopped for link_lost_timeout_s while teaching (the ALTER adapter or its
-// link is down; the path up to the break is saved), 130 interrupted.
+// link is down; the path up to the break is saved), 10 the robot host's clock could not be
+// measured within clock_sync.max_uncertainty_ms in clock_sync.timeout_s, 130 interrupted.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -37,6 +48,7 @@
 #include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/clock_sync.h"
 #include "hpt/framework/component.h"
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/topics.h"
@@ -97,6 +109,7 @@ class SessionWatch {
                                            [this](const hpt::msg::TobState& s, const hpt::framework::SampleMeta&) {
                                              ++states_;
                                              if (s.status() == hpt::msg::kTobFull) ++full_;
+                                             if (s.status() == hpt::msg::kTobNoWorldPose) ++no_world_pose_;
                                              latest_status_ = s.status();
                                            });
   }
@@ -116,6 +129,8 @@ class SessionWatch {
   }
   std::uint64_t states() const { return states_.load(); }
   std::uint64_t full_states() const { return full_.load(); }
+  /// TOB states seen without a flange pose at their capture time (kTobNoWorldPose).
+  std::uint64_t no_world_pose_states() const { return no_world_pose_.load(); }
   /// The latest TobState's status; 0 before the first.
   std::uint32_t latest_status() const { return latest_status_.load(); }
   /// When the latest robot state arrived (empty before the first).
@@ -137,6 +152,7 @@ class SessionWatch {
   std::optional<hpt::msg::SimTruth> truth_;
   std::atomic<std::uint64_t> states_{0};
   std::atomic<std::uint64_t> full_{0};
+  std::atomic<std::uint64_t> no_world_pose_{0};
   std::atomic<std::uint32_t> latest_status_{0};
   std::unique_ptr<hpt::framework::Subscriber<hpt::msg::RobotState>> robot_sub_;
   std::unique_ptr<hpt::framework::Subscriber<hpt::msg::SimTruth>> truth_sub_;
@@ -149,6 +165,7 @@ struct Client {
   hpt::framework::Executor executor;  // owns the components, in pipeline order
   hpt::psvs_grabber::PsvsGrabberComponent* grabber = nullptr;
   hpt::pbvs_controller::PbvsComponent* pbvs = nullptr;
+  hpt::tob_tracker::TobTrackerComponent* tracker = nullptr;
   hpt::path_store::PathStoreComponent* store = nullptr;
   SessionWatch watch;
   std::unique_ptr<hpt::framework::Publisher<hpt::msg::ControllerSettings>> settings_pub;
@@ -202,6 +219,7 @@ struct Client {
                          participant->CreatePublisher<hpt::msg::ControllerSettings>(hpt::framework::topics::kControllerSettings));
     grabber = g.get();
     pbvs = b.get();
+    tracker = t.get();
     store = s.get();
     executor.Add(std::move(g));
     executor.Add(std::move(e));
@@ -333,11 +351,15 @@ int Teach(Client& c, const std::filesystem::path& out) {
   Say("teaching: waiting for the TOB to be tracked");
   if (!WaitFor([&] { return c.watch.full_states() >= 3; }, c.cfg.session.acquire_timeout_s)) {
     const auto r = c.watch.robot();
+    const auto no_pose = c.watch.no_world_pose_states();
     std::printf("client: the TOB was never seen with its three sources (%llu images rendered, %llu TOB states, %llu "
-                "full; last robot cycle %u): is the world running, the TOB in view, and do robot states still "
-                "arrive?\n",
+                "full, %llu without a flange pose at their capture time; last robot cycle %u): %s\n",
                 static_cast<unsigned long long>(c.grabber->published()), static_cast<unsigned long long>(c.watch.states()),
-                static_cast<unsigned long long>(c.watch.full_states()), r ? r->cycle() : 0u);
+                static_cast<unsigned long long>(c.watch.full_states()), static_cast<unsigned long long>(no_pose),
+                r ? r->cycle() : 0u,
+                no_pose > 0 ? "no robot state lies within tracker.max_flange_extrapolation_ms of the images' capture "
+                              "times: are the robot states' stamps on this host's clock (clock_sync)?"
+                            : "is the world running, the TOB in view, and do robot states still arrive?");
     std::fflush(stdout);
     return 4;
   }
@@ -526,14 +548,49 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "client: %s\n", participant.error().ToString().c_str());
     return 2;
   }
-  Client c;
-  c.cfg = *cfg;
-  c.participant = *participant;
   auto fail = [](const hpt::Error& e) {
     std::fprintf(stderr, "client: %s\n", e.ToString().c_str());
     return 2;
   };
+  // The robot host's clock: asked at once, so that the exchanges run while the components are
+  // composed.
+  const auto& cs = cfg->clock_sync;
+  std::unique_ptr<hpt::framework::ClockSyncClient> clock;
+  if (cs.enabled) {
+    hpt::framework::ClockSyncClientConfig cc;
+    cc.period_ms = cs.period_ms;
+    cc.server_id = static_cast<std::uint32_t>(cs.server_id);
+    auto k = hpt::framework::ClockSyncClient::Create(*participant, cc);
+    if (!k) return fail(k.error());
+    clock = std::move(*k);
+  }
+  Client c;
+  c.cfg = *cfg;
+  c.participant = *participant;
   if (auto s = c.Compose(); !s) return fail(s.error());
+  if (clock) {
+    std::printf("client: waiting for the robot host's clock (clock server id %d, offset within +- %.3f ms, at most %.1f s)\n",
+                cs.server_id, cs.max_uncertainty_ms, cs.timeout_s);
+    std::fflush(stdout);
+    auto o = clock->WaitForEstimate(static_cast<hpt::TimeNs>(cs.max_uncertainty_ms * 1e6), hpt::SecondsToNs(cs.timeout_s));
+    if (!o) {
+      std::printf("client: refusing to track: %s; the bound is clock_sync.max_uncertainty_ms %.3f, the wait "
+                  "clock_sync.timeout_s %.1f: is the ALTER adapter running with its clock server (id %d) and reachable?\n",
+                  o.error().message.c_str(), cs.max_uncertainty_ms, cs.timeout_s, cs.server_id);
+      std::fflush(stdout);
+      return 10;
+    }
+    std::printf("client: the robot host's clock: offset %+.6f s +- %.3f ms (round trip %.3f ms, %llu replies); %s\n",
+                hpt::NsToSeconds(o->offset_ns), static_cast<double>(o->uncertainty_ns) * 1e-6,
+                static_cast<double>(o->delay_ns) * 1e-6, static_cast<unsigned long long>(clock->replies()),
+                cs.map_stamps ? "robot-state stamps go on this host's clock, screw stamps on the robot host's"
+                              : "stamps NOT mapped (clock_sync.map_stamps false)");
+    std::fflush(stdout);
+    if (cs.map_stamps) {
+      c.tracker->SetClockMapping(clock->mapping());
+      c.pbvs->SetClockMapping(clock->mapping());
+    }
+  }
   if (auto s = c.executor.Start(); !s) return fail(s.error());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -557,6 +614,13 @@ int main(int argc, char** argv) {
   }
   c.watch.Close();
   c.executor.Stop();
+  if (clock) {
+    if (const auto o = clock->Estimate()) {
+      std::printf("client: the robot host's clock at the end: offset %+.6f s +- %.3f ms (%llu replies, %llu refused)\n",
+                  hpt::NsToSeconds(o->offset_ns), static_cast<double>(o->uncertainty_ns) * 1e-6,
+                  static_cast<unsigned long long>(clock->replies()), static_cast<unsigned long long>(clock->refused()));
+    }
+  }
   Say(code == 0 ? "session finished" : "session ended early");
   return code;
 }

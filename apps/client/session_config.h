@@ -84,6 +84,48 @@ struct SessionSettings {
   }
 };
 
+/// The robot host's clock (section `clock_sync`): how the client measures the offset of the
+/// ALTER adapter's CLOCK_MONOTONIC from its own (hpt::framework::ClockSyncClient) before it
+/// tracks, and whether it maps the robot side's stamps with it (docs/architecture.md section 10,
+/// "Time across hosts"). On one host the offset is 0 within a few microseconds.
+struct ClockSyncSettings {
+  /// Measure the robot host's clock and refuse to track without an offset within
+  /// max_uncertainty_ms. false: no clock exchange, every stamp taken as it is (one clock).
+  bool enabled = true;
+  /// Put robot-state stamps on this host's clock and screw stamps on the robot host's with the
+  /// measured offset. false (tests only): measure and report the offset but map nothing, which
+  /// breaks a session whose hosts' clocks differ.
+  bool map_stamps = true;
+  /// The largest uncertainty of the offset the session starts with, ms, (0, 1000]. One ALTER
+  /// cycle is 28 ms; the flange moves at most 0.1 mm in 1 ms (100 mm/s).
+  double max_uncertainty_ms = 1.0;
+  /// How long the client waits for that offset before it refuses (exit 10), s, (0, 600].
+  double timeout_s = 20.0;
+  /// Time between clock requests, ms, [10, 60000]; the requests go on all session long.
+  int period_ms = 100;
+  /// The clock server asked (the adapter's --clock-server-id, 1 by default), >= 1.
+  int server_id = 1;
+
+  template <typename A>
+  void Serialize(A* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("map_stamps", &map_stamps);
+    a->Visit("max_uncertainty_ms", &max_uncertainty_ms);
+    a->Visit("timeout_s", &timeout_s);
+    a->Visit("period_ms", &period_ms);
+    a->Visit("server_id", &server_id);
+  }
+  Status Validate() const {
+    ConfigProblems p;
+    p.Check(max_uncertainty_ms > 0 && max_uncertainty_ms <= 1000, "max_uncertainty_ms",
+            ValueToString(max_uncertainty_ms) + " is outside (0, 1000]");
+    p.Check(timeout_s > 0 && timeout_s <= 600, "timeout_s", ValueToString(timeout_s) + " is outside (0, 600]");
+    p.Check(period_ms >= 10 && period_ms <= 60000, "period_ms", ValueToString(period_ms) + " is outside [10, 60000]");
+    p.Check(server_id >= 1, "server_id", ValueToString(server_id) + " must be >= 1");
+    return p.ToStatus("clock_sync");
+  }
+};
+
 /// The whole session file.
 struct SessionConfig {
   psvs_grabber::TwinConfig twin;                 ///< the simulated PSVS, TOB and hand-eye (truth)
@@ -94,6 +136,7 @@ struct SessionConfig {
   path_store::PathStoreComponentConfig path_store;
   sim_world::SimWorldConfig operator_script;     ///< the virtual operator (hpt_world), key `operator`
   SessionSettings session;
+  ClockSyncSettings clock_sync;                  ///< the robot host's clock, key `clock_sync`
 
   template <typename A>
   void Serialize(A* a) {
@@ -105,6 +148,7 @@ struct SessionConfig {
     a->Visit("path_store", &path_store);
     a->Visit("operator", &operator_script);
     a->Visit("session", &session);
+    a->Visit("clock_sync", &clock_sync);
   }
 
   /// Copies the rig truth (twin.camera, twin.tob, twin.x_f_c_*) into the algorithm configs and
@@ -136,6 +180,7 @@ struct SessionConfig {
     p.Merge("path_store", path_store.Validate());
     p.Merge("operator", operator_script.Validate());
     p.Merge("session", session.Validate());
+    p.Merge("clock_sync", clock_sync.Validate());
     return p.ToStatus("session config");
   }
 

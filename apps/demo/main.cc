@@ -22,6 +22,9 @@
 // --discovery server a Fast DDS discovery server on the server PC). The demo's own monitor runs
 // on the client PC (its main thread joins the client namespace before Fast DDS starts). The
 // namespaces are deleted on every way out, Ctrl-C included.
+// --server-clock-offset-s N (with --two-pc) runs the server PC's part in a time namespace whose
+// CLOCK_MONOTONIC is N s ahead of the client PC's (`unshare --time --fork --monotonic N`), as
+// two real PCs' clocks differ: the client measures the offset and maps the stamps.
 //
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed) or the
 // namespaces could not be made, 2 bad command line or config (--two-pc without root), 3 an app
@@ -314,6 +317,11 @@ int main(int argc, char** argv) {
   app.add_option("--discovery", discovery,
                  "with --two-pc: peers (unicast discovery) or server (a Fast DDS discovery server on the server PC)")
       ->check(hpt::cli::IsMember({"peers", "server"}));
+  int server_clock_offset_s = 0;
+  app.add_option("--server-clock-offset-s", server_clock_offset_s,
+                 "with --two-pc: run the server PC's part in a time namespace whose CLOCK_MONOTONIC is this many "
+                 "seconds ahead of the client PC's (unshare --time; 0 = one clock)")
+      ->check(hpt::cli::Range(0, 100000000));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   std::string ip;
@@ -331,6 +339,20 @@ int main(int argc, char** argv) {
   } else if (discovery != "peers") {
     std::fprintf(stderr, "demo: --discovery %s: only with --two-pc\n", discovery.c_str());
     return 2;
+  }
+  std::string unshare;
+  if (server_clock_offset_s != 0) {
+    if (!two_pc) {
+      std::fprintf(stderr, "demo: --server-clock-offset-s %d: only with --two-pc\n", server_clock_offset_s);
+      return 2;
+    }
+    for (const char* u : {"/usr/bin/unshare", "/bin/unshare"}) {
+      if (unshare.empty() && access(u, X_OK) == 0) unshare = u;
+    }
+    if (unshare.empty()) {
+      std::fprintf(stderr, "demo: --server-clock-offset-s needs util-linux's unshare (none in /usr/bin, /bin)\n");
+      return 3;
+    }
   }
 
   auto session = hpt::LoadConfig<hpt::client::SessionConfig>(session_path);
@@ -486,9 +508,15 @@ int main(int argc, char** argv) {
     const std::vector<std::pair<std::string, std::string>> pcs{{"server", namespaces->server()},
                                                                {"client", namespaces->client()}};
     for (const auto& [pc, ns] : pcs) {
-      run.processes.push_back(MakeProcess(pc + " PC", "",
-                                          {"netns", "exec", ns, launch_app, "--bin-dir", bin_dir, "--host", pc, f_deploy.string()},
-                                          pc == "client", pc == "client" ? 700 : 0, "", ip));
+      std::vector<std::string> args{"netns", "exec", ns};
+      if (pc == "server" && server_clock_offset_s != 0) {
+        // The server PC's own clock: a time namespace, entered by its launcher and its children.
+        args.insert(args.end(), {unshare, "--time", "--fork", "--monotonic", std::to_string(server_clock_offset_s)});
+        std::printf("demo: the server PC's CLOCK_MONOTONIC runs %d s ahead of the client PC's (a time namespace)\n",
+                    server_clock_offset_s);
+      }
+      args.insert(args.end(), {launch_app, "--bin-dir", bin_dir, "--host", pc, f_deploy.string()});
+      run.processes.push_back(MakeProcess(pc + " PC", "", args, pc == "client", pc == "client" ? 700 : 0, "", ip));
     }
     if (g_setup_signal.load() != 0) {
       std::printf("demo: signal %d: stopping\n", g_setup_signal.load());

@@ -66,12 +66,31 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
                                              std::lock_guard<std::mutex> lock(self->mu_);
                                              self->data_.set_points.push_back({rx, s.index()});
                                            }));
+  // The robot host's clock. Optional: a participant whose role may not ask (a secured viewer)
+  // reports the stamps as they are.
+  framework::ClockSyncClientConfig cc;
+  cc.period_ms = 100;
+  cc.server_id = framework::kAdapterClockServerId;
+  if (auto c = framework::ClockSyncClient::Create(participant, cc)) m->clock_ = std::move(*c);
   return m;
 }
 
 MonitorData SessionMonitor::Snapshot() const {
+  std::optional<ClockOffset> o;
+  if (clock_) o = clock_->Estimate();
   std::lock_guard<std::mutex> lock(mu_);
-  return data_;
+  MonitorData d = data_;
+  d.robot_clock = o;
+  if (!o) return d;
+  // The robot side's stamps on this host's clock.
+  for (auto& r : d.robot) r.stamp_ns = o->RemoteToLocal(r.stamp_ns);
+  for (auto& c : d.corrections) {
+    c.sent_ns = o->RemoteToLocal(c.sent_ns);
+    c.status_ns = o->RemoteToLocal(c.status_ns);
+    if (c.command_stamp_ns != 0) c.command_stamp_ns = o->RemoteToLocal(c.command_stamp_ns);
+  }
+  for (auto& s : d.screws) s.capture_ns = o->RemoteToLocal(s.capture_ns);
+  return d;
 }
 
 SessionMonitor::Progress SessionMonitor::Now() const {

@@ -4,15 +4,22 @@
 /// session (robot state, truth, TOB state, screws, the adapter's correction reports, controller status,
 /// path points, set points)
 /// and keeps what the report needs, each sample with its reception time on this host's
-/// CLOCK_MONOTONIC (the clock every process of the session stamps with). Thread-safe.
+/// CLOCK_MONOTONIC. Every time it hands out is on this host's clock: it measures the robot
+/// host's clock as the client does (a framework::ClockSyncClient asking the adapter's clock
+/// server) and Snapshot() puts the robot side's stamps (robot states, correction reports, and the
+/// screws' image stamps, which the client sends on the robot host's clock) on this host's clock
+/// with the offset measured by then; without a reply they are taken as they are (one clock).
+/// Thread-safe.
 
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "hpt/core/expected.h"
 #include "hpt/core/pose.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/clock_sync.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/sim.h"
@@ -78,6 +85,8 @@ struct MonitorData {
   std::vector<StatusSample> status;
   std::vector<PathPointSample> points;
   std::vector<SetPointSample> set_points;
+  /// The robot host's clock as measured here (remote = the robot host); empty without a reply.
+  std::optional<ClockOffset> robot_clock;
 };
 
 /// The observer.
@@ -99,6 +108,7 @@ class SessionMonitor {
  private:
   SessionMonitor() = default;
   std::shared_ptr<framework::Participant> participant_;
+  std::unique_ptr<framework::ClockSyncClient> clock_;  // null when it could not be made
   mutable std::mutex mu_;
   MonitorData data_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -33,6 +34,27 @@ Stats ComputeStats(std::vector<double> v) {
   s.mean = sum / static_cast<double>(v.size());
   return s;
 }
+
+namespace {
+
+// The camera stamps an exposure on its own host's clock when the triggering robot state arrives,
+// and the monitor puts the robot states on that clock with an offset known to about a
+// millisecond: the trigger of an exposure is the latest robot state at most this much after it...
+constexpr TimeNs kTriggerSlackNs = 2 * kNsPerMs;
+// ...that it follows by at most this much (a robot state is delivered well within a cycle).
+constexpr TimeNs kTriggerWindowNs = 14 * kNsPerMs;
+
+// The stamp of the robot state that triggered the exposure at `capture_ns` (`status` sorted),
+// or empty when none did (a screw stamped with the time it was sent).
+std::optional<TimeNs> TriggerOf(const std::vector<TimeNs>& status, TimeNs capture_ns) {
+  auto it = std::upper_bound(status.begin(), status.end(), capture_ns + kTriggerSlackNs);
+  if (it == status.begin()) return std::nullopt;
+  --it;
+  if (capture_ns - *it > kTriggerWindowNs) return std::nullopt;
+  return *it;
+}
+
+}  // namespace
 
 DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles) {
   DemoReport r;
@@ -147,17 +169,19 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       }
     }
   }
-  // Latencies.
+  // Latencies, each from the STATUS that triggered the image (its robot state's stamp): the
+  // exposure follows it by the robot state's delivery to the camera.
   std::vector<double> tob_ms, screw_ms, corr_ms, cycle_ms, screw_period_ms;
+  std::vector<TimeNs> status_stamps;
+  for (const auto& s : d.robot) status_stamps.push_back(s.stamp_ns);
+  std::sort(status_stamps.begin(), status_stamps.end());
   for (const auto& t : d.tob) {
     ++r.tob_states;
     // A TOB seen without a flange pose at its capture time has no world pose: lost for the path.
     if (t.status == msg::kTobLost || t.status == msg::kTobNoWorldPose) ++r.lost_states;
-    tob_ms.push_back(static_cast<double>(t.rx_ns - t.stamp_ns) * 1e-6);
+    const auto trigger = TriggerOf(status_stamps, t.stamp_ns);
+    tob_ms.push_back(static_cast<double>(t.rx_ns - (trigger ? *trigger : t.stamp_ns)) * 1e-6);
   }
-  std::vector<TimeNs> status_stamps;
-  for (const auto& s : d.robot) status_stamps.push_back(s.stamp_ns);
-  std::sort(status_stamps.begin(), status_stamps.end());
   for (std::size_t i = 1; i < status_stamps.size(); ++i) cycle_ms.push_back(static_cast<double>(status_stamps[i] - status_stamps[i - 1]) * 1e-6);
   const TimeNs teach_end = d.set_points.empty() ? (d.screws.empty() ? 0 : d.screws.back().rx_ns) : d.set_points.front().rx_ns;
   TimeNs last_capture = -1;
@@ -166,18 +190,20 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     if (i > 0) screw_period_ms.push_back(static_cast<double>(s.rx_ns - d.screws[i - 1].rx_ns) * 1e-6);
     if (s.capture_ns == last_capture || s.rx_ns > teach_end) continue;
     last_capture = s.capture_ns;
-    // Only screws of an image (a screw without one is stamped with the cycle time itself).
-    if (std::binary_search(status_stamps.begin(), status_stamps.end(), s.capture_ns) == false) continue;
-    screw_ms.push_back(static_cast<double>(s.rx_ns - s.capture_ns) * 1e-6);
+    // Only screws of an image triggered by a robot state.
+    const auto trigger = TriggerOf(status_stamps, s.capture_ns);
+    if (!trigger) continue;
+    screw_ms.push_back(static_cast<double>(s.rx_ns - *trigger) * 1e-6);
   }
   // capture -> CORRECTION: the first CORRECTION of each image, from the adapter's reports.
   std::vector<double> wait_ms;
   std::set<TimeNs> images_seen;
   for (const auto& c : d.corrections) {
     if (c.kind != msg::kCorrectionScrew || c.command_stamp_ns == 0 || c.sent_ns > teach_end) continue;
-    if (!std::binary_search(status_stamps.begin(), status_stamps.end(), c.command_stamp_ns)) continue;
+    const auto trigger = TriggerOf(status_stamps, c.command_stamp_ns);
+    if (!trigger) continue;
     if (!images_seen.insert(c.command_stamp_ns).second) continue;
-    corr_ms.push_back(static_cast<double>(c.sent_ns - c.command_stamp_ns) * 1e-6);
+    corr_ms.push_back(static_cast<double>(c.sent_ns - *trigger) * 1e-6);
     wait_ms.push_back(static_cast<double>(c.wait_ns) * 1e-6);
     ++r.screw_corrections;
     if (c.same_cycle) ++r.same_cycle_corrections;

@@ -19,10 +19,13 @@
 /// state: states lie 1-2 mm apart, and a STATUS composed before the last CORRECTION landed repeats
 /// the pose of the one before.
 ///
-/// Latency (capture -> CORRECTION). A screw carries its image's capture time (the stamp of the
-/// robot state that triggered the camera); the ALTER adapter reports every CORRECTION it hands to
-/// the line with the capture time of the screw it came from (msg::CorrectionReport). The latency
-/// of an image is its first CORRECTION's hand-off time minus the capture time, while teaching.
+/// Latency (capture -> CORRECTION). A screw carries its image's capture time (the camera's
+/// clock, put on the robot host's by the client); the ALTER adapter reports every CORRECTION it
+/// hands to the line with the capture time of the screw it came from (msg::CorrectionReport).
+/// Each latency runs from the STATUS that triggered the image (the latest robot state at most
+/// 2 ms after the capture time, on the monitor's clock; the exposure follows it by the robot
+/// state's delivery) to the image's TobState, screw, or first CORRECTION's hand-off, while
+/// teaching.
 /// The adapter waits, within the cycle's deadline, for the screw of the cycle's own image
 /// (alter_adapter.h), so an image normally reaches the arm in the same cycle; the share of such
 /// same-cycle answers is reported. The line then takes 9.90 ms more to carry it at 38 400 bps.

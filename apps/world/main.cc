@@ -7,6 +7,12 @@
 //
 //   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml] [--rt-priority 10]
 //
+// The camera's clock. Each exposure is stamped with this host's CLOCK_MONOTONIC at the moment
+// the triggering robot state arrives (the SimTruth header stamp, which the grabber twin gives
+// its image), as a real camera on the client PC stamps its frames: not with the robot state's
+// stamp, which is on the robot host's clock. The client puts the robot states on this clock
+// (docs/architecture.md section 10, "Time across hosts"); the script's clock runs on it too.
+//
 // At the first robot state the script is placed rigidly (SimWorld::Place) so that the TOB
 // starts at the controller's desired point D in front of the camera (the operator holds it where
 // the robot looks), and the script's clock starts once the PBVS loop reports tracking (the
@@ -28,6 +34,7 @@
 #include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/core/state_vector.h"
+#include "hpt/core/time.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 #include "hpt/msg/robot.h"
@@ -116,15 +123,18 @@ int main(int argc, char** argv) {
   // thread (which also delivers the robot states).
   std::condition_variable cv;
   std::optional<hpt::msg::RobotState> pending;
+  hpt::TimeNs pending_exposure_ns = 0;
   auto robot_sub = (*participant)->CreateSubscriber<hpt::msg::RobotState>(
       hpt::framework::topics::kRobotState, [&](const hpt::msg::RobotState& r, const hpt::framework::SampleMeta&) {
+        const hpt::TimeNs exposure_ns = hpt::MonotonicNowNs();  // the trigger's arrival: this host's clock
         std::lock_guard<std::mutex> lock(mu);
         pending = r;
+        pending_exposure_ns = exposure_ns;
         cv.notify_one();
       });
-  auto handle = [&](const hpt::msg::RobotState& r) {
+  auto handle = [&](const hpt::msg::RobotState& r, hpt::TimeNs exposure_ns) {
         const hpt::Pose X_W_F = FromMsg(r.w_f());
-        const hpt::TimeNs t = r.header().stamp_ns();
+        const hpt::TimeNs t = exposure_ns;
         if (!anchored) {
           const hpt::Pose X_W_C = X_W_F * X_F_C;
           oper.Place(X_W_C * X_C_D);
@@ -162,15 +172,17 @@ int main(int argc, char** argv) {
   std::thread worker([&] {
     while (true) {
       hpt::msg::RobotState r;
+      hpt::TimeNs exposure_ns = 0;
       {
         std::unique_lock<std::mutex> lock(mu);
         cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return g_stop.load() || pending.has_value(); });
         if (g_stop) return;
         if (!pending) continue;
         r = *pending;
+        exposure_ns = pending_exposure_ns;
         pending.reset();
       }
-      handle(r);
+      handle(r, exposure_ns);
     }
   });
   if (!robot_sub || !status_sub) {

@@ -113,6 +113,7 @@ void ClockSyncClient::OnReply(const msg::ClockReply& r) {
     return;
   }
   replies_.fetch_add(1);
+  if (const auto o = estimator_.Estimate(t4)) mapping_->Set(o->offset_ns);
   cv_.notify_all();
 }
 

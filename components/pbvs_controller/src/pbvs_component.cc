@@ -126,7 +126,7 @@ void PbvsComponent::LinkLost() {
   std::lock_guard<std::mutex> lock(mutex_);
   const ControllerOutput out = controller_->LinkLost();
   const TimeNs now = MonotonicNowNs();
-  if (screw_pub_) (void)screw_pub_->Publish(FlangeScrewMsg(out, now, seq_));
+  if (screw_pub_) (void)screw_pub_->Publish(FlangeScrewMsg(out, mapping_ ? mapping_->LocalToRemote(now) : now, seq_));
   if (status_pub_) (void)status_pub_->Publish(ControllerStatusMsg(out, now, seq_));
   ++seq_;
 }
@@ -183,7 +183,7 @@ void PbvsComponent::OnRobot(const msg::RobotState& s) {
     return;
   }
   ControllerInput in;
-  in.now_ns = s.header().stamp_ns();
+  in.now_ns = mapping_ ? mapping_->RemoteToLocal(s.header().stamp_ns()) : s.header().stamp_ns();
   in.X_W_F = PoseFromMsg(s.w_f());
   in.X_F_C = X_F_C_;
   in.target = pending_;
@@ -196,7 +196,9 @@ void PbvsComponent::OnRobot(const msg::RobotState& s) {
 
 void PbvsComponent::StepAndPublish(const ControllerInput& in, TimeNs image_stamp_ns) {
   const ControllerOutput out = controller_->Step(in);
-  const msg::FlangeScrew screw = FlangeScrewMsg(out, image_stamp_ns, seq_);
+  // The adapter checks the image stamp on its own clock.
+  const msg::FlangeScrew screw =
+      FlangeScrewMsg(out, mapping_ ? mapping_->LocalToRemote(image_stamp_ns) : image_stamp_ns, seq_);
   const msg::ControllerStatus status = ControllerStatusMsg(out, in.now_ns, seq_);
   ++seq_;
   ++steps_;

@@ -71,7 +71,9 @@ void TobTrackerComponent::OnRobot(const msg::RobotState& s) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);
   ++robot_states_;
-  tracker_.AddFlangePose(s.header().stamp_ns(), PoseFromMsg(s.w_f()));
+  // On this host's clock, the one the images' capture times are on.
+  const TimeNs stamp_ns = mapping_ ? mapping_->RemoteToLocal(s.header().stamp_ns()) : s.header().stamp_ns();
+  tracker_.AddFlangePose(stamp_ns, PoseFromMsg(s.w_f()));
 }
 
 void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {

@@ -1,4 +1,5 @@
-// Clock exchanges over DDS: a client and a server in one process agree on a zero offset, and a
+// Clock exchanges over DDS: a client and a server in one process agree on a zero offset (and the
+// client's mapping follows it), a client without a server times out naming what it reached, and a
 // server process in a time namespace whose CLOCK_MONOTONIC runs an hour ahead is measured an hour
 // ahead over UDP on 127.0.0.1.
 #include "hpt/framework/clock_sync.h"
@@ -41,6 +42,45 @@ TEST(ClockSyncTest, AClientAndAServerOnOneHostMeasureAZeroOffsetWithinItsUncerta
   EXPECT_LE(Abs(o->offset_ns), o->uncertainty_ns);
   EXPECT_EQ((*client)->server_id(), 3u);
   EXPECT_GE((*server)->answered(), 1u);
+}
+
+TEST(ClockSyncTest, WithNoServerTheWaitTimesOutNamingTheBoundTheBestReachedAndTheReplies) {
+  auto client_p = testing::MakeTestParticipant("clock_alone");
+  ASSERT_TRUE(client_p);
+  auto client = ClockSyncClient::Create(client_p, EveryMs(20), testing::UniqueTopicSuffix());
+  ASSERT_TRUE(client.has_value()) << client.error().message;
+  auto o = (*client)->WaitForEstimate(kNsPerMs, 300 * kNsPerMs);
+  ASSERT_FALSE(o.has_value());
+  EXPECT_EQ(o.error().code, ErrorCode::kTimeout);
+  EXPECT_NE(o.error().message.find("no offset within +- 1.000 ms after 0.3 s (best +- none, 0 replies, 0 refused)"),
+            std::string::npos)
+      << o.error().message;
+  EXPECT_FALSE((*client)->Estimate().has_value());
+  // Nothing measured: the mapping stays the identity.
+  EXPECT_EQ((*client)->mapping()->offset_ns(), 0);
+}
+
+TEST(ClockSyncTest, TheClientsMappingFollowsItsEstimate) {
+  auto server_p = testing::MakeTestParticipant("clock_server_m");
+  auto client_p = testing::MakeTestParticipant("clock_client_m");
+  ASSERT_TRUE(server_p && client_p);
+  const std::string suffix = testing::UniqueTopicSuffix();
+  auto server = ClockSyncServer::Create(server_p, kAdapterClockServerId, suffix);
+  ASSERT_TRUE(server.has_value()) << server.error().message;
+  ClockSyncClientConfig cc = EveryMs(20);
+  cc.server_id = kAdapterClockServerId;
+  auto client = ClockSyncClient::Create(client_p, cc, suffix);
+  ASSERT_TRUE(client.has_value()) << client.error().message;
+  auto o = (*client)->WaitForEstimate(5 * kNsPerMs, 20 * kNsPerSecond);
+  ASSERT_TRUE(o.has_value()) << o.error().message;
+  const auto m = (*client)->mapping();
+  // Updated at every reply with the estimate of that moment: within the uncertainty of the one now.
+  EXPECT_LE(Abs(m->offset_ns() - o->offset_ns), 2 * o->uncertainty_ns);
+  constexpr TimeNs kStamp = 123 * kNsPerSecond;
+  EXPECT_EQ(m->LocalToRemote(m->RemoteToLocal(kStamp)), kStamp);
+  const ClockMapping fixed(kHourNs);
+  EXPECT_EQ(fixed.RemoteToLocal(kStamp + kHourNs), kStamp);
+  EXPECT_EQ(fixed.LocalToRemote(kStamp), kStamp + kHourNs);
 }
 
 TEST(ClockSyncTest, BadSettingsAndAZeroServerIdAreRefusedNamingTheField) {

@@ -8,6 +8,10 @@ hpt_add_test(NAME two_pc_system_test
   TIMEOUT 300
   REALTIME)
 add_dependencies(two_pc_system_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch)
+# The server PC's clock hours ahead (a time namespace): the client maps the stamps, and without
+# the mapping the session fails; without a clock server the client refuses to run (no root).
+hpt_add_test(NAME two_pc_time_test SOURCES two_pc_time_test.cc LABELS system TIMEOUT 420 REALTIME)
+add_dependencies(two_pc_time_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch)
 
 # The lan profile on 127.0.0.1: shared memory inside a host, UDP unicast discovery (no root).
 hpt_add_test(NAME lan_profile_test SOURCES lan_profile_test.cc DEPS hpt::framework LABELS system TIMEOUT 60)

@@ -10,6 +10,14 @@
 /// best effort. Threads: the server answers on a Fast DDS reception thread; the client sends from
 /// a thread of its own and takes replies on a reception thread; Estimate() and
 /// WaitForEstimate() may be called from any thread.
+///
+/// The rule for stamps across hosts (docs/architecture.md section 10): every stamp on the wire is
+/// on the clock of the host that took it, and only the vision client maps. The robot side (the
+/// ALTER adapter, server id kAdapterClockServerId) hosts a ClockSyncServer and never maps; the
+/// client puts each robot-state stamp on its own clock where it enters a comparison with its own
+/// times (ClockMapping::RemoteToLocal) and each stamp of its own that the adapter checks (a
+/// screw's image stamp) on the server's clock when it is published (ClockMapping::LocalToRemote).
+/// A stamp that only echoes a robot state (a set point's) goes back unchanged.
 
 #include <atomic>
 #include <condition_variable>
@@ -30,6 +38,30 @@ struct ClockReply;
 }  // namespace hpt::msg
 
 namespace hpt::framework {
+
+/// The server id of the clock server the ALTER adapter (hpt_alter_adapter) hosts, and the one
+/// the vision client asks for by default.
+constexpr std::uint32_t kAdapterClockServerId = 1;
+
+/// The offset of another host's clock from this one (remote - local, ns), shared between threads:
+/// lock-free reads, so that a stage may map every sample. Offset 0 (the identity) until Set().
+class ClockMapping {
+ public:
+  ClockMapping() = default;
+  /// A fixed offset, remote - local, ns.
+  explicit ClockMapping(TimeNs offset_ns) : offset_ns_(offset_ns) {}
+  /// Replaces the offset (remote - local, ns).
+  void Set(TimeNs offset_ns) { offset_ns_.store(offset_ns, std::memory_order_relaxed); }
+  /// The offset now, remote - local, ns.
+  TimeNs offset_ns() const { return offset_ns_.load(std::memory_order_relaxed); }
+  /// A remote stamp on this host's clock, ns.
+  TimeNs RemoteToLocal(TimeNs remote_ns) const { return remote_ns - offset_ns(); }
+  /// A stamp of this host on the remote clock, ns.
+  TimeNs LocalToRemote(TimeNs local_ns) const { return local_ns + offset_ns(); }
+
+ private:
+  std::atomic<TimeNs> offset_ns_{0};
+};
 
 /// Answers clock requests with this host's CLOCK_MONOTONIC.
 class ClockSyncServer {
@@ -84,6 +116,10 @@ class ClockSyncClient {
   Expected<ClockOffset> WaitForEstimate(TimeNs max_uncertainty_ns, TimeNs timeout_ns) const;
   /// The server answering (0 until the first reply).
   std::uint32_t server_id() const;
+  /// The offset as a mapping that this client keeps fresh: set to the estimate's offset at
+  /// every reply it uses (identity before the first). Never null; shared with the stages that
+  /// map stamps, and valid as long as any of them holds it.
+  std::shared_ptr<const ClockMapping> mapping() const { return mapping_; }
   /// Replies used, and replies refused (another server or client, an impossible exchange).
   std::uint64_t replies() const { return replies_.load(); }
   std::uint64_t refused() const { return refused_.load(); }
@@ -101,6 +137,7 @@ class ClockSyncClient {
   bool stop_ = false;               // under mutex_
   std::atomic<std::uint64_t> replies_{0};
   std::atomic<std::uint64_t> refused_{0};
+  std::shared_ptr<ClockMapping> mapping_ = std::make_shared<ClockMapping>();
   std::unique_ptr<Publisher<msg::ClockRequest>> request_pub_;
   std::unique_ptr<Subscriber<msg::ClockReply>> reply_sub_;
   std::thread thread_;

@@ -26,6 +26,14 @@
 /// kControlLinkLost, and holds until LinkRestored(); then the controller re-acquires the TOB and
 /// resumes on its ramp (pbvs_controller.h).
 ///
+/// Clocks: TobState stamps are on this host's clock (the camera's), RobotState stamps on the
+/// robot host's, and the adapter checks a screw's image stamp on its own clock. With a clock
+/// mapping (SetClockMapping) a robot state's stamp is put on this host's clock as it arrives
+/// (RemoteToLocal: the cycle time of step_on robot_state), so the controller compares times of
+/// one clock, and each FlangeScrew's header stamp is put on the robot host's clock as it is
+/// published (LocalToRemote). ControllerStatus stamps stay on this host's clock. Without a
+/// mapping every stamp is taken as it is (one host).
+///
 /// Step triggers. step_on robot_state steps at each robot cycle: the screw of an image reaches
 /// the robot two cycles after its capture. step_on tob_state steps as soon as a TobState
 /// arrives, with X_W_F = the state's w_f (the flange pose at capture; with the camera triggered
@@ -40,6 +48,7 @@
 #include <span>
 #include <string>
 
+#include "hpt/framework/clock_sync.h"
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
@@ -126,6 +135,10 @@ class PbvsComponent final : public framework::Component {
   void LinkLost();
   /// The robot states arrive again: re-acquire and resume on the ramp; thread-safe.
   void LinkRestored();
+  /// Maps robot-state stamps onto this host's clock and screw stamps onto the robot host's with
+  /// `mapping` (remote = the robot host); null: stamps are taken as they are. Call before
+  /// Activate().
+  void SetClockMapping(std::shared_ptr<const framework::ClockMapping> mapping) { mapping_ = std::move(mapping); }
 
  private:
   PbvsComponent(const PbvsComponentConfig& config, std::shared_ptr<framework::Participant> p,
@@ -145,6 +158,7 @@ class PbvsComponent final : public framework::Component {
   std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
   std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
+  std::shared_ptr<const framework::ClockMapping> mapping_;  // robot host -> this host; may be null
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> tob_samples_{0};
   std::atomic<std::uint64_t> settings_applied_{0};

@@ -18,6 +18,10 @@
 /// world poses; consumers treat it as lost for the loop and never record it.
 /// Nothing is published before the first StereoPoints. Both inputs arrive on listener threads;
 /// a mutex serialises them.
+/// Clocks: an image's stamp is on this host's clock (the camera's); a robot state's is on the
+/// robot host's. With a clock mapping (SetClockMapping) each robot-state stamp is put on this
+/// host's clock (ClockMapping::RemoteToLocal) before it enters the flange pose history; without
+/// one, both are taken to be on one clock (one host).
 
 #include <atomic>
 #include <memory>
@@ -27,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "hpt/framework/clock_sync.h"
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
@@ -75,6 +80,9 @@ class TobTrackerComponent final : public framework::Component {
   std::uint64_t point_sets() const { return point_sets_.load(); }
   /// Robot states received so far.
   std::uint64_t robot_states() const { return robot_states_.load(); }
+  /// Puts robot-state stamps (the robot host's clock) on this host's clock with `mapping`
+  /// (remote = the robot host); null: stamps are taken as they are. Call before Activate().
+  void SetClockMapping(std::shared_ptr<const framework::ClockMapping> mapping) { mapping_ = std::move(mapping); }
 
  private:
   TobTrackerComponent(const TobTrackerComponentConfig& config, std::shared_ptr<framework::Participant> p,
@@ -95,6 +103,7 @@ class TobTrackerComponent final : public framework::Component {
   std::unique_ptr<framework::Subscriber<msg::BlobSet>> blobs_subscriber_;
   std::vector<PointObservation> obs_;  // scratch, reused
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_subscriber_;
+  std::shared_ptr<const framework::ClockMapping> mapping_;  // robot host -> this host; may be null
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> point_sets_{0};
   std::atomic<std::uint64_t> robot_states_{0};
