@@ -82,8 +82,8 @@ struct DemoRun {
   pid_t pid = -1;
 };
 
-DemoRun RunSplitDemo(const std::vector<std::string>& extra) {
-  const auto out = testing::MakeTempDir();
+DemoRun RunSplitDemo(const std::filesystem::path& out, const std::vector<std::string>& extra) {
+  std::filesystem::create_directories(out);
   std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--out", out.string(), "--length-mm", "40",
                                 "--timeout-s", "120", "--server-clock-offset-s", std::to_string(kServerAheadS)};
   argv.insert(argv.end(), extra.begin(), extra.end());
@@ -101,6 +101,15 @@ void ExpectNoNamespaceLeft(pid_t demo) {
     const std::string ns = "hpt-demo-" + std::to_string(demo) + "-" + pc;
     EXPECT_FALSE(std::filesystem::exists("/run/netns/" + ns)) << ns << " was not deleted";
   }
+}
+
+// The output's first line holding `what` (empty: none).
+std::string LineWith(const std::string& output, const std::string& what) {
+  const auto at = output.find(what);
+  if (at == std::string::npos) return {};
+  const auto begin = output.rfind('\n', at);
+  const auto end = output.find('\n', at);
+  return output.substr(begin == std::string::npos ? 0 : begin + 1, end == std::string::npos ? std::string::npos : end - begin - 1);
 }
 
 // The offset the client printed: "the robot host's clock: offset +S s +- U ms".
@@ -147,7 +156,8 @@ TEST(TwoPcTimeTest, ABadClockBoundIsRefusedNamingTheField) {
 TEST(TwoPcTimeTest, AServerPcHoursAheadTeachesAsOnOneHostWithTheMappingAndFailsWithout) {
   if (const std::string why = CannotSplitClocks(); !why.empty()) GTEST_SKIP() << "two clocks: " << why;
 
-  const DemoRun mapped = RunSplitDemo({});
+  const auto dir = testing::MakeTempDir();
+  const DemoRun mapped = RunSplitDemo(dir / "mapped", {});
   ExpectNoNamespaceLeft(mapped.pid);
   ASSERT_FALSE(mapped.result.timed_out) << mapped.result.output;
   ASSERT_EQ(mapped.result.exit_code, 0) << mapped.result.output;
@@ -180,9 +190,8 @@ TEST(TwoPcTimeTest, AServerPcHoursAheadTeachesAsOnOneHostWithTheMappingAndFailsW
               mapped.metrics.at("latency_correction_p99_ms"));
 
   // The same session with the offset measured but not applied.
-  const auto dir = testing::MakeTempDir();
   const std::string unmapped_session = SessionWith(dir, "clock_sync:\n  map_stamps: false\n");
-  const DemoRun unmapped = RunSplitDemo({"--session", unmapped_session});
+  const DemoRun unmapped = RunSplitDemo(dir / "unmapped", {"--session", unmapped_session});
   ExpectNoNamespaceLeft(unmapped.pid);
   ASSERT_FALSE(unmapped.result.timed_out) << unmapped.result.output;
   EXPECT_NE(unmapped.result.exit_code, 0) << unmapped.result.output;
@@ -193,6 +202,10 @@ TEST(TwoPcTimeTest, AServerPcHoursAheadTeachesAsOnOneHostWithTheMappingAndFailsW
             std::string::npos)
       << unmapped.result.output;
   EXPECT_EQ(unmapped.result.output.find("client: saved"), std::string::npos) << "no path may be taught unmapped";
+  std::printf("unmapped (exit %d):\n%s\n%s\n%s\n", unmapped.result.exit_code,
+              LineWith(unmapped.result.output, "stamps NOT mapped").c_str(),
+              LineWith(unmapped.result.output, "refused a screw").c_str(),
+              LineWith(unmapped.result.output, "the TOB was never seen").c_str());
 }
 
 }  // namespace
