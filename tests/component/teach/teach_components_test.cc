@@ -550,5 +550,55 @@ TEST(PbvsComponentTest, LinkLostSendsAZeroScrewAndTheLinkLostStatusAtOnce) {
   rig.h.ShutdownComponents();
 }
 
+TEST(PbvsComponentTest, WithAClockMappingRobotStampsComeInOnThisClockAndScrewStampsGoOutOnTheRobots) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  pbvs_controller::PbvsComponentConfig cfg;  // step_on robot_state: the robot state's stamp is the cycle time
+  cfg.hand_eye_xyz_mm = {0.0, 80.0, 120.0};
+  auto* comp = h.Start<pbvs_controller::PbvsComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  // The robot host's clock three hours ahead; set before any sample can arrive.
+  constexpr TimeNs kRobotAheadNs = 3 * 3600 * kNsPerSecond;
+  comp->SetClockMapping(std::make_shared<framework::ClockMapping>(kRobotAheadNs));
+  Collector<msg::FlangeScrew> screws;
+  Collector<msg::ControllerStatus> status;
+  auto screw_sub = h.Collect(framework::topics::kFlangeScrew, screws);
+  auto status_sub = h.Collect(framework::topics::kControllerStatus, status);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  ASSERT_TRUE(AllMatched(tob_pub, robot_pub, screw_sub, status_sub));
+
+  const Pose X_W_F = MakeTranslation(200.0, 1200.0, 400.0);
+  const Pose X_C_G = MakePose(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), Eigen::Vector3d(12.0, 0.0, 600.0));
+  msg::TobState tob;
+  tob.header().stamp_ns(1'000'000'000);  // the image: this host's clock
+  tob.status(msg::kTobFull);
+  tob.sources_seen(3);
+  tob.c_g(PoseToMsg(X_C_G));
+  tob.w_f(PoseToMsg(X_W_F));
+  ASSERT_TRUE(PublishUntil(**tob_pub, tob, [&] { return comp->tob_samples() >= 1; }));
+  msg::RobotState robot;
+  robot.header().stamp_ns(1'010'000'000 + kRobotAheadNs);  // 10 ms later, on the robot's clock
+  robot.w_f(PoseToMsg(X_W_F));
+  ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
+  // The measurement is 10 ms old, not three hours (max_measurement_age_ms 100): it is tracked.
+  EXPECT_EQ(status.samples()[0].mode(), msg::kControlTracking);
+  EXPECT_EQ(status.samples()[0].header().stamp_ns(), 1'010'000'000);  // the cycle, on this host's clock
+  EXPECT_GT(Norm3(screws.samples()[0].v_mm_s()), 1.0);
+  // The screw carries its image's stamp on the robot's clock, where the adapter checks it.
+  EXPECT_EQ(screws.samples()[0].header().stamp_ns(), 1'000'000'000 + kRobotAheadNs);
+
+  // The link-lost zero screw is stamped now, on the robot's clock too.
+  const TimeNs before = MonotonicNowNs();
+  const std::size_t n = screws.size();
+  comp->LinkLost();
+  const TimeNs after = MonotonicNowNs();
+  ASSERT_TRUE(screws.WaitFor(n + 1));
+  const TimeNs lost_stamp = screws.samples()[n].header().stamp_ns() - kRobotAheadNs;
+  EXPECT_GE(lost_stamp, before);
+  EXPECT_LE(lost_stamp, after);
+  h.ShutdownComponents();
+}
+
 }  // namespace
 }  // namespace hpt

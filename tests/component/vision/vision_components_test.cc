@@ -291,5 +291,43 @@ TEST(TobTrackerComponentTest, WithTriangulateOnBlobSetsInGiveTheTobStateOfTheCha
   CheckChainRecoversTheTobInCamera(true, 77);
 }
 
+TEST(TobTrackerComponentTest, AClockMappingPutsTheRobotStatesOnTheCamerasClock) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  tob_tracker::TobTrackerComponentConfig cfg;
+  cfg.tracker.bias_iterations = 0;
+  cfg.tracker.x_f_c_mm = {0.0, 0.0, 100.0};
+  auto* comp = h.Start<tob_tracker::TobTrackerComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  // The robot host's clock three hours ahead of the camera's; set before any sample can arrive.
+  constexpr TimeNs kRobotAheadNs = 3 * 3600 * kNsPerSecond;
+  comp->SetClockMapping(std::make_shared<framework::ClockMapping>(kRobotAheadNs));
+  Collector<msg::TobState> got;
+  auto sub = h.Collect(framework::topics::kTobState, got);
+  auto robot = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  auto pts = h.Writer<msg::StereoPoints>(framework::topics::kStereoPoints);
+  ASSERT_TRUE(AllMatched(robot, pts, sub));
+  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
+  msg::RobotState rs;
+  rs.w_f(PoseToMsg(X_W_F));
+  TimeNs robot_stamp = 990'000 + kRobotAheadNs;  // 10 us before the image, on the robot's clock
+  ASSERT_TRUE(SendUntil(
+      [&] {
+        rs.header().stamp_ns(robot_stamp += 1000);
+        return static_cast<bool>((*robot)->Publish(rs));
+      },
+      [&] { return comp->robot_states() > 0; }));
+  msg::StereoPoints in = SourcesAtTheTruth(cfg.tracker.tob);
+  in.header().stamp_ns(1'000'000);
+  ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() >= 1; }));
+  const msg::TobState out = got.samples()[0];
+  // Unmapped, the flange poses would lie three hours after the image: no world pose.
+  EXPECT_EQ(out.status(), msg::kTobFull);
+  EXPECT_EQ(out.header().stamp_ns(), 1'000'000);  // the image's stamp stays on the camera's clock
+  const Pose X_W_G = X_W_F * MakeTranslation(0.0, 0.0, 100.0) * kXCG;
+  EXPECT_LT((PoseFromMsg(out.w_g()).translation() - X_W_G.translation()).norm(), 1e-6);
+  h.ShutdownComponents();
+}
+
 }  // namespace
 }  // namespace hpt
