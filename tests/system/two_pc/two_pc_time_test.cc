@@ -7,8 +7,9 @@
 // prints the offset it measured. With the mapping switched off (clock_sync.map_stamps false)
 // the same session fails: no robot state lies near any image's capture time, so the client
 // never tracks. Without any clock server the client refuses to run (exit 10), naming the bound,
-// the uncertainty reached and the replies counted. Root, `ip netns` and `unshare --time` are
-// needed for the split runs; without them those tests say why and skip.
+// the uncertainty reached and the replies counted; an offset without --two-pc is refused. Root,
+// `ip netns` and `unshare --time` are needed for the split runs; without them those tests say
+// why and skip.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -151,6 +152,13 @@ TEST(TwoPcTimeTest, ABadClockBoundIsRefusedNamingTheField) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("clock_sync.max_uncertainty_ms: 0 is outside (0, 1000]"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("clock_sync.period_ms: 5 is outside [10, 60000]"), std::string::npos) << r.output;
+}
+
+TEST(TwoPcTimeTest, AServerClockOffsetWithoutTwoPcsIsRefused) {
+  const auto r = RunProcess({AppPath("demo"), "--server-clock-offset-s", "5"}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("demo: --server-clock-offset-s 5: only with --two-pc"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("launch: started"), std::string::npos) << r.output;
 }
 
 TEST(TwoPcTimeTest, AServerPcHoursAheadTeachesAsOnOneHostWithTheMappingAndFailsWithout) {
