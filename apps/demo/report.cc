@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -208,6 +209,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     ++r.screw_corrections;
     if (c.same_cycle) ++r.same_cycle_corrections;
   }
+  r.robot_clock = d.robot_clock;
   r.adapter_wait = ComputeStats(wait_ms);
   r.capture_to_tob = ComputeStats(tob_ms);
   r.capture_to_screw = ComputeStats(screw_ms);
@@ -467,6 +469,10 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "median_step_mm " << r.median_step_mm << "\n";
   if (r.have_truth) axis("taught", r.taught_vs_truth);
   if (r.have_playback) axis("played", r.played_vs_taught);
+  if (r.robot_clock) {
+    m << "robot_clock_offset_s " << std::setprecision(15) << NsToSeconds(r.robot_clock->offset_ns) << "\n"
+      << "robot_clock_uncertainty_ms " << static_cast<double>(r.robot_clock->uncertainty_ns) * 1e-6 << "\n";
+  }
   HPT_TRY(WriteFileAtomically(out / "metrics.txt", m.str()));
 
   std::ostringstream s;
@@ -504,6 +510,11 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                 r.capture_to_tob.p50, r.capture_to_tob.p99,
                 r.robot_cycle.p50, r.tracking_error_mean_mm, r.tracking_error_max_mm);
   s << buf;
+  if (r.robot_clock) {
+    std::snprintf(buf, sizeof(buf), "clocks: the robot host's clock %+.6f s from this one, +- %.3f ms\n",
+                  NsToSeconds(r.robot_clock->offset_ns), static_cast<double>(r.robot_clock->uncertainty_ns) * 1e-6);
+    s << buf;
+  }
   s << "files in " << out.string()
     << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png plot_errors.png "
     << (r.played_path.empty() ? "" : "played_path.csv ") << "metrics.txt summary.txt\n";

@@ -36,6 +36,7 @@
 /// segment); the plots draw each segment's line apart, with a ring marker at both ends of a gap.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -102,6 +103,8 @@ struct DemoReport {
   double max_segment_step_mm = 0, median_step_mm = 0;
   /// For each break: the distance between the vectors either side of it, mm (0 at the path's end).
   std::vector<double> break_gap_mm;
+  /// The robot host's clock as the monitor measured it (remote - this host); empty without a reply.
+  std::optional<ClockOffset> robot_clock;
 };
 
 /// Analyses a session. `taught` is the saved path, its `of` set to what the session recorded

@@ -175,6 +175,11 @@ TEST(TwoPcTimeTest, AServerPcHoursAheadTeachesAsOnOneHostWithTheMappingAndFailsW
   // The time namespace's offset is exact: the measured one lies within its uncertainty of it.
   EXPECT_LE(o->uncertainty_ms, kBoundMs);
   EXPECT_LE(std::abs(o->offset_s - kServerAheadS) * 1e3, o->uncertainty_ms + 1e-3) << o->offset_s;
+  // The demo's monitor on the client PC measured the same offset (its report puts the robot
+  // side's stamps on the client's clock with it).
+  ASSERT_EQ(mapped.metrics.count("robot_clock_offset_s"), 1u) << mapped.result.output;
+  EXPECT_LE(std::abs(mapped.metrics.at("robot_clock_offset_s") - kServerAheadS) * 1e3,
+            mapped.metrics.at("robot_clock_uncertainty_ms") + 1e-3);
   ASSERT_GE(mapped.metrics.at("taught_points"), 5.0) << mapped.result.output;
   EXPECT_EQ(mapped.metrics.at("points_with_three_sources"), mapped.metrics.at("taught_points"));
   ASSERT_EQ(mapped.metrics.at("have_truth"), 1.0) << mapped.result.output;
