@@ -1,1 +1,2 @@
 hpt_add_test(NAME seam_unit_test SOURCES seam_test.cc DEPS hpt::seam LABELS unit)
+hpt_add_test(NAME seam_smooth_unit_test SOURCES smooth_test.cc DEPS hpt::seam hpt::sim_world LABELS unit)
