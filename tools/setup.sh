@@ -43,4 +43,9 @@ if [ "${1:-}" = "--with-test-tools" ]; then
     echo "setup: installing the npm test tools in $js"
     (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
   fi
+  js="$here/tests/system/weld_job_js"
+  if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/ajv" ]; then
+    echo "setup: installing the npm test tools in $js"
+    (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
 fi

@@ -4,10 +4,17 @@
 //   hpt_path_tool compare taught_path.csv truth.csv [--frame P] (error table, paper's format)
 //   hpt_path_tool plot a.csv b.txt --out plots/               (y vs x, z vs y, angles vs sample)
 //   hpt_path_tool fit taught_path.csv [--tolerance-mm 0.3]      (lines, arcs, corners, sigmas; per segment)
+//   hpt_path_tool smooth taught_path.csv smoothed.csv [--keep-window-mm 0]
+//        (each segment smoothed on its lines and arcs, the corners put in; components/seam smooth.h)
+//   hpt_path_tool job taught_path.csv job.json [--calibration rig.yaml ...] [--path-out job_path.csv]
+//        (the weld job of every segment, or --segment N: resampled points, torch angles, speeds;
+//         --path-out writes its points as a path file that play and plot read)
+//   hpt_path_tool check job.json   (validates a weld job file and the checksums of its files; prints it)
 //   hpt_path_tool play taught_path.csv [--participant p.yaml] [--speed-fraction 0.5]
 //        (publishes set points on hpt/robot/set_point, one per robot state, through the path
 //         store's player; the tool X_F_T is given by --tool-xyz-mm / --tool-ypr-deg)
 //
+// export, compare, plot, fit and play also read a weld job (.json) as the path of its points.
 // Errors name the file and, for a malformed row, its line, field and value. Exit codes: 0 done,
 // 2 bad command line or file, 3 no robot state (play), 4 DDS set-up failed.
 #include <algorithm>
@@ -22,15 +29,77 @@
 #include "hpt/path_store/path.h"
 #include "hpt/path_store/path_errors.h"
 #include "hpt/path_store/path_store_component.h"
+#include "hpt/core/state_vector.h"
 #include "hpt/seam/seam.h"
+#include "hpt/seam/smooth.h"
+#include "hpt/seam/weld_job.h"
+#include "hpt/seam/weld_job_file.h"
 #include "plot.h"
 
 namespace {
 
 using hpt::path_store::Path;
 
+// The path of a weld job's points: each job segment a path segment, the torch poses R_W_T at
+// the job's points, the times of the job (segment after segment), the job's breaks between them.
+Path PathOfJob(const hpt::seam::WeldJobFile& job) {
+  Path p;
+  p.of = job.of == "G" ? hpt::path_store::PathOf::kG : hpt::path_store::PathOf::kP;
+  double t0 = 0.0;
+  for (std::size_t s = 0; s < job.segments.size(); ++s) {
+    const auto& seg = job.segments[s].job;
+    if (s > 0) {
+      hpt::path_store::PathBreak b;
+      b.before_index = static_cast<int>(p.points.size());
+      b.start_time_s = p.points.back().time_s;
+      b.end_time_s = b.start_time_s;
+      for (const auto& jb : job.breaks) {
+        if (jb.after_segment != static_cast<int>(s) - 1) continue;
+        for (const auto& e : hpt::path_store::EnumNames(hpt::path_store::BreakReason{})) {
+          if (e.name == jb.reason) b.reason = e.value;
+        }
+      }
+      p.breaks.push_back(b);
+      t0 = b.end_time_s;
+    }
+    for (const auto& w : seg.points) {
+      hpt::path_store::PathPoint q;
+      q.index = static_cast<int>(p.points.size());
+      q.time_s = t0 + w.time_s;
+      q.w = hpt::ToStateVector(hpt::MakePose(w.R_W_T, w.position_mm));
+      q.segment = static_cast<int>(s);
+      p.points.push_back(q);
+    }
+  }
+  if (!p.points.empty()) {
+    hpt::path_store::PathBreak end;
+    end.before_index = static_cast<int>(p.points.size());
+    end.start_time_s = end.end_time_s = p.points.back().time_s;
+    p.breaks.push_back(end);
+  }
+  return p;
+}
+
 hpt::Expected<Path> Load(const std::filesystem::path& f) {
+  if (f.extension() == ".json") {
+    auto job = hpt::seam::ReadWeldJob(f);
+    if (!job) return job.error();
+    return PathOfJob(*job);
+  }
   return f.extension() == ".csv" ? hpt::path_store::ReadPathCsv(f) : hpt::path_store::ReadPathText(f);
+}
+
+hpt::Status Save(const std::filesystem::path& f, const Path& p) {
+  return f.extension() == ".csv" ? hpt::path_store::WritePathCsv(f, p) : hpt::path_store::WritePathText(f, p);
+}
+
+// The taught positions and poses of segment `seg`.
+std::vector<Eigen::Vector3d> Positions(const Path& p, int seg) {
+  std::vector<Eigen::Vector3d> xyz;
+  for (const auto& q : p.points) {
+    if (q.segment == seg) xyz.emplace_back(q.w.x_mm, q.w.y_mm, q.w.z_mm);
+  }
+  return xyz;
 }
 
 int Fail(const hpt::Error& e) {
@@ -73,7 +142,7 @@ void PrintSeam(const hpt::seam::Seam& seam) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  hpt::cli::App app{"HumanPT path files: export, compare, plot, fit, play back"};
+  hpt::cli::App app{"HumanPT path files: export, compare, plot, fit, smooth, weld jobs, play back"};
   app.require_subcommand(1);
   std::string in, out, taught, truth, frame = "P", out_dir = ".", participant_path;
   std::vector<std::string> files;
@@ -97,6 +166,41 @@ int main(int argc, char** argv) {
   fit->add_option("--point-sigma-mm", seam_cfg.point_sigma_mm,
                   "the points' standard deviation per axis, mm (0: from the residuals)")
       ->check(hpt::cli::NonNegative());
+  auto* smooth = app.add_subcommand("smooth", "smooth each segment on its lines and arcs, keeping the corners");
+  std::string smooth_out;
+  hpt::seam::SmoothConfig smooth_cfg;
+  smooth->add_option("path", in)->required();
+  smooth->add_option("output", smooth_out, "the smoothed path file (.csv or text)")->required();
+  smooth->add_option("--tolerance-mm", seam_cfg.tolerance_mm, "the seam fit's tolerance, mm")->check(hpt::cli::PositiveNumber());
+  smooth->add_option("--keep-window-mm", smooth_cfg.keep_window_mm,
+                     "keep deviations from the primitive that persist over this arc length, mm (0: project)")
+      ->check(hpt::cli::Range(0.0, 10000.0));
+  auto* job = app.add_subcommand("job", "the weld job of a taught path (JSON, schema/weld_job.schema.json)");
+  std::string job_out, job_path_out;
+  std::vector<std::string> calibration;
+  int job_segment = -1;
+  hpt::seam::WeldJobConfig job_cfg;
+  job->add_option("path", in)->required();
+  job->add_option("output", job_out, "the weld job file (.json)")->required();
+  job->add_option("--calibration", calibration, "calibration files the job depends on (their SHA-256 is recorded)");
+  job->add_option("--segment", job_segment, "only this taught segment (0, 1, ...); default: every segment")
+      ->check(hpt::cli::NonNegative());
+  job->add_option("--tolerance-mm", seam_cfg.tolerance_mm, "the seam fit's tolerance, mm")->check(hpt::cli::PositiveNumber());
+  job->add_option("--spacing-mm", job_cfg.spacing_mm, "largest step between job points, mm (0, 100]")
+      ->check(hpt::cli::Range(1e-6, 100.0));
+  job->add_option("--travel-speed-mm-s", job_cfg.travel_speed_mm_s, "travel speed, mm/s (0, 100]")
+      ->check(hpt::cli::Range(1e-6, 100.0));
+  job->add_option("--accel-mm-s2", job_cfg.accel_mm_s2, "acceleration limit, mm/s^2 (0, 10000]")
+      ->check(hpt::cli::Range(1e-6, 10000.0));
+  job->add_option("--angle-window-mm", job_cfg.angle_window_mm, "arc length of the angles' smoothing, mm")
+      ->check(hpt::cli::Range(0.0, 10000.0));
+  job->add_option("--keep-window-mm", job_cfg.smooth.keep_window_mm, "as for smooth, mm")->check(hpt::cli::Range(0.0, 10000.0));
+  job->add_option("--path-out", job_path_out, "also write the job's points as a path file for play and plot");
+  std::string job_of = "P";
+  job->add_option("--of", job_of, "the frame the path file taught: P (the tip) or G (the TOB)")
+      ->check(hpt::cli::IsMember({"G", "P"}));
+  auto* check = app.add_subcommand("check", "validate a weld job file and the checksums of its files; print it");
+  check->add_option("job", in)->required();
   auto* play = app.add_subcommand("play", "play a path back on the robot (set points over DDS)");
   play->add_option("path", in)->required();
   play->add_option("--participant", participant_path, "DDS participant config (YAML)");
@@ -183,6 +287,177 @@ int main(int argc, char** argv) {
                   seam_cfg.point_sigma_mm > 0 ? ", given" : ", from the residuals");
       PrintSeam(*seam);
     }
+    return 0;
+  }
+  if (*smooth) {
+    auto p = Load(in);
+    if (!p) return Fail(p.error());
+    Path smoothed = *p;
+    smoothed.points.clear();
+    smoothed.breaks.clear();
+    const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
+    std::size_t next = 0;  // the next seg_points point to copy
+    for (int seg = 0; seg < segments; ++seg) {
+      const auto xyz = Positions(*p, seg);
+      const std::string name = in + " segment " + std::to_string(seg + 1);
+      // The breaks before this segment's first point, renumbered.
+      for (const auto& b : p->breaks) {
+        if (b.before_index == static_cast<int>(next) && (seg > 0 || next > 0)) {
+          smoothed.breaks.push_back(b), smoothed.breaks.back().before_index = static_cast<int>(smoothed.points.size());
+        }
+      }
+      std::vector<hpt::path_store::PathPoint> seg_points(p->points.begin() + static_cast<long>(next),
+                                                     p->points.begin() + static_cast<long>(next + xyz.size()));
+      next += xyz.size();
+      const auto copy = [&](const hpt::path_store::PathPoint& q, const Eigen::Vector3d& x) {
+        smoothed.points.push_back(q);
+        smoothed.points.back().index = static_cast<int>(smoothed.points.size()) - 1;
+        smoothed.points.back().w.x_mm = x.x(), smoothed.points.back().w.y_mm = x.y(), smoothed.points.back().w.z_mm = x.z();
+      };
+      if (xyz.size() < 2) {
+        for (const auto& q : seg_points) copy(q, Eigen::Vector3d(q.w.x_mm, q.w.y_mm, q.w.z_mm));
+        std::printf("path_tool: %s: %zu point, kept as it is\n", name.c_str(), xyz.size());
+        continue;
+      }
+      auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
+      if (!seam) return Fail(hpt::MakeError(seam.error().code, name + ": " + seam.error().message));
+      auto sm = hpt::seam::SmoothOnSeam(xyz, *seam, smooth_cfg, seam_cfg.tolerance_mm);
+      if (!sm) return Fail(hpt::MakeError(sm.error().code, name + ": " + sm.error().message));
+      // The corners are path points of their own (no frame seg_points them: 0 sources, 0 frames),
+      // timed and turned as the seg_points point after them.
+      std::size_t c = 0;
+      for (std::size_t i = 0; i <= seg_points.size(); ++i) {
+        while (c < sm->corners.size() && sm->corners[c].before_point == static_cast<int>(i)) {
+          hpt::path_store::PathPoint corner = seg_points[std::min(i, seg_points.size() - 1)];
+          corner.sources_seen = 0, corner.frames_used = 0;
+          copy(corner, sm->corners[c++].position_mm);
+        }
+        if (i < seg_points.size()) copy(seg_points[i], sm->points[i].position_mm);
+      }
+      std::printf("path_tool: %s: %zu points on %zu primitive%s, %zu corner%s put in; moved %.4f RMS, %.4f max mm\n",
+                  name.c_str(), xyz.size(), seam->primitives.size(), seam->primitives.size() == 1 ? "" : "s",
+                  sm->corners.size(), sm->corners.size() == 1 ? "" : "s", sm->rms_moved_mm, sm->max_moved_mm);
+    }
+    for (const auto& b : p->breaks) {
+      if (b.before_index >= static_cast<int>(p->points.size())) {
+        smoothed.breaks.push_back(b), smoothed.breaks.back().before_index = static_cast<int>(smoothed.points.size());
+      }
+    }
+    if (auto s = Save(smooth_out, smoothed); !s) return Fail(s.error());
+    std::printf("path_tool: %zu points written to %s\n", smoothed.points.size(), smooth_out.c_str());
+    return 0;
+  }
+  if (*job) {
+    if (std::filesystem::path(job_out).extension() != ".json") {
+      std::fprintf(stderr, "path_tool: job: output %s: the weld job file's name must end in .json\n", job_out.c_str());
+      return 2;
+    }
+    auto p = Load(in);
+    if (!p) return Fail(p.error());
+    hpt::seam::WeldJobFile file;
+    auto sha = hpt::seam::Sha256OfFile(in);
+    if (!sha) return Fail(sha.error());
+    file.source = {in, *sha};
+    file.of = job_of;  // a path file does not say which frame it holds
+    for (const auto& c : calibration) {
+      auto h = hpt::seam::Sha256OfFile(c);
+      if (!h) return Fail(h.error());
+      file.calibration.push_back({c, *h});
+    }
+    file.tolerance_mm = seam_cfg.tolerance_mm;
+    file.config = job_cfg;
+    const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
+    if (job_segment >= segments) {
+      std::fprintf(stderr, "path_tool: job: --segment %d: %s has segments 0-%d\n", job_segment, in.c_str(), segments - 1);
+      return 2;
+    }
+    for (int seg = 0; seg < segments; ++seg) {
+      if (job_segment >= 0 && seg != job_segment) continue;
+      std::vector<hpt::seam::TaughtPose> poses;
+      for (const auto& q : p->points) {
+        if (q.segment != seg) continue;
+        const hpt::Pose X = hpt::ToPose(q.w);
+        poses.push_back({X.translation(), X.rotation(), q.time_s});
+      }
+      const std::string name = in + " segment " + std::to_string(seg);
+      if (poses.size() < 2) {
+        std::printf("path_tool: %s: %zu point, no job\n", name.c_str(), poses.size());
+        continue;
+      }
+      const auto xyz = Positions(*p, seg);
+      auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
+      if (!seam) return Fail(hpt::MakeError(seam.error().code, name + ": " + seam.error().message));
+      auto j = hpt::seam::BuildWeldJob(poses, *seam, job_cfg, seam_cfg.tolerance_mm);
+      if (!j) return Fail(hpt::MakeError(j.error().code, name + ": " + j.error().message));
+      // The path's breaks after this segment.
+      const int job_index = static_cast<int>(file.segments.size());
+      for (const auto& b : p->breaks) {
+        if (b.before_index > 0 && p->points[static_cast<std::size_t>(b.before_index - 1)].segment == seg) {
+          file.breaks.push_back({job_index, std::string(hpt::path_store::BreakReasonName(b.reason)), b.start_time_s, b.end_time_s});
+        }
+      }
+      double top = 0.0;
+      for (const auto& w : j->points) top = std::max(top, w.speed_mm_s);
+      std::printf("path_tool: %s: %zu taught points -> %zu job points on %zu primitive%s, %.3f mm in %.2f s (top speed %.2f mm/s)\n",
+                  name.c_str(), poses.size(), j->points.size(), j->seam.primitives.size(),
+                  j->seam.primitives.size() == 1 ? "" : "s", j->length_mm, j->duration_s, top);
+      file.segments.push_back({seg, std::move(*j)});
+    }
+    if (file.segments.empty()) {
+      std::fprintf(stderr, "path_tool: job: %s: no segment of at least 2 points\n", in.c_str());
+      return 2;
+    }
+    // What was written is what a reader gets: parse the text before writing it.
+    const std::string text = hpt::seam::FormatWeldJob(file);
+    if (auto back = hpt::seam::ParseWeldJob(text, job_out); !back) return Fail(back.error());
+    if (auto s = hpt::WriteFileAtomically(job_out, text); !s) return Fail(s.error());
+    std::printf("path_tool: weld job of %zu segment%s written to %s\n", file.segments.size(),
+                file.segments.size() == 1 ? "" : "s", job_out.c_str());
+    if (!job_path_out.empty()) {
+      if (auto s = Save(job_path_out, PathOfJob(file)); !s) return Fail(s.error());
+      std::printf("path_tool: its points written as a path to %s\n", job_path_out.c_str());
+    }
+    return 0;
+  }
+  if (*check) {
+    auto j = hpt::seam::ReadWeldJob(in);
+    if (!j) return Fail(j.error());
+    int bad = 0;
+    std::vector<hpt::seam::JobFile> checked{j->source};
+    checked.insert(checked.end(), j->calibration.begin(), j->calibration.end());
+    for (const auto& f : checked) {
+      auto h = hpt::seam::Sha256OfFile(f.file);
+      if (!h) {
+        std::printf("path_tool: %s: not found here, checksum not verified\n", f.file.c_str());
+      } else if (*h != f.sha256) {
+        std::fprintf(stderr, "path_tool: %s: %s: SHA-256 %s, the job recorded %s\n", in.c_str(), f.file.c_str(), h->c_str(),
+                     f.sha256.c_str());
+        ++bad;
+      } else {
+        std::printf("path_tool: %s: SHA-256 matches\n", f.file.c_str());
+      }
+    }
+    for (const auto& s : j->segments) {
+      const auto& w = s.job;
+      double top = 0.0, tr[2] = {1e9, -1e9}, wk[2] = {1e9, -1e9};
+      for (const auto& q : w.points) {
+        top = std::max(top, q.speed_mm_s);
+        tr[0] = std::min(tr[0], q.angles.travel_deg), tr[1] = std::max(tr[1], q.angles.travel_deg);
+        wk[0] = std::min(wk[0], q.angles.work_deg), wk[1] = std::max(wk[1], q.angles.work_deg);
+      }
+      std::printf("path_tool: segment %d: %s seam, %zu primitive%s, %zu corner%s, %zu points, %.3f mm in %.2f s, top speed %.2f mm/s, "
+                  "travel %.2f..%.2f deg, work %.2f..%.2f deg\n",
+                  s.segment, w.seam.closed ? "closed" : "open", w.seam.primitives.size(), w.seam.primitives.size() == 1 ? "" : "s",
+                  w.seam.corners.size(), w.seam.corners.size() == 1 ? "" : "s", w.points.size(), w.length_mm, w.duration_s, top,
+                  tr[0], tr[1], wk[0], wk[1]);
+      PrintSeam(w.seam);
+    }
+    for (const auto& b : j->breaks) {
+      std::printf("path_tool: break %s after job segment %d (%.3f-%.3f s)\n", b.reason.c_str(), b.after_segment, b.start_time_s,
+                  b.end_time_s);
+    }
+    if (bad > 0) return 2;
+    std::printf("path_tool: %s is a valid weld job (format hpt_weld_job 1)\n", in.c_str());
     return 0;
   }
   // play
