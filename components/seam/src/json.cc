@@ -208,7 +208,8 @@ class Parser {
     }
     while (true) {
       Space();
-      if (i_ >= t_.size() || t_[i_] != '"') return Fail("expected a member name in quotes");
+      if (i_ >= t_.size()) return Fail("unexpected end of the file in an object");
+      if (t_[i_] != '"') return Fail("expected a member name in quotes");
       std::string key;
       if (auto s = String(&key); !s) return s;
       if (v->Find(key) != nullptr) return Fail("member \"" + key + "\" appears twice");

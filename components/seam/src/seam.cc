@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -183,6 +184,59 @@ void Merge(Points all, const SeamConfig& c, std::vector<Piece>* pieces) {
         break;
       }
     }
+  }
+}
+
+// The largest distance of points [first, last] from their least-squares line, or empty when they
+// are no line within the tolerance.
+std::optional<double> LineDeviation(Points all, int first, int last, const SeamConfig& c) {
+  if (last - first + 1 < 2) return std::nullopt;
+  const Points p = Range(all, first, last);
+  auto l = FitLine(p);
+  if (!l) return std::nullopt;
+  Primitive pr;
+  pr.line = *l;
+  const double d = MaxDistance(pr, p);
+  if (d > c.tolerance_mm) return std::nullopt;
+  return d;
+}
+
+// A piece between two lines whose points the two lines can share out within the tolerance is a
+// sliver where a corner fell between two taught points: no point lies on both sides (the
+// nearest to the corner are up to a spacing apart, and each is off the other side by more than
+// the tolerance), so the split kept the points around the corner as a short piece of their own,
+// a false corner beside the true one. The two lines are split anew around it at the point
+// (shared, or between two points) that leaves both sides lines within the tolerance with the
+// least deviation; their corner is then their intersection. A real side cannot be shared out:
+// its points lie off both neighbours by more than the tolerance.
+void AbsorbSlivers(Points all, const SeamConfig& c, std::vector<Piece>* pieces) {
+  for (std::size_t i = 1; i + 1 < pieces->size();) {
+    const Piece s = (*pieces)[i], a = (*pieces)[i - 1], b = (*pieces)[i + 1];
+    if (a.kind != Primitive::Kind::kLine || b.kind != Primitive::Kind::kLine) {
+      ++i;
+      continue;
+    }
+    double best = std::numeric_limits<double>::infinity();
+    Piece best_a, best_b;
+    for (int k = s.first; k <= s.last; ++k) {
+      for (int gap = 0; gap <= 1; ++gap) {
+        if (k + gap > s.last) continue;
+        auto da = LineDeviation(all, a.first, k, c);
+        auto db = LineDeviation(all, k + gap, b.last, c);
+        if (da && db && std::max(*da, *db) < best) {
+          best = std::max(*da, *db);
+          best_a = {Primitive::Kind::kLine, a.first, k};
+          best_b = {Primitive::Kind::kLine, k + gap, b.last};
+        }
+      }
+    }
+    if (!std::isfinite(best)) {
+      ++i;
+      continue;
+    }
+    (*pieces)[i - 1] = best_a;
+    (*pieces)[i] = best_b;
+    pieces->erase(pieces->begin() + static_cast<std::ptrdiff_t>(i) + 1);
   }
 }
 
@@ -419,6 +473,8 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
   const int n = static_cast<int>(points.size());
   std::vector<Piece> pieces;
   Split(points, 0, n - 1, config, &pieces);
+  Merge(points, config, &pieces);
+  AbsorbSlivers(points, config, &pieces);
   Merge(points, config, &pieces);
   // Closed when the seam ends within the tolerance, or within one median spacing of the taught
   // vectors, of where it started: the recorder samples at its own rate, so the last vector of a

@@ -92,6 +92,39 @@ TEST(SeamTest, TheTrapeziumIsFourSidesWhoseLengthsAndCornersMeetTheTargets) {
   EXPECT_NEAR(seam->point_sigma_mm, kNoiseMm, 0.006);
 }
 
+TEST(SeamTest, CornersBetweenTwoTaughtPointsLeaveNoSliverBehind) {
+  // Without a dwell at the vertices, vectors every 7 mm from 3.5 mm past the first vertex: no
+  // point lies at a vertex, so no single point can end one side and start the next within the
+  // tolerance. The split first keeps the points around such a corner as a short piece of their
+  // own (a false corner beside the true one); the two sides share them out.
+  std::vector<Vector3d> truth;
+  Trapezium(&truth);
+  std::vector<double> starts{0.0};
+  for (int i = 0; i < 4; ++i) starts.push_back(starts.back() + (truth[static_cast<std::size_t>((i + 1) % 4)] - truth[static_cast<std::size_t>(i)]).norm());
+  const auto at = [&](double s) {
+    int i = 0;
+    while (i < 3 && s > starts[static_cast<std::size_t>(i) + 1]) ++i;
+    const Vector3d a = truth[static_cast<std::size_t>(i)], b = truth[static_cast<std::size_t>((i + 1) % 4)];
+    return Vector3d(a + (b - a) * ((s - starts[static_cast<std::size_t>(i)]) / (b - a).norm()));
+  };
+  int four = 0;
+  const int trials = 20;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::mt19937 rng(static_cast<std::uint32_t>(300 + trial));
+    std::vector<Vector3d> clean;
+    const double offset = 1.0 + 0.25 * trial;  // where the samples fall against the vertices
+    for (double s = offset; s < starts.back(); s += kSpacingMm) clean.push_back(at(s));
+    auto seam = FitSeam(Noisy(clean, &rng));
+    ASSERT_TRUE(seam.has_value());
+    if (seam->primitives.size() != 4) continue;
+    ++four;
+    for (std::size_t k = 0; k + 1 < seam->corners.size(); ++k) {
+      EXPECT_LT((seam->corners[k].position_mm - truth[(k + 1) % 4]).norm(), 0.3) << "trial " << trial << " corner " << k;
+    }
+  }
+  EXPECT_EQ(four, trials);
+}
+
 TEST(SeamTest, TheArcIsOnePrimitiveWhoseRadiusMeetsTheTarget) {
   std::mt19937 rng(12);
   const auto points = Noisy(ArcPoints(), &rng);

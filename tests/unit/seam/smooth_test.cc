@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -27,17 +28,14 @@ using Eigen::Vector3d;
 constexpr double kNoiseMm = 0.03;  // the taught tip's noise per axis (seam_test.cc)
 constexpr double kRecordPeriodS = 0.28;
 
-sim_world::SimWorldConfig Operator(sim_world::Script script, std::uint64_t jitter_seed, bool jitter) {
+sim_world::SimWorldConfig Operator(sim_world::Script script, std::uint64_t jitter_seed, bool jitter, double dwell_s) {
   sim_world::SimWorldConfig c;
   c.script = script;
   c.start_dwell_s = 0.5;
   c.end_dwell_s = 0.0;
   c.speed.speed_mm_s = 25.0;
   c.speed.accel_mm_s2 = 60.0;
-  // The script's own rest at each vertex (an operator stops at a corner). Without it no taught
-  // vector lies at a vertex, the nearest is up to 0.6 mm past it, and FitSeam splits the 64 mm
-  // sides into two pieces at a false 22 deg corner.
-  c.speed.vertex_dwell_s = 0.4;
+  c.speed.vertex_dwell_s = dwell_s;
   if (jitter) {
     c.jitter.position_sigma_mm = 0.05;
     c.jitter.angle_sigma_deg = 0.02;
@@ -52,9 +50,11 @@ struct Taught {
   std::vector<Vector3d> truth;   // the jitter-free path, densely (every 5 ms)
 };
 
-Taught Teach(sim_world::Script script, std::uint64_t seed) {
-  auto jittered = sim_world::SimWorld::Create(Operator(script, seed, true));
-  auto nominal = sim_world::SimWorld::Create(Operator(script, seed, false));
+// `dwell_s`: the operator's rest at each vertex (0 in the live demo: the operator only slows down
+// to rest there, so no taught vector need lie at a vertex; the script's default is 0.4 s).
+Taught Teach(sim_world::Script script, std::uint64_t seed, double dwell_s = 0.0) {
+  auto jittered = sim_world::SimWorld::Create(Operator(script, seed, true, dwell_s));
+  auto nominal = sim_world::SimWorld::Create(Operator(script, seed, false, dwell_s));
   EXPECT_TRUE(jittered.has_value() && nominal.has_value());
   Taught r;
   std::mt19937 rng(static_cast<std::uint32_t>(seed * 7919 + 1));
@@ -112,12 +112,15 @@ std::vector<Vector3d> MovingAverage(const std::vector<Vector3d>& p, int half) {
 
 struct Figures {
   double raw_rms = 0, smoothed_rms = 0, worst_ratio = 0, worst_corner = 0, max_moved = 0;
+  std::vector<double> corners;  // every true corner's distance to the smoothed path, mm
+  std::vector<double> raw_corners;  // and to the taught path
 };
 
-Figures MonteCarlo(sim_world::Script script, const SmoothConfig& smooth, int trials, bool check_corners) {
+Figures MonteCarlo(sim_world::Script script, const SmoothConfig& smooth, int trials, bool check_corners,
+                   double dwell_s = 0.0) {
   Figures f;
   for (int trial = 0; trial < trials; ++trial) {
-    const Taught r = Teach(script, static_cast<std::uint64_t>(100 + trial));
+    const Taught r = Teach(script, static_cast<std::uint64_t>(100 + trial), dwell_s);
     auto seam = FitSeam(r.taught);
     EXPECT_TRUE(seam.has_value());
     if (!seam) return f;
@@ -130,7 +133,11 @@ Figures MonteCarlo(sim_world::Script script, const SmoothConfig& smooth, int tri
     f.worst_ratio = std::max(f.worst_ratio, sm / raw);
     f.max_moved = std::max(f.max_moved, s->max_moved_mm);
     if (check_corners) {
-      for (const Vector3d& c : TrapeziumCorners()) f.worst_corner = std::max(f.worst_corner, DistanceToPolyline(c, smoothed));
+      for (const Vector3d& c : TrapeziumCorners()) {
+        f.corners.push_back(DistanceToPolyline(c, smoothed));
+        f.raw_corners.push_back(DistanceToPolyline(c, r.taught));
+        f.worst_corner = std::max(f.worst_corner, f.corners.back());
+      }
     }
   }
   f.raw_rms = std::sqrt(f.raw_rms / trials), f.smoothed_rms = std::sqrt(f.smoothed_rms / trials);
@@ -139,16 +146,21 @@ Figures MonteCarlo(sim_world::Script script, const SmoothConfig& smooth, int tri
 
 TEST(SmoothTest, TheTwinsTrapeziumIsSmoothedBelowTheRawErrorWithItsCornersKept) {
   const int trials = testing::MonteCarloCount(12, 100);
-  for (double window : {0.0, 40.0}) {
+  for (const auto& [dwell, window] : {std::pair{0.0, 0.0}, std::pair{0.0, 40.0}, std::pair{0.4, 0.0}}) {
     SmoothConfig cfg;
     cfg.keep_window_mm = window;
-    const Figures f = MonteCarlo(sim_world::Script::kTrapezium, cfg, trials, true);
-    std::printf("trapezium, keep_window_mm %.0f, %d trials: distance to the truth RMS raw %.4f mm, smoothed %.4f mm "
-                "(worst trial ratio %.3f); worst corner %.4f mm; largest move %.4f mm\n",
-                window, trials, f.raw_rms, f.smoothed_rms, f.worst_ratio, f.worst_corner, f.max_moved);
-    EXPECT_LT(f.worst_ratio, 1.0) << "window " << window;  // every trial's smoothed path is closer
-    EXPECT_LT(f.worst_corner, 0.2) << "window " << window;
-    EXPECT_LE(f.max_moved, 2 * 0.3 + 1e-9) << "window " << window;
+    Figures f = MonteCarlo(sim_world::Script::kTrapezium, cfg, trials, true, dwell);
+    std::sort(f.corners.begin(), f.corners.end());
+    std::sort(f.raw_corners.begin(), f.raw_corners.end());
+    const auto at = [](const std::vector<double>& v, double q) { return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]; };
+    std::printf("trapezium, vertex dwell %.1f s, keep_window_mm %.0f, %d trials: distance to the truth RMS raw %.4f mm, smoothed %.4f mm "
+                "(worst trial ratio %.3f); true corner to the smoothed path median %.4f, 95%% %.4f, max %.4f mm "
+                "(to the taught path median %.4f, 95%% %.4f, max %.4f mm); largest move %.4f mm\n",
+                dwell, window, trials, f.raw_rms, f.smoothed_rms, f.worst_ratio, at(f.corners, 0.5), at(f.corners, 0.95),
+                f.worst_corner, at(f.raw_corners, 0.5), at(f.raw_corners, 0.95), f.raw_corners.back(), f.max_moved);
+    EXPECT_LT(f.worst_ratio, 1.0) << "dwell " << dwell << " window " << window;  // every trial's smoothed path is closer
+    EXPECT_LT(f.worst_corner, 0.2) << "dwell " << dwell << " window " << window;
+    EXPECT_LE(f.max_moved, 2 * 0.3 + 1e-9) << "dwell " << dwell << " window " << window;
   }
 }
 
@@ -164,7 +176,7 @@ TEST(SmoothTest, TheTwinsArcIsSmoothedBelowTheRawError) {
 TEST(SmoothTest, AMovingAverageRoundsTheCornersWhereTheSeamSmoothingDoesNot) {
   // The corner criterion is one a smoother can fail: the same points averaged over +-3
   // neighbours (about the seam smoothing's reach) cut the trapezium's corners.
-  const Taught r = Teach(sim_world::Script::kTrapezium, 7);
+  const Taught r = Teach(sim_world::Script::kTrapezium, 7, 0.4);
   const auto averaged = MovingAverage(r.taught, 3);
   double worst = 0.0;
   for (const Vector3d& c : TrapeziumCorners()) worst = std::max(worst, DistanceToPolyline(c, averaged));

@@ -49,7 +49,9 @@ struct Primitive {
   Line line;  ///< when kind == kLine
   Arc arc;    ///< when kind == kArc
   int first_point = 0;  ///< index of its first taught point in the input
-  int last_point = 0;   ///< index of its last taught point (shared with the next primitive)
+  /// Index of its last taught point: shared with the next primitive, or, where two lines meet
+  /// at a corner that fell between two taught points, the one before the next's first.
+  int last_point = 0;
   /// Its length along the seam between its end points (the corners where it meets its
   /// neighbours; the projections of the first and last points at the seam's open ends), mm,
   /// and that length's standard deviation.
@@ -115,7 +117,9 @@ Expected<Arc> FitArc(std::span<const Eigen::Vector3d> points);
 
 /// Splits the taught `points` of one segment into lines and arcs within the tolerance
 /// (recursive split at the point farthest from the chord, then neighbours that fit as one
-/// primitive merged), finds the corners and propagates the points' noise to every result.
+/// primitive merged; a short piece between two lines whose points they can share out within the
+/// tolerance, where a corner fell between two taught points, is given to them by splitting them
+/// anew around it), finds the corners and propagates the points' noise to every result.
 /// Errors (kInvalidArgument): fewer than 2 points, a non-finite coordinate (names the index),
 /// or an invalid config.
 Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig& config = {});
