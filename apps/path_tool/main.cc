@@ -178,13 +178,13 @@ int main(int argc, char** argv) {
   auto* job = app.add_subcommand("job", "the weld job of a taught path (JSON, schema/weld_job.schema.json)");
   std::string job_out, job_path_out;
   std::vector<std::string> calibration;
-  int job_segment = -1;
+  int job_segment = 0;  // 1, 2, ... as fit and smooth number them; 0: every segment
   hpt::seam::WeldJobConfig job_cfg;
   job->add_option("path", in)->required();
   job->add_option("output", job_out, "the weld job file (.json)")->required();
   job->add_option("--calibration", calibration, "calibration files the job depends on (their SHA-256 is recorded)");
-  job->add_option("--segment", job_segment, "only this taught segment (0, 1, ...); default: every segment")
-      ->check(hpt::cli::NonNegative());
+  job->add_option("--segment", job_segment, "only this taught segment (1, 2, ... as fit numbers them); default: every segment")
+      ->check(hpt::cli::Positive());
   job->add_option("--tolerance-mm", seam_cfg.tolerance_mm, "the seam fit's tolerance, mm")->check(hpt::cli::PositiveNumber());
   job->add_option("--spacing-mm", job_cfg.spacing_mm, "largest step between job points, mm (0, 100]")
       ->check(hpt::cli::Range(1e-6, 100.0));
@@ -367,19 +367,19 @@ int main(int argc, char** argv) {
     file.tolerance_mm = seam_cfg.tolerance_mm;
     file.config = job_cfg;
     const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
-    if (job_segment >= segments) {
-      std::fprintf(stderr, "path_tool: job: --segment %d: %s has segments 0-%d\n", job_segment, in.c_str(), segments - 1);
+    if (job_segment > segments) {
+      std::fprintf(stderr, "path_tool: job: --segment %d: %s has segments 1-%d\n", job_segment, in.c_str(), segments);
       return 2;
     }
     for (int seg = 0; seg < segments; ++seg) {
-      if (job_segment >= 0 && seg != job_segment) continue;
+      if (job_segment > 0 && seg + 1 != job_segment) continue;
       std::vector<hpt::seam::TaughtPose> poses;
       for (const auto& q : p->points) {
         if (q.segment != seg) continue;
         const hpt::Pose X = hpt::ToPose(q.w);
         poses.push_back({X.translation(), X.rotation(), q.time_s});
       }
-      const std::string name = in + " segment " + std::to_string(seg);
+      const std::string name = in + " segment " + std::to_string(seg + 1);
       if (poses.size() < 2) {
         std::printf("path_tool: %s: %zu point, no job\n", name.c_str(), poses.size());
         continue;
@@ -447,14 +447,14 @@ int main(int argc, char** argv) {
       }
       std::printf("path_tool: segment %d: %s seam, %zu primitive%s, %zu corner%s, %zu points, %.3f mm in %.2f s, top speed %.2f mm/s, "
                   "travel %.2f..%.2f deg, work %.2f..%.2f deg\n",
-                  s.segment, w.seam.closed ? "closed" : "open", w.seam.primitives.size(), w.seam.primitives.size() == 1 ? "" : "s",
+                  s.segment + 1, w.seam.closed ? "closed" : "open", w.seam.primitives.size(), w.seam.primitives.size() == 1 ? "" : "s",
                   w.seam.corners.size(), w.seam.corners.size() == 1 ? "" : "s", w.points.size(), w.length_mm, w.duration_s, top,
                   tr[0], tr[1], wk[0], wk[1]);
       PrintSeam(w.seam);
     }
     for (const auto& b : j->breaks) {
-      std::printf("path_tool: break %s after job segment %d (%.3f-%.3f s)\n", b.reason.c_str(), b.after_segment, b.start_time_s,
-                  b.end_time_s);
+      std::printf("path_tool: break %s after segment %d (%.3f-%.3f s)\n", b.reason.c_str(),
+                  j->segments[static_cast<std::size_t>(b.after_segment)].segment + 1, b.start_time_s, b.end_time_s);
     }
     if (bad > 0) return 2;
     std::printf("path_tool: %s is a valid weld job (format hpt_weld_job 1)\n", in.c_str());

@@ -36,7 +36,7 @@ set_tests_properties(weld_job_path_tool_check_refuses_a_bad_speed PROPERTIES FIX
   PASS_REGULAR_EXPRESSION "bad_speed.json:[0-9]+: segments\\[0\\]\\.points\\[3\\]\\.speed_mm_s: 99 is above the travel speed 10"
   LABELS system TIMEOUT 60)
 add_test(NAME weld_job_path_tool_check_refuses_a_changed_calibration
-  COMMAND sh -c "cd '${HPT_WELD_JOB_DIR}' && cp '${HPT_WELD_JOB_RIG}' rig.yaml && '$<TARGET_FILE:hpt_path_tool>' job taught_path.csv changed.json --segment 1 --calibration rig.yaml >/dev/null && echo '# changed' >> rig.yaml && '$<TARGET_FILE:hpt_path_tool>' check changed.json; test $? -eq 2")
+  COMMAND sh -c "cd '${HPT_WELD_JOB_DIR}' && cp '${HPT_WELD_JOB_RIG}' rig.yaml && '$<TARGET_FILE:hpt_path_tool>' job taught_path.csv changed.json --segment 2 --calibration rig.yaml >/dev/null && echo '# changed' >> rig.yaml && '$<TARGET_FILE:hpt_path_tool>' check changed.json; test $? -eq 2")
 set_tests_properties(weld_job_path_tool_check_refuses_a_changed_calibration PROPERTIES FIXTURES_REQUIRED weld_job_taught
   PASS_REGULAR_EXPRESSION "changed.json: rig.yaml: SHA-256 [0-9a-f]+, the job recorded [0-9a-f]+" LABELS system TIMEOUT 60)
 add_test(NAME weld_job_path_tool_job_refuses_a_bad_row
