@@ -51,8 +51,8 @@ double PrimitiveLength(const Primitive& primitive);
 /// independent samples of sigma). `s` and `y` have equal sizes, at least 1; window_mm >= 0 (0:
 /// linear interpolation between the neighbours, the sum of squared weights then of those two).
 struct LocalFit {
-  double value = 0.0;
-  double sum_w2 = 0.0;
+  double value = 0.0;   ///< the fitted line's value at the given s, in the unit of y
+  double sum_w2 = 0.0;  ///< sum of the squared weights of the samples in the value, > 0
 };
 LocalFit LocalLinear(std::span<const double> s, std::span<const double> y, double at_s, double window_mm);
 
@@ -90,7 +90,8 @@ struct SmoothedSegment {
 };
 
 /// Smooths the taught `points` of one segment on `seam`, the FitSeam result of exactly these
-/// points (see the file comment). A point shared by two primitives (the last of one, the first
+/// points (see the file comment); `tolerance_mm` is the fit's (SeamConfig::tolerance_mm), the
+/// most a kept deviation may be. A point shared by two primitives (the last of one, the first
 /// of the next) is smoothed on the one nearer to it. Errors (kInvalidArgument): a seam without
 /// primitives, a primitive whose point range does not lie in `points` (names it), an invalid
 /// config (kInvalidConfig).
