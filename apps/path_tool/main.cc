@@ -242,18 +242,27 @@ int main(int argc, char** argv) {
       auto p = Load(files[k]);
       if (!p) return Fail(p.error());
       const auto* c = colours[k % 4];
-      hpt::demo::Series sxy{std::filesystem::path(files[k]).filename().string(), {}, {}, c[0], c[1], c[2], 1};
-      hpt::demo::Series szy = sxy, sa[3] = {sxy, sxy, sxy};
-      for (std::size_t i = 0; i < p->points.size(); ++i) {
-        const auto& w = p->points[i].w;
-        sxy.x.push_back(w.x_mm), sxy.y.push_back(w.y_mm);
-        szy.x.push_back(w.y_mm), szy.y.push_back(w.z_mm);
-        const double a[3] = {w.yaw_deg, w.pitch_deg, w.roll_deg};
-        for (int j = 0; j < 3; ++j) sa[j].x.push_back(static_cast<double>(i)), sa[j].y.push_back(a[j]);
+      // One series per segment, so that no line is drawn across a break; segments after the
+      // first dashed.
+      const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
+      for (int seg = 0; seg < segments; ++seg) {
+        std::string name = std::filesystem::path(files[k]).filename().string();
+        if (segments > 1) name += " seg " + std::to_string(seg + 1);
+        hpt::demo::Series sxy{name, {}, {}, c[0], c[1], c[2], 1};
+        if (seg > 0) sxy.style = hpt::demo::LineStyle::kDashed;
+        hpt::demo::Series szy = sxy, sa[3] = {sxy, sxy, sxy};
+        for (std::size_t i = 0; i < p->points.size(); ++i) {
+          if (p->points[i].segment != seg && segments > 1) continue;
+          const auto& w = p->points[i].w;
+          sxy.x.push_back(w.x_mm), sxy.y.push_back(w.y_mm);
+          szy.x.push_back(w.y_mm), szy.y.push_back(w.z_mm);
+          const double a[3] = {w.yaw_deg, w.pitch_deg, w.roll_deg};
+          for (int j = 0; j < 3; ++j) sa[j].x.push_back(static_cast<double>(i)), sa[j].y.push_back(a[j]);
+        }
+        xy[0].series.push_back(sxy);
+        zy[0].series.push_back(szy);
+        for (int j = 0; j < 3; ++j) ang[static_cast<std::size_t>(j)].series.push_back(sa[j]);
       }
-      xy[0].series.push_back(sxy);
-      zy[0].series.push_back(szy);
-      for (int j = 0; j < 3; ++j) ang[static_cast<std::size_t>(j)].series.push_back(sa[j]);
     }
     std::filesystem::create_directories(out_dir);
     for (auto s : {hpt::demo::WritePlotPng(std::filesystem::path(out_dir) / "plot_y_vs_x.png", xy),
