@@ -34,6 +34,7 @@ BlobExtractor::BlobExtractor(const BlobExtractorConfig& config)
 void BlobExtractor::ResetTracking() {
   previous_.count = 0;
   has_velocity_ = false;
+  tracked_in_a_row_ = 0;
 }
 
 void BlobExtractor::NextStamp() {
@@ -336,7 +337,10 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
 
   NextStamp();
   bool tracked = false;
-  if (config_.tracking && previous_.count >= config_.expected_blobs) {
+  const bool can_track = config_.tracking && previous_.count >= config_.expected_blobs;
+  const bool scheduled = can_track && config_.full_search_period > 0 &&
+                         tracked_in_a_row_ + 1 >= config_.full_search_period;
+  if (can_track && !scheduled) {
     tracked = TrackSearch(image, out);
     if (!tracked) {
       *out = BlobSet{};
@@ -345,6 +349,7 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
     }
   }
   if (tracked) {
+    ++tracked_in_a_row_;
     out->tracking = true;
     for (int i = 0; i < out->count; ++i) {
       const auto k = static_cast<std::size_t>(i);
@@ -353,6 +358,8 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
     }
     has_velocity_ = true;
   } else {
+    tracked_in_a_row_ = 0;
+    out->scheduled_full = scheduled;
     FullSearch(image, out);
     EstimateVelocityAfterFullSearch(*out);
   }

@@ -39,6 +39,8 @@ Status BlobExtractorConfig::Validate() const {
   p.Check(in(grey_floor_dn, 0, 255), "grey_floor_dn", ValueToString(grey_floor_dn) + " is outside [0, 255]");
   p.Check(in(expected_blobs, 1, 16), "expected_blobs", ValueToString(expected_blobs) + " is outside [1, 16]");
   p.Check(in(track_margin_px, 2, 512), "track_margin_px", ValueToString(track_margin_px) + " is outside [2, 512]");
+  p.Check(in(full_search_period, 0, 100000), "full_search_period",
+          ValueToString(full_search_period) + " is outside [0, 100000]");
   return p.ToStatus("blob extractor config");
 }
 

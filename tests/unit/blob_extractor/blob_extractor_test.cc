@@ -420,6 +420,48 @@ TEST(BlobExtractorTest, TrackingFallsBackToAFullSearchWhenABlobIsMissingFromItsW
   EXPECT_EQ(s.count, 5);
 }
 
+// Tracking is sticky without a schedule: a glint that appears in an occluded source's window
+// while the source is hidden keeps the window (six blobs, so no fallback), and the source, back
+// in view outside it, is never found again. A full search every full_search_period-th image
+// finds it within that many images; with the period 0 it stays lost.
+TEST(BlobExtractorTest, AScheduledFullSearchFindsASourceWhoseWindowAGlintTook) {
+  auto run = [](int period, int* found_at) {
+    BlobExtractorConfig cfg;
+    cfg.full_search_period = period;
+    auto ex = MakeExtractor(cfg);
+    BlobSet s;
+    auto discs = SixDiscs();
+    *found_at = -1;
+    for (int f = 0; f < 40; ++f) {
+      auto shown = discs;
+      if (f >= 3) shown[2] = Disc{shown[2].u_px + 4.0, shown[2].v_px + 3.0, 6.0};  // the glint
+      if (f >= 5) shown.push_back(Disc{560.4, 400.6, 7.0});  // the source, back elsewhere
+      RenderOptions opt;
+      opt.seed = static_cast<std::uint32_t>(200 + f);
+      EXPECT_TRUE(ex->Extract(View(RenderDiscs(shown, opt), 640, 480), &s));
+      if (f >= 5 && *found_at < 0) {
+        const Blob* b = Nearest(s, 560.4, 400.6);
+        if (b != nullptr && std::hypot(b->u_grey_px - 560.4, b->v_grey_px - 400.6) < 0.1) {
+          *found_at = f;
+          EXPECT_TRUE(s.scheduled_full) << "image " << f;
+          EXPECT_EQ(s.count, 7);
+        }
+      }
+    }
+  };
+  int found_at = 0;
+  run(0, &found_at);
+  EXPECT_EQ(found_at, -1) << "without a schedule the glint keeps the window";
+  run(8, &found_at);
+  EXPECT_GE(found_at, 5);
+  EXPECT_LE(found_at, 5 + 8);
+  BlobExtractorConfig bad;
+  bad.full_search_period = -1;
+  const auto st = bad.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().ToString().find("full_search_period"), std::string::npos);
+}
+
 TEST(BlobExtractorTest, MoreThanSixteenShapesFlagOverflow) {
   std::vector<Disc> discs;
   for (int i = 0; i < 20; ++i) discs.push_back({40.0 + 60.0 * (i % 10), 100.0 + 200.0 * (i / 10), 6.0});

@@ -23,6 +23,8 @@
 ///  4. Tracking: if the previous image gave >= expected_blobs blobs, only windows around their
 ///     predicted centres are searched; the blob nearest the prediction is kept. If any expected
 ///     blob is missing, the whole image is searched again (fallback) and its result returned.
+///     Every full_search_period-th tracked image is searched in full all the same (scheduled), so
+///     that a shape that took a source's window cannot hold it for good.
 ///     Prediction: constant velocity from the last two images (after a full search, from a
 ///     one-to-one nearest pairing with the image before, when both have as many blobs).
 ///
@@ -75,6 +77,7 @@ struct BlobSet {
   bool overflow = false;   ///< More than kMaxBlobs shapes were accepted; the extra ones dropped.
   bool tracking = false;   ///< The result came from tracking windows alone.
   bool fell_back = false;  ///< Tracking was tried, a blob was missing, a full search followed.
+  bool scheduled_full = false;  ///< Tracking was possible; full_search_period asked for a full search.
   int rejected_no_seed = 0;    ///< Shapes without a full cross (specks, thin glints).
   int rejected_area = 0;       ///< Shapes outside [min_area_px, max_area_px].
   int rejected_truncated = 0;  ///< Shapes reaching the image border or a masked row (their
@@ -130,6 +133,7 @@ class BlobExtractor {
   std::array<bool, 2 * kMaxBlobs> pool_used_{};
   std::array<double, kMaxBlobs * 2> velocity_{};  // per previous blob: du, dv per image, px
   bool has_velocity_ = false;
+  int tracked_in_a_row_ = 0;  // images answered from the windows since the last full search
 };
 
 }  // namespace hpt::blob_extractor

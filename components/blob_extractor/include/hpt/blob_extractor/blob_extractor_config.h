@@ -82,6 +82,11 @@ struct BlobExtractorConfig {
   int track_margin_px = 12;
   /// Constant-velocity prediction of the next centre from the last two (false: last position).
   bool predict_velocity = true;
+  /// While tracking, every full_search_period-th image is searched in full all the same (images
+  /// in [0, 100000]; 0: never): a glint that stood in for an occluded source would otherwise keep
+  /// its window, and the source, back in view elsewhere, would never be found again. The default
+  /// re-checks about once a second at the rig's 35 images per second.
+  int full_search_period = 32;
 
   template <typename A>
   void Serialize(A* a) {
@@ -102,6 +107,7 @@ struct BlobExtractorConfig {
     a->Visit("expected_blobs", &expected_blobs);
     a->Visit("track_margin_px", &track_margin_px);
     a->Visit("predict_velocity", &predict_velocity);
+    a->Visit("full_search_period", &full_search_period);
   }
 
   /// Every problem at once, each naming its field and value (kInvalidConfig).
