@@ -13,6 +13,8 @@
 //   hpt_demo --scale 6                        (a path beyond the robot's reach: stops safely)
 //   sudo hpt_demo --two-pc --length-mm 60     (split: the client PC and the server PC in two
 //                                              network namespaces joined by a veth pair)
+//   sudo hpt_demo --two-pc --link-fault "--loss 0.05 --seed 7"
+//                                             (split, through a faulty wire: hpt_link_fault)
 //
 // With --two-pc (root only) the demo creates two network namespaces joined by a veth pair, the
 // client PC at 10.77.0.1/24 and the server PC at 10.77.0.2/24 (nothing else), and runs each PC's
@@ -24,7 +26,11 @@
 // namespaces are deleted on every way out, Ctrl-C included.
 // --server-clock-offset-s N (with --two-pc) runs the server PC's part in a time namespace whose
 // CLOCK_MONOTONIC is N s ahead of the client PC's (`unshare --time --fork --monotonic N`), as
-// two real PCs' clocks differ: the client measures the offset and maps the stamps.
+// two real PCs' clocks differ: the client measures the offset and maps the stamps. With
+// --link-fault the PCs are joined through a third, "wire" namespace instead (two veth pairs),
+// where hpt_link_fault forwards every frame between them with the given faults
+// (tests/tools/link_fault/README.md) and writes its counters to link_fault_stats.json in the
+// output folder.
 //
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed) or the
 // namespaces could not be made, 2 bad command line or config (--two-pc without root), 3 an app
@@ -128,9 +134,11 @@ class TwoPcNamespaces {
   /// Creates the namespaces "hpt-demo-<pid>-client" and "-server" and the veth pair; nullopt
   /// with `error` set (naming the failed `ip` command and its output) on failure, after
   /// deleting what it created. First deletes namespaces of earlier demos that were killed.
-  static std::unique_ptr<TwoPcNamespaces> Create(const std::string& ip, std::string* error) {
+  /// With `wire`, the PCs are joined through a third namespace "-wire" by two veth pairs, for
+  /// hpt_link_fault to forward between wire_a() (towards the client) and wire_b().
+  static std::unique_ptr<TwoPcNamespaces> Create(const std::string& ip, bool wire, std::string* error) {
     RemoveStale(ip);
-    auto n = std::unique_ptr<TwoPcNamespaces>(new TwoPcNamespaces(ip));
+    auto n = std::unique_ptr<TwoPcNamespaces>(new TwoPcNamespaces(ip, wire));
     if (!n->Build(error)) return nullptr;
     return n;
   }
@@ -145,7 +153,10 @@ class TwoPcNamespaces {
       std::string out;
       if (RunProgram({ip_, "netns", "del", ns}, &out) != 0) std::fprintf(stderr, "demo: ip netns del %s: %s", ns.c_str(), out.c_str());
     }
-    if (!created_.empty()) std::printf("demo: deleted the network namespaces %s and %s\n", client_.c_str(), server_.c_str());
+    if (!created_.empty()) {
+      std::printf("demo: deleted the network namespaces %s and %s%s%s\n", client_.c_str(), server_.c_str(),
+                  wire_.empty() ? "" : " and ", wire_.c_str());
+    }
   }
 
   /// Moves the calling thread (and the threads it starts from now on) into the client PC's
@@ -161,6 +172,11 @@ class TwoPcNamespaces {
 
   const std::string& client() const { return client_; }
   const std::string& server() const { return server_; }
+  /// The wire namespace and its interfaces towards the client PC (a) and the server PC (b);
+  /// empty without a wire.
+  const std::string& wire() const { return wire_; }
+  const std::string& wire_a() const { return veth_wire_a_; }
+  const std::string& wire_b() const { return veth_wire_b_; }
 
   /// Bytes the client PC's end of the veth has sent and received so far (`ip -s link`); -1
   /// where unreadable.
@@ -176,12 +192,17 @@ class TwoPcNamespaces {
   }
 
  private:
-  explicit TwoPcNamespaces(std::string ip) : ip_(std::move(ip)) {
+  TwoPcNamespaces(std::string ip, bool wire) : ip_(std::move(ip)) {
     const std::string pid = std::to_string(getpid());
     client_ = "hpt-demo-" + pid + "-client";
     server_ = "hpt-demo-" + pid + "-server";
     veth_client_ = "hd" + pid + "c";  // interface names: at most 15 characters
     veth_server_ = "hd" + pid + "s";
+    if (wire) {
+      wire_ = "hpt-demo-" + pid + "-wire";
+      veth_wire_a_ = "hd" + pid + "wa";
+      veth_wire_b_ = "hd" + pid + "wb";
+    }
   }
 
   bool Ip(const std::vector<std::string>& args, std::string* error) {
@@ -196,12 +217,24 @@ class TwoPcNamespaces {
   }
 
   bool Build(std::string* error) {
-    for (const auto& ns : {client_, server_}) {
+    std::vector<std::string> names{client_, server_};
+    if (!wire_.empty()) names.push_back(wire_);
+    for (const auto& ns : names) {
       if (!Ip({"netns", "add", ns}, error)) return false;
       created_.push_back(ns);
     }
-    return Ip({"link", "add", veth_client_, "netns", client_, "type", "veth", "peer", "name", veth_server_, "netns", server_},
-              error) &&
+    const bool linked =
+        wire_.empty()
+            ? Ip({"link", "add", veth_client_, "netns", client_, "type", "veth", "peer", "name", veth_server_, "netns", server_},
+                 error)
+            : Ip({"link", "add", veth_client_, "netns", client_, "type", "veth", "peer", "name", veth_wire_a_, "netns", wire_},
+                 error) &&
+                  Ip({"link", "add", veth_server_, "netns", server_, "type", "veth", "peer", "name", veth_wire_b_, "netns",
+                      wire_},
+                     error) &&
+                  Ip({"-n", wire_, "link", "set", veth_wire_a_, "up"}, error) &&
+                  Ip({"-n", wire_, "link", "set", veth_wire_b_, "up"}, error);
+    return linked &&
            Ip({"-n", client_, "addr", "add", std::string(kClientAddress) + "/24", "dev", veth_client_}, error) &&
            Ip({"-n", server_, "addr", "add", std::string(kServerAddress) + "/24", "dev", veth_server_}, error) &&
            Ip({"-n", client_, "link", "set", "lo", "up"}, error) && Ip({"-n", server_, "link", "set", "lo", "up"}, error) &&
@@ -232,7 +265,7 @@ class TwoPcNamespaces {
   // Namespaces of a demo that was killed (SIGKILL leaves them): this prefix, a pid that is gone.
   static void RemoveStale(const std::string& ip) {
     std::error_code ec;
-    static const std::regex kOurs("hpt-demo-([0-9]+)-(client|server)");
+    static const std::regex kOurs("hpt-demo-([0-9]+)-(client|server|wire)");
     for (const auto& entry : std::filesystem::directory_iterator("/run/netns", ec)) {
       const std::string name = entry.path().filename().string();
       std::smatch m;
@@ -246,6 +279,7 @@ class TwoPcNamespaces {
 
   std::string ip_;
   std::string client_, server_, veth_client_, veth_server_;
+  std::string wire_, veth_wire_a_, veth_wire_b_;  // empty: the PCs share one veth pair
   std::vector<std::string> created_;
   int home_fd_ = -1;
 };
@@ -299,6 +333,7 @@ int main(int argc, char** argv) {
   int domain = -1;
   bool no_playback = false, two_pc = false;
   std::string discovery = "peers";
+  std::string link_fault;
   app.add_option("--out", out_dir, "output folder (created)");
   app.add_option("--session", session_path, "session file (keys of SessionConfig)");
   app.add_option("--path", path_kind,
@@ -322,6 +357,9 @@ int main(int argc, char** argv) {
                  "with --two-pc: run the server PC's part in a time namespace whose CLOCK_MONOTONIC is this many "
                  "seconds ahead of the client PC's (unshare --time; 0 = one clock)")
       ->check(hpt::cli::Range(0, 100000000));
+  app.add_option("--link-fault", link_fault,
+                 "with --two-pc: join the PCs through hpt_link_fault with these options (one string, e.g. "
+                 "\"--loss 0.05 --seed 7\"; see tests/tools/link_fault/README.md)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   std::string ip;
@@ -339,6 +377,16 @@ int main(int argc, char** argv) {
   } else if (discovery != "peers") {
     std::fprintf(stderr, "demo: --discovery %s: only with --two-pc\n", discovery.c_str());
     return 2;
+  } else if (!link_fault.empty()) {
+    std::fprintf(stderr, "demo: --link-fault '%s': only with --two-pc\n", link_fault.c_str());
+    return 2;
+  }
+  // --link-fault: hpt_link_fault's options, split on blanks.
+  std::vector<std::string> fault_args;
+  for (std::size_t i = 0; i < link_fault.size();) {
+    const std::size_t end = std::min(link_fault.find_first_of(" \t", i), link_fault.size());
+    if (end > i) fault_args.push_back(link_fault.substr(i, end - i));
+    i = end + 1;
   }
   std::string unshare;
   if (server_clock_offset_s != 0) {
@@ -478,6 +526,10 @@ int main(int argc, char** argv) {
         return 3;
       }
     }
+    if (!fault_args.empty() && access((std::filesystem::path(bin_dir) / "hpt_link_fault").c_str(), X_OK) != 0) {
+      std::fprintf(stderr, "demo: --link-fault: no hpt_link_fault in %s\n", bin_dir.c_str());
+      return 3;
+    }
     // Ctrl-C from here on ends in the clean-up below; the launcher installs its own handler.
     struct sigaction sa {};
     sa.sa_handler = OnSetupSignal;
@@ -485,7 +537,7 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
     std::string error;
-    namespaces = TwoPcNamespaces::Create(ip, &error);
+    namespaces = TwoPcNamespaces::Create(ip, !fault_args.empty(), &error);
     if (!namespaces) {
       std::fprintf(stderr, "demo: --two-pc: %s\n", error.c_str());
       return 1;
@@ -495,6 +547,7 @@ int main(int argc, char** argv) {
                 namespaces->client().c_str(), kClientAddress, namespaces->server().c_str(), kServerAddress,
                 use_discovery_server ? "through a Fast DDS discovery server on the server PC, port 11811"
                                      : "by unicast peers");
+    if (!fault_args.empty()) std::printf("demo: the PCs are joined through hpt_link_fault in %s: %s\n", namespaces->wire().c_str(), link_fault.c_str());
     if (!namespaces->EnterClient(&error)) {
       std::fprintf(stderr, "demo: --two-pc: %s\n", error.c_str());
       return 1;
@@ -505,6 +558,16 @@ int main(int argc, char** argv) {
     run.name = "teach demo on two PCs";
     // Longer than each PC's launcher takes to stop its own processes (SIGINT, then SIGKILL).
     run.stop_grace_ms = d.stop_grace_ms + 3000;
+    if (!fault_args.empty()) {
+      // The wire first, under SCHED_FIFO where chrt is found (a switch is not slowed by the
+      // PCs' load); it forwards until the launcher stops it and then writes its counters.
+      std::vector<std::string> args{"netns", "exec", namespaces->wire()};
+      if (access("/usr/bin/chrt", X_OK) == 0) args.insert(args.end(), {"/usr/bin/chrt", "-f", std::to_string(kLinkPriority)});
+      args.insert(args.end(), {(std::filesystem::path(bin_dir) / "hpt_link_fault").string(), "--a", namespaces->wire_a(),
+                               "--b", namespaces->wire_b(), "--stats-file", (out / "link_fault_stats.json").string()});
+      args.insert(args.end(), fault_args.begin(), fault_args.end());
+      run.processes.push_back(MakeProcess("wire", "", args, false, 0, "", ip));
+    }
     const std::vector<std::pair<std::string, std::string>> pcs{{"server", namespaces->server()},
                                                                {"client", namespaces->client()}};
     for (const auto& [pc, ns] : pcs) {
@@ -516,7 +579,8 @@ int main(int argc, char** argv) {
                     server_clock_offset_s);
       }
       args.insert(args.end(), {launch_app, "--bin-dir", bin_dir, "--host", pc, f_deploy.string()});
-      run.processes.push_back(MakeProcess(pc + " PC", "", args, pc == "client", pc == "client" ? 700 : 0, "", ip));
+      run.processes.push_back(MakeProcess(pc + " PC", "", args, pc == "client",
+                                          pc == "client" ? 700 : (fault_args.empty() ? 0 : 200), "", ip));
     }
     if (g_setup_signal.load() != 0) {
       std::printf("demo: signal %d: stopping\n", g_setup_signal.load());
