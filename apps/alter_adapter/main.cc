@@ -132,9 +132,14 @@ int main(int argc, char** argv) {
   }
   const std::string clock_note =
       clock_server ? ", clock server id " + std::to_string(clock_server_id) : (no_dds ? "" : ", no clock server");
-  std::printf("alter_adapter: %s at %d bps, %s%s, pattern %s, waits up to %.2f ms for each cycle's screw\n",
+  char adaptive[96] = "";
+  if (cfg.adapter.adaptive_wait) {
+    std::snprintf(adaptive, sizeof adaptive, " (longer when the screws come later, to at most %.2f ms)",
+                  static_cast<double>(cfg.adapter.CommandWaitLimitNs()) * 1e-6);
+  }
+  std::printf("alter_adapter: %s at %d bps, %s%s, pattern %s, waits up to %.2f ms for each cycle's screw%s\n",
               cfg.device.c_str(), cfg.adapter.profile.baud_bps, no_dds ? "no DDS" : "DDS shell up", clock_note.c_str(),
-              pattern.c_str(), static_cast<double>(cfg.adapter.CommandWaitNs()) * 1e-6);
+              pattern.c_str(), static_cast<double>(cfg.adapter.CommandWaitNs()) * 1e-6, adaptive);
   std::fflush(stdout);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -159,7 +164,8 @@ int main(int argc, char** argv) {
     if (now >= next_print) {
       const auto s = l->Stats();
       std::printf("alter_adapter: link %s alter %s statuses %llu commands %llu (same cycle %llu) stale %llu refused %llu "
-                  "(non-finite %llu, not a rotation %llu, stamp %llu, other writer %llu) reconnects %llu NAKs sent %llu%s%s\n",
+                  "(non-finite %llu, not a rotation %llu, stamp %llu, other writer %llu) waits expired %llu late %llu wait %.2f ms "
+                  "reconnects %llu NAKs sent %llu%s%s\n",
                   s.link_up ? "up" : "down", s.in_alter ? "in" : "out", static_cast<unsigned long long>(s.statuses),
                   static_cast<unsigned long long>(s.commands_used), static_cast<unsigned long long>(s.same_cycle),
                   static_cast<unsigned long long>(s.stale_commands), static_cast<unsigned long long>(s.commands.refused()),
@@ -167,6 +173,8 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(s.commands.not_a_rotation),
                   static_cast<unsigned long long>(s.commands.stale_stamp + s.commands.future_stamp),
                   static_cast<unsigned long long>(s.commands.other_writer),
+                  static_cast<unsigned long long>(s.waits_expired), static_cast<unsigned long long>(s.late_commands),
+                  static_cast<double>(s.wait_budget_ns) * 1e-6,
                   static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.naks_sent),
                   s.last_error.empty() ? "" : " last error: ", s.last_error.c_str());
       std::fflush(stdout);

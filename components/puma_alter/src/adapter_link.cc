@@ -70,6 +70,8 @@ AdapterLinkStats AdapterLink::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   AdapterLinkStats s = stats_;
   s.commands = adapter_.command_counts();
+  s.wait_budget_ns = adapter_.wait_budget_ns();
+  s.late_commands = adapter_.late_commands();
   return s;
 }
 
@@ -148,7 +150,7 @@ void AdapterLink::HandleBatch(const std::vector<std::vector<std::uint8_t>>& payl
   if (on_state_) on_state_(state);
   lock.lock();
   TimeNs waited = 0;
-  const TimeNs wait_ns = config_.adapter.CommandWaitNs();
+  const TimeNs wait_ns = adapter_.wait_budget_ns();
   if (wait_ns > 0 && adapter_.AwaitsFreshCommand()) {
     const TimeNs start = MonotonicNowNs();
     const TimeNs left = adapter_.CommandWaitUntilNs() - start;

@@ -97,6 +97,7 @@ Status AdapterConfig::Validate() const {
   p.Check(max_stamp_age_ms > 0, "max_stamp_age_ms", ValueToString(max_stamp_age_ms) + " must be > 0");
   p.Check(max_future_stamp_ms >= 0, "max_future_stamp_ms", ValueToString(max_future_stamp_ms) + " must be >= 0");
   p.Check(command_wait_ms >= 0, "command_wait_ms", ValueToString(command_wait_ms) + " must be >= 0");
+  p.Check(command_wait_margin_ms >= 0, "command_wait_margin_ms", ValueToString(command_wait_margin_ms) + " must be >= 0");
   p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
   for (std::size_t i = 0; i < tool_f_t.size(); ++i) {
     // A non-finite tool would turn every X_W_T set point into a non-finite flange target.
@@ -105,9 +106,13 @@ Status AdapterConfig::Validate() const {
   return p.ToStatus("ALTER adapter");
 }
 
-TimeNs AdapterConfig::CommandWaitNs() const {
+TimeNs AdapterConfig::CommandWaitLimitNs() const {
   const TimeNs left = profile.DeadlineNs() - LineTimeNs(kCorrectionFrameBytes, profile.baud_bps) - kNsPerMs;
-  return std::clamp(static_cast<TimeNs>(command_wait_ms * 1e6), TimeNs{0}, std::max(left, TimeNs{0}));
+  return std::max(left, TimeNs{0});
+}
+
+TimeNs AdapterConfig::CommandWaitNs() const {
+  return std::clamp(static_cast<TimeNs>(command_wait_ms * 1e6), TimeNs{0}, CommandWaitLimitNs());
 }
 
 Expected<AlterAdapter> AlterAdapter::Create(const AdapterConfig& config) {
@@ -115,7 +120,7 @@ Expected<AlterAdapter> AlterAdapter::Create(const AdapterConfig& config) {
   return AlterAdapter(config);
 }
 
-AlterAdapter::AlterAdapter(const AdapterConfig& config) : config_(config) {
+AlterAdapter::AlterAdapter(const AdapterConfig& config) : config_(config), wait_budget_ns_(config.CommandWaitNs()) {
   const auto& t = config.tool_f_t;
   X_F_T_ = ToPose(StateVector{t[0], t[1], t[2], t[3], t[4], t[5]});
 }
@@ -162,6 +167,7 @@ std::optional<CommandProblem> AlterAdapter::SetScrew(const ScrewCommand& cmd) {
   if (!p) p = CheckStamp(cmd.capture_ns, cmd.received_ns, "capture_ns");
   if (p) return Refuse(*p, cmd.source);
   ++counts_.accepted;
+  NoteArrival(cmd.capture_ns, cmd.received_ns);
   if (LatchEnabled() && !screw_writer_) screw_writer_ = cmd.source;
   screw_ = cmd;
   set_point_.reset();
@@ -174,10 +180,21 @@ std::optional<CommandProblem> AlterAdapter::SetSetPoint(const SetPointCommand& c
   if (!p) p = CheckStamp(cmd.status_ns, cmd.received_ns, "status_ns");
   if (p) return Refuse(*p, cmd.source);
   ++counts_.accepted;
+  NoteArrival(cmd.status_ns, cmd.received_ns);
   if (LatchEnabled() && !set_point_writer_) set_point_writer_ = cmd.source;
   set_point_ = cmd;
   screw_.reset();
   return std::nullopt;
+}
+
+void AlterAdapter::NoteArrival(TimeNs stamp_ns, TimeNs received_ns) {
+  // Only the first command for the open cycle counts (a repeat or a second writer adds nothing).
+  if (!have_cycle_ || stamp_ns == 0 || stamp_ns != state_.stamp_ns || stamp_ns == noted_stamp_ns_) return;
+  noted_stamp_ns_ = stamp_ns;
+  if (cycle_decided_) ++late_commands_;
+  delays_[delay_next_] = received_ns - status_end_estimate_ns_;
+  delay_next_ = (delay_next_ + 1) % kDelayWindow;
+  delay_count_ = std::min(delay_count_ + 1, kDelayWindow);
 }
 
 void AlterAdapter::WriterGone(const CommandSource& source) {
@@ -196,6 +213,11 @@ void AlterAdapter::Reset() {
   last_missed_ = 0;
   phase_count_ = 0;
   phase_next_ = 0;
+  delay_count_ = 0;
+  delay_next_ = 0;
+  noted_stamp_ns_ = 0;
+  cycle_decided_ = false;
+  wait_budget_ns_ = config_.CommandWaitNs();
 }
 
 AdapterCycle AlterAdapter::OnStatus(const AlterStatus& s, TimeNs received_ns, bool link_up) {
@@ -235,6 +257,17 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
   if (s.flags.missed > last_missed_) total_missed_ += static_cast<std::uint32_t>(s.flags.missed - last_missed_);
   last_missed_ = s.flags.missed;
 
+  // The wait of this cycle: the configured one, or what the recent arrivals ask for.
+  wait_budget_ns_ = config_.CommandWaitNs();
+  if (config_.adaptive_wait && delay_count_ >= 2) {
+    std::array<TimeNs, kDelayWindow> d = delays_;
+    const auto end = d.begin() + static_cast<std::ptrdiff_t>(delay_count_);
+    std::nth_element(d.begin(), end - 2, end);  // the second latest
+    const TimeNs asked = *(end - 2) + static_cast<TimeNs>(config_.command_wait_margin_ms * 1e6);
+    wait_budget_ns_ = std::clamp(asked, wait_budget_ns_, config_.CommandWaitLimitNs());
+  }
+  cycle_decided_ = false;
+
   status_ = s;
   RobotStateSample& st = state_;
   st.stamp_ns = received_ns;
@@ -258,6 +291,7 @@ bool AlterAdapter::AwaitsFreshCommand() const {
 }
 
 AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
+  cycle_decided_ = true;
   AdapterCycle out;
   out.state = state_;
   const AlterStatus& s = status_;

@@ -324,6 +324,70 @@ TEST(AlterAdapterTest, WaitEndsAtTheCyclesPhaseNotAfterALateReception) {
   EXPECT_EQ(a.CommandWaitUntilNs(), t0 + 3 * kMs + 8 * kMs);
 }
 
+// The adaptive wait (alter_adapter.h): the screws of the last cycles arriving 8.6 ms after their
+// STATUS raise the wait to 9.1 ms (under the deadline's 9.104 ms limit); a screw arriving after
+// its cycle was decided is counted late; one straggler leaves the wait alone; screws within
+// 3 ms leave it at command_wait_ms; adaptive_wait false never moves it.
+std::uint16_t g_cycle = 300;  // the controller's cycle counter of the next STATUS
+
+// Runs `cycles` cycles 28 ms apart from *t, the screw of each cycle's image arriving
+// `screw_delay_ns` after its STATUS: before the decision when the wait covers it, else after.
+// Returns the last cycle's wait.
+TimeNs RunCycles(AlterAdapter* a, int cycles, TimeNs screw_delay_ns, TimeNs* t) {
+  TimeNs budget = 0;
+  for (int k = 0; k < cycles; ++k) {
+    a->BeginCycle(InAlter(g_cycle++), *t, true);
+    budget = a->wait_budget_ns();
+    const ScrewCommand screw = ScrewOfImage(*t, *t + screw_delay_ns, 10);
+    if (screw_delay_ns <= budget) {
+      a->SetScrew(screw);
+      EXPECT_TRUE(a->FinishCycle(screw.received_ns).same_cycle);
+    } else {
+      EXPECT_FALSE(a->FinishCycle(a->CommandWaitUntilNs()).same_cycle);
+      a->SetScrew(screw);
+    }
+    *t += 28 * kMs;
+  }
+  return budget;
+}
+
+TEST(AlterAdapterTest, TheWaitFollowsTheScrewsArrivalDelayUpToTheDeadlinesLimit) {
+  AlterAdapter a = Make();
+  const TimeNs limit = AdapterConfig{}.CommandWaitLimitNs();
+  EXPECT_NEAR(static_cast<double>(limit) * 1e-6, 9.104, 1e-3);
+  TimeNs t = 7000 * kMs;
+  EXPECT_EQ(RunCycles(&a, 10, 3 * kMs, &t), 8 * kMs) << "a fast loop keeps command_wait_ms";
+  EXPECT_EQ(a.late_commands(), 0u);
+  EXPECT_EQ(RunCycles(&a, 1, 20 * kMs, &t), 8 * kMs);
+  EXPECT_EQ(a.late_commands(), 1u) << "arrived after its cycle was decided";
+  EXPECT_EQ(RunCycles(&a, 1, 3 * kMs, &t), 8 * kMs) << "one straggler does not raise the wait";
+  // The first screw 8.6 ms late misses its cycle (8 ms wait); from the second on the wait is
+  // 8.6 ms + the 0.5 ms margin and they make it.
+  EXPECT_EQ(RunCycles(&a, 1, 8600 * 1000, &t), 8 * kMs);
+  EXPECT_EQ(a.late_commands(), 2u);
+  EXPECT_EQ(RunCycles(&a, 3, 8600 * 1000, &t), 9100 * 1000);
+  EXPECT_EQ(a.late_commands(), 2u);
+  EXPECT_EQ(RunCycles(&a, 3, 15 * kMs, &t), limit) << "never past the deadline's limit";
+  EXPECT_EQ(a.late_commands(), 5u);
+  // The wait ends at the cycle's phase plus the budget.
+  a.BeginCycle(InAlter(g_cycle++), t, true);
+  EXPECT_EQ(a.CommandWaitUntilNs(), t + limit);
+  // Restarting the line forgets the delays.
+  a.Reset();
+  a.BeginCycle(InAlter(1), t + 28 * kMs, true);
+  EXPECT_EQ(a.wait_budget_ns(), 8 * kMs);
+
+  AdapterConfig fixed;
+  fixed.adaptive_wait = false;
+  AlterAdapter b = *AlterAdapter::Create(fixed);
+  EXPECT_EQ(RunCycles(&b, 5, 8600 * 1000, &t), 8 * kMs);
+  EXPECT_EQ(b.late_commands(), 5u);
+  fixed.command_wait_margin_ms = -0.5;
+  auto bad = AlterAdapter::Create(fixed);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("command_wait_margin_ms: -0.5"), std::string::npos) << bad.error().message;
+}
+
 // Command checks (alter_adapter.h): each refused command is counted, the one held before stays,
 // and every correction sent stays finite and within the per-cycle limits.
 

@@ -9,7 +9,7 @@
 ///
 /// One cycle: STATUS read -> robot state out (the state callback: it triggers the camera) ->
 /// while AlterAdapter::AwaitsFreshCommand(), wait for the screw of this cycle's image, at most
-/// AdapterConfig::CommandWaitNs() after the STATUS -> CORRECTION written -> correction callback.
+/// AlterAdapter::wait_budget_ns() after the STATUS -> CORRECTION written -> correction callback.
 ///
 /// Threads: Run() in one thread; SetScrew/SetSetPoint/WriterGone/Stop/Stats from any thread.
 
@@ -68,6 +68,9 @@ struct AdapterLinkStats {
   std::uint64_t stale_commands = 0;   ///< cycles whose command was too old (zero correction sent)
   std::uint64_t same_cycle = 0;       ///< cycles answered with the screw of their own image
   std::uint64_t waits_expired = 0;    ///< waits for this cycle's screw that ran out
+  /// Screws (or set points) that came for their cycle after its CORRECTION was decided.
+  std::uint64_t late_commands = 0;
+  TimeNs wait_budget_ns = 0;          ///< the wait of the last cycle (AlterAdapter::wait_budget_ns)
   std::uint64_t reconnects = 0;       ///< device reopened after the line went away
   std::uint64_t link_starts = 0;      ///< DDCMP start-ups begun
   std::uint64_t naks_sent = 0;

@@ -34,6 +34,16 @@
 /// (CommandWaitUntilNs). A STATUS received 5 ms late leaves 3 ms of an 8 ms wait; one received
 /// 8 ms late is answered at once.
 ///
+/// The wait follows the link (adaptive_wait). The adapter knows when each cycle began (the phase
+/// estimate above) and when the screw of that cycle's image arrived, so it keeps the arrival
+/// delays of the last kDelayWindow screws (and set points) that came for the cycle still open,
+/// and waits for the second latest of them plus command_wait_margin_ms, at least
+/// command_wait_ms and never past the deadline's limit (AdapterConfig::CommandWaitLimitNs: at
+/// 38 400 bps 9.10 ms). On one host the loop answers within about 3 ms and the wait stays
+/// command_wait_ms; over a link with 2 ms each way it grows towards the limit instead of
+/// answering 6 % of the cycles with the screw of the image before. Taking the second latest
+/// lets one straggler (a sample the link repaired late) pass without raising the wait.
+///
 /// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
 /// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
 /// world-frame screw. Both are scaled (direction kept) to step_margin times the per-cycle limits,
@@ -112,6 +122,11 @@ struct AdapterConfig {
   /// Longest wait after STATUS for the screw of this cycle's image, ms, >= 0 (0: answer at once).
   /// Bounded at run time by the deadline (CommandWaitNs).
   double command_wait_ms = 8.0;
+  /// Let the wait grow past command_wait_ms to the second latest of the recent screws' arrival
+  /// delays plus command_wait_margin_ms, up to the deadline's limit (file comment).
+  bool adaptive_wait = true;
+  /// Added to the observed arrival delay by the adaptive wait, ms, >= 0.
+  double command_wait_margin_ms = 0.5;
   double step_margin = 0.99;         ///< fraction of the per-cycle limits used, (0, 1]
   bool auto_enter = true;            ///< send ENTER while the controller is not in ALTER
   /// X_F_T, the tool (torch tip) in the flange frame, for X_W_T set points: x, y, z (mm), yaw,
@@ -125,6 +140,8 @@ struct AdapterConfig {
     a->Visit("max_stamp_age_ms", &max_stamp_age_ms);
     a->Visit("max_future_stamp_ms", &max_future_stamp_ms);
     a->Visit("command_wait_ms", &command_wait_ms);
+    a->Visit("adaptive_wait", &adaptive_wait);
+    a->Visit("command_wait_margin_ms", &command_wait_margin_ms);
     a->Visit("step_margin", &step_margin);
     a->Visit("auto_enter", &auto_enter);
     a->Visit("tool_f_t", &tool_f_t);
@@ -134,6 +151,9 @@ struct AdapterConfig {
   /// The wait actually used, ns: command_wait_ms, but never more than the deadline leaves after
   /// the CORRECTION's line time and a 1 ms guard (at 19 200 bps nothing is left: 0).
   TimeNs CommandWaitNs() const;
+  /// The longest wait the deadline allows, ns: the deadline less the CORRECTION's line time and a
+  /// 1 ms guard (9.10 ms at 38 400 bps, 0 at 19 200 bps).
+  TimeNs CommandWaitLimitNs() const;
 };
 
 /// The writer a command came from: the DDS writer's GUID (framework::WriterGuid, 16 bytes). All
@@ -269,7 +289,15 @@ class AlterAdapter {
   RobotStateSample BeginCycle(const AlterStatus& status, TimeNs received_ns, bool link_up);
   /// When the wait for this cycle's screw ends, adapter clock (see the file comment). Valid after
   /// BeginCycle.
-  TimeNs CommandWaitUntilNs() const { return status_end_estimate_ns_ + config_.CommandWaitNs(); }
+  TimeNs CommandWaitUntilNs() const { return status_end_estimate_ns_ + wait_budget_ns_; }
+  /// This cycle's wait, ns: AdapterConfig::CommandWaitNs(), or with adaptive_wait what the recent
+  /// arrival delays ask for (file comment). Set by BeginCycle.
+  TimeNs wait_budget_ns() const { return wait_budget_ns_; }
+  /// Screws (and set points) that arrived for their cycle's image after that cycle's CORRECTION
+  /// was decided: too late for their own cycle (never reset).
+  std::uint64_t late_commands() const { return late_commands_; }
+  /// Arrival delays kept for the adaptive wait.
+  static constexpr std::size_t kDelayWindow = 64;
   /// How late this cycle's STATUS arrived against the cycle's phase estimate, ns (>= 0).
   TimeNs status_lateness_ns() const { return state_.stamp_ns - status_end_estimate_ns_; }
   /// Cycles over which the earliest reception phase is taken.
@@ -295,6 +323,9 @@ class AlterAdapter {
   // Counts a refusal, returning it.
   std::optional<CommandProblem> Refuse(CommandProblem problem, const CommandSource& source);
   bool LatchEnabled() const { return have_cycle_ && status_.flags.in_alter; }
+  // Notes the arrival of a command computed for the STATUS stamped `stamp_ns` (adaptive wait,
+  // late count).
+  void NoteArrival(TimeNs stamp_ns, TimeNs received_ns);
   AdapterConfig config_;
   CommandCounts counts_;
   std::optional<CommandSource> screw_writer_;
@@ -320,6 +351,15 @@ class AlterAdapter {
   std::size_t phase_count_ = 0;
   std::size_t phase_next_ = 0;
   TimeNs status_end_estimate_ns_ = 0;
+  // The adaptive wait: arrival delays after the phase estimate of the last kDelayWindow
+  // commands that came for the open cycle, a ring; the stamp last noted; the cycle's budget.
+  std::array<TimeNs, kDelayWindow> delays_{};
+  std::size_t delay_count_ = 0;
+  std::size_t delay_next_ = 0;
+  TimeNs noted_stamp_ns_ = 0;
+  bool cycle_decided_ = false;  // FinishCycle ran for the open cycle
+  std::uint64_t late_commands_ = 0;
+  TimeNs wait_budget_ns_ = 0;
 };
 
 }  // namespace hpt::puma_alter
