@@ -18,12 +18,12 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 RawQos RawQos::FromKind(QosKind kind) {
   switch (kind) {
-    case QosKind::kSensor: return {false, false, 4};
-    case QosKind::kState: return {true, false, 8};
-    case QosKind::kCommand: return {true, false, 1};
-    case QosKind::kPath: return {true, true, 100000};
-    case QosKind::kSettings: return {true, true, 1};
-    case QosKind::kEvent: return {true, false, 64};
+    case QosKind::kSensor: return {false, false, 4, false};
+    case QosKind::kState: return {true, false, 8, true};
+    case QosKind::kCommand: return {true, false, 1, true};
+    case QosKind::kPath: return {true, true, 100000, false};
+    case QosKind::kSettings: return {true, true, 1, false};
+    case QosKind::kEvent: return {true, false, 64, false};
   }
   return {};
 }
@@ -87,12 +87,18 @@ dds::DataWriterQos WriterQos(const RawQos& raw, bool data_sharing, int depth_ove
     // Heartbeats every 20 ms so a lost fragment is repaired well inside a 28 ms robot cycle.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20'000'000);
   }
+  if (raw.reliable && raw.fast_repair) {
+    // A lost sample is repaired about 2 ms after it was sent (RawQos::fast_repair).
+    q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 2'000'000);
+    q.reliable_writer_qos().times.nackResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
+  }
   return q;
 }
 
 dds::DataReaderQos ReaderQos(const RawQos& raw, bool data_sharing, int depth_override) {
   dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
   ApplyCommon(q, raw, data_sharing, depth_override);
+  if (raw.reliable && raw.fast_repair) q.reliable_reader_qos().times.heartbeatResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
   return q;
 }
 

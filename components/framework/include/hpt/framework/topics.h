@@ -24,6 +24,11 @@ struct RawQos {
   bool reliable = true;         ///< RELIABLE, else BEST_EFFORT
   bool transient_local = false; ///< TRANSIENT_LOCAL, else VOLATILE
   int depth = 64;               ///< KEEP_LAST depth (also the resource limit)
+  /// Reliable only: repair a lost sample within a robot cycle. The writer heartbeats every
+  /// 2 ms while a sample is unacknowledged and answers a NACK at once; the reader answers a
+  /// heartbeat at once (Fast DDS's defaults wait 5 ms at each end, and the heartbeat every
+  /// 20 ms). On for the state and command kinds, the ALTER loop's two hops.
+  bool fast_repair = false;
   /// The preset of a QoS kind.
   static RawQos FromKind(QosKind kind);
 };
