@@ -210,6 +210,21 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     if (c.same_cycle) ++r.same_cycle_corrections;
   }
   r.robot_clock = d.robot_clock;
+  // Every cycle between the first and the last image screw while teaching: a screw that came
+  // too late or never leaves its cycle without one (the count above cannot see it).
+  TimeNs first_status = 0, last_status = 0;
+  for (const auto& c : d.corrections) {
+    if (c.kind != msg::kCorrectionScrew || c.command_stamp_ns == 0 || c.sent_ns > teach_end) continue;
+    if (!TriggerOf(status_stamps, c.command_stamp_ns)) continue;
+    if (first_status == 0) first_status = c.status_ns;
+    last_status = c.status_ns;
+  }
+  for (const auto& c : d.corrections) {
+    if (first_status == 0 || c.status_ns < first_status || c.status_ns > last_status) continue;
+    if (c.kind != msg::kCorrectionScrew && c.kind != msg::kCorrectionStale && c.kind != msg::kCorrectionZero) continue;
+    ++r.teach_cycles;
+    if (c.kind == msg::kCorrectionScrew && c.same_cycle) ++r.teach_cycles_own_screw;
+  }
   r.adapter_wait = ComputeStats(wait_ms);
   r.capture_to_tob = ComputeStats(tob_ms);
   r.capture_to_screw = ComputeStats(screw_ms);
@@ -452,6 +467,8 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "latency_correction_p99_ms " << r.capture_to_correction.p99 << "\n"
     << "same_cycle_corrections " << r.same_cycle_corrections << "\n"
     << "screw_corrections " << r.screw_corrections << "\n"
+    << "teach_cycles " << r.teach_cycles << "\n"
+    << "teach_cycles_own_screw " << r.teach_cycles_own_screw << "\n"
     << "latency_tob_p50_ms " << r.capture_to_tob.p50 << "\n"
     << "latency_tob_p99_ms " << r.capture_to_tob.p99 << "\n"
     << "robot_cycle_p50_ms " << r.robot_cycle.p50 << "\n"

@@ -78,6 +78,10 @@ struct DemoReport {
   Stats capture_to_tob, capture_to_screw, capture_to_correction, robot_cycle, screw_period, adapter_wait;
   std::size_t screw_corrections = 0;       ///< images that reached a CORRECTION while teaching
   std::size_t same_cycle_corrections = 0;  ///< of them, answered in their own cycle
+  /// CORRECTIONs in ALTER from the first to the last one that carried an image's screw while
+  /// teaching (every cycle in which a screw was due, whether it came in time or not).
+  std::size_t teach_cycles = 0;
+  std::size_t teach_cycles_own_screw = 0;  ///< of them, carrying the screw of their own cycle's image
   double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
   std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
   std::size_t lost_states = 0, tob_states = 0;  ///< TOB states lost or without a world pose, all
