@@ -15,3 +15,14 @@ add_dependencies(two_pc_time_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt
 
 # The lan profile on 127.0.0.1: shared memory inside a host, UDP unicast discovery (no root).
 hpt_add_test(NAME lan_profile_test SOURCES lan_profile_test.cc DEPS hpt::framework LABELS system TIMEOUT 60)
+
+# The split session through a faulty wire: hpt_demo --two-pc --link-fault joins the PCs through
+# hpt_link_fault in a third namespace; 5 % loss each way and 2 ms each way still teach to the
+# targets with >= 99 % of the screws in their own ALTER cycle. Root and `ip netns` needed
+# (skipped otherwise). REALTIME: they run in real time.
+hpt_add_test(NAME link_faults_test
+  SOURCES link_faults_test.cc
+  LABELS system
+  TIMEOUT 300
+  REALTIME)
+add_dependencies(link_faults_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch hpt_link_fault)

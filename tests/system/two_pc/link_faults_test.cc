@@ -1,0 +1,187 @@
+// The teaching session split over two PCs through a faulty wire: hpt_demo --two-pc --link-fault
+// puts the client PC (10.77.0.1) and the server PC (10.77.0.2) in two network namespaces joined
+// through a third, where hpt_link_fault forwards every frame between them. With 5 % of the frames
+// lost in each direction, and with 2 ms of delay each way, the short session still teaches the
+// path to the paper's targets (MAE <= 0.1 mm, MaxE <= 0.5 mm per axis), opens no link-lost
+// break, and at least 99 % of the screws reach the ALTER cycle of their own image: counted from
+// the adapter's reports (each CORRECTION says whether it carried the screw of its own cycle's
+// image), over the images that reached a CORRECTION and over every teaching cycle. The
+// injector is seeded, so its verdicts repeat; the frames it sees vary a little with timing.
+// Root and `ip netns` are needed; without them the tests say why and skip. Every namespace the
+// demo made is gone afterwards.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hpt/testing/env.h"
+#include "hpt/testing/process.h"
+
+namespace hpt {
+namespace {
+
+using std::chrono::seconds;
+using testing::AppPath;
+using testing::ReadMetrics;
+using testing::RunProcess;
+
+constexpr double kTargetMaeMm = 0.1;
+constexpr double kTargetMaxEMm = 0.5;
+// Screws that must reach the ALTER cycle of their own image.
+constexpr double kOwnCycleFraction = 0.99;
+// A short session: the first 120 mm of the trapezium (about 17 vectors, 250 cycles of screws).
+constexpr const char* kLengthMm = "120";
+
+std::string FindIp() {
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
+    if (access(p, X_OK) == 0) return p;
+  }
+  return {};
+}
+
+// Why this machine cannot run the split session (empty: it can).
+std::string CannotSplit() {
+  if (geteuid() != 0) return "needs root (network namespaces, veth pairs, raw packet sockets)";
+  const std::string ip = FindIp();
+  if (ip.empty()) return "needs iproute2's ip";
+  const auto r = RunProcess({ip, "netns", "list"}, seconds(10));
+  if (r.exit_code != 0) return "`ip netns` is unavailable here: " + r.output;
+  return {};
+}
+
+#define HPT_SPLIT_OR_SKIP()                                                  \
+  if (const std::string why = CannotSplit(); !why.empty()) {                 \
+    GTEST_SKIP() << "two-PC link fault tests: " << why;                      \
+  }
+
+std::map<std::string, double> ParseFlatJson(const std::string& text) {
+  std::map<std::string, double> out;
+  static const std::regex kField("\"([a-z_.]+)\": (-?[0-9.eE+-]+)");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), kField); it != std::sregex_iterator(); ++it) {
+    out[(*it)[1].str()] = std::stod((*it)[2].str());
+  }
+  return out;
+}
+
+// The adapter's counters from its last once-a-second line in the demo's output.
+struct AdapterCounts {
+  double statuses = -1, same_cycle = -1, waits_expired = -1, late = -1, wait_ms = -1;
+};
+
+AdapterCounts LastAdapterLine(const std::string& output) {
+  static const std::regex kLine(
+      "alter_adapter: link up alter in statuses ([0-9]+) commands [0-9]+ \\(same cycle ([0-9]+)\\).* waits expired "
+      "([0-9]+) late ([0-9]+) wait ([0-9.]+) ms");
+  AdapterCounts c;
+  for (auto it = std::sregex_iterator(output.begin(), output.end(), kLine); it != std::sregex_iterator(); ++it) {
+    c = {std::stod((*it)[1].str()), std::stod((*it)[2].str()), std::stod((*it)[3].str()), std::stod((*it)[4].str()),
+         std::stod((*it)[5].str())};
+  }
+  return c;
+}
+
+struct FaultRun {
+  testing::ProcessResult result;
+  std::map<std::string, double> metrics;
+  std::map<std::string, double> wire;  // hpt_link_fault's final counters
+  pid_t pid = -1;
+};
+
+FaultRun RunThroughFaults(const std::string& faults) {
+  const std::filesystem::path out = testing::MakeTempDir();
+  auto p = testing::Process::Start({AppPath("demo"), "--two-pc", "--link-fault", faults, "--out", out.string(),
+                                    "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"});
+  FaultRun r;
+  r.pid = p.pid();
+  r.result = p.Wait(seconds(150));
+  r.metrics = ReadMetrics(out / "metrics.txt");
+  std::ifstream in(out / "link_fault_stats.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  r.wire = ParseFlatJson(text.str());
+  return r;
+}
+
+void ExpectNamespacesDeleted(pid_t demo) {
+  const auto list = RunProcess({FindIp(), "netns", "list"}, seconds(10));
+  for (const char* part : {"client", "server", "wire"}) {
+    const std::string ns = "hpt-demo-" + std::to_string(demo) + "-" + part;
+    EXPECT_FALSE(std::filesystem::exists("/run/netns/" + ns)) << ns;
+    EXPECT_EQ(list.output.find(ns), std::string::npos) << ns << " is still listed:\n" << list.output;
+  }
+}
+
+// The taught path meets the targets, nothing broke the link, and the screws made their cycles.
+void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what) {
+  ASSERT_FALSE(r.result.timed_out) << what << "\n" << r.result.output;
+  ASSERT_EQ(r.result.exit_code, 0) << what << "\n" << r.result.output;
+  ASSERT_NE(r.result.output.find("joined through hpt_link_fault"), std::string::npos) << r.result.output;
+  ASSERT_GE(r.metrics.at("taught_points"), 10.0) << what << "\n" << r.result.output;
+  ASSERT_EQ(r.metrics.at("have_truth"), 1.0) << what;
+  EXPECT_EQ(r.metrics.at("link_lost_breaks"), 0.0) << what << "\n" << r.result.output;
+  for (const char* axis : {"x", "y", "z"}) {
+    EXPECT_LE(r.metrics.at(std::string("taught_") + axis + "_mae"), kTargetMaeMm) << what << ": " << axis;
+    EXPECT_LE(r.metrics.at(std::string("taught_") + axis + "_maxe"), kTargetMaxEMm) << what << ": " << axis;
+  }
+  // The adapter's reports: of the images whose screw reached a CORRECTION, the share that reached
+  // their own cycle's.
+  const double screws = r.metrics.at("screw_corrections"), own = r.metrics.at("same_cycle_corrections");
+  ASSERT_GT(screws, 200.0) << what;
+  EXPECT_GE(own, kOwnCycleFraction * screws) << what << ": " << own << " of " << screws << " in their own cycle";
+  // Every cycle from the first to the last image screw: one whose screw came too late or never
+  // (the count above cannot see it, the image reached no CORRECTION) counts against.
+  const double cycles = r.metrics.at("teach_cycles"), cycles_own = r.metrics.at("teach_cycles_own_screw");
+  ASSERT_GE(cycles, screws) << what;
+  EXPECT_GE(cycles_own, kOwnCycleFraction * cycles) << what << ": " << cycles_own << " of " << cycles
+                                                    << " cycles carried the screw of their own image";
+  // The adapter's own counters, for the record (they include the cycles before and after teaching).
+  const AdapterCounts a = LastAdapterLine(r.result.output);
+  EXPECT_GE(a.same_cycle, 0.0) << what << ": no adapter line with the counters\n" << r.result.output;
+  std::printf("%s: taught x/y/z MAE %.4f/%.4f/%.4f mm MaxE %.4f/%.4f/%.4f mm; %.0f of %.0f screws in their own cycle, "
+              "%.0f of %.0f cycles; adapter: %.0f own, %.0f waits expired, %.0f late, wait %.2f ms; capture -> CORRECTION "
+              "p50 %.2f p99 %.2f ms\n",
+              what.c_str(), r.metrics.at("taught_x_mae"), r.metrics.at("taught_y_mae"), r.metrics.at("taught_z_mae"),
+              r.metrics.at("taught_x_maxe"), r.metrics.at("taught_y_maxe"), r.metrics.at("taught_z_maxe"), own, screws,
+              cycles_own, cycles, a.same_cycle, a.waits_expired, a.late, a.wait_ms, r.metrics.at("latency_correction_p50_ms"),
+              r.metrics.at("latency_correction_p99_ms"));
+}
+
+TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
+  HPT_SPLIT_OR_SKIP();
+  const FaultRun r = RunThroughFaults("--loss 0.05 --seed 7");
+  ExpectTaughtThroughFaults(r, "5 % loss each way");
+  // The wire really lost frames, in both directions, and no more than it was asked to.
+  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
+  for (const char* dir : {"a_to_b", "b_to_a"}) {
+    const double in = r.wire.at(std::string(dir) + ".frames_in"), lost = r.wire.at(std::string(dir) + ".dropped_loss");
+    EXPECT_GT(lost, 0.03 * in) << dir;
+    EXPECT_LT(lost, 0.07 * in) << dir;
+  }
+  ExpectNamespacesDeleted(r.pid);
+}
+
+TEST(LinkFaultsTest, TwoMillisecondsEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
+  HPT_SPLIT_OR_SKIP();
+  const FaultRun r = RunThroughFaults("--delay-ms 2 --seed 7");
+  ExpectTaughtThroughFaults(r, "2 ms each way");
+  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
+  for (const char* dir : {"a_to_b", "b_to_a"}) {
+    EXPECT_EQ(r.wire.at(std::string(dir) + ".dropped_loss"), 0.0) << dir;
+    EXPECT_GT(r.wire.at(std::string(dir) + ".forwarded"), 1000.0) << dir;
+  }
+  // Each screw crossed the wire twice (the robot state out, the screw back): capture ->
+  // CORRECTION cannot be shorter than the two delays.
+  EXPECT_GE(r.metrics.at("latency_correction_p50_ms"), 4.0);
+  ExpectNamespacesDeleted(r.pid);
+}
+
+}  // namespace
+}  // namespace hpt
