@@ -3,10 +3,10 @@
 // through a third, where hpt_link_fault forwards every frame between them. With 5 % of the frames
 // lost in each direction, and with 2 ms of delay each way, the short session still teaches the
 // path to the paper's targets (MAE <= 0.1 mm, MaxE <= 0.5 mm per axis), opens no link-lost
-// break, and at least 99 % of the screws reach the ALTER cycle of their own image: counted from
-// the adapter's reports (each CORRECTION says whether it carried the screw of its own cycle's
-// image), of the images that reached a CORRECTION; and at least 95 % of every teaching cycle
-// (a screw lost for good, or later than the deadline allows, counts there too). The
+// break, and the screws reach the ALTER cycle of their own image: counted from the adapter's
+// reports (each CORRECTION says whether it carried the screw of its own cycle's image), of the
+// images that reached a CORRECTION (99 % with loss, 98 % with delay) and of every teaching
+// cycle (95 %, 93 %: a screw lost for good or later than the wait counts there too). The
 // injector is seeded, so its verdicts repeat; the frames it sees vary a little with timing.
 // Root and `ip netns` are needed; without them the tests say why and skip. Every namespace the
 // demo made is gone afterwards.
@@ -36,13 +36,19 @@ using testing::RunProcess;
 
 constexpr double kTargetMaeMm = 0.1;
 constexpr double kTargetMaxEMm = 0.5;
-// Screws that must reach the ALTER cycle of their own image, of those that reached a CORRECTION.
-constexpr double kOwnCycleFraction = 0.99;
-// Teaching cycles that must carry the screw of their own image. Lower: besides a screw lost for
-// good, a cycle also goes without when the machine stalls the loop past the deadline's 9.1 ms
-// (a busy two-core machine running other real-time sessions: 96-97 % measured there, 100 % on
-// one host when it was quiet). Without the repair within the cycle, 5 % loss gave 84 %.
-constexpr double kOwnCycleFractionOfAllCycles = 0.95;
+// The shares of the screws that must reach the ALTER cycle of their own image: of the images
+// that reached a CORRECTION, and of every teaching cycle. The second is lower: besides a screw
+// lost for good, a cycle also goes without when the machine stalls the loop past the 8 ms the
+// adapter waits. With 2 ms each way 4 ms of those 8 are on the wire and the loop's p50 is
+// 6.1-6.3 ms, so on a busy two-core machine running other real-time sessions 98.5-99.6 % and
+// 95-97 % were measured (99.9 % and 100 % on one host). Before the repair within the cycle, 5 %
+// loss gave 96-99 % and 84-86 %; 2 ms each way 97.3 % and 90.3 %.
+struct OwnCycleBounds {
+  double of_answered_images;
+  double of_all_cycles;
+};
+constexpr OwnCycleBounds kLossBounds{0.99, 0.95};
+constexpr OwnCycleBounds kDelayBounds{0.98, 0.93};
 // A short session: the first 120 mm of the trapezium (about 17 vectors, 250 cycles of screws).
 constexpr const char* kLengthMm = "120";
 
@@ -126,7 +132,7 @@ void ExpectNamespacesDeleted(pid_t demo) {
 }
 
 // The taught path meets the targets, nothing broke the link, and the screws made their cycles.
-void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what) {
+void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what, const OwnCycleBounds& bounds) {
   ASSERT_FALSE(r.result.timed_out) << what << "\n" << r.result.output;
   ASSERT_EQ(r.result.exit_code, 0) << what << "\n" << r.result.output;
   ASSERT_NE(r.result.output.find("joined through hpt_link_fault"), std::string::npos) << r.result.output;
@@ -141,12 +147,12 @@ void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what) {
   // their own cycle's.
   const double screws = r.metrics.at("screw_corrections"), own = r.metrics.at("same_cycle_corrections");
   ASSERT_GT(screws, 200.0) << what;
-  EXPECT_GE(own, kOwnCycleFraction * screws) << what << ": " << own << " of " << screws << " in their own cycle";
+  EXPECT_GE(own, bounds.of_answered_images * screws) << what << ": " << own << " of " << screws << " in their own cycle";
   // Every cycle from the first to the last image screw: one whose screw came too late or never
   // (the count above cannot see it, the image reached no CORRECTION) counts against.
   const double cycles = r.metrics.at("teach_cycles"), cycles_own = r.metrics.at("teach_cycles_own_screw");
   ASSERT_GE(cycles, screws) << what;
-  EXPECT_GE(cycles_own, kOwnCycleFractionOfAllCycles * cycles) << what << ": " << cycles_own << " of " << cycles
+  EXPECT_GE(cycles_own, bounds.of_all_cycles * cycles) << what << ": " << cycles_own << " of " << cycles
                                                     << " cycles carried the screw of their own image";
   // The adapter's own counters, for the record (they include the cycles before and after teaching).
   const AdapterCounts a = LastAdapterLine(r.result.output);
@@ -163,7 +169,7 @@ void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what) {
 TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
   const FaultRun r = RunThroughFaults("--loss 0.05 --seed 7");
-  ExpectTaughtThroughFaults(r, "5 % loss each way");
+  ExpectTaughtThroughFaults(r, "5 % loss each way", kLossBounds);
   // The wire really lost frames, in both directions, and no more than it was asked to.
   ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
   for (const char* dir : {"a_to_b", "b_to_a"}) {
@@ -177,7 +183,7 @@ TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOw
 TEST(LinkFaultsTest, TwoMillisecondsEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
   const FaultRun r = RunThroughFaults("--delay-ms 2 --seed 7");
-  ExpectTaughtThroughFaults(r, "2 ms each way");
+  ExpectTaughtThroughFaults(r, "2 ms each way", kDelayBounds);
   ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
   for (const char* dir : {"a_to_b", "b_to_a"}) {
     EXPECT_EQ(r.wire.at(std::string(dir) + ".dropped_loss"), 0.0) << dir;

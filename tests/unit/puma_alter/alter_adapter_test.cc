@@ -352,7 +352,9 @@ TimeNs RunCycles(AlterAdapter* a, int cycles, TimeNs screw_delay_ns, TimeNs* t) 
 }
 
 TEST(AlterAdapterTest, TheWaitFollowsTheScrewsArrivalDelayUpToTheDeadlinesLimit) {
-  AlterAdapter a = Make();
+  AdapterConfig adaptive;
+  adaptive.adaptive_wait = true;
+  AlterAdapter a = *AlterAdapter::Create(adaptive);
   const TimeNs limit = AdapterConfig{}.CommandWaitLimitNs();
   EXPECT_NEAR(static_cast<double>(limit) * 1e-6, 9.104, 1e-3);
   TimeNs t = 7000 * kMs;
@@ -377,8 +379,8 @@ TEST(AlterAdapterTest, TheWaitFollowsTheScrewsArrivalDelayUpToTheDeadlinesLimit)
   a.BeginCycle(InAlter(1), t + 28 * kMs, true);
   EXPECT_EQ(a.wait_budget_ns(), 8 * kMs);
 
-  AdapterConfig fixed;
-  fixed.adaptive_wait = false;
+  AdapterConfig fixed;  // the default: the wait stays command_wait_ms
+  EXPECT_FALSE(fixed.adaptive_wait);
   AlterAdapter b = *AlterAdapter::Create(fixed);
   EXPECT_EQ(RunCycles(&b, 5, 8600 * 1000, &t), 8 * kMs);
   EXPECT_EQ(b.late_commands(), 5u);

@@ -34,15 +34,20 @@
 /// (CommandWaitUntilNs). A STATUS received 5 ms late leaves 3 ms of an 8 ms wait; one received
 /// 8 ms late is answered at once.
 ///
-/// The wait follows the link (adaptive_wait). The adapter knows when each cycle began (the phase
+/// The wait can follow the link (adaptive_wait, off by default). The adapter knows when each
+/// cycle began (the phase
 /// estimate above) and when the screw of that cycle's image arrived, so it keeps the arrival
 /// delays of the last kDelayWindow screws (and set points) that came for the cycle still open,
 /// and waits for the second latest of them plus command_wait_margin_ms, at least
 /// command_wait_ms and never past the deadline's limit (AdapterConfig::CommandWaitLimitNs: at
 /// 38 400 bps 9.10 ms). On one host the loop answers within about 3 ms and the wait stays
-/// command_wait_ms; over a link with 2 ms each way it grows towards the limit instead of
-/// answering 6 % of the cycles with the screw of the image before. Taking the second latest
-/// lets one straggler (a sample the link repaired late) pass without raising the wait.
+/// command_wait_ms; over a slow link it grows towards the limit instead of answering the
+/// cycles whose screw comes after command_wait_ms with the screw of the image before. Taking
+/// the second latest lets one straggler (a sample the link repaired late) pass without raising
+/// the wait. The price is the guard: at the limit a CORRECTION reaches the controller 1 ms
+/// before its deadline instead of 2.1 ms, and a late screw only reuses the previous one while a
+/// missed deadline is a zero correction (five in a row hold the arm); measured on a loaded
+/// two-core machine, one-host sessions then missed deadlines, so it is for a quiet server PC.
 ///
 /// Screw to correction (first order over one cycle of dt = cycle_ms): d = v dt, r = w dt, sent in
 /// tool mode for a flange-frame screw (X' = X C, C = (exp([r]x), d)) and in world mode for a
@@ -123,8 +128,10 @@ struct AdapterConfig {
   /// Bounded at run time by the deadline (CommandWaitNs).
   double command_wait_ms = 8.0;
   /// Let the wait grow past command_wait_ms to the second latest of the recent screws' arrival
-  /// delays plus command_wait_margin_ms, up to the deadline's limit (file comment).
-  bool adaptive_wait = true;
+  /// delays plus command_wait_margin_ms, up to the deadline's limit (file comment). Off by
+  /// default: it leaves the CORRECTION 1 ms of guard instead of 2.1 ms, which a loaded machine
+  /// does not always keep (missed deadlines, and after five in a row the controller holds).
+  bool adaptive_wait = false;
   /// Added to the observed arrival delay by the adaptive wait, ms, >= 0.
   double command_wait_margin_ms = 0.5;
   double step_margin = 0.99;         ///< fraction of the per-cycle limits used, (0, 1]
