@@ -107,10 +107,21 @@ struct FaultRun {
   pid_t pid = -1;
 };
 
-FaultRun RunThroughFaults(const std::string& faults) {
+// `faults` for hpt_link_fault; `clock_uncertainty_ms` > 0: the session's clock_sync bound (the
+// offset to the robot host is known within half the round trip, 2 ms with 2 ms each way, above
+// the shipped 1 ms).
+FaultRun RunThroughFaults(const std::string& faults, double clock_uncertainty_ms = 0) {
   const std::filesystem::path out = testing::MakeTempDir();
-  auto p = testing::Process::Start({AppPath("demo"), "--two-pc", "--link-fault", faults, "--out", out.string(),
-                                    "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"});
+  std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--link-fault", faults, "--out", out.string(),
+                                "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"};
+  if (clock_uncertainty_ms > 0) {
+    std::ifstream shipped(testing::SourceDir() / "config/deploy/teach_demo_session.yaml");
+    std::stringstream session;
+    session << shipped.rdbuf() << "\nclock_sync: {max_uncertainty_ms: " << clock_uncertainty_ms << "}\n";
+    std::ofstream(out / "session.in.yaml") << session.str();
+    argv.insert(argv.end(), {"--session", (out / "session.in.yaml").string()});
+  }
+  auto p = testing::Process::Start(argv);
   FaultRun r;
   r.pid = p.pid();
   r.result = p.Wait(seconds(150));
@@ -182,7 +193,7 @@ TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOw
 
 TEST(LinkFaultsTest, TwoMillisecondsEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
-  const FaultRun r = RunThroughFaults("--delay-ms 2 --seed 7");
+  const FaultRun r = RunThroughFaults("--delay-ms 2 --seed 7", /*clock_uncertainty_ms=*/3.0);
   ExpectTaughtThroughFaults(r, "2 ms each way", kDelayBounds);
   ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
   for (const char* dir : {"a_to_b", "b_to_a"}) {
