@@ -85,11 +85,11 @@
 ///  3. A rotation (kNotARotation): the set point's rotation must be orthonormal with determinant
 ///     +1 (|R^T R - I| <= 1e-6 in every entry), which a pose built from a zero or non-unit
 ///     quaternion is not.
-///  4. Stamps, when given (capture_ns of a screw, status_ns of a set point; both on the adapter's
-///     clock, since they echo a robot state's stamp): refused when later than the reception by
-///     more than max_future_stamp_ms (kFutureStamp: no image is taken after its screw arrived)
-///     or older than the reception by more than max_stamp_age_ms (kStaleStamp: a screw from an
-///     old image, a replayed recording).
+///  4. Stamps, when given (capture_ns of a screw, put on the adapter's clock by the vision
+///     client; status_ns of a set point, echoing a robot state's stamp): refused when later than
+///     the reception by more than max_future_stamp_ms (kFutureStamp: no image is taken after its
+///     screw arrived) or older than the reception by more than max_stamp_age_ms (kStaleStamp: a
+///     screw from an old image, a replayed recording).
 /// A held command's age is checked again at every cycle, as before: it counts only when received
 /// by the decision time and at most max_command_age_ms before the STATUS (else stale_command,
 /// a zero correction). ClampCorrection zeroes any non-finite correction, and the encoder sends

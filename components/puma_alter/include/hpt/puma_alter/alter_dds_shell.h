@@ -5,11 +5,11 @@
 /// Inputs: hpt::msg::FlangeScrew on topics::kFlangeScrew (v in mm/s, w in deg/s, frame F or W)
 /// and hpt::msg::PathSetPoint on topics::kPathSetPoint (X_W_T). Each is stamped with the time it
 /// was received here, on this host's monotonic clock: the adapter uses a command only up to one
-/// cycle after its reception, and refuses on arrival one whose header stamp (on this host's clock,
-/// echoing a robot state) is too old or in the future (alter_adapter.h, "Command checks").
-/// A screw's header stamp is the time of the image it came from (the stamp of the robot state
-/// that triggered the camera): the adapter waits for the screw of each cycle's image
-/// (alter_adapter.h, "Same-cycle answers").
+/// cycle after its reception, and refuses on arrival one whose header stamp (on this host's clock)
+/// is too old or in the future (alter_adapter.h, "Command checks"). A screw's header stamp is the
+/// capture time of the image it came from, put on this host's clock by the vision client
+/// (docs/architecture.md section 10, "Time across hosts"); a set point's echoes a robot state's.
+/// The adapter waits for the screw of each cycle's image (alter_adapter.h, "Same-cycle answers").
 /// Each command carries the GUID of its DDS writer (SampleMeta::writer_guid) as its source, and
 /// a writer that unmatches a command reader releases its latch (AdapterLink::WriterGone;
 /// alter_adapter.h, "Command checks"). A refused command is counted in AdapterLink::Stats() and
