@@ -141,14 +141,18 @@ endfunction()
 
 # hpt_add_test(NAME <name> SOURCES <files...> [DEPS ...] [LABELS ...] [TIMEOUT <s>] [REALTIME])
 # A GoogleTest executable whose tests are discovered into CTest before they run. REALTIME marks
-# tests that run in real time (bytes paced on a pseudo-terminal at the line rate, the live demo):
-# they run one at a time (a CTest resource lock) but beside the other tests, whose CPU they do not
-# need: their paced loops run under SCHED_FIFO where the machine allows it (as root, as in CI), so
-# a CPU-bound test beside them cannot delay a cycle. They start first (a high CTest cost), so
-# that their wall time overlaps the CPU-bound tests'. ALONE <gtest filter>: the tests of this
-# executable that match run with nothing beside them (RUN_SERIAL, label `alone` instead of
-# LABELS; tools/hpt test runs them last, after the benchmarks' build): a long soak whose bound is
-# a count of late cycles, which a virtual machine's neighbours on its vCPUs would inflate.
+# tests that run in real time (bytes paced on a pseudo-terminal at the line rate, the live demo,
+# sessions between network namespaces): they are labelled `realtime` (instead of LABELS), run one
+# at a time (a CTest resource lock) and need little CPU: their paced loops run under SCHED_FIFO
+# where the machine allows it (as root, as in CI). The target hpt_realtime_tests builds their
+# executables (with the apps each declares through add_dependencies), so that tools/hpt test can
+# run them while the rest of the tree builds at a low priority. ALONE <gtest filter>: the tests of
+# this executable that match run with nothing beside them (RUN_SERIAL, label `alone`; tools/hpt
+# test runs them last): a long soak whose bound is a count of late cycles, which a virtual
+# machine's neighbours on its vCPUs would inflate.
+if(NOT TARGET hpt_realtime_tests)
+  add_custom_target(hpt_realtime_tests)
+endif()
 function(hpt_add_test)
   cmake_parse_arguments(ARG "REALTIME" "NAME;TIMEOUT;ALONE" "SOURCES;DEPS;LABELS" ${ARGN})
   _hpt_fail_on_unparsed(ARG)
@@ -172,7 +176,8 @@ function(hpt_add_test)
   set(env ENVIRONMENT SKIP_DEFAULT_XML_FILE=1)
   set(props TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" ${env})
   if(ARG_REALTIME)
-    list(APPEND props RESOURCE_LOCK hpt_realtime COST 1000)
+    set(props TIMEOUT ${ARG_TIMEOUT} LABELS realtime ${env} RESOURCE_LOCK hpt_realtime COST 1000)
+    add_dependencies(hpt_realtime_tests ${ARG_NAME})
   endif()
   if(ARG_ALONE)
     gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_FILTER "-${ARG_ALONE}"
@@ -186,7 +191,7 @@ endfunction()
 
 # hpt_add_benchmark(NAME <name> SOURCES <files...> [DEPS ...]): a Google Benchmark program under
 # ${CMAKE_BINARY_DIR}/bench. Benchmarks are never registered as tests and are not part of `all`:
-# the target hpt_benchmarks builds them (tools/hpt test builds it beside the tests).
+# the target hpt_benchmarks builds them (tools/hpt bench, and CI after the tests).
 if(HPT_BUILD_BENCHMARKS AND NOT TARGET hpt_benchmarks)
   add_custom_target(hpt_benchmarks)
 endif()
