@@ -233,12 +233,15 @@ TobEstimate TobTracker::Process(TimeNs stamp_ns, std::span<const PointObservatio
           ok = false;
           break;
         }
-        const auto p = camera_.Triangulate(models::StereoPixels{*r, *l});
+        // The corrected point's covariance from this tracker's centroid noise.
+        Eigen::Matrix3d cov;
+        const auto p = camera_.Triangulate(models::StereoPixels{*r, *l}, config_.centroid_sigma_px, &cov);
         if (!p) {
           ok = false;
           break;
         }
         corrected[static_cast<std::size_t>(s)].p_C_mm = *p;
+        corrected[static_cast<std::size_t>(s)].cov_mm2 = cov;
         corrected[static_cast<std::size_t>(s)].rectified = models::StereoPixels{*r, *l};
       }
       if (!ok) break;

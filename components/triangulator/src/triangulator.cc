@@ -35,22 +35,10 @@ std::optional<StereoPoint> Triangulator::TriangulatePair(const Eigen::Vector2d& 
   StereoPoint sp;
   sp.measured = models::StereoPixels{right_px, left_px};
   sp.rectified = models::StereoPixels{*r, *l};
-  Eigen::Matrix<double, 3, 4> J;
-  const auto p = camera_.Triangulate(sp.rectified, &J);
+  // Centroid noise sigma^2 I per view in sensor pixels, through the undistortion and eq. (4).
+  const auto p = camera_.Triangulate(sp.rectified, config_.centroid_sigma_px, &sp.cov_mm2);
   if (!p) return std::nullopt;
   sp.p_C_mm = *p;
-  // Centroid noise sigma^2 I per view in sensor pixels; through the undistortion (the inverse
-  // of the distortion Jacobian at the ideal pixel), then through eq. (4).
-  Eigen::Matrix4d S = Eigen::Matrix4d::Zero();
-  const double var = config_.centroid_sigma_px * config_.centroid_sigma_px;
-  for (int view = 0; view < 2; ++view) {
-    Eigen::Matrix2d Jr = Eigen::Matrix2d::Identity();
-    if (config_.camera.undistortion) {
-      Jr = camera_.DistortJacobian(view == 0 ? *r : *l).inverse();
-    }
-    S.block<2, 2>(2 * view, 2 * view) = var * Jr * Jr.transpose();
-  }
-  sp.cov_mm2 = J * S * J.transpose();
   // Scan-line residual of eq. (4): (vL - v0L) (z + b/2 - l) = (vR - v0R) (z + b/2).
   const double Z = p->z() + config_.camera.baseline_mm / 2.0;
   const double vr = r->y() - camera_.right().v0_px;

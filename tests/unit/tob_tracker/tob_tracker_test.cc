@@ -249,6 +249,41 @@ TEST(TobTrackerTest, PropagatedPoseUncertaintyMatchesMonteCarloScatter) {
   }
 }
 
+// The tilted-disc bias correction re-triangulates each point; its covariance then comes from the
+// tracker's own centroid_sigma_px, so that with the triangulator's sigma it matches the scatter
+// of the corrected poses, and with twice that sigma the propagated sigma doubles.
+TEST(TobTrackerTest, BiasCorrectedPointsCarryTheCovarianceOfTheTrackersCentroidSigma) {
+  TriangulatorConfig tcfg;
+  tcfg.centroid_sigma_px = 0.05;
+  const auto tri = *Triangulator::Create(tcfg);
+  TobTrackerConfig cfg;
+  cfg.bias_iterations = 2;
+  cfg.centroid_sigma_px = tcfg.centroid_sigma_px;
+  const TobTracker t = *TobTracker::Create(cfg);
+  cfg.centroid_sigma_px = 2.0 * tcfg.centroid_sigma_px;
+  const TobTracker doubled = *TobTracker::Create(cfg);
+  std::mt19937 rng(78);
+  constexpr int kTrials = 1000;
+  double pos_err2 = 0, pos_var = 0, pos_var_doubled = 0;
+  for (int i = 0; i < kTrials; ++i) {
+    const Pose X_C_G = RandomFacingPose(rng, 45.0);
+    const auto obs = ToObservations(tri.Process(NoisyBlobs(tri, t.tob(), X_C_G, tcfg.centroid_sigma_px, rng)));
+    const TobEstimate e = t.Process(0, obs);
+    const TobEstimate d = doubled.Process(0, obs);
+    ASSERT_EQ(e.status, TobStatus::kFull);
+    ASSERT_EQ(d.status, TobStatus::kFull);
+    pos_err2 += (e.X_C_G.translation() - X_C_G.translation()).squaredNorm();
+    pos_var += e.position_cov_C_mm2.trace();
+    pos_var_doubled += d.position_cov_C_mm2.trace();
+  }
+  const double r = std::sqrt(pos_err2 / pos_var);
+  std::printf("bias-corrected: error / propagated position %.3f; doubled sigma: x%.3f\n", r,
+              std::sqrt(pos_var_doubled / pos_var));
+  EXPECT_GT(r, 0.9);
+  EXPECT_LT(r, 1.1);
+  EXPECT_NEAR(std::sqrt(pos_var_doubled / pos_var), 2.0, 0.02);
+}
+
 TEST(TobTrackerConfigTest, DefaultsAreValidAndInvalidValuesAreNamed) {
   EXPECT_TRUE(TobTrackerConfig{}.Validate());
   TobTrackerConfig c;

@@ -177,6 +177,22 @@ std::optional<Eigen::Vector3d> PsvsCamera::Triangulate(const StereoPixels& ideal
   return Triangulate(ideal, nullptr);
 }
 
+std::optional<Eigen::Vector3d> PsvsCamera::Triangulate(const StereoPixels& ideal, double centroid_sigma_px,
+                                                       Eigen::Matrix3d* cov_mm2) const {
+  Eigen::Matrix<double, 3, 4> J;
+  const auto p = Triangulate(ideal, &J);
+  if (!p) return std::nullopt;
+  Eigen::Matrix4d S = Eigen::Matrix4d::Zero();
+  const double var = centroid_sigma_px * centroid_sigma_px;
+  for (int view = 0; view < 2; ++view) {
+    Eigen::Matrix2d Jr = Eigen::Matrix2d::Identity();
+    if (config_.undistortion) Jr = DistortJacobian(view == 0 ? ideal.right_px : ideal.left_px).inverse();
+    S.block<2, 2>(2 * view, 2 * view) = var * Jr * Jr.transpose();
+  }
+  *cov_mm2 = J * S * J.transpose();
+  return p;
+}
+
 std::optional<Eigen::Vector3d> PsvsCamera::Triangulate(const StereoPixels& ideal,
                                                        Eigen::Matrix<double, 3, 4>* jacobian) const {
   const double au = config_.a_u_px, av = config_.a_v_px, c = config_.skew_px;

@@ -77,7 +77,7 @@ struct TobTrackerConfig {
   double max_flange_extrapolation_ms = 30.0;  ///< accepted gap beyond the flange history, ms, >= 0
   double max_side_error_mm = 3.0;    ///< identification gate: RMS side mismatch, mm, > 0
   int bias_iterations = 2;           ///< tilted-disc bias correction passes, [0, 10] (0 = off)
-  double centroid_sigma_px = 0.02;   ///< centroid noise for re-triangulated covariances, px, > 0
+  double centroid_sigma_px = 0.02;   ///< centroid noise, sensor px, > 0: the covariance of the bias-corrected points (as the triangulator's)
 
   template <typename A>
   void Serialize(A* a) {

@@ -192,6 +192,12 @@ class PsvsCamera {
   /// Eq. (4) and its 3x4 Jacobian d(x, y, z)/d(uR, vR, uL, vL) (ideal pixels), for covariance
   /// propagation.
   std::optional<Eigen::Vector3d> Triangulate(const StereoPixels& ideal, Eigen::Matrix<double, 3, 4>* jacobian) const;
+  /// Eq. (4) and the covariance of the point, mm^2 in C, when each view's measured centroid has
+  /// independent noise of `centroid_sigma_px` (px, per axis, sensor pixels): through the
+  /// undistortion when the Undistortion switch is on (the inverse of the distortion Jacobian at
+  /// the ideal pixel), then through eq. (4). nullopt as Triangulate.
+  std::optional<Eigen::Vector3d> Triangulate(const StereoPixels& ideal, double centroid_sigma_px,
+                                             Eigen::Matrix3d* cov_mm2) const;
 
  private:
   PsvsCamera() = default;
