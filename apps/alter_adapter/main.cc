@@ -115,6 +115,12 @@ int main(int argc, char** argv) {
       return 4;
     }
     participant = *p;
+    // With DDS Security on: every participant the security plugins refuse (no identity, another
+    // CA, permissions that do not verify) gets one line, so that an intruder shows in the log.
+    participant->SetRefusalObserver([](const hpt::framework::RefusedParticipant& r) {
+      std::fprintf(stderr, "alter_adapter: security: refused participant '%s' (%s): %s\n", r.name.c_str(), r.guid.c_str(),
+                   r.reason.c_str());
+    });
     auto s = hpt::puma_alter::AlterDdsShell::Create(participant, link->get(), suffix);
     if (!s) {
       std::fprintf(stderr, "alter_adapter: %s\n", s.error().message.c_str());

@@ -12,7 +12,8 @@
 //   hpt_demo --path arc --out /tmp/arc        (the arc of section 6, placed in front of the camera)
 //   hpt_demo --scale 6                        (a path beyond the robot's reach: stops safely)
 //   sudo hpt_demo --two-pc --length-mm 60     (split: the client PC and the server PC in two
-//                                              network namespaces joined by a veth pair)
+//                                              network namespaces joined by a veth pair, secured)
+//   sudo hpt_demo --two-pc --insecure         (split, plain DDS: for comparison)
 //   sudo hpt_demo --two-pc --link-fault "--loss 0.05 --seed 7"
 //                                             (split, through a faulty wire: hpt_link_fault)
 //
@@ -32,9 +33,17 @@
 // (tests/tools/link_fault/README.md) and writes its counters to link_fault_stats.json in the
 // output folder.
 //
+// The split session runs with DDS Security on (unicast peers; --insecure: plain): the demo makes
+// a keystore in <out>/keystore with tools/hpt_keys (a CA, the signed governance, one enclave per
+// participant with its role: hpt_puma_sim and hpt_alter_adapter `server`, hpt_world and
+// hpt_client `client`, the monitor demo_monitor `viewer`) and gives each process a participant
+// file of its own naming its enclave. --discovery server runs plain only (the fastdds discovery
+// tool takes no security settings here): it needs --insecure.
+//
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed) or the
 // namespaces could not be made, 2 bad command line or config (--two-pc without root), 3 an app
-// (or for --two-pc, ip or fastdds) is missing, 130 interrupted.
+// (or for --two-pc, ip, fastdds or hpt_keys) is missing or the keystore could not be made,
+// 130 interrupted.
 #include <fcntl.h>
 #include <sched.h>
 #include <sys/wait.h>
@@ -306,6 +315,47 @@ std::string FindIp() {
   return {};
 }
 
+/// The participants of the secured split session: enclave (and participant) name, role, host.
+struct SecuredParticipant {
+  const char* enclave;
+  const char* role;
+  const char* host;
+};
+constexpr SecuredParticipant kSecuredParticipants[] = {
+    {"hpt_puma_sim", "server", "server"}, {"hpt_alter_adapter", "server", "server"}, {"hpt_world", "client", "client"},
+    {"hpt_client", "client", "client"},   {"demo_monitor", "viewer", "client"},
+};
+
+/// Makes the keystore of the secured split session in `dir` (emptied first) with `hpt_keys`:
+/// the CA, the governance and one enclave per participant of kSecuredParticipants. False with
+/// `error` set (the failed command and its output).
+bool MakeKeystore(const std::string& hpt_keys, const std::filesystem::path& dir, std::string* error) {
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  std::vector<std::vector<std::string>> steps{{hpt_keys, "create-keystore", dir.string()}};
+  for (const auto& p : kSecuredParticipants) steps.push_back({hpt_keys, "create-enclave", dir.string(), p.enclave, p.role});
+  for (const auto& argv : steps) {
+    std::string out;
+    if (RunProgram(argv, &out) != 0) {
+      std::string cmd;
+      for (const auto& a : argv) cmd += (cmd.empty() ? "" : " ") + a;
+      *error = cmd + " failed: " + out;
+      return false;
+    }
+  }
+  return true;
+}
+
+/// `c` secured with `enclave` of `keystore`, named after the enclave.
+hpt::framework::ParticipantConfig Secured(hpt::framework::ParticipantConfig c, const std::filesystem::path& keystore,
+                                          const std::string& enclave) {
+  c.name = enclave;
+  c.security.enabled = true;
+  c.security.keystore = keystore.string();
+  c.security.enclave = enclave;
+  return c;
+}
+
 /// A PC's participant: the `lan` profile on its own address, unicast peers (its own address,
 /// so that its processes find each other, and the other PC's), or a client of the discovery
 /// server on the server PC.
@@ -331,7 +381,8 @@ int main(int argc, char** argv) {
   std::string bin_dir, path_kind, csv_file;
   double length_mm = -1, speed_mm_s = -1, scale = -1, timeout_s = 400;
   int domain = -1;
-  bool no_playback = false, two_pc = false;
+  bool no_playback = false, two_pc = false, insecure = false;
+  std::string hpt_keys = (std::filesystem::path(HPT_CONFIG_DIR).parent_path() / "tools" / "hpt_keys").string();
   std::string discovery = "peers";
   std::string link_fault;
   app.add_option("--out", out_dir, "output folder (created)");
@@ -360,6 +411,8 @@ int main(int argc, char** argv) {
   app.add_option("--link-fault", link_fault,
                  "with --two-pc: join the PCs through hpt_link_fault with these options (one string, e.g. "
                  "\"--loss 0.05 --seed 7\"; see tests/tools/link_fault/README.md)");
+  app.add_flag("--insecure", insecure, "with --two-pc: plain DDS, without DDS Security (the default is secured)");
+  app.add_option("--hpt-keys", hpt_keys, "with --two-pc: the keystore tool (default: the source tree's tools/hpt_keys)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   std::string ip;
@@ -374,11 +427,24 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "demo: --two-pc needs iproute2's ip (none in /usr/sbin, /sbin, /usr/bin, /bin)\n");
       return 3;
     }
+    if (discovery == "server" && !insecure) {
+      std::fprintf(stderr, "demo: --discovery server runs without DDS Security (the fastdds discovery tool takes no "
+                           "security settings here): add --insecure\n");
+      return 2;
+    }
+    if (!insecure && access(hpt_keys.c_str(), X_OK) != 0) {
+      std::fprintf(stderr, "demo: --two-pc is secured and needs the keystore tool: %s is missing (--hpt-keys PATH, or "
+                           "--insecure to run plain)\n", hpt_keys.c_str());
+      return 3;
+    }
   } else if (discovery != "peers") {
     std::fprintf(stderr, "demo: --discovery %s: only with --two-pc\n", discovery.c_str());
     return 2;
   } else if (!link_fault.empty()) {
     std::fprintf(stderr, "demo: --link-fault '%s': only with --two-pc\n", link_fault.c_str());
+    return 2;
+  } else if (insecure) {
+    std::fprintf(stderr, "demo: --insecure: only with --two-pc (one host runs over shared memory, plain)\n");
     return 2;
   }
   // --link-fault: hpt_link_fault's options, split on blanks.
@@ -463,8 +529,30 @@ int main(int argc, char** argv) {
   // --two-pc: one participant file per PC (the lan profile on its veth address).
   const bool use_discovery_server = discovery == "server";
   const auto f_part_client = out / "participant_client.yaml", f_part_server = out / "participant_server.yaml";
-  const auto pcfg_client = PcParticipant(domain, kClientAddress, kServerAddress, use_discovery_server);
-  const auto pcfg_server = PcParticipant(domain, kServerAddress, kClientAddress, use_discovery_server);
+  auto pcfg_client = PcParticipant(domain, kClientAddress, kServerAddress, use_discovery_server);
+  auto pcfg_server = PcParticipant(domain, kServerAddress, kClientAddress, use_discovery_server);
+  // Secured (--two-pc without --insecure): the keystore, and a participant file per enclave
+  // (participant_<enclave>.yaml, its host's lan settings); the hosts' files are the client's and
+  // the adapter's.
+  const bool secured = two_pc && !insecure;
+  const auto keystore = out / "keystore";
+  auto f_secured = [&](const std::string& enclave) { return out / ("participant_" + enclave + ".yaml"); };
+  if (secured) {
+    std::string error;
+    if (!MakeKeystore(hpt_keys, keystore, &error)) {
+      std::fprintf(stderr, "demo: the keystore of the secured session: %s\n", error.c_str());
+      return 3;
+    }
+    for (const auto& p : kSecuredParticipants) {
+      const auto& host_cfg = std::string(p.host) == "server" ? pcfg_server : pcfg_client;
+      if (auto s = hpt::SaveConfig(f_secured(p.enclave), Secured(host_cfg, keystore, p.enclave)); !s) {
+        std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
+        return 2;
+      }
+    }
+    pcfg_client = Secured(pcfg_client, keystore, "hpt_client");
+    pcfg_server = Secured(pcfg_server, keystore, "hpt_alter_adapter");
+  }
   for (auto s : {hpt::SaveConfig(f_session, *session), hpt::SaveConfig(f_adapter, acfg),
                  two_pc ? hpt::SaveConfig(f_part_client, pcfg_client) : hpt::SaveConfig(f_part, pcfg),
                  two_pc ? hpt::SaveConfig(f_part_server, pcfg_server) : hpt::Ok()}) {
@@ -474,11 +562,10 @@ int main(int argc, char** argv) {
     }
   }
   // One host: every process gets the participant file. Two PCs: each process names its host,
-  // and the host's launcher gives it that host's file.
-  const std::vector<std::string> participant_args =
-      two_pc ? std::vector<std::string>{} : std::vector<std::string>{"--participant", f_part.string()};
-  auto with_participant = [&](std::vector<std::string> args) {
-    args.insert(args.end(), participant_args.begin(), participant_args.end());
+  // and the host's launcher gives it that host's file; secured, each its enclave's file.
+  auto with_participant = [&](std::vector<std::string> args, const std::string& enclave) {
+    if (!two_pc) args.insert(args.end(), {"--participant", f_part.string()});
+    if (secured) args.insert(args.end(), {"--participant", f_secured(enclave).string()});
     return args;
   };
   const std::string server_host = two_pc ? "server" : "", client_host = two_pc ? "client" : "";
@@ -494,17 +581,18 @@ int main(int argc, char** argv) {
     }
   }
   d.processes.push_back(MakeProcess("robot", "puma_sim",
-                                    with_participant({"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}), false,
+                                    with_participant({"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}, "hpt_puma_sim"), false,
                                     use_discovery_server ? 500 : 0, server_host));
   const std::string chain = std::to_string(kChainPriority);
   d.processes.push_back(MakeProcess("server", "alter_adapter",
                                     with_participant({"--device", pty, "--config", f_adapter.string(),
-                                                      "--process-rt-priority", chain}),
+                                                      "--process-rt-priority", chain},
+                                                     "hpt_alter_adapter"),
                                     false, 700, server_host));
-  d.processes.push_back(MakeProcess("world", "world", with_participant({"--config", f_session.string(), "--rt-priority", chain}),
+  d.processes.push_back(MakeProcess("world", "world", with_participant({"--config", f_session.string(), "--rt-priority", chain}, "hpt_world"),
                                     false, 0, client_host));
   d.processes.push_back(MakeProcess("client", "client",
-                                    with_participant({"--config", f_session.string(), "--out", out.string(), "--rt-priority", chain}),
+                                    with_participant({"--config", f_session.string(), "--out", out.string(), "--rt-priority", chain}, "hpt_client"),
                                     true, 0, client_host));
   if (auto s = hpt::SaveConfig(f_deploy, d); !s) {
     std::fprintf(stderr, "demo: %s\n", s.error().ToString().c_str());
@@ -548,6 +636,13 @@ int main(int argc, char** argv) {
                 use_discovery_server ? "through a Fast DDS discovery server on the server PC, port 11811"
                                      : "by unicast peers");
     if (!fault_args.empty()) std::printf("demo: the PCs are joined through hpt_link_fault in %s: %s\n", namespaces->wire().c_str(), link_fault.c_str());
+    if (secured) {
+      std::printf("demo: DDS Security on: keystore %s, enclaves hpt_puma_sim and hpt_alter_adapter (server), hpt_world and "
+                  "hpt_client (client), demo_monitor (viewer)\n",
+                  keystore.c_str());
+    } else {
+      std::printf("demo: DDS Security off (--insecure): plain DDS between the PCs\n");
+    }
     if (!namespaces->EnterClient(&error)) {
       std::fprintf(stderr, "demo: --two-pc: %s\n", error.c_str());
       return 1;
@@ -593,6 +688,7 @@ int main(int argc, char** argv) {
 
   // The monitor: on the client PC with --two-pc (this thread is in its namespace now).
   hpt::framework::ParticipantConfig monitor_cfg = two_pc ? pcfg_client : pcfg;
+  if (secured) monitor_cfg = Secured(monitor_cfg, keystore, "demo_monitor");
   monitor_cfg.name = "demo_monitor";
   auto participant = hpt::framework::Participant::Create(monitor_cfg);
   if (!participant) {
@@ -660,7 +756,9 @@ int main(int argc, char** argv) {
   taught->of = session->path_store.recorder.record_of;  // the file does not say what it records
   const auto report = hpt::demo::Analyse(data, *taught, tool.X_F_T(), session->path_store.recorder.recording_delay_cycles);
   const std::string layout =
-      two_pc ? std::string(" on two PCs (veth, ") + (use_discovery_server ? "discovery server" : "unicast peers") + ")" : "";
+      two_pc ? std::string(" on two PCs (veth, ") + (use_discovery_server ? "discovery server" : "unicast peers") +
+                   (secured ? ", DDS Security" : ", plain DDS") + ")"
+             : "";
   const std::string headline = launch_code == 0 ? "demo: the session finished" + layout
                                                 : "demo: the session stopped early" + layout + " (launcher exit " +
                                                       std::to_string(launch_code) + "); see the client's last lines above";

@@ -74,14 +74,21 @@ class ParticipantImpl : public dds::DomainParticipantListener {
   std::vector<DiscoveredEndpoint> DiscoveredEndpoints() const;
   void SetEndpointObserver(std::function<void(const DiscoveredEndpoint&)> observer);
   bool WaitForParticipants(int count, TimeNs timeout_ns) const;
+  void SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer);
+  /// A Fast DDS security error about the remote participant `guid` (the log consumer's report).
+  void OnSecurityError(const std::string& guid, const std::string& message);
 
   // DomainParticipantListener
   void on_participant_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
   void on_publisher_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
   void on_subscriber_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
+  void onParticipantAuthentication(dds::DomainParticipant*,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
 
  private:
   void Note(const DiscoveredEndpoint& e);
+  // Reports `guid` refused for `reason` once (a secured participant only).
+  void Refuse(const std::string& guid, const std::string& reason);
 
   dds::DomainParticipant* participant_ = nullptr;
   dds::Publisher* publisher_ = nullptr;
@@ -102,6 +109,13 @@ class ParticipantImpl : public dds::DomainParticipantListener {
   std::set<std::string> discovered_locators_;
   std::vector<DiscoveredEndpoint> endpoints_;
   std::function<void(const DiscoveredEndpoint&)> observer_;
+
+  bool secured_ = false;
+  std::mutex refusal_mutex_;
+  std::map<std::string, std::string> remote_names_;  // GUID -> announced name, every one seen
+  std::set<std::string> refused_;                    // GUIDs already reported
+  std::vector<RefusedParticipant> refusals_;         // every one, replayed to a new observer
+  std::function<void(const RefusedParticipant&)> refusal_observer_;
 };
 
 /// Formats a locator as "UDPv4:[127.0.0.1]:7410".

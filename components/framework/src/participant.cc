@@ -3,6 +3,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -12,6 +13,7 @@
 #include <arpa/inet.h>
 
 #include <cstdlib>
+#include <regex>
 #include <sstream>
 
 
@@ -54,6 +56,40 @@ void PrepareLibraryOnce(const ParticipantConfig& config) {
     eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
     internal::RegisterAllTypeObjects();
   });
+}
+
+// The secured participants of this process, for the security log consumer below.
+std::mutex g_secured_mutex;
+std::set<internal::ParticipantImpl*> g_secured;
+
+// Fast DDS reports a remote participant whose permissions it refuses (after a successful
+// authentication) only in its log, with no listener call. This consumer hands each security
+// error that names a remote GUID to every secured participant of the process; each ignores
+// the GUIDs it has not discovered. Fast DDS's own console output is kept.
+class SecurityLogConsumer : public eprosima::fastdds::dds::LogConsumer {
+ public:
+  void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
+    if (entry.kind != eprosima::fastdds::dds::Log::Kind::Error) return;
+    // "Error validating remote permissions for <guid> (...)", "Error checking remote
+    // participant <guid> (...)": a GUID prefix (12 hex bytes) '|' an entity id.
+    static const std::regex kGuid("[0-9a-f]{2}(\\.[0-9a-f]{2}){11}\\|[0-9a-f]{1,2}(\\.[0-9a-f]{1,2}){3}");
+    std::smatch m;
+    if (entry.message.find("remote") == std::string::npos || !std::regex_search(entry.message, m, kGuid)) return;
+    std::lock_guard<std::mutex> lock(g_secured_mutex);
+    for (auto* p : g_secured) p->OnSecurityError(m.str(), entry.message);
+  }
+};
+
+void RegisterSecured(internal::ParticipantImpl* p) {
+  static std::once_flag once;
+  std::call_once(once, [] { eprosima::fastdds::dds::Log::RegisterConsumer(std::make_unique<SecurityLogConsumer>()); });
+  std::lock_guard<std::mutex> lock(g_secured_mutex);
+  g_secured.insert(p);
+}
+
+void UnregisterSecured(internal::ParticipantImpl* p) {
+  std::lock_guard<std::mutex> lock(g_secured_mutex);
+  g_secured.erase(p);
 }
 
 }  // namespace
@@ -151,6 +187,7 @@ std::string LocatorToString(const rtps::Locator_t& l) {
 }
 
 ParticipantImpl::~ParticipantImpl() {
+  UnregisterSecured(this);
   if (participant_ == nullptr) return;
   // Fast DDS's order: endpoints (already gone with their handles), topics, publisher and
   // subscriber, then the participant itself.
@@ -234,6 +271,8 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
   if (config.security.enabled) {
     HPT_ASSIGN_OR_RETURN(const SecurityFiles files, config.security.ResolveFiles());
     for (auto& [name, value] : SecurityProperties(files)) qos.properties().properties().emplace_back(name, value);
+    secured_ = true;
+    RegisterSecured(this);
   }
 
   participant_ = DomainParticipantFactory::get_instance()->create_participant(
@@ -314,10 +353,63 @@ void ParticipantImpl::Note(const DiscoveredEndpoint& e) {
   if (observer) observer(e);
 }
 
+void ParticipantImpl::Refuse(const std::string& guid, const std::string& reason) {
+  std::function<void(const RefusedParticipant&)> observer;
+  RefusedParticipant r;
+  {
+    std::lock_guard<std::mutex> lock(refusal_mutex_);
+    if (!refused_.insert(guid).second) return;  // the first reason only
+    observer = refusal_observer_;
+    const auto it = remote_names_.find(guid);
+    r = RefusedParticipant{guid, it == remote_names_.end() ? std::string() : it->second, reason};
+    refusals_.push_back(r);
+  }
+  if (observer) observer(r);
+}
+
+void ParticipantImpl::SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer) {
+  std::vector<RefusedParticipant> known;
+  {
+    std::lock_guard<std::mutex> lock(refusal_mutex_);
+    refusal_observer_ = observer;
+    known = refusals_;
+  }
+  if (observer) {
+    for (const auto& r : known) observer(r);
+  }
+}
+
+void ParticipantImpl::OnSecurityError(const std::string& guid, const std::string& message) {
+  {
+    std::lock_guard<std::mutex> lock(refusal_mutex_);
+    if (!remote_names_.count(guid)) return;  // not one this participant discovered
+  }
+  Refuse(guid, "its permissions were refused (" + message + ")");
+}
+
+void ParticipantImpl::onParticipantAuthentication(dds::DomainParticipant*, rtps::ParticipantAuthenticationInfo&& info) {
+  if (info.status != rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT) return;
+  std::ostringstream guid;
+  guid << info.guid;
+  Refuse(guid.str(),
+         "its authentication failed (its certificate is not signed by this participant's identity CA, or is not valid)");
+}
+
 void ParticipantImpl::on_participant_discovery(dds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) {
-  std::lock_guard<std::mutex> lock(discovery_mutex_);
   std::ostringstream guid;
   guid << info.info.m_guid;
+  if (secured_ && info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
+    {
+      std::lock_guard<std::mutex> lock(refusal_mutex_);
+      remote_names_[guid.str()] = info.info.m_participantName.to_string();
+    }
+    // Its announcement (SPDP) is in clear, but without an identity token no handshake starts:
+    // Fast DDS drops it silently.
+    if (info.info.identity_token_.class_id().empty()) {
+      Refuse(guid.str(), "it has no DDS Security identity (a plain participant, unauthenticated)");
+    }
+  }
+  std::lock_guard<std::mutex> lock(discovery_mutex_);
   if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
     remote_participants_.insert(guid.str());
     for (const auto& l : info.info.metatraffic_locators.unicast) discovered_locators_.insert("metatraffic unicast " + LocatorToString(l));
@@ -413,6 +505,9 @@ void Participant::SetEndpointObserver(std::function<void(const DiscoveredEndpoin
 }
 bool Participant::WaitForParticipants(int count, TimeNs timeout_ns) const {
   return impl_->WaitForParticipants(count, timeout_ns);
+}
+void Participant::SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer) {
+  impl_->SetRefusalObserver(std::move(observer));
 }
 
 }  // namespace hpt::framework

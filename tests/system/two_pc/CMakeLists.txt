@@ -26,3 +26,21 @@ hpt_add_test(NAME link_faults_test
   TIMEOUT 300
   REALTIME)
 add_dependencies(link_faults_test hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch hpt_link_fault)
+
+# DDS Security on two PCs (root and `ip netns`, else they skip): the secured split session, and
+# intruders in a third namespace (a plain participant, another CA, a stolen viewer identity)
+# that publish screws at the adapter; the link carries only 10.77.0.0/24. intruder_main.cc is
+# the intruders' (and the control's) participant. REALTIME: the emulator and the session run in
+# real time.
+add_executable(hpt_two_pc_intruder intruder_main.cc)
+target_link_libraries(hpt_two_pc_intruder PRIVATE hpt::framework hpt::warnings hpt_link_options)
+set_target_properties(hpt_two_pc_intruder PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests"
+  CXX_EXTENSIONS OFF)
+hpt_add_test(NAME two_pc_security_test
+  SOURCES two_pc_security_test.cc
+  LABELS system
+  TIMEOUT 300
+  REALTIME)
+add_dependencies(two_pc_security_test hpt_two_pc_intruder hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter
+  hpt_launch)
+target_compile_definitions(two_pc_security_test PRIVATE HPT_INTRUDER_PATH="$<TARGET_FILE:hpt_two_pc_intruder>")

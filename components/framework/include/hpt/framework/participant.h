@@ -168,6 +168,14 @@ struct DiscoveredEndpoint {
   std::string participant_name;
 };
 
+/// A remote participant that a secured participant refused to talk to (it sends and takes
+/// nothing of it). Reported once per remote participant, with the first reason found.
+struct RefusedParticipant {
+  std::string guid;    ///< its RTPS GUID as Fast DDS prints it ("01.0f.3c.8a...|0.0.1.c1")
+  std::string name;    ///< its announced participant name (empty if it never announced one)
+  std::string reason;  ///< why, e.g. "it has no DDS Security identity (a plain participant)"
+};
+
 namespace internal {
 class ParticipantImpl;
 class WriterImpl;
@@ -223,6 +231,15 @@ class Participant : public std::enable_shared_from_this<Participant> {
 
   /// Waits until `count` remote participants are discovered or `timeout_ns` passes.
   bool WaitForParticipants(int count, TimeNs timeout_ns) const;
+
+  /// With `security` on: calls `observer` (from a Fast DDS thread) for each remote participant
+  /// refused from now on: one without a DDS Security identity (seen by discovery, whose
+  /// announcements are in clear), one whose authentication fails (a certificate of another CA,
+  /// self-signed, expired), one whose permissions do not verify against the permissions CA or
+  /// do not allow it on this domain. One observer; a new one replaces the old and is first
+  /// called for the participants refused before. A participant
+  /// without security refuses nobody and never calls it.
+  void SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer);
 
   internal::ParticipantImpl& impl() { return *impl_; }
 
