@@ -9,7 +9,8 @@
 // Intruders: three namespaces of this test, "hpt-sec-<pid>-client" (10.77.0.1),
 // "-server" (10.77.0.2) and "-intruder" (10.77.0.3). The server namespace holds a bridge with
 // the server's address; a veth pair joins each of the other two to it (the bridge's ports), so
-// the intruder reaches the server as a third PC on the same LAN segment would. The server PC runs
+// the intruder reaches the server as a third PC on the same LAN segment would (no multicast
+// snooping, no IPv6: the kernel itself sends nothing but ARP there). The server PC runs
 // the emulated PUMA (its true flange pose printed every second) and the secured adapter; on the
 // same DDS domain, the intruder publishes screws and set points at the adapter (intruder_main.cc)
 //   1. with no certificate (a plain participant),
@@ -230,7 +231,9 @@ class ThreePcs {
       if (auto r = Run({ip_, "netns", "exec", ns, "sysctl", "-q", "-w", "net.ipv6.conf.default.disable_ipv6=1"}); !r) return r;
     }
     const std::vector<std::vector<std::string>> steps{
-        {"-n", server_, "link", "add", bridge_, "type", "bridge"},
+        // Without multicast snooping: a snooping bridge joins 224.0.0.106 (multicast router
+        // discovery) and reports it, the only multicast the kernel itself would send here.
+        {"-n", server_, "link", "add", bridge_, "type", "bridge", "mcast_snooping", "0"},
         {"link", "add", client_link_, "netns", client_, "type", "veth", "peer", "name", client_port_, "netns", server_},
         {"link", "add", intruder_link_, "netns", intruder_, "type", "veth", "peer", "name", intruder_port_, "netns", server_},
         {"-n", server_, "link", "set", client_port_, "master", bridge_},
@@ -478,7 +481,9 @@ TEST(TwoPcSecurityTest, IntrudersOnTheLanCannotMoveTheArmAndAreLogged) {
                                          << " packets sent)";
       }
       for (const auto& name : allowed) {
-        if (name != "lo") EXPECT_GT(tx.count(name) ? tx.at(name) : 0, 0) << ns << ": " << name << " sent nothing";
+        if (name != "lo") {
+          EXPECT_GT(tx.count(name) ? tx.at(name) : 0, 0) << ns << ": " << name << " sent nothing";
+        }
       }
     }
     EXPECT_GT(capture->ipv4_packets(), 100) << "the capture saw no DDS traffic";
