@@ -416,6 +416,11 @@ int main(int argc, char** argv) {
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   std::string ip;
+  if (two_pc && discovery == "server" && !insecure) {
+    std::fprintf(stderr, "demo: --discovery server runs without DDS Security (the fastdds discovery tool takes no "
+                         "security settings here): add --insecure\n");
+    return 2;
+  }
   if (two_pc) {
     if (geteuid() != 0) {
       std::fprintf(stderr, "demo: --two-pc needs root: it creates two network namespaces and a veth pair (uid %d)\n",
@@ -426,11 +431,6 @@ int main(int argc, char** argv) {
     if (ip.empty()) {
       std::fprintf(stderr, "demo: --two-pc needs iproute2's ip (none in /usr/sbin, /sbin, /usr/bin, /bin)\n");
       return 3;
-    }
-    if (discovery == "server" && !insecure) {
-      std::fprintf(stderr, "demo: --discovery server runs without DDS Security (the fastdds discovery tool takes no "
-                           "security settings here): add --insecure\n");
-      return 2;
     }
     if (!insecure && access(hpt_keys.c_str(), X_OK) != 0) {
       std::fprintf(stderr, "demo: --two-pc is secured and needs the keystore tool: %s is missing (--hpt-keys PATH, or "

@@ -1,4 +1,6 @@
-# The live teaching session on two PCs, unicast discovery (run from the repository root):
+# The live teaching session on two PCs, unicast discovery, DDS Security on (each PC's keystore at
+# /etc/hpt/keystore, see config/two_pc/client.yaml; teach_plain.yaml runs plain). From the
+# repository root:
 #   server PC (10.77.0.2): build/<dir>/bin/hpt_launch --host server config/two_pc/teach.yaml
 #   client PC (10.77.0.1): build/<dir>/bin/hpt_launch --host client config/two_pc/teach.yaml
 # Start the server PC's part first. The server PC runs the emulated PUMA 761 on a pseudo-terminal

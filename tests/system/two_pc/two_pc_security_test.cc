@@ -1,5 +1,5 @@
-// DDS Security on two PCs, as root in network namespaces (without root or `ip netns` the tests
-// say why and skip).
+// DDS Security on two PCs, as root in network namespaces (without root or `ip netns` the first
+// two tests say why and skip).
 //
 // The secured split session: hpt_demo --two-pc (secured by default: a keystore of its own, one
 // enclave per participant) teaches a short path as accurately as the one-host run, deletes its
@@ -25,6 +25,10 @@
 // (`ip -s link`), every IPv4 packet the server namespace saw lay inside 10.77.0.0/24 (no
 // multicast, no broadcast, no other address), and the namespaces are gone.
 //
+// Without root: config/two_pc/server.yaml and client.yaml (secured, keystore /etc/hpt/keystore)
+// on a machine without that keystore are refused by the apps, naming the file, the field and
+// the path; hpt_demo --two-pc --discovery server asks for --insecure.
+//
 // Waits are on conditions with timeouts (a log line appears, a pose line is printed after a
 // burst); nothing is timed.
 #include <arpa/inet.h>
@@ -38,6 +42,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -51,6 +56,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "hpt/testing/env.h"
@@ -364,6 +370,134 @@ std::string NextPose(const fs::path& log) {
       },
       std::chrono::milliseconds(10000));
   return pose;
+}
+
+// Needs no root: the shipped secured files, on a machine without their keystore, are refused
+// before Fast DDS starts, naming the file, the field and the path; and the discovery-server
+// variant of the demo, which runs plain only, asks for --insecure.
+TEST(TwoPcSecurityTest, TheShippedSecuredFilesNameAMissingKeystore) {
+  const auto r = RunProcess({AppPath("demo"), "--two-pc", "--discovery", "server"}, seconds(30));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--discovery server runs without DDS Security"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("add --insecure"), std::string::npos) << r.output;
+  if (fs::exists("/etc/hpt/keystore")) GTEST_SKIP() << "/etc/hpt/keystore exists here: the files would find it";
+  const std::string server = (testing::SourceDir() / "config" / "two_pc" / "server.yaml").string();
+  const std::string client = (testing::SourceDir() / "config" / "two_pc" / "client.yaml").string();
+  const fs::path dir = testing::MakeTempDir();
+  for (const auto& [argv, file, enclave] :
+       {std::tuple{std::vector<std::string>{AppPath("puma_sim"), "--link", (dir / "pty").string(), "--duration-s", "1",
+                                            "--participant", server},
+                   server, "hpt_server"},
+        std::tuple{std::vector<std::string>{AppPath("world"), "--config",
+                                            (testing::SourceDir() / "config" / "deploy" / "teach_demo_session.yaml").string(),
+                                            "--participant", client},
+                   client, "hpt_client"}}) {
+    const auto run = RunProcess(argv, seconds(30));
+    EXPECT_EQ(run.exit_code, 2) << run.output;
+    EXPECT_NE(run.output.find(file + ": participant config:"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("security.keystore: directory '/etc/hpt/keystore' does not exist"), std::string::npos)
+        << run.output;
+    EXPECT_NE(run.output.find(std::string("security.certificate: file '/etc/hpt/keystore/enclaves/") + enclave +
+                              "/cert.pem' does not exist"),
+              std::string::npos)
+        << run.output;
+  }
+  fs::remove_all(dir);
+}
+
+struct DemoRun {
+  testing::ProcessResult result;
+  std::map<std::string, double> metrics;
+  pid_t pid = -1;
+  fs::path out;
+};
+
+// Runs hpt_demo on the short path with `extra`; `during` (if set) is called with the demo's pid
+// once it runs, and returns after the demo ends.
+DemoRun RunDemo(const std::vector<std::string>& extra, const std::function<void(pid_t)>& during = {}) {
+  DemoRun r;
+  r.out = testing::MakeTempDir();
+  std::vector<std::string> argv{AppPath("demo"), "--out", r.out.string(), "--length-mm", kLengthMm, "--timeout-s", "120"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  auto p = testing::Process::Start(argv);
+  r.pid = p.pid();
+  if (during) during(r.pid);
+  r.result = p.Wait(seconds(180));
+  r.metrics = testing::ReadMetrics(r.out / "metrics.txt");
+  return r;
+}
+
+double Metric(const DemoRun& r, const std::string& key) {
+  const auto it = r.metrics.find(key);
+  EXPECT_NE(it, r.metrics.end()) << "no " << key << " in " << (r.out / "metrics.txt") << "\n" << r.result.output;
+  return it == r.metrics.end() ? -1.0 : it->second;
+}
+
+TEST(TwoPcSecurityTest, TheSecuredSplitSessionTeachesAsWellAsOnOneHostAndStaysOn10_77_0) {
+  HPT_SPLIT_OR_SKIP();
+  const DemoRun one_host = RunDemo({});
+  ASSERT_EQ(one_host.result.exit_code, 0) << one_host.result.output;
+  ASSERT_GE(Metric(one_host, "taught_points"), 5.0) << one_host.result.output;
+
+  // The capture joins the demo's server namespace as soon as the demo has made it.
+  std::unique_ptr<NamespaceCapture> capture;
+  std::string why = "the demo's server namespace never appeared";
+  const DemoRun split = RunDemo({"--two-pc"}, [&](pid_t pid) {
+    const std::string ns = "hpt-demo-" + std::to_string(pid) + "-server";
+    if (WaitUntil([&] { return fs::exists("/run/netns/" + ns); }, std::chrono::milliseconds(30000))) {
+      capture = NamespaceCapture::Open(ns, &why);
+    }
+  });
+  const std::string& out = split.result.output;
+  ASSERT_FALSE(split.result.timed_out) << out;
+  ASSERT_EQ(split.result.exit_code, 0) << out;
+  EXPECT_NE(out.find("demo: DDS Security on: keystore " + (split.out / "keystore").string()), std::string::npos) << out;
+  EXPECT_NE(out.find("the session finished on two PCs (veth, unicast peers, DDS Security)"), std::string::npos) << out;
+  for (const char* enclave : {"hpt_puma_sim", "hpt_alter_adapter", "hpt_world", "hpt_client", "demo_monitor"}) {
+    EXPECT_TRUE(fs::exists(split.out / "keystore" / "enclaves" / enclave / "permissions.p7s")) << enclave;
+    const std::string file = ReadFile(split.out / ("participant_" + std::string(enclave) + ".yaml"));
+    EXPECT_NE(file.find("enclave: " + std::string(enclave)), std::string::npos) << file;
+  }
+  // No participant of the session refused another (each has its own enclave of the same CA).
+  EXPECT_EQ(out.find("refused participant"), std::string::npos) << out;
+
+  ASSERT_GE(Metric(split, "taught_points"), 5.0) << out;
+  EXPECT_EQ(Metric(split, "points_with_three_sources"), Metric(split, "taught_points"));
+  ASSERT_EQ(Metric(split, "have_truth"), 1.0);
+  for (const char* axis : {"x", "y", "z"}) {
+    for (const auto& [key, target] : {std::pair{std::string("taught_") + axis + "_mae", kTargetMaeMm},
+                                      std::pair{std::string("taught_") + axis + "_maxe", kTargetMaxEMm}}) {
+      const double bound = std::max(1.1 * Metric(one_host, key), target);
+      EXPECT_LE(Metric(split, key), bound) << key << " " << Metric(split, key) << " mm, one host " << Metric(one_host, key);
+    }
+  }
+  EXPECT_GT(Metric(split, "screw_corrections"), 0.0);
+  ASSERT_EQ(Metric(split, "have_playback"), 1.0) << out;
+  EXPECT_LE(Metric(split, "played_rms_deviation_mm"), 0.1);
+  std::printf("secured split: taught x/y/z MAE %.4f/%.4f/%.4f mm MaxE %.4f/%.4f/%.4f mm (one host MAE %.4f/%.4f/%.4f), "
+              "capture -> CORRECTION p50 %.2f ms p99 %.2f ms (one host %.2f, %.2f)\n",
+              Metric(split, "taught_x_mae"), Metric(split, "taught_y_mae"), Metric(split, "taught_z_mae"),
+              Metric(split, "taught_x_maxe"), Metric(split, "taught_y_maxe"), Metric(split, "taught_z_maxe"),
+              Metric(one_host, "taught_x_mae"), Metric(one_host, "taught_y_mae"), Metric(one_host, "taught_z_mae"),
+              Metric(split, "latency_correction_p50_ms"), Metric(split, "latency_correction_p99_ms"),
+              Metric(one_host, "latency_correction_p50_ms"), Metric(one_host, "latency_correction_p99_ms"));
+
+  ASSERT_NE(capture, nullptr) << why;
+  EXPECT_GT(capture->ipv4_packets(), 100) << "the capture saw no DDS traffic";
+  const auto violations = capture->violations();
+  EXPECT_TRUE(violations.empty()) << violations.size() << " IPv4 packets outside 10.77.0.0/24, the first: "
+                                  << (violations.empty() ? "" : violations[0]);
+  std::printf("demo's server namespace: %ld IPv4 packets captured, all inside 10.77.0.0/24: %s\n", capture->ipv4_packets(),
+              violations.empty() ? "yes" : "no");
+  capture.reset();  // it holds the namespace until closed
+  const auto list = RunProcess({FindIp(), "netns", "list"}, seconds(10));
+  for (const char* side : {"client", "server"}) {
+    const std::string ns = "hpt-demo-" + std::to_string(split.pid) + "-" + side;
+    EXPECT_FALSE(fs::exists("/run/netns/" + ns)) << ns;
+    EXPECT_EQ(list.output.find(ns), std::string::npos) << ns << " is still listed:\n" << list.output;
+  }
+  fs::remove_all(one_host.out);
+  fs::remove_all(split.out);
 }
 
 TEST(TwoPcSecurityTest, IntrudersOnTheLanCannotMoveTheArmAndAreLogged) {

@@ -1,9 +1,9 @@
 // The live teaching session on two PCs: hpt_demo --two-pc creates two network namespaces joined by
 // a veth pair (client PC 10.77.0.1, server PC 10.77.0.2), runs the server PC's part (the emulated
 // robot on a pty, the ALTER adapter) and the client PC's part (the world, the client) in them with
-// hpt_launch --host, and its own monitor on the client PC. The split session, with unicast peers
-// and through a Fast DDS discovery server, teaches a short path as well as the one-host session
-// does; a deployment naming an unknown host and --host naming no host are refused; Ctrl-C mid
+// hpt_launch --host, and its own monitor on the client PC. The plain split session (--insecure;
+// the secured one, the default: two_pc_security_test.cc), with unicast peers and through a Fast
+// DDS discovery server, teaches a short path as well as the one-host session does; a deployment naming an unknown host and --host naming no host are refused; Ctrl-C mid
 // session stops it; and every namespace the demo created is gone afterwards (`ip netns list`).
 // Root and `ip netns` are needed; without them the tests say why and skip (a non-root run still
 // checks that --two-pc is refused with a clear message).
@@ -131,12 +131,13 @@ TEST(TwoPcSystemTest, TheSplitSessionTeachesAsWellAsOnOneHostWithPeersAndWithADi
   ASSERT_EQ(one_host.result.exit_code, 0) << one_host.result.output;
   ASSERT_GE(one_host.metrics.at("taught_points"), 5.0) << one_host.result.output;
 
-  const DemoRun peers = RunDemo({"--two-pc"});
+  const DemoRun peers = RunDemo({"--two-pc", "--insecure"});
   EXPECT_NE(peers.result.output.find("discovery by unicast peers"), std::string::npos) << peers.result.output;
+  EXPECT_NE(peers.result.output.find("DDS Security off (--insecure)"), std::string::npos) << peers.result.output;
   ExpectAsAccurateAs(peers, one_host, "two PCs, unicast peers");
   ExpectNamespacesDeleted(peers.pid);
 
-  const DemoRun server = RunDemo({"--two-pc", "--discovery", "server"});
+  const DemoRun server = RunDemo({"--two-pc", "--insecure", "--discovery", "server"});
   EXPECT_NE(server.result.output.find("[server PC] launch: started discovery"), std::string::npos) << server.result.output;
   ExpectAsAccurateAs(server, one_host, "two PCs, discovery server");
   ExpectNamespacesDeleted(server.pid);
