@@ -173,7 +173,7 @@ struct DiscoveredEndpoint {
 struct RefusedParticipant {
   std::string guid;    ///< its RTPS GUID as Fast DDS prints it ("01.0f.3c.8a...|0.0.1.c1")
   std::string name;    ///< its announced participant name (empty if it never announced one)
-  std::string reason;  ///< why, e.g. "it has no DDS Security identity (a plain participant)"
+  std::string reason;  ///< why, e.g. "it has no DDS Security identity (a plain participant, unauthenticated)"
 };
 
 namespace internal {
@@ -236,9 +236,9 @@ class Participant : public std::enable_shared_from_this<Participant> {
   /// refused from now on: one without a DDS Security identity (seen by discovery, whose
   /// announcements are in clear), one whose authentication fails (a certificate of another CA,
   /// self-signed, expired), one whose permissions do not verify against the permissions CA or
-  /// do not allow it on this domain. One observer; a new one replaces the old and is first
-  /// called for the participants refused before. A participant
-  /// without security refuses nobody and never calls it.
+  /// do not allow it on this domain (Fast DDS names that one only in its log, which the
+  /// framework reads). One observer; a new one replaces the old and is first called for the
+  /// participants refused before. A participant without security never calls it.
   void SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer);
 
   internal::ParticipantImpl& impl() { return *impl_; }
