@@ -383,10 +383,8 @@ TEST(TwoPcSecurityTest, TheShippedSecuredFilesNameAMissingKeystore) {
   if (fs::exists("/etc/hpt/keystore")) GTEST_SKIP() << "/etc/hpt/keystore exists here: the files would find it";
   const std::string server = (testing::SourceDir() / "config" / "two_pc" / "server.yaml").string();
   const std::string client = (testing::SourceDir() / "config" / "two_pc" / "client.yaml").string();
-  const fs::path dir = testing::MakeTempDir();
   for (const auto& [argv, file, enclave] :
-       {std::tuple{std::vector<std::string>{AppPath("puma_sim"), "--link", (dir / "pty").string(), "--duration-s", "1",
-                                            "--participant", server},
+       {std::tuple{std::vector<std::string>{AppPath("puma_sim"), "--duration-s", "1", "--participant", server},
                    server, "hpt_server"},
         std::tuple{std::vector<std::string>{AppPath("world"), "--config",
                                             (testing::SourceDir() / "config" / "deploy" / "teach_demo_session.yaml").string(),
@@ -402,7 +400,6 @@ TEST(TwoPcSecurityTest, TheShippedSecuredFilesNameAMissingKeystore) {
               std::string::npos)
         << run.output;
   }
-  fs::remove_all(dir);
 }
 
 struct DemoRun {
