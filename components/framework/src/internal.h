@@ -111,9 +111,12 @@ class ParticipantImpl : public dds::DomainParticipantListener {
   std::function<void(const DiscoveredEndpoint&)> observer_;
 
   bool secured_ = false;
+  std::string identity_ca_subject_;     // this participant's identity CA, one-line form
+  std::string permissions_ca_subject_;  // and its permissions CA
   std::mutex refusal_mutex_;
   std::map<std::string, std::string> remote_names_;  // GUID -> announced name, every one seen
   std::set<std::string> refused_;                    // GUIDs already reported
+  std::set<std::string> authorized_;                 // GUIDs Fast DDS authorized
   std::vector<RefusedParticipant> refusals_;         // every one, replayed to a new observer
   std::function<void(const RefusedParticipant&)> refusal_observer_;
 };

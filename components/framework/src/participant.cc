@@ -63,9 +63,11 @@ std::mutex g_secured_mutex;
 std::set<internal::ParticipantImpl*> g_secured;
 
 // Fast DDS reports a remote participant whose permissions it refuses (after a successful
-// authentication) only in its log, with no listener call. This consumer hands each security
-// error that names a remote GUID to every secured participant of the process; each ignores
-// the GUIDs it has not discovered. Fast DDS's own console output is kept.
+// authentication) only in its log, with no listener call and without naming the local
+// participant. This consumer hands each security error that names a remote GUID to the secured
+// participant of the process when there is exactly one (every app has one; with several the
+// error cannot be attributed and is left to Fast DDS's own console line, which is kept); it
+// ignores GUIDs that it has not discovered or that Fast DDS authorized.
 class SecurityLogConsumer : public eprosima::fastdds::dds::LogConsumer {
  public:
   void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
@@ -76,7 +78,7 @@ class SecurityLogConsumer : public eprosima::fastdds::dds::LogConsumer {
     std::smatch m;
     if (entry.message.find("remote") == std::string::npos || !std::regex_search(entry.message, m, kGuid)) return;
     std::lock_guard<std::mutex> lock(g_secured_mutex);
-    for (auto* p : g_secured) p->OnSecurityError(m.str(), entry.message);
+    if (g_secured.size() == 1) (*g_secured.begin())->OnSecurityError(m.str(), entry.message);
   }
 };
 
@@ -271,6 +273,8 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
   if (config.security.enabled) {
     HPT_ASSIGN_OR_RETURN(const SecurityFiles files, config.security.ResolveFiles());
     for (auto& [name, value] : SecurityProperties(files)) qos.properties().properties().emplace_back(name, value);
+    HPT_ASSIGN_OR_RETURN(identity_ca_subject_, CaSubjectOneLine(files.identity_ca));
+    HPT_ASSIGN_OR_RETURN(permissions_ca_subject_, CaSubjectOneLine(files.permissions_ca));
     secured_ = true;
     RegisterSecured(this);
   }
@@ -382,15 +386,19 @@ void ParticipantImpl::SetRefusalObserver(std::function<void(const RefusedPartici
 void ParticipantImpl::OnSecurityError(const std::string& guid, const std::string& message) {
   {
     std::lock_guard<std::mutex> lock(refusal_mutex_);
-    if (!remote_names_.count(guid)) return;  // not one this participant discovered
+    if (!remote_names_.count(guid) || authorized_.count(guid)) return;  // not discovered here, or accepted
   }
   Refuse(guid, "its permissions were refused (" + message + ")");
 }
 
 void ParticipantImpl::onParticipantAuthentication(dds::DomainParticipant*, rtps::ParticipantAuthenticationInfo&& info) {
-  if (info.status != rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT) return;
   std::ostringstream guid;
   guid << info.guid;
+  if (info.status == rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+    std::lock_guard<std::mutex> lock(refusal_mutex_);
+    authorized_.insert(guid.str());
+    return;
+  }
   Refuse(guid.str(),
          "its authentication failed (its certificate is not signed by this participant's identity CA, or is not valid)");
 }
@@ -407,6 +415,24 @@ void ParticipantImpl::on_participant_discovery(dds::DomainParticipant*, rtps::Pa
     // Fast DDS drops it silently.
     if (info.info.identity_token_.class_id().empty()) {
       Refuse(guid.str(), "it has no DDS Security identity (a plain participant, unauthenticated)");
+    }
+    // The CAs it announces (identity token "dds.ca.sn", permissions token "dds.perm_ca.sn"):
+    // another identity CA fails the handshake; another permissions CA, which Fast DDS compares
+    // after the handshake and reports only in its log, refuses its permissions.
+    auto announced = [](const auto& token, const char* name) {
+      for (const auto& property : token.properties()) {
+        if (property.name() == name) return property.value();
+      }
+      return std::string();
+    };
+    const std::string identity_ca = announced(info.info.identity_token_, "dds.ca.sn");
+    const std::string permissions_ca = announced(info.info.permissions_token_, "dds.perm_ca.sn");
+    if (!identity_ca.empty() && identity_ca != identity_ca_subject_) {
+      Refuse(guid.str(), "its authentication failed: its certificate comes from another identity CA ('" + identity_ca +
+                             "', not '" + identity_ca_subject_ + "')");
+    } else if (!permissions_ca.empty() && permissions_ca != permissions_ca_subject_) {
+      Refuse(guid.str(), "its permissions were refused: they come from another permissions CA ('" + permissions_ca +
+                             "', not '" + permissions_ca_subject_ + "')");
     }
   }
   std::lock_guard<std::mutex> lock(discovery_mutex_);

@@ -201,6 +201,17 @@ SecurityFiles Resolve(const SecurityConfig& c, ConfigProblems* p) {
 
 }  // namespace
 
+Expected<std::string> CaSubjectOneLine(const std::string& path) {
+  X509Ptr ca = LoadCertificate(path);
+  ERR_clear_error();
+  if (!ca) return MakeError(ErrorCode::kInvalidConfig, "file " + Quoted(path) + " is not a readable PEM certificate");
+  char* text = X509_NAME_oneline(X509_get_subject_name(ca.get()), nullptr, 0);
+  if (text == nullptr) return MakeError(ErrorCode::kInvalidConfig, "certificate " + Quoted(path) + " has no printable subject");
+  std::string out(text);
+  OPENSSL_free(text);
+  return out;
+}
+
 std::vector<std::pair<std::string, std::string>> SecurityFiles::Named() const {
   return {{"identity_ca", identity_ca}, {"permissions_ca", permissions_ca}, {"governance", governance},
           {"certificate", certificate}, {"private_key", private_key},       {"permissions", permissions}};

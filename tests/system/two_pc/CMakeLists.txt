@@ -38,6 +38,7 @@ set_target_properties(hpt_two_pc_intruder PROPERTIES RUNTIME_OUTPUT_DIRECTORY "$
   CXX_EXTENSIONS OFF)
 hpt_add_test(NAME two_pc_security_test
   SOURCES two_pc_security_test.cc
+  DEPS hpt::framework
   LABELS system
   TIMEOUT 300
   REALTIME)

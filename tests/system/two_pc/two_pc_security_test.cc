@@ -1,5 +1,5 @@
-// DDS Security on two PCs, as root in network namespaces (without root or `ip netns` the first
-// two tests say why and skip).
+// DDS Security on two PCs, as root in network namespaces (without root or `ip netns` those
+// tests say why and skip).
 //
 // The secured split session: hpt_demo --two-pc (secured by default: a keystore of its own, one
 // enclave per participant) teaches a short path as accurately as the one-host run, deletes its
@@ -24,6 +24,9 @@
 // Afterwards only lo and the test's links exist in the namespaces and only they sent packets
 // (`ip -s link`), every IPv4 packet the server namespace saw lay inside 10.77.0.0/24 (no
 // multicast, no broadcast, no other address), and the namespaces are gone.
+//
+// Without root, on 127.0.0.1: a secured participant reports each refused participant (plain,
+// another CA, permissions of another CA) once and by name, and not the project's client.
 //
 // Without root: config/two_pc/server.yaml and client.yaml (secured, keystore /etc/hpt/keystore)
 // on a machine without that keystore are refused by the apps, naming the file, the field and
@@ -59,6 +62,8 @@
 #include <tuple>
 #include <vector>
 
+#include "hpt/framework/participant.h"
+#include "hpt/msg/robot.h"
 #include "hpt/testing/env.h"
 #include "hpt/testing/process.h"
 
@@ -402,6 +407,95 @@ TEST(TwoPcSecurityTest, TheShippedSecuredFilesNameAMissingKeystore) {
   }
 }
 
+// Needs no root: on 127.0.0.1 (the loopback profile) a secured participant reports, through
+// Participant::SetRefusalObserver (what the adapter logs), a plain participant, one of another
+// CA and one whose permissions come from another CA, each once and by name; the project's own
+// client, which matches it (the control), is not reported.
+TEST(TwoPcSecurityTest, ASecuredParticipantReportsEachRefusedParticipantByName) {
+  const fs::path dir = testing::MakeTempDir();
+  const std::string ks = (dir / "keystore").string(), foreign = (dir / "foreign_keystore").string();
+  Keys({"create-keystore", ks});
+  Keys({"create-keystore", foreign});
+  Keys({"create-enclave", ks, "hpt_server", "server"});
+  Keys({"create-enclave", ks, "hpt_client", "client"});
+  Keys({"create-enclave", ks, "intruder_viewer", "viewer"});
+  Keys({"create-enclave", foreign, "intruder_foreign", "client"});
+  Keys({"create-enclave", foreign, "intruder_viewer", "client"});
+  if (HasFatalFailure()) return;
+  const int domain = testing::UniqueDomainId();
+  auto make = [&](const std::string& name, const std::string& keystore, const std::string& enclave) {
+    framework::ParticipantConfig c;
+    c.domain_id = domain;
+    c.name = name;
+    c.transport = framework::TransportProfile::kLoopback;
+    c.intraprocess = false;
+    if (!keystore.empty()) {
+      c.security.enabled = true;
+      c.security.keystore = keystore;
+      c.security.enclave = enclave;
+    }
+    return c;
+  };
+  auto server = framework::Participant::Create(make("hpt_server", ks, "hpt_server"));
+  ASSERT_TRUE(server) << server.error().ToString();
+  std::mutex mutex;
+  std::vector<framework::RefusedParticipant> refused;
+  (*server)->SetRefusalObserver([&](const framework::RefusedParticipant& r) {
+    std::lock_guard<std::mutex> lock(mutex);
+    refused.push_back(r);
+  });
+  auto client = framework::Participant::Create(make("hpt_client", ks, "hpt_client"));
+  ASSERT_TRUE(client) << client.error().ToString();
+  auto forged_config = make("intruder_forged", "", "");
+  forged_config.security.enabled = true;
+  forged_config.security.identity_ca = ks + "/ca.cert.pem";
+  forged_config.security.certificate = ks + "/enclaves/intruder_viewer/cert.pem";
+  forged_config.security.private_key = ks + "/enclaves/intruder_viewer/key.pem";
+  forged_config.security.permissions_ca = foreign + "/ca.cert.pem";
+  forged_config.security.governance = foreign + "/governance.p7s";
+  forged_config.security.permissions = foreign + "/enclaves/intruder_viewer/permissions.p7s";
+  std::vector<std::shared_ptr<framework::Participant>> intruders;
+  for (const auto& c : {make("intruder_plain", "", ""), make("intruder_foreign", foreign, "intruder_foreign"), forged_config}) {
+    auto p = framework::Participant::Create(c);
+    ASSERT_TRUE(p) << c.name << ": " << p.error().ToString();
+    intruders.push_back(*p);
+  }
+  // Control: the client's screws reach the server.
+  std::atomic<int> screws{0};
+  auto sub = (*server)->CreateSubscriber<msg::FlangeScrew>(
+      framework::topics::kFlangeScrew, [&](const msg::FlangeScrew&, const framework::SampleMeta&) { ++screws; });
+  auto pub = (*client)->CreatePublisher<msg::FlangeScrew>(framework::topics::kFlangeScrew);
+  ASSERT_TRUE(sub && pub);
+  ASSERT_TRUE((*pub)->WaitForMatch(1, 20 * kNsPerSecond)) << "the project's client never matched the server";
+
+  auto reasons = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::map<std::string, std::string> out;
+    for (const auto& r : refused) out[r.name] += r.reason;
+    return out;
+  };
+  EXPECT_TRUE(WaitUntil([&] { return reasons().size() >= 3; }, std::chrono::milliseconds(20000)));
+  const auto got = reasons();
+  const std::map<std::string, std::string> expected{
+      {"intruder_plain", "it has no DDS Security identity"},
+      {"intruder_foreign", "its authentication failed"},
+      {"intruder_forged", "its permissions were refused"}};
+  for (const auto& [name, reason] : expected) {
+    ASSERT_TRUE(got.count(name)) << name << " was not reported";
+    EXPECT_EQ(got.at(name).rfind(reason, 0), 0u) << name << ": " << got.at(name);
+  }
+  EXPECT_FALSE(got.count("hpt_client")) << got.at("hpt_client");
+  EXPECT_EQ(got.size(), 3u);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(refused.size(), 3u) << "a participant was reported twice";
+  }
+  ASSERT_TRUE((*pub)->Publish(msg::FlangeScrew{}));
+  EXPECT_TRUE(WaitUntil([&] { return screws.load() > 0; }, std::chrono::milliseconds(10000)));
+  intruders.clear();
+  fs::remove_all(dir);
+}
+
 struct DemoRun {
   testing::ProcessResult result;
   std::map<std::string, double> metrics;
@@ -441,9 +535,14 @@ TEST(TwoPcSecurityTest, TheSecuredSplitSessionTeachesAsWellAsOnOneHostAndStaysOn
   std::string why = "the demo's server namespace never appeared";
   const DemoRun split = RunDemo({"--two-pc"}, [&](pid_t pid) {
     const std::string ns = "hpt-demo-" + std::to_string(pid) + "-server";
-    if (WaitUntil([&] { return fs::exists("/run/netns/" + ns); }, std::chrono::milliseconds(30000))) {
-      capture = NamespaceCapture::Open(ns, &why);
-    }
+    // `ip netns add` makes the file before it mounts the namespace on it: retry until it joins.
+    WaitUntil(
+        [&] {
+          if (!fs::exists("/run/netns/" + ns)) return false;
+          capture = NamespaceCapture::Open(ns, &why);
+          return capture != nullptr;
+        },
+        std::chrono::milliseconds(30000));
   });
   const std::string& out = split.result.output;
   ASSERT_FALSE(split.result.timed_out) << out;

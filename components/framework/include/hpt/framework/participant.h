@@ -233,12 +233,18 @@ class Participant : public std::enable_shared_from_this<Participant> {
   bool WaitForParticipants(int count, TimeNs timeout_ns) const;
 
   /// With `security` on: calls `observer` (from a Fast DDS thread) for each remote participant
-  /// refused from now on: one without a DDS Security identity (seen by discovery, whose
-  /// announcements are in clear), one whose authentication fails (a certificate of another CA,
-  /// self-signed, expired), one whose permissions do not verify against the permissions CA or
-  /// do not allow it on this domain (Fast DDS names that one only in its log, which the
-  /// framework reads). One observer; a new one replaces the old and is first called for the
-  /// participants refused before. A participant without security never calls it.
+  /// refused from now on, once, with the first reason found:
+  ///  - "it has no DDS Security identity ...": a plain participant (its announcement, which is
+  ///    in clear, carries no identity token; Fast DDS drops it without a listener call);
+  ///  - "its authentication failed ...": it announces another identity CA than this
+  ///    participant's, or the handshake fails (a certificate of another CA, self-signed,
+  ///    expired);
+  ///  - "its permissions were refused ...": it announces another permissions CA (Fast DDS then
+  ///    refuses its permissions after the handshake, saying so only in its log), or, in a process
+  ///    with this one secured participant, Fast DDS logs an error about its permissions (signature,
+  ///    no grant, domain not allowed).
+  /// One observer; a new one replaces the old and is first called for the participants refused
+  /// before. A participant without security never calls it.
   void SetRefusalObserver(std::function<void(const RefusedParticipant&)> observer);
 
   internal::ParticipantImpl& impl() { return *impl_; }

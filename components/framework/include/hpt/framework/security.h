@@ -86,6 +86,13 @@ struct SecurityConfig {
   Status Validate() const;
 };
 
+/// The subject of the CA certificate (PEM) at `path` in OpenSSL's one-line form
+/// ("/O=HumanPT/CN=HumanPT CA 48fa26e3"): what Fast DDS announces as a participant's
+/// permissions CA (the "dds.perm_ca.sn" property of its permissions token) and compares before
+/// it accepts a remote participant's permissions. Errors (kInvalidConfig): the file cannot be
+/// read or is not a PEM certificate, naming the path.
+Expected<std::string> CaSubjectOneLine(const std::string& path);
+
 /// The Fast DDS participant properties of secured `files` (name, value): the three builtin
 /// plugins and each file as a "file://" URI of its absolute path.
 std::vector<std::pair<std::string, std::string>> SecurityProperties(const SecurityFiles& files);
