@@ -35,9 +35,9 @@
 //
 // The split session runs with DDS Security on (unicast peers; --insecure: plain): the demo makes
 // a keystore in <out>/keystore with tools/hpt_keys (a CA, the signed governance, one enclave per
-// participant with its role: hpt_puma_sim and hpt_alter_adapter `server`, hpt_world and
-// hpt_client `client`, the monitor demo_monitor `viewer`) and gives each process a participant
-// file of its own naming its enclave. --discovery server runs plain only (the fastdds discovery
+// participant with its role: hpt_puma_sim and hpt_alter_adapter `server`, hpt_world, hpt_client
+// and the monitor demo_monitor `client`, since the monitor asks the robot host's clock) and
+// gives each process a participant file of its own naming its enclave. --discovery server runs plain only (the fastdds discovery
 // tool takes no security settings here): it needs --insecure.
 //
 // Exit codes: 0 the session finished, 1 it stopped early (the reason is printed) or the
@@ -323,7 +323,7 @@ struct SecuredParticipant {
 };
 constexpr SecuredParticipant kSecuredParticipants[] = {
     {"hpt_puma_sim", "server", "server"}, {"hpt_alter_adapter", "server", "server"}, {"hpt_world", "client", "client"},
-    {"hpt_client", "client", "client"},   {"demo_monitor", "viewer", "client"},
+    {"hpt_client", "client", "client"},   {"demo_monitor", "client", "client"},
 };
 
 /// Makes the keystore of the secured split session in `dir` (emptied first) with `hpt_keys`:
@@ -637,8 +637,8 @@ int main(int argc, char** argv) {
                                      : "by unicast peers");
     if (!fault_args.empty()) std::printf("demo: the PCs are joined through hpt_link_fault in %s: %s\n", namespaces->wire().c_str(), link_fault.c_str());
     if (secured) {
-      std::printf("demo: DDS Security on: keystore %s, enclaves hpt_puma_sim and hpt_alter_adapter (server), hpt_world and "
-                  "hpt_client (client), demo_monitor (viewer)\n",
+      std::printf("demo: DDS Security on: keystore %s, enclaves hpt_puma_sim and hpt_alter_adapter (server), hpt_world, "
+                  "hpt_client and demo_monitor (client)\n",
                   keystore.c_str());
     } else {
       std::printf("demo: DDS Security off (--insecure): plain DDS between the PCs\n");

@@ -112,7 +112,9 @@ struct FaultRun {
 // the shipped 1 ms).
 FaultRun RunThroughFaults(const std::string& faults, double clock_uncertainty_ms = 0) {
   const std::filesystem::path out = testing::MakeTempDir();
-  std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--link-fault", faults, "--out", out.string(),
+  // Plain DDS (--insecure): the bounds here are the plain deployment's (the secured one, the
+  // default, adds its encryption's latency: two_pc_security_test.cc).
+  std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--insecure", "--link-fault", faults, "--out", out.string(),
                                 "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"};
   if (clock_uncertainty_ms > 0) {
     std::ifstream shipped(testing::SourceDir() / "config/deploy/teach_demo_session.yaml");
