@@ -37,11 +37,7 @@ framework::ParticipantConfig Config(const std::string& name, int domain, const s
   c.name = name;
   c.transport = framework::TransportProfile::kLoopback;
   c.intraprocess = false;
-  if (!keystore.empty()) {
-    c.security.enabled = true;
-    c.security.keystore = keystore;
-    c.security.enclave = name;
-  }
+  c.security = framework::SecurityConfig::FromKeystore(keystore, name);
   return c;
 }
 

@@ -193,11 +193,7 @@ framework::ParticipantConfig Lan(int domain, const std::string& name, const std:
   c.transport = framework::TransportProfile::kLan;
   c.lan.interfaces = {own};
   c.lan.peers = {own, other};
-  if (!keystore.empty()) {
-    c.security.enabled = true;
-    c.security.keystore = keystore;
-    c.security.enclave = enclave;
-  }
+  c.security = framework::SecurityConfig::FromKeystore(keystore, enclave);
   return c;
 }
 

@@ -173,9 +173,7 @@ class SecurityTest : public ::testing::Test {
   ParticipantConfig Secured(const std::string& enclave, const std::string& keystore = "",
                             TransportProfile transport = TransportProfile::kLoopback) {
     ParticipantConfig c = Plain(enclave, transport);
-    c.security.enabled = true;
-    c.security.keystore = keystore.empty() ? keystore_ : keystore;
-    c.security.enclave = enclave;
+    c.security = framework::SecurityConfig::FromKeystore(keystore.empty() ? keystore_ : keystore, enclave);
     return c;
   }
 

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "hpt/testing/env.h"
+#include "hpt/testing/netns.h"
 #include "hpt/testing/process.h"
 
 namespace hpt {
@@ -52,21 +53,9 @@ constexpr OwnCycleBounds kDelayBounds{0.98, 0.93};
 // A short session: the first 120 mm of the trapezium (about 17 vectors, 250 cycles of screws).
 constexpr const char* kLengthMm = "120";
 
-std::string FindIp() {
-  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
-    if (access(p, X_OK) == 0) return p;
-  }
-  return {};
-}
-
 // Why this machine cannot run the split session (empty: it can).
 std::string CannotSplit() {
-  if (geteuid() != 0) return "needs root (network namespaces, veth pairs, raw packet sockets)";
-  const std::string ip = FindIp();
-  if (ip.empty()) return "needs iproute2's ip";
-  const auto r = RunProcess({ip, "netns", "list"}, seconds(10));
-  if (r.exit_code != 0) return "`ip netns` is unavailable here: " + r.output;
-  return {};
+  return testing::CannotMakeNamespaces("network namespaces, veth pairs, raw packet sockets");
 }
 
 #define HPT_SPLIT_OR_SKIP()                                                  \
@@ -135,14 +124,7 @@ FaultRun RunThroughFaults(const std::string& faults, double clock_uncertainty_ms
   return r;
 }
 
-void ExpectNamespacesDeleted(pid_t demo) {
-  const auto list = RunProcess({FindIp(), "netns", "list"}, seconds(10));
-  for (const char* part : {"client", "server", "wire"}) {
-    const std::string ns = "hpt-demo-" + std::to_string(demo) + "-" + part;
-    EXPECT_FALSE(std::filesystem::exists("/run/netns/" + ns)) << ns;
-    EXPECT_EQ(list.output.find(ns), std::string::npos) << ns << " is still listed:\n" << list.output;
-  }
-}
+void ExpectNamespacesDeleted(pid_t demo) { testing::ExpectDemoNamespacesDeleted(demo); }
 
 // The taught path meets the targets, nothing broke the link, and the screws made their cycles.
 void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what, const OwnCycleBounds& bounds) {

@@ -65,6 +65,7 @@
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/testing/env.h"
+#include "hpt/testing/netns.h"
 #include "hpt/testing/process.h"
 
 #ifndef HPT_INTRUDER_PATH
@@ -77,27 +78,14 @@ namespace {
 namespace fs = std::filesystem;
 using std::chrono::seconds;
 using testing::AppPath;
+using testing::FindIp;
 using testing::RunProcess;
 
 constexpr double kTargetMaeMm = 0.1;
 constexpr double kTargetMaxEMm = 0.5;
 constexpr const char* kLengthMm = "40";
 
-std::string FindIp() {
-  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
-    if (access(p, X_OK) == 0) return p;
-  }
-  return {};
-}
-
-std::string CannotSplit() {
-  if (geteuid() != 0) return "needs root (network namespaces, veth pairs, a bridge)";
-  const std::string ip = FindIp();
-  if (ip.empty()) return "needs iproute2's ip";
-  const auto r = RunProcess({ip, "netns", "list"}, seconds(10));
-  if (r.exit_code != 0) return "`ip netns` is unavailable here: " + r.output;
-  return {};
-}
+std::string CannotSplit() { return testing::CannotMakeNamespaces("network namespaces, veth pairs, a bridge"); }
 
 #define HPT_SPLIT_OR_SKIP()                                        \
   if (const std::string why = CannotSplit(); !why.empty()) {       \
@@ -429,11 +417,7 @@ TEST(TwoPcSecurityTest, ASecuredParticipantReportsEachRefusedParticipantByName) 
     c.name = name;
     c.transport = framework::TransportProfile::kLoopback;
     c.intraprocess = false;
-    if (!keystore.empty()) {
-      c.security.enabled = true;
-      c.security.keystore = keystore;
-      c.security.enclave = enclave;
-    }
+    c.security = framework::SecurityConfig::FromKeystore(keystore, enclave);
     return c;
   };
   auto server = framework::Participant::Create(make("hpt_server", ks, "hpt_server"));
@@ -586,12 +570,7 @@ TEST(TwoPcSecurityTest, TheSecuredSplitSessionTeachesAsWellAsOnOneHostAndStaysOn
   std::printf("demo's server namespace: %ld IPv4 packets captured, all inside 10.77.0.0/24: %s\n", capture->ipv4_packets(),
               violations.empty() ? "yes" : "no");
   capture.reset();  // it holds the namespace until closed
-  const auto list = RunProcess({FindIp(), "netns", "list"}, seconds(10));
-  for (const char* side : {"client", "server"}) {
-    const std::string ns = "hpt-demo-" + std::to_string(split.pid) + "-" + side;
-    EXPECT_FALSE(fs::exists("/run/netns/" + ns)) << ns;
-    EXPECT_EQ(list.output.find(ns), std::string::npos) << ns << " is still listed:\n" << list.output;
-  }
+  testing::ExpectDemoNamespacesDeleted(split.pid);
   fs::remove_all(one_host.out);
   fs::remove_all(split.out);
 }

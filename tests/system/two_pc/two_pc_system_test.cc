@@ -22,6 +22,7 @@
 
 #include "hpt/core/config.h"
 #include "hpt/testing/env.h"
+#include "hpt/testing/netns.h"
 #include "hpt/testing/process.h"
 
 namespace hpt {
@@ -29,6 +30,7 @@ namespace {
 
 using std::chrono::seconds;
 using testing::AppPath;
+using testing::FindIp;
 using testing::ReadMetrics;
 using testing::RunProcess;
 
@@ -39,22 +41,8 @@ constexpr double kTargetMaxEMm = 0.5;
 // A short session: the first 40 mm of the trapezium (about 10 vectors), played back.
 constexpr const char* kLengthMm = "40";
 
-std::string FindIp() {
-  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
-    if (access(p, X_OK) == 0) return p;
-  }
-  return {};
-}
-
 // Why this machine cannot run the split session (empty: it can).
-std::string CannotSplit() {
-  if (geteuid() != 0) return "needs root (network namespaces, a veth pair)";
-  const std::string ip = FindIp();
-  if (ip.empty()) return "needs iproute2's ip";
-  const auto r = RunProcess({ip, "netns", "list"}, seconds(10));
-  if (r.exit_code != 0) return "`ip netns` is unavailable here: " + r.output;
-  return {};
-}
+std::string CannotSplit() { return testing::CannotMakeNamespaces("network namespaces, a veth pair"); }
 
 #define HPT_SPLIT_OR_SKIP()                                                       \
   if (const std::string why = CannotSplit(); !why.empty()) {                      \
@@ -65,14 +53,7 @@ std::vector<std::string> Namespaces(pid_t demo) {
   return {"hpt-demo-" + std::to_string(demo) + "-client", "hpt-demo-" + std::to_string(demo) + "-server"};
 }
 
-// Every namespace of the demo with pid `demo` is gone: none in /run/netns, none in `ip netns list`.
-void ExpectNamespacesDeleted(pid_t demo) {
-  const auto list = RunProcess({FindIp(), "netns", "list"}, seconds(10));
-  for (const auto& ns : Namespaces(demo)) {
-    EXPECT_FALSE(std::filesystem::exists("/run/netns/" + ns)) << ns;
-    EXPECT_EQ(list.output.find(ns), std::string::npos) << ns << " is still listed:\n" << list.output;
-  }
-}
+void ExpectNamespacesDeleted(pid_t demo) { testing::ExpectDemoNamespacesDeleted(demo); }
 
 struct DemoRun {
   testing::ProcessResult result;

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "hpt/testing/env.h"
+#include "hpt/testing/netns.h"
 #include "hpt/testing/process.h"
 
 namespace hpt {
@@ -45,22 +46,12 @@ constexpr double kBoundMs = 1.0;
 // The client's exit code when it cannot measure the robot host's clock.
 constexpr int kClockRefusedExit = 10;
 
-std::string Find(std::initializer_list<const char*> paths) {
-  for (const char* p : paths) {
-    if (access(p, X_OK) == 0) return p;
-  }
-  return {};
-}
-
 // Why this machine cannot run a split session with two clocks (empty: it can).
 std::string CannotSplitClocks() {
-  if (geteuid() != 0) return "needs root (network namespaces, a veth pair, a time namespace)";
-  const std::string ip = Find({"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"});
-  if (ip.empty()) return "needs iproute2's ip";
-  if (const auto r = RunProcess({ip, "netns", "list"}, seconds(10)); r.exit_code != 0) {
-    return "`ip netns` is unavailable here: " + r.output;
+  if (std::string why = testing::CannotMakeNamespaces("network namespaces, a veth pair, a time namespace"); !why.empty()) {
+    return why;
   }
-  const std::string unshare = Find({"/usr/bin/unshare", "/bin/unshare"});
+  const std::string unshare = testing::FindExecutable({"/usr/bin/unshare", "/bin/unshare"});
   if (unshare.empty()) return "needs util-linux's unshare";
   if (const auto r = RunProcess({unshare, "--time", "--fork", "--monotonic", "1", "true"}, seconds(10)); r.exit_code != 0) {
     return "`unshare --time` is unavailable here (CLONE_NEWTIME): " + r.output;

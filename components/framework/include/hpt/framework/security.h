@@ -69,6 +69,18 @@ struct SecurityConfig {
     a->Visit("permissions", &permissions);
   }
 
+  /// Security on with the files of `enclave` in `keystore`; off (the default config) when
+  /// `keystore` is empty.
+  static SecurityConfig FromKeystore(const std::string& keystore, const std::string& enclave) {
+    SecurityConfig c;
+    c.enabled = !keystore.empty();
+    if (c.enabled) {
+      c.keystore = keystore;
+      c.enclave = enclave;
+    }
+    return c;
+  }
+
   /// The files to use, absolute. Errors (kInvalidConfig): a file that has neither an explicit
   /// path nor a keystore (and enclave) to take it from, naming the field.
   Expected<SecurityFiles> ResolveFiles() const;
