@@ -80,14 +80,19 @@ bool UseDataSharing(const ParticipantConfig& config, DataSharing requested, std:
   return false;
 }
 
-dds::DataWriterQos WriterQos(const RawQos& raw, bool data_sharing, int depth_override) {
+// fast_repair applies only where samples can be lost: not on the shm profile (RawQos::fast_repair).
+bool FastRepair(const RawQos& raw, const ParticipantConfig& config) {
+  return raw.reliable && raw.fast_repair && config.transport != TransportProfile::kShm;
+}
+
+dds::DataWriterQos WriterQos(const RawQos& raw, bool data_sharing, int depth_override, bool fast_repair) {
   dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
   ApplyCommon(q, raw, data_sharing, depth_override);
   if (raw.reliable) {
     // Heartbeats every 20 ms so a lost fragment is repaired well inside a 28 ms robot cycle.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20'000'000);
   }
-  if (raw.reliable && raw.fast_repair) {
+  if (fast_repair) {
     // A lost sample is repaired about 2 ms after it was sent (RawQos::fast_repair).
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 2'000'000);
     q.reliable_writer_qos().times.nackResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
@@ -95,10 +100,10 @@ dds::DataWriterQos WriterQos(const RawQos& raw, bool data_sharing, int depth_ove
   return q;
 }
 
-dds::DataReaderQos ReaderQos(const RawQos& raw, bool data_sharing, int depth_override) {
+dds::DataReaderQos ReaderQos(const RawQos& raw, bool data_sharing, int depth_override, bool fast_repair) {
   dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
   ApplyCommon(q, raw, data_sharing, depth_override);
-  if (raw.reliable && raw.fast_repair) q.reliable_reader_qos().times.heartbeatResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
+  if (fast_repair) q.reliable_reader_qos().times.heartbeatResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
   return q;
 }
 
@@ -148,7 +153,7 @@ Expected<std::unique_ptr<WriterHandle>> WriterHandle::Create(std::shared_ptr<Par
   const bool sharing =
       type.plain && UseDataSharing(participant->config(), options.data_sharing, state->type->m_typeSize);
   state->writer = participant->impl().publisher()->create_datawriter(
-      t, WriterQos(qos, sharing, options.depth), state.get(),
+      t, WriterQos(qos, sharing, options.depth, FastRepair(qos, participant->config())), state.get(),
       dds::StatusMask::publication_matched());
   if (state->writer == nullptr) {
     participant->impl().ReleaseTopic(topic_name);
@@ -286,7 +291,7 @@ Expected<std::unique_ptr<ReaderHandle>> ReaderHandle::Create(std::shared_ptr<Par
   dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::subscription_matched()
                          << dds::StatusMask::sample_lost();
   state->reader = participant->impl().subscriber()->create_datareader(
-      t, ReaderQos(qos, sharing, options.depth), state.get(), mask);
+      t, ReaderQos(qos, sharing, options.depth, FastRepair(qos, participant->config())), state.get(), mask);
   if (state->reader == nullptr) {
     participant->impl().ReleaseTopic(topic_name);
     return MakeError(ErrorCode::kInternal, "Fast DDS refused a reader on topic " + topic_name);

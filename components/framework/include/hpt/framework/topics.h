@@ -27,7 +27,9 @@ struct RawQos {
   /// Reliable only: repair a lost sample within a robot cycle. The writer heartbeats every
   /// 2 ms while a sample is unacknowledged and answers a NACK at once; the reader answers a
   /// heartbeat at once (Fast DDS's defaults wait 5 ms at each end, and the heartbeat every
-  /// 20 ms). On for the state and command kinds, the ALTER loop's two hops.
+  /// 20 ms). On for the state and command kinds, the ALTER loop's two hops, on the UDP profiles
+  /// only: on `shm` nothing is lost, and the extra heartbeats cost the one-host loop (p99 4.0-36
+  /// ms with them, 2.8-5.3 ms without, three alternating demo runs each).
   bool fast_repair = false;
   /// The preset of a QoS kind.
   static RawQos FromKind(QosKind kind);
