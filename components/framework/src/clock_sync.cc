@@ -38,7 +38,9 @@ Expected<std::unique_ptr<ClockSyncServer>> ClockSyncServer::Create(std::shared_p
         r.t1_ns(req.header().stamp_ns());
         r.t2_ns(t2);
         r.header().stamp_ns(MonotonicNowNs());  // t3, as late as it can be taken
-        if (self->reply_pub_->Publish(r)) self->answered_.fetch_add(1);
+        // Counted before it is sent, so that a client holding the reply never sees it uncounted.
+        self->answered_.fetch_add(1);
+        if (!self->reply_pub_->Publish(r)) self->answered_.fetch_sub(1);
       });
   if (!sub) return Unexpected(sub.error());
   s->request_sub_ = std::move(*sub);
