@@ -310,6 +310,18 @@ void Keys(const std::vector<std::string>& args) {
   ASSERT_EQ(r.exit_code, 0) << "hpt_keys " << args[0] << ":\n" << r.output;
 }
 
+// The project's keystore `ks` (server, client and a viewer) and a foreign one of another CA
+// (`intruder_foreign`, and `intruder_viewer` with permissions of its own making).
+void MakeKeystores(const std::string& ks, const std::string& foreign) {
+  Keys({"create-keystore", ks});
+  Keys({"create-keystore", foreign});
+  Keys({"create-enclave", ks, "hpt_server", "server"});
+  Keys({"create-enclave", ks, "hpt_client", "client"});
+  Keys({"create-enclave", ks, "intruder_viewer", "viewer"});
+  Keys({"create-enclave", foreign, "intruder_foreign", "client"});
+  Keys({"create-enclave", foreign, "intruder_viewer", "client"});
+}
+
 std::string WriteFile(const fs::path& path, const std::string& body) {
   std::ofstream(path) << body;
   return path.string();
@@ -402,13 +414,7 @@ TEST(TwoPcSecurityTest, TheShippedSecuredFilesNameAMissingKeystore) {
 TEST(TwoPcSecurityTest, ASecuredParticipantReportsEachRefusedParticipantByName) {
   const fs::path dir = testing::MakeTempDir();
   const std::string ks = (dir / "keystore").string(), foreign = (dir / "foreign_keystore").string();
-  Keys({"create-keystore", ks});
-  Keys({"create-keystore", foreign});
-  Keys({"create-enclave", ks, "hpt_server", "server"});
-  Keys({"create-enclave", ks, "hpt_client", "client"});
-  Keys({"create-enclave", ks, "intruder_viewer", "viewer"});
-  Keys({"create-enclave", foreign, "intruder_foreign", "client"});
-  Keys({"create-enclave", foreign, "intruder_viewer", "client"});
+  MakeKeystores(ks, foreign);
   if (HasFatalFailure()) return;
   const int domain = testing::UniqueDomainId();
   auto make = [&](const std::string& name, const std::string& keystore, const std::string& enclave) {
@@ -579,13 +585,7 @@ TEST(TwoPcSecurityTest, IntrudersOnTheLanCannotMoveTheArmAndAreLogged) {
   HPT_SPLIT_OR_SKIP();
   const fs::path dir = testing::MakeTempDir();
   const std::string ks = (dir / "keystore").string(), foreign = (dir / "foreign_keystore").string();
-  Keys({"create-keystore", ks});
-  Keys({"create-keystore", foreign});
-  Keys({"create-enclave", ks, "hpt_server", "server"});
-  Keys({"create-enclave", ks, "hpt_client", "client"});
-  Keys({"create-enclave", ks, "intruder_viewer", "viewer"});
-  Keys({"create-enclave", foreign, "intruder_foreign", "client"});
-  Keys({"create-enclave", foreign, "intruder_viewer", "client"});  // permissions of its own making
+  MakeKeystores(ks, foreign);
   if (HasFatalFailure()) return;
   const int domain = testing::UniqueDomainId();
   auto secured = [](const std::string& keystore, const std::string& enclave) {
