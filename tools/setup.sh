@@ -12,6 +12,7 @@ packages=(
   clang libclang-rt-14-dev lld
   iproute2
   libssl-dev openssl
+  libaravis-dev aravis-tools libusb-1.0-0-dev   # libusb: named by aravis-0.8.pc
 )
 
 missing=()

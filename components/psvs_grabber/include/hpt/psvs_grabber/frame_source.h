@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// Recorded and live image sources for the grabber: a folder of images, a video file and a
-/// V4L2 camera, plus the validity check every complex image passes before it is published.
+/// V4L2 camera (a GigE Vision camera: gige_vision_source.h), plus the validity check every
+/// complex image passes before it is published.
 /// OpenCV exceptions are caught here and become errors that name the file or device.
 
 #include <opencv2/core.hpp>
@@ -26,6 +27,11 @@ struct Frame {
                              ///< video's position), CLOCK_MONOTONIC for a camera
   std::int64_t index = 0;    ///< 0-based frame number in this source
   std::string origin;        ///< file name or device path, for messages
+  // Set by a camera that stamps its own frames (GigeVisionSource); 0 elsewhere.
+  TimeNs device_stamp_ns = 0;        ///< the device's own timestamp, ns of the device clock
+  TimeNs received_ns = 0;            ///< CLOCK_MONOTONIC when the frame's first packet arrived
+  std::uint64_t device_frame_id = 0; ///< the device's frame (block) id
+  double exposure_us = 0.0;          ///< exposure time the camera reports, us
 };
 
 /// A sequence of frames.

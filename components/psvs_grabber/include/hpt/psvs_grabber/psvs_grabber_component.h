@@ -1,10 +1,15 @@
 #pragma once
 /// @file
-/// The grabber's DDS shell: publishes complex images from the twin or from a frame source.
+/// The grabber's DDS shell: publishes complex images from the twin, from a frame source, or
+/// from a GigE Vision camera (source: gige).
 ///
 /// @system
 ///   input:  trigger call: none on DDS; the owner calls PublishSynthetic / PublishFrame once
 ///           per capture (the app's executor or a lockstep stepper decides the rate).
+///           source gige: the camera's frames, read on the component's own thread and
+///           published while active (stamp = the camera's timestamp mapped onto this host's
+///           CLOCK_MONOTONIC, exposure_us = the camera's); the camera's trigger mode is the
+///           `gige` config's, TriggerCamera() fires a software trigger.
 ///           trigger sim_truth: msg::SimTruth on topics::kSimTruth, one exposure of the twin per
 ///           sample (the simulated world triggers the camera at each robot cycle), rendered
 ///           from X_W_G = w_g and X_W_F = w_f at that instant, stamp = the truth's stamp
@@ -35,6 +40,7 @@
 #include "hpt/msg/sim.h"
 #include "hpt/msg/vision.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/psvs_grabber/gige_vision_source.h"
 
 namespace hpt::psvs_grabber {
 
@@ -45,10 +51,20 @@ enum class GrabberTrigger {
 };
 std::span<const EnumName<GrabberTrigger>> EnumNames(GrabberTrigger);
 
+/// Where the images come from.
+enum class GrabberSource {
+  kTwin,  ///< the complex-image twin (PublishSynthetic, trigger sim_truth) or PublishFrame calls
+  kGige,  ///< a GigE Vision camera through Aravis (`gige`); config names: gige, aravis
+};
+std::span<const EnumName<GrabberSource>> EnumNames(GrabberSource);
+
 /// The component's config.
 struct PsvsGrabberComponentConfig {
   TwinConfig twin;            ///< the synthetic camera (its image size picks the topic)
   GrabberTrigger trigger = GrabberTrigger::kCall;  ///< call | sim_truth
+  GrabberSource source = GrabberSource::kTwin;     ///< twin | gige (or aravis)
+  /// The camera of source gige; its width_px x height_px must be twin.camera's image size.
+  GigeVisionConfig gige;
   std::uint32_t source_id = 0;  ///< camera id written into every header
   std::string topic_suffix;   ///< appended to every topic name (test isolation); usually empty
 
@@ -56,10 +72,13 @@ struct PsvsGrabberComponentConfig {
   void Serialize(A* a) {
     a->Visit("twin", &twin);
     a->Visit("trigger", &trigger);
+    a->Visit("source", &source);
+    a->Visit("gige", &gige);
     a->Visit("source_id", &source_id);
     a->Visit("topic_suffix", &topic_suffix);
   }
-  /// Also requires 640x480 or 1280x1024 (the wire types' sizes).
+  /// Also requires 640x480 or 1280x1024 (the wire types' sizes); with source gige, a valid
+  /// `gige` of that size and trigger call.
   Status Validate() const;
 };
 
@@ -82,7 +101,17 @@ class PsvsGrabberComponent final : public framework::Component {
   /// As PublishSynthetic with the TOB pose in the camera frame.
   Status PublishSyntheticInCamera(const Pose& X_C_G, TimeNs stamp_ns, TwinTruth* truth = nullptr);
   /// Publishes a captured frame (from a FrameSource), after the complex image check.
-  Status PublishFrame(const cv::Mat& mono8, TimeNs stamp_ns, const std::string& origin);
+  /// `exposure_us` goes into the message (0: unknown).
+  Status PublishFrame(const cv::Mat& mono8, TimeNs stamp_ns, const std::string& origin, std::uint32_t exposure_us = 0);
+  /// source gige: one software trigger of the camera (GigeVisionSource::SoftwareTrigger);
+  /// kUnavailable before Configure or with source twin.
+  Status TriggerCamera();
+  /// source gige: the camera's counters; nullopt before Configure or with source twin.
+  std::optional<GigeVisionStats> camera_stats() const;
+  /// source gige: the last error the camera's reader met (a vanish, a reconnect attempt, a
+  /// timeout), empty if none; counted in `camera_errors()`.
+  std::string last_camera_error() const;
+  std::uint64_t camera_errors() const { return camera_errors_.load(); }
   /// Images published so far; those sent through a loan. Failed sim_truth exposures (not active,
   /// no writer) are counted in `failed()`.
   std::uint64_t published() const { return published_.load(); }
@@ -95,12 +124,14 @@ class PsvsGrabberComponent final : public framework::Component {
                        std::unique_ptr<ComplexImageTwin> twin)
       : config_(config), participant_(std::move(p)), twin_(std::move(twin)) {}
   template <typename Msg, typename Fill>
-  Status PublishWith(framework::Publisher<Msg>* pub, TimeNs stamp_ns, Fill&& fill);
+  Status PublishWith(framework::Publisher<Msg>* pub, TimeNs stamp_ns, std::uint32_t exposure_us, Fill&& fill);
   template <typename Fill>
-  Status Publish(TimeNs stamp_ns, Fill&& fill);
+  Status Publish(TimeNs stamp_ns, std::uint32_t exposure_us, Fill&& fill);
   void OnTruth(const msg::SimTruth& t);
   void RenderLoop();
   void StopRenderThread();
+  void CaptureLoop();
+  void StopCaptureThread();
 
   PsvsGrabberComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
@@ -122,6 +153,13 @@ class PsvsGrabberComponent final : public framework::Component {
   std::optional<msg::SimTruth> pending_truth_;
   bool stop_ = false;
   std::thread render_thread_;
+  // source gige: the camera and its reader thread.
+  std::unique_ptr<GigeVisionSource> camera_;
+  std::thread capture_thread_;
+  std::atomic<bool> capture_stop_{false};
+  std::atomic<std::uint64_t> camera_errors_{0};
+  mutable std::mutex camera_error_mutex_;
+  std::string last_camera_error_;
 };
 
 }  // namespace hpt::psvs_grabber
