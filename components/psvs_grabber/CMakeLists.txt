@@ -40,6 +40,8 @@ if(HPT_WITH_ARAVIS)
     message(STATUS "psvs_grabber: Aravis 0.8 not found (Debian: libaravis-dev): the GigE Vision source is a "
                    "stub that reports it is missing, and its tests against the simulated camera are skipped")
   endif()
+else()
+  message(STATUS "psvs_grabber: HPT_WITH_ARAVIS=OFF: the GigE Vision source is a stub that reports it is missing")
 endif()
 
 # The tests look for the target hpt_aravis_dep to know whether this build has Aravis.

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "hpt/psvs_grabber/gige_vision_source.h"
 
@@ -62,8 +63,11 @@ class AravisSource final : public GigeVisionSource {
  public:
   explicit AravisSource(const GigeVisionConfig& config) : config_(config), clock_(config.clock) {}
   ~AravisSource() override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    CloseLocked(true);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      CloseLocked(true);
+    }
+    for (std::thread& t : reapers_) t.join();
   }
 
   Status OpenFirst() {
@@ -121,6 +125,10 @@ class AravisSource final : public GigeVisionSource {
   std::int64_t index_ = 0;
   TimeNs next_attempt_ns_ = 0;
   std::uint64_t attempts_ = 0;
+  // Releasing a vanished camera's stream and device runs Aravis's GVCP farewells (stream
+  // channel closed, control left) into silence, each through its retries (about 5 s apiece on
+  // 0.8.26): that happens on these threads, so that Next() reports the vanish at once.
+  std::vector<std::thread> reapers_;
 };
 
 Status AravisSource::OpenLocked() {
@@ -365,13 +373,20 @@ void AravisSource::CloseLocked(bool reachable) {
   if (lost_handler_ != 0) g_signal_handler_disconnect(arv_camera_get_device(camera_), lost_handler_);
   lost_handler_ = 0;
   if (reachable) arv_camera_stop_acquisition(camera_, nullptr);
-  if (stream_ != nullptr) {
-    AddStreamInfosLocked(stream_, &totals_);
-    g_object_unref(stream_);  // stops its receive thread
-  }
-  g_object_unref(camera_);
+  if (stream_ != nullptr) AddStreamInfosLocked(stream_, &totals_);
+  ArvStream* stream = stream_;
+  ArvCamera* camera = camera_;
   stream_ = nullptr;
   camera_ = nullptr;
+  const auto release = [stream, camera] {
+    if (stream != nullptr) g_object_unref(stream);  // stops its receive thread
+    g_object_unref(camera);
+  };
+  if (reachable) {
+    release();
+  } else {
+    reapers_.emplace_back(release);
+  }
 }
 
 bool AravisSource::ProbeLocked(std::string* why) {

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "hpt/psvs_grabber/gige_vision_source.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
@@ -131,6 +133,7 @@ TEST(GigeVisionSystemTest, FreeRunningFramesArriveWithTheirSizeAndMonotonicMappe
   EXPECT_TRUE(Contains((*cam)->Describe(), kSerial)) << (*cam)->Describe();
   TimeNs last_stamp = 0, last_device = 0;
   std::uint64_t last_id = 0;
+  std::vector<double> lead_us;  // reception - mapped stamp
   for (int i = 0; i < 20; ++i) {
     auto f = (*cam)->Next();
     ASSERT_TRUE(f) << f.error().ToString();
@@ -153,7 +156,11 @@ TEST(GigeVisionSystemTest, FreeRunningFramesArriveWithTheirSizeAndMonotonicMappe
     last_stamp = fr.stamp_ns;
     last_device = fr.device_stamp_ns;
     last_id = fr.device_frame_id;
+    lead_us.push_back(static_cast<double>(fr.received_ns - fr.stamp_ns) * 1e-3);
   }
+  std::sort(lead_us.begin(), lead_us.end());
+  std::printf("leader reception - mapped stamp over 20 frames: min %.0f us, median %.0f us, max %.0f us\n",
+              lead_us.front(), lead_us[lead_us.size() / 2], lead_us.back());
   const GigeVisionStats s = (*cam)->stats();
   EXPECT_EQ(s.frames, 20u);
   EXPECT_GE(s.completed_buffers, 20u);
@@ -267,6 +274,7 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
     last_stamp = (*f)->stamp_ns;
   }
   sim.Stop();
+  const TimeNs stopped = MonotonicNowNs();
   // Frames already received may still come; then the vanish, naming the camera.
   std::optional<Error> vanished;
   for (int i = 0; i < 20 && !vanished; ++i) {
@@ -278,6 +286,7 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
     vanished = f.error();
   }
   ASSERT_TRUE(vanished);
+  std::printf("vanish reported %.2f s after the simulator stopped\n", NsToSeconds(MonotonicNowNs() - stopped));
   EXPECT_EQ(vanished->code, ErrorCode::kUnavailable) << vanished->ToString();
   EXPECT_TRUE(Contains(vanished->message, "GigE Vision camera 'HPTSIM' at 127.0.0.1 vanished")) << vanished->message;
   EXPECT_FALSE((*cam)->connected());
@@ -291,6 +300,7 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
   EXPECT_TRUE(Contains(away.error().message, "127.0.0.1")) << away.error().message;
   // Back: frames again, on the same clock.
   ASSERT_TRUE(sim.Start());
+  const TimeNs restarted = MonotonicNowNs();
   std::optional<Frame> back;
   std::string errors;
   for (int i = 0; i < 30 && !back; ++i) {
@@ -299,6 +309,7 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
     else errors += f.error().message + "\n";
   }
   ASSERT_TRUE(back) << errors;
+  std::printf("first frame %.2f s after the simulator restarted\n", NsToSeconds(MonotonicNowNs() - restarted));
   EXPECT_TRUE((*cam)->connected());
   EXPECT_GT(back->stamp_ns, last_stamp);
   EXPECT_TRUE(CheckComplexImage(back->image, 640, 480, back->origin));
