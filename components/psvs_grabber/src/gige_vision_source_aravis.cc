@@ -78,10 +78,7 @@ class AravisSource final : public GigeVisionSource {
   Expected<std::optional<Frame>> Next() override;
   Status SoftwareTrigger() override;
   GigeVisionStats stats() const override;
-  bool connected() const override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return camera_ != nullptr;
-  }
+  bool connected() const override { return connected_.load(); }
   std::string Describe() const override {
     std::lock_guard<std::mutex> lock(mutex_);
     return NameLocked();
@@ -115,6 +112,8 @@ class AravisSource final : public GigeVisionSource {
   ArvStream* stream_ = nullptr;
   gulong lost_handler_ = 0;
   std::atomic<bool> control_lost_{false};
+  std::atomic<bool> connected_{false};
+  std::atomic<bool> reopening_{false};  // a reconnect attempt holds mutex_ (GVCP retries)
   std::string identity_;  // serial number (or DeviceID) of the camera opened
   std::string address_;   // its address
   double exposure_us_ = 0.0;
@@ -238,6 +237,7 @@ Status AravisSource::OpenLocked() {
                                    this);
   camera_ = cam;
   stream_ = stream;
+  connected_ = true;
   return Ok();
 }
 
@@ -370,6 +370,7 @@ void AravisSource::AddStreamInfosLocked(ArvStream* stream, GigeVisionStats* s) c
 
 void AravisSource::CloseLocked(bool reachable) {
   if (camera_ == nullptr) return;
+  connected_ = false;
   if (lost_handler_ != 0) g_signal_handler_disconnect(arv_camera_get_device(camera_), lost_handler_);
   lost_handler_ = 0;
   if (reachable) arv_camera_stop_acquisition(camera_, nullptr);
@@ -422,7 +423,9 @@ Status AravisSource::ReconnectLocked(std::unique_lock<std::mutex>* lock) {
   }
   ++attempts_;
   have_frame_id_ = false;
+  reopening_ = true;
   Status st = OpenLocked();
+  reopening_ = false;
   next_attempt_ns_ = MonotonicNowNs() + config_.reconnect_interval_ms * kNsPerMs;
   if (!st) {
     return MakeError(ErrorCode::kUnavailable,
@@ -531,6 +534,8 @@ Expected<std::optional<Frame>> AravisSource::Next() {
 }
 
 Status AravisSource::SoftwareTrigger() {
+  // Not waiting behind a reconnect attempt, which can take Aravis's GVCP retries.
+  if (reopening_) return MakeError(ErrorCode::kUnavailable, "GigE Vision camera: away (reconnecting), cannot trigger");
   std::lock_guard<std::mutex> lock(mutex_);
   if (config_.trigger != GigeTrigger::kSoftware) {
     return Err(ErrorCode::kInvalidArgument, "SoftwareTrigger needs trigger: software (the config says " +

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <random>
 
 namespace hpt::psvs_grabber {
@@ -49,6 +50,8 @@ TEST(DeviceClockMapperTest, RecoversOffsetAndDriftWithinTheLeastLatency) {
   // reception time scatters by milliseconds.
   EXPECT_LT(worst_after_warmup, 100e3);
   const DeviceClockEstimate e = mapper.estimate();
+  std::printf("mapped - (event + least latency): worst %.1f us after 11 s; drift %.2f ppm (true %.2f)\n",
+              worst_after_warmup * 1e-3, e.drift * 1e6, rig.drift * 1e6);
   EXPECT_TRUE(e.drift_estimated);
   EXPECT_NEAR(e.drift, rig.drift, 5e-6);
   EXPECT_EQ(mapper.steps(), 0u);

@@ -138,7 +138,9 @@ class GigeVisionSource : public FrameSource {
   /// away: a reconnect was tried), kInvalidArgument (a frame that is not Mono8 of the
   /// configured size). Never nullopt: a camera has no end.
   Expected<std::optional<Frame>> Next() override = 0;
-  /// Triggers one exposure (trigger: software). kInvalidArgument in another trigger mode,
+  /// Triggers one exposure (trigger: software): one GVCP write, a round trip to the camera (to
+  /// a camera that stopped answering, Aravis's retries: about 3 s before kIoError; while a
+  /// reconnect is being tried, kUnavailable at once). kInvalidArgument in another trigger mode,
   /// kUnavailable while the camera is away, kIoError when the camera refuses.
   virtual Status SoftwareTrigger() = 0;
   virtual GigeVisionStats stats() const = 0;
