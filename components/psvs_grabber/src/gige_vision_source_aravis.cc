@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -67,7 +68,7 @@ class AravisSource final : public GigeVisionSource {
       std::lock_guard<std::mutex> lock(mutex_);
       CloseLocked(true);
     }
-    for (std::thread& t : reapers_) t.join();
+    for (Reaper& r : reapers_) r.thread.join();
   }
 
   Status OpenFirst() {
@@ -127,7 +128,11 @@ class AravisSource final : public GigeVisionSource {
   // Releasing a vanished camera's stream and device runs Aravis's GVCP farewells (stream
   // channel closed, control left) into silence, each through its retries (about 5 s apiece on
   // 0.8.26): that happens on these threads, so that Next() reports the vanish at once.
-  std::vector<std::thread> reapers_;
+  struct Reaper {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<Reaper> reapers_;
 };
 
 Status AravisSource::OpenLocked() {
@@ -385,9 +390,23 @@ void AravisSource::CloseLocked(bool reachable) {
   };
   if (reachable) {
     release();
-  } else {
-    reapers_.emplace_back(release);
+    return;
   }
+  // Join the reapers that finished (a camera that comes and goes keeps no thread per visit).
+  for (auto it = reapers_.begin(); it != reapers_.end();) {
+    if (it->done->load()) {
+      it->thread.join();
+      it = reapers_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  auto done = std::make_shared<std::atomic<bool>>(false);
+  reapers_.push_back(Reaper{std::thread([release, done] {
+                              release();
+                              *done = true;
+                            }),
+                            done});
 }
 
 bool AravisSource::ProbeLocked(std::string* why) {

@@ -1,6 +1,7 @@
 // Benchmarks of the vision chain on the complex-image twin: render time per frame (640x480 and
 // 1280x1024), triangulator + tracker time, and image -> TOB state (extractor, triangulator,
-// tracker) with p50 / p99 counters, all on the same seeded frames.
+// tracker) with p50 / p99 counters, all on the same seeded frames; the GigE Vision source's
+// device clock mapping per frame.
 
 #include <benchmark/benchmark.h>
 
@@ -11,6 +12,7 @@
 
 #include "hpt/blob_extractor/blob_extractor.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
+#include "hpt/psvs_grabber/device_clock.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
 
@@ -149,6 +151,25 @@ void BM_TriangulateAndTrack(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TriangulateAndTrack)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
+
+// The GigE Vision source's clock mapping per frame, with a full window of `max_points` pairs
+// (the lower hull is rebuilt at every frame): 64 pairs against the default 512.
+void BM_DeviceClockMap(benchmark::State& state) {
+  psvs_grabber::DeviceClockConfig config;
+  config.max_points = static_cast<int>(state.range(0));
+  config.window_s = 3600.0;
+  psvs_grabber::DeviceClockMapper mapper(config);
+  std::mt19937_64 rng(3);
+  std::exponential_distribution<double> latency(1.0 / 2e6);
+  TimeNs device = 1'000'000 * kNsPerSecond;
+  const auto one = [&] {
+    device += 28 * kNsPerMs;
+    return mapper.Map(device, device - 500'000 * kNsPerSecond + 400'000 + static_cast<TimeNs>(latency(rng)));
+  };
+  for (int i = 0; i < config.max_points; ++i) one();
+  for (auto _ : state) benchmark::DoNotOptimize(one());
+}
+BENCHMARK(BM_DeviceClockMap)->Arg(64)->Arg(512)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
