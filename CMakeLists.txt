@@ -21,6 +21,15 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_program(HPT_FASTDDSGEN fastddsgen REQUIRED)
+# hpt_console: the web server (static files, WebSocket) and JSON.
+# Debian's civetweb CMake config names the civetweb server program, which libcivetweb-dev does not
+# install, so the library and header are found directly.
+find_path(HPT_CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
+find_library(HPT_CIVETWEB_LIBRARY civetweb REQUIRED)
+add_library(hpt_civetweb INTERFACE)
+target_include_directories(hpt_civetweb INTERFACE "${HPT_CIVETWEB_INCLUDE_DIR}")
+target_link_libraries(hpt_civetweb INTERFACE "${HPT_CIVETWEB_LIBRARY}")
+find_package(nlohmann_json 3 REQUIRED)
 if(HPT_BUILD_FUZZERS)
   # Sanitizers reach only the fuzz targets and what they link, never a global flag elsewhere.
   set(HPT_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer)

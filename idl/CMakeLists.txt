@@ -7,7 +7,7 @@
 #   hpt_msg_support   the PubSubTypes (the DDS TopicDataTypes), an object library linked into
 #                     hpt::framework alone, so that Fast DDS stays a private dependency of it.
 
-set(HPT_IDL_FILES common vision robot teach sim system)
+set(HPT_IDL_FILES common vision robot teach sim system settings)
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen/hpt/msg")
 file(MAKE_DIRECTORY "${gen_dir}")
 

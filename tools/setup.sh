@@ -12,6 +12,7 @@ packages=(
   clang libclang-rt-14-dev lld
   iproute2
   libssl-dev openssl
+  libcivetweb-dev nlohmann-json3-dev
 )
 
 missing=()

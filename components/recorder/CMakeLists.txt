@@ -2,7 +2,7 @@
 # that every recording carries its schemas. The record/replay DDS shells live in apps/record and
 # apps/replay and use this library.
 
-set(HPT_RECORDER_IDL_FILES common vision robot teach sim system)
+set(HPT_RECORDER_IDL_FILES common vision robot teach sim system settings)
 set(idl_paths "")
 foreach(idl IN LISTS HPT_RECORDER_IDL_FILES)
   list(APPEND idl_paths "${HPT_IDL_DIR}/${idl}.idl")

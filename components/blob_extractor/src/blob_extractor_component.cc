@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "hpt/core/time.h"
 #include "hpt/framework/endpoint_opener.h"
 
 namespace hpt::blob_extractor {
@@ -33,6 +34,9 @@ BlobExtractorComponent::~BlobExtractorComponent() { Shutdown(); }
 Status BlobExtractorComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
   HPT_TRY(open.Writer(framework::topics::kBlobs, &publisher_));
+  HPT_TRY(open.Writer(framework::topics::kExtractorSettingsApplied, &applied_publisher_));
+  HPT_TRY(open.Reader(framework::topics::kExtractorSettings, &settings_subscriber_, this,
+                      &BlobExtractorComponent::OnSettings));
   const bool sxga = config_.extractor.width_px == 1280 && config_.extractor.height_px == 1024;
   if (sxga) {
     return open.Reader(framework::topics::kComplexImageSxga, &sxga_subscriber_, this,
@@ -44,6 +48,8 @@ Status BlobExtractorComponent::Configure() {
 
 Status BlobExtractorComponent::Activate() {
   active_ = true;
+  std::lock_guard<std::mutex> lock(mutex_);
+  PublishApplied(0, "");
   return Ok();
 }
 
@@ -57,12 +63,51 @@ void BlobExtractorComponent::Shutdown() {
   // Readers first: their destructor waits for a running handler.
   vga_subscriber_.reset();
   sxga_subscriber_.reset();
+  settings_subscriber_.reset();
   publisher_.reset();
+  applied_publisher_.reset();
 }
 
 std::string BlobExtractorComponent::last_error() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return last_error_;
+}
+
+BlobExtractorConfig BlobExtractorComponent::extractor_config() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return config_.extractor;
+}
+
+void BlobExtractorComponent::OnSettings(const msg::ExtractorSettings& request) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  BlobExtractorConfig c = config_.extractor;
+  c.threshold_dn = request.threshold_dn();
+  c.invert = request.invert();
+  c.mask_row_low_px = request.mask_row_low_px();
+  c.mask_row_high_px = request.mask_row_high_px();
+  auto extractor = BlobExtractor::Create(c);
+  if (!extractor) {
+    last_error_ = "extractor settings request " + std::to_string(request.header().seq()) +
+                  " refused: " + extractor.error().message;
+    PublishApplied(request.header().seq(), extractor.error().message);
+    return;
+  }
+  extractor_ = std::move(*extractor);
+  config_.extractor = c;
+  PublishApplied(request.header().seq(), "");
+}
+
+void BlobExtractorComponent::PublishApplied(std::uint64_t seq, const std::string& refused) {
+  if (!applied_publisher_) return;
+  msg::ExtractorSettings m;
+  m.header().stamp_ns(MonotonicNowNs());
+  m.header().seq(seq);
+  m.threshold_dn(config_.extractor.threshold_dn);
+  m.invert(config_.extractor.invert);
+  m.mask_row_low_px(config_.extractor.mask_row_low_px);
+  m.mask_row_high_px(config_.extractor.mask_row_high_px);
+  m.refused(refused.substr(0, 255));
+  (void)applied_publisher_->Publish(m);
 }
 
 template <typename Image>

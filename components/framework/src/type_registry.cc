@@ -9,6 +9,8 @@
 #include "hpt/msg/commonTypeObject.h"
 #include "hpt/msg/robotPubSubTypes.h"
 #include "hpt/msg/robotTypeObject.h"
+#include "hpt/msg/settingsPubSubTypes.h"
+#include "hpt/msg/settingsTypeObject.h"
 #include "hpt/msg/simPubSubTypes.h"
 #include "hpt/msg/simTypeObject.h"
 #include "hpt/msg/systemPubSubTypes.h"
@@ -57,6 +59,7 @@ struct Registry {
     Add<msg::FrameReport, msg::FrameReportPubSubType>();
     Add<msg::ClockRequest, msg::ClockRequestPubSubType>();
     Add<msg::ClockReply, msg::ClockReplyPubSubType>();
+    Add<msg::ExtractorSettings, msg::ExtractorSettingsPubSubType>();
   }
 };
 
@@ -87,6 +90,7 @@ void RegisterAllTypeObjects() {
   registerteachTypes();
   registersimTypes();
   registersystemTypes();
+  registersettingsTypes();
 }
 
 }  // namespace internal
@@ -105,6 +109,8 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kBlobs, "hpt::msg::BlobSet"},
       {topics::kStereoPoints, "hpt::msg::StereoPoints"},
       {topics::kTobState, "hpt::msg::TobState"},
+      {topics::kExtractorSettings, "hpt::msg::ExtractorSettings"},
+      {topics::kExtractorSettingsApplied, "hpt::msg::ExtractorSettings"},
       {topics::kRobotState, "hpt::msg::RobotState"},
       {topics::kFlangeScrew, "hpt::msg::FlangeScrew"},
       {topics::kPathSetPoint, "hpt::msg::PathSetPoint"},
@@ -112,6 +118,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kPathPoint, "hpt::msg::PathPoint"},
       {topics::kControllerStatus, "hpt::msg::ControllerStatus"},
       {topics::kControllerSettings, "hpt::msg::ControllerSettings"},
+      {topics::kControllerSettingsApplied, "hpt::msg::ControllerSettings"},
       {topics::kSimTruth, "hpt::msg::SimTruth"},
       {topics::kSimFlange, "hpt::msg::SimTruth"},
       {topics::kRecorderCommand, "hpt::msg::RecorderCommand"},

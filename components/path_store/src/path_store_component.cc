@@ -3,8 +3,10 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/core/time.h"
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
+#include "hpt/msg/settings.h"
 
 namespace hpt::path_store {
 
@@ -38,6 +40,7 @@ Status PathStoreComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
   HPT_TRY(open.Writer(framework::topics::kPathPoint, &point_pub_));
   HPT_TRY(open.Writer(framework::topics::kPathSetPoint, &set_point_pub_));
+  HPT_TRY(open.Writer(framework::topics::kControllerSettingsApplied, &applied_pub_));
   HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &PathStoreComponent::OnTob));
   HPT_TRY(open.Reader(framework::topics::kControllerSettings, &settings_sub_, this, &PathStoreComponent::OnSettings));
   HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_, this, &PathStoreComponent::OnRobot));
@@ -48,9 +51,22 @@ Status PathStoreComponent::Activate() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (config_.record_on_start) recording_ = true;
+    PublishApplied();
   }
   active_ = true;
   return Ok();
+}
+
+void PathStoreComponent::PublishApplied() {
+  if (!applied_pub_) return;
+  msg::ControllerSettings m;
+  m.header().stamp_ns(MonotonicNowNs());
+  m.header().seq(settings_received_);
+  m.header().source_id(msg::kSettingsFromPathStore);
+  m.record(recording_);
+  m.record_of(config_.recorder.record_of == PathOf::kP ? msg::kPathOfP : msg::kPathOfG);
+  m.recording_delay_cycles(static_cast<std::uint32_t>(config_.recorder.recording_delay_cycles));
+  (void)applied_pub_->Publish(m);
 }
 
 Status PathStoreComponent::Deactivate() {
@@ -65,6 +81,7 @@ void PathStoreComponent::Shutdown() {
   settings_sub_.reset();
   point_pub_.reset();
   set_point_pub_.reset();
+  applied_pub_.reset();
 }
 
 Path PathStoreComponent::path() const {
@@ -166,6 +183,8 @@ void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
     recorder_->EndBreak();
   }
   recording_ = s.record();
+  ++settings_received_;
+  PublishApplied();
 }
 
 void PathStoreComponent::OnRobot(const msg::RobotState& s) {

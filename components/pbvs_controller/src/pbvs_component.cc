@@ -3,8 +3,10 @@
 #include <utility>
 
 #include "hpt/core/state_vector.h"
+#include "hpt/core/time.h"
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/msg_conversions.h"
+#include "hpt/msg/settings.h"
 
 namespace hpt::pbvs_controller {
 
@@ -87,6 +89,7 @@ Status PbvsComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
   HPT_TRY(open.Writer(framework::topics::kFlangeScrew, &screw_pub_));
   HPT_TRY(open.Writer(framework::topics::kControllerStatus, &status_pub_));
+  HPT_TRY(open.Writer(framework::topics::kControllerSettingsApplied, &applied_pub_));
   HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &PbvsComponent::OnTob));
   HPT_TRY(open.Reader(framework::topics::kControllerSettings, &settings_sub_, this, &PbvsComponent::OnSettings));
   HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_, this, &PbvsComponent::OnRobot));
@@ -95,7 +98,23 @@ Status PbvsComponent::Configure() {
 
 Status PbvsComponent::Activate() {
   active_ = true;
+  std::lock_guard<std::mutex> lock(mutex_);
+  PublishApplied();
   return Ok();
+}
+
+void PbvsComponent::PublishApplied() {
+  if (!applied_pub_) return;
+  const PbvsConfig& c = controller_->config();
+  msg::ControllerSettings m;
+  m.header().stamp_ns(MonotonicNowNs());
+  m.header().seq(settings_received_);
+  m.header().source_id(msg::kSettingsFromPbvs);
+  m.zcamera_offset_mm(c.zcamera_offset_mm);
+  m.offset_mm({c.offset_mm.x(), c.offset_mm.y(), c.offset_mm.z()});
+  m.offset_deg({c.offset_deg.x(), c.offset_deg.y(), c.offset_deg.z()});
+  m.stop_on_current_location(c.stop_on_current_location);
+  (void)applied_pub_->Publish(m);
 }
 
 Status PbvsComponent::Deactivate() {
@@ -110,6 +129,7 @@ void PbvsComponent::Shutdown() {
   settings_sub_.reset();
   screw_pub_.reset();
   status_pub_.reset();
+  applied_pub_.reset();
 }
 
 std::string PbvsComponent::last_error() const {
@@ -167,11 +187,13 @@ void PbvsComponent::OnSettings(const msg::ControllerSettings& s) {
   c.offset_mm = Eigen::Vector3d(s.offset_mm()[0], s.offset_mm()[1], s.offset_mm()[2]);
   c.offset_deg = Eigen::Vector3d(s.offset_deg()[0], s.offset_deg()[1], s.offset_deg()[2]);
   c.stop_on_current_location = s.stop_on_current_location();
+  ++settings_received_;
   if (Status st = controller_->Reconfigure(c); !st) {
     last_error_ = st.error().message;
-    return;
+  } else {
+    ++settings_applied_;
   }
-  ++settings_applied_;
+  PublishApplied();
 }
 
 void PbvsComponent::OnRobot(const msg::RobotState& s) {

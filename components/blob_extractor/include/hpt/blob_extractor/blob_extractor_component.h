@@ -7,7 +7,15 @@
 ///           msg::ComplexImageSxga on topics::kComplexImageSxga (1280x1024 configs)
 ///   output: msg::BlobSet on topics::kBlobs, one per input image, header stamp_ns, seq and
 ///           source_id copied from the image
+///   input:  msg::ExtractorSettings on topics::kExtractorSettings (live threshold, inversion and
+///           row mask requests, e.g. from hpt_console)
+///   output: msg::ExtractorSettings on topics::kExtractorSettingsApplied: the settings in effect,
+///           at Activate() (header seq 0) and after every request (header seq = the request's,
+///           `refused` = why it was refused, nothing changed then)
 /// @endsystem
+/// A request is validated as a whole config (BlobExtractorConfig::Validate: the threshold in
+/// [0, 255], masks >= 0 and leaving rows to scan); an accepted one replaces the extractor between
+/// two images (tracking starts afresh with a full search).
 /// Nothing is published before the first image. An image of the wrong size or encoding gives an
 /// empty BlobSet (the frame is "not seen") and is counted in bad_images(), with the error kept
 /// in last_error(). Images are handled on the middleware's listener thread.
@@ -20,6 +28,7 @@
 #include "hpt/blob_extractor/blob_extractor.h"
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
+#include "hpt/msg/settings.h"
 #include "hpt/msg/vision.h"
 
 namespace hpt::blob_extractor {
@@ -60,12 +69,17 @@ class BlobExtractorComponent final : public framework::Component {
   std::uint64_t bad_images() const { return bad_images_.load(); }
   /// The last refusal's message (empty if none).
   std::string last_error() const;
+  /// The extractor's config in effect (after live settings).
+  BlobExtractorConfig extractor_config() const;
 
  private:
   BlobExtractorComponent(const BlobExtractorComponentConfig& config, std::shared_ptr<framework::Participant> p,
                          std::unique_ptr<BlobExtractor> extractor);
   template <typename Image>
   void OnImage(const Image& image);
+  void OnSettings(const msg::ExtractorSettings& request);
+  // Publishes the settings in effect answering request `seq` (0: none); mutex_ held.
+  void PublishApplied(std::uint64_t seq, const std::string& refused);
 
   BlobExtractorComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
@@ -73,10 +87,12 @@ class BlobExtractorComponent final : public framework::Component {
   std::unique_ptr<framework::Publisher<msg::BlobSet>> publisher_;
   std::unique_ptr<framework::Subscriber<msg::ComplexImageVga>> vga_subscriber_;
   std::unique_ptr<framework::Subscriber<msg::ComplexImageSxga>> sxga_subscriber_;
+  std::unique_ptr<framework::Subscriber<msg::ExtractorSettings>> settings_subscriber_;
+  std::unique_ptr<framework::Publisher<msg::ExtractorSettings>> applied_publisher_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> images_{0};
   std::atomic<std::uint64_t> bad_images_{0};
-  mutable std::mutex mutex_;  // the extractor, the output sample, last_error_
+  mutable std::mutex mutex_;  // the extractor, config_, the output sample, last_error_
   BlobSet blobs_;
   msg::BlobSet out_;
   std::string last_error_;

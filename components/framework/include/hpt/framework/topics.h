@@ -52,6 +52,10 @@ inline const Topic kComplexImageSxga{"hpt/vision/complex_image_sxga", QosKind::k
 inline const Topic kBlobs{"hpt/vision/blobs", QosKind::kSensor};                          ///< msg::BlobSet
 inline const Topic kStereoPoints{"hpt/vision/points", QosKind::kSensor};                  ///< msg::StereoPoints
 inline const Topic kTobState{"hpt/vision/tob_state", QosKind::kSensor};                   ///< msg::TobState
+/// The blob extractor's live settings: requests (an operator's console) and what it applies.
+inline const Topic kExtractorSettings{"hpt/vision/extractor_settings", QosKind::kSettings};  ///< msg::ExtractorSettings
+inline const Topic kExtractorSettingsApplied{"hpt/vision/extractor_settings_applied",
+                                             QosKind::kSettings};  ///< msg::ExtractorSettings
 // Robot (server PC).
 inline const Topic kRobotState{"hpt/robot/state", QosKind::kState};                       ///< msg::RobotState
 inline const Topic kFlangeScrew{"hpt/robot/screw", QosKind::kCommand};                    ///< msg::FlangeScrew
@@ -61,6 +65,10 @@ inline const Topic kRobotCorrection{"hpt/robot/correction", QosKind::kState};   
 inline const Topic kPathPoint{"hpt/teach/path_point", QosKind::kPath};                    ///< msg::PathPoint
 inline const Topic kControllerStatus{"hpt/teach/controller_status", QosKind::kEvent};     ///< msg::ControllerStatus
 inline const Topic kControllerSettings{"hpt/teach/controller_settings", QosKind::kSettings};  ///< msg::ControllerSettings
+/// What the PBVS controller (header source_id msg::kSettingsFromPbvs) and the path store
+/// (msg::kSettingsFromPathStore) apply of ControllerSettings, each its own fields.
+inline const Topic kControllerSettingsApplied{"hpt/teach/controller_settings_applied",
+                                              QosKind::kSettings};  ///< msg::ControllerSettings
 // Simulation and tools.
 inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                           ///< msg::SimTruth
 /// The emulated arm's true flange pose every ALTER cycle (msg::SimTruth; only w_f and the

@@ -14,7 +14,12 @@
 ///            pose it starts from
 ///   outputs: msg::PathPoint on topics::kPathPoint (reliable, transient local) per recorded vector,
 ///            with its segment (breaks before it: path_recorder.h);
-///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back
+///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back;
+///            msg::ControllerSettings on topics::kControllerSettingsApplied (header source_id
+///            msg::kSettingsFromPathStore, seq = the settings samples received): record on/off,
+///            record_of and recording_delay_cycles in effect, at Activate() and after every
+///            settings sample (a delay the recorder refuses leaves the one before); its PBVS
+///            fields are 0
 /// @endsystem
 /// Publishes nothing before recording or playback starts. The component never touches files:
 /// the app saves path() with WritePathText / WritePathCsv and loads a path to play back.
@@ -90,6 +95,8 @@ class PathStoreComponent final : public framework::Component {
   void OnTob(const msg::TobState& s);
   void OnSettings(const msg::ControllerSettings& s);
   void OnRobot(const msg::RobotState& s);
+  // Publishes the settings in effect (mutex_ held).
+  void PublishApplied();
   // Publishes the vectors recorded since the last call (mutex_ held).
   void PublishNewPoints(TimeNs stamp_ns);
 
@@ -97,6 +104,7 @@ class PathStoreComponent final : public framework::Component {
   std::shared_ptr<framework::Participant> participant_;
   std::unique_ptr<framework::Publisher<msg::PathPoint>> point_pub_;
   std::unique_ptr<framework::Publisher<msg::PathSetPoint>> set_point_pub_;
+  std::unique_ptr<framework::Publisher<msg::ControllerSettings>> applied_pub_;
   std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
   std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
@@ -108,6 +116,7 @@ class PathStoreComponent final : public framework::Component {
   std::optional<Path> pending_playback_;
   std::unique_ptr<PathPlayer> player_;
   std::uint64_t set_point_seq_ = 0;
+  std::uint64_t settings_received_ = 0;
   std::size_t published_points_ = 0;
 };
 

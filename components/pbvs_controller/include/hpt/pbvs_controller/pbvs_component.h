@@ -12,7 +12,11 @@
 ///            zcamera offset, X/Y/Z and yaw/pitch/roll offsets, "Stop on Current Location")
 ///   outputs: msg::FlangeScrew on topics::kFlangeScrew (frame kScrewFlange; header stamp = the
 ///            capture time of the image used, or the cycle time without one) and
-///            msg::ControllerStatus on topics::kControllerStatus, both once per control cycle
+///            msg::ControllerStatus on topics::kControllerStatus, both once per control cycle;
+///            msg::ControllerSettings on topics::kControllerSettingsApplied (header source_id
+///            msg::kSettingsFromPbvs, seq = the settings samples received): the zcamera offset,
+///            offsets and lost policy in effect, at Activate() and after every settings sample
+///            (a refused one changes nothing; last_error() says why); its record fields are 0
 /// @endsystem
 /// Before the first TobState it publishes zero screws in mode kIdle. TobState status kTobFull is
 /// a full measurement, kTobPositionOnly a position; kTobLost and kTobNoWorldPose (seen, but no
@@ -146,6 +150,8 @@ class PbvsComponent final : public framework::Component {
   void OnTob(const msg::TobState& s);
   void OnRobot(const msg::RobotState& s);
   void OnSettings(const msg::ControllerSettings& s);
+  // Publishes the settings in effect (mutex_ held).
+  void PublishApplied();
   // One control cycle and its two messages (mutex_ held).
   void StepAndPublish(const ControllerInput& in, TimeNs image_stamp_ns);
 
@@ -155,6 +161,7 @@ class PbvsComponent final : public framework::Component {
   std::unique_ptr<PbvsController> controller_;
   std::unique_ptr<framework::Publisher<msg::FlangeScrew>> screw_pub_;
   std::unique_ptr<framework::Publisher<msg::ControllerStatus>> status_pub_;
+  std::unique_ptr<framework::Publisher<msg::ControllerSettings>> applied_pub_;
   std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
   std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
@@ -169,6 +176,7 @@ class PbvsComponent final : public framework::Component {
   bool pending_lost_ = false;
   std::optional<Pose> latest_X_W_F_;  // step_on tob_state: the latest RobotState's flange pose
   std::uint64_t seq_ = 0;
+  std::uint64_t settings_received_ = 0;
   std::string last_error_;
 };
 

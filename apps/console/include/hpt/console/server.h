@@ -1,0 +1,131 @@
+#pragma once
+/// @file
+/// hpt_console's web server (civetweb): static files (the console's page) and the Foxglove
+/// WebSocket protocol (foxglove.h) on one port.
+///
+/// Threads. civetweb's worker threads serve HTTP requests and read each WebSocket; every
+/// WebSocket connection has its own sender thread and queue, so that a slow browser only ever
+/// slows its own sender. Publish() (called on DDS listener threads) never blocks on a socket: it
+/// appends to each subscribed connection's queue under that connection's mutex and returns.
+/// Latest-only channels (images) keep one undelivered message per connection: a newer one
+/// replaces it and the replaced one is counted as dropped. Other messages queue up to
+/// `queue_bytes` per connection; beyond that the oldest is dropped and counted.
+///
+/// Errors: a malformed client message gets a status message (level 2) naming what is wrong and
+/// changes nothing; the connection stays open. A subscription to an unknown channel or with an
+/// id already in use is refused the same way.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "hpt/console/foxglove.h"
+#include "hpt/core/expected.h"
+
+struct mg_context;
+struct mg_connection;
+
+namespace hpt::console {
+
+/// What the server asks of the DDS side (bridge.h). Called on civetweb's worker threads.
+class ConsoleHandler {
+ public:
+  virtual ~ConsoleHandler() = default;
+  /// The reported values of `names` (empty: all); unknown names are left out.
+  virtual std::vector<Parameter> GetParameters(const std::vector<std::string>& names) = 0;
+  /// Requests the values and returns what the components report back (read back, not echoed).
+  /// Errors: an unknown name or a value out of range (nothing is requested then), no component
+  /// answering, a component refusing.
+  virtual Expected<std::vector<Parameter>> SetParameters(const std::vector<Parameter>& parameters) = 0;
+  /// Runs service `service_id` with a JSON request; returns the JSON response.
+  virtual Expected<std::string> CallService(std::uint32_t service_id, const std::string& request) = 0;
+  /// The JSON body of GET /api/stats beyond the connections (the bridge's counts).
+  virtual nlohmann::json StatsJson() = 0;
+};
+
+struct ServerOptions {
+  /// Address to listen on: 127.0.0.1 by default (this host only).
+  std::string address = "127.0.0.1";
+  /// TCP port; 0 picks a free one (see ConsoleServer::port()).
+  int port = 8765;
+  /// Folder of the page (index.html, console.js, ...).
+  std::string web_root;
+  /// Per connection: bytes of queued non-image messages before the oldest is dropped.
+  std::size_t queue_bytes = 16u << 20;
+  /// Largest client message accepted, bytes; a longer one is refused with a status message.
+  std::size_t max_client_message_bytes = 1u << 20;
+  /// civetweb worker threads (each open WebSocket holds one).
+  int threads = 16;
+};
+
+/// One connection's counts (GET /api/stats, and the console's own status channel).
+struct ConnectionStats {
+  std::uint64_t id = 0;
+  std::string remote;
+  std::uint64_t sent_messages = 0;
+  std::uint64_t sent_bytes = 0;
+  std::uint64_t dropped_images = 0;   ///< latest-only messages replaced before they were sent
+  std::uint64_t dropped_queued = 0;   ///< other messages dropped at the queue limit
+  std::uint64_t refused_requests = 0; ///< client messages answered with an error status
+  int subscriptions = 0;
+};
+
+class ConsoleServer {
+ public:
+  /// Starts listening. Errors: civetweb without WebSocket support, the port in use or the
+  /// address not local (kIoError naming address and port), a missing web root (kNotFound).
+  static Expected<std::unique_ptr<ConsoleServer>> Start(const ServerOptions& options, ConsoleHandler* handler);
+  ~ConsoleServer();
+  ConsoleServer(const ConsoleServer&) = delete;
+  ConsoleServer& operator=(const ConsoleServer&) = delete;
+
+  /// The port actually listened on.
+  int port() const { return port_; }
+
+  /// Adds a channel (its id is assigned here and returned) and advertises it to every client.
+  std::uint32_t AddChannel(Channel channel);
+  /// Replaces the advertised services (sent to every client, and to each new one).
+  void SetServices(std::vector<Service> services);
+  /// Sends `payload` to every client subscribed to `channel_id`; never blocks on a socket.
+  void Publish(std::uint32_t channel_id, std::uint64_t receive_time_ns,
+               std::shared_ptr<const std::vector<std::uint8_t>> payload);
+  /// True when at least one client subscribes to the channel (derived topics are built only then).
+  bool HasSubscribers(std::uint32_t channel_id) const;
+  /// Sends changed parameter values to the clients that subscribed to them.
+  void NotifyParameters(const std::vector<Parameter>& parameters);
+  /// Every open connection's counts.
+  std::vector<ConnectionStats> Connections() const;
+  /// Sum of dropped images over every connection, closed ones included.
+  std::uint64_t total_dropped_images() const;
+
+  struct Connection;  // defined in server.cc
+
+ private:
+  ConsoleServer(const ServerOptions& options, ConsoleHandler* handler);
+  static int OnWsConnect(const mg_connection* conn, void* self);
+  static void OnWsReady(mg_connection* conn, void* self);
+  static int OnWsData(mg_connection* conn, int bits, char* data, std::size_t len, void* self);
+  static void OnWsClose(const mg_connection* conn, void* self);
+  static int OnStats(mg_connection* conn, void* self);
+  void HandleText(Connection& c, const std::string& text);
+  void HandleBinary(Connection& c, const std::vector<std::uint8_t>& frame);
+  void Refuse(Connection& c, const std::string& message);
+
+  const ServerOptions options_;
+  ConsoleHandler* const handler_;
+  mg_context* ctx_ = nullptr;
+  int port_ = 0;
+  const std::string session_id_;
+  mutable std::mutex mutex_;  // connections_, channels_, services_
+  std::vector<std::shared_ptr<Connection>> connections_;
+  std::vector<Channel> channels_;
+  std::vector<Service> services_;
+  std::uint32_t next_channel_id_ = 1;
+  std::uint64_t next_connection_id_ = 1;
+  std::atomic<std::uint64_t> closed_dropped_images_{0};
+};
+
+}  // namespace hpt::console

@@ -1,0 +1,108 @@
+// hpt_console: the operator's console (the GUI of the paper's Figure 5) in a browser, and a live
+// Foxglove WebSocket connection (foxglove.websocket.v1), on one port.
+//   hpt_console                                  shared memory, domain 0, http://127.0.0.1:8765/
+//   hpt_console --domain 181 --port 8080 --participant config/participant_loopback.yaml
+// One DDS participant of its own, outside the real-time chain: it only reads, and writes
+// settings requests, recorder commands and nothing else. Signals: SIGINT/SIGTERM stop.
+// Exit codes: 0 stopped, 1 runtime error (the port in use), 2 bad command line.
+#include "hpt/cli/command_line.h"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include "hpt/console/bridge.h"
+#include "hpt/console/server.h"
+#include "hpt/framework/participant.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  hpt::cli::App app{"The operator's console in a browser and a Foxglove WebSocket server"};
+  std::string participant_path;
+  std::string transport;
+  int domain = -1;
+  hpt::console::ServerOptions server;
+  server.web_root = HPT_CONSOLE_WEB_ROOT;
+  hpt::console::BridgeConfig bridge;
+  double duration_s = 0.0;
+  app.add_option("--participant", participant_path, "ParticipantConfig YAML");
+  app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")->check(hpt::cli::Range(0, 232));
+  app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
+  app.add_option("--address", server.address, "address to listen on (127.0.0.1: this host only)");
+  app.add_option("--port", server.port, "TCP port (0: any free one)")->check(hpt::cli::Range(0, 65535));
+  app.add_option("--web-root", server.web_root, "folder of the console's page");
+  app.add_option("--save-dir", bridge.save_directory, "folder the path/save service writes to by default");
+  app.add_option("--set-timeout-s", bridge.set_timeout_s, "wait for the components' report of a setting, s")
+      ->check(hpt::cli::Positive());
+  app.add_option("--topic-suffix", bridge.topic_suffix, "appended to every topic name (tests)");
+  app.add_option("--duration-s", duration_s, "stop after this many seconds (0: until a signal)")
+      ->check(hpt::cli::NonNegative());
+  if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
+
+  hpt::framework::ParticipantConfig pcfg;
+  pcfg.name = "hpt_console";
+  if (!participant_path.empty()) {
+    auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
+    if (!loaded) {
+      std::fprintf(stderr, "hpt_console: %s\n", loaded.error().ToString().c_str());
+      return 2;
+    }
+    pcfg = *loaded;
+  }
+  if (domain >= 0) pcfg.domain_id = domain;
+  if (!transport.empty()) {
+    bool known = false;
+    for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
+      if (transport == e.name) {
+        pcfg.transport = e.value;
+        known = true;
+      }
+    }
+    if (!known) {
+      std::fprintf(stderr, "hpt_console: --transport '%s' is not one of shm, loopback, lan\n", transport.c_str());
+      return 2;
+    }
+  }
+  auto participant = hpt::framework::Participant::Create(pcfg);
+  if (!participant) {
+    std::fprintf(stderr, "hpt_console: %s\n", participant.error().ToString().c_str());
+    return 1;
+  }
+  auto b = hpt::console::ConsoleBridge::Create(*participant, bridge);
+  if (!b) {
+    std::fprintf(stderr, "hpt_console: %s\n", b.error().ToString().c_str());
+    return b.error().code == hpt::ErrorCode::kInvalidConfig ? 2 : 1;
+  }
+  auto s = hpt::console::ConsoleServer::Start(server, b->get());
+  if (!s) {
+    std::fprintf(stderr, "hpt_console: %s\n", s.error().ToString().c_str());
+    return s.error().code == hpt::ErrorCode::kNotFound ? 2 : 1;
+  }
+  (*b)->Attach(s->get());
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::printf("hpt_console: domain %d, http://%s:%d/ (Foxglove: ws://%s:%d/)\n", pcfg.domain_id,
+              server.address.c_str(), (*s)->port(), server.address.c_str(), (*s)->port());
+  std::fflush(stdout);
+  const auto start = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    (*b)->Poll();
+    if (duration_s > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  (*b)->Detach();  // no DDS handler runs past here
+  const std::uint64_t dropped = (*s)->total_dropped_images();
+  const auto topics = (*b)->forwarded_topics();
+  s->reset();
+  std::printf("hpt_console: stopped; %zu topics forwarded, %llu images dropped for slow browsers\n", topics.size(),
+              static_cast<unsigned long long>(dropped));
+  return 0;
+}

@@ -1,0 +1,509 @@
+#include "hpt/console/server.h"
+
+#include <civetweb.h>
+
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <thread>
+#include <utility>
+
+#include "hpt/core/time.h"
+
+namespace hpt::console {
+
+using nlohmann::json;
+
+namespace {
+// civetweb's feature bit for WebSocket support (mg_check_feature).
+constexpr unsigned kFeatureWebSocket = 16;
+// After this many queued messages in a row the sender sends a waiting image (and vice versa).
+constexpr int kQueueBurst = 8;
+}  // namespace
+
+struct ConsoleServer::Connection {
+  struct Item {
+    std::string text;  // a JSON message, or empty for binary
+    std::vector<std::uint8_t> binary;  // a ready binary frame (service responses)
+    std::uint32_t channel = 0;
+    std::uint32_t subscription = 0;
+    std::uint64_t time_ns = 0;
+    std::shared_ptr<const std::vector<std::uint8_t>> payload;  // message data
+    std::size_t Bytes() const { return text.size() + binary.size() + (payload ? payload->size() : 0); }
+  };
+
+  mg_connection* conn = nullptr;
+  std::uint64_t id = 0;
+  std::string remote;
+  std::mutex m;  // everything below
+  std::condition_variable cv;
+  bool closed = false;
+  std::deque<Item> queue;
+  std::size_t queued_bytes = 0;
+  std::map<std::uint32_t, Item> latest;  // by channel
+  std::uint32_t last_latest_channel = 0;
+  std::map<std::uint32_t, std::uint32_t> subs;        // subscription id -> channel
+  std::map<std::uint32_t, std::uint32_t> by_channel;  // channel -> subscription id
+  bool all_parameters = false;
+  std::set<std::string> parameters;
+  ConnectionStats stats;
+  std::string fragments;  // an unfinished fragmented message
+  int fragment_opcode = 0;
+  std::thread sender;
+
+  // m held.
+  void Enqueue(Item item, std::size_t limit) {
+    queued_bytes += item.Bytes();
+    queue.push_back(std::move(item));
+    while (queued_bytes > limit && queue.size() > 1) {
+      queued_bytes -= queue.front().Bytes();
+      queue.pop_front();
+      ++stats.dropped_queued;
+    }
+    cv.notify_one();
+  }
+  void EnqueueText(std::string text, std::size_t limit) {
+    Item i;
+    i.text = std::move(text);
+    Enqueue(std::move(i), limit);
+  }
+
+  void SendLoop() {
+    int burst = 0;
+    for (;;) {
+      Item item;
+      {
+        std::unique_lock<std::mutex> lock(m);
+        cv.wait(lock, [&] { return closed || !queue.empty() || !latest.empty(); });
+        if (closed) return;
+        const bool take_latest = !latest.empty() && (queue.empty() || burst >= kQueueBurst);
+        if (take_latest) {
+          auto it = latest.upper_bound(last_latest_channel);
+          if (it == latest.end()) it = latest.begin();
+          last_latest_channel = it->first;
+          item = std::move(it->second);
+          latest.erase(it);
+          burst = 0;
+        } else {
+          item = std::move(queue.front());
+          queue.pop_front();
+          queued_bytes -= item.Bytes();
+          ++burst;
+        }
+        if (item.payload) {
+          auto s = subs.find(item.subscription);
+          if (s == subs.end() || s->second != item.channel) continue;  // unsubscribed meanwhile
+        }
+      }
+      int written = 0;
+      std::size_t bytes = 0;
+      if (!item.text.empty()) {
+        bytes = item.text.size();
+        written = mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_TEXT, item.text.data(), item.text.size());
+      } else {
+        std::vector<std::uint8_t> frame = item.payload
+                                              ? MessageDataFrame(item.subscription, item.time_ns, *item.payload)
+                                              : std::move(item.binary);
+        bytes = frame.size();
+        written = mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_BINARY, reinterpret_cast<const char*>(frame.data()),
+                                     frame.size());
+      }
+      std::lock_guard<std::mutex> lock(m);
+      if (written <= 0) {
+        closed = true;  // the peer went away; the close handler ends the connection
+        return;
+      }
+      ++stats.sent_messages;
+      stats.sent_bytes += bytes;
+    }
+  }
+};
+
+ConsoleServer::ConsoleServer(const ServerOptions& options, ConsoleHandler* handler)
+    : options_(options), handler_(handler), session_id_(std::to_string(MonotonicNowNs())) {}
+
+Expected<std::unique_ptr<ConsoleServer>> ConsoleServer::Start(const ServerOptions& options, ConsoleHandler* handler) {
+  HPT_DEMAND(handler != nullptr, "ConsoleServer needs a handler");
+  if (!std::filesystem::is_regular_file(std::filesystem::path(options.web_root) / "index.html")) {
+    return MakeError(ErrorCode::kNotFound, "web root '" + options.web_root + "' has no index.html");
+  }
+  mg_init_library(kFeatureWebSocket);
+  if (mg_check_feature(kFeatureWebSocket) == 0) {
+    return MakeError(ErrorCode::kUnavailable, "this civetweb library was built without WebSocket support");
+  }
+  std::unique_ptr<ConsoleServer> s(new ConsoleServer(options, handler));
+  const std::string ports = options.address + ":" + std::to_string(options.port);
+  const std::string threads = std::to_string(options.threads);
+  const char* opts[] = {"listening_ports", ports.c_str(),
+                        "document_root", options.web_root.c_str(),
+                        "enable_directory_listing", "no",
+                        "num_threads", threads.c_str(),
+                        "enable_websocket_ping_pong", "yes",
+                        "websocket_timeout_ms", "10000",
+                        nullptr};
+  mg_callbacks callbacks{};
+  callbacks.log_message = [](const mg_connection*, const char*) { return 1; };  // errors come back as a null context
+  s->ctx_ = mg_start(&callbacks, s.get(), opts);
+  if (s->ctx_ == nullptr) {
+    return MakeError(ErrorCode::kIoError, "cannot listen on " + ports + " (address not local, or the port in use)");
+  }
+  mg_server_port sp[4];
+  const int n = mg_get_server_ports(s->ctx_, 4, sp);
+  s->port_ = n > 0 ? sp[0].port : options.port;
+  static const char* kProtocols[] = {"foxglove.websocket.v1"};
+  static mg_websocket_subprotocols subprotocols{1, kProtocols};
+  mg_set_websocket_handler_with_subprotocols(s->ctx_, "/", &subprotocols, &ConsoleServer::OnWsConnect,
+                                             &ConsoleServer::OnWsReady, &ConsoleServer::OnWsData,
+                                             &ConsoleServer::OnWsClose, s.get());
+  mg_set_request_handler(s->ctx_, "/api/stats", &ConsoleServer::OnStats, s.get());
+  return s;
+}
+
+ConsoleServer::~ConsoleServer() {
+  if (ctx_ != nullptr) mg_stop(ctx_);  // closes every connection (their close handlers join the senders)
+}
+
+int ConsoleServer::OnWsConnect(const mg_connection* conn, void*) {
+  const mg_request_info* ri = mg_get_request_info(conn);
+  if (ri->acceptedWebSocketSubprotocol == nullptr ||
+      std::string_view(ri->acceptedWebSocketSubprotocol) != kSubprotocol) {
+    return 1;  // refused: the client does not speak foxglove.websocket.v1
+  }
+  return 0;
+}
+
+void ConsoleServer::OnWsReady(mg_connection* conn, void* self_ptr) {
+  auto* self = static_cast<ConsoleServer*>(self_ptr);
+  auto c = std::make_shared<Connection>();
+  c->conn = conn;
+  const mg_request_info* ri = mg_get_request_info(conn);
+  c->remote = std::string(ri->remote_addr) + ":" + std::to_string(ri->remote_port);
+  {
+    std::lock_guard<std::mutex> lock(self->mutex_);
+    c->id = self->next_connection_id_++;
+    c->stats.id = c->id;
+    c->stats.remote = c->remote;
+    std::lock_guard<std::mutex> cl(c->m);
+    c->EnqueueText(ServerInfoJson("hpt_console", {"parameters", "parametersSubscribe", "services"}, self->session_id_),
+                   self->options_.queue_bytes);
+    c->EnqueueText(AdvertiseJson(self->channels_), self->options_.queue_bytes);
+    if (!self->services_.empty()) c->EnqueueText(AdvertiseServicesJson(self->services_), self->options_.queue_bytes);
+    self->connections_.push_back(c);
+  }
+  mg_set_user_connection_data(conn, c.get());
+  c->sender = std::thread([c] { c->SendLoop(); });
+}
+
+int ConsoleServer::OnWsData(mg_connection* conn, int bits, char* data, std::size_t len, void* self_ptr) {
+  auto* self = static_cast<ConsoleServer*>(self_ptr);
+  auto* c = static_cast<Connection*>(mg_get_user_connection_data(conn));
+  if (c == nullptr) return 0;
+  const int opcode = bits & 0x0f;
+  const bool fin = (bits & 0x80) != 0;
+  if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) return 0;
+  if (opcode == MG_WEBSOCKET_OPCODE_PING || opcode == MG_WEBSOCKET_OPCODE_PONG) return 1;
+  int kind = opcode;
+  if (opcode == MG_WEBSOCKET_OPCODE_CONTINUATION) {
+    kind = c->fragment_opcode;
+  } else {
+    c->fragments.clear();
+    c->fragment_opcode = opcode;
+  }
+  if (c->fragments.size() + len > self->options_.max_client_message_bytes) {
+    c->fragments.clear();
+    c->fragment_opcode = 0;
+    self->Refuse(*c, "a client message of more than " + std::to_string(self->options_.max_client_message_bytes) +
+                         " bytes is refused");
+    return 1;
+  }
+  c->fragments.append(data, len);
+  if (!fin) return 1;
+  std::string message;
+  message.swap(c->fragments);
+  if (kind == MG_WEBSOCKET_OPCODE_TEXT) {
+    self->HandleText(*c, message);
+  } else if (kind == MG_WEBSOCKET_OPCODE_BINARY) {
+    self->HandleBinary(*c, std::vector<std::uint8_t>(message.begin(), message.end()));
+  }
+  return 1;
+}
+
+void ConsoleServer::OnWsClose(const mg_connection* conn, void* self_ptr) {
+  auto* self = static_cast<ConsoleServer*>(self_ptr);
+  auto* c = static_cast<Connection*>(mg_get_user_connection_data(conn));
+  if (c == nullptr) return;
+  std::shared_ptr<Connection> keep;
+  {
+    std::lock_guard<std::mutex> lock(self->mutex_);
+    for (auto it = self->connections_.begin(); it != self->connections_.end(); ++it) {
+      if (it->get() == c) {
+        keep = *it;
+        self->connections_.erase(it);
+        break;
+      }
+    }
+  }
+  if (!keep) return;
+  {
+    std::lock_guard<std::mutex> lock(keep->m);
+    keep->closed = true;
+    keep->cv.notify_all();
+  }
+  if (keep->sender.joinable()) keep->sender.join();
+  std::lock_guard<std::mutex> lock(keep->m);
+  self->closed_dropped_images_ += keep->stats.dropped_images;
+}
+
+int ConsoleServer::OnStats(mg_connection* conn, void* self_ptr) {
+  auto* self = static_cast<ConsoleServer*>(self_ptr);
+  json list = json::array();
+  for (const ConnectionStats& s : self->Connections()) {
+    list.push_back({{"id", s.id}, {"remote", s.remote}, {"sent_messages", s.sent_messages},
+                    {"sent_bytes", s.sent_bytes}, {"dropped_images", s.dropped_images},
+                    {"dropped_queued", s.dropped_queued}, {"refused_requests", s.refused_requests},
+                    {"subscriptions", s.subscriptions}});
+  }
+  const json body = {{"connections", list},
+                     {"total_dropped_images", self->total_dropped_images()},
+                     {"bridge", self->handler_->StatsJson()}};
+  const std::string text = body.dump();
+  mg_send_http_ok(conn, "application/json", static_cast<long long>(text.size()));
+  mg_write(conn, text.data(), text.size());
+  return 200;
+}
+
+void ConsoleServer::Refuse(Connection& c, const std::string& message) {
+  std::lock_guard<std::mutex> lock(c.m);
+  ++c.stats.refused_requests;
+  c.EnqueueText(StatusJson(2, message), options_.queue_bytes);
+}
+
+void ConsoleServer::HandleText(Connection& c, const std::string& text) {
+  auto op = ParseClientOp(text);
+  if (!op) {
+    Refuse(c, op.error().message);
+    return;
+  }
+  if (auto* sub = std::get_if<SubscribeOp>(&*op)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& s : sub->subscriptions) {
+      bool known = false;
+      for (const Channel& ch : channels_) known = known || ch.id == s.channel_id;
+      std::string refusal;
+      {
+        std::lock_guard<std::mutex> cl(c.m);
+        if (!known) {
+          refusal = "subscribe: channel " + std::to_string(s.channel_id) + " is not advertised";
+        } else if (c.subs.count(s.id) != 0) {
+          refusal = "subscribe: subscription id " + std::to_string(s.id) + " is already in use";
+        } else if (c.by_channel.count(s.channel_id) != 0) {
+          refusal = "subscribe: channel " + std::to_string(s.channel_id) + " is already subscribed (subscription " +
+                    std::to_string(c.by_channel[s.channel_id]) + ")";
+        } else {
+          c.subs[s.id] = s.channel_id;
+          c.by_channel[s.channel_id] = s.id;
+        }
+        if (!refusal.empty()) {
+          ++c.stats.refused_requests;
+          c.EnqueueText(StatusJson(2, refusal), options_.queue_bytes);
+        }
+      }
+    }
+    return;
+  }
+  if (auto* unsub = std::get_if<UnsubscribeOp>(&*op)) {
+    std::lock_guard<std::mutex> cl(c.m);
+    for (std::uint32_t id : unsub->subscription_ids) {
+      auto it = c.subs.find(id);
+      if (it == c.subs.end()) {
+        ++c.stats.refused_requests;
+        c.EnqueueText(StatusJson(2, "unsubscribe: no subscription " + std::to_string(id)), options_.queue_bytes);
+        continue;
+      }
+      c.by_channel.erase(it->second);
+      c.latest.erase(it->second);
+      c.subs.erase(it);
+    }
+    return;
+  }
+  if (auto* get = std::get_if<GetParametersOp>(&*op)) {
+    const auto values = handler_->GetParameters(get->names);
+    std::lock_guard<std::mutex> cl(c.m);
+    c.EnqueueText(ParameterValuesJson(values, get->id), options_.queue_bytes);
+    return;
+  }
+  if (auto* set = std::get_if<SetParametersOp>(&*op)) {
+    auto values = handler_->SetParameters(set->parameters);
+    if (!values) {
+      Refuse(c, "setParameters: " + values.error().message);
+      // The values in effect, so that a client shows what stayed.
+      std::vector<std::string> names;
+      for (const auto& p : set->parameters) names.push_back(p.name);
+      const auto current = handler_->GetParameters(names);
+      std::lock_guard<std::mutex> cl(c.m);
+      if (!set->id.empty()) c.EnqueueText(ParameterValuesJson(current, set->id), options_.queue_bytes);
+      return;
+    }
+    std::lock_guard<std::mutex> cl(c.m);
+    if (!set->id.empty()) c.EnqueueText(ParameterValuesJson(*values, set->id), options_.queue_bytes);
+    return;
+  }
+  if (auto* ps = std::get_if<SubscribeParameterUpdatesOp>(&*op)) {
+    std::lock_guard<std::mutex> cl(c.m);
+    if (ps->names.empty()) c.all_parameters = true;
+    for (const auto& n : ps->names) c.parameters.insert(n);
+    return;
+  }
+  if (auto* pu = std::get_if<UnsubscribeParameterUpdatesOp>(&*op)) {
+    std::lock_guard<std::mutex> cl(c.m);
+    if (pu->names.empty()) {
+      c.all_parameters = false;
+      c.parameters.clear();
+    }
+    for (const auto& n : pu->names) c.parameters.erase(n);
+  }
+}
+
+void ConsoleServer::HandleBinary(Connection& c, const std::vector<std::uint8_t>& frame) {
+  auto call = ParseClientBinary(frame);
+  if (!call) {
+    Refuse(c, call.error().message);
+    return;
+  }
+  bool known = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const Service& s : services_) known = known || s.id == call->service_id;
+  }
+  auto fail = [&](const std::string& message) {
+    std::lock_guard<std::mutex> cl(c.m);
+    ++c.stats.refused_requests;
+    c.EnqueueText(ServiceCallFailureJson(call->service_id, call->call_id, message), options_.queue_bytes);
+  };
+  if (!known) return fail("service " + std::to_string(call->service_id) + " is not advertised");
+  if (call->encoding != "json") return fail("encoding '" + call->encoding + "' is not supported (only json)");
+  auto response = handler_->CallService(call->service_id, call->payload);
+  if (!response) return fail(response.error().message);
+  Connection::Item item;
+  item.binary = ServiceCallResponseFrame(call->service_id, call->call_id, "json", *response);
+  std::lock_guard<std::mutex> cl(c.m);
+  c.Enqueue(std::move(item), options_.queue_bytes);
+}
+
+std::uint32_t ConsoleServer::AddChannel(Channel channel) {
+  std::vector<std::shared_ptr<Connection>> conns;
+  std::string advert;
+  std::uint32_t id = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    id = next_channel_id_++;
+    channel.id = id;
+    channels_.push_back(channel);
+    conns = connections_;
+    advert = AdvertiseJson({channel});
+  }
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    c->EnqueueText(advert, options_.queue_bytes);
+  }
+  return id;
+}
+
+void ConsoleServer::SetServices(std::vector<Service> services) {
+  std::vector<std::shared_ptr<Connection>> conns;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    services_ = std::move(services);
+    conns = connections_;
+  }
+  const std::string advert = AdvertiseServicesJson(services_);
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    c->EnqueueText(advert, options_.queue_bytes);
+  }
+}
+
+void ConsoleServer::Publish(std::uint32_t channel_id, std::uint64_t receive_time_ns,
+                            std::shared_ptr<const std::vector<std::uint8_t>> payload) {
+  std::vector<std::shared_ptr<Connection>> conns;
+  bool latest_only = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    conns = connections_;
+    for (const Channel& ch : channels_) {
+      if (ch.id == channel_id) latest_only = ch.latest_only;
+    }
+  }
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    auto it = c->by_channel.find(channel_id);
+    if (it == c->by_channel.end() || c->closed) continue;
+    Connection::Item item;
+    item.channel = channel_id;
+    item.subscription = it->second;
+    item.time_ns = receive_time_ns;
+    item.payload = payload;
+    if (latest_only) {
+      auto [slot, inserted] = c->latest.insert_or_assign(channel_id, std::move(item));
+      if (!inserted) ++c->stats.dropped_images;
+      c->cv.notify_one();
+    } else {
+      c->Enqueue(std::move(item), options_.queue_bytes);
+    }
+  }
+}
+
+bool ConsoleServer::HasSubscribers(std::uint32_t channel_id) const {
+  std::vector<std::shared_ptr<Connection>> conns;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    conns = connections_;
+  }
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    if (c->by_channel.count(channel_id) != 0) return true;
+  }
+  return false;
+}
+
+void ConsoleServer::NotifyParameters(const std::vector<Parameter>& parameters) {
+  std::vector<std::shared_ptr<Connection>> conns;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    conns = connections_;
+  }
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    std::vector<Parameter> wanted;
+    for (const auto& p : parameters) {
+      if (c->all_parameters || c->parameters.count(p.name) != 0) wanted.push_back(p);
+    }
+    if (!wanted.empty()) c->EnqueueText(ParameterValuesJson(wanted, ""), options_.queue_bytes);
+  }
+}
+
+std::vector<ConnectionStats> ConsoleServer::Connections() const {
+  std::vector<std::shared_ptr<Connection>> conns;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    conns = connections_;
+  }
+  std::vector<ConnectionStats> out;
+  for (auto& c : conns) {
+    std::lock_guard<std::mutex> cl(c->m);
+    ConnectionStats s = c->stats;
+    s.subscriptions = static_cast<int>(c->subs.size());
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::uint64_t ConsoleServer::total_dropped_images() const {
+  std::uint64_t n = closed_dropped_images_.load();
+  for (const auto& s : Connections()) n += s.dropped_images;
+  return n;
+}
+
+}  // namespace hpt::console
