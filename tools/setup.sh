@@ -49,4 +49,16 @@ if [ "${1:-}" = "--with-test-tools" ]; then
     echo "setup: installing the npm test tools in $js"
     (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
   fi
+  js="$here/tests/system/console"
+  if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/playwright-core" ]; then
+    echo "setup: installing the npm test tools in $js"
+    (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+  # The console's browser tests drive Debian's chromium through playwright-core (no browser download).
+  if ! dpkg-query -W -f='${Status}' chromium 2>/dev/null | grep -q "install ok installed"; then
+    echo "setup: installing chromium for the console's browser tests"
+    SUDO=""
+    if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends chromium
+  fi
 fi

@@ -330,6 +330,8 @@ void ConsoleBridge::Poll() {
 
 void ConsoleBridge::Subscribe(const framework::DiscoveredEndpoint& e) {
   if (!filter_.Accepts(e.topic_name)) return;
+  // The console's own request writers: what they send is what the components report back.
+  if (e.participant_name == participant_->config().name) return;
   const std::string& sfx = config_.topic_suffix;
   if (!sfx.empty() && (e.topic_name.size() < sfx.size() ||
                        e.topic_name.compare(e.topic_name.size() - sfx.size(), std::string::npos, sfx) != 0)) {
@@ -641,7 +643,12 @@ Status ConsoleBridge::RequestExtractor(const std::vector<Parameter>& changes, st
     if (p.name == kMaskHigh) r.mask_row_high_px(p.value.get<std::int32_t>());
   }
   const std::uint64_t seq = r.header().seq();
-  HPT_TRY(extractor_request_->Publish(recorder::EncodeCdr(r)));
+  // Published without the lock: with intraprocess delivery the console's own reader of the
+  // request topic runs its handler on this thread.
+  lock.unlock();
+  const Status sent = extractor_request_->Publish(recorder::EncodeCdr(r));
+  lock.lock();
+  HPT_TRY(sent);
   const bool answered = reported_.wait_for(lock, std::chrono::duration<double>(config_.set_timeout_s), [&] {
     return extractor_applied_ && extractor_applied_->header().seq() == seq;
   });
@@ -681,7 +688,10 @@ Status ConsoleBridge::RequestController(const std::vector<Parameter>& changes, s
   }
   const std::uint64_t pbvs_seq = pbvs.header().seq();
   const std::uint64_t store_seq = store.header().seq();
-  HPT_TRY(controller_request_->Publish(recorder::EncodeCdr(r)));
+  lock.unlock();  // as in RequestExtractor
+  const Status sent = controller_request_->Publish(recorder::EncodeCdr(r));
+  lock.lock();
+  HPT_TRY(sent);
   const bool answered = reported_.wait_for(lock, std::chrono::duration<double>(config_.set_timeout_s), [&] {
     return pbvs_applied_->header().seq() > pbvs_seq && store_applied_->header().seq() > store_seq;
   });
@@ -782,7 +792,12 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
       c.header().source_id(config_.requester_id);
       c.command(service_id == kMcapStart ? msg::kRecorderStart : msg::kRecorderStop);
       c.argument(path);
-      if (recorder_command_->matched() == 0) {
+      int own_readers = 0;  // the console's own reader of the topic, when another writer made it subscribe
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& f : forwards_) own_readers += f->base == t::kRecorderCommand.name && f->reader ? 1 : 0;
+      }
+      if (recorder_command_->matched() <= own_readers) {
         return MakeError(ErrorCode::kUnavailable, "no recorder listens on " + t::kRecorderCommand.name +
                                                       config_.topic_suffix + " (start hpt_record --wait-for-command)");
       }

@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
     pcfg = *loaded;
   }
   if (domain >= 0) pcfg.domain_id = domain;
+  // The console reads its own requests back like any other sample, across the transport.
+  pcfg.intraprocess = false;
   if (!transport.empty()) {
     bool known = false;
     for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
@@ -98,9 +100,9 @@ int main(int argc, char** argv) {
     if (duration_s > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
+  const auto topics = (*b)->forwarded_topics();
   (*b)->Detach();  // no DDS handler runs past here
   const std::uint64_t dropped = (*s)->total_dropped_images();
-  const auto topics = (*b)->forwarded_topics();
   s->reset();
   std::printf("hpt_console: stopped; %zu topics forwarded, %llu images dropped for slow browsers\n", topics.size(),
               static_cast<unsigned long long>(dropped));

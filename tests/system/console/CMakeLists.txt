@@ -1,0 +1,23 @@
+# tests/system/console: hpt_console against a small live session over shared memory
+# (hpt_console_test_session: the real vision components, PBVS and path store), spoken to by
+# independent clients: Node's `ws` (the Foxglove protocol, the CDR payloads decoded with
+# @foxglove/omgidl-serialization from the advertised IDL) and playwright-core driving Debian's
+# chromium on the console's page. The npm packages are installed in this folder by
+# `tools/setup.sh --with-test-tools`; without them, node or chromium the tests are skipped (77).
+hpt_add_app(NAME console_test_session SOURCES session_main.cc
+  DEPS hpt::psvs_grabber_component hpt::blob_extractor_component hpt::tob_tracker_component
+       hpt::pbvs_controller_component hpt::path_store_component hpt::cli)
+
+find_program(HPT_NODE node)
+set(HPT_CONSOLE_JS_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+foreach(script protocol page)
+  if(HPT_NODE)
+    add_test(NAME console_${script}_test
+      COMMAND "${HPT_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.mjs"
+              "$<TARGET_FILE:hpt_console>" "$<TARGET_FILE:hpt_console_test_session>"
+              "${CMAKE_CURRENT_BINARY_DIR}/artifacts")
+  else()
+    add_test(NAME console_${script}_test COMMAND sh -c "echo 'SKIP: node is not installed (tools/setup.sh installs it)'; exit 77")
+  endif()
+  set_tests_properties(console_${script}_test PROPERTIES LABELS system SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()

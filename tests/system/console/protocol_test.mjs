@@ -1,0 +1,238 @@
+// hpt_console over the Foxglove WebSocket protocol, spoken by an independent client (npm `ws`)
+// against a live session over Fast DDS shared memory (hpt_console_test_session: the real
+// grabber twin, blob extractor, tracker, PBVS and path store). Checks: serverInfo; every HumanPT
+// topic advertised as cdr/omgidl with an IDL schema the upstream parser reads; every subscribed
+// CDR message decodes from that schema; the derived Foxglove channels; parameters set through the
+// protocol reach the components and come back as what they report (the threshold's effect on
+// the blob count included); bad input refused with a status, nothing applied; the services; a
+// slow client drops images while another keeps receiving; a client killed mid-frame.
+// Usage: node protocol_test.mjs <hpt_console> <hpt_console_test_session> <artifacts dir>
+// Exit 0 pass, 1 fail, 77 skip (npm packages not installed).
+import fs from "node:fs";
+import path from "node:path";
+import { importOrSkip, check, waitFor, startSession, stopSession, Client, httpJson } from "./harness.mjs";
+
+const { WebSocket } = await importOrSkip("ws");
+const omgidlParser = (await importOrSkip("@foxglove/omgidl-parser")).default ?? (await import("@foxglove/omgidl-parser"));
+const omgidlSer = (await importOrSkip("@foxglove/omgidl-serialization")).default ?? (await import("@foxglove/omgidl-serialization"));
+
+const [consoleBin, sessionBin, artifacts] = process.argv.slice(2);
+fs.mkdirSync(artifacts, { recursive: true });
+const s = await startSession(consoleBin, sessionBin, ["--save-dir", path.join(artifacts, "saved")]);
+const url = `ws://127.0.0.1:${s.port}/`;
+let ok = false;
+try {
+  // A client that offers no foxglove subprotocol is refused.
+  const bare = new WebSocket(url);
+  const bareResult = await new Promise((resolve) => {
+    bare.on("open", () => resolve("open"));
+    bare.on("error", () => resolve("refused"));
+    bare.on("unexpected-response", () => resolve("refused"));
+  });
+  check(bareResult === "refused", `a client without the foxglove subprotocol was accepted (${bareResult})`);
+
+  const a = new Client(WebSocket, url);
+  await a.opened;
+  check(a.ws.protocol === "foxglove.websocket.v1", `subprotocol selected: '${a.ws.protocol}'`);
+  await waitFor(() => a.find((j) => j.op === "serverInfo"), "serverInfo");
+  const info = a.json[0];
+  check(info.op === "serverInfo", `the first message is ${info.op}, not serverInfo`);
+  for (const cap of ["parameters", "parametersSubscribe", "services"]) {
+    check(info.capabilities.includes(cap), `serverInfo lacks capability ${cap}: ${JSON.stringify(info.capabilities)}`);
+  }
+  const services = await (async () => {
+    await waitFor(() => a.find((j) => j.op === "advertiseServices"), "advertiseServices");
+    return a.find((j) => j.op === "advertiseServices").services;
+  })();
+  const serviceId = (name) => services.find((x) => x.name === name)?.id;
+  for (const n of ["recording/start", "recording/stop", "path/save", "mcap/start", "mcap/stop"]) {
+    check(serviceId(n) !== undefined, `service ${n} not advertised`);
+  }
+
+  // Every topic of the live session, as cdr with its IDL.
+  const cdrTopics = ["hpt/vision/complex_image_vga", "hpt/vision/blobs", "hpt/vision/tob_state", "hpt/robot/state",
+                     "hpt/vision/extractor_settings_applied", "hpt/teach/controller_settings_applied",
+                     "hpt/teach/controller_status", "hpt/robot/screw", "hpt/teach/path_point"];
+  await waitFor(() => cdrTopics.every((t) => a.channel(t)), `advertisements of ${cdrTopics.join(", ")}`);
+  const readers = new Map();
+  for (const c of a.channels.values()) {
+    if (c.encoding === "json") continue;
+    check(c.encoding === "cdr" && c.schemaEncoding === "omgidl", `${c.topic}: ${c.encoding}/${c.schemaEncoding}`);
+    check(c.topic.startsWith("hpt/"), `a cdr channel outside hpt/: ${c.topic}`);
+    const short = c.schemaName.split("::").pop();
+    check(c.schema.includes(`struct ${short}`), `${c.topic}: the schema does not define ${short}`);
+    readers.set(c.id, new omgidlSer.MessageReader(c.schemaName, omgidlParser.parseIDL(c.schema)));
+  }
+  for (const t of ["hpt_console/image", "hpt_console/blobs", "hpt_console/frames", "hpt_console/taught_path",
+                   "hpt_console/state"]) {
+    const c = a.channel(t);
+    check(c && c.encoding === "json" && c.schemaEncoding === "jsonschema", `derived channel ${t}: ${JSON.stringify(c)}`);
+    JSON.parse(c.schema);
+  }
+  check(a.channel("hpt_console/image").schemaName === "foxglove.RawImage", "image schema name");
+  check(a.channel("hpt_console/blobs").schemaName === "foxglove.ImageAnnotations", "blobs schema name");
+  check(a.channel("hpt_console/frames").schemaName === "foxglove.FrameTransforms", "frames schema name");
+  check(a.channel("hpt_console/taught_path").schemaName === "foxglove.SceneUpdate", "path schema name");
+
+  // Bad input, each answered by an error status; nothing breaks.
+  const statusCount = () => a.json.filter((j) => j.op === "status" && j.level === 2).length;
+  const expectStatus = async (send, pattern, what) => {
+    const before = statusCount();
+    send();
+    await waitFor(() => statusCount() > before, `an error status for ${what}`);
+    const st = a.json.filter((j) => j.op === "status" && j.level === 2).at(-1);
+    check(pattern.test(st.message), `${what}: status '${st.message}' does not match ${pattern}`);
+  };
+  await expectStatus(() => a.send("{not json"), /not JSON at byte/, "malformed JSON");
+  await expectStatus(() => a.send({ op: "frobnicate" }), /op 'frobnicate' is not supported/, "an unknown op");
+  await expectStatus(() => a.send({ op: "subscribe", subscriptions: [{ id: 900, channelId: 99999 }] }),
+                     /channel 99999 is not advertised/, "an unknown channel");
+  await expectStatus(() => a.send({ op: "subscribe", subscriptions: [{ id: -1, channelId: 1 }] }),
+                     /subscriptions\[0\]\.id: -1 is not an unsigned 32-bit integer/, "a negative id");
+  await expectStatus(() => a.send(JSON.stringify({ op: "getParameters", pad: "x".repeat(2 << 20) })),
+                     /more than 1048576 bytes/, "an oversized message");
+  await expectStatus(() => a.ws.send(Buffer.from([0x02, 1, 0, 0])), /needs at least 13/, "a short binary frame");
+
+  // Subscribe to every channel; every CDR message decodes from its schema.
+  for (const c of a.channels.values()) a.subscribe(c.id);
+  await waitFor(() => ["hpt/vision/complex_image_vga", "hpt/vision/blobs", "hpt/vision/tob_state", "hpt/robot/state",
+                       "hpt_console/image", "hpt_console/blobs", "hpt_console/frames", "hpt_console/state"]
+                        .every((t) => a.count(t) >= 3), "messages on the live channels");
+  let decoded = 0;
+  for (const c of a.channels.values()) {
+    if (c.encoding !== "cdr") continue;
+    for (const m of a.data.get(a.subOf.get(c.id)) ?? []) {
+      readers.get(c.id).readMessage(m.payload);
+      ++decoded;
+    }
+  }
+  const img = readers.get(a.channel("hpt/vision/complex_image_vga").id).readMessage(a.last("hpt/vision/complex_image_vga").payload);
+  check(img.width === 640 && img.height === 480 && img.data.length === 307200, `image ${img.width}x${img.height}`);
+  const blobs = readers.get(a.channel("hpt/vision/blobs").id).readMessage(a.last("hpt/vision/blobs").payload);
+  check(blobs.blobs.length === 6, `${blobs.blobs.length} blobs, not 6`);
+  const tob = readers.get(a.channel("hpt/vision/tob_state").id).readMessage(a.last("hpt/vision/tob_state").payload);
+  check(tob.sources_seen === 3 && tob.status === 1, `TOB status ${tob.status}, ${tob.sources_seen} sources`);
+  check(Math.abs(tob.c_g.z_mm - 620) < 2, `TOB z in C ${tob.c_g.z_mm} mm, not 620`);
+  const raw = JSON.parse(a.last("hpt_console/image").payload.toString());
+  check(raw.encoding === "mono8" && raw.width === 640 && Buffer.from(raw.data, "base64").length === 307200,
+        "foxglove.RawImage: mono8 640x480 with 307200 bytes");
+  const ann = JSON.parse(a.last("hpt_console/blobs").payload.toString());
+  check(ann.circles.length === 6 && ann.texts.map((x) => x.text).sort().join() === "L1,L2,L3,R1,R2,R3",
+        `annotations: ${ann.circles.length} circles, labels ${ann.texts.map((x) => x.text)}`);
+  const frames = JSON.parse(a.last("hpt_console/frames").payload.toString());
+  check(frames.transforms.some((x) => x.parent_frame_id === "W" && x.child_frame_id === "G"), "no W->G transform");
+  console.log(`decoded ${decoded} CDR messages on ${readers.size} channels; image 640x480, 6 blobs, TOB z ${tob.c_g.z_mm.toFixed(2)} mm`);
+
+  // Parameters: read back from the components.
+  const paramReply = async (msg) => {
+    a.send(msg);
+    await waitFor(() => a.find((j) => j.op === "parameterValues" && j.id === msg.id), `parameterValues ${msg.id}`);
+    return Object.fromEntries(a.find((j) => j.op === "parameterValues" && j.id === msg.id).parameters.map((p) => [p.name, p.value]));
+  };
+  await waitFor(() => true, "");
+  let p = await paramReply({ op: "getParameters", parameterNames: [], id: "g1" });
+  check(p["extractor.threshold_dn"] === 128 && p["pbvs.zcamera_offset_mm"] === 600 && p["path.record"] === false,
+        `initial parameters ${JSON.stringify(p)}`);
+  // Out of range: refused, nothing applied (the in-range value of the same request included).
+  await expectStatus(() => a.send({ op: "setParameters", id: "bad", parameters: [
+    { name: "pbvs.zcamera_offset_mm", value: 500 }, { name: "extractor.threshold_dn", value: 300 }] }),
+                     /extractor\.threshold_dn: 300 is outside \[0, 255\]/, "a threshold out of range");
+  await expectStatus(() => a.send({ op: "setParameters", parameters: [{ name: "nope", value: 1 }] }),
+                     /no parameter 'nope'/, "an unknown parameter");
+  p = await paramReply({ op: "getParameters", parameterNames: ["extractor.threshold_dn", "pbvs.zcamera_offset_mm"], id: "g2" });
+  check(p["extractor.threshold_dn"] === 128 && p["pbvs.zcamera_offset_mm"] === 600, `after refusals ${JSON.stringify(p)}`);
+
+  // A threshold above every disc's peak: the extractor reports it and finds no blob.
+  p = await paramReply({ op: "setParameters", id: "s1", parameters: [{ name: "extractor.threshold_dn", value: 255 }] });
+  check(p["extractor.threshold_dn"] === 255, `threshold read back ${p["extractor.threshold_dn"]}`);
+  const appliedId = a.channel("hpt/vision/extractor_settings_applied").id;
+  const lastApplied = () => readers.get(appliedId).readMessage(a.last("hpt/vision/extractor_settings_applied").payload);
+  await waitFor(() => a.last("hpt/vision/extractor_settings_applied") && lastApplied().threshold_dn === 255,
+                "the extractor's report of threshold 255 on its channel");
+  const applied = lastApplied();
+  check(applied.threshold_dn === 255 && applied.refused === "",
+        `the component's report: threshold ${applied.threshold_dn}, refused '${applied.refused}'`);
+  const emptyAfter = a.count("hpt/vision/blobs");
+  await waitFor(() => a.count("hpt/vision/blobs") > emptyAfter + 3, "blob sets after the change");
+  const none = readers.get(a.channel("hpt/vision/blobs").id).readMessage(a.last("hpt/vision/blobs").payload);
+  check(none.blobs.length === 0, `${none.blobs.length} blobs at threshold 255`);
+  p = await paramReply({ op: "setParameters", id: "s2", parameters: [{ name: "extractor.threshold_dn", value: 128 },
+                                                                     { name: "pbvs.zcamera_offset_mm", value: 550 }] });
+  check(p["extractor.threshold_dn"] === 128 && p["pbvs.zcamera_offset_mm"] === 550, `read back ${JSON.stringify(p)}`);
+  const back = a.count("hpt/vision/blobs");
+  await waitFor(() => a.count("hpt/vision/blobs") > back + 3, "blob sets after restoring");
+  const six = readers.get(a.channel("hpt/vision/blobs").id).readMessage(a.last("hpt/vision/blobs").payload);
+  check(six.blobs.length === 6, `${six.blobs.length} blobs at threshold 128`);
+  console.log("threshold 255 -> 0 blobs, 128 -> 6 blobs; zcamera offset 600 -> 550 mm, each read back from the components");
+
+  // Services: start recording, path points arrive, save them.
+  a.callService(serviceId("recording/start"), 1, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 1) ||
+                      a.find((j) => j.op === "serviceCallFailure" && j.callId === 1), "recording/start's answer");
+  check(a.serviceResponses.some((r) => r.callId === 1 && JSON.parse(r.payload).ok), "recording/start failed");
+  await waitFor(() => a.count("hpt/teach/path_point") >= 5, "path points while recording");
+  const pp = readers.get(a.channel("hpt/teach/path_point").id).readMessage(a.last("hpt/teach/path_point").payload);
+  check(pp.frames_used === 3, `a path point of ${pp.frames_used} frames (delay 3)`);
+  await waitFor(() => JSON.parse(a.last("hpt_console/taught_path").payload.toString()).entities[0].lines[0].points.length >= 5,
+                "the taught path's line");
+  a.callService(serviceId("recording/stop"), 2, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 2), "recording/stop's answer");
+  p = await paramReply({ op: "getParameters", parameterNames: ["path.record"], id: "g3" });
+  check(p["path.record"] === false, "recording still on after recording/stop");
+  a.callService(serviceId("path/save"), 3, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 3) ||
+                      a.find((j) => j.op === "serviceCallFailure" && j.callId === 3), "path/save's answer");
+  const saved = a.serviceResponses.find((r) => r.callId === 3);
+  check(saved && JSON.parse(saved.payload).ok, `path/save: ${JSON.stringify(a.find((j) => j.op === "serviceCallFailure"))}`);
+  const csv = fs.readFileSync(path.join(artifacts, "saved", "taught_path.csv"), "utf8").trim().split("\n");
+  check(csv.filter((l) => /^[0-9]/.test(l)).length >= 5, `saved CSV has ${csv.length} lines`);
+  a.callService(serviceId("mcap/start"), 4, { path: "/tmp/x.mcap" });
+  await waitFor(() => a.find((j) => j.op === "serviceCallFailure" && j.callId === 4), "mcap/start's refusal");
+  check(/no recorder listens/.test(a.find((j) => j.op === "serviceCallFailure" && j.callId === 4).message),
+        "mcap/start without a recorder");
+  console.log(`recording: ${a.count("hpt/teach/path_point")} path points; saved ${csv.length - 1} CSV lines`);
+
+  // A slow client: B subscribes to the images and stops reading; A keeps receiving.
+  const b = new Client(WebSocket, url);
+  await b.opened;
+  await waitFor(() => b.channel("hpt/vision/complex_image_vga") && b.channel("hpt_console/image"), "B's advertisements");
+  b.subscribe(b.channel("hpt/vision/complex_image_vga").id);
+  b.subscribe(b.channel("hpt_console/image").id);
+  await waitFor(() => b.count("hpt/vision/complex_image_vga") >= 2, "B's first images");
+  b.ws._socket.pause();
+  const statsBefore = await httpJson(s.port, "/api/stats");
+  const aBefore = a.count("hpt/vision/complex_image_vga");
+  const sentBefore = statsBefore.bridge.images;
+  await waitFor(() => a.count("hpt/vision/complex_image_vga") >= aBefore + 60, "A's images while B is stalled", 30000);
+  const statsDuring = await httpJson(s.port, "/api/stats");
+  const bStats = statsDuring.connections.find((c) => c.subscriptions === 2);
+  check(bStats && bStats.dropped_images > 0, `the stalled client dropped no image: ${JSON.stringify(statsDuring.connections)}`);
+  const aGot = a.count("hpt/vision/complex_image_vga") - aBefore;
+  const published = statsDuring.bridge.images - sentBefore;
+  check(aGot >= published / 2, `A got ${aGot} of ${published} images while B stalled`);
+  console.log(`stalled client: ${bStats.dropped_images} images dropped for it; the other got ${aGot} of ${published}`);
+  b.ws._socket.resume();
+  const bAt = b.count("hpt/vision/complex_image_vga");
+  await waitFor(() => b.count("hpt/vision/complex_image_vga") > bAt + 5, "B's images after it reads again", 30000);
+  // Killed mid-frame: the console carries on.
+  b.ws._socket.destroy();
+  await waitFor(() => true, "");
+  const aAfterKill = a.count("hpt/vision/complex_image_vga");
+  await waitFor(() => a.count("hpt/vision/complex_image_vga") > aAfterKill + 10, "A's images after B was killed");
+  const statsAfter = await httpJson(s.port, "/api/stats");
+  await waitFor(() => true, "");
+  check(statsAfter.connections.length >= 1, "A's connection is gone");
+  a.ws.close();
+  ok = true;
+} finally {
+  const c = await stopSession(s);
+  fs.writeFileSync(path.join(artifacts, "protocol_console.log"), s.consoleProc.out);
+  fs.writeFileSync(path.join(artifacts, "protocol_session.log"), s.session.out);
+  if (ok) {
+    check(c.code === 0, `hpt_console exited ${c.code} (${c.signal}): ${s.consoleProc.out}`);
+    console.log(s.consoleProc.out.trim().split("\n").at(-1));
+    console.log("PASS");
+  } else {
+    console.error(s.consoleProc.out);
+  }
+}
