@@ -214,8 +214,8 @@ void ConsoleBridge::Attach(ConsoleServer* server) {
   ch_image_ = json_channel("hpt_console/image", "foxglove.RawImage", kRawImageSchema, true);
   ch_blobs_ = json_channel("hpt_console/blobs", "foxglove.ImageAnnotations", kImageAnnotationsSchema, false);
   ch_frames_ = json_channel("hpt_console/frames", "foxglove.FrameTransforms", kFrameTransformsSchema, false);
-  ch_path_ = json_channel("hpt_console/taught_path", "foxglove.SceneUpdate", kSceneUpdateSchema, true);
-  ch_state_ = json_channel("hpt_console/state", "hpt_console.State", kStateSchema, true);
+  ch_path_ = json_channel("hpt_console/taught_path", "foxglove.SceneUpdate", kSceneUpdateSchema, false);
+  ch_state_ = json_channel("hpt_console/state", "hpt_console.State", kStateSchema, false);
   const std::string trigger_request = R"({"type":"object","properties":{}})";
   const std::string trigger_response =
       R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})";

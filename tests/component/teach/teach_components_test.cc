@@ -90,6 +90,46 @@ TEST(BlobExtractorComponentTest, ComplexImageInGivesSixBlobsOutWithTheImageStamp
   h.ShutdownComponents();
 }
 
+TEST(BlobExtractorComponentTest, LiveSettingsAreAppliedOrRefusedAndReportedBack) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  auto* comp = h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{});
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::ExtractorSettings> applied;
+  auto sub = h.Collect(framework::topics::kExtractorSettingsApplied, applied);
+  auto pub = h.Writer<msg::ExtractorSettings>(framework::topics::kExtractorSettings);
+  ASSERT_TRUE(AllMatched(pub, sub));
+  // The report of Activate() (transient local): the config's settings, no request answered.
+  ASSERT_TRUE(applied.WaitFor(1));
+  EXPECT_EQ(applied.samples()[0].header().seq(), 0u);
+  EXPECT_EQ(applied.samples()[0].threshold_dn(), 128);
+
+  msg::ExtractorSettings req;
+  req.header().seq(1);
+  req.threshold_dn(300);
+  req.invert(true);
+  ASSERT_TRUE((*pub)->Publish(req));
+  ASSERT_TRUE(applied.WaitFor(2));
+  const msg::ExtractorSettings refused = applied.samples()[1];
+  EXPECT_EQ(refused.header().seq(), 1u);
+  EXPECT_EQ(refused.threshold_dn(), 128) << "nothing of a refused request is applied";
+  EXPECT_FALSE(refused.invert());
+  EXPECT_NE(refused.refused().to_string().find("threshold_dn"), std::string::npos) << refused.refused().to_string();
+
+  req.header().seq(2);
+  req.threshold_dn(200);
+  ASSERT_TRUE((*pub)->Publish(req));
+  ASSERT_TRUE(applied.WaitFor(3));
+  const msg::ExtractorSettings ok = applied.samples()[2];
+  EXPECT_EQ(ok.header().seq(), 2u);
+  EXPECT_EQ(ok.threshold_dn(), 200);
+  EXPECT_TRUE(ok.invert());
+  EXPECT_EQ(ok.refused().to_string(), "");
+  EXPECT_EQ(comp->extractor_config().threshold_dn, 200);
+  EXPECT_TRUE(comp->extractor_config().invert);
+  h.ShutdownComponents();
+}
+
 TEST(BlobExtractorComponentTest, SxgaConfigListensToTheSxgaImageTopic) {
   ComponentHarness h("teach");
   ASSERT_TRUE(h.ok());
