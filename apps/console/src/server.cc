@@ -40,7 +40,8 @@ struct ConsoleServer::Connection {
   std::mutex m;  // everything below
   std::condition_variable cv;
   bool closed = false;
-  std::deque<Item> queue;
+  std::deque<Item> control;  // JSON messages and service responses: sent before any data
+  std::deque<Item> queue;    // message data of the other channels
   std::size_t queued_bytes = 0;
   std::map<std::uint32_t, Item> latest;  // by channel
   std::uint32_t last_latest_channel = 0;
@@ -64,10 +65,15 @@ struct ConsoleServer::Connection {
     }
     cv.notify_one();
   }
-  void EnqueueText(std::string text, std::size_t limit) {
+  // Control messages are few and small; they are never dropped.
+  void EnqueueControl(Item item) {
+    control.push_back(std::move(item));
+    cv.notify_one();
+  }
+  void EnqueueText(std::string text, std::size_t) {
     Item i;
     i.text = std::move(text);
-    Enqueue(std::move(i), limit);
+    EnqueueControl(std::move(i));
   }
 
   void SendLoop() {
@@ -76,10 +82,13 @@ struct ConsoleServer::Connection {
       Item item;
       {
         std::unique_lock<std::mutex> lock(m);
-        cv.wait(lock, [&] { return closed || !queue.empty() || !latest.empty(); });
+        cv.wait(lock, [&] { return closed || !control.empty() || !queue.empty() || !latest.empty(); });
         if (closed) return;
         const bool take_latest = !latest.empty() && (queue.empty() || burst >= kQueueBurst);
-        if (take_latest) {
+        if (!control.empty()) {
+          item = std::move(control.front());
+          control.pop_front();
+        } else if (take_latest) {
           auto it = latest.upper_bound(last_latest_channel);
           if (it == latest.end()) it = latest.begin();
           last_latest_channel = it->first;
@@ -389,7 +398,7 @@ void ConsoleServer::HandleBinary(Connection& c, const std::vector<std::uint8_t>&
   Connection::Item item;
   item.binary = ServiceCallResponseFrame(call->service_id, call->call_id, "json", *response);
   std::lock_guard<std::mutex> cl(c.m);
-  c.Enqueue(std::move(item), options_.queue_bytes);
+  c.EnqueueControl(std::move(item));
 }
 
 std::uint32_t ConsoleServer::AddChannel(Channel channel) {

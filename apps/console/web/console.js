@@ -32,7 +32,10 @@ function connect() {
 
 function send(obj) { state.ws.send(JSON.stringify(obj)); }
 
-const wanted = ["hpt_console/image", "hpt_console/blobs", "hpt_console/state", "hpt_console/taught_path"];
+// The image comes as the grabber's own CDR bytes (no JSON, no base64): ComplexImageVga is plain,
+// so its pixels sit at a fixed place (4-byte encapsulation, Header 24 bytes, width, height,
+// encoding, exposure_us: 16 bytes, then width * height bytes), little endian.
+const wanted = ["hpt/vision/complex_image_vga", "hpt_console/blobs", "hpt_console/state", "hpt_console/taught_path"];
 
 function onJson(m) {
   switch (m.op) {
@@ -77,9 +80,19 @@ function onBinary(buf) {
   }
   if (op !== 0x01) return;
   const topic = state.subs.get(v.getUint32(1, true));
+  if (topic === "hpt/vision/complex_image_vga") {
+    if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); return; }
+    const width = v.getUint32(13 + 28, true), height = v.getUint32(13 + 32, true);
+    state.image = { width, height, pixels: new Uint8Array(buf, 13 + 44, width * height) };
+    if (!state.drawPending) {
+      state.drawPending = true;
+      requestAnimationFrame(() => { state.drawPending = false; drawImage(); state.shown.push(performance.now()); });
+    }
+    return;
+  }
   const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 13)));
-  if (topic === "hpt_console/image") { state.image = msg; drawImage(); state.shown.push(performance.now()); }
-  else if (topic === "hpt_console/blobs") { state.blobs = msg; drawImage(); }
+  if (topic === "hpt_console/image") return;
+  else if (topic === "hpt_console/blobs") { state.blobs = msg; }
   else if (topic === "hpt_console/state") showState(msg);
   else if (topic === "hpt_console/taught_path") {
     state.path = msg.entities[0].lines[0].points.map((p) => [p.x * 1000, p.y * 1000, p.z * 1000]);
@@ -97,9 +110,9 @@ function drawImage() {
       c.width = im.width; c.height = im.height;
       imageData = g.createImageData(im.width, im.height);
     }
-    const bin = atob(im.data), px = imageData.data;
-    for (let i = 0, j = 0; i < bin.length; ++i, j += 4) {
-      const y = bin.charCodeAt(i);
+    const src = im.pixels, px = imageData.data;
+    for (let i = 0, j = 0; i < src.length; ++i, j += 4) {
+      const y = src[i];
       px[j] = px[j + 1] = px[j + 2] = y; px[j + 3] = 255;
     }
     g.putImageData(imageData, 0, 0);

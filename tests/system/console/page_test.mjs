@@ -74,7 +74,7 @@ try {
     return n;
   });
   check(drawn > 20, `the path plot has ${drawn} path-coloured pixels`);
-  await page.screenshot({ path: path.join(artifacts, "console.png") });
+  await page.screenshot({ path: path.join(artifacts, "console.png"), fullPage: true });
   check(errors.length === 0, `page errors: ${errors.join("; ")}`);
   console.log(`page: 6 blobs labelled ${await text("#blob-labels")}, mode '${mode}', threshold 255 -> 0 blobs, ` +
               `${await text("#points")} path points, ${await text("#fps")} fps, dropped ${await text("#dropped")}`);

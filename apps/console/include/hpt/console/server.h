@@ -8,8 +8,10 @@
 /// slows its own sender. Publish() (called on DDS listener threads) never blocks on a socket: it
 /// appends to each subscribed connection's queue under that connection's mutex and returns.
 /// Latest-only channels (images) keep one undelivered message per connection: a newer one
-/// replaces it and the replaced one is counted as dropped. Other messages queue up to
-/// `queue_bytes` per connection; beyond that the oldest is dropped and counted.
+/// replaces it and the replaced one is counted as dropped. Other message data queues up to
+/// `queue_bytes` per connection; beyond that the oldest is dropped and counted. JSON messages
+/// (status, parameter values, advertisements) and service responses go ahead of all data and are
+/// never dropped.
 ///
 /// Errors: a malformed client message gets a status message (level 2) naming what is wrong and
 /// changes nothing; the connection stays open. A subscription to an unknown channel or with an
@@ -53,8 +55,8 @@ struct ServerOptions {
   int port = 8765;
   /// Folder of the page (index.html, console.js, ...).
   std::string web_root;
-  /// Per connection: bytes of queued non-image messages before the oldest is dropped.
-  std::size_t queue_bytes = 16u << 20;
+  /// Per connection: bytes of queued message data (not images) before the oldest is dropped.
+  std::size_t queue_bytes = 4u << 20;
   /// Largest client message accepted, bytes; a longer one is refused with a status message.
   std::size_t max_client_message_bytes = 1u << 20;
   /// civetweb worker threads (each open WebSocket holds one).
