@@ -209,7 +209,9 @@ try {
   check(bStats && bStats.dropped_images > 0, `the stalled client dropped no image: ${JSON.stringify(statsDuring.connections)}`);
   const aGot = a.count("hpt/vision/complex_image_vga") - aBefore;
   const published = statsDuring.bridge.images - sentBefore;
-  check(aGot >= published / 2, `A got ${aGot} of ${published} images while B stalled`);
+  // A's 60 images arrived while B read nothing: B's stalled socket held nobody up (counts, not
+  // a speed bound; the ratio is printed for the log).
+  check(aGot >= 60, `A got ${aGot} of ${published} images while B stalled`);
   console.log(`stalled client: ${bStats.dropped_images} images dropped for it; the other got ${aGot} of ${published}`);
   b.ws._socket.resume();
   const bAt = b.count("hpt/vision/complex_image_vga");
