@@ -164,6 +164,23 @@ constexpr std::uint32_t kSavePath = 3;
 constexpr std::uint32_t kMcapStart = 4;
 constexpr std::uint32_t kMcapStop = 5;
 
+// As recorder::DecodeCdr, into a heap object (for the large image types).
+template <typename T>
+Expected<std::unique_ptr<T>> DecodeOnHeap(std::span<const std::uint8_t> cdr, const std::string& type_name) {
+  std::vector<char> copy(cdr.begin(), cdr.end());
+  eprosima::fastcdr::FastBuffer fb(copy.data(), copy.size());
+  eprosima::fastcdr::Cdr de(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  auto sample = std::make_unique<T>();
+  try {
+    de.read_encapsulation();
+    sample->deserialize(de);
+  } catch (const eprosima::fastcdr::exception::Exception& e) {
+    return MakeError(ErrorCode::kProtocolError, "a " + std::to_string(cdr.size()) + "-byte payload is not a valid " +
+                                                    type_name + ": " + e.what());
+  }
+  return sample;
+}
+
 }  // namespace
 
 Status BridgeConfig::Validate() const {
@@ -330,8 +347,6 @@ void ConsoleBridge::Poll() {
 
 void ConsoleBridge::Subscribe(const framework::DiscoveredEndpoint& e) {
   if (!filter_.Accepts(e.topic_name)) return;
-  // The console's own request writers: what they send is what the components report back.
-  if (e.participant_name == participant_->config().name) return;
   const std::string& sfx = config_.topic_suffix;
   if (!sfx.empty() && (e.topic_name.size() < sfx.size() ||
                        e.topic_name.compare(e.topic_name.size() - sfx.size(), std::string::npos, sfx) != 0)) {
@@ -400,9 +415,11 @@ void ConsoleBridge::OnSample(Forward* f, std::span<const std::uint8_t> cdr, cons
   const std::string& type = f->type_name;
   const std::string& topic = f->base;
   if (type == "hpt::msg::ComplexImageVga") {
-    auto m = recorder::DecodeCdr<msg::ComplexImageVga>(cdr, type);
+    // 300 KB: decoded on the heap, never in this frame (a handler may run on a thread with a
+    // small stack, such as a civetweb worker's when a sample is delivered inside a write).
+    auto m = DecodeOnHeap<msg::ComplexImageVga>(cdr, type);
     if (!m) return fail(m.error());
-    OnImage(*m, now);
+    OnImage(**m, now);
   } else if (type == "hpt::msg::BlobSet") {
     auto m = recorder::DecodeCdr<msg::BlobSet>(cdr, type);
     if (!m) return fail(m.error());
