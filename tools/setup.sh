@@ -13,6 +13,7 @@ packages=(
   iproute2
   libssl-dev openssl
   libaravis-dev aravis-tools libusb-1.0-0-dev   # libusb: named by aravis-0.8.pc
+  libcivetweb-dev nlohmann-json3-dev
 )
 
 missing=()
@@ -39,14 +40,19 @@ fi
 
 if [ "${1:-}" = "--with-test-tools" ]; then
   here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-  js="$here/tests/system/mcap_js"
-  if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/@mcap/core" ]; then
-    echo "setup: installing the npm test tools in $js"
-    (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
-  fi
-  js="$here/tests/system/weld_job_js"
-  if [ -f "$js/package.json" ] && [ ! -d "$js/node_modules/ajv" ]; then
-    echo "setup: installing the npm test tools in $js"
-    (cd "$js" && npm ci --no-audit --no-fund --loglevel=error)
+  # Each JavaScript test folder installs its npm test tools once (package-lock.json pins them).
+  for js in mcap_js:@mcap/core weld_job_js:ajv console:playwright-core; do
+    dir="$here/tests/system/${js%%:*}"
+    if [ -f "$dir/package.json" ] && [ ! -d "$dir/node_modules/${js#*:}" ]; then
+      echo "setup: installing the npm test tools in $dir"
+      (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+    fi
+  done
+  # The console's browser tests drive Debian's chromium through playwright-core (no browser download).
+  if ! dpkg-query -W -f='${Status}' chromium 2>/dev/null | grep -q "install ok installed"; then
+    echo "setup: installing chromium for the console's browser tests"
+    SUDO=""
+    if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends chromium
   fi
 fi
