@@ -442,7 +442,7 @@ int Teach(Client& c, const std::filesystem::path& out) {
     }
     if (reacquiring && c.watch.tracked_streak() >= ss.resume_cycles) {
       reacquiring = false;
-      c.store->EndBreak();
+      c.store->EndBreak(hpt::path_store::BreakReason::kLinkLost);
       ++segment;
       std::printf("client: TOB re-acquired (%d statuses tracking under %.1f mm): recording resumed in segment %d\n",
                   ss.resume_cycles, ss.resume_error_mm, segment);

@@ -64,7 +64,7 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
                                            t::kPathSetPoint, [self](const msg::PathSetPoint& s, const SampleMeta&) {
                                              const TimeNs rx = MonotonicNowNs();
                                              std::lock_guard<std::mutex> lock(self->mu_);
-                                             self->data_.set_points.push_back({rx, s.index()});
+                                             self->data_.set_points.push_back({rx, s.index(), s.move()});
                                            }));
   // The robot host's clock. Optional: a participant whose role may not ask (a secured viewer)
   // reports the stamps as they are.

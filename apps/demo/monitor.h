@@ -73,6 +73,7 @@ struct PathPointSample {
 struct SetPointSample {
   TimeNs rx_ns = 0;
   std::uint32_t index = 0;
+  std::uint32_t move = 0;  ///< msg::kMove*: weld, transit between segments, hold
 };
 
 /// Everything observed.

@@ -55,6 +55,16 @@ std::optional<TimeNs> TriggerOf(const std::vector<TimeNs>& status, TimeNs captur
   return *it;
 }
 
+// The number of breaks of each reason, in the order of EnumNames.
+std::vector<std::pair<std::string, int>> BreaksPerReason(const std::vector<path_store::PathBreak>& breaks) {
+  std::vector<std::pair<std::string, int>> out;
+  for (const auto& e : EnumNames(path_store::BreakReason{})) {
+    const auto n = std::count_if(breaks.begin(), breaks.end(), [&](const auto& b) { return b.reason == e.value; });
+    out.emplace_back(std::string(e.name), static_cast<int>(n));
+  }
+  return out;
+}
+
 }  // namespace
 
 DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles) {
@@ -130,6 +140,15 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       r.truth = truth_of_taught;
       r.taught_with_truth = taught_with_truth;
       r.truth_arc_mm = arc_with_truth;
+    }
+  }
+  for (const auto& sp : d.set_points) {
+    if (sp.move == msg::kMoveTransit) {
+      ++r.set_points_transit;
+    } else if (sp.move == msg::kMoveHold) {
+      ++r.set_points_hold;
+    } else {
+      ++r.set_points_weld;
     }
   }
   // Played back: the tool path from the first set point on.
@@ -409,6 +428,8 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     look.b = 0, look.g = 0, look.r = 230;
     if (e.value == path_store::BreakReason::kTobLost) look.g = 140;
     if (e.value == path_store::BreakReason::kEnd) look.b = 120, look.r = 120;
+    if (e.value == path_store::BreakReason::kOperatorStop) look.b = 200, look.r = 0;
+    if (e.value == path_store::BreakReason::kReachLimit) look.b = 200, look.r = 160;
     look.style = LineStyle::kNone;
     look.marker_radius_px = 6;
     add(ends, ends_arc, "break: " + std::string(e.name), look);
@@ -463,6 +484,9 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "have_playback " << (r.have_playback ? 1 : 0) << "\n"
     << "played_max_deviation_mm " << r.played_max_deviation_mm << "\n"
     << "played_rms_deviation_mm " << r.played_rms_deviation_mm << "\n"
+    << "set_points_weld " << r.set_points_weld << "\n"
+    << "set_points_transit " << r.set_points_transit << "\n"
+    << "set_points_hold " << r.set_points_hold << "\n"
     << "latency_correction_p50_ms " << r.capture_to_correction.p50 << "\n"
     << "latency_correction_p99_ms " << r.capture_to_correction.p99 << "\n"
     << "same_cycle_corrections " << r.same_cycle_corrections << "\n"
@@ -477,12 +501,9 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     << "limit_cycles " << r.limit_cycles << "\n"
     << "lost_states " << r.lost_states << "\n"
     << "segments " << r.segments << "\n"
-    << "breaks " << r.breaks.size() << "\n"
-    << "link_lost_breaks "
-    << std::count_if(r.breaks.begin(), r.breaks.end(),
-                     [](const path_store::PathBreak& b) { return b.reason == path_store::BreakReason::kLinkLost; })
-    << "\n"
-    << "max_segment_step_mm " << r.max_segment_step_mm << "\n"
+    << "breaks " << r.breaks.size() << "\n";
+  for (const auto& [reason, n] : BreaksPerReason(r.breaks)) m << reason << "_breaks " << n << "\n";
+  m << "max_segment_step_mm " << r.max_segment_step_mm << "\n"
     << "median_step_mm " << r.median_step_mm << "\n";
   if (r.have_truth) axis("taught", r.taught_vs_truth);
   if (r.have_playback) axis("played", r.played_vs_taught);
@@ -498,8 +519,13 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   std::snprintf(buf, sizeof(buf), "taught: %zu vectors of the %s, %zu with all three sources seen\n", r.taught_points,
                 frame.c_str(), r.points_with_three_sources);
   s << buf;
-  std::snprintf(buf, sizeof(buf), "segments: %d, breaks: %zu; vector spacing within a segment median %.2f mm, max %.2f mm\n",
-                r.segments, r.breaks.size(), r.median_step_mm, r.max_segment_step_mm);
+  std::string per_reason;
+  for (const auto& [reason, n] : BreaksPerReason(r.breaks)) {
+    if (n > 0) per_reason += (per_reason.empty() ? " (" : ", ") + reason + " " + std::to_string(n);
+  }
+  if (!per_reason.empty()) per_reason += ")";
+  std::snprintf(buf, sizeof(buf), "segments: %d, breaks: %zu%s; vector spacing within a segment median %.2f mm, max %.2f mm\n",
+                r.segments, r.breaks.size(), per_reason.c_str(), r.median_step_mm, r.max_segment_step_mm);
   s << buf;
   for (std::size_t i = 0; i < r.breaks.size(); ++i) {
     const auto& b = r.breaks[i];
@@ -516,8 +542,11 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     s << buf;
   }
   if (r.have_playback) {
-    std::snprintf(buf, sizeof(buf), "played back vs taught: position deviation RMS %.3f mm, max %.3f mm\n",
-                  r.played_rms_deviation_mm, r.played_max_deviation_mm);
+    std::snprintf(buf, sizeof(buf),
+                  "played back vs taught: position deviation RMS %.3f mm, max %.3f mm; set points: %zu weld, %zu transit, "
+                  "%zu hold\n",
+                  r.played_rms_deviation_mm, r.played_max_deviation_mm, r.set_points_weld, r.set_points_transit,
+                  r.set_points_hold);
     s << buf;
   }
   std::snprintf(buf, sizeof(buf),

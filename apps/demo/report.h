@@ -30,10 +30,10 @@
 /// (alter_adapter.h), so an image normally reaches the arm in the same cycle; the share of such
 /// same-cycle answers is reported. The line then takes 9.90 ms more to carry it at 38 400 bps.
 ///
-/// Breaks. The taught path's segments and breaks (path.h) are listed in the summary (reason,
-/// times, the distance the gap spans) and counted in metrics.txt (segments, breaks,
-/// link_lost_breaks, and the largest and median spacing of consecutive vectors inside one
-/// segment); the plots draw each segment's line apart, with a ring marker at both ends of a gap.
+/// Breaks. The taught path's segments and breaks (path.h) are listed in the summary (the
+/// segment count, the count per reason, then each break's reason, times and the distance the
+/// gap spans) and counted in metrics.txt (segments, breaks, <reason>_breaks for every reason,
+/// and the largest and median spacing of consecutive vectors inside one segment); the plots draw each segment's line apart, with a ring marker at both ends of a gap.
 
 #include <filesystem>
 #include <optional>
@@ -75,6 +75,8 @@ struct DemoReport {
   bool have_playback = false;
   double played_max_deviation_mm = 0;   ///< largest position distance played -> taught
   double played_rms_deviation_mm = 0;
+  /// Playback's set points by move (path_player.h): welds, transits between segments, holds.
+  std::size_t set_points_weld = 0, set_points_transit = 0, set_points_hold = 0;
   Stats capture_to_tob, capture_to_screw, capture_to_correction, robot_cycle, screw_period, adapter_wait;
   std::size_t screw_corrections = 0;       ///< images that reached a CORRECTION while teaching
   std::size_t same_cycle_corrections = 0;  ///< of them, answered in their own cycle

@@ -10,6 +10,8 @@
 //        (the weld job of every segment, or --segment N: resampled points, torch angles, speeds;
 //         --path-out writes its points as a path file that play and plot read)
 //   hpt_path_tool check job.json   (validates a weld job file and the checksums of its files; prints it)
+//   hpt_path_tool check taught_path.csv   (reads a path file; prints its segments and breaks, and
+//        warns of a step within a segment far longer than the median: a hole without a break)
 //   hpt_path_tool play taught_path.csv [--participant p.yaml] [--speed-fraction 0.5]
 //        (publishes set points on hpt/robot/set_point, one per robot state, through the path
 //         store's player; the tool X_F_T is given by --tool-xyz-mm / --tool-ypr-deg)
@@ -139,6 +141,82 @@ void PrintSeam(const hpt::seam::Seam& seam) {
   }
 }
 
+// A step within one segment longer than this many times the median step is reported as a hole
+// without a break (a path recorded before breaks existed, or edited).
+constexpr double kHoleFactor = 5.0;
+
+// `hpt_path_tool check` of a path file: its segments and breaks, and any hole without a break.
+int CheckPath(const std::string& file) {
+  auto p = Load(file);
+  if (!p) return Fail(p.error());
+  const Path& path = *p;
+  const int segments = hpt::path_store::SegmentCount(path);
+  std::string reasons;
+  for (const auto& e : hpt::path_store::EnumNames(hpt::path_store::BreakReason{})) {
+    const auto n = std::count_if(path.breaks.begin(), path.breaks.end(), [&](const auto& b) { return b.reason == e.value; });
+    if (n > 0) reasons += (reasons.empty() ? " (" : ", ") + std::string(e.name) + " " + std::to_string(n);
+  }
+  if (!reasons.empty()) reasons += ")";
+  std::printf("path_tool: %s: %zu point%s in %d segment%s, %zu break%s%s\n", file.c_str(), path.points.size(),
+              path.points.size() == 1 ? "" : "s", segments, segments == 1 ? "" : "s", path.breaks.size(),
+              path.breaks.size() == 1 ? "" : "s", reasons.c_str());
+  std::vector<double> steps = hpt::path_store::StepsWithinSegments(path);
+  double median = 0.0;
+  if (!steps.empty()) {
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    median = sorted[sorted.size() / 2];
+  }
+  std::size_t b = 0;
+  int holes = 0;
+  for (int seg = 0; seg < segments; ++seg) {
+    std::size_t first = path.points.size(), last = 0;
+    for (std::size_t i = 0; i < path.points.size(); ++i) {
+      if (path.points[i].segment == seg) first = std::min(first, i), last = std::max(last, i);
+    }
+    for (; b < path.breaks.size() && static_cast<std::size_t>(path.breaks[b].before_index) <= first; ++b) {
+      const auto& k = path.breaks[b];
+      double gap = 0.0;
+      if (k.before_index > 0 && static_cast<std::size_t>(k.before_index) < path.points.size()) {
+        const auto& a = path.points[static_cast<std::size_t>(k.before_index - 1)].w;
+        const auto& c = path.points[static_cast<std::size_t>(k.before_index)].w;
+        gap = std::hypot(c.x_mm - a.x_mm, c.y_mm - a.y_mm, c.z_mm - a.z_mm);
+      }
+      std::printf("path_tool: break before point %d: %s from %.3f s to %.3f s (%.3f s), gap %.2f mm\n", k.before_index,
+                  std::string(hpt::path_store::BreakReasonName(k.reason)).c_str(), k.start_time_s, k.end_time_s,
+                  k.end_time_s - k.start_time_s, gap);
+    }
+    if (first > last) continue;
+    double length = 0.0, longest = 0.0;
+    for (std::size_t i = first + 1; i <= last; ++i) {
+      const auto& a = path.points[i - 1].w;
+      const auto& c = path.points[i].w;
+      const double d = std::hypot(c.x_mm - a.x_mm, c.y_mm - a.y_mm, c.z_mm - a.z_mm);
+      length += d;
+      longest = std::max(longest, d);
+      if (median > 0.0 && d > kHoleFactor * median) {
+        std::printf("path_tool: warning: segment %d: points %zu-%zu are %.2f mm apart, %.1f times the median step, "
+                    "with no break between them\n", seg + 1, i - 1, i, d, d / median);
+        ++holes;
+      }
+    }
+    std::printf("path_tool: segment %d: points %zu-%zu (%zu), %.3f-%.3f s, %.3f mm long, longest step %.3f mm\n", seg + 1,
+                first, last, last - first + 1, path.points[first].time_s, path.points[last].time_s, length, longest);
+  }
+  for (; b < path.breaks.size(); ++b) {
+    const auto& k = path.breaks[b];
+    std::printf("path_tool: break after the last point: %s from %.3f s to %.3f s (%.3f s)\n",
+                std::string(hpt::path_store::BreakReasonName(k.reason)).c_str(), k.start_time_s, k.end_time_s,
+                k.end_time_s - k.start_time_s);
+  }
+  if (path.breaks.empty() || path.breaks.back().before_index < static_cast<int>(path.points.size())) {
+    std::printf("path_tool: no break ends the path: a file of the paper's single list, or a session that did not finish\n");
+  }
+  std::printf("path_tool: %s is a valid path file; median step %.3f mm, %d hole%s without a break\n", file.c_str(), median,
+              holes, holes == 1 ? "" : "s");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -199,8 +277,8 @@ int main(int argc, char** argv) {
   std::string job_of = "P";
   job->add_option("--of", job_of, "the frame the path file taught: P (the tip) or G (the TOB)")
       ->check(hpt::cli::IsMember({"G", "P"}));
-  auto* check = app.add_subcommand("check", "validate a weld job file and the checksums of its files; print it");
-  check->add_option("job", in)->required();
+  auto* check = app.add_subcommand("check", "validate a weld job file (checksums too) or a path file; print its segments and breaks");
+  check->add_option("file", in, "a weld job (.json) or a path file (.csv or text)")->required();
   auto* play = app.add_subcommand("play", "play a path back on the robot (set points over DDS)");
   play->add_option("path", in)->required();
   play->add_option("--participant", participant_path, "DDS participant config (YAML)");
@@ -428,6 +506,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (*check && std::filesystem::path(in).extension() != ".json") return CheckPath(in);
   if (*check) {
     auto j = hpt::seam::ReadWeldJob(in);
     if (!j) return Fail(j.error());
@@ -465,6 +544,8 @@ int main(int argc, char** argv) {
       std::printf("path_tool: break %s after segment %d (%.3f-%.3f s)\n", b.reason.c_str(),
                   j->segments[static_cast<std::size_t>(b.after_segment)].segment + 1, b.start_time_s, b.end_time_s);
     }
+    std::printf("path_tool: %zu segment%s, %zu break%s\n", j->segments.size(), j->segments.size() == 1 ? "" : "s",
+                j->breaks.size(), j->breaks.size() == 1 ? "" : "s");
     if (bad > 0) return 2;
     std::printf("path_tool: %s is a valid weld job (format hpt_weld_job 1)\n", in.c_str());
     return 0;
@@ -481,6 +562,14 @@ int main(int argc, char** argv) {
   cfg.playback.tool_ypr_deg = {tool_ypr[0], tool_ypr[1], tool_ypr[2]};
   cfg.playback.speed_fraction = speed_fraction;
   if (auto s = cfg.Validate(); !s) return Fail(s.error());
+  if (auto plan = hpt::path_store::PathPlayer::Create(*p, cfg.playback)) {
+    // Between segments the player makes transit moves (no welding) with holds at both ends.
+    const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
+    std::printf("path_tool: %d segment%s: %d cycles, of them %d of transit and %d of hold between segments "
+                "(plus the approach from where the tool is)\n",
+                segments, segments == 1 ? "" : "s", (*plan)->total_cycles(), (*plan)->transit_cycles(),
+                (*plan)->hold_cycles());
+  }
   hpt::framework::ParticipantConfig pcfg;
   if (!participant_path.empty()) {
     auto pc = hpt::LoadConfig<hpt::framework::ParticipantConfig>(participant_path);

@@ -68,6 +68,8 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
   RecordingResult result;
   std::vector<Truth> truth;
   std::map<int, path_store::PathPoint> live;
+  std::map<int, path_store::PathBreak> live_breaks;  // by number: the latest sample of each
+  TimeNs live_origin_ns = 0;
   std::optional<path_store::PathOf> live_of;
   bool recording = config.record_all;
   blob_extractor::BlobSet blobs;
@@ -86,6 +88,8 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
       if (!s) return fail(m, s.error());
       tracker.AddFlangePose(static_cast<TimeNs>(s->header().stamp_ns()), framework::PoseFromMsg(s->w_f()));
       ++result.robot_states;
+      // The path store's rule: the controller's limit flag, cycle after cycle, is a reach limit.
+      if (recording) path_recorder->RobotLimit((s->flags() & msg::kRobotLimitHit) != 0);
     } else if (type == "hpt::msg::ComplexImageVga") {
       auto img = std::make_unique<msg::ComplexImageVga>();
       {
@@ -142,6 +146,9 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
         rc = next;
         result.point_stamps_ns.clear();
       }
+      // The path store's rule: switched off while recording, the gap is an operator_stop break.
+      if (recording && !s->record()) path_recorder->BeginBreak(path_store::BreakReason::kOperatorStop);
+      if (!recording && s->record()) path_recorder->EndBreak(path_store::BreakReason::kOperatorStop);
       recording = s->record();
     } else if (type == "hpt::msg::SimTruth" && m.channel->topic == framework::topics::kSimTruth.name) {
       auto s = recorder::DecodeCdr<msg::SimTruth>(m.data, type);
@@ -156,8 +163,25 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
       p.w = framework::FromMsg(s->w());
       p.sources_seen = static_cast<int>(s->sources_seen());
       p.frames_used = static_cast<int>(s->frames_used());
+      p.segment = static_cast<int>(s->segment());
       live[p.index] = p;
       live_of = s->of() == msg::kPathOfP ? path_store::PathOf::kP : path_store::PathOf::kG;
+    } else if (type == "hpt::msg::PathBreak") {
+      auto s = recorder::DecodeCdr<msg::PathBreak>(m.data, type);
+      if (!s) return fail(m, s.error());
+      if (s->reason() > msg::kBreakReachLimit) {
+        return fail(m, Error{ErrorCode::kProtocolError, "PathBreak " + std::to_string(s->number()) + ": reason " +
+                                                            std::to_string(s->reason()) + " is not a kBreak* value"});
+      }
+      path_store::PathBreak b;
+      b.before_index = static_cast<int>(s->before_index());
+      static_assert(static_cast<unsigned>(path_store::BreakReason::kReachLimit) == msg::kBreakReachLimit &&
+                    static_cast<unsigned>(path_store::BreakReason::kLinkLost) == msg::kBreakLinkLost);
+      b.reason = static_cast<path_store::BreakReason>(s->reason());  // kBreak* = BreakReason's values
+      b.start_time_s = s->start_time_s();
+      b.end_time_s = s->end_time_s();
+      live_breaks[static_cast<int>(s->number())] = b;
+      live_origin_ns = static_cast<TimeNs>(s->origin_ns());
     }
     return true;
   });
@@ -196,6 +220,8 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
   if (!live.empty()) {
     result.live_path.of = live_of.value_or(result.path.of);
     for (const auto& [index, p] : live) result.live_path.points.push_back(p);
+    for (const auto& [number, b] : live_breaks) result.live_path.breaks.push_back(b);
+    result.live_path.origin_ns = live_origin_ns;
     std::vector<StateVector> a;
     std::vector<StateVector> b;
     for (const auto& p : result.path.points) {

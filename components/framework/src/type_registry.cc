@@ -50,6 +50,7 @@ struct Registry {
     Add<msg::PathSetPoint, msg::PathSetPointPubSubType>();
     Add<msg::CorrectionReport, msg::CorrectionReportPubSubType>();
     Add<msg::PathPoint, msg::PathPointPubSubType>();
+    Add<msg::PathBreak, msg::PathBreakPubSubType>();
     Add<msg::ControllerStatus, msg::ControllerStatusPubSubType>();
     Add<msg::ControllerSettings, msg::ControllerSettingsPubSubType>();
     Add<msg::SimTruth, msg::SimTruthPubSubType>();
@@ -110,6 +111,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kPathSetPoint, "hpt::msg::PathSetPoint"},
       {topics::kRobotCorrection, "hpt::msg::CorrectionReport"},
       {topics::kPathPoint, "hpt::msg::PathPoint"},
+      {topics::kPathBreak, "hpt::msg::PathBreak"},
       {topics::kControllerStatus, "hpt::msg::ControllerStatus"},
       {topics::kControllerSettings, "hpt::msg::ControllerSettings"},
       {topics::kSimTruth, "hpt::msg::SimTruth"},

@@ -152,7 +152,8 @@ std::span<const EnumName<BreakReason>> EnumNames(BreakReason) {
   static constexpr EnumName<BreakReason> kNames[] = {{BreakReason::kLinkLost, "link_lost"},
                                                      {BreakReason::kTobLost, "tob_lost"},
                                                      {BreakReason::kOperatorStop, "operator_stop"},
-                                                     {BreakReason::kEnd, "end"}};
+                                                     {BreakReason::kEnd, "end"},
+                                                     {BreakReason::kReachLimit, "reach_limit"}};
   return kNames;
 }
 

@@ -1,5 +1,6 @@
 #include "hpt/path_store/path_player.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hpt/core/state_vector.h"
@@ -15,12 +16,18 @@ Status PlaybackConfig::Validate() const {
   p.Check(speed_fraction > 0.0 && speed_fraction <= 1.0, "speed_fraction",
           ValueToString(speed_fraction) + " is outside (0, 1]");
   p.Check(cycle_ms > 0.0, "cycle_ms", ValueToString(cycle_ms) + " must be > 0");
+  p.Check(hold_cycles >= 0 && hold_cycles <= 10000, "hold_cycles", ValueToString(hold_cycles) + " is outside [0, 10000]");
   return p.ToStatus("playback config");
 }
 
 Pose PlaybackConfig::X_F_T() const {
   return MakePose(RotationFromEulerZYX(DegToRad(tool_ypr_deg[0]), DegToRad(tool_ypr_deg[1]), DegToRad(tool_ypr_deg[2])),
                   tool_xyz_mm);
+}
+
+std::span<const EnumName<Move>> EnumNames(Move) {
+  static constexpr EnumName<Move> kNames[] = {{Move::kWeld, "weld"}, {Move::kTransit, "transit"}, {Move::kHold, "hold"}};
+  return kNames;
 }
 
 Expected<std::unique_ptr<PathPlayer>> PathPlayer::Create(const Path& path, const PlaybackConfig& config,
@@ -30,27 +37,54 @@ Expected<std::unique_ptr<PathPlayer>> PathPlayer::Create(const Path& path, const
   std::vector<Pose> poses;
   if (start) poses.push_back(*start);
   for (const PathPoint& p : path.points) poses.push_back(ToPose(p.w));
-  auto player = std::unique_ptr<PathPlayer>(new PathPlayer(config, std::move(poses)));
-  player->first_index_ = start ? -1 : 0;
-  return player;
+  return std::unique_ptr<PathPlayer>(new PathPlayer(config, std::move(poses), path, start.has_value()));
 }
 
-PathPlayer::PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses)
-    : config_(config), X_T_F_(config.X_F_T().inverse()), poses_(std::move(poses)) {
+int PathPlayer::CyclesBetween(const Pose& a, const Pose& b) const {
   const double v = config_.speed_fraction * config_.linear_limit_mm_s;
   const double w = config_.speed_fraction * config_.angular_limit_deg_s;
   const double dt = config_.cycle_ms * 1e-3;
   const double lever_mm = config_.tool_xyz_mm.norm();
-  total_cycles_ = 1;  // the first pose
-  for (std::size_t i = 0; i + 1 < poses_.size(); ++i) {
-    const double d = (poses_[i + 1].translation() - poses_[i].translation()).norm();
-    const double th = RotationAngleBetween(poses_[i].rotation(), poses_[i + 1].rotation());
-    const double t = std::max({d / v, (d + th * lever_mm) / v, RadToDeg(th) / w});
-    // Rounded up (a hair of slack against rounding, so an exact multiple is not pushed up a cycle).
-    const int n = static_cast<int>(std::ceil(t / dt - 1e-9));
-    cycles_.push_back(n);
-    total_cycles_ += n;
+  const double d = (b.translation() - a.translation()).norm();
+  const double th = RotationAngleBetween(a.rotation(), b.rotation());
+  const double t = std::max({d / v, (d + th * lever_mm) / v, RadToDeg(th) / w});
+  // Rounded up (a hair of slack against rounding, so an exact multiple is not pushed up a cycle).
+  return static_cast<int>(std::ceil(t / dt - 1e-9));
+}
+
+PathPlayer::PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses, const Path& path, bool has_start)
+    : config_(config), X_T_F_(config.X_F_T().inverse()), poses_(std::move(poses)) {
+  const std::size_t off = has_start ? 1 : 0;
+  first_segment_ = path.points[0].segment;
+  first_move_ = has_start ? Move::kTransit : Move::kWeld;
+  first_at_point_ = !has_start;
+  const auto add = [&](std::size_t from, std::size_t to, int cycles, Move move) {
+    if (cycles <= 0) return;
+    const int index = static_cast<int>(to - off);
+    legs_.push_back({from, to, cycles, move, index, path.points[to - off].segment});
+  };
+  if (has_start) add(0, 1, CyclesBetween(poses_[0], poses_[1]), Move::kTransit);
+  for (std::size_t i = 1; i < path.points.size(); ++i) {
+    const std::size_t a = i - 1 + off, b = i + off;
+    if (path.points[i].segment != path.points[i - 1].segment) {
+      add(a, a, config_.hold_cycles, Move::kHold);
+      add(a, b, CyclesBetween(poses_[a], poses_[b]), Move::kTransit);
+      add(b, b, config_.hold_cycles, Move::kHold);
+    } else {
+      add(a, b, CyclesBetween(poses_[a], poses_[b]), Move::kWeld);
+    }
   }
+  // A hold belongs to the point it rests at: its index and segment.
+  for (Leg& l : legs_) {
+    if (l.move == Move::kHold) l.index = static_cast<int>(l.to - off), l.segment = path.points[l.to - off].segment;
+  }
+  total_cycles_ = 1;  // the first pose
+  for (const Leg& l : legs_) {
+    total_cycles_ += l.cycles;
+    if (l.move == Move::kTransit) transit_cycles_ += l.cycles;
+    if (l.move == Move::kHold) hold_cycles_ += l.cycles;
+  }
+  if (has_start) ++transit_cycles_;  // the first set point, at the start pose
 }
 
 std::optional<SetPoint> PathPlayer::Next() {
@@ -60,21 +94,28 @@ std::optional<SetPoint> PathPlayer::Next() {
   if (!started_) {
     started_ = true;
     sp.X_W_T = poses_[0];
-    sp.index = std::max(first_index_, 0);
-    sp.at_point = first_index_ == 0;
+    sp.index = 0;
+    sp.at_point = first_at_point_;
+    sp.segment = first_segment_;
+    sp.move = first_move_;
   } else {
-    // Skip finished (and zero-length) segments.
-    while (segment_ < static_cast<int>(cycles_.size()) && step_ >= cycles_[static_cast<std::size_t>(segment_)]) {
-      ++segment_;
+    while (leg_ < legs_.size() && step_ >= legs_[leg_].cycles) {
+      ++leg_;
       step_ = 0;
     }
-    if (segment_ >= static_cast<int>(cycles_.size())) return std::nullopt;
+    if (leg_ >= legs_.size()) return std::nullopt;
+    const Leg& l = legs_[leg_];
     ++step_;
-    const int n = cycles_[static_cast<std::size_t>(segment_)];
-    const auto i = static_cast<std::size_t>(segment_);
-    sp.at_point = step_ == n;
-    sp.X_W_T = sp.at_point ? poses_[i + 1] : InterpolatePose(poses_[i], poses_[i + 1], static_cast<double>(step_) / n);
-    sp.index = segment_ + 1 + first_index_;
+    const bool arrived = step_ == l.cycles;
+    if (l.move == Move::kHold) {
+      sp.X_W_T = poses_[l.to];
+    } else {
+      sp.at_point = arrived;
+      sp.X_W_T = arrived ? poses_[l.to] : InterpolatePose(poses_[l.from], poses_[l.to], static_cast<double>(step_) / l.cycles);
+    }
+    sp.index = l.index;
+    sp.segment = l.segment;
+    sp.move = l.move;
   }
   sp.X_W_F = sp.X_W_T * X_T_F_;
   ++cycle_;

@@ -49,6 +49,8 @@ Status PathRecorderConfig::Validate() const {
   p.Check(std::isfinite(max_cycle_gap_ms) && max_cycle_gap_ms > 0.0, "max_cycle_gap_ms",
           ValueToString(max_cycle_gap_ms) + " must be finite and > 0");
   p.Check(tob_lost_break_cycles >= 1, "tob_lost_break_cycles", ValueToString(tob_lost_break_cycles) + " must be >= 1");
+  p.Check(reach_limit_break_cycles >= 1, "reach_limit_break_cycles",
+          ValueToString(reach_limit_break_cycles) + " must be >= 1");
   return p.ToStatus("path recorder config");
 }
 
@@ -113,8 +115,11 @@ void PathRecorder::Clear() {
   last_cycle_ns_.reset();
   last_frame_ns_.reset();
   cycles_without_frame_ = 0;
-  open_ = held_ = resume_ = false;
+  open_ = resume_ = false;
+  holds_ = 0;
   open_index_ = -1;
+  finished_ = false;
+  limit_cycles_ = 0;
 }
 
 double PathRecorder::RelativeS(TimeNs t) const { return NsToSeconds(t - t0_ns_.value_or(t)); }
@@ -152,23 +157,46 @@ void PathRecorder::CloseBreak(TimeNs end_ns) {
     PathBreak& b = path_.breaks[static_cast<std::size_t>(open_index_)];
     b.end_time_s = std::max(b.start_time_s, RelativeS(end_ns));
   }
-  open_ = held_ = resume_ = false;
+  open_ = resume_ = false;
+  holds_ = 0;
   open_index_ = -1;
   cycles_without_frame_ = 0;
 }
 
+namespace {
+unsigned HoldBit(BreakReason reason) { return 1u << static_cast<unsigned>(reason); }
+}  // namespace
+
 void PathRecorder::BeginBreak(BreakReason reason) {
   if (!open_) (void)OpenBreak(reason, last_cycle_ns_.value_or(t0_ns_.value_or(0)));
-  held_ = true;
+  holds_ |= HoldBit(reason);
   resume_ = false;
 }
 
+void PathRecorder::EndBreak(BreakReason reason) {
+  if (!open_ || holds_ == 0) return;
+  holds_ &= ~HoldBit(reason);
+  if (holds_ == 0) resume_ = true;  // the next cycle ends the break
+}
+
 void PathRecorder::EndBreak() {
-  if (open_ && held_) resume_ = true;
+  if (!open_ || holds_ == 0) return;
+  holds_ = 0;
+  resume_ = true;
+}
+
+void PathRecorder::RobotLimit(bool limit_hit) {
+  if (!limit_hit) {
+    if (limit_cycles_ >= config_.reach_limit_break_cycles) EndBreak(BreakReason::kReachLimit);
+    limit_cycles_ = 0;
+    return;
+  }
+  if (++limit_cycles_ == config_.reach_limit_break_cycles) BeginBreak(BreakReason::kReachLimit);
 }
 
 void PathRecorder::Finish(BreakReason reason, double open_for_s) {
   BeginBreak(reason);
+  finished_ = true;
   if (open_index_ >= 0) {
     PathBreak& b = path_.breaks[static_cast<std::size_t>(open_index_)];
     b.end_time_s = b.start_time_s + std::max(0.0, open_for_s);
@@ -182,15 +210,15 @@ std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::option
   }
   std::optional<PathPoint> closed;
   // The stream stopped for a while: one break spans the gap, this cycle starts the new segment.
-  if (last_cycle_ns_ && !held_ && NsToSeconds(now_ns - *last_cycle_ns_) * 1000.0 > config_.max_cycle_gap_ms) {
+  if (last_cycle_ns_ && holds_ == 0 && !resume_ && NsToSeconds(now_ns - *last_cycle_ns_) * 1000.0 > config_.max_cycle_gap_ms) {
     if (!open_) closed = OpenBreak(BreakReason::kLinkLost, *last_cycle_ns_);
     CloseBreak(now_ns);
   }
   last_cycle_ns_ = now_ns;
   const bool usable = Usable(sample);
   if (open_) {
-    if (held_ && !resume_) return closed;  // held by the caller
-    if (!held_ && !usable) return closed;  // the TOB still lost
+    if (holds_ != 0) return closed;              // held by the caller
+    if (!resume_ && !usable) return closed;      // the TOB still lost
     CloseBreak(now_ns);
   } else if (!usable && ++cycles_without_frame_ >= config_.tob_lost_break_cycles) {
     auto p = OpenBreak(BreakReason::kTobLost, last_frame_ns_.value_or(now_ns));

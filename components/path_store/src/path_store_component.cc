@@ -37,6 +37,7 @@ PathStoreComponent::~PathStoreComponent() { Shutdown(); }
 Status PathStoreComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
   HPT_TRY(open.Writer(framework::topics::kPathPoint, &point_pub_));
+  HPT_TRY(open.Writer(framework::topics::kPathBreak, &break_pub_));
   HPT_TRY(open.Writer(framework::topics::kPathSetPoint, &set_point_pub_));
   HPT_TRY(open.Reader(framework::topics::kTobState, &tob_sub_, this, &PathStoreComponent::OnTob));
   HPT_TRY(open.Reader(framework::topics::kControllerSettings, &settings_sub_, this, &PathStoreComponent::OnSettings));
@@ -64,6 +65,7 @@ void PathStoreComponent::Shutdown() {
   tob_sub_.reset();
   settings_sub_.reset();
   point_pub_.reset();
+  break_pub_.reset();
   set_point_pub_.reset();
 }
 
@@ -107,6 +109,53 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
   PublishNewPoints(s.header().stamp_ns());
 }
 
+namespace {
+
+std::uint32_t ToMsgReason(BreakReason r) {
+  switch (r) {
+    case BreakReason::kLinkLost: return msg::kBreakLinkLost;
+    case BreakReason::kTobLost: return msg::kBreakTobLost;
+    case BreakReason::kOperatorStop: return msg::kBreakOperatorStop;
+    case BreakReason::kEnd: return msg::kBreakEnd;
+    case BreakReason::kReachLimit: return msg::kBreakReachLimit;
+  }
+  return msg::kBreakEnd;
+}
+
+}  // namespace
+
+void PathStoreComponent::PublishChangedBreaks(TimeNs stamp_ns) {
+  const Path& path = recorder_->path();
+  if (published_breaks_.size() > path.breaks.size()) published_breaks_.clear();  // a new path
+  for (std::size_t i = 0; i < path.breaks.size(); ++i) {
+    const PathBreak& b = path.breaks[i];
+    const bool open = recorder_->open_break() == static_cast<int>(i);
+    if (i < published_breaks_.size()) {
+      const PublishedBreak& was = published_breaks_[i];
+      if (was.open == open && was.b.before_index == b.before_index && was.b.reason == b.reason &&
+          was.b.start_time_s == b.start_time_s && was.b.end_time_s == b.end_time_s) {
+        continue;
+      }
+      published_breaks_[i] = {b, open};
+    } else {
+      published_breaks_.push_back({b, open});
+    }
+    if (!break_pub_) continue;
+    msg::PathBreak m;
+    m.header().stamp_ns(stamp_ns);
+    m.header().seq(static_cast<std::uint64_t>(i));
+    m.header().frame_id(1);  // W
+    m.number(static_cast<std::uint32_t>(i));
+    m.before_index(static_cast<std::uint32_t>(b.before_index));
+    m.reason(ToMsgReason(b.reason));
+    m.open(open);
+    m.origin_ns(path.origin_ns);
+    m.start_time_s(b.start_time_s);
+    m.end_time_s(b.end_time_s);
+    (void)break_pub_->Publish(m);
+  }
+}
+
 void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
   const Path& path = recorder_->path();
   if (published_points_ > path.points.size()) published_points_ = 0;  // a new path
@@ -125,6 +174,7 @@ void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
     m.segment(static_cast<std::uint32_t>(p.segment));
     (void)point_pub_->Publish(m);
   }
+  PublishChangedBreaks(stamp_ns);
 }
 
 void PathStoreComponent::BeginBreak(BreakReason reason) {
@@ -133,9 +183,9 @@ void PathStoreComponent::BeginBreak(BreakReason reason) {
   PublishNewPoints(MonotonicNowNs());
 }
 
-void PathStoreComponent::EndBreak() {
+void PathStoreComponent::EndBreak(BreakReason reason) {
   std::lock_guard<std::mutex> lock(mutex_);
-  recorder_->EndBreak();
+  recorder_->EndBreak(reason);
 }
 
 void PathStoreComponent::FinishPath(BreakReason reason, double open_for_s) {
@@ -156,6 +206,7 @@ void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
       recorder_ = std::move(*r);
       config_.recorder = rc;
       published_points_ = 0;
+      published_breaks_.clear();
     }
   }
   // Switched off while recording: the gap until it is switched on again is a break.
@@ -163,7 +214,7 @@ void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
     recorder_->BeginBreak(BreakReason::kOperatorStop);
     PublishNewPoints(s.header().stamp_ns());
   } else if (!recording_ && s.record()) {
-    recorder_->EndBreak();
+    recorder_->EndBreak(BreakReason::kOperatorStop);
   }
   recording_ = s.record();
 }
@@ -171,6 +222,14 @@ void PathStoreComponent::OnSettings(const msg::ControllerSettings& s) {
 void PathStoreComponent::OnRobot(const msg::RobotState& s) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(mutex_);
+  struct Count {
+    std::atomic<std::uint64_t>* n;
+    ~Count() { ++*n; }  // counted once handled
+  } count{&robot_samples_};
+  if (recording_) {
+    recorder_->RobotLimit((s.flags() & msg::kRobotLimitHit) != 0);
+    PublishNewPoints(s.header().stamp_ns());  // a reach_limit break closes the window so far
+  }
   if (pending_playback_) {
     // Start from the tool's pose of this cycle.
     const Pose X_W_T = PoseFromMsg(s.w_f()) * config_.playback.X_F_T();
@@ -190,6 +249,8 @@ void PathStoreComponent::OnRobot(const msg::RobotState& s) {
   m.header().frame_id(1);  // W
   m.index(static_cast<std::uint32_t>(std::max(sp->index, 0)));
   m.w_t(ToMsg(ToStateVector(sp->X_W_T)));
+  m.segment(static_cast<std::uint32_t>(std::max(sp->segment, 0)));
+  m.move(sp->move == Move::kWeld ? msg::kMoveWeld : sp->move == Move::kTransit ? msg::kMoveTransit : msg::kMoveHold);
   if (set_point_pub_) (void)set_point_pub_->Publish(m);
 }
 

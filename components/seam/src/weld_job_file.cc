@@ -461,8 +461,9 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
       JobBreak k;
       k.after_segment = r.Integer(bv, bp, "after_segment", 0, std::max(0, static_cast<int>(f.segments.size()) - 1));
       k.reason = r.String(bv, bp, "reason");
-      if (r.ok() && k.reason != "link_lost" && k.reason != "tob_lost" && k.reason != "operator_stop" && k.reason != "end") {
-        r.Fail(*bv.Find("reason"), bp + ".reason", Q(k.reason) + " is not one of link_lost, tob_lost, operator_stop, end");
+      if (r.ok() && k.reason != "link_lost" && k.reason != "tob_lost" && k.reason != "operator_stop" && k.reason != "end" &&
+                    k.reason != "reach_limit") {
+        r.Fail(*bv.Find("reason"), bp + ".reason", Q(k.reason) + " is not one of link_lost, tob_lost, operator_stop, end, reach_limit");
       }
       k.start_time_s = r.Ranged(bv, bp, "start_time_s", 0.0, 1e9);
       k.end_time_s = r.Ranged(bv, bp, "end_time_s", 0.0, 1e9);

@@ -71,7 +71,7 @@ class Filler {
     Fill(m.joints_deg()); Fill(m.w_f());
   }
   void Fill(msg::FlangeScrew& m) { Fill(m.header()); m.frame() = U(); Fill(m.v_mm_s()); Fill(m.w_deg_s()); }
-  void Fill(msg::PathSetPoint& m) { Fill(m.header()); m.index() = U(); Fill(m.w_t()); }
+  void Fill(msg::PathSetPoint& m) { Fill(m.header()); m.index() = U(); Fill(m.w_t()); m.segment() = U(); m.move() = U(); }
   void Fill(msg::CorrectionReport& m) {
     Fill(m.header()); m.cycle() = U(); m.kind() = U(); m.same_cycle() = B();
     m.status_stamp_ns() = static_cast<std::int64_t>(U64() >> 1); m.command_stamp_ns() = static_cast<std::int64_t>(U64() >> 1);
@@ -80,6 +80,11 @@ class Filler {
   }
   void Fill(msg::PathPoint& m) {
     Fill(m.header()); m.index() = U(); m.of() = U(); m.sources_seen() = U(); m.frames_used() = U(); Fill(m.w());
+    m.segment() = U();
+  }
+  void Fill(msg::PathBreak& m) {
+    Fill(m.header()); m.number() = U(); m.before_index() = U(); m.reason() = U(); m.open() = B();
+    m.origin_ns() = static_cast<std::int64_t>(U64() >> 1); m.start_time_s() = D(); m.end_time_s() = D();
   }
   void Fill(msg::ControllerStatus& m) {
     Fill(m.header()); m.mode() = U(); Fill(m.error_f()); Fill(m.screw_f()); m.saturated() = B();
@@ -105,7 +110,7 @@ template <typename C>
 class WireTypeTest : public ::testing::Test {};
 
 using WireTypes = ::testing::Types<msg::ComplexImageVga, msg::ComplexImageSxga, msg::BlobSet, msg::StereoPoints,
-                                   msg::TobState, msg::RobotState, msg::FlangeScrew, msg::PathSetPoint, msg::CorrectionReport, msg::PathPoint,
+                                   msg::TobState, msg::RobotState, msg::FlangeScrew, msg::PathSetPoint, msg::CorrectionReport, msg::PathPoint, msg::PathBreak,
                                    msg::ControllerStatus, msg::ControllerSettings, msg::SimTruth, msg::RecorderCommand,
                                    msg::FrameReport>;
 TYPED_TEST_SUITE(WireTypeTest, WireTypes);

@@ -280,6 +280,10 @@ TEST(PathStoreComponentTest, TenTobStatesGiveOneFilteredPathPointAndPlaybackStre
   EXPECT_NEAR(sps[2].w_t().x_mm(), 100.0 + 5.6 * 2.0 / 4.0, 1e-9);
   EXPECT_NEAR(sps.back().w_t().x_mm(), 105.6, 1e-9);
   EXPECT_EQ(sps.back().index(), 1u);
+  // The start is the approach (a transit, no torch), then one segment welded.
+  EXPECT_EQ(sps.front().move(), msg::kMoveTransit);
+  EXPECT_EQ(sps.back().move(), msg::kMoveWeld);
+  EXPECT_EQ(sps.back().segment(), 0u);
   h.ShutdownComponents();
 }
 
@@ -484,7 +488,7 @@ TEST(PathStoreComponentTest, GapsInTheStatesAndTheSessionsBreaksGiveSegmentsWith
   // resumes: segment 2.
   comp->BeginBreak(path_store::BreakReason::kLinkLost);
   for (int k = 5; k < 8; ++k) ASSERT_TRUE(send(resume + k * kCycle, 150.0 + k));
-  comp->EndBreak();
+  comp->EndBreak(path_store::BreakReason::kLinkLost);
   for (int k = 8; k < 10; ++k) ASSERT_TRUE(send(resume + k * kCycle, 150.0 + k));
   comp->FinishPath(path_store::BreakReason::kEnd);
   ASSERT_TRUE(points.WaitFor(12));
@@ -507,6 +511,69 @@ TEST(PathStoreComponentTest, GapsInTheStatesAndTheSessionsBreaksGiveSegmentsWith
   EXPECT_EQ(path.breaks[2].reason, path_store::BreakReason::kEnd);
   EXPECT_EQ(path.breaks[2].before_index, 12);
   EXPECT_EQ(path_store::SegmentCount(path), 3);
+  h.ShutdownComponents();
+}
+
+TEST(PathStoreComponentTest, TheArmAtItsLimitBreaksThePathAndEveryBreakGoesOutOnDds) {
+  ComponentHarness h("teach");
+  ASSERT_TRUE(h.ok());
+  path_store::PathStoreComponentConfig cfg;
+  cfg.record_on_start = true;
+  cfg.recorder.recording_delay_cycles = 1;  // every frame is a point
+  cfg.recorder.reach_limit_break_cycles = 3;
+  auto* comp = h.Start<path_store::PathStoreComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  Collector<msg::PathPoint> points;
+  Collector<msg::PathBreak> breaks;
+  auto point_sub = h.Collect(framework::topics::kPathPoint, points);
+  auto break_sub = h.Collect(framework::topics::kPathBreak, breaks);
+  auto tob_pub = h.Writer<msg::TobState>(framework::topics::kTobState);
+  auto robot_pub = h.Writer<msg::RobotState>(framework::topics::kRobotState);
+  ASSERT_TRUE(AllMatched(tob_pub, point_sub));
+  ASSERT_TRUE(AllMatched(robot_pub, break_sub));
+  std::uint64_t sent = 0, robot_sent = 0;
+  auto send = [&](TimeNs t, double x) {
+    ++sent;
+    return PublishUntil(**tob_pub, FullAt(t, x), [&] { return comp->tob_samples() >= sent; });
+  };
+  auto robot = [&](TimeNs t, bool limit) {
+    msg::RobotState r;
+    r.header().stamp_ns(t);
+    r.flags(msg::kRobotInAlter | (limit ? msg::kRobotLimitHit : 0u));
+    ++robot_sent;
+    return PublishUntil(**robot_pub, r, [&] { return comp->robot_samples() >= robot_sent; });
+  };
+  constexpr TimeNs kCycle = 28 * kNsPerMs;
+  int k = 0;
+  for (; k < 4; ++k) ASSERT_TRUE(robot(k * kCycle, false) && send(k * kCycle, 100.0 + k));
+  // Three cycles at the limit: the break opens before point 4 at the last cycle recorded.
+  for (; k < 7; ++k) ASSERT_TRUE(robot(k * kCycle, true) && send(k * kCycle, 100.0 + k));
+  ASSERT_TRUE(breaks.WaitFor(1));
+  EXPECT_EQ(breaks.samples()[0].reason(), msg::kBreakReachLimit);
+  EXPECT_TRUE(breaks.samples()[0].open());
+  EXPECT_EQ(breaks.samples()[0].before_index(), 6u);
+  // Free again: the next cycle resumes, the break closes.
+  for (; k < 10; ++k) ASSERT_TRUE(robot(k * kCycle, false) && send(k * kCycle, 100.0 + k));
+  comp->FinishPath(path_store::BreakReason::kEnd);
+  ASSERT_TRUE(points.WaitFor(9));
+  ASSERT_TRUE(breaks.WaitFor(3));
+  const auto got = breaks.samples();
+  ASSERT_EQ(got.size(), 3u) << "the reach limit opened and closed, then the end";
+  EXPECT_EQ(got[1].number(), 0u);
+  EXPECT_FALSE(got[1].open());
+  EXPECT_EQ(got[1].reason(), msg::kBreakReachLimit);
+  EXPECT_NEAR(got[1].start_time_s(), NsToSeconds(5 * kCycle), 1e-9);
+  EXPECT_NEAR(got[1].end_time_s(), NsToSeconds(7 * kCycle), 1e-9);
+  EXPECT_EQ(got[2].number(), 1u);
+  EXPECT_EQ(got[2].reason(), msg::kBreakEnd);
+  EXPECT_FALSE(got[2].open());
+  EXPECT_EQ(got[2].before_index(), 9u);
+  const path_store::Path path = comp->path();
+  EXPECT_EQ(got[2].origin_ns(), path.origin_ns);
+  ASSERT_EQ(path.breaks.size(), 2u);
+  EXPECT_EQ(path.breaks[0].reason, path_store::BreakReason::kReachLimit);
+  EXPECT_EQ(path_store::SegmentCount(path), 2);
+  EXPECT_EQ(points.samples()[6].segment(), 1u);
   h.ShutdownComponents();
 }
 

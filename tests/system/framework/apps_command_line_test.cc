@@ -165,6 +165,46 @@ TEST(PathToolTest, FitFindsTheTrapeziumsFourSidesAndCornersInAPlainTextPath) {
   EXPECT_NE(r.output.find("one.txt: seam: a seam needs at least 2 points, got 1"), std::string::npos) << r.output;
 }
 
+TEST(PathToolTest, CheckReportsTheSegmentsAndBreaksOfAPathAndAHoleWithoutOne) {
+  const fs::path dir = testing::MakeTempDir();
+  // A path of three segments (a vector every 7 mm): link_lost and reach_limit breaks, the end.
+  {
+    std::ofstream out(dir / "taught.csv");
+    out << "index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment\n#origin_ns,5000000000\n";
+    for (int i = 0; i < 16; ++i) {
+      if (i == 6) out << "#break,link_lost,1.400000,3.700000\n";
+      if (i == 12) out << "#break,reach_limit,5.300000,5.700000\n";
+      const int seg = i < 6 ? 0 : i < 12 ? 1 : 2;
+      out << i << "," << 0.28 * i + 2.3 * (seg > 0) + 0.4 * (seg > 1) << "," << 7.0 * i + 50.0 * seg
+          << ",1300,200,0,0,180,3,10," << seg << "\n";
+    }
+    out << "#break,end,8.000000,8.000000\n";
+  }
+  auto r = RunApp("path_tool", {"check", (dir / "taught.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* line : {"taught.csv: 16 points in 3 segments, 3 breaks (link_lost 1, end 1, reach_limit 1)",
+                           "segment 1: points 0-5 (6)", "break before point 6: link_lost from 1.400 s to 3.700 s (2.300 s), gap 57.00 mm",
+                           "segment 2: points 6-11 (6)", "break before point 12: reach_limit from 5.300 s to 5.700 s",
+                           "segment 3: points 12-15 (4)", "break after the last point: end", "0 holes without a break"}) {
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
+  }
+  // The old single list with the same 57 mm jump: one segment, the hole reported.
+  {
+    std::ofstream out(dir / "old.txt");
+    for (int i = 0; i < 12; ++i) out << 7.0 * i + 50.0 * (i >= 6) << " 1300 200 0 0 180\n";
+  }
+  r = RunApp("path_tool", {"check", (dir / "old.txt").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("old.txt: 12 points in 1 segment, 0 breaks"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warning: segment 1: points 5-6 are 57.00 mm apart"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 hole without a break"), std::string::npos) << r.output;
+  // A bad break line names the file, the line and the field.
+  std::ofstream(dir / "bad.txt") << "1 2 3 0 0 0\n# break lunch 1 2\n4 5 6 0 0 0\n";
+  r = RunApp("path_tool", {"check", (dir / "bad.txt").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.txt:2: reason: 'lunch' is not one of"), std::string::npos) << r.output;
+}
+
 // The rows of a CSV file as fields (header included).
 std::vector<std::vector<std::string>> ReadCsv(const fs::path& file) {
   std::ifstream in(file);

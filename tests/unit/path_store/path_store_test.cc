@@ -119,12 +119,14 @@ TEST(PathFileTest, MalformedRowsNameTheFileLineFieldAndValue) {
   EXPECT_NE(missing.error().message.find("/nonexistent/folder/path.csv"), std::string::npos);
 }
 
-// A path of two segments: a link_lost break before point 2, the end after point 4.
+// A path of three segments: a link_lost break before point 2, a reach_limit one before point 4,
+// the end after point 4.
 Path SegmentedPath() {
   Path p = SamplePath();
   p.origin_ns = 1234567890123;
   p.breaks.push_back({2, BreakReason::kLinkLost, 0.5, 2.75});
-  p.breaks.push_back({5, BreakReason::kEnd, 1.3, 1.3});
+  p.breaks.push_back({4, BreakReason::kReachLimit, 2.9, 3.1});
+  p.breaks.push_back({5, BreakReason::kEnd, 3.3, 3.3});
   AssignSegments(&p);
   return p;
 }
@@ -144,7 +146,8 @@ void ExpectSameBreaks(const Path& a, const Path& b) {
 
 TEST(PathFileTest, BreaksAndSegmentsRoundTripThroughBothFormats) {
   const Path p = SegmentedPath();
-  EXPECT_EQ(SegmentCount(p), 2);
+  EXPECT_EQ(SegmentCount(p), 3);
+  EXPECT_EQ(p.points[4].segment, 2);
   EXPECT_EQ(p.points[1].segment, 0);
   EXPECT_EQ(p.points[2].segment, 1);
   const auto dir = hpt::testing::MakeTempDir();
@@ -160,7 +163,8 @@ TEST(PathFileTest, BreaksAndSegmentsRoundTripThroughBothFormats) {
   const std::string text = FormatPathText(p);
   EXPECT_EQ(text.substr(0, text.find('\n')), "# origin_ns 1234567890123");
   EXPECT_NE(text.find("-5.035000\n# break link_lost 0.500000 2.750000\n167.746912"), std::string::npos) << text;
-  EXPECT_NE(text.find("\n# break end 1.300000 1.300000\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\n# break reach_limit 2.900000 3.100000\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\n# break end 3.300000 3.300000\n"), std::string::npos) << text;
   const std::string table = FormatPathCsv(p);
   EXPECT_NE(table.find(",2,9,0\n#break,link_lost,0.500000,2.750000\n2,"), std::string::npos) << table;
   // Without breaks or origin the text file is the paper's plain list.
@@ -199,7 +203,7 @@ TEST(PathFileTest, MalformedBreaksNameTheFileLineFieldAndValue) {
     const char* needle;
   };
   const Case csv_cases[] = {
-      {"#break,lunch,1,2\n", "b.csv:3: reason: 'lunch' is not one of link_lost, tob_lost, operator_stop, end"},
+      {"#break,lunch,1,2\n", "b.csv:3: reason: 'lunch' is not one of link_lost, tob_lost, operator_stop, end, reach_limit"},
       {"#break,link_lost,2,1\n", "b.csv:3: end_time_s: '1' is before start_time_s '2'"},
       {"#break,link_lost,x,3\n", "b.csv:3: start_time_s: 'x' is not a number"},
       {"#break,link_lost,1\n", "b.csv:3: expected '#break,<reason>,<start_time_s>,<end_time_s>', got 3 fields"},
@@ -412,6 +416,80 @@ TEST(PathRecorderTest, ALostTobBreaksThePathUntilItIsSeenAgain) {
   EXPECT_TRUE(rec2->path().breaks.empty());
 }
 
+TEST(PathRecorderTest, TheOperatorsStopBreaksThePathUntilRecordingIsOnAgain) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  for (int n = 0; n < 25; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  rec->BeginBreak(BreakReason::kOperatorStop);  // "Save Robot Path Positions" off
+  for (int n = 25; n < 60; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  EXPECT_EQ(rec->path().points.size(), 3u) << "nothing recorded while stopped";
+  rec->EndBreak(BreakReason::kOperatorStop);
+  for (int n = 60; n < 80; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u);
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kOperatorStop);
+  EXPECT_EQ(p.breaks[0].before_index, 3);
+  EXPECT_NEAR(p.breaks[0].start_time_s, 24 * 0.028, 1e-9);
+  EXPECT_NEAR(p.breaks[0].end_time_s, 60 * 0.028, 1e-9);
+  ASSERT_EQ(p.points.size(), 5u);
+  EXPECT_EQ(p.points[3].segment, 1);
+  EXPECT_EQ(rec->open_break(), -1);
+}
+
+TEST(PathRecorderTest, TheArmAtItsLimitForSeveralCyclesBreaksThePathWithReachLimit) {
+  PathRecorderConfig cfg;
+  cfg.reach_limit_break_cycles = 5;
+  auto rec = std::move(PathRecorder::Create(cfg)).value();
+  int n = 0;
+  const auto cycle = [&](bool limit) {
+    rec->RobotLimit(limit);
+    rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+    ++n;
+  };
+  for (int k = 0; k < 20; ++k) cycle(false);
+  // Four clamped cycles in a row are no break.
+  for (int k = 0; k < 4; ++k) cycle(true);
+  cycle(false);
+  EXPECT_TRUE(rec->path().breaks.empty());
+  // Twelve are: the break opens at the fifth, and the first cycle without the flag ends it.
+  for (int k = 0; k < 12; ++k) cycle(true);  // cycles 25-36; the fifth is cycle 29
+  EXPECT_TRUE(rec->in_break());
+  EXPECT_EQ(rec->open_break(), 0);
+  for (int k = 0; k < 30; ++k) cycle(false);  // cycles 37-66: cycle 37 resumes
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u);
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kReachLimit);
+  EXPECT_NEAR(p.breaks[0].start_time_s, 28 * 0.028, 1e-9);  // the last cycle recorded before it
+  EXPECT_NEAR(p.breaks[0].end_time_s, 37 * 0.028, 1e-9);
+  // 0-19: 2 vectors, 20-28 closed at the break: 1; 37-66: 3.
+  ASSERT_EQ(p.points.size(), 6u);
+  EXPECT_EQ(p.breaks[0].before_index, 3);
+  EXPECT_EQ(p.points[3].segment, 1);
+  EXPECT_EQ(BreakReasonName(BreakReason::kReachLimit), "reach_limit");
+}
+
+TEST(PathRecorderTest, ABreakHeldForTwoReasonsResumesOnlyWhenBothHaveEnded) {
+  auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
+  for (int n = 0; n < 20; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  rec->BeginBreak(BreakReason::kLinkLost);
+  rec->BeginBreak(BreakReason::kOperatorStop);  // the operator stops while the link is down
+  for (int n = 20; n < 30; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  rec->EndBreak(BreakReason::kLinkLost);  // the link is back, the operator has not resumed
+  for (int n = 30; n < 40; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  EXPECT_TRUE(rec->in_break());
+  EXPECT_EQ(rec->path().points.size(), 2u);
+  rec->EndBreak(BreakReason::kOperatorStop);
+  for (int n = 40; n < 60; ++n) rec->AddCycle(n * kCycleNs, MovingAt(n * kCycleNs));
+  const Path& p = rec->path();
+  ASSERT_EQ(p.breaks.size(), 1u) << "one gap, one break";
+  EXPECT_EQ(p.breaks[0].reason, BreakReason::kLinkLost) << "the reason it opened with";
+  EXPECT_NEAR(p.breaks[0].end_time_s, 40 * 0.028, 1e-9);
+  EXPECT_EQ(p.points.size(), 4u);
+  // A finished path has no open break.
+  rec->Finish(BreakReason::kEnd);
+  EXPECT_EQ(rec->open_break(), -1);
+  EXPECT_EQ(p.breaks.back().reason, BreakReason::kEnd);
+}
+
 TEST(PathRecorderTest, NoBreakIsRecordedBeforeTheFirstVector) {
   auto rec = std::move(PathRecorder::Create(PathRecorderConfig{})).value();
   for (int n = 0; n < 30; ++n) rec->AddCycle(n * kCycleNs, std::nullopt);  // not seen yet
@@ -590,6 +668,81 @@ TEST(PathPlayerTest, SegmentsAreTimedByTheirLengthOrTheirTurn) {
   }
   EXPECT_EQ(n, player->total_cycles());
   EXPECT_EQ(at, 3);
+}
+
+TEST(PathPlayerTest, MovesBetweenSegmentsAreTransitsWithHoldsAndNeverWelds) {
+  // Two segments along x (points 0-2 and 3-4), a break between them 100 mm away.
+  Path p;
+  for (int i = 0; i < 5; ++i) {
+    PathPoint q;
+    q.index = i;
+    q.w = {i < 3 ? 14.0 * i : 100.0 + 14.0 * i, 0, 0, 0, 0, 0};
+    p.points.push_back(q);
+  }
+  p.breaks.push_back({3, BreakReason::kTobLost, 1.0, 2.0});
+  p.breaks.push_back({5, BreakReason::kEnd, 3.0, 3.0});
+  AssignSegments(&p);
+  PlaybackConfig cfg;
+  cfg.tool_xyz_mm = Eigen::Vector3d::Zero();
+  cfg.hold_cycles = 4;
+  const Pose start = MakeTranslation(0, 50, 0);  // 50 mm from the first point
+  auto player = std::move(PathPlayer::Create(p, cfg, start)).value();
+  // 14 mm at 50 mm/s: 10 cycles per weld step; the transit from point 2 to 3: 114 mm, 82 cycles;
+  // the approach: 50 mm, 36 cycles.
+  EXPECT_EQ(player->total_cycles(), 1 + 36 + 2 * 10 + 4 + 82 + 4 + 10);
+  EXPECT_EQ(player->transit_cycles(), 1 + 36 + 82);
+  EXPECT_EQ(player->hold_cycles(), 8);
+  std::vector<SetPoint> sps;
+  while (auto sp = player->Next()) sps.push_back(*sp);
+  ASSERT_EQ(static_cast<int>(sps.size()), player->total_cycles());
+  int welds = 0, transits = 0, holds = 0, at = 0;
+  for (std::size_t i = 0; i < sps.size(); ++i) {
+    const SetPoint& s = sps[i];
+    welds += s.move == Move::kWeld;
+    transits += s.move == Move::kTransit;
+    holds += s.move == Move::kHold;
+    at += s.at_point;
+    // No weld ever leaves one segment for another: a weld move's both ends are in its segment.
+    if (s.move == Move::kWeld && i > 0) {
+      EXPECT_EQ(sps[i - 1].segment, s.segment) << "cycle " << i;
+      // Only the approach from the start pose welds on at once; a transit between segments ends in a hold.
+      if (s.segment > 0) {
+        EXPECT_NE(sps[i - 1].move, Move::kTransit) << "cycle " << i << ": a transit ends in a hold first";
+      }
+    }
+    // Holds rest exactly at a point.
+    if (s.move == Move::kHold) {
+      EXPECT_EIGEN_NEAR(s.X_W_T.matrix(), ToPose(p.points[static_cast<std::size_t>(s.index)].w).matrix(), 1e-12);
+    }
+    // The set points of the gap between points 2 and 3 (x in (28, 142)) are transits only.
+    const double x = s.X_W_T.translation().x();
+    if (x > 28.0 + 1e-9 && x < 142.0 - 1e-9) {
+      EXPECT_EQ(s.move, Move::kTransit) << "cycle " << i << " x " << x;
+    }
+  }
+  EXPECT_EQ(welds, 30);
+  EXPECT_EQ(transits, 1 + 36 + 82);
+  EXPECT_EQ(holds, 8);
+  EXPECT_EQ(at, 5) << "every point reached once";
+  EXPECT_EQ(sps.front().move, Move::kTransit);  // the start pose
+  // The sequence: approach, weld segment 0, hold at point 2, transit, hold at point 3, weld.
+  std::vector<std::pair<Move, int>> runs;
+  for (const SetPoint& s : sps) {
+    if (runs.empty() || runs.back() != std::make_pair(s.move, s.segment)) runs.emplace_back(s.move, s.segment);
+  }
+  const std::vector<std::pair<Move, int>> want = {{Move::kTransit, 0}, {Move::kWeld, 0}, {Move::kHold, 0},
+                                                  {Move::kTransit, 1}, {Move::kHold, 1}, {Move::kWeld, 1}};
+  EXPECT_EQ(runs, want);
+  EXPECT_EQ(sps[1 + 36 + 20].index, 2);          // the first hold at the segment's end
+  EXPECT_EQ(sps[1 + 36 + 20 + 4 + 82].index, 3);  // the hold at the next segment's start
+  // Without holds the transit is all that separates the segments.
+  cfg.hold_cycles = 0;
+  auto bare = std::move(PathPlayer::Create(p, cfg)).value();
+  EXPECT_EQ(bare->total_cycles(), 1 + 2 * 10 + 82 + 10);
+  EXPECT_EQ(bare->hold_cycles(), 0);
+  EXPECT_EQ(bare->transit_cycles(), 82);
+  cfg.hold_cycles = -1;
+  EXPECT_FALSE(cfg.Validate());
 }
 
 TEST(PathErrorsTest, StatisticsOfAKnownSetMatchHandValues) {

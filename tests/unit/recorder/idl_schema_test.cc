@@ -44,6 +44,7 @@ TEST(IdlSchemaTest, KnownTypesListEveryWireType) {
   const auto types = KnownIdlTypes();
   for (const char* t : {"hpt::msg::ComplexImageVga", "hpt::msg::BlobSet", "hpt::msg::StereoPoints",
                         "hpt::msg::RobotState", "hpt::msg::FlangeScrew", "hpt::msg::CorrectionReport", "hpt::msg::PathPoint",
+                        "hpt::msg::PathBreak",
                         "hpt::msg::SimTruth", "hpt::msg::RecorderCommand", "hpt::msg::FrameReport"}) {
     EXPECT_NE(std::find(types.begin(), types.end(), t), types.end()) << t;
   }

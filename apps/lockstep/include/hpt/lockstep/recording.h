@@ -9,8 +9,9 @@
 /// Inputs (topics of topics.h, found by their DDS type): ComplexImageVga (stamp = exposure
 /// mid-point), RobotState (stamp = STATUS reception, w_f = X_W_F: the tracker's flange history),
 /// ControllerSettings (record on/off, record_of and recording_delay_cycles, as the path store
-/// obeys them live), SimTruth (the true X_W_G and X_W_P at the image instants), PathPoint (the live
-/// path). Frames: W world, F flange, C camera, G TOB, P driver tip; mm and deg.
+/// obeys them live: switched off and on again is an operator_stop break), RobotState's limit flag
+/// (a reach_limit break, as live), SimTruth (the true X_W_G and X_W_P at the image instants),
+/// PathPoint and PathBreak (the live path, its segments and breaks). Frames: W world, F flange, C camera, G TOB, P driver tip; mm and deg.
 ///
 /// Truth of a taught vector: the mean (path_store::PathFilter::kMean) of the last
 /// recording_delay_cycles truth samples up to the stamp of the vector's last image, the rule of
@@ -51,7 +52,7 @@ struct RecordingResult {
   std::vector<TimeNs> point_stamps_ns;       ///< stamp of each vector's last image
   std::vector<StateVector> truth;            ///< truth of each vector (empty without SimTruth)
   std::optional<path_store::ErrorTable> taught_errors;  ///< taught vs truth
-  path_store::Path live_path;                ///< the recorded hpt/teach/path_point vectors
+  path_store::Path live_path;                ///< the recorded hpt/teach/path_point vectors and path_break breaks
   std::optional<path_store::ErrorTable> live_errors;    ///< offline vs live, vector by index
   int images = 0;           ///< complex images processed
   int robot_states = 0;     ///< robot states fed to the tracker

@@ -14,7 +14,7 @@ enum class QosKind {
   kState,     ///< robot state every cycle: reliable, keep last 8, volatile (no DDS deadline: hpt_client's
               ///< watchdog finds a stopped robot-state stream within 3 ALTER cycles)
   kCommand,   ///< screws and set points: reliable, keep last 1, volatile (no DDS deadline)
-  kPath,      ///< path points: reliable, transient local, keep last 100000 (a late reader gets the path)
+  kPath,      ///< path points and breaks: reliable, transient local, keep last 100000 (a late reader gets the path)
   kSettings,  ///< live settings: reliable, transient local, keep last 1
   kEvent,     ///< status, commands between tools, truth: reliable, keep last 64, volatile
 };
@@ -59,6 +59,7 @@ inline const Topic kPathSetPoint{"hpt/robot/set_point", QosKind::kCommand};     
 inline const Topic kRobotCorrection{"hpt/robot/correction", QosKind::kState};             ///< msg::CorrectionReport
 // Teaching.
 inline const Topic kPathPoint{"hpt/teach/path_point", QosKind::kPath};                    ///< msg::PathPoint
+inline const Topic kPathBreak{"hpt/teach/path_break", QosKind::kPath};                    ///< msg::PathBreak
 inline const Topic kControllerStatus{"hpt/teach/controller_status", QosKind::kEvent};     ///< msg::ControllerStatus
 inline const Topic kControllerSettings{"hpt/teach/controller_settings", QosKind::kSettings};  ///< msg::ControllerSettings
 // Simulation and tools.

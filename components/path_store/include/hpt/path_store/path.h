@@ -3,8 +3,8 @@
 /// A taught path and its two file formats (the paper's section 4, step 10: "store the vector").
 ///
 /// Segments and breaks. A path is one or more segments of vectors taught without interruption;
-/// every gap in the teaching (robot states lost, the TOB lost, the operator's stop, the end of
-/// teaching) is recorded as a PathBreak with its reason and times, never as a silent hole. A
+/// every gap in the teaching (robot states lost, the TOB lost, the operator's stop, the arm at the
+/// limit of its reach, the end of teaching) is recorded as a PathBreak with its reason and times, never as a silent hole. A
 /// break lies before point `before_index`; the points after it belong to the next segment
 /// (PathPoint::segment counts the breaks before the point). The recording's time origin
 /// (`origin_ns`, the stamp of its first cycle on the monotonic clock of the host that stamped the
@@ -17,10 +17,10 @@
 /// numpy.loadtxt) skip as comments:
 ///     # origin_ns <integer ns>                  (first line, when the origin is known)
 ///     # break <reason> <start_time_s> <end_time_s>   (where the gap lies, between the vectors)
-/// reason one of link_lost, tob_lost, operator_stop, end; times "%.6f" s from the origin. Reading
-/// accepts any run of spaces or tabs between fields, a trailing '\r', skips empty lines and other
-/// '#' lines; a file without '#' lines (the old single-list file) is one segment. Times, sources
-/// and frame counts of the vectors are unknown there (0).
+/// reason one of link_lost, tob_lost, operator_stop, end, reach_limit; times "%.6f" s from the
+/// origin. Reading accepts any run of spaces or tabs between fields, a trailing '\r', skips empty
+/// lines and other '#' lines; a file without '#' lines (the old single-list file) is one segment.
+/// Times, sources and frame counts of the vectors are unknown there (0).
 ///
 /// CSV: a header line, then one row per vector, comma separated, no quoting:
 ///     index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment
@@ -78,9 +78,12 @@ enum class BreakReason {
   kTobLost = 1,       ///< The TOB was not seen (no usable frame) for a while.
   kOperatorStop = 2,  ///< Recording was switched off ("Save Robot Path Positions" off).
   kEnd = 3,           ///< Teaching ended (the last break of a finished path).
+  /// The arm could not follow: the controller reported its limit (a refused or clamped step:
+  /// joint limits, reach, singularity) for several cycles in a row (kRobotLimitHit).
+  kReachLimit = 4,
 };
 std::span<const EnumName<BreakReason>> EnumNames(BreakReason);
-/// The reason's file name: "link_lost", "tob_lost", "operator_stop", "end".
+/// The reason's file name: "link_lost", "tob_lost", "operator_stop", "end", "reach_limit".
 std::string_view BreakReasonName(BreakReason reason);
 
 /// One gap in the teaching.

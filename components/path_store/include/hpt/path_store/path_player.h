@@ -15,9 +15,19 @@
 /// rounded up to a whole number of cycles. So every path point is a set point exactly (the path
 /// passes through every point), and no cycle moves faster than the limits. Zero-length segments
 /// (repeated points) take no cycle. The flange target is X_W_F = X_W_T * X_F_T^-1.
+///
+/// Segments (path.h): only the moves between two points of one taught segment weld
+/// (Move::kWeld). Where a break lies between two segments the tool rests at the segment's last
+/// point for hold_cycles (Move::kHold: the torch off, the arm at rest), moves to the next
+/// segment's first point (Move::kTransit, timed by the same limits; nothing was taught in the gap,
+/// so the move is a straight line with slerp, not a weld), and rests there for hold_cycles again
+/// before welding on. The move from the start pose to the first point is a transit too; the path
+/// ends at its last point (no hold after it). Every set point carries its move and the segment
+/// it welds or approaches, so that a torch controller switches the arc by them.
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "hpt/core/config.h"
@@ -39,6 +49,9 @@ struct PlaybackConfig {
   double speed_fraction = 0.5;
   /// Control cycle, ms > 0 (the ALTER cycle, 28).
   double cycle_ms = 28.0;
+  /// Cycles at rest at a segment's last point before a transit and at the next segment's first
+  /// point after it, in [0, 10000] (5: 0.14 s, time for the arc to stop and to strike again).
+  int hold_cycles = 5;
 
   template <typename A>
   void Serialize(A* a) {
@@ -48,6 +61,7 @@ struct PlaybackConfig {
     a->Visit("angular_limit_deg_s", &angular_limit_deg_s);
     a->Visit("speed_fraction", &speed_fraction);
     a->Visit("cycle_ms", &cycle_ms);
+    a->Visit("hold_cycles", &hold_cycles);
   }
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
@@ -55,12 +69,22 @@ struct PlaybackConfig {
   Pose X_F_T() const;
 };
 
+/// What a set point's move does (idl/robot.idl kMove*).
+enum class Move {
+  kWeld = 0,     ///< Along a taught segment, between two of its points: the torch on.
+  kTransit = 1,  ///< Between segments (across a break), or from the start pose to the first point.
+  kHold = 2,     ///< At rest at a segment's end or start, around a transit.
+};
+std::span<const EnumName<Move>> EnumNames(Move);
+
 /// One cycle's targets.
 struct SetPoint {
   int cycle = 0;                    ///< 0, 1, 2, ...
   double time_s = 0.0;              ///< cycle * cycle_ms / 1000.
   int index = 0;                    ///< The path point being approached (reached when exact).
-  bool at_point = false;            ///< This set point is path point `index` exactly.
+  bool at_point = false;            ///< This set point is path point `index` exactly (once per point).
+  int segment = 0;                  ///< The segment of path point `index`.
+  Move move = Move::kWeld;          ///< What the move to this set point is.
   Pose X_W_T = Pose::Identity();    ///< The tool wanted.
   Pose X_W_F = Pose::Identity();    ///< The flange wanted: X_W_T * X_F_T^-1.
 };
@@ -79,19 +103,35 @@ class PathPlayer {
 
   /// Cycles the whole playback takes (set points Next() returns in total).
   int total_cycles() const { return total_cycles_; }
+  /// Of those, the cycles of transit moves and of holds.
+  int transit_cycles() const { return transit_cycles_; }
+  int hold_cycles() const { return hold_cycles_; }
 
  private:
-  PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses);
+  // One move between two of poses_ (the same one for a hold).
+  struct Leg {
+    std::size_t from = 0, to = 0;
+    int cycles = 0;
+    Move move = Move::kWeld;
+    int index = 0;    // the path point approached (or held at)
+    int segment = 0;  // its segment
+  };
+  PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses, const Path& path, bool has_start);
+  int CyclesBetween(const Pose& a, const Pose& b) const;
 
   PlaybackConfig config_;
   Pose X_T_F_;                    // X_F_T^-1
   std::vector<Pose> poses_;       // start (if any) then the path's points
-  std::vector<int> cycles_;       // cycles of segment i (poses_[i] -> poses_[i+1])
-  int first_index_ = 0;           // path index of poses_[0] (-1 for a start pose)
-  int segment_ = 0;
-  int step_ = 0;                  // cycles into the current segment
+  std::vector<Leg> legs_;
+  Move first_move_ = Move::kWeld;  // of the first set point, poses_[0]
+  int first_segment_ = 0;
+  bool first_at_point_ = true;
+  std::size_t leg_ = 0;
+  int step_ = 0;                  // cycles into the current leg
   int cycle_ = 0;
   int total_cycles_ = 0;
+  int transit_cycles_ = 0;
+  int hold_cycles_ = 0;
   bool started_ = false;
 };
 

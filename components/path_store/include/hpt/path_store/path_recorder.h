@@ -25,7 +25,12 @@
 ///    robot states (hpt_client) opens it sooner with BeginBreak.
 ///  - tob_lost, automatically: tob_lost_break_cycles consecutive cycles without a usable frame;
 ///    the break starts at the last cycle with one and ends at the next cycle with one.
-///  - any reason, by the caller: BeginBreak(reason) ... EndBreak(); Finish(reason) ends the path.
+///  - operator_stop, link_lost, reach_limit (or any reason), by the caller: BeginBreak(reason) ...
+///    EndBreak(reason); Finish(reason) ends the path. Each reason is a hold of its own: a break
+///    held for two reasons at once (the operator stops while the link is down) resumes only when
+///    both have ended, and keeps the reason it opened with. The path store's shell opens
+///    operator_stop from the settings' `record` and reach_limit from the robot states' limit flag
+///    (path_store_component.h); the session opens link_lost from its watchdog.
 /// Opening a break closes the window so far into a vector when it holds a usable frame (what was
 /// taught up to the break is kept); the next segment starts with a fresh window. No break is
 /// recorded before the first vector (there is no hole yet), and a gap is one break: a break
@@ -76,6 +81,10 @@ struct PathRecorderConfig {
   double max_cycle_gap_ms = 250.0;
   /// Consecutive cycles without a usable frame that break the path (tob_lost), >= 1.
   int tob_lost_break_cycles = 10;
+  /// Consecutive robot cycles with the controller's limit flag (RobotLimit) that break the path
+  /// (reach_limit), >= 1. A single clamped step is no break; five in a row (0.14 s) is an arm
+  /// that cannot follow the operator.
+  int reach_limit_break_cycles = 5;
 
   template <typename A>
   void Serialize(A* a) {
@@ -88,6 +97,7 @@ struct PathRecorderConfig {
     a->Visit("accept_position_only", &accept_position_only);
     a->Visit("max_cycle_gap_ms", &max_cycle_gap_ms);
     a->Visit("tob_lost_break_cycles", &tob_lost_break_cycles);
+    a->Visit("reach_limit_break_cycles", &reach_limit_break_cycles);
   }
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
@@ -114,17 +124,28 @@ class PathRecorder {
   /// opened by BeginBreak is open, cycles are not recorded (their time still counts).
   std::optional<PathPoint> AddCycle(TimeNs now_ns, const std::optional<TobSample>& sample);
 
-  /// Opens a break of `reason` at the last cycle; it stays open until EndBreak(). A break
-  /// already open (automatic or not) is kept, with its reason, and held open until EndBreak().
+  /// Opens a break of `reason` at the last cycle and holds it for `reason` until
+  /// EndBreak(reason). A break already open (automatic or not) is kept, with its reason, and held
+  /// for `reason` too.
   void BeginBreak(BreakReason reason);
-  /// Ends the break opened by BeginBreak: the next cycle is recorded, the first of a new segment
-  /// (the break's end time). No effect without one.
+  /// Releases the hold of `reason`; once no hold is left, the next cycle is recorded, the first
+  /// of a new segment (the break's end time). No effect without one.
+  void EndBreak(BreakReason reason);
+  /// Releases every hold (EndBreak of each reason).
   void EndBreak();
   /// Ends the path: opens a break of `reason` at the last cycle (or keeps the open one) whose end
   /// time is `open_for_s` (>= 0) after its start: how long the session waited before ending.
   void Finish(BreakReason reason, double open_for_s = 0.0);
+  /// One robot cycle's limit flag (msg::kRobotLimitHit: the controller clamped or refused the
+  /// step: joint limits, reach, singularity). reach_limit_break_cycles consecutive cycles with it
+  /// open a reach_limit break (or hold the open one) as BeginBreak(kReachLimit); the first cycle
+  /// without it releases that hold (EndBreak(kReachLimit)).
+  void RobotLimit(bool limit_hit);
   /// A break is open (automatic or not).
   bool in_break() const { return open_; }
+  /// The index in path().breaks of the break still open, -1 when none is (or the path is
+  /// finished: its last break is closed by Finish).
+  int open_break() const { return finished_ ? -1 : open_index_; }
 
   /// The vectors and breaks recorded so far.
   const Path& path() const { return path_; }
@@ -157,9 +178,11 @@ class PathRecorder {
   std::optional<TimeNs> last_frame_ns_;  // the latest cycle with a usable frame
   int cycles_without_frame_ = 0;
   bool open_ = false;       // a break is open: cycles are not recorded
-  bool held_ = false;       // ... opened or held by BeginBreak: it ends only through EndBreak
-  bool resume_ = false;     // EndBreak called: the next cycle ends the break
+  unsigned holds_ = 0;      // ... held by BeginBreak, one bit per reason: it ends when none is left
+  bool resume_ = false;     // the last hold released: the next cycle ends the break
   int open_index_ = -1;     // path_.breaks index of the open break, -1 when not recorded
+  bool finished_ = false;   // Finish called
+  int limit_cycles_ = 0;    // consecutive robot cycles with the limit flag
 };
 
 /// The combination of a set of poses (steps 1-3 above for kRobustMean, the plain means for the

@@ -11,10 +11,15 @@
 ///            again resumes in a new segment), `record_of` and `recording_delay_cycles` set what
 ///            and how often (a change of either starts a new path);
 ///            msg::RobotState on topics::kRobotState: the cycle clock of playback and the flange
-///            pose it starts from
+///            pose it starts from; while recording, its kRobotLimitHit flag
+///            (PathRecorder::RobotLimit: recorder.reach_limit_break_cycles in a row open a
+///            reach_limit break, the first cycle without it ends the break)
 ///   outputs: msg::PathPoint on topics::kPathPoint (reliable, transient local) per recorded vector,
 ///            with its segment (breaks before it: path_recorder.h);
-///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back
+///            msg::PathBreak on topics::kPathBreak (reliable, transient local) per break, when it
+///            opens and again when it closes (header.seq = its number);
+///            msg::PathSetPoint on topics::kPathSetPoint, one per RobotState while playing back,
+///            with its segment and move (weld, transit between segments, hold: path_player.h)
 /// @endsystem
 /// Publishes nothing before recording or playback starts. The component never touches files:
 /// the app saves path() with WritePathText / WritePathCsv and loads a path to play back.
@@ -69,11 +74,13 @@ class PathStoreComponent final : public framework::Component {
   /// A copy of the path recorded so far.
   Path path() const;
   /// Opens a break of `reason` in the path being recorded (PathRecorder::BeginBreak): cycles are
-  /// not recorded until EndBreak(). The session calls it when its watchdog finds the robot states
-  /// lost; thread-safe.
+  /// not recorded until EndBreak(reason). The session calls it when its watchdog finds the robot
+  /// states lost; thread-safe.
   void BeginBreak(BreakReason reason);
-  /// Resumes recording after BeginBreak, in a new segment from the next cycle on; thread-safe.
-  void EndBreak();
+  /// Releases the hold of `reason` (PathRecorder::EndBreak): once no hold is left (the operator's
+  /// stop, the reach limit), recording resumes in a new segment from the next cycle on;
+  /// thread-safe.
+  void EndBreak(BreakReason reason);
   /// Ends the path with a break of `reason` (PathRecorder::Finish); thread-safe.
   void FinishPath(BreakReason reason, double open_for_s = 0.0);
   /// Plays `path` back from the next RobotState on, starting at that cycle's tool pose.
@@ -83,6 +90,8 @@ class PathStoreComponent final : public framework::Component {
   bool playing() const;
   /// TobState samples received.
   std::uint64_t tob_samples() const { return tob_samples_.load(); }
+  /// RobotState samples received (and handled).
+  std::uint64_t robot_samples() const { return robot_samples_.load(); }
 
  private:
   PathStoreComponent(const PathStoreComponentConfig& config, std::shared_ptr<framework::Participant> p,
@@ -90,18 +99,22 @@ class PathStoreComponent final : public framework::Component {
   void OnTob(const msg::TobState& s);
   void OnSettings(const msg::ControllerSettings& s);
   void OnRobot(const msg::RobotState& s);
-  // Publishes the vectors recorded since the last call (mutex_ held).
+  // Publishes the vectors recorded since the last call, then the breaks new or changed since
+  // then (mutex_ held).
   void PublishNewPoints(TimeNs stamp_ns);
+  void PublishChangedBreaks(TimeNs stamp_ns);
 
   PathStoreComponentConfig config_;
   std::shared_ptr<framework::Participant> participant_;
   std::unique_ptr<framework::Publisher<msg::PathPoint>> point_pub_;
+  std::unique_ptr<framework::Publisher<msg::PathBreak>> break_pub_;
   std::unique_ptr<framework::Publisher<msg::PathSetPoint>> set_point_pub_;
   std::unique_ptr<framework::Subscriber<msg::TobState>> tob_sub_;
   std::unique_ptr<framework::Subscriber<msg::ControllerSettings>> settings_sub_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> tob_samples_{0};
+  std::atomic<std::uint64_t> robot_samples_{0};
   mutable std::mutex mutex_;
   std::unique_ptr<PathRecorder> recorder_;
   bool recording_ = false;
@@ -109,6 +122,12 @@ class PathStoreComponent final : public framework::Component {
   std::unique_ptr<PathPlayer> player_;
   std::uint64_t set_point_seq_ = 0;
   std::size_t published_points_ = 0;
+  // The breaks as last published (with their open flag), to publish each change once.
+  struct PublishedBreak {
+    PathBreak b;
+    bool open = false;
+  };
+  std::vector<PublishedBreak> published_breaks_;
 };
 
 }  // namespace hpt::path_store

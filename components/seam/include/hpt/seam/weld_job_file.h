@@ -27,8 +27,8 @@
 ///      "breaks": [{"after_segment", "reason", "start_time_s", "end_time_s"}]}
 /// `segment` is the taught segment's number (0, 1, ... as in the path file); `first_point` and
 /// `last_point` index its taught points; `ypr_deg` is the torch R_W_T as the paper's yaw, pitch,
-/// roll (R = Rz Ry Rx); a break's `reason` is one of link_lost, tob_lost, operator_stop, end and
-/// lies after the job segment `after_segment` (an index into `segments`).
+/// roll (R = Rz Ry Rx); a break's `reason` is one of link_lost, tob_lost, operator_stop, end,
+/// reach_limit and lies after the job segment `after_segment` (an index into `segments`).
 ///
 /// Errors of ParseWeldJob are kProtocolError naming the source, the line and the field by its
 /// path in the document: "job.json:41: segments[0].points[3].speed_mm_s: 12.5 is above the
@@ -59,7 +59,7 @@ struct JobSegment {
 /// A break between two job segments (the path file's break).
 struct JobBreak {
   int after_segment = 0;   ///< index into WeldJobFile::segments
-  std::string reason;      ///< link_lost, tob_lost, operator_stop, end
+  std::string reason;      ///< link_lost, tob_lost, operator_stop, end, reach_limit
   double start_time_s = 0.0;
   double end_time_s = 0.0;
 };
