@@ -2,7 +2,8 @@
 //
 //   hpt_path_tool export taught_path.txt taught_path.csv      (text <-> CSV, by the extensions)
 //   hpt_path_tool compare taught_path.csv truth.csv [--frame P] (error table, paper's format)
-//   hpt_path_tool plot a.csv b.txt --out plots/               (y vs x, z vs y, angles vs sample)
+//   hpt_path_tool plot a.csv b.txt --out plots/               (y vs x, z vs y, angles vs sample;
+//        each segment a series of its own, a ring at both ends of each break)
 //   hpt_path_tool fit taught_path.csv [--tolerance-mm 0.3]      (lines, arcs, corners, sigmas; per segment)
 //   hpt_path_tool smooth taught_path.csv smoothed.csv [--keep-window-mm 0]
 //        (each segment smoothed on its lines and arcs, the corners put in; components/seam smooth.h)
@@ -340,6 +341,32 @@ int main(int argc, char** argv) {
         xy[0].series.push_back(sxy);
         zy[0].series.push_back(szy);
         for (int j = 0; j < 3; ++j) ang[static_cast<std::size_t>(j)].series.push_back(sa[j]);
+      }
+      // A ring at both ends of each gap, one series per reason.
+      for (const auto& e : hpt::path_store::EnumNames(hpt::path_store::BreakReason{})) {
+        // Coloured by reason (B, G, R): link_lost red, tob_lost orange, operator_stop blue, end
+        // grey, reach_limit magenta.
+        static constexpr int kReasonColour[5][3] = {{0, 0, 230}, {0, 140, 230}, {200, 0, 0}, {120, 120, 120}, {200, 0, 160}};
+        const auto* rc = kReasonColour[std::min(static_cast<int>(e.value), 4)];
+        const std::string who = files.size() > 1 ? std::filesystem::path(files[k]).filename().string() + " " : "";
+        hpt::demo::Series mxy{who + "break " + std::string(e.name), {}, {}, rc[0], rc[1], rc[2], 1};
+        mxy.style = hpt::demo::LineStyle::kNone;
+        mxy.marker_radius_px = 5;
+        hpt::demo::Series mzy = mxy, ma[3] = {mxy, mxy, mxy};
+        for (const auto& b : p->breaks) {
+          if (b.reason != e.value || b.before_index <= 0 || b.before_index >= static_cast<int>(p->points.size())) continue;
+          for (int i : {b.before_index - 1, b.before_index}) {
+            const auto& w = p->points[static_cast<std::size_t>(i)].w;
+            mxy.x.push_back(w.x_mm), mxy.y.push_back(w.y_mm);
+            mzy.x.push_back(w.y_mm), mzy.y.push_back(w.z_mm);
+            const double a[3] = {w.yaw_deg, w.pitch_deg, w.roll_deg};
+            for (int j = 0; j < 3; ++j) ma[j].x.push_back(static_cast<double>(i)), ma[j].y.push_back(a[j]);
+          }
+        }
+        if (mxy.x.empty()) continue;
+        xy[0].series.push_back(mxy);
+        zy[0].series.push_back(mzy);
+        for (int j = 0; j < 3; ++j) ang[static_cast<std::size_t>(j)].series.push_back(ma[j]);
       }
     }
     std::filesystem::create_directories(out_dir);

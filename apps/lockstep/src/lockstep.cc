@@ -1,6 +1,7 @@
 #include "hpt/lockstep/lockstep.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -46,6 +47,11 @@ Status LockstepConfig::Validate() const {
           ValueToString(correction_delay_cycles) + " must be in [1, 50]");
   p.Check(initial_offset_mm.allFinite() && initial_offset_deg.allFinite(), "initial_offset_mm",
           "initial offsets must be finite");
+  for (std::size_t i = 0; i < tob_hidden_s.size(); ++i) {
+    const Eigen::Vector2d& w = tob_hidden_s[i];
+    p.Check(w.allFinite() && w[0] < w[1], "tob_hidden_s[" + std::to_string(i) + "]",
+            "[" + ValueToString(w[0]) + ", " + ValueToString(w[1]) + ") must be finite with from < to");
+  }
   return p.ToStatus("lockstep config");
 }
 
@@ -276,6 +282,10 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
       const double f = static_cast<double>(exposure_ns) / static_cast<double>(T_ns);
       const Pose X_W_F_true = X_W_B * InterpolatePose(X_B_F_before, X_B_F_after, f);
       const sim_world::TruthSample truth = world.At(t_c);
+      const double t_c_s = NsToSeconds(t_c);
+      const bool hidden = std::any_of(config.tob_hidden_s.begin(), config.tob_hidden_s.end(),
+                                      [&](const Eigen::Vector2d& w) { return t_c_s >= w[0] && t_c_s < w[1]; });
+      twin->SetOccluded(hidden ? std::array<bool, 3>{true, true, true} : config.twin.occluded);
       twin->RenderFromWorld(truth.X_W_G, X_W_F_true, &image);
       const auto c0 = std::chrono::steady_clock::now();
       blob_extractor::ImageView view{image.ptr<std::uint8_t>(0), image.cols, image.rows, static_cast<int>(image.step[0])};
@@ -288,6 +298,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     }
   }
   result.completed = !result.stopped_safely;
+  recorder->Finish(result.stopped_safely ? path_store::BreakReason::kReachLimit : path_store::BreakReason::kEnd);
   result.path = recorder->path();
   const TimeNs t0 = record_t0.value_or(0);
   for (const auto& p : result.path.points) {
@@ -316,6 +327,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
       if (config.quantise_status) c = puma_alter::QuantizeCorrection(c);
       const puma_alter::CycleReport rep = robot.EndCycle(c);
       ++result.playback_cycles;
+      if (sp->move == path_store::Move::kTransit) ++result.playback_transit_cycles;
       if (rep.refused || rep.held) {
         result.stop_reason = "playback stopped at cycle " + std::to_string(sp->cycle) + ": " + rep.refusal;
         break;

@@ -1,6 +1,6 @@
 // hpt_lockstep: runs one of the paper's experiments in lockstep and writes its files, or runs the
 // vision chain and the path store over a recording of a live session.
-//   hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]
+//   hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest] [--hide-tob FROM TO]...
 //   hpt_lockstep --recording session.mcap [--session FILE] [--out DIR] [--record-all]
 // Exit codes: 0 done, 1 runtime error, 2 bad command line or config, 3 the robot stopped the session.
 #include <cstdio>
@@ -75,10 +75,12 @@ int main(int argc, char** argv) {
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
+                 "                    [--hide-tob FROM TO]...\n"
                  "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
                  "  --latest      compose with the latest flange pose instead of the one at capture time\n"
+                 "  --hide-tob    hide the TOB's three sources from FROM to TO s of session time (repeatable)\n"
                  "  --recording   run the vision chain and the path store over a recorded session's images and\n"
                  "                robot states (hpt_record), against its truth (hpt/sim/truth) and live path\n"
                  "  --session     the session file of the rig (default config/deploy/teach_demo_session.yaml)\n"
@@ -102,6 +104,7 @@ int main(int argc, char** argv) {
   std::string out = "lockstep_" + name;
   double scale = 1.0;
   bool latest = false;
+  std::vector<Eigen::Vector2d> hidden;
   for (; i < args.size(); ++i) {
     if (args[i] == "--out" && i + 1 < args.size()) {
       out = args[++i];
@@ -109,6 +112,18 @@ int main(int argc, char** argv) {
       scale = std::atof(args[++i].c_str());
     } else if (args[i] == "--latest") {
       latest = true;
+    } else if (args[i] == "--hide-tob" && i + 2 < args.size()) {
+      double w[2];
+      for (double& v : w) {
+        const std::string& a = args[++i];
+        char* end = nullptr;
+        v = std::strtod(a.c_str(), &end);
+        if (a.empty() || *end != '\0') {
+          std::fprintf(stderr, "hpt_lockstep: --hide-tob: '%s' is not a number of seconds\n", a.c_str());
+          return 2;
+        }
+      }
+      hidden.emplace_back(w[0], w[1]);
     } else {
       std::fprintf(stderr, "hpt_lockstep: unknown argument '%s'\n", args[i].c_str());
       return 2;
@@ -120,6 +135,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (latest) config->tracker.flange_mode = hpt::tob_tracker::FlangeMode::kLatest;
+  config->tob_hidden_s = hidden;
   auto result = hpt::lockstep::RunLockstep(*config);
   if (!result) {
     std::fprintf(stderr, "hpt_lockstep: %s\n", result.error().message.c_str());

@@ -146,6 +146,14 @@ std::string FormatReport(const LockstepConfig& config, const LockstepResult& r) 
        " position only, " + std::to_string(r.frames_lost) + " lost), flange pose " +
        (config.tracker.flange_mode == tob_tracker::FlangeMode::kLatest ? "latest" : "time-aligned") + "\n";
   if (!r.stop_reason.empty()) s += "STOPPED: " + r.stop_reason + "\n";
+  s += "Segments: " + std::to_string(path_store::SegmentCount(r.path)) + ", breaks: " + std::to_string(r.path.breaks.size()) +
+       "\n";
+  for (const auto& b : r.path.breaks) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "  break before vector %d: %s from %.3f s to %.3f s\n", b.before_index,
+                  std::string(path_store::BreakReasonName(b.reason)).c_str(), b.start_time_s, b.end_time_s);
+    s += buf;
+  }
   if (r.taught_errors) {
     s += path_store::FormatErrorTable(*r.taught_errors, "Taught vs true (mm, deg), this run", frame, 4) + "\n";
   }

@@ -6,7 +6,9 @@
 // the same run with the flange pose taken "latest" instead of time-aligned is reported beside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -199,6 +201,64 @@ TEST(TeachLockstepTest, OperatorPathLeavingTheReachStopsTheSessionSafelyAndSaysS
   EXPECT_NE(r->stop_reason.find("reach"), std::string::npos) << r->stop_reason;
   EXPECT_NE(r->stop_reason.find("holds"), std::string::npos) << r->stop_reason;
   EXPECT_TRUE(r->played.empty());  // nothing is played back after a stopped session
+  // What was taught up to there is kept, and the path says why it ends.
+  ASSERT_FALSE(r->path.points.empty());
+  ASSERT_FALSE(r->path.breaks.empty());
+  EXPECT_EQ(r->path.breaks.back().reason, path_store::BreakReason::kReachLimit);
+  EXPECT_EQ(r->path.breaks.back().before_index, static_cast<int>(r->path.points.size()));
+}
+
+TEST(TeachLockstepTest, TheTobHiddenMidPathBreaksItWithTobLostAndPlaybackCrossesTheGapAsATransit) {
+  // The operator's hand covers the TOB for 0.6 s on the trapezium's long side: the PBVS holds,
+  // the TOB moves on (about 27 mm at the operator's speed), and the servo re-acquires it.
+  auto c = ExperimentConfig("trapezium", 0.5);
+  ASSERT_TRUE(c.has_value());
+  const double from = 4.0, to = 4.6;
+  c->tob_hidden_s = {Eigen::Vector2d(from, to)};
+  auto r = RunLockstep(*c);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  ASSERT_TRUE(r->completed) << r->stop_reason;
+  const path_store::Path& p = r->path;
+  for (const auto& b : p.breaks) {
+    std::printf("break before vector %d: %s from %.3f s to %.3f s\n", b.before_index,
+                std::string(path_store::BreakReasonName(b.reason)).c_str(), b.start_time_s, b.end_time_s);
+  }
+  ASSERT_EQ(p.breaks.size(), 2u);
+  EXPECT_EQ(p.breaks[0].reason, path_store::BreakReason::kTobLost);
+  EXPECT_EQ(p.breaks[1].reason, path_store::BreakReason::kEnd);
+  EXPECT_EQ(path_store::SegmentCount(p), 2);
+  // The break spans the hidden window, on the session's clock (the path's origin is the first
+  // cycle recorded): from the cycle of the last frame seen before it (an image is processed in
+  // the cycle after its capture) to the cycle of the first one after it.
+  const double origin_s = NsToSeconds(p.origin_ns);
+  const double cycle_s = c->robot.profile.cycle_ms * 1e-3;
+  const double start_s = origin_s + p.breaks[0].start_time_s, end_s = origin_s + p.breaks[0].end_time_s;
+  EXPECT_GE(start_s, from - cycle_s);
+  EXPECT_LE(start_s, from + cycle_s);
+  EXPECT_GE(end_s, to);
+  EXPECT_LE(end_s, to + 4 * cycle_s);
+  // No hole inside a segment: the steps within segments stay a few mm, the gap is the hold.
+  const auto steps = path_store::StepsWithinSegments(p);
+  ASSERT_FALSE(steps.empty());
+  const double longest = *std::max_element(steps.begin(), steps.end());
+  const auto k = static_cast<std::size_t>(p.breaks[0].before_index);
+  ASSERT_GT(k, 0u);
+  ASSERT_LT(k, p.points.size());
+  const double gap = (ToPose(p.points[k].w).translation() - ToPose(p.points[k - 1].w).translation()).norm();
+  std::printf("longest step within a segment %.2f mm; the gap %.2f mm; %d transit cycles in playback\n", longest, gap,
+              r->playback_transit_cycles);
+  EXPECT_GT(gap, 2.0 * longest);
+  // The taught points are as good as without the hand: the trapezium's targets.
+  ASSERT_TRUE(r->taught_errors.has_value());
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(r->taught_errors->axes[static_cast<std::size_t>(i)].mae, kTipMaeMm) << i;
+    EXPECT_LE(r->taught_errors->axes[static_cast<std::size_t>(i)].max_e, kTipMaxMm) << i;
+  }
+  // Playback reaches every point and crosses the gap as a transit (plus the approach).
+  ASSERT_TRUE(r->played_errors.has_value());
+  EXPECT_EQ(r->played.size(), p.points.size());
+  EXPECT_GT(r->playback_transit_cycles, 0);
+  for (int i = 0; i < 3; ++i) EXPECT_LE(r->played_errors->axes[static_cast<std::size_t>(i)].max_e, kPlaybackMaxMm) << i;
 }
 
 TEST(TeachLockstepTest, OperatorStartOutOfReachIsAnErrorNamingThePose) {

@@ -22,7 +22,10 @@
 ///     true flange pose at t_c (interpolated inside the cycle), through X_F_C, every
 ///     frame_period_cycles cycles.
 /// A refused correction (the operator's path leaves the robot's reach, a joint limit or a
-/// singularity) stops the session: the arm holds where it is and the result says why.
+/// singularity) stops the session: the arm holds where it is, the result says why and the path
+/// ends in a reach_limit break (an `end` break when the script ran to its end). In the windows of
+/// `tob_hidden_s` the twin renders none of the three sources (the operator's hand over the TOB):
+/// the PBVS holds, and the recorder breaks the path (tob_lost) until the TOB is seen again.
 ///
 /// After teaching, the recorded path is played back on the emulated arm (PathPlayer with the
 /// torch X_F_T): one world-mode set-point correction per cycle; the tool pose reached at each
@@ -84,6 +87,9 @@ struct LockstepConfig {
   Eigen::Vector3d initial_offset_deg{1.0, -0.8, 0.5};
   /// Play the taught path back on the emulated arm after teaching.
   bool play_back = true;
+  /// Windows [from, to) of session time, s (from the first cycle), in which the TOB's three
+  /// sources are hidden from the camera; each finite with from < to.
+  std::vector<Eigen::Vector2d> tob_hidden_s;
 
   /// Every invalid field at once (the nested configs' Validate too).
   Status Validate() const;
@@ -125,6 +131,7 @@ struct LockstepResult {
   int recorded_window_frames = 0;  ///< frames combined into the path's vectors
   int clamped_cycles = 0;        ///< corrections limited by ALTER
   int playback_cycles = 0;
+  int playback_transit_cycles = 0;  ///< of them, transit moves between segments and the approach
   double max_tracking_error_mm = 0.0;  ///< largest |E_F| position part while moving
   /// Per frame: compute time from image to correction (blobs, triangulation, tracker, PBVS), ns
   /// of the wall clock (measurement only, never used by the logic).
