@@ -6,6 +6,8 @@
 #include <algorithm>
 
 #include "hpt/lockstep/recording.h"
+#include "hpt/msg/teach.h"
+#include "hpt/recorder/typed_reading.h"
 #include "hpt/recorder/mcap_writer.h"
 #include "hpt/recorder_testing/session.h"
 #include "hpt/testing/env.h"
@@ -66,6 +68,55 @@ TEST(LockstepRecordingTest, EveryImageAndRobotStateIsProcessedAndMissingTruthIsS
   EXPECT_EQ(r->truth_samples, 0);
   EXPECT_FALSE(r->taught_errors);
   EXPECT_NE(FormatRecordingReport(*r).find("no truth in the recording"), std::string::npos);
+}
+
+TEST(LockstepRecordingTest, TheLivePathKeepsItsSegmentsAndBreaksFromTheRecording) {
+  auto session = recorder_testing::MakeSyntheticSession(8, 40);
+  const uint64_t t = session.messages.back().log_time + 1;
+  // The live path as the path store published it: 4 points, a tob_lost break before point 2
+  // (sent open, then closed), the end.
+  for (std::uint32_t i = 0; i < 4; ++i) {
+    msg::PathPoint p;
+    p.index(i);
+    p.segment(i < 2 ? 0 : 1);
+    p.w().x_mm(10.0 * i);
+    session.messages.push_back({"hpt/teach/path_point", "hpt::msg::PathPoint", t + i, t + i, recorder::EncodeCdr(p), ""});
+  }
+  const auto brk = [&](std::uint32_t number, std::uint32_t before, std::uint32_t reason, bool open, double start,
+                       double end, uint64_t at) {
+    msg::PathBreak b;
+    b.number(number);
+    b.before_index(before);
+    b.reason(reason);
+    b.open(open);
+    b.origin_ns(5'000'000'000);
+    b.start_time_s(start);
+    b.end_time_s(end);
+    session.messages.push_back({"hpt/teach/path_break", "hpt::msg::PathBreak", at, at, recorder::EncodeCdr(b), ""});
+  };
+  brk(0, 2, msg::kBreakTobLost, true, 1.0, 1.0, t + 10);
+  brk(0, 2, msg::kBreakTobLost, false, 1.0, 1.6, t + 11);
+  brk(1, 4, msg::kBreakEnd, false, 2.5, 2.5, t + 12);
+  RecordingRunConfig c;
+  c.record_all = true;
+  auto r = RunOnRecording(Write(session, "live_breaks.mcap"), c);
+  ASSERT_TRUE(r) << r.error().ToString();
+  const path_store::Path& live = r->live_path;
+  ASSERT_EQ(live.points.size(), 4u);
+  EXPECT_EQ(live.points[1].segment, 0);
+  EXPECT_EQ(live.points[2].segment, 1);
+  ASSERT_EQ(live.breaks.size(), 2u) << "the latest sample of each break";
+  EXPECT_EQ(live.breaks[0].reason, path_store::BreakReason::kTobLost);
+  EXPECT_EQ(live.breaks[0].before_index, 2);
+  EXPECT_DOUBLE_EQ(live.breaks[0].end_time_s, 1.6);
+  EXPECT_EQ(live.breaks[1].reason, path_store::BreakReason::kEnd);
+  EXPECT_EQ(live.origin_ns, 5'000'000'000);
+  EXPECT_EQ(path_store::SegmentCount(live), 2);
+  // A reason no release knows is named.
+  brk(2, 4, 99, false, 3.0, 3.0, t + 13);
+  auto bad = RunOnRecording(Write(session, "bad_break.mcap"), c);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("reason 99 is not a kBreak* value"), std::string::npos) << bad.error().message;
 }
 
 TEST(LockstepRecordingTest, AMissingFileIsAnErrorNamingIt) {
