@@ -93,7 +93,13 @@ class Watch {
                                                 });
     auto c2 = open.Reader<msg::PathPoint>(framework::topics::kPathPoint, &point_sub_,
                                           [this](const msg::PathPoint&, const framework::SampleMeta&) { ++points_; });
-    for (const Status* s : {&a, &b, &c2}) {
+    auto d = open.Reader<msg::PathBreak>(framework::topics::kPathBreak, &break_sub_,
+                                         [this](const msg::PathBreak& m, const framework::SampleMeta&) {
+                                           std::lock_guard<std::mutex> lock(mutex_);
+                                           if (breaks_.size() <= m.number()) breaks_.resize(m.number() + 1);
+                                           breaks_[m.number()] = m;  // the latest sample of each
+                                         });
+    for (const Status* s : {&a, &b, &c2, &d}) {
       if (!*s) {
         ADD_FAILURE() << s->error().ToString();
         return false;
@@ -107,14 +113,21 @@ class Watch {
   }
   int points() const { return points_.load(); }
   int link_lost_statuses() const { return link_lost_statuses_.load(); }
+  // The path's breaks as published on hpt/teach/path_break, by number.
+  std::vector<msg::PathBreak> breaks() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return breaks_;
+  }
 
  private:
   std::shared_ptr<framework::Participant> participant_;
   std::unique_ptr<framework::Subscriber<msg::RobotState>> robot_sub_;
   std::unique_ptr<framework::Subscriber<msg::ControllerStatus>> status_sub_;
   std::unique_ptr<framework::Subscriber<msg::PathPoint>> point_sub_;
+  std::unique_ptr<framework::Subscriber<msg::PathBreak>> break_sub_;
   std::mutex mutex_;
   std::vector<State> states_;
+  std::vector<msg::PathBreak> breaks_;
   std::atomic<int> points_{0};
   std::atomic<int> link_lost_statuses_{0};
 };
@@ -258,6 +271,17 @@ TEST(LinkLossSystemTest, AStoppedAdapterBreaksThePathAndTheArmResumesWithoutAJum
   EXPECT_GE(path_store::SegmentCount(*path), 2);
   EXPECT_EQ(path->breaks.back().reason, path_store::BreakReason::kEnd);
   EXPECT_LE(MaxStepInASegment(*path), kMaxStepInSegmentMm);
+  // The same breaks went out on DDS, closed, with the file's reasons and times.
+  const std::vector<msg::PathBreak> sent = s.watch().breaks();
+  ASSERT_EQ(sent.size(), path->breaks.size());
+  for (std::size_t i = 0; i < sent.size(); ++i) {
+    EXPECT_EQ(sent[i].reason(), static_cast<std::uint32_t>(path->breaks[i].reason)) << i;
+    EXPECT_EQ(static_cast<int>(sent[i].before_index()), path->breaks[i].before_index) << i;
+    EXPECT_NEAR(sent[i].start_time_s(), path->breaks[i].start_time_s, 1e-6) << i;
+    EXPECT_NEAR(sent[i].end_time_s(), path->breaks[i].end_time_s, 1e-6) << i;
+    EXPECT_FALSE(sent[i].open()) << i;
+    EXPECT_EQ(sent[i].origin_ns(), path->origin_ns) << i;
+  }
   std::printf("link loss: detected after %.0f ms; outage %.3f s (SIGSTOP to SIGCONT); break from %.3f s before the "
               "stop to %.3f s after the continue (%.3f s)\n",
               detect_ms, NsToSeconds(t_cont - t_stop), NsToSeconds(t_stop - break_start),
