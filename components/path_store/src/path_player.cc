@@ -68,7 +68,9 @@ PathPlayer::PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses, co
     const std::size_t a = i - 1 + off, b = i + off;
     if (path.points[i].segment != path.points[i - 1].segment) {
       add(a, a, config_.hold_cycles, Move::kHold);
-      add(a, b, CyclesBetween(poses_[a], poses_[b]), Move::kTransit);
+      // At least one cycle, so that the next segment's first point is a set point of its own
+      // (at_point) even where the TOB was seen again where it was lost.
+      add(a, b, std::max(1, CyclesBetween(poses_[a], poses_[b])), Move::kTransit);
       add(b, b, config_.hold_cycles, Move::kHold);
     } else {
       add(a, b, CyclesBetween(poses_[a], poses_[b]), Move::kWeld);

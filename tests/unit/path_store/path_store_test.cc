@@ -741,6 +741,15 @@ TEST(PathPlayerTest, MovesBetweenSegmentsAreTransitsWithHoldsAndNeverWelds) {
   EXPECT_EQ(bare->total_cycles(), 1 + 2 * 10 + 82 + 10);
   EXPECT_EQ(bare->hold_cycles(), 0);
   EXPECT_EQ(bare->transit_cycles(), 82);
+  // The TOB seen again where it was lost: the next segment's first point is still reached as a
+  // set point of its own.
+  Path same = p;
+  same.points[3].w = same.points[2].w;
+  auto again = std::move(PathPlayer::Create(same, cfg)).value();
+  int reached = 0;
+  while (auto sp = again->Next()) reached += sp->at_point;
+  EXPECT_EQ(reached, 5);
+  EXPECT_EQ(again->transit_cycles(), 1);
   cfg.hold_cycles = -1;
   EXPECT_FALSE(cfg.Validate());
 }

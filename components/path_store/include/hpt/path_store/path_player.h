@@ -19,11 +19,12 @@
 /// Segments (path.h): only the moves between two points of one taught segment weld
 /// (Move::kWeld). Where a break lies between two segments the tool rests at the segment's last
 /// point for hold_cycles (Move::kHold: the torch off, the arm at rest), moves to the next
-/// segment's first point (Move::kTransit, timed by the same limits; nothing was taught in the gap,
-/// so the move is a straight line with slerp, not a weld), and rests there for hold_cycles again
-/// before welding on. The move from the start pose to the first point is a transit too; the path
-/// ends at its last point (no hold after it). Every set point carries its move and the segment
-/// it welds or approaches, so that a torch controller switches the arc by them.
+/// segment's first point (Move::kTransit, timed by the same limits, at least one cycle; nothing
+/// was taught in the gap, so the move is a straight line with slerp, not a weld), and rests there
+/// for hold_cycles again before welding on. The move from the start pose to the first point is a
+/// transit too; the path ends at its last point (no hold after it). Every set point carries its
+/// move and the segment it welds or approaches, so that a torch controller switches the arc by
+/// them.
 
 #include <memory>
 #include <optional>
