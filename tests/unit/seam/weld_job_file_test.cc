@@ -41,7 +41,9 @@ WeldJobFile MakeJobFile() {
   EXPECT_TRUE(job.has_value());
   f.segments.push_back({0, *job});
   f.segments.push_back({2, *job});
+  // Taught segment 1 (too short for a job) lay between two breaks: both follow job segment 0.
   f.breaks.push_back({0, "tob_lost", 9.24, 11.5});
+  f.breaks.push_back({0, "reach_limit", 11.9, 12.4});
   f.breaks.push_back({1, "end", 20.0, 20.0});
   return f;
 }
@@ -56,8 +58,11 @@ TEST(WeldJobFileTest, AWrittenJobReadsBackWithItsValues) {
   EXPECT_EQ(g->calibration[1].file, "hand_eye.yaml");
   ASSERT_EQ(g->segments.size(), 2u);
   EXPECT_EQ(g->segments[1].segment, 2);
-  ASSERT_EQ(g->breaks.size(), 2u);
+  ASSERT_EQ(g->breaks.size(), 3u);
   EXPECT_EQ(g->breaks[0].reason, "tob_lost");
+  EXPECT_EQ(g->breaks[1].reason, "reach_limit");
+  EXPECT_EQ(g->breaks[1].after_segment, 0);
+  EXPECT_DOUBLE_EQ(g->breaks[1].end_time_s, 12.4);
   const WeldJob& a = f.segments[0].job;
   const WeldJob& b = g->segments[0].job;
   ASSERT_EQ(a.points.size(), b.points.size());
