@@ -26,6 +26,16 @@ if(NOT HPT_LINKER STREQUAL "default")
   target_link_options(hpt_link_options INTERFACE -fuse-ld=${HPT_LINKER})
 endif()
 
+# Unity builds: each target's sources are compiled together, a batch of them in one translation
+# unit, so the headers, the template instantiations and the inline code they share are parsed and
+# generated once per batch instead of once per file (the MCAP library's 11 units: 33 s of CPU one
+# by one, 12 s as one unit). Editing one file recompiles its batch: HPT_UNITY_BUILD=OFF gives a
+# developer the one-file-per-unit build.
+option(HPT_UNITY_BUILD "Compile each target's sources in batches (CMake unity builds)" ON)
+set(HPT_UNITY_BATCH_SIZE 8 CACHE STRING "Sources per unity translation unit")
+set(CMAKE_UNITY_BUILD ${HPT_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE ${HPT_UNITY_BATCH_SIZE})
+
 # The code under test is the libraries', built with the build type's optimisation; a test's own
 # translation units (fixtures, expectations, GoogleTest's macros) are glue and compile at -O1 in
 # optimised builds, which takes about a quarter less time than -O2/-O3 and runs as fast where it

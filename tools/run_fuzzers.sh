@@ -6,7 +6,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 runs="${1:-20000}"
 cd "$here"
-cmake --preset fuzz >/dev/null
+tools/configure_preset.sh fuzz
 targets=$(sed -n 's/^ *hpt_add_fuzzer(NAME \([a-z0-9_]*\).*/\1/p' tests/fuzz/CMakeLists.txt)
 if [ -z "$targets" ]; then echo "no fuzz targets"; exit 0; fi
 cmake --build --preset fuzz --target $targets

@@ -7,3 +7,6 @@ hpt_add_library(NAME framework
   PUBLIC_DEPS hpt::core hpt::msgs Threads::Threads
   PRIVATE_DEPS fastrtps OpenSSL::Crypto)
 target_sources(hpt_framework PRIVATE $<TARGET_OBJECTS:hpt_msg_support>)
+# Fast DDS's headers declare global comparison templates for ReturnCode_t that make Eigen's own
+# enum comparisons ambiguous: the one source that works on Eigen types compiles on its own.
+set_source_files_properties(src/msg_conversions.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -5,7 +5,6 @@
 
 namespace hpt::puma_alter {
 namespace {
-constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
 // True when `x` lies in (lo, hi] modulo 256 (the acknowledgement window).
 bool InWindow(std::uint8_t lo, std::uint8_t x, std::uint8_t hi) {
   const auto dx = static_cast<std::uint8_t>(x - lo);

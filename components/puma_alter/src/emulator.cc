@@ -22,7 +22,6 @@
 
 namespace hpt::puma_alter {
 namespace {
-constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
 constexpr TimeNs kStopCheckNs = 5 * kNsPerMs;
 }  // namespace
 

@@ -9,6 +9,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
+#include "hpt/core/pose.h"
+
 namespace hpt::seam {
 
 namespace {
@@ -16,8 +18,6 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 using Points = std::span<const Vector3d>;
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // Lines meeting at less than this are treated as one direction: their intersection is ill
 // defined, so the corner is the shared taught point.

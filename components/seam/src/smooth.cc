@@ -5,12 +5,12 @@
 #include <numbers>
 #include <string>
 
+#include "hpt/core/pose.h"
+
 namespace hpt::seam {
 namespace {
 
 using Eigen::Vector3d;
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // The arc's in-plane axes: u0 toward its start, v0 = normal x u0 (a quarter turn ahead,
 // counter-clockwise about the normal), and the direction of travel sigma = sign(sweep).

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -15,8 +14,6 @@ namespace {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 std::string Num(double v) {
   char b[48];

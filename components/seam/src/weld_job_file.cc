@@ -11,6 +11,7 @@
 #include <openssl/evp.h>
 
 #include "hpt/core/config.h"
+#include "hpt/core/pose.h"
 #include "hpt/core/state_vector.h"
 #include "json.h"
 
@@ -23,7 +24,6 @@ using internal::JsonValue;
 
 constexpr std::string_view kFormat = "hpt_weld_job";
 constexpr int kVersion = 1;
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // ---- writing --------------------------------------------------------------------------------
 

@@ -11,7 +11,7 @@
 namespace hpt::recorder {
 namespace {
 
-constexpr int kMessages = 300;
+constexpr int kCorruptionMessages = 300;
 
 McapWriterOptions SmallChunks(Compression c) {
   McapWriterOptions o;
@@ -32,7 +32,7 @@ Fixture Make(Compression c, uint32_t seed) {
   Fixture f;
   f.dir = testing::MakeTempDir();
   f.path = (f.dir / "in.mcap").string();
-  f.written = test::WriteRandomFile(f.path, SmallChunks(c), seed, kMessages);
+  f.written = test::WriteRandomFile(f.path, SmallChunks(c), seed, kCorruptionMessages);
   f.bytes = test::ReadFileBytes(f.path);
   auto r = McapReader::Open(f.path);
   EXPECT_TRUE(r);

@@ -24,7 +24,7 @@
 namespace hpt::recorder {
 namespace {
 
-constexpr int kMessages = 120;
+constexpr int kPlayerMessages = 120;
 
 struct Recording {
   std::string path;
@@ -36,7 +36,7 @@ Recording Make(uint32_t seed) {
   r.path = (testing::MakeTempDir() / "play.mcap").string();
   McapWriterOptions o;
   o.chunk_size_bytes = 8192;
-  r.written = test::WriteRandomFile(r.path, o, seed, kMessages);
+  r.written = test::WriteRandomFile(r.path, o, seed, kPlayerMessages);
   return r;
 }
 
@@ -65,11 +65,11 @@ TEST(PlayerTest, StepModeSendsExactlyOneMessagePerStepInRecordedOrder) {
     ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(10), [&] { return got.size() >= k; }));
     EXPECT_EQ(got.size(), k) << "one step, one message";
   }
-  (*player)->Step(kMessages);
+  (*player)->Step(kPlayerMessages);
   t.join();
   ASSERT_TRUE(result) << result.error().message;
   EXPECT_EQ(got, rec.written);
-  EXPECT_EQ((*player)->stats().sent, static_cast<uint64_t>(kMessages));
+  EXPECT_EQ((*player)->stats().sent, static_cast<uint64_t>(kPlayerMessages));
 }
 
 TEST(PlayerTest, TopicFilterAndTimeWindowSelectTheMessages) {
@@ -109,13 +109,13 @@ TEST(PlayerTest, LoopPlaysTheWindowAgainUntilStopped) {
   uint64_t sent = 0;
   Player* self = nullptr;
   auto player = Player::Create(reader->get(), cfg, SteadyClock::Instance(), [&](const MessageView&) {
-    if (++sent == 3 * kMessages) self->Stop();
+    if (++sent == 3 * kPlayerMessages) self->Stop();
     return Ok();
   });
   ASSERT_TRUE(player);
   self = player->get();
   ASSERT_TRUE((*player)->Run());
-  EXPECT_EQ(sent, 3u * kMessages);
+  EXPECT_EQ(sent, 3u * kPlayerMessages);
   EXPECT_EQ((*player)->stats().loops, 3u) << "Stop() came with the last message of the third pass";
 }
 

@@ -43,5 +43,6 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v);
 constexpr double kPi = 3.14159265358979323846;
 constexpr double DegToRad(double deg) { return deg * kPi / 180.0; }
 constexpr double RadToDeg(double rad) { return rad * 180.0 / kPi; }
+constexpr double kRadToDeg = 180.0 / kPi;  ///< deg per rad, for scaling vectors and covariances
 
 }  // namespace hpt

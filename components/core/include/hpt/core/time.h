@@ -5,12 +5,15 @@
 /// Logic under test takes a `Clock&`, never the system clock directly.
 
 #include <cstdint>
+#include <limits>
 
 namespace hpt {
 
 /// Nanoseconds on a monotonic clock.
 using TimeNs = std::int64_t;
 
+/// "No such instant": a deadline that is never due.
+constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
 constexpr TimeNs kNsPerMs = 1'000'000;
 constexpr TimeNs kNsPerSecond = 1'000'000'000;
 
