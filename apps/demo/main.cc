@@ -411,6 +411,8 @@ int main(int argc, char** argv) {
   app.add_option("--link-fault", link_fault,
                  "with --two-pc: join the PCs through hpt_link_fault with these options (one string, e.g. "
                  "\"--loss 0.05 --seed 7\"; see tests/tools/link_fault/README.md)");
+  std::string robot_config;
+  app.add_option("--robot-config", robot_config, "emulator config for hpt_puma_sim (YAML, keys of EmulatorConfig)");
   app.add_flag("--insecure", insecure, "with --two-pc: plain DDS, without DDS Security (the default is secured)");
   app.add_option("--hpt-keys", hpt_keys, "with --two-pc: the keystore tool (default: the source tree's tools/hpt_keys)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
@@ -580,8 +582,12 @@ int main(int argc, char** argv) {
                                         false, 0, server_host, "fastdds"));
     }
   }
-  d.processes.push_back(MakeProcess("robot", "puma_sim",
-                                    with_participant({"--link", pty, "--rt-priority", std::to_string(kLinkPriority)}, "hpt_puma_sim"), false,
+  std::vector<std::string> robot_args{"--link", pty, "--rt-priority", std::to_string(kLinkPriority)};
+  if (!robot_config.empty()) {
+    robot_args.push_back("--config");
+    robot_args.push_back(std::filesystem::absolute(robot_config).string());
+  }
+  d.processes.push_back(MakeProcess("robot", "puma_sim", with_participant(robot_args, "hpt_puma_sim"), false,
                                     use_discovery_server ? 500 : 0, server_host));
   const std::string chain = std::to_string(kChainPriority);
   d.processes.push_back(MakeProcess("server", "alter_adapter",

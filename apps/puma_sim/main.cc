@@ -3,14 +3,21 @@
 //   hpt_puma_sim --link /tmp/puma                       (38 400 bps, the profile's defaults)
 //   hpt_puma_sim --link /tmp/puma --baud 19200 --fault bad_crc@100 --fault hang_up@300:500
 //   hpt_puma_sim --config sim.yaml --duration-s 30
+//   hpt_puma_sim --link /tmp/puma --console             (stdin: "enter" / "leave" ALTER)
+//
+// The controller's program enters ALTER when the DDCMP link comes up (alter_entry link_up, the
+// default; emulator.h); with --console the operator can also enter ALTER again after a hold, or
+// leave it, by typing "enter" or "leave" on standard input.
 //
 // It prints the device the adapter should open, runs the 28 ms ALTER cycle with the arm model,
 // publishes the true flange pose of every cycle on hpt/sim/flange (unless --no-dds), and prints a
 // summary line every second and at the end. Exit codes: 0 done, 2 bad command line
 // or config, 3 the pseudo-terminal could not be made.
 #include <atomic>
+#include <cctype>
 #include <csignal>
 #include <cstdio>
+#include <string>
 #include <thread>
 
 #include "hpt/cli/command_line.h"
@@ -106,6 +113,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", duration_s, "stop after this long (0 = until SIGINT/SIGTERM)")
       ->check(hpt::cli::NonNegative());
   app.add_flag("--no-pace", no_pace, "send bytes at once instead of at the line rate");
+  bool console = false;
+  app.add_flag("--console", console, "read the program's commands from stdin: enter (ALTER), leave");
   std::string participant_path, topic_suffix;
   int domain = -1;
   bool no_dds = false;
@@ -200,6 +209,23 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::thread loop([&] { (*emu)->Run(g_stop); });
+  if (console) {
+    // Detached: a blocking read of stdin cannot be interrupted; the process exits past it.
+    std::thread([&emu] {
+      char line[64];
+      while (!g_stop && std::fgets(line, sizeof line, stdin) != nullptr) {
+        std::string cmd(line);
+        while (!cmd.empty() && std::isspace(static_cast<unsigned char>(cmd.back())) != 0) cmd.pop_back();
+        if (cmd == "enter") {
+          (*emu)->RequestEnter();
+        } else if (cmd == "leave") {
+          (*emu)->RequestLeave();
+        } else if (!cmd.empty()) {
+          std::fprintf(stderr, "puma_sim: console command '%s' is neither enter nor leave\n", cmd.c_str());
+        }
+      }
+    }).detach();
+  }
   const auto start = std::chrono::steady_clock::now();
   auto next_print = start + std::chrono::seconds(1);
   while (!g_stop) {

@@ -99,6 +99,8 @@ Status AdapterConfig::Validate() const {
   p.Check(command_wait_ms >= 0, "command_wait_ms", ValueToString(command_wait_ms) + " must be >= 0");
   p.Check(command_wait_margin_ms >= 0, "command_wait_margin_ms", ValueToString(command_wait_margin_ms) + " must be >= 0");
   p.Check(step_margin > 0 && step_margin <= 1, "step_margin", ValueToString(step_margin) + " is outside (0, 1]");
+  p.Check(sampling_lead_ms >= 0 && sampling_lead_ms <= 14, "sampling_lead_ms", ValueToString(sampling_lead_ms) + " is outside 0..14");
+  p.Check(status_line_ms >= 0 && status_line_ms <= 100, "status_line_ms", ValueToString(status_line_ms) + " is outside 0..100");
   for (std::size_t i = 0; i < tool_f_t.size(); ++i) {
     // A non-finite tool would turn every X_W_T set point into a non-finite flange target.
     p.Check(std::isfinite(tool_f_t[i]), "tool_f_t[" + std::to_string(i) + "]", ValueToString(tool_f_t[i]) + " is not finite");
@@ -109,6 +111,15 @@ Status AdapterConfig::Validate() const {
 TimeNs AdapterConfig::CommandWaitLimitNs() const {
   const TimeNs left = profile.DeadlineNs() - LineTimeNs(kCorrectionFrameBytes, profile.baud_bps) - kNsPerMs;
   return std::max(left, TimeNs{0});
+}
+
+TimeNs AdapterConfig::StatusLineNs() const {
+  if (status_line_ms > 0) return static_cast<TimeNs>(status_line_ms * 1e6);
+  return LineTimeNs(kStatusFrameBytes, profile.baud_bps);
+}
+
+TimeNs AdapterConfig::SamplingBeforeEndNs() const {
+  return StatusLineNs() + static_cast<TimeNs>(sampling_lead_ms * 1e6);
 }
 
 TimeNs AdapterConfig::CommandWaitNs() const {
@@ -189,8 +200,10 @@ std::optional<CommandProblem> AlterAdapter::SetSetPoint(const SetPointCommand& c
 
 void AlterAdapter::NoteArrival(TimeNs stamp_ns, TimeNs received_ns) {
   // Only the first command for the open cycle counts (a repeat or a second writer adds nothing).
-  if (!have_cycle_ || stamp_ns == 0 || stamp_ns != state_.stamp_ns || stamp_ns == noted_stamp_ns_) return;
-  noted_stamp_ns_ = stamp_ns;
+  // A command is for the open cycle when stamped at or after its robot state's stamp (an image
+  // taken after the arm was sampled, or a set point computed for this state).
+  if (!have_cycle_ || stamp_ns == 0 || stamp_ns < state_.stamp_ns || noted_seq_ == state_.seq + 1) return;
+  noted_seq_ = state_.seq + 1;
   if (cycle_decided_) ++late_commands_;
   delays_[delay_next_] = received_ns - status_end_estimate_ns_;
   delay_next_ = (delay_next_ + 1) % kDelayWindow;
@@ -209,13 +222,16 @@ void AlterAdapter::Reset() {
   set_point_.reset();
   nominal_.reset();
   last_target_.reset();
+  // A new link session: the controller's program enters ALTER again (controller_enters_on_link_up),
+  // so the first STATUS in ALTER shows the nominal location.
+  if (config_.controller_enters_on_link_up) seen_out_of_alter_ = true;
   have_cycle_ = false;
   last_missed_ = 0;
   phase_count_ = 0;
   phase_next_ = 0;
   delay_count_ = 0;
   delay_next_ = 0;
-  noted_stamp_ns_ = 0;
+  noted_seq_ = 0;
   cycle_decided_ = false;
   wait_budget_ns_ = config_.CommandWaitNs();
 }
@@ -269,8 +285,11 @@ RobotStateSample AlterAdapter::BeginCycle(const AlterStatus& s, TimeNs received_
   cycle_decided_ = false;
 
   status_ = s;
+  received_ns_ = received_ns;
   RobotStateSample& st = state_;
-  st.stamp_ns = received_ns;
+  // The sampling instant: the phase estimate of the end of STATUS less its line time and the
+  // controller's lead (file comment, "Robot state stamps").
+  st.stamp_ns = config_.stamp_at_sampling ? status_end_estimate_ns_ - config_.SamplingBeforeEndNs() : received_ns;
   st.seq = seq_++;
   st.cycle = cycle32_;
   st.flags = (s.flags.in_alter ? kStateInAlter : 0u) | (s.flags.arm_power ? kStateArmPower : 0u) |
@@ -296,6 +315,7 @@ AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
   out.state = state_;
   const AlterStatus& s = status_;
   const TimeNs status_ns = state_.stamp_ns;
+  const TimeNs rx_ns = received_ns_;
   AlterCorrection& c = out.correction;
   c.cycle = s.cycle;
   if (leave_requested_) {
@@ -307,7 +327,7 @@ AdapterCycle AlterAdapter::FinishCycle(TimeNs now_ns) {
     return out;
   }
   const TimeNs max_age = static_cast<TimeNs>(config_.max_command_age_ms * 1e6);
-  const auto usable = [&](TimeNs received_ns) { return received_ns <= now_ns && status_ns - received_ns <= max_age; };
+  const auto usable = [&](TimeNs received_ns) { return received_ns <= now_ns && rx_ns - received_ns <= max_age; };
   const double dt = config_.profile.cycle_ms * 1e-3;
   const double max_mm = config_.profile.MaxStepMm() * config_.step_margin;
   const double max_deg = config_.profile.MaxStepDeg() * config_.step_margin;

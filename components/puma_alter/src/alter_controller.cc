@@ -59,17 +59,28 @@ void AlterController::Hold() {
   in_alter_ = false;
 }
 
+bool AlterController::Enter() {
+  if (!config_.arm_power) return false;
+  in_alter_ = true;
+  error_ = false;
+  consecutive_missed_ = 0;
+  total_missed_ = 0;
+  X_nominal_ = X_W_F_;
+  return true;
+}
+
+bool AlterController::Leave() {
+  const bool was = in_alter_;
+  in_alter_ = false;
+  return was;
+}
+
 CycleReport AlterController::EndCycle(const std::optional<AlterCorrection>& correction) {
   CycleReport r;
   limit_hit_ = false;
   r.had_correction = correction.has_value();
   if (!in_alter_) {
-    if (correction && correction->enter && config_.arm_power) {
-      in_alter_ = true;
-      error_ = false;
-      consecutive_missed_ = 0;
-      total_missed_ = 0;
-      X_nominal_ = X_W_F_;
+    if (correction && correction->enter && config_.accept_enter && Enter()) {
       r.entered = true;
     } else {
       return r;
@@ -131,7 +142,7 @@ CycleReport AlterController::EndCycle(const std::optional<AlterCorrection>& corr
       ++refusals_;
     }
   }
-  if (c.leave) {
+  if (c.leave && config_.accept_enter) {
     in_alter_ = false;
     r.left = true;
   }

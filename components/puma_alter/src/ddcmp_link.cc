@@ -92,6 +92,11 @@ void DdcmpLink::Retransmit(TimeNs now_ns, std::vector<std::uint8_t>* out) {
   last_tx_data_ns_ = now_ns;
 }
 
+void DdcmpLink::EnterRunning() {
+  state_ = DdcmpState::kRunning;
+  ++counters_.starts_completed;
+}
+
 void DdcmpLink::OnEvent(const DecodeEvent& event, TimeNs now_ns, std::vector<std::uint8_t>* out,
                         std::vector<std::vector<std::uint8_t>>* delivered) {
   NakReason reason{};
@@ -114,13 +119,13 @@ void DdcmpLink::OnEvent(const DecodeEvent& event, TimeNs now_ns, std::vector<std
         SendControl(MakeStack(), out);
         return;
       case ControlType::kStack:
-        if (state_ == DdcmpState::kIStrt || state_ == DdcmpState::kAStrt || state_ == DdcmpState::kRunning) {
-          state_ = DdcmpState::kRunning;
+        if (state_ == DdcmpState::kIStrt || state_ == DdcmpState::kAStrt) EnterRunning();
+        if (state_ == DdcmpState::kRunning) {
           SendControl(MakeAck(r_), out);
         }
         return;
       case ControlType::kAck:
-        if (state_ == DdcmpState::kAStrt && c->resp == 0) state_ = DdcmpState::kRunning;
+        if (state_ == DdcmpState::kAStrt && c->resp == 0) EnterRunning();
         if (state_ == DdcmpState::kRunning) ProcessResp(c->resp);
         return;
       case ControlType::kNak:
@@ -147,7 +152,7 @@ void DdcmpLink::OnEvent(const DecodeEvent& event, TimeNs now_ns, std::vector<std
     return;
   }
   const auto& d = std::get<DataMessage>(event.message);
-  if (state_ == DdcmpState::kAStrt) state_ = DdcmpState::kRunning;  // data acknowledges our STACK
+  if (state_ == DdcmpState::kAStrt) EnterRunning();  // data acknowledges our STACK
   if (state_ != DdcmpState::kRunning) return;
   ProcessResp(d.resp);
   if (d.num == static_cast<std::uint8_t>(r_ + 1)) {

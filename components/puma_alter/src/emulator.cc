@@ -45,6 +45,16 @@ std::span<const EnumName<PtyInput>> EnumNames(PtyInput) {
   return kNames;
 }
 
+std::span<const EnumName<AlterEntry>> EnumNames(AlterEntry) {
+  static constexpr EnumName<AlterEntry> kNames[] = {{AlterEntry::kLinkUp, "link_up"}, {AlterEntry::kHost, "host"}};
+  return kNames;
+}
+
+std::span<const EnumName<ApplyAt>> EnumNames(ApplyAt) {
+  static constexpr EnumName<ApplyAt> kNames[] = {{ApplyAt::kDeadline, "deadline"}, {ApplyAt::kArrival, "arrival"}};
+  return kNames;
+}
+
 Status FaultSpec::Validate() const {
   ConfigProblems p;
   p.Check(cycle >= 0, "cycle", ValueToString(cycle) + " must be >= 0");
@@ -63,6 +73,7 @@ Status EmulatorConfig::Validate() const {
   p.Check(max_status_delay_ms >= 0, "max_status_delay_ms", ValueToString(max_status_delay_ms) + " must be >= 0");
   p.Check(spin_us >= 0 && spin_us <= 5000, "spin_us", ValueToString(spin_us) + " is outside 0..5000");
   p.Check(cpu >= -1, "cpu", ValueToString(cpu) + " must be -1 (any) or a CPU number >= 0");
+  p.Check(sample_lead_ms >= 0 && sample_lead_ms <= 14, "sample_lead_ms", ValueToString(sample_lead_ms) + " is outside 0..14");
   for (std::size_t i = 0; i < faults.size(); ++i) p.Merge("faults[" + std::to_string(i) + "]", faults[i].Validate());
   return p.ToStatus("PUMA emulator");
 }
@@ -102,6 +113,13 @@ struct PumaEmulator::Impl {
   std::vector<FaultSpec> faults;
   std::int64_t alter_cycle = 0;      // cycles since start
   bool was_running = false;
+  // The STATUS sampled for the next cycle (sample_lead_ms before it starts).
+  bool sampled = false;
+  AlterStatus sampled_status;
+  TimeNs sampled_ns = 0;
+  std::uint64_t entered_starts = 0;  // link start-ups for which the program entered ALTER
+  std::atomic<bool> enter_requested{false};
+  std::atomic<bool> leave_requested{false};
 
   mutable std::mutex mu;  // guards snap and injected
   EmulatorSnapshot snap;
@@ -183,12 +201,17 @@ struct PumaEmulator::Impl {
     std::uint8_t buf[512];
     while (!out.empty() && out.front().due <= now) {
       std::size_t n = 0;
-      StatusWrite done{-1, 0, 0};
+      StatusWrite done{-1, 0, 0, 0};
       while (n < sizeof(buf) && !out.empty() && out.front().due <= now) {
         const OutByte o = out.front();
         buf[n++] = o.b;
         out.pop_front();
-        if (o.status_cycle >= 0) done = StatusWrite{o.status_cycle, o.due, 0};
+        if (o.status_cycle >= 0) {
+          done = StatusWrite{o.status_cycle, o.due, 0, 0};
+          for (const auto& [c, at] : status_sampled_ns) {
+            if (c == o.status_cycle) done.sampled_ns = at;
+          }
+        }
       }
       Send(buf, n);
       if (done.cycle >= 0 && on_status_write) {
@@ -281,13 +304,18 @@ struct PumaEmulator::Impl {
     TimeNs status_end;
   };
   std::deque<Pending> pending;
+  std::deque<std::pair<std::int64_t, TimeNs>> status_sampled_ns;  // cycle, sampling instant
 
   // Ends every awaited cycle that can be ended now: with its CORRECTION once that has fully
   // arrived (by the line model) before the deadline, or as a miss once the deadline passed.
   // Returns the cycles ended, for the observer.
-  void EvaluateDue(TimeNs now, std::vector<std::pair<std::int64_t, CycleReport>>* ended) {
+  // With apply_at deadline a cycle ends only at its deadline (its CORRECTION is applied then),
+  // and only cycles whose deadline is at most `until` are ended.
+  void EvaluateDue(TimeNs now, TimeNs until, std::vector<std::pair<std::int64_t, CycleReport>>* ended) {
+    const bool at_deadline = cfg.apply_at == ApplyAt::kDeadline;
     while (!pending.empty()) {
       const Pending p = pending.front();
+      if (at_deadline && (now < p.deadline || p.deadline > until)) return;
       std::optional<AlterCorrection> valid;
       bool waiting = false;
       std::uint64_t late = 0, stale = 0;
@@ -359,6 +387,35 @@ struct PumaEmulator::Impl {
     }
   }
 
+  // The program: the console's requests, and with alter_entry link_up the entry at the first
+  // cycle of each link session (before its STATUS is sampled).
+  void Program() {
+    bool entered = false;
+    if (leave_requested.exchange(false)) ctl.Leave();
+    if (enter_requested.exchange(false)) entered = ctl.Enter() || entered;
+    const std::uint64_t starts = link.counters().starts_completed;
+    if (cfg.alter_entry == AlterEntry::kLinkUp && link.running() && !line_down && starts != entered_starts) {
+      entered_starts = starts;
+      entered = ctl.Enter() || entered;
+    }
+    std::lock_guard<std::mutex> lock(mu);
+    if (entered) {
+      ++snap.entries;
+      ++snap.program_entries;
+    }
+    snap.in_alter = ctl.in_alter();
+    snap.error = ctl.error();
+    snap.consecutive_missed = ctl.consecutive_missed();
+  }
+
+  // Samples the arm for the next STATUS at `t` (grid time: its start less sample_lead_ms).
+  void Sample(TimeNs t) {
+    Program();
+    sampled_status = ctl.MakeStatus(0);
+    sampled_ns = t;
+    sampled = true;
+  }
+
   // Starts cycle k at the grid time t: faults, then STATUS k.
   void StartCycle(TimeNs t, TimeNs now) {
     TakeInjected();
@@ -402,7 +459,12 @@ struct PumaEmulator::Impl {
         skipped = true;
       } else {
         std::vector<std::uint8_t> payload;
-        EncodeStatus(ctl.MakeStatus(echo), &payload);
+        if (!sampled) Sample(t);
+        AlterStatus status = sampled_status;
+        status.cycle = echo;
+        EncodeStatus(status, &payload);
+        status_sampled_ns.push_back({alter_cycle, sampled_ns});
+        if (status_sampled_ns.size() > 8) status_sampled_ns.pop_front();
         if (link.SendData(payload, now, &tx)) {
           if (bad_crc) tx[8 + 5] ^= 0x5Au;  // a data byte: the data CRC fails, the header is fine
           TimeNs end = start + LineTimeNs(static_cast<int>(tx.size()), cfg.controller.profile.baud_bps);
@@ -417,6 +479,7 @@ struct PumaEmulator::Impl {
     }
     // No STATUS this cycle: no exchange is possible, the cycle ends (a miss in ALTER) at once.
     if (!sent) pending.push_back(Pending{alter_cycle, echo, t, t});
+    sampled = false;
     ++alter_cycle;
     std::lock_guard<std::mutex> lock(mu);
     if (sent) ++snap.statuses_sent;
@@ -482,6 +545,9 @@ void PumaEmulator::InjectFault(FaultSpec fault) {
   impl_->injected.push_back(fault);
 }
 
+void PumaEmulator::RequestEnter() { impl_->enter_requested = true; }
+void PumaEmulator::RequestLeave() { impl_->leave_requested = true; }
+
 EmulatorSnapshot PumaEmulator::Snapshot() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
   return impl_->snap;
@@ -496,6 +562,7 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
   if (timer < 0) std::fprintf(stderr, "puma_sim: timerfd_create failed (%s), waiting with relative timeouts\n", std::strerror(errno));
   const TimeNs spin_ns = static_cast<TimeNs>(m.cfg.spin_us * 1e3);
   const TimeNs cycle_ns = m.ctl.config().profile.CycleNs();
+  const TimeNs lead_ns = static_cast<TimeNs>(m.cfg.sample_lead_ms * 1e6);
   TimeNs next_cycle = MonotonicNowNs() + cycle_ns;
   std::uint64_t restarts = 0;
   std::vector<std::pair<std::int64_t, CycleReport>> ended;
@@ -512,11 +579,32 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
     // Input first, so that a CORRECTION read now is judged in the cycle it belongs to.
     m.ReadInput(now);
     ended.clear();
-    m.EvaluateDue(now, &ended);
-    if (now >= next_cycle) {
-      m.StartCycle(next_cycle, now);
-      next_cycle += cycle_ns;
-      if (now - next_cycle > 10 * cycle_ns) next_cycle = now + cycle_ns;  // suspended: resume the grid
+    if (m.cfg.apply_at == ApplyAt::kDeadline) {
+      // The events due by now in their order on the grid (a loop woken late still samples,
+      // starts and applies in the controller's order): sampling, cycle start, deadlines.
+      for (;;) {
+        const TimeNs t_sample = m.sampled ? kNever : next_cycle - lead_ns;
+        const TimeNs t_apply = m.pending.empty() ? kNever : m.pending.front().deadline;
+        const TimeNs t = std::min({t_sample, next_cycle, t_apply});
+        if (t > now) break;
+        if (t == t_apply) {
+          m.EvaluateDue(now, t_apply, &ended);
+        } else if (t == t_sample) {
+          m.Sample(t_sample);
+        } else {
+          m.StartCycle(next_cycle, now);
+          next_cycle += cycle_ns;
+          if (now - next_cycle > 10 * cycle_ns) next_cycle = now + cycle_ns;  // suspended: resume the grid
+        }
+      }
+    } else {
+      m.EvaluateDue(now, now, &ended);
+      if (!m.sampled && now >= next_cycle - lead_ns) m.Sample(next_cycle - lead_ns);
+      if (now >= next_cycle) {
+        m.StartCycle(next_cycle, now);
+        next_cycle += cycle_ns;
+        if (now - next_cycle > 10 * cycle_ns) next_cycle = now + cycle_ns;  // suspended: resume the grid
+      }
     }
     if (observer_ && !ended.empty()) {
       const EmulatorSnapshot snap = Snapshot();
@@ -540,7 +628,7 @@ void PumaEmulator::Run(const std::atomic<bool>& stop) {
     // spin_us before a write and spins to it, since waking from a sleep can itself be late by
     // hundreds of microseconds on a loaded machine.
     const TimeNs write_due = m.NextWriteDue();
-    TimeNs wake = std::min(next_cycle, now + kStopCheckNs);
+    TimeNs wake = std::min(m.sampled ? next_cycle : next_cycle - lead_ns, now + kStopCheckNs);
     wake = std::min(wake, m.link.NextTimerNs());
     if (m.line_down) wake = std::min(wake, m.hangup_until_ns);
     if (!m.pending.empty()) wake = std::min(wake, m.pending.front().deadline);

@@ -232,7 +232,7 @@ TEST(TobTrackerComponentTest, NoFlangePoseNearTheCaptureTimeGivesNoWorldPose) {
   in.header().stamp_ns(1'000'000'000);
   ASSERT_TRUE(PublishUntil(**pts, in, [&] { return got.size() >= 1; }));
   expect_no_world_pose(got.samples()[0]);
-  // A flange pose 200 ms before the image: beyond max_flange_extrapolation_ms (30 ms).
+  // A flange pose 200 ms before the image: beyond max_flange_extrapolation_ms (48 ms).
   msg::RobotState rs;
   rs.w_f(PoseToMsg(MakeTranslation(700.0, 200.0, 600.0)));
   TimeNs robot_stamp = 800'000'000;

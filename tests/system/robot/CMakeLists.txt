@@ -26,3 +26,12 @@ hpt_add_test(NAME puma_sim_process_test
   TIMEOUT 60
   REALTIME)
 add_dependencies(puma_sim_process_test hpt_puma_sim)
+
+# An ALTER host written only from the reference profile (its own DDCMP framing, CRC and ALTER
+# encoding, not the project's codec) drives the emulator over a real pseudo-terminal.
+hpt_add_test(NAME reference_host_system_test
+  SOURCES reference_host_system_test.cc
+  DEPS hpt::puma_alter
+  LABELS system
+  TIMEOUT 60
+  REALTIME)

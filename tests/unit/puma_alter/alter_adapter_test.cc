@@ -32,7 +32,9 @@ TEST(AlterAdapterTest, NoCommandGivesAZeroCorrectionEchoingTheCycle) {
   EXPECT_EQ(c.correction.cycle, 17);
   EXPECT_TRUE(c.correction.IsZero());
   EXPECT_FALSE(c.command_used);
-  EXPECT_EQ(c.state.stamp_ns, 1000 * kMs);
+  // Stamped at the estimated sampling instant: 16.15 ms of STATUS line time and the 1 ms lead
+  // before its reception.
+  EXPECT_EQ(c.state.stamp_ns, 1000 * kMs - 16145833 - 1 * kMs);
   EXPECT_EQ(c.state.flags, kStateInAlter | kStateArmPower | kStateLinkUp);
 }
 
@@ -169,7 +171,7 @@ TEST(AlterAdapterTest, ScrewOfAnEarlierImageWaitsForTheScrewOfThisCycle) {
   EXPECT_EQ(c.command_capture_ns, status_ns);
   EXPECT_EQ(c.command_received_ns, status_ns + 2500000);
   EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(0.56, 0, 0), 1e-9);
-  EXPECT_EQ(c.state.stamp_ns, status_ns);
+  EXPECT_EQ(c.state.stamp_ns, status_ns - AdapterConfig{}.SamplingBeforeEndNs());
 }
 
 TEST(AlterAdapterTest, WhenTheWaitRunsOutThePreviousScrewIsUsedIfFreshAtStatus) {
@@ -687,6 +689,74 @@ TEST(AdapterCommandCheckTest, InvalidStampBoundsAndANonFiniteToolNameTheirFields
   EXPECT_NE(a.error().message.find("tool_f_t[4]: nan is not finite"), std::string::npos) << a.error().message;
   EXPECT_NE(a.error().message.find("max_stamp_age_ms: 0 must be > 0"), std::string::npos) << a.error().message;
   EXPECT_NE(a.error().message.find("max_future_stamp_ms: -1 must be >= 0"), std::string::npos) << a.error().message;
+}
+
+}  // namespace
+}  // namespace hpt::puma_alter
+
+namespace hpt::puma_alter {
+namespace {
+
+// Robot state stamps (alter_adapter.h): the estimated sampling instant, on the controller's
+// 28 ms grid whatever the reception jitter: the earliest reception phase less the STATUS line
+// time (16.15 ms at 38 400 bps) and the sampling lead (1 ms).
+TEST(AdapterStampTest, RobotStatesAreStampedAtTheEstimatedSamplingInstantOnTheGrid) {
+  AlterAdapter a = Make();
+  const TimeNs end0 = 5000 * kMs;  // end of the first STATUS on the line
+  const TimeNs jitter[] = {0, 3 * kMs, 200 * 1000, 7 * kMs, 0, 1 * kMs, 4 * kMs, 0};
+  for (int k = 0; k < 8; ++k) {
+    const TimeNs rx = end0 + k * 28 * kMs + jitter[k];
+    const RobotStateSample st = a.BeginCycle(InAlter(static_cast<std::uint16_t>(100 + k)), rx, true);
+    EXPECT_EQ(st.stamp_ns, end0 + k * 28 * kMs - 16145833 - kMs) << "cycle " << k;
+    EXPECT_EQ(a.status_lateness_ns(), jitter[k]) << "cycle " << k;
+    (void)a.FinishCycle(rx);
+  }
+  // The configuration: a longer line time and lead, or reception stamps.
+  AdapterConfig cfg;
+  cfg.status_line_ms = 20;
+  cfg.sampling_lead_ms = 2.5;
+  EXPECT_EQ(cfg.SamplingBeforeEndNs(), 22500 * 1000);
+  AlterAdapter b = *AlterAdapter::Create(cfg);
+  EXPECT_EQ(b.BeginCycle(InAlter(1), end0, true).stamp_ns, end0 - 22500 * 1000);
+  cfg.stamp_at_sampling = false;
+  AlterAdapter c = *AlterAdapter::Create(cfg);
+  EXPECT_EQ(c.BeginCycle(InAlter(1), end0 + 3 * kMs, true).stamp_ns, end0 + 3 * kMs);
+  cfg.sampling_lead_ms = 15;
+  const Status bad = cfg.Validate();
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("sampling_lead_ms: 15 is outside 0..14"), std::string::npos) << bad.error().message;
+  // At 19 200 bps the line time doubles.
+  AdapterConfig slow;
+  slow.profile.baud_bps = 19200;
+  EXPECT_EQ(slow.StatusLineNs(), 32291666);  // truncated ns
+}
+
+// The controller's program enters ALTER at every link start-up, so after the adapter's link
+// start (Reset) the first STATUS is already in ALTER and is the nominal location: set points go
+// out cumulatively. Without controller_enters_on_link_up the nominal location is unknown there.
+TEST(AdapterStampTest, FirstStatusInAlterAfterALinkStartIsTheNominalLocation) {
+  for (const bool enters : {true, false}) {
+    AdapterConfig cfg;
+    cfg.controller_enters_on_link_up = enters;
+    AlterAdapter a = *AlterAdapter::Create(cfg);
+    a.Reset();  // the link driver's start-up
+    TimeNs t = 2000 * kMs;
+    const RobotStateSample st = a.BeginCycle(InAlter(1), t, true);
+    (void)a.FinishCycle(t);
+    SetPointCommand sp;
+    sp.is_tool = false;
+    sp.X_W_target = ToPose(InAlter(1).w_f);
+    sp.X_W_target.translation().x() += 1.0;
+    sp.received_ns = t + kMs;
+    sp.status_ns = st.stamp_ns;
+    EXPECT_FALSE(a.SetSetPoint(sp));
+    t += 28 * kMs;
+    a.BeginCycle(InAlter(2), t, true);
+    const AdapterCycle c = a.FinishCycle(t);
+    EXPECT_TRUE(c.command_used);
+    EXPECT_EQ(c.correction.cumulative, enters);
+    EXPECT_NEAR(c.correction.d_mm.x(), 1.0, 0.006);
+  }
 }
 
 }  // namespace

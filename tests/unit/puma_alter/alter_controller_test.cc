@@ -150,3 +150,41 @@ TEST(AlterControllerTest, SingularOrOutOfLimitInitialJointsAreInvalidConfig) {
 
 }  // namespace
 }  // namespace hpt::puma_alter
+
+namespace hpt::puma_alter {
+namespace {
+
+// The program enters ALTER (emulator: at link-up); with accept_enter off the ENTER and LEAVE
+// bits of the project's extension are ignored.
+TEST(AlterControllerTest, TheProgramEntersAlterAndEnterBitsCanBeSwitchedOff) {
+  ControllerConfig cfg;
+  cfg.accept_enter = false;
+  AlterController c = Make(cfg);
+  EXPECT_FALSE(c.EndCycle(Enter()).entered);
+  EXPECT_FALSE(c.in_alter());
+  EXPECT_FALSE(c.EndCycle(std::nullopt).missed) << "no miss out of ALTER";
+  ASSERT_TRUE(c.Enter());
+  EXPECT_TRUE(c.in_alter());
+  const Pose X0 = c.X_W_F();
+  AlterCorrection k;
+  k.d_mm = {1, 0, 0};
+  k.leave = true;
+  EXPECT_TRUE(c.EndCycle(k).moved);
+  EXPECT_TRUE(c.in_alter()) << "LEAVE ignored";
+  EXPECT_NEAR(c.X_W_F().translation().x() - X0.translation().x(), 1.0, 1e-9);
+  // Five misses hold the arm; the program's entry clears the error.
+  for (int i = 0; i < 5; ++i) c.EndCycle(std::nullopt);
+  EXPECT_TRUE(c.error());
+  EXPECT_FALSE(c.in_alter());
+  ASSERT_TRUE(c.Enter());
+  EXPECT_FALSE(c.error());
+  EXPECT_TRUE(c.Leave());
+  EXPECT_FALSE(c.in_alter());
+  EXPECT_FALSE(c.error());
+  cfg.arm_power = false;
+  AlterController off = Make(cfg);
+  EXPECT_FALSE(off.Enter()) << "no ALTER without arm power";
+}
+
+}  // namespace
+}  // namespace hpt::puma_alter

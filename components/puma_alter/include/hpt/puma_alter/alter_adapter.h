@@ -6,7 +6,19 @@
 /// Inputs: the latest commanded flange screw (v in mm/s, w in deg/s, in the flange frame F or in
 /// W) or the latest path set point (an absolute X_W_T or X_W_F target), each stamped with the
 /// time the adapter received it on its own monotonic clock. Outputs per STATUS: a
-/// RobotStateSample stamped at the STATUS reception, and a CORRECTION echoing the STATUS cycle.
+/// RobotStateSample stamped at the estimated instant the controller sampled the arm (below), and
+/// a CORRECTION echoing the STATUS cycle.
+///
+/// Robot state stamps. The controller samples the arm, starts STATUS sampling_lead_ms later, and
+/// the STATUS's last byte is on the line its line time after that (16.15 ms for 62 bytes at
+/// 38 400 bps 8N1, status_line_ms to override); the adapter reads it later still by the serial
+/// driver's hand-over. The stamp is the sampling instant estimated from the phase estimate of
+/// the end of STATUS (the earliest reception of the last kPhaseWindow cycles on the 28 ms grid,
+/// below): stamp = end-of-STATUS estimate - status line time - sampling_lead_ms. So the stamps
+/// lie on the controller's grid, 28 ms apart, without the reception's jitter; the estimate is
+/// late by the smallest hand-over delay of the window (tens of microseconds on a pseudo-terminal
+/// with injected input, a USB adapter's latency timer on real hardware: fold that into
+/// sampling_lead_ms). A command is still aged against the STATUS reception.
 /// Before any command arrives, and whenever the latest one is older than max_command_age_ms at
 /// the STATUS reception (default: one cycle), the correction is zero: the arm never moves on a
 /// stale command.
@@ -62,9 +74,10 @@
 /// would then count it twice (the arm holds one cycle and double-steps the next); a cumulative
 /// target does not depend on which corrections the STATUS shows. The step from the last target
 /// (the STATUS pose for the first) is limited as above. The nominal location is the pose of the
-/// first STATUS in ALTER after one out of it (no motion is sent before); an adapter that starts
-/// while the controller is already in ALTER does not know it and sends set points incrementally
-/// from the STATUS pose.
+/// first STATUS in ALTER after one out of it, or after the link's start-up (Reset) when the
+/// controller's program enters ALTER at every start-up (controller_enters_on_link_up); no motion
+/// is sent before it. Otherwise an adapter that meets a controller already in ALTER does not
+/// know it and sends set points incrementally from the STATUS pose.
 ///
 /// Command checks. Every screw and set point is checked when it arrives (SetScrew,
 /// SetSetPoint), before it touches the adapter's state; a refused command leaves the one held
@@ -135,7 +148,22 @@ struct AdapterConfig {
   /// Added to the observed arrival delay by the adaptive wait, ms, >= 0.
   double command_wait_margin_ms = 0.5;
   double step_margin = 0.99;         ///< fraction of the per-cycle limits used, (0, 1]
-  bool auto_enter = true;            ///< send ENTER while the controller is not in ALTER
+  /// Send ENTER (the project's extension of the mode word) while the controller is not in
+  /// ALTER. A controller whose program enters ALTER itself (the emulator's default) needs it
+  /// only to clear a hold without a link restart.
+  bool auto_enter = true;
+  /// The controller's program enters ALTER at every DDCMP start-up (the emulator's alter_entry
+  /// link_up), so the first STATUS in ALTER after the adapter's link start shows the nominal
+  /// location of cumulative set points. Off: only a STATUS in ALTER after one out of it does.
+  bool controller_enters_on_link_up = true;
+  /// Stamp robot states at the estimated sampling instant (file comment); off: at reception.
+  bool stamp_at_sampling = true;
+  /// The controller samples the arm this long before STATUS starts, ms, 0..14 (the emulator's
+  /// sample_lead_ms; no figure for a PUMA is known, 1 ms is the project's assumption).
+  double sampling_lead_ms = 1.0;
+  /// Line time of STATUS, ms, 0..100; 0: from the profile's rate (62 bytes of 10 bits: 16.15 ms at
+  /// 38 400 bps, 32.29 ms at 19 200).
+  double status_line_ms = 0;
   /// X_F_T, the tool (torch tip) in the flange frame, for X_W_T set points: x, y, z (mm), yaw,
   /// pitch, roll (deg).
   std::array<double, 6> tool_f_t{0, 0, 0, 0, 0, 0};
@@ -151,6 +179,10 @@ struct AdapterConfig {
     a->Visit("command_wait_margin_ms", &command_wait_margin_ms);
     a->Visit("step_margin", &step_margin);
     a->Visit("auto_enter", &auto_enter);
+    a->Visit("controller_enters_on_link_up", &controller_enters_on_link_up);
+    a->Visit("stamp_at_sampling", &stamp_at_sampling);
+    a->Visit("sampling_lead_ms", &sampling_lead_ms);
+    a->Visit("status_line_ms", &status_line_ms);
     a->Visit("tool_f_t", &tool_f_t);
   }
   Status Validate() const;
@@ -158,6 +190,10 @@ struct AdapterConfig {
   /// The wait actually used, ns: command_wait_ms, but never more than the deadline leaves after
   /// the CORRECTION's line time and a 1 ms guard (at 19 200 bps nothing is left: 0).
   TimeNs CommandWaitNs() const;
+  /// The STATUS line time used for the stamps, ns (status_line_ms, or from the rate).
+  TimeNs StatusLineNs() const;
+  /// From the sampling instant to the end of STATUS on the line, ns: line time + sampling lead.
+  TimeNs SamplingBeforeEndNs() const;
   /// The longest wait the deadline allows, ns: the deadline less the CORRECTION's line time and a
   /// 1 ms guard (9.10 ms at 38 400 bps, 0 at 19 200 bps).
   TimeNs CommandWaitLimitNs() const;
@@ -240,7 +276,9 @@ std::optional<CommandProblem> CheckSetPointValues(const SetPointCommand& cmd);
 
 /// The robot state of one cycle (what the DDS shell publishes as hpt::msg::RobotState).
 struct RobotStateSample {
-  TimeNs stamp_ns = 0;          ///< STATUS reception, adapter clock
+  /// The estimated instant the controller sampled the arm (alter_adapter.h, "Robot state
+  /// stamps"; with stamp_at_sampling off: the STATUS reception), adapter clock.
+  TimeNs stamp_ns = 0;
   std::uint64_t seq = 0;        ///< samples since start
   std::uint32_t cycle = 0;      ///< controller cycle, unwrapped from 16 bits
   std::uint32_t flags = 0;      ///< kState* bits
@@ -306,7 +344,7 @@ class AlterAdapter {
   /// Arrival delays kept for the adaptive wait.
   static constexpr std::size_t kDelayWindow = 64;
   /// How late this cycle's STATUS arrived against the cycle's phase estimate, ns (>= 0).
-  TimeNs status_lateness_ns() const { return state_.stamp_ns - status_end_estimate_ns_; }
+  TimeNs status_lateness_ns() const { return received_ns_ - status_end_estimate_ns_; }
   /// Cycles over which the earliest reception phase is taken.
   static constexpr std::size_t kPhaseWindow = 64;
 
@@ -353,17 +391,18 @@ class AlterAdapter {
   // The cycle between BeginCycle and FinishCycle.
   AlterStatus status_;
   RobotStateSample state_;
+  TimeNs received_ns_ = 0;  // its reception
   // Reception phase of the last kPhaseWindow cycles (received - cycle * cycle_ns), a ring.
   std::array<TimeNs, kPhaseWindow> phases_{};
   std::size_t phase_count_ = 0;
   std::size_t phase_next_ = 0;
   TimeNs status_end_estimate_ns_ = 0;
   // The adaptive wait: arrival delays after the phase estimate of the last kDelayWindow
-  // commands that came for the open cycle, a ring; the stamp last noted; the cycle's budget.
+  // commands that came for the open cycle, a ring; the cycle last noted; the cycle's budget.
   std::array<TimeNs, kDelayWindow> delays_{};
   std::size_t delay_count_ = 0;
   std::size_t delay_next_ = 0;
-  TimeNs noted_stamp_ns_ = 0;
+  std::uint64_t noted_seq_ = 0;  // seq + 1 of the cycle last noted, 0: none
   bool cycle_decided_ = false;  // FinishCycle ran for the open cycle
   std::uint64_t late_commands_ = 0;
   TimeNs wait_budget_ns_ = 0;

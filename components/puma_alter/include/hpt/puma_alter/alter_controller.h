@@ -5,10 +5,15 @@
 /// singularity refusal and the missed-cycle policy. The emulator (emulator.h) wraps it in a
 /// pseudo-terminal and a clock; tests drive it directly.
 ///
+/// ALTER is entered by the controller's program (Enter: what the VAL program's ALTER
+/// instruction does; the emulator calls it when the DDCMP link comes up, emulator.h), or, as the
+/// project's extension (accept_enter), by a correction with the ENTER bit. Entering clears a
+/// previous hold's error, makes the current location the nominal one and restarts the missed
+/// counters.
+///
 /// Per cycle (EndCycle):
-///  - not in ALTER: a correction with ENTER enters ALTER (clears a previous hold's error, the
-///    nominal location becomes the current one, the missed counters restart); anything else is
-///    ignored;
+///  - not in ALTER: a correction with ENTER enters ALTER when accept_enter is set; anything else
+///    is ignored, and no cycle counts as missed;
 ///  - in ALTER, no valid correction: a miss (zero correction); after max_consecutive_misses in a
 ///    row the controller leaves ALTER, holds the arm and sets the error flag;
 ///  - in ALTER, a correction: the target (incremental: from the current location; cumulative:
@@ -35,9 +40,14 @@ struct ControllerConfig {
   /// the flange about 0.8 m in front of the base, tool pointing down and forward.
   std::array<double, 6> initial_joints_deg{0.0, 30.0, 60.0, 0.0, 45.0, 0.0};
   bool arm_power = true;  ///< the arm power flag reported in STATUS
-  /// Start in ALTER (as if the VAL program had already executed ALTER), so that misses count
-  /// from the first cycle; otherwise the host enters with an ENTER correction.
+  /// Start in ALTER at power-up (as if the VAL program had executed ALTER before any host was
+  /// there), so that misses count from the first cycle, before a host can answer. Off by
+  /// default: the program enters ALTER when the link comes up (emulator.h, alter_entry).
   bool start_in_alter = false;
+  /// Honour the mode word's ENTER (bit 14) and LEAVE (bit 15), the project's extension of the
+  /// reference profile: ENTER enters ALTER (and so clears a hold's error), LEAVE leaves it. Off:
+  /// both bits are ignored and only the program enters or leaves ALTER.
+  bool accept_enter = true;
 
   template <typename A>
   void Serialize(A* a) {
@@ -46,6 +56,7 @@ struct ControllerConfig {
     a->Visit("initial_joints_deg", &initial_joints_deg);
     a->Visit("arm_power", &arm_power);
     a->Visit("start_in_alter", &start_in_alter);
+    a->Visit("accept_enter", &accept_enter);
   }
   Status Validate() const;
 };
@@ -77,6 +88,12 @@ class AlterController {
 
   /// Leaves ALTER and holds the arm with the error flag (line lost).
   void Hold();
+  /// The program enters ALTER (the VAL ALTER instruction): clears the error, the current
+  /// location becomes the nominal one, the missed counters restart. Re-entering while in ALTER
+  /// does the same. Refused (false, nothing changes) without arm power.
+  bool Enter();
+  /// The program leaves ALTER (no error); false when it was not in ALTER.
+  bool Leave();
 
   const models::PumaJoints& joints() const { return q_; }
   const Pose& X_W_F() const { return X_W_F_; }

@@ -70,6 +70,9 @@ struct DdcmpCounters {
   std::uint64_t dropped_unacked = 0;     ///< messages forgotten on NAK (drop_unacked_on_nak)
   std::uint64_t timeouts = 0;
   std::uint64_t restarts = 0;            ///< STRT received while running (peer restarted)
+  /// Start-ups completed (entries into RUNNING): a new link session each; the emulated
+  /// controller's program enters ALTER on each (emulator.h).
+  std::uint64_t starts_completed = 0;
 };
 
 /// One end of a DDCMP link.
@@ -115,6 +118,7 @@ class DdcmpLink {
     std::uint8_t num;
     std::vector<std::uint8_t> payload;
   };
+  void EnterRunning();  // state RUNNING, one start-up completed
   void SendControl(const ControlMessage& m, std::vector<std::uint8_t>* out);
   void ProcessResp(std::uint8_t resp);
   void Retransmit(TimeNs now_ns, std::vector<std::uint8_t>* out);

@@ -34,6 +34,26 @@
 /// `realtime_priority` with its memory locked (`lock_memory`), on CPU `cpu` if set, as far as
 /// the process may.
 ///
+/// Entering ALTER (alter_entry). link_up, the default: the controller's program enters ALTER at
+/// the first cycle of every DDCMP link session (each completed start-up), before that cycle's
+/// STATUS is composed, so the host's first STATUS already reports ALTER, misses count only from
+/// there, and a host that speaks only the reference's profile (no ENTER bit) can drive the arm;
+/// a hold after too many misses lasts until the next start-up (the host restarts the link), a
+/// console request (RequestEnter: apps/puma_sim's stdin command "enter"), or, the project's
+/// extension, an ENTER correction (ControllerConfig::accept_enter). host: only ENTER (or the
+/// console, or ControllerConfig::start_in_alter) enters ALTER, the behaviour before link_up.
+///
+/// Sampling and the correction's phase. The controller samples the arm `sample_lead_ms` before
+/// it starts STATUS k at t_k (the STATUS carries that instant's joints and pose), and, with
+/// `apply_at` deadline (the default), applies the CORRECTION of cycle k at deadline_k, the fixed
+/// phase at which a trajectory generator takes its next set point, whenever within the deadline
+/// its last byte arrived. At 38 400 bps deadline_k = t_k + 16.15 + 20 ms = t_{k+1} + 8.15 ms,
+/// after STATUS k+1 was sampled and before STATUS k+2 is: the correction answering STATUS k is
+/// seen in STATUS k+2, always (a constant lag of one cycle between what the host commands and the
+/// pose it is answering, 36.15 ms from STATUS k's sampling instant plus the lead to its effect).
+/// With `apply_at` arrival a correction is applied as soon as its last byte is in, so whether
+/// STATUS k+1 shows it depends on when it landed (before or after t_{k+1} - lead).
+///
 /// Faults (config or InjectFault): a bad data CRC in STATUS k, a dropped STATUS, a delayed STATUS,
 /// garbage bytes before STATUS, dropped CORRECTIONs (the controller ignores the next n), and a
 /// line hang-up (the pty is closed for a while and a new one is linked at the same path).
@@ -85,6 +105,14 @@ std::span<const EnumName<LineWrites>> EnumNames(LineWrites);
 enum class PtyInput { kInject, kMaster };
 std::span<const EnumName<PtyInput>> EnumNames(PtyInput);
 
+/// How ALTER is entered (see the file comment).
+enum class AlterEntry { kLinkUp, kHost };
+std::span<const EnumName<AlterEntry>> EnumNames(AlterEntry);
+
+/// When a CORRECTION that arrived in time is applied (see the file comment).
+enum class ApplyAt { kDeadline, kArrival };
+std::span<const EnumName<ApplyAt>> EnumNames(ApplyAt);
+
 /// The emulator's configuration (YAML: the keys below).
 struct EmulatorConfig {
   ControllerConfig controller;
@@ -115,6 +143,11 @@ struct EmulatorConfig {
   double max_status_delay_ms = 14;  ///< skip a STATUS that cannot start this soon after t_k, ms, >= 0
   std::vector<FaultSpec> faults;    ///< faults to inject
   std::uint64_t seed = 1;           ///< garbage bytes generator seed
+  AlterEntry alter_entry = AlterEntry::kLinkUp;  ///< who enters ALTER (file comment)
+  ApplyAt apply_at = ApplyAt::kDeadline;         ///< when a CORRECTION is applied (file comment)
+  /// The arm is sampled this long before STATUS starts, ms, 0..14 (composing the STATUS; the
+  /// reference gives no figure: 1 ms is the project's assumption of a plausible controller).
+  double sample_lead_ms = 1.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -131,6 +164,9 @@ struct EmulatorConfig {
     a->Visit("max_status_delay_ms", &max_status_delay_ms);
     a->Visit("faults", &faults);
     a->Visit("seed", &seed);
+    a->Visit("alter_entry", &alter_entry);
+    a->Visit("apply_at", &apply_at);
+    a->Visit("sample_lead_ms", &sample_lead_ms);
   }
   Status Validate() const;
 };
@@ -150,7 +186,8 @@ struct EmulatorSnapshot {
   std::uint64_t refusals = 0;          ///< corrections refused (limits, singularity)
   std::uint64_t clamps = 0;            ///< corrections clamped to the per-cycle limits
   std::uint64_t holds = 0;             ///< times the controller held the arm after misses
-  std::uint64_t entries = 0;           ///< times ALTER was entered
+  std::uint64_t entries = 0;           ///< times ALTER was entered (by the program or by ENTER)
+  std::uint64_t program_entries = 0;   ///< of them by the program (link up, console)
   std::uint64_t statuses_sent = 0;
   std::uint64_t statuses_skipped = 0;  ///< line still busy at the cycle start
   std::uint64_t corrections_valid = 0;
@@ -189,6 +226,7 @@ struct StatusWrite {
   std::int64_t cycle = 0;  ///< cycle of the STATUS
   TimeNs due_ns = 0;       ///< when its last byte is due by the line model (CLOCK_MONOTONIC)
   TimeNs written_ns = 0;   ///< when write() of its last byte returned (CLOCK_MONOTONIC)
+  TimeNs sampled_ns = 0;   ///< when the arm it reports was sampled (grid: t_k - sample_lead_ms)
 };
 using StatusWriteObserver = std::function<void(const StatusWrite&)>;
 
@@ -214,6 +252,11 @@ class PumaEmulator {
 
   /// Schedules a fault (thread-safe); `cycle` < 0 means "at the next cycle".
   void InjectFault(FaultSpec fault);
+
+  /// The console: the program enters ALTER before the next STATUS is sampled (as at link-up:
+  /// clears a hold's error; refused without arm power), or leaves it (thread-safe).
+  void RequestEnter();
+  void RequestLeave();
 
   /// Called after each cycle; set before Run.
   void SetCycleObserver(CycleObserver observer) { observer_ = std::move(observer); }

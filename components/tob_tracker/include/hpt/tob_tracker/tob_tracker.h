@@ -74,7 +74,11 @@ struct TobTrackerConfig {
   Eigen::Vector3d x_f_c_mm{0.0, 0.0, 0.0};       ///< hand-eye X_F_C translation, mm
   Eigen::Vector3d x_f_c_ypr_deg{0.0, 0.0, 0.0};  ///< hand-eye X_F_C yaw, pitch, roll, deg
   FlangeMode flange_mode = FlangeMode::kInterpolate;  ///< interpolate | latest
-  double max_flange_extrapolation_ms = 30.0;  ///< accepted gap beyond the flange history, ms, >= 0
+  /// Accepted gap beyond the flange history, ms, >= 0. Robot states are stamped at the
+  /// controller's sampling instant, 17.15 ms before the STATUS reaches the adapter at 38 400 bps
+  /// (alter_adapter.h), and a camera triggered by a robot state exposes after that: 48 ms keeps
+  /// the 30 ms of slack past the reception that the reception stamps had.
+  double max_flange_extrapolation_ms = 48.0;
   double max_side_error_mm = 3.0;    ///< identification gate: RMS side mismatch, mm, > 0
   int bias_iterations = 2;           ///< tilted-disc bias correction passes, [0, 10] (0 = off)
   double centroid_sigma_px = 0.02;   ///< centroid noise, sensor px, > 0: the covariance of the bias-corrected points (as the triangulator's)
