@@ -752,7 +752,8 @@ int main(int argc, char** argv) {
     const auto [tx, rx] = namespaces->ClientTrafficBytes();
     std::printf("demo: the veth between the PCs carried %lld bytes client -> server, %lld bytes server -> client\n", tx, rx);
   }
-  const hpt::demo::MonitorData data = (*monitor)->Snapshot();
+  hpt::demo::MonitorData data = (*monitor)->Snapshot();
+  data.robot_stamp_lead_ns = acfg.adapter.stamp_at_sampling ? acfg.adapter.SamplingBeforeEndNs() : 0;
   auto taught = hpt::path_store::ReadPathCsv(out / "taught_path.csv");
   if (!taught) {
     std::printf("demo: no taught path (%s): the session stopped before saving one (launcher exit %d)\n",

@@ -29,7 +29,7 @@
 namespace hpt::demo {
 
 struct RobotSample {
-  TimeNs stamp_ns = 0;   ///< STATUS reception (adapter)
+  TimeNs stamp_ns = 0;   ///< the controller's sampling instant (adapter's estimate)
   std::uint32_t cycle = 0;
   std::uint32_t flags = 0;
   Pose X_W_F = Pose::Identity();
@@ -87,6 +87,10 @@ struct MonitorData {
   std::vector<SetPointSample> set_points;
   /// The robot host's clock as measured here (remote = the robot host); empty without a reply.
   std::optional<ClockOffset> robot_clock;
+  /// How long before the adapter had its STATUS a robot state is stamped, ns (the adapter's
+  /// AdapterConfig::SamplingBeforeEndNs: 17.15 ms at 38 400 bps; 0 for reception stamps). The
+  /// report measures the loop's latencies from the STATUS reception, the camera's trigger.
+  TimeNs robot_stamp_lead_ns = 0;
 };
 
 /// The observer.

@@ -137,7 +137,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     const TimeNs start = d.set_points.front().rx_ns;
     std::vector<Pose> tool;
     for (const auto& s : d.robot) {
-      if (s.stamp_ns < start) continue;
+      if (s.stamp_ns + d.robot_stamp_lead_ns < start) continue;
       tool.push_back(s.X_W_F * X_F_T);
       r.played_path.push_back({s.stamp_ns, s.cycle, ToStateVector(tool.back())});
     }
@@ -174,7 +174,8 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   // exposure follows it by the robot state's delivery to the camera.
   std::vector<double> tob_ms, screw_ms, corr_ms, cycle_ms, screw_period_ms;
   std::vector<TimeNs> status_stamps;
-  for (const auto& s : d.robot) status_stamps.push_back(s.stamp_ns);
+  // The STATUS receptions (the camera's triggers): the sampling stamps plus their lead.
+  for (const auto& s : d.robot) status_stamps.push_back(s.stamp_ns + d.robot_stamp_lead_ns);
   std::sort(status_stamps.begin(), status_stamps.end());
   for (const auto& t : d.tob) {
     ++r.tob_states;

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <thread>
 
@@ -22,10 +23,12 @@ extern char** environ;
 namespace hpt::puma_alter {
 namespace {
 
-// Starts `args` with stdout and stderr to `log`; returns the pid.
-pid_t Spawn(const std::vector<std::string>& args, const std::filesystem::path& log) {
+// Starts `args` with stdout and stderr to `log` (and stdin from `stdin_fd` when >= 0); returns
+// the pid.
+pid_t Spawn(const std::vector<std::string>& args, const std::filesystem::path& log, int stdin_fd = -1) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
+  if (stdin_fd >= 0) posix_spawn_file_actions_adddup2(&fa, stdin_fd, 0);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   std::vector<char*> argv;
@@ -93,6 +96,46 @@ TEST(PumaSimProcessTest, AdapterDrivesTheArmOfTheSimulatorProcess) {
   const std::string out = ReadAll(log);
   EXPECT_NE(out.find("puma_sim: controller on /dev/pts/"), std::string::npos) << out;
   EXPECT_NE(out.find("link up"), std::string::npos) << out;
+}
+
+// The console: the program enters ALTER at link-up by itself, and leaves and re-enters it on
+// the commands "leave" and "enter" (an adapter that never sends ENTER sees both).
+TEST(PumaSimProcessTest, ConsoleCommandsLeaveAndEnterAlter) {
+  const auto dir = testing::MakeTempDir();
+  const auto link_path = dir / "puma";
+  const auto log = dir / "sim.log";
+  int in[2];
+  ASSERT_EQ(::pipe2(in, O_CLOEXEC), 0);
+  const pid_t pid = Spawn({kSim, "--link", link_path.string(), "--rt-priority", "20", "--no-dds", "--console"}, log, in[0]);
+  ASSERT_GT(pid, 0);
+  ::close(in[0]);
+  const auto say = [&](const std::string& line) { return ::write(in[1], line.data(), line.size()) == static_cast<ssize_t>(line.size()); };
+  const auto until = [](const std::function<bool()>& pred) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+    while (!pred() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return pred();
+  };
+  ASSERT_TRUE(until([&] { return std::filesystem::exists(link_path); })) << ReadAll(log);
+  AdapterLinkConfig cfg;
+  cfg.device = link_path.string();
+  cfg.realtime_priority = 20;
+  cfg.adapter.auto_enter = false;
+  auto link = AdapterLink::Open(cfg);
+  ASSERT_TRUE(link) << link.error().message;
+  std::atomic<bool> in_alter{false};
+  (*link)->SetStateCallback([&](const RobotStateSample& s) { in_alter = (s.flags & kStateInAlter) != 0; });
+  std::thread run([&] { (*link)->Run(); });
+  EXPECT_TRUE(until([&] { return in_alter.load(); })) << "the program did not enter ALTER at link-up";
+  ASSERT_TRUE(say("leave\n"));
+  EXPECT_TRUE(until([&] { return !in_alter.load(); })) << "leave";
+  ASSERT_TRUE(say("meteor\nenter\n"));
+  EXPECT_TRUE(until([&] { return in_alter.load(); })) << "enter";
+  (*link)->Stop();
+  run.join();
+  ::close(in[1]);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid), 0);
+  EXPECT_NE(ReadAll(log).find("console command 'meteor' is neither enter nor leave"), std::string::npos) << ReadAll(log);
 }
 
 TEST(PumaSimProcessTest, BadFaultSpecificationExitsWithCodeTwoAndNamesIt) {

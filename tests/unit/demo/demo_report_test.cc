@@ -116,6 +116,38 @@ TEST(DemoReportTest, ArcLengthRunsAlongTheTaughtPath) {
   EXPECT_NEAR(r.taught_arc_mm.back(), kWindow * (kVectors - 1), 1e-6);
 }
 
+// Robot states are stamped at the controller's sampling instant, robot_stamp_lead_ns before the
+// adapter had the STATUS that triggers the camera: the loop's latencies are measured from that
+// reception, and an image is matched to its trigger only with the lead added.
+TEST(DemoReportTest, LatenciesRunFromTheStatusReceptionNotTheSamplingStamp) {
+  Synthetic s = MakeSession(path_store::PathOf::kP);
+  constexpr TimeNs kLead = 17'145'833;  // 16.15 ms of STATUS line time + 1 ms sampling lead
+  for (int k = 1; k <= 40; ++k) {
+    const TimeNs rx = k * kCycleNs;  // the STATUS reception
+    RobotSample r;
+    r.stamp_ns = rx - kLead;
+    r.cycle = static_cast<std::uint32_t>(k);
+    s.data.robot.push_back(r);
+    CorrectionSample c;
+    c.status_ns = r.stamp_ns;
+    c.command_stamp_ns = rx + 1'000'000;  // the image, exposed 1 ms after the trigger arrived
+    c.sent_ns = rx + 3'000'000;
+    c.kind = msg::kCorrectionScrew;
+    c.same_cycle = true;
+    s.data.corrections.push_back(c);
+  }
+  s.data.screws.push_back({45 * kCycleNs, 45 * kCycleNs});  // teaching ends after the corrections
+  s.data.robot_stamp_lead_ns = kLead;
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  EXPECT_EQ(r.screw_corrections, 40u);
+  EXPECT_EQ(r.same_cycle_corrections, 40u);
+  EXPECT_NEAR(r.capture_to_correction.p50, 3.0, 1e-6);
+  EXPECT_NEAR(r.robot_cycle.p50, 28.0, 1e-6);
+  // Without the lead no image finds its trigger (it follows the stamp by more than a delivery).
+  s.data.robot_stamp_lead_ns = 0;
+  EXPECT_EQ(Analyse(s.data, s.path, Pose::Identity(), kWindow).screw_corrections, 0u);
+}
+
 TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
   const Synthetic s = MakeSession(path_store::PathOf::kG);
   const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
