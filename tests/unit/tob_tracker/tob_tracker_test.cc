@@ -133,7 +133,7 @@ TEST(TobTrackerTest, NoFlangePoseNearTheCaptureTimeLeavesTheWorldPoseInvalid) {
   const TobEstimate e = t.Process(SecondsToNs(1.0), obs);
   EXPECT_EQ(e.status, TobStatus::kFull);
   EXPECT_FALSE(e.world_valid);
-  EXPECT_NE(e.note.find("no flange pose within 30"), std::string::npos) << e.note;
+  EXPECT_NE(e.note.find("no flange pose within 48"), std::string::npos) << e.note;
   // On the wire: seen, but without world poses (never kTobFull with identity world poses).
   EXPECT_EQ(TobStatusCode(e), msg::kTobNoWorldPose);
   // Before any flange pose: the same, and the note says so.
