@@ -6,7 +6,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <algorithm>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -56,6 +58,10 @@ class Rig {
       std::lock_guard<std::mutex> lock(mu_);
       log_.push_back(CycleLog{c, r, s});
     });
+    emu_->SetStatusWriteObserver([this](const StatusWrite& w) {
+      std::lock_guard<std::mutex> lock(mu_);
+      writes_.push_back(w);
+    });
     emu_thread_ = std::thread([this] { emu_->Run(stop_emu_); });
     link_cfg.device = emu_->device_path();
     link_cfg.adapter.profile.baud_bps = emu_cfg.controller.profile.baud_bps;
@@ -104,6 +110,10 @@ class Rig {
     std::lock_guard<std::mutex> lock(mu_);
     return log_;
   }
+  std::vector<StatusWrite> Writes() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return writes_;
+  }
 
   PumaEmulator& emu() { return *emu_; }
   AdapterLink& link() { return *link_; }
@@ -117,6 +127,7 @@ class Rig {
   std::thread emu_thread_, link_thread_, feeder_;
   std::mutex mu_;
   std::vector<CycleLog> log_;
+  std::vector<StatusWrite> writes_;
 };
 
 EmulatorConfig Emu(int baud = 38400) {
@@ -177,6 +188,37 @@ TEST(RobotLinkSystemTest, ScrewAboveTheLimitsMovesAtTheLimitAndNeverFaster) {
   EXPECT_LE(max_step, 2.8 + 1e-6);   // 100 mm/s x 28 ms
   EXPECT_GT(max_step, 2.7);          // and it did go at the limit (2.8 x step_margin 0.99)
   EXPECT_EQ(rig.emu().Snapshot().refusals, 0u);
+}
+
+// The adapter stamps each robot state at its estimate of the instant the controller sampled the
+// arm (alter_adapter.h): never before it, since no byte reaches the host before the line model
+// says it is due, and within the smallest hand-over delay after it.
+TEST(RobotLinkSystemTest, RobotStatesAreStampedAtTheEmulatorsSamplingInstant) {
+  std::mutex mu;  // before the rig: its link thread calls the callback until the rig is gone
+  std::map<std::uint32_t, TimeNs> stamps;
+  Rig rig(Emu());
+  rig.link().SetStateCallback([&](const RobotStateSample& s) {
+    std::lock_guard<std::mutex> lock(mu);
+    stamps[s.cycle] = s.stamp_ns;
+  });
+  ASSERT_TRUE(rig.WaitInAlter());
+  ASSERT_TRUE(rig.WaitCycles(40, 3000));
+  std::vector<TimeNs> late;  // stamp minus sampling instant, from the 10th cycle on
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    for (const StatusWrite& w : rig.Writes()) {
+      const auto it = stamps.find(static_cast<std::uint32_t>(w.cycle));
+      if (it == stamps.end() || w.cycle < 10) continue;
+      EXPECT_GE(it->second, w.sampled_ns) << "cycle " << w.cycle;
+      late.push_back(it->second - w.sampled_ns);
+    }
+  }
+  ASSERT_GE(late.size(), 25u);
+  std::sort(late.begin(), late.end());
+  const TimeNs median = late[late.size() / 2];
+  std::printf("robot state stamp minus the emulator's sampling instant: min %.3f median %.3f max %.3f ms over %zu\n",
+              NsToSeconds(late.front()) * 1e3, NsToSeconds(median) * 1e3, NsToSeconds(late.back()) * 1e3, late.size());
+  EXPECT_LT(median, kMs) << "the estimate is late by the smallest hand-over of its window only";
 }
 
 TEST(RobotLinkSystemTest, ArmNeverMovesOnAStaleCommand) {
