@@ -67,12 +67,13 @@
 /// so the controller never has to clamp; screws are sent in incremental mode.
 ///
 /// Set points are sent in cumulative mode (world frame: the whole offset from the nominal
-/// location, where ALTER was entered), because the STATUS of the next cycle may not show the
+/// location, where ALTER was entered), because the STATUS of the next cycle does not show the
 /// last CORRECTION yet: the deadline runs from the end of STATUS (16.1 ms on the line at
-/// 38 400 bps) and so past the next cycle's start, and a CORRECTION that arrives after that start
-/// is applied after the next STATUS was composed. An incremental "target minus STATUS pose"
-/// would then count it twice (the arm holds one cycle and double-steps the next); a cumulative
-/// target does not depend on which corrections the STATUS shows. The step from the last target
+/// 38 400 bps) and so past the next cycle's start, and a controller that applies corrections at
+/// their deadline (the emulator's default) applies it after the next STATUS was sampled; one
+/// that applies them on arrival does so for some and not others. An incremental "target minus
+/// STATUS pose" would then count it twice; a cumulative target does not depend on which
+/// corrections the STATUS shows. The step from the last target
 /// (the STATUS pose for the first) is limited as above. The nominal location is the pose of the
 /// first STATUS in ALTER after one out of it, or after the link's start-up (Reset) when the
 /// controller's program enters ALTER at every start-up (controller_enters_on_link_up); no motion

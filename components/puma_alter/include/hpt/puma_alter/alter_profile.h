@@ -9,8 +9,9 @@
 /// STATUS"): cycle k starts at t_k = t_0 + k * cycle_ms, when the controller starts sending
 /// STATUS k. The CORRECTION answering it counts when its last byte has arrived by
 ///   deadline_k = (end of STATUS k on the line) + correction_deadline_ms,
-/// and is applied as soon as it has arrived; otherwise cycle k is a miss. On an 8N1 line one byte
-/// takes 10 bit times; STATUS is 10 + 52 = 62 bytes, CORRECTION 10 + 28 = 38 bytes:
+/// and is applied at deadline_k (the emulator's apply_at, emulator.h); otherwise cycle k is a
+/// miss. On an 8N1 line one byte takes 10 bit times; STATUS is 10 + 52 = 62 bytes, CORRECTION
+/// 10 + 28 = 38 bytes:
 ///   38 400 bps: STATUS 16.15 ms, CORRECTION 9.90 ms, the full exchange 26.04 ms < 28 ms: one
 ///               STATUS per cycle fits, and the CORRECTION leaves 10.1 ms of its 20 ms deadline
 ///               for the host;

@@ -49,8 +49,8 @@
 /// phase at which a trajectory generator takes its next set point, whenever within the deadline
 /// its last byte arrived. At 38 400 bps deadline_k = t_k + 16.15 + 20 ms = t_{k+1} + 8.15 ms,
 /// after STATUS k+1 was sampled and before STATUS k+2 is: the correction answering STATUS k is
-/// seen in STATUS k+2, always (a constant lag of one cycle between what the host commands and the
-/// pose it is answering, 36.15 ms from STATUS k's sampling instant plus the lead to its effect).
+/// seen in STATUS k+2, always: a constant lag of one correction between what the host last sent
+/// and the pose it answers, 37.15 ms from the sampling of STATUS k (t_k - 1 ms) to the effect.
 /// With `apply_at` arrival a correction is applied as soon as its last byte is in, so whether
 /// STATUS k+1 shows it depends on when it landed (before or after t_{k+1} - lead).
 ///
