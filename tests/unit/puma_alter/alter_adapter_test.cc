@@ -15,7 +15,7 @@ namespace {
 
 constexpr TimeNs kMs = kNsPerMs;
 
-AlterAdapter Make() { return *AlterAdapter::Create(AdapterConfig{}); }
+AlterAdapter MakeAdapter() { return *AlterAdapter::Create(AdapterConfig{}); }
 
 AlterStatus InAlter(std::uint16_t cycle) {
   AlterStatus s;
@@ -27,7 +27,7 @@ AlterStatus InAlter(std::uint16_t cycle) {
 }
 
 TEST(AlterAdapterTest, NoCommandGivesAZeroCorrectionEchoingTheCycle) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const AdapterCycle c = a.OnStatus(InAlter(17), 1000 * kMs, true);
   EXPECT_EQ(c.correction.cycle, 17);
   EXPECT_TRUE(c.correction.IsZero());
@@ -39,14 +39,14 @@ TEST(AlterAdapterTest, NoCommandGivesAZeroCorrectionEchoingTheCycle) {
 }
 
 TEST(AlterAdapterTest, OutsideAlterTheAdapterAsksToEnter) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   AlterStatus s = InAlter(1);
   s.flags.in_alter = false;
   EXPECT_TRUE(a.OnStatus(s, 0, true).correction.enter);
 }
 
 TEST(AlterAdapterTest, FlangeScrewBecomesAToolModeStepOfOneCycle) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   ScrewCommand cmd;
   cmd.v_mm_s = {50, 0, -20};
   cmd.w_deg_s = {0, 10, 0};
@@ -61,7 +61,7 @@ TEST(AlterAdapterTest, FlangeScrewBecomesAToolModeStepOfOneCycle) {
 }
 
 TEST(AlterAdapterTest, CommandOlderThanOneCycleIsNeverSent) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   ScrewCommand cmd;
   cmd.v_mm_s = {50, 0, 0};
   cmd.received_ns = 1000 * kMs;
@@ -73,7 +73,7 @@ TEST(AlterAdapterTest, CommandOlderThanOneCycleIsNeverSent) {
 }
 
 TEST(AlterAdapterTest, FastScrewIsScaledBelowTheControllerLimitsKeepingDirection) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   ScrewCommand cmd;
   cmd.v_mm_s = {300, 400, 0};
   cmd.received_ns = 1000 * kMs;
@@ -102,7 +102,7 @@ TEST(AlterAdapterTest, SetPointBecomesAWorldStepTowardTheTarget) {
 }
 
 TEST(AlterAdapterTest, CycleCounterIsUnwrappedPast65535) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   EXPECT_EQ(a.OnStatus(InAlter(65534), 0, true).state.cycle, 65534u);
   EXPECT_EQ(a.OnStatus(InAlter(65535), 0, true).state.cycle, 65535u);
   EXPECT_EQ(a.OnStatus(InAlter(0), 0, true).state.cycle, 65536u);
@@ -110,7 +110,7 @@ TEST(AlterAdapterTest, CycleCounterIsUnwrappedPast65535) {
 }
 
 TEST(AlterAdapterTest, LeaveRequestSetsLeaveAndStopsMotion) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   ScrewCommand cmd;
   cmd.v_mm_s = {50, 0, 0};
   cmd.received_ns = 1000 * kMs;
@@ -156,7 +156,7 @@ TEST(AlterAdapterTest, CommandWaitIsBoundedByTheDeadlineAndTheLineTime) {
 }
 
 TEST(AlterAdapterTest, ScrewOfAnEarlierImageWaitsForTheScrewOfThisCycle) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs status_ns = 1000 * kMs;
   a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
   a.BeginCycle(InAlter(5), status_ns, true);
@@ -175,7 +175,7 @@ TEST(AlterAdapterTest, ScrewOfAnEarlierImageWaitsForTheScrewOfThisCycle) {
 }
 
 TEST(AlterAdapterTest, WhenTheWaitRunsOutThePreviousScrewIsUsedIfFreshAtStatus) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs status_ns = 1000 * kMs;
   a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
   a.BeginCycle(InAlter(5), status_ns, true);
@@ -192,7 +192,7 @@ TEST(AlterAdapterTest, WhenTheWaitRunsOutThePreviousScrewIsUsedIfFreshAtStatus) 
 }
 
 TEST(AlterAdapterTest, ACommandIsNeverUsedBeforeItWasReceived) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs status_ns = 1000 * kMs;
   a.BeginCycle(InAlter(5), status_ns, true);
   a.SetScrew(ScrewOfImage(status_ns, status_ns + 3 * kMs, 10));
@@ -204,13 +204,13 @@ TEST(AlterAdapterTest, ACommandIsNeverUsedBeforeItWasReceived) {
 TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
   const TimeNs status_ns = 1000 * kMs;
   {  // a screw with no image (a test pattern, a tool) answers at once
-    AlterAdapter a = Make();
+    AlterAdapter a = MakeAdapter();
     a.SetScrew(ScrewOfImage(0, status_ns - kMs, 10));
     a.BeginCycle(InAlter(1), status_ns, true);
     EXPECT_FALSE(a.AwaitsFreshCommand());
   }
   {  // a set point (playback) answers at once
-    AlterAdapter a = Make();
+    AlterAdapter a = MakeAdapter();
     SetPointCommand sp;
     sp.received_ns = status_ns - kMs;
     a.SetSetPoint(sp);
@@ -219,7 +219,7 @@ TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
     EXPECT_TRUE(a.FinishCycle(status_ns).set_point);
   }
   {  // out of ALTER, or leaving, nothing is waited for
-    AlterAdapter a = Make();
+    AlterAdapter a = MakeAdapter();
     a.SetScrew(ScrewOfImage(status_ns - 28 * kMs, status_ns - 25 * kMs, 10));
     AlterStatus out = InAlter(1);
     out.flags.in_alter = false;
@@ -234,7 +234,7 @@ TEST(AlterAdapterTest, OnlyAScrewOfAnEarlierImageInAlterIsWaitedFor) {
 
 TEST(AlterAdapterTest, ASetPointOfAnEarlierStatusIsWaitedForAndThisStatussIsUsed) {
   const TimeNs status_ns = 1000 * kMs;
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   SetPointCommand sp;
   sp.X_W_target = ToPose(InAlter(1).w_f) * MakeTranslation(0.5, 0, 0);
   sp.is_tool = false;
@@ -259,7 +259,7 @@ TEST(AlterAdapterTest, ASetPointOfAnEarlierStatusIsWaitedForAndThisStatussIsUsed
 TEST(AlterAdapterTest, SetPointsAreCumulativeSoAStatusThatLagsOneCorrectionDoesNotDoubleStep) {
   ControllerConfig ccfg;
   AlterController ctl = *AlterController::Create(ccfg);
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   std::optional<AlterCorrection> in_flight;
   const Pose X0 = ctl.X_W_F();
   std::vector<double> x;
@@ -292,7 +292,7 @@ TEST(AlterAdapterTest, SetPointsAreCumulativeSoAStatusThatLagsOneCorrectionDoesN
 }
 
 TEST(AlterAdapterTest, AnAdapterStartedInsideAlterSendsSetPointsIncrementally) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   SetPointCommand sp;
   sp.is_tool = false;
   sp.X_W_target = MakeTranslation(1, 0, 0) * ToPose(InAlter(1).w_f);
@@ -304,7 +304,7 @@ TEST(AlterAdapterTest, AnAdapterStartedInsideAlterSendsSetPointsIncrementally) {
 }
 
 TEST(AlterAdapterTest, WaitEndsAtTheCyclesPhaseNotAfterALateReception) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs t0 = 5000 * kMs, cycle = 28 * kMs;
   // Receptions 0.1 to 0.4 ms after the end of STATUS; cycle 7's arrives 5 ms late.
   const TimeNs delay_us[10] = {300, 100, 400, 200, 300, 100, 200, 5000, 300, 200};
@@ -430,7 +430,7 @@ ScrewCommand WorldScrew(Eigen::Vector3d v_mm_s, TimeNs received_ns, CommandSourc
 // An adapter that saw a STATUS out of ALTER and then the entry (so it knows the nominal location
 // and sends set points cumulatively); `*t` is the stamp of the last STATUS.
 AlterAdapter EnteredAlter(TimeNs* t) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   AlterStatus out = InAlter(1);
   out.flags.in_alter = false;
   *t = 1000 * kMs;
@@ -441,7 +441,7 @@ AlterAdapter EnteredAlter(TimeNs* t) {
 }
 
 TEST(AdapterCommandCheckTest, NaNScrewComponentIsRefusedAndThePreviousScrewStays) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   EXPECT_FALSE(a.SetScrew(WorldScrew({50, 0, 0}, 990 * kMs)));
   const CommandProblem problem = Refused(a.SetScrew(WorldScrew({20, std::nan(""), 0}, 995 * kMs)));
   EXPECT_EQ(problem.reason, CommandRefusal::kNonFinite);
@@ -455,7 +455,7 @@ TEST(AdapterCommandCheckTest, NaNScrewComponentIsRefusedAndThePreviousScrewStays
   EXPECT_EIGEN_NEAR(c.correction.d_mm, Eigen::Vector3d(1.4, 0, 0), 1e-9);
   ExpectFiniteAndBounded(c.correction, "after the NaN screw");
   // With no good screw before it, the arm holds.
-  AlterAdapter b = Make();
+  AlterAdapter b = MakeAdapter();
   ScrewCommand inf = WorldScrew({0, 0, 0}, 995 * kMs);
   inf.w_deg_s[2] = -std::numeric_limits<double>::infinity();
   EXPECT_TRUE(b.SetScrew(inf));
@@ -523,7 +523,7 @@ Eigen::Matrix3d UnnormalisedQuaternionMatrix(double w, double x, double y, doubl
 }
 
 TEST(AdapterCommandCheckTest, ZeroOrNonUnitQuaternionSetPointIsRefused) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const Pose X_W_F = ToPose(InAlter(1).w_f);
   SetPointCommand good;
   good.is_tool = false;
@@ -550,7 +550,7 @@ TEST(AdapterCommandCheckTest, ZeroOrNonUnitQuaternionSetPointIsRefused) {
 }
 
 TEST(AdapterCommandCheckTest, StampsFromThePastOrTheFutureAreRefused) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs rx = 1000 * kMs;
   ScrewCommand good = WorldScrew({50, 0, 0}, rx - 2 * kMs);
   good.capture_ns = rx - 6 * kMs;  // 4 ms of vision latency
@@ -593,7 +593,7 @@ TEST(AdapterCommandCheckTest, StampsFromThePastOrTheFutureAreRefused) {
 // received at most max_command_age_ms (28 ms) before the STATUS, and by the decision time.
 TEST(AdapterCommandCheckTest, HeldCommandAgeIsCheckedAtEveryCycle) {
   for (const bool set_point : {false, true}) {
-    AlterAdapter a = Make();
+    AlterAdapter a = MakeAdapter();
     const TimeNs rx = 1000 * kMs;
     if (set_point) {
       SetPointCommand sp;
@@ -669,7 +669,7 @@ TEST(AdapterCommandCheckTest, ASecondWriterIsRefusedUntilTheFirstIsGoneOrAlterIs
 }
 
 TEST(AdapterCommandCheckTest, NothingIsLatchedOutsideAlter) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   AlterStatus out = InAlter(1);
   out.flags.in_alter = false;
   a.OnStatus(out, 1000 * kMs, true);
@@ -701,7 +701,7 @@ namespace {
 // 28 ms grid whatever the reception jitter: the earliest reception phase less the STATUS line
 // time (16.15 ms at 38 400 bps) and the sampling lead (1 ms).
 TEST(AdapterStampTest, RobotStatesAreStampedAtTheEstimatedSamplingInstantOnTheGrid) {
-  AlterAdapter a = Make();
+  AlterAdapter a = MakeAdapter();
   const TimeNs end0 = 5000 * kMs;  // end of the first STATUS on the line
   const TimeNs jitter[] = {0, 3 * kMs, 200 * 1000, 7 * kMs, 0, 1 * kMs, 4 * kMs, 0};
   for (int k = 0; k < 8; ++k) {

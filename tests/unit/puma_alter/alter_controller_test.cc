@@ -7,7 +7,7 @@
 namespace hpt::puma_alter {
 namespace {
 
-AlterController Make(ControllerConfig cfg = {}) {
+AlterController MakeController(ControllerConfig cfg = {}) {
   auto c = AlterController::Create(cfg);
   EXPECT_TRUE(c) << c.error().message;
   return std::move(*c);
@@ -20,7 +20,7 @@ AlterCorrection Enter() {
 }
 
 TEST(AlterControllerTest, DefaultConfigIsValidAndStartsOutOfAlter) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   EXPECT_FALSE(c.in_alter());
   const AlterStatus s = c.MakeStatus(3);
   EXPECT_EQ(s.cycle, 3);
@@ -29,7 +29,7 @@ TEST(AlterControllerTest, DefaultConfigIsValidAndStartsOutOfAlter) {
 }
 
 TEST(AlterControllerTest, CorrectionWithoutEnterIsIgnoredOutsideAlter) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   const Pose X0 = c.X_W_F();
   AlterCorrection k;
   k.d_mm = {1, 0, 0};
@@ -40,7 +40,7 @@ TEST(AlterControllerTest, CorrectionWithoutEnterIsIgnoredOutsideAlter) {
 }
 
 TEST(AlterControllerTest, WorldCorrectionMovesTheFlangeByItsTranslation) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   ASSERT_TRUE(c.EndCycle(Enter()).entered);
   const Pose X0 = c.X_W_F();
   AlterCorrection k;
@@ -54,7 +54,7 @@ TEST(AlterControllerTest, WorldCorrectionMovesTheFlangeByItsTranslation) {
 }
 
 TEST(AlterControllerTest, StepBeyondTheCycleLimitIsClampedToItAndFlagged) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   c.EndCycle(Enter());
   const Pose X0 = c.X_W_F();
   AlterCorrection k;
@@ -69,7 +69,7 @@ TEST(AlterControllerTest, StepBeyondTheCycleLimitIsClampedToItAndFlagged) {
 TEST(AlterControllerTest, CorrectionThatWouldCrossAJointLimitIsRefusedAndTheArmHeld) {
   ControllerConfig cfg;
   cfg.initial_joints_deg = {0.0, 30.0, 60.0, 0.0, 99.0, 0.0};  // J5 one degree inside its limit
-  AlterController c = Make(cfg);
+  AlterController c = MakeController(cfg);
   c.EndCycle(Enter());
   const models::PumaJoints q0 = c.joints();
   // Tilting the tool about the flange's J5 axis: the rotation that increases theta5.
@@ -90,7 +90,7 @@ TEST(AlterControllerTest, CorrectionThatWouldCrossAJointLimitIsRefusedAndTheArmH
 }
 
 TEST(AlterControllerTest, MissedCyclesHoldTheArmAfterTheConfiguredCount) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   c.EndCycle(Enter());
   for (int i = 1; i < 5; ++i) {
     const CycleReport r = c.EndCycle(std::nullopt);
@@ -109,7 +109,7 @@ TEST(AlterControllerTest, MissedCyclesHoldTheArmAfterTheConfiguredCount) {
 }
 
 TEST(AlterControllerTest, AValidCorrectionResetsTheConsecutiveMissCount) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   c.EndCycle(Enter());
   c.EndCycle(std::nullopt);
   c.EndCycle(std::nullopt);
@@ -119,7 +119,7 @@ TEST(AlterControllerTest, AValidCorrectionResetsTheConsecutiveMissCount) {
 }
 
 TEST(AlterControllerTest, CumulativeCorrectionsRestateTheOffsetFromTheNominalLocation) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   c.EndCycle(Enter());
   const Pose X0 = c.X_W_F();
   AlterCorrection k;
@@ -131,7 +131,7 @@ TEST(AlterControllerTest, CumulativeCorrectionsRestateTheOffsetFromTheNominalLoc
 }
 
 TEST(AlterControllerTest, LeaveEndsAlterWithoutError) {
-  AlterController c = Make();
+  AlterController c = MakeController();
   c.EndCycle(Enter());
   AlterCorrection k;
   k.leave = true;
@@ -159,7 +159,7 @@ namespace {
 TEST(AlterControllerTest, TheProgramEntersAlterAndEnterBitsCanBeSwitchedOff) {
   ControllerConfig cfg;
   cfg.accept_enter = false;
-  AlterController c = Make(cfg);
+  AlterController c = MakeController(cfg);
   EXPECT_FALSE(c.EndCycle(Enter()).entered);
   EXPECT_FALSE(c.in_alter());
   EXPECT_FALSE(c.EndCycle(std::nullopt).missed) << "no miss out of ALTER";
@@ -182,7 +182,7 @@ TEST(AlterControllerTest, TheProgramEntersAlterAndEnterBitsCanBeSwitchedOff) {
   EXPECT_FALSE(c.in_alter());
   EXPECT_FALSE(c.error());
   cfg.arm_power = false;
-  AlterController off = Make(cfg);
+  AlterController off = MakeController(cfg);
   EXPECT_FALSE(off.Enter()) << "no ALTER without arm power";
 }
 
