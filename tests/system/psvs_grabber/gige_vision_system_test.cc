@@ -10,6 +10,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,11 +31,11 @@
 namespace hpt::psvs_grabber {
 namespace {
 
+using ::testing::HasSubstr;
+
 using namespace std::chrono_literals;
 
 constexpr const char* kSerial = "HPTSIM";
-
-bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // Whether a UDP socket is bound to 127.0.0.1:3956 (the simulator's GVCP port), from /proc.
 bool GvcpPortBound() {
@@ -130,7 +131,7 @@ TEST(GigeVisionSystemTest, FreeRunningFramesArriveWithTheirSizeAndMonotonicMappe
   ASSERT_TRUE(sim.Start());
   auto cam = OpenGigeVisionCamera(SimConfig(GigeTrigger::kFreeRunning));
   ASSERT_TRUE(cam) << cam.error().ToString();
-  EXPECT_TRUE(Contains((*cam)->Describe(), kSerial)) << (*cam)->Describe();
+  EXPECT_THAT((*cam)->Describe(), HasSubstr(kSerial)) << (*cam)->Describe();
   TimeNs last_stamp = 0, last_device = 0;
   std::uint64_t last_id = 0;
   std::vector<double> lead_us;  // reception - mapped stamp
@@ -178,8 +179,8 @@ TEST(GigeVisionSystemTest, SoftwareTriggerPacesFramesOnePerTrigger) {
   auto none = (*cam)->Next();
   ASSERT_FALSE(none);
   EXPECT_EQ(none.error().code, ErrorCode::kTimeout);
-  EXPECT_TRUE(Contains(none.error().message, "no frame within 500 ms")) << none.error().message;
-  EXPECT_TRUE(Contains(none.error().message, "trigger: software")) << none.error().message;
+  EXPECT_THAT(none.error().message, HasSubstr("no frame within 500 ms")) << none.error().message;
+  EXPECT_THAT(none.error().message, HasSubstr("trigger: software")) << none.error().message;
   constexpr int kTriggers = 8;
   TimeNs last_stamp = 0;
   for (int i = 0; i < kTriggers; ++i) {
@@ -213,7 +214,7 @@ TEST(GigeVisionSystemTest, SoftwareTriggerPacesFramesOnePerTrigger) {
   const Status refused = (*cam2)->SoftwareTrigger();
   ASSERT_FALSE(refused);
   EXPECT_EQ(refused.error().code, ErrorCode::kInvalidArgument);
-  EXPECT_TRUE(Contains(refused.error().message, "free_running")) << refused.error().message;
+  EXPECT_THAT(refused.error().message, HasSubstr("free_running")) << refused.error().message;
 }
 
 TEST(GigeVisionSystemTest, LostPacketsAreCountedResentOrTheFrameCountedLost) {
@@ -288,7 +289,7 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
   ASSERT_TRUE(vanished);
   std::printf("vanish reported %.2f s after the simulator stopped\n", NsToSeconds(MonotonicNowNs() - stopped));
   EXPECT_EQ(vanished->code, ErrorCode::kUnavailable) << vanished->ToString();
-  EXPECT_TRUE(Contains(vanished->message, "GigE Vision camera 'HPTSIM' at 127.0.0.1 vanished")) << vanished->message;
+  EXPECT_THAT(vanished->message, HasSubstr("GigE Vision camera 'HPTSIM' at 127.0.0.1 vanished")) << vanished->message;
   EXPECT_FALSE((*cam)->connected());
   const Status trigger_away = (*cam)->SoftwareTrigger();
   EXPECT_FALSE(trigger_away);
@@ -296,8 +297,8 @@ TEST(GigeVisionSystemTest, AVanishedCameraIsAClearErrorAndIsReconnectedWhenBack)
   auto away = (*cam)->Next();
   ASSERT_FALSE(away);
   EXPECT_EQ(away.error().code, ErrorCode::kUnavailable);
-  EXPECT_TRUE(Contains(away.error().message, "reconnect attempt 1")) << away.error().message;
-  EXPECT_TRUE(Contains(away.error().message, "127.0.0.1")) << away.error().message;
+  EXPECT_THAT(away.error().message, HasSubstr("reconnect attempt 1")) << away.error().message;
+  EXPECT_THAT(away.error().message, HasSubstr("127.0.0.1")) << away.error().message;
   // Back: frames again, on the same clock.
   ASSERT_TRUE(sim.Start());
   const TimeNs restarted = MonotonicNowNs();
@@ -349,7 +350,7 @@ TEST(GigeVisionSystemTest, SettingsTheCameraCannotTakeAreRefusedNamingFieldValue
     auto cam = OpenGigeVisionCamera(c);
     ASSERT_FALSE(cam) << k.what;
     for (const auto& part : k.parts) {
-      EXPECT_TRUE(Contains(cam.error().message, part)) << k.what << ": missing '" << part << "' in "
+      EXPECT_THAT(cam.error().message, HasSubstr(part)) << k.what << ": missing '" << part << "' in "
                                                       << cam.error().message;
     }
   }
@@ -364,7 +365,7 @@ TEST(GigeVisionSystemTest, NoCameraAtTheAddressIsAClearError) {
   auto cam = OpenGigeVisionCamera(SimConfig(GigeTrigger::kSoftware));
   ASSERT_FALSE(cam);
   EXPECT_EQ(cam.error().code, ErrorCode::kNotFound);
-  EXPECT_TRUE(Contains(cam.error().message, "GigE Vision camera 'HPTSIM' at 127.0.0.1: does not answer"))
+  EXPECT_THAT(cam.error().message, HasSubstr("GigE Vision camera 'HPTSIM' at 127.0.0.1: does not answer"))
       << cam.error().message;
 }
 

@@ -3,6 +3,9 @@
 # on one machine (network namespaces and veth pairs; the kernel here has no netem).
 # hpt::link_fault_model holds the fault model (pure, clock-free) and the AF_PACKET forwarder.
 hpt_add_library(NAME link_fault_model SOURCES src/fault_model.cc src/forwarder.cc PUBLIC_DEPS hpt::core)
+# The forwarder's Impl holds types of its own anonymous namespace, which GCC flags
+# (-Wsubobject-linkage) once the file is included into a unity unit: it compiles alone.
+set_source_files_properties(src/forwarder.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 hpt_add_app(NAME link_fault SOURCES link_fault_main.cc DEPS hpt::link_fault_model hpt::cli)
 
 # The fault model on made-up arrival times: no sockets, no clock.

@@ -1,5 +1,6 @@
 #include "hpt/psvs_grabber/frame_source.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -12,9 +13,9 @@
 namespace hpt::psvs_grabber {
 namespace {
 
-constexpr std::uint32_t kMono8 = 1;  // kMono8 of idl/vision.idl
+using ::testing::HasSubstr;
 
-bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+constexpr std::uint32_t kMono8 = 1;  // kMono8 of idl/vision.idl
 
 TEST(ImageFolderSourceTest, SharedFramesAreReadInNameOrderWithStamps) {
   auto src = OpenImageFolder(testing::FixtureDir() / "psvs_frames", 36.0);
@@ -39,11 +40,11 @@ TEST(ImageFolderSourceTest, MissingOrEmptyFolderIsAClearError) {
   auto missing = OpenImageFolder("/nonexistent/frames", 30.0);
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
-  EXPECT_TRUE(Contains(missing.error().message, "/nonexistent/frames"));
+  EXPECT_THAT(missing.error().message, HasSubstr("/nonexistent/frames"));
   const auto dir = testing::MakeTempDir();
   auto empty = OpenImageFolder(dir, 30.0);
   ASSERT_FALSE(empty);
-  EXPECT_TRUE(Contains(empty.error().message, dir.string()));
+  EXPECT_THAT(empty.error().message, HasSubstr(dir.string()));
 }
 
 TEST(ImageFolderSourceTest, UndecodableAndSixteenBitFilesNameTheFile) {
@@ -54,11 +55,11 @@ TEST(ImageFolderSourceTest, UndecodableAndSixteenBitFilesNameTheFile) {
   ASSERT_TRUE(src);
   auto f1 = (*src)->Next();
   ASSERT_FALSE(f1);
-  EXPECT_TRUE(Contains(f1.error().message, "a_broken.png")) << f1.error().message;
+  EXPECT_THAT(f1.error().message, HasSubstr("a_broken.png")) << f1.error().message;
   auto f2 = (*src)->Next();
   ASSERT_FALSE(f2);
-  EXPECT_TRUE(Contains(f2.error().message, "b_deep.png")) << f2.error().message;
-  EXPECT_TRUE(Contains(f2.error().message, "16-bit")) << f2.error().message;
+  EXPECT_THAT(f2.error().message, HasSubstr("b_deep.png")) << f2.error().message;
+  EXPECT_THAT(f2.error().message, HasSubstr("16-bit")) << f2.error().message;
 }
 
 TEST(VideoFileSourceTest, WrittenVideoIsReadBackAsGreyFrames) {
@@ -86,52 +87,52 @@ TEST(VideoFileSourceTest, MissingOrInvalidVideoNamesTheFile) {
   auto missing = OpenVideoFile("/nonexistent/clip.avi");
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
-  EXPECT_TRUE(Contains(missing.error().message, "/nonexistent/clip.avi"));
+  EXPECT_THAT(missing.error().message, HasSubstr("/nonexistent/clip.avi"));
   const auto path = testing::MakeTempDir() / "junk.avi";
   std::ofstream(path) << "junk junk junk";
   auto junk = OpenVideoFile(path);
   ASSERT_FALSE(junk);
-  EXPECT_TRUE(Contains(junk.error().message, path.string()));
+  EXPECT_THAT(junk.error().message, HasSubstr(path.string()));
 }
 
 TEST(V4l2CameraSourceTest, MissingDeviceIsNotFoundNamingThePath) {
   auto cam = OpenV4l2Camera("/dev/video_hpt_missing", 640, 480);
   ASSERT_FALSE(cam);
   EXPECT_EQ(cam.error().code, ErrorCode::kNotFound);
-  EXPECT_TRUE(Contains(cam.error().message, "/dev/video_hpt_missing"));
+  EXPECT_THAT(cam.error().message, HasSubstr("/dev/video_hpt_missing"));
 }
 
 TEST(V4l2CameraSourceTest, NonCaptureDevicesAreRefusedNamingThePath) {
   auto null_dev = OpenV4l2Camera("/dev/null", 640, 480);
   ASSERT_FALSE(null_dev);
   EXPECT_EQ(null_dev.error().code, ErrorCode::kInvalidArgument);
-  EXPECT_TRUE(Contains(null_dev.error().message, "/dev/null is not a V4L2 device")) << null_dev.error().message;
+  EXPECT_THAT(null_dev.error().message, HasSubstr("/dev/null is not a V4L2 device")) << null_dev.error().message;
   auto folder = OpenV4l2Camera("/tmp", 640, 480);
   ASSERT_FALSE(folder);
-  EXPECT_TRUE(Contains(folder.error().message, "/tmp is not a character device")) << folder.error().message;
+  EXPECT_THAT(folder.error().message, HasSubstr("/tmp is not a character device")) << folder.error().message;
 }
 
 TEST(ComplexImageCheckTest, WrongSizeEncodingOrEmptyFrameIsNamed) {
   EXPECT_TRUE(CheckComplexImage(cv::Mat(480, 640, CV_8UC1), 640, 480, "cam"));
   const Status empty = CheckComplexImage(cv::Mat(), 640, 480, "cam0");
   ASSERT_FALSE(empty);
-  EXPECT_TRUE(Contains(empty.error().message, "cam0: empty frame"));
+  EXPECT_THAT(empty.error().message, HasSubstr("cam0: empty frame"));
   const Status size = CheckComplexImage(cv::Mat(1024, 1280, CV_8UC1), 640, 480, "cam0");
   ASSERT_FALSE(size);
-  EXPECT_TRUE(Contains(size.error().message, "1280x1024 px, expected 640x480")) << size.error().message;
+  EXPECT_THAT(size.error().message, HasSubstr("1280x1024 px, expected 640x480")) << size.error().message;
   const Status colour = CheckComplexImage(cv::Mat(480, 640, CV_8UC3), 640, 480, "cam0");
   ASSERT_FALSE(colour);
-  EXPECT_TRUE(Contains(colour.error().message, "3 channel(s)")) << colour.error().message;
+  EXPECT_THAT(colour.error().message, HasSubstr("3 channel(s)")) << colour.error().message;
 }
 
 TEST(ComplexImageCheckTest, MessageFieldsAreChecked) {
   EXPECT_TRUE(CheckImageFields(640, 480, kMono8, 640 * 480, 640, 480, kMono8, "img"));
   const Status enc = CheckImageFields(640, 480, 7, 640 * 480, 640, 480, kMono8, "img");
   ASSERT_FALSE(enc);
-  EXPECT_TRUE(Contains(enc.error().message, "encoding 7")) << enc.error().message;
+  EXPECT_THAT(enc.error().message, HasSubstr("encoding 7")) << enc.error().message;
   const Status sz = CheckImageFields(320, 240, kMono8, 640 * 480, 640, 480, kMono8, "img");
   ASSERT_FALSE(sz);
-  EXPECT_TRUE(Contains(sz.error().message, "320x240")) << sz.error().message;
+  EXPECT_THAT(sz.error().message, HasSubstr("320x240")) << sz.error().message;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "hpt/psvs_grabber/gige_vision_source.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "hpt/core/config.h"
@@ -8,7 +9,7 @@
 namespace hpt::psvs_grabber {
 namespace {
 
-bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+using ::testing::HasSubstr;
 
 TEST(GigeVisionConfigTest, DefaultsAreValid) { EXPECT_TRUE(GigeVisionConfig{}.Validate()); }
 
@@ -36,7 +37,7 @@ TEST(GigeVisionConfigTest, BadValuesAreRejectedNamingFieldAndValue) {
                            "width_px: 0", "height_px: 20000", "offset_x_px: -1", "trigger_line: is empty",
                            "exposure_us: 0", "frame_rate_hz: 2000", "stamp_offset_us: 2e+06", "n_buffers: 1",
                            "frame_timeout_ms: 5", "reconnect_interval_ms: 100000", "clock.max_points: 0"}) {
-    EXPECT_TRUE(Contains(m, part)) << "missing '" << part << "' in:\n" << m;
+    EXPECT_THAT(m, HasSubstr(part)) << "missing '" << part << "' in:\n" << m;
   }
 }
 
@@ -60,21 +61,21 @@ TEST(GigeVisionConfigTest, GrabberSelectsTheCameraFromItsConfig) {
 TEST(GigeVisionConfigTest, GrabberRejectsBadCameraValuesNamingTheField) {
   auto bad_trigger = LoadConfigFromString<PsvsGrabberComponentConfig>("source: gige\ngige:\n  trigger: sometimes\n");
   ASSERT_FALSE(bad_trigger);
-  EXPECT_TRUE(Contains(bad_trigger.error().message, "gige.trigger")) << bad_trigger.error().message;
-  EXPECT_TRUE(Contains(bad_trigger.error().message, "sometimes")) << bad_trigger.error().message;
+  EXPECT_THAT(bad_trigger.error().message, HasSubstr("gige.trigger")) << bad_trigger.error().message;
+  EXPECT_THAT(bad_trigger.error().message, HasSubstr("sometimes")) << bad_trigger.error().message;
 
   auto bad_source = LoadConfigFromString<PsvsGrabberComponentConfig>("source: usb\n");
   ASSERT_FALSE(bad_source);
-  EXPECT_TRUE(Contains(bad_source.error().message, "source")) << bad_source.error().message;
-  EXPECT_TRUE(Contains(bad_source.error().message, "usb")) << bad_source.error().message;
+  EXPECT_THAT(bad_source.error().message, HasSubstr("source")) << bad_source.error().message;
+  EXPECT_THAT(bad_source.error().message, HasSubstr("usb")) << bad_source.error().message;
 
   auto bad_exposure = LoadConfigFromString<PsvsGrabberComponentConfig>("source: gige\ngige:\n  exposure_us: -5\n");
   ASSERT_FALSE(bad_exposure);
-  EXPECT_TRUE(Contains(bad_exposure.error().message, "gige.exposure_us: -5")) << bad_exposure.error().message;
+  EXPECT_THAT(bad_exposure.error().message, HasSubstr("gige.exposure_us: -5")) << bad_exposure.error().message;
 
   auto unknown = LoadConfigFromString<PsvsGrabberComponentConfig>("source: gige\ngige:\n  exposure: 5\n");
   ASSERT_FALSE(unknown);
-  EXPECT_TRUE(Contains(unknown.error().message, "gige.exposure")) << unknown.error().message;
+  EXPECT_THAT(unknown.error().message, HasSubstr("gige.exposure")) << unknown.error().message;
 
   PsvsGrabberComponentConfig c;
   c.source = GrabberSource::kGige;
@@ -83,8 +84,8 @@ TEST(GigeVisionConfigTest, GrabberRejectsBadCameraValuesNamingTheField) {
   c.trigger = GrabberTrigger::kSimTruth;
   const Status st = c.Validate();
   ASSERT_FALSE(st);
-  EXPECT_TRUE(Contains(st.error().message, "gige.width_px: 800x600 differs")) << st.error().message;
-  EXPECT_TRUE(Contains(st.error().message, "trigger: sim_truth")) << st.error().message;
+  EXPECT_THAT(st.error().message, HasSubstr("gige.width_px: 800x600 differs")) << st.error().message;
+  EXPECT_THAT(st.error().message, HasSubstr("trigger: sim_truth")) << st.error().message;
   // The same values are fine with the twin, which ignores `gige`.
   c.source = GrabberSource::kTwin;
   c.trigger = GrabberTrigger::kCall;
@@ -97,7 +98,7 @@ TEST(GigeVisionConfigTest, InvalidConfigIsRefusedBeforeAnyCameraIsTouched) {
   auto cam = OpenGigeVisionCamera(c);
   ASSERT_FALSE(cam);
   EXPECT_EQ(cam.error().code, ErrorCode::kInvalidConfig);
-  EXPECT_TRUE(Contains(cam.error().message, "exposure_us: -1")) << cam.error().message;
+  EXPECT_THAT(cam.error().message, HasSubstr("exposure_us: -1")) << cam.error().message;
 }
 
 }  // namespace
