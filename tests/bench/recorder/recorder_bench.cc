@@ -20,7 +20,11 @@
 
 #include "hpt/recorder/session_recorder.h"
 
+#include "bench_out_dir.h"
+
 namespace {
+
+using hpt::bench::OutDir;
 
 using hpt::recorder::Compression;
 using hpt::recorder::SessionRecorder;
@@ -30,13 +34,6 @@ using Clock = std::chrono::steady_clock;
 constexpr size_t kWidth = 640;
 constexpr size_t kHeight = 480;
 constexpr size_t kHeaderBytes = 4 + 24 + 16;  // encapsulation, Header, width/height/encoding/exposure
-
-std::filesystem::path OutDir() {
-  const char* env = std::getenv("HPT_BENCH_DIR");
-  std::filesystem::path d = env ? env : "recorder_bench_out";
-  std::filesystem::create_directories(d);
-  return d;
-}
 
 double Seconds() {
   const char* env = std::getenv("HPT_BENCH_SECONDS");

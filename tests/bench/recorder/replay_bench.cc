@@ -54,16 +54,13 @@
 #include "hpt/recorder/idl_schema.h"
 #include "hpt/recorder/mcap_writer.h"
 
+#include "bench_out_dir.h"
+
 namespace {
 
-using namespace hpt;  // NOLINT: a benchmark main
+using hpt::bench::OutDir;
 
-std::filesystem::path OutDir() {
-  const char* env = std::getenv("HPT_BENCH_DIR");
-  std::filesystem::path d = env ? env : "recorder_bench_out";
-  std::filesystem::create_directories(d);
-  return d;
-}
+using namespace hpt;  // NOLINT: a benchmark main
 
 int Domain() {
   const char* env = std::getenv("HPT_BENCH_DOMAIN");
