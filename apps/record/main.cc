@@ -27,6 +27,7 @@
 #include <thread>
 
 #include "hpt/framework/participant.h"
+#include "hpt/framework/participant_options.h"
 #include "hpt/recorder/dds_recorder.h"
 
 namespace {
@@ -156,30 +157,12 @@ int main(int argc, char** argv) {
   if (rotate_mb > 0) cfg.recorder.rotate_bytes = static_cast<uint64_t>(rotate_mb * 1e6);
   if (rotate_s > 0) cfg.recorder.rotate_duration_s = rotate_s;
 
-  hpt::framework::ParticipantConfig pcfg;
-  pcfg.name = "hpt_record";
-  if (!participant_path.empty()) {
-    auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
-    if (!loaded) {
-      std::fprintf(stderr, "hpt_record: %s\n", loaded.error().ToString().c_str());
-      return 2;
-    }
-    pcfg = *loaded;
+  auto loaded = hpt::framework::ParticipantFromOptions({participant_path, domain, transport}, "hpt_record");
+  if (!loaded) {
+    std::fprintf(stderr, "hpt_record: %s\n", loaded.error().ToString().c_str());
+    return 2;
   }
-  if (domain >= 0) pcfg.domain_id = domain;
-  if (!transport.empty()) {
-    bool known = false;
-    for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
-      if (transport == e.name) {
-        pcfg.transport = e.value;
-        known = true;
-      }
-    }
-    if (!known) {
-      std::fprintf(stderr, "hpt_record: --transport '%s' is not one of shm, loopback, lan\n", transport.c_str());
-      return 2;
-    }
-  }
+  hpt::framework::ParticipantConfig pcfg = *loaded;
   auto info = MakeSessionInfo(calibration);
   if (!info) {
     std::fprintf(stderr, "hpt_record: %s\n", info.error().ToString().c_str());

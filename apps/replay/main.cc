@@ -28,6 +28,7 @@
 #include "hpt/cli/command_line.h"
 #include "hpt/core/realtime.h"
 #include "hpt/framework/participant.h"
+#include "hpt/framework/participant_options.h"
 #include "hpt/host/host_timing.h"
 #include "hpt/recorder/dds_replayer.h"
 
@@ -136,30 +137,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hpt_replay: %s\n", v.error().ToString().c_str());
     return 2;
   }
-  hpt::framework::ParticipantConfig pcfg;
-  pcfg.name = "hpt_replay";
-  if (!participant_path.empty()) {
-    auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
-    if (!loaded) {
-      std::fprintf(stderr, "hpt_replay: %s\n", loaded.error().ToString().c_str());
-      return 2;
-    }
-    pcfg = *loaded;
+  auto loaded = hpt::framework::ParticipantFromOptions({participant_path, domain, transport}, "hpt_replay");
+  if (!loaded) {
+    std::fprintf(stderr, "hpt_replay: %s\n", loaded.error().ToString().c_str());
+    return 2;
   }
-  if (domain >= 0) pcfg.domain_id = domain;
-  if (!transport.empty()) {
-    bool known = false;
-    for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
-      if (transport == e.name) {
-        pcfg.transport = e.value;
-        known = true;
-      }
-    }
-    if (!known) {
-      std::fprintf(stderr, "hpt_replay: --transport '%s' is not one of shm, loopback, lan\n", transport.c_str());
-      return 2;
-    }
-  }
+  hpt::framework::ParticipantConfig pcfg = *loaded;
   auto participant = hpt::framework::Participant::Create(pcfg);
   if (!participant) {
     std::fprintf(stderr, "hpt_replay: %s\n", participant.error().ToString().c_str());

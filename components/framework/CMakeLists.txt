@@ -2,7 +2,7 @@
 # the generated PubSubTypes (idl/, hpt_msg_support), so that nothing else needs Fast DDS headers
 # beyond the plain types of hpt::msgs.
 hpt_add_library(NAME framework
-  SOURCES src/participant.cc src/endpoints.cc src/raw.cc src/type_registry.cc src/component.cc
+  SOURCES src/participant.cc src/participant_options.cc src/endpoints.cc src/raw.cc src/type_registry.cc src/component.cc
           src/msg_conversions.cc src/security.cc src/clock_sync.cc
   PUBLIC_DEPS hpt::core hpt::msgs Threads::Threads
   PRIVATE_DEPS fastrtps OpenSSL::Crypto)

@@ -16,6 +16,7 @@
 #include "hpt/console/bridge.h"
 #include "hpt/console/server.h"
 #include "hpt/framework/participant.h"
+#include "hpt/framework/participant_options.h"
 
 namespace {
 
@@ -47,32 +48,14 @@ int main(int argc, char** argv) {
       ->check(hpt::cli::NonNegative());
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
-  hpt::framework::ParticipantConfig pcfg;
-  pcfg.name = "hpt_console";
-  if (!participant_path.empty()) {
-    auto loaded = hpt::framework::LoadParticipantConfig(participant_path);
-    if (!loaded) {
-      std::fprintf(stderr, "hpt_console: %s\n", loaded.error().ToString().c_str());
-      return 2;
-    }
-    pcfg = *loaded;
+  auto loaded = hpt::framework::ParticipantFromOptions({participant_path, domain, transport}, "hpt_console");
+  if (!loaded) {
+    std::fprintf(stderr, "hpt_console: %s\n", loaded.error().ToString().c_str());
+    return 2;
   }
-  if (domain >= 0) pcfg.domain_id = domain;
+  hpt::framework::ParticipantConfig pcfg = *loaded;
   // The console reads its own requests back like any other sample, across the transport.
   pcfg.intraprocess = false;
-  if (!transport.empty()) {
-    bool known = false;
-    for (const auto& e : EnumNames(hpt::framework::TransportProfile{})) {
-      if (transport == e.name) {
-        pcfg.transport = e.value;
-        known = true;
-      }
-    }
-    if (!known) {
-      std::fprintf(stderr, "hpt_console: --transport '%s' is not one of shm, loopback, lan\n", transport.c_str());
-      return 2;
-    }
-  }
   auto participant = hpt::framework::Participant::Create(pcfg);
   if (!participant) {
     std::fprintf(stderr, "hpt_console: %s\n", participant.error().ToString().c_str());

@@ -130,7 +130,10 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
         ++result.recorded_frames;
         if (path_recorder->AddCycle(stamp, sample)) result.point_stamps_ns.push_back(stamp);
       }
-    } else if (type == "hpt::msg::ControllerSettings" && !config.record_all) {
+    } else if (type == "hpt::msg::ControllerSettings" && !config.record_all &&
+               m.channel->topic == framework::topics::kControllerSettings.name) {
+      // Only the operator's requests: the components' read-backs on
+      // kControllerSettingsApplied share the type and carry only their own fields.
       auto s = recorder::DecodeCdr<msg::ControllerSettings>(m.data, type);
       if (!s) return fail(m, s.error());
       // The path store's rule: a new kind or delay starts a new recorder.

@@ -4,6 +4,7 @@
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
+#include "hpt/framework/participant_options.h"
 #include "hpt/msg/robot.h"
 #include "hpt/testing/dds.h"
 
@@ -52,6 +53,29 @@ TEST(ParticipantConfigTest, SaveThenLoadRoundTrips) {
   EXPECT_EQ(back->transport, TransportProfile::kLan);
   EXPECT_EQ(back->lan.peers, c.lan.peers);
   EXPECT_EQ(back->lan.discovery_server, c.lan.discovery_server);
+}
+
+TEST(ParticipantOptionsTest, CommandLineOverridesTheProfileAndNamesABadTransport) {
+  auto plain = ParticipantFromOptions({}, "hpt_x");
+  ASSERT_TRUE(plain) << plain.error().ToString();
+  EXPECT_EQ(plain->name, "hpt_x");
+  EXPECT_EQ(plain->domain_id, 0);
+  EXPECT_EQ(plain->transport, TransportProfile::kShm);
+
+  auto over = ParticipantFromOptions({"", 42, "loopback"}, "hpt_x");
+  ASSERT_TRUE(over) << over.error().ToString();
+  EXPECT_EQ(over->domain_id, 42);
+  EXPECT_EQ(over->transport, TransportProfile::kLoopback);
+
+  auto bad = ParticipantFromOptions({"", -1, "udp"}, "hpt_x");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(bad.error().message.find("--transport 'udp'"), std::string::npos) << bad.error().message;
+
+  auto missing = ParticipantFromOptions({"/nonexistent/participant.yaml", -1, ""}, "hpt_x");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("/nonexistent/participant.yaml"), std::string::npos)
+      << missing.error().message;
 }
 
 // The RTPS port mapping (PB 7400, DG 250, PG 2, d0 0, d1 10, d2 1, d3 11): the highest port a
