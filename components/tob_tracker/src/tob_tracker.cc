@@ -19,18 +19,34 @@ bool FlangePoseHistory::Add(TimeNs stamp_ns, const Pose& X_W_F) {
   return true;
 }
 
+namespace {
+// The pose at parameter s on the constant-velocity motion through a (s = 0) and b (s = 1):
+// translation a + s (b - a), rotation R_a Exp(s Log(R_a^T R_b)); s outside [0, 1] extrapolates.
+Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s) {
+  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
+  return MakePose(a.linear() * RotationExp(s * w), a.translation() + s * (b.translation() - a.translation()));
+}
+}  // namespace
+
 std::optional<Pose> FlangePoseHistory::At(TimeNs t, TimeNs max_extrapolation_ns) const {
   if (samples_.empty()) return std::nullopt;
+  const std::size_t n = samples_.size();
+  const auto extrapolate = [&](const Sample& a, const Sample& b, const Sample& end) -> Pose {
+    // A velocity from two samples further apart than kMaxVelocityBaseNs is not trusted: hold.
+    if (&a == &b || b.stamp_ns - a.stamp_ns > kMaxVelocityBaseNs) return end.X_W_F;
+    const double s = static_cast<double>(t - a.stamp_ns) / static_cast<double>(b.stamp_ns - a.stamp_ns);
+    return ConstantVelocityPose(a.X_W_F, b.X_W_F, s);
+  };
   if (t <= samples_.front().stamp_ns) {
     if (samples_.front().stamp_ns - t > max_extrapolation_ns) return std::nullopt;
-    return samples_.front().X_W_F;
+    return extrapolate(samples_[0], samples_[n > 1 ? 1 : 0], samples_.front());
   }
   if (t >= samples_.back().stamp_ns) {
     if (t - samples_.back().stamp_ns > max_extrapolation_ns) return std::nullopt;
-    return samples_.back().X_W_F;
+    return extrapolate(samples_[n > 1 ? n - 2 : n - 1], samples_[n - 1], samples_.back());
   }
   // First sample after t (binary search; the deque is sorted by stamp).
-  std::size_t lo = 0, hi = samples_.size() - 1;
+  std::size_t lo = 0, hi = n - 1;
   while (hi - lo > 1) {
     const std::size_t mid = (lo + hi) / 2;
     if (samples_[mid].stamp_ns <= t) lo = mid; else hi = mid;
@@ -39,6 +55,11 @@ std::optional<Pose> FlangePoseHistory::At(TimeNs t, TimeNs max_extrapolation_ns)
   const Sample& b = samples_[hi];
   const double s = static_cast<double>(t - a.stamp_ns) / static_cast<double>(b.stamp_ns - a.stamp_ns);
   return InterpolatePose(a.X_W_F, b.X_W_F, s);
+}
+
+std::optional<TimeNs> FlangePoseHistory::NewestStamp() const {
+  if (samples_.empty()) return std::nullopt;
+  return samples_.back().stamp_ns;
 }
 
 std::optional<Pose> FlangePoseHistory::Latest() const {

@@ -71,6 +71,42 @@ TEST(FlangePoseHistoryTest, InterpolatesAtTheCaptureTimeAndRefusesOldStamps) {
   EXPECT_EQ(h.size(), 4u);
 }
 
+TEST(FlangePoseHistoryTest, ExtrapolatesAtConstantVelocityWithinTheBoundOnly) {
+  // 28 ms cycles at 100 mm/s along x and 60 deg/s about z: the ALTER limits.
+  constexpr TimeNs kT = 28'000'000;
+  const auto pose_at = [](TimeNs t) {
+    const double s = NsToSeconds(t);
+    return MakePose(RotationExp({0, 0, DegToRad(60.0) * s}), {100.0 * s, 5.0, -2.0});
+  };
+  FlangePoseHistory h;
+  for (int k = 0; k < 3; ++k) h.Add(k * kT, pose_at(k * kT));
+  const TimeNs bound = 30'000'000;
+  // Beyond the newest: the motion continued (not the zero-order hold: 1.6 mm at 16 ms).
+  for (const TimeNs dt : {TimeNs{1'000'000}, TimeNs{16'000'000}, bound}) {
+    const auto X = h.At(2 * kT + dt, bound);
+    ASSERT_TRUE(X) << dt;
+    EXPECT_EIGEN_NEAR(X->matrix(), pose_at(2 * kT + dt).matrix(), 1e-9);
+  }
+  // Before the oldest, the same within the bound.
+  const auto before = h.At(-10'000'000, bound);
+  ASSERT_TRUE(before);
+  EXPECT_EIGEN_NEAR(before->matrix(), pose_at(-10'000'000).matrix(), 1e-9);
+  // Past the bound on either side: no flange pose (the one meaning), never a stale one.
+  EXPECT_FALSE(h.At(2 * kT + bound + 1, bound));
+  EXPECT_FALSE(h.At(-bound - 1, bound));
+  EXPECT_EQ(h.NewestStamp().value(), 2 * kT);
+  // One sample, or two too far apart for a velocity: the end pose is held within the bound.
+  FlangePoseHistory one;
+  one.Add(0, pose_at(0));
+  EXPECT_EIGEN_NEAR(one.At(10'000'000, bound)->matrix(), pose_at(0).matrix(), 1e-12);
+  FlangePoseHistory gap;
+  gap.Add(0, pose_at(0));
+  gap.Add(FlangePoseHistory::kMaxVelocityBaseNs + 1, pose_at(kT));
+  EXPECT_EIGEN_NEAR(gap.At(FlangePoseHistory::kMaxVelocityBaseNs + 10'000'000, bound)->matrix(),
+                    pose_at(kT).matrix(), 1e-12);
+  EXPECT_FALSE(FlangePoseHistory().At(0, bound));
+}
+
 TEST(TobTrackerTest, ExactPointsGiveThePoseAndTheTip) {
   TobTrackerConfig cfg;
   cfg.x_f_c_mm = {5.0, -10.0, 120.0};

@@ -51,9 +51,17 @@ class FlangePoseHistory {
   /// Appends a pose; a stamp not after the newest is refused (false) and nothing changes.
   bool Add(TimeNs stamp_ns, const Pose& X_W_F);
   /// The pose at `stamp_ns`: interpolated between the two neighbours (linear translation,
-  /// slerp), or the end pose when `stamp_ns` lies at most `max_extrapolation_ns` beyond the
-  /// history; nullopt otherwise or when empty.
+  /// slerp); at most `max_extrapolation_ns` beyond either end of the history, extrapolated at the
+  /// constant velocity of the two end samples (translation linear in time, rotation R_a Exp(s
+  /// Log(R_a^T R_b))), or held at the end pose when there is one sample only or the two end
+  /// samples lie more than kMaxVelocityBaseNs apart; nullopt further out or when empty (the one
+  /// meaning of "no flange pose near the capture time").
   std::optional<Pose> At(TimeNs stamp_ns, TimeNs max_extrapolation_ns) const;
+  /// Stamp of the newest pose, if any.
+  std::optional<TimeNs> NewestStamp() const;
+  /// Two samples further apart than this give no velocity to extrapolate with, ns (0.1 s: more
+  /// than three ALTER cycles).
+  static constexpr TimeNs kMaxVelocityBaseNs = 100'000'000;
   /// The newest pose, if any.
   std::optional<Pose> Latest() const;
   std::size_t size() const { return samples_.size(); }
