@@ -195,14 +195,16 @@ DiscTruth ComplexImageTwin::DiscGeometry(const models::PsvsCamera& camera, int v
   return t;
 }
 
-TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
+TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G, double weight, bool accumulate) {
   const int W = width(), H = height();
-  if (dirty_.area() > 0) {
-    signal_(dirty_).setTo(0.0f);
-    moment_u_(dirty_).setTo(0.0f);
-    moment_v_(dirty_).setTo(0.0f);
+  if (!accumulate) {
+    if (dirty_.area() > 0) {
+      signal_(dirty_).setTo(0.0f);
+      moment_u_(dirty_).setTo(0.0f);
+      moment_v_(dirty_).setTo(0.0f);
+    }
+    dirty_ = cv::Rect(0, 0, 0, 0);
   }
-  dirty_ = cv::Rect(0, 0, 0, 0);
   TwinTruth truth;
   truth.X_C_G = X_C_G;
   const Eigen::Matrix3d R = X_C_G.linear();
@@ -290,10 +292,10 @@ TwinTruth ComplexImageTwin::RenderSignal(const Pose& X_C_G) {
               across += (f - 0.5) * c.length;
             }
             cover = covered * inv_ss;
-            mu_row[i] += static_cast<float>((rows ? along : across) * inv_ss);
-            mv_row[i] += static_cast<float>((rows ? across : along) * inv_ss);
+            mu_row[i] += static_cast<float>(weight * (rows ? along : across) * inv_ss);
+            mv_row[i] += static_cast<float>(weight * (rows ? across : along) * inv_ss);
           }
-          row[i] += static_cast<float>(cover);
+          row[i] += static_cast<float>(weight * cover);
         }
       }
       const cv::Rect win(i0 - blur_margin, j0 - blur_margin, i1 - i0 + 1 + 2 * blur_margin, j1 - j0 + 1 + 2 * blur_margin);
@@ -365,8 +367,7 @@ void ComplexImageTwin::ComposeWindow() {
   AddGlints(dirty_, out);
 }
 
-TwinTruth ComplexImageTwin::Render(const Pose& X_C_G, cv::Mat* out) {
-  TwinTruth truth = RenderSignal(X_C_G);
+void ComplexImageTwin::Compose(cv::Mat* out) {
   PrepareNextFrame();
   if (out->rows != height() || out->cols != width() || out->type() != CV_8UC1) out->create(height(), width(), CV_8UC1);
   // Outside the discs' windows the prepared frame; inside, background + blurred signal + glints,
@@ -378,6 +379,30 @@ TwinTruth ComplexImageTwin::Render(const Pose& X_C_G, cv::Mat* out) {
     composed_(dirty_).convertTo(window, CV_8U);
   }
   prepared_ = false;
+}
+
+TwinTruth ComplexImageTwin::Render(const Pose& X_C_G, cv::Mat* out) {
+  TwinTruth truth = RenderSignal(X_C_G);
+  Compose(out);
+  return truth;
+}
+
+TwinTruth ComplexImageTwin::RenderExposure(std::span<const Pose> X_C_G_sub, const Pose& X_C_G_mid, cv::Mat* out) {
+  if (X_C_G_sub.empty()) return Render(X_C_G_mid, out);
+  const double w = 1.0 / static_cast<double>(X_C_G_sub.size());
+  for (std::size_t i = 0; i < X_C_G_sub.size(); ++i) RenderSignal(X_C_G_sub[i], w, i > 0);
+  // The truth of the mid-exposure pose, with the occlusion flags as rendered.
+  TwinTruth truth;
+  truth.X_C_G = X_C_G_mid;
+  for (std::size_t s = 0; s < 3; ++s) {
+    for (int view = 0; view < 2; ++view) {
+      DiscTruth& dt = truth.discs[s][static_cast<std::size_t>(view)];
+      dt = DiscGeometry(camera_, view, X_C_G_mid * tob_.sources_G()[s], X_C_G_mid.linear(), tob_.disc_radius_mm(),
+                        width(), height());
+      if (config_.occluded[s]) dt.rendered = false;
+    }
+  }
+  Compose(out);
   return truth;
 }
 

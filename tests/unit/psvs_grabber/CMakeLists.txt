@@ -1,7 +1,7 @@
 # Unit tests of hpt::psvs_grabber: the complex-image twin against exact geometry and the shared
 # frames, and the image sources' error paths.
 hpt_add_test(NAME psvs_grabber_unit_test
-  SOURCES complex_image_twin_test.cc frame_source_test.cc
+  SOURCES camera_timing_test.cc complex_image_twin_test.cc frame_source_test.cc
   DEPS hpt::psvs_grabber opencv_imgcodecs opencv_videoio
   LABELS unit)
 target_include_directories(psvs_grabber_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/models_vision)

@@ -37,6 +37,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "hpt/core/config.h"
@@ -163,6 +164,13 @@ class ComplexImageTwin {
   /// Renders from the world: X_C_G = (X_W_F * X_F_C)^-1 * X_W_G (flange pose at the capture
   /// instant).
   TwinTruth RenderFromWorld(const Pose& X_W_G, const Pose& X_W_F, cv::Mat* out);
+  /// Renders one exposure with motion blur: the coverage of the TOB at each sub-exposure pose
+  /// `X_C_G_sub` (the relative pose at the instants of SubExposureOffsetsNs, in order) averaged,
+  /// then blurred, noised and quantised as Render does: the image of a disc that moves during
+  /// the exposure, as a sensor integrates it (the smear sampled at `X_C_G_sub.size()` instants).
+  /// The truth is that of `X_C_G_mid`, the pose at mid-exposure. An empty span renders
+  /// X_C_G_mid alone (Render). Cost: that of Render times the number of sub-exposure poses.
+  TwinTruth RenderExposure(std::span<const Pose> X_C_G_sub, const Pose& X_C_G_mid, cv::Mat* out);
   /// As Render, but returns the image before quantisation (CV_32F, DN) for exactness tests.
   TwinTruth RenderFloat(const Pose& X_C_G, cv::Mat* out_float);
 
@@ -174,7 +182,11 @@ class ComplexImageTwin {
 
  private:
   explicit ComplexImageTwin(const TwinConfig& config, models::PsvsCamera camera, models::TobModel tob);
-  TwinTruth RenderSignal(const Pose& X_C_G);
+  /// Adds `weight` x the coverage of the TOB at X_C_G to the signal (cleared first unless
+  /// `accumulate`); returns the truth of that pose.
+  TwinTruth RenderSignal(const Pose& X_C_G, double weight = 1.0, bool accumulate = false);
+  /// Composes the prepared frame and the signal into `out` (mono8).
+  void Compose(cv::Mat* out);
   /// Blurs the signal of the dirty window and adds it (and the glints over the window) to the
   /// prepared background+noise there, into composed_(dirty_).
   void ComposeWindow();
