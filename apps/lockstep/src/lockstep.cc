@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <random>
 
 #include "hpt/blob_extractor/blob_extractor.h"
 #include "hpt/pbvs_controller/pbvs_controller.h"
@@ -27,6 +28,17 @@ Pose QuantiseStatusPose(const Pose& X) {
   return ToPose(s);
 }
 
+// a / b rounded toward +infinity, b > 0.
+TimeNs CeilDiv(TimeNs a, TimeNs b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
+
+// The pose at parameter f of the constant-velocity motion from a (f = 0) to b (f = 1); f > 1
+// continues it (the arm in the next cycle, before its correction is known).
+Pose AlongCycle(const Pose& a, const Pose& b, double f) {
+  if (f <= 1.0) return InterpolatePose(a, b, f);
+  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
+  return MakePose(a.linear() * RotationExp(f * w), a.translation() + f * (b.translation() - a.translation()));
+}
+
 }  // namespace
 
 Status LockstepConfig::Validate() const {
@@ -39,8 +51,11 @@ Status LockstepConfig::Validate() const {
   p.Merge("recorder", recorder.Validate());
   p.Merge("playback", playback.Validate());
   p.Check(base_in_world_mm.allFinite(), "base_in_world_mm", "must be finite");
-  p.Check(exposure_mid_ms >= 0 && exposure_mid_ms < robot.profile.cycle_ms, "exposure_mid_ms",
-          ValueToString(exposure_mid_ms) + " must be in [0, robot.profile.cycle_ms)");
+  p.Merge("camera_timing", camera_timing.Validate());
+  p.Check(std::isfinite(status_wait_ms) && status_wait_ms >= 0, "status_wait_ms",
+          ValueToString(status_wait_ms) + " must be >= 0");
+  p.Check(status_arrival_ms >= 0 && status_arrival_ms < robot.profile.cycle_ms, "status_arrival_ms",
+          ValueToString(status_arrival_ms) + " must be in [0, robot.profile.cycle_ms)");
   p.Check(frame_period_cycles >= 1, "frame_period_cycles", ValueToString(frame_period_cycles) + " must be >= 1");
   p.Check(correction_delay_cycles >= 1 && correction_delay_cycles <= 50, "correction_delay_cycles",
           ValueToString(correction_delay_cycles) + " must be in [1, 50]");
@@ -155,17 +170,40 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   LockstepResult result;
   const double T_s = config.robot.profile.cycle_ms * 1e-3;
   const TimeNs T_ns = SecondsToNs(T_s);
-  const TimeNs exposure_ns = SecondsToNs(config.exposure_mid_ms * 1e-3);
+  const psvs_grabber::CameraTimingConfig& cam = config.camera_timing;
+  const bool free_run = cam.trigger == psvs_grabber::CameraTrigger::kFreeRun;
+  const TimeNs status_arrival_ns = SecondsToNs(config.status_arrival_ms * 1e-3);
+  const TimeNs mid_after_trigger_ns = cam.MidAfterTriggerNs();
+  const TimeNs arrival_after_mid_ns = cam.ArrivalAfterMidNs();
+  const TimeNs frame_period_ns = cam.FramePeriodNs();
+  const std::vector<TimeNs> sub_offsets = psvs_grabber::SubExposureOffsetsNs(cam);
+  std::vector<Pose> sub_poses(sub_offsets.size());
+  std::mt19937_64 stamp_rng(cam.seed);
+  std::normal_distribution<double> stamp_noise(0.0, cam.stamp_jitter_ms * 1e-3);
+  TimeNs next_free_mid_ns = SecondsToNs(cam.free_run_phase_ms * 1e-3) + SecondsToNs(0.5 * cam.exposure_ms * 1e-3);
   const int total_cycles = static_cast<int>(std::ceil(world.duration_s() / T_s)) + 1;
 
   // Pending work between cycles.
   struct PendingFrame {
-    TimeNs stamp_ns = 0;
+    TimeNs stamp_ns = 0;     // capture stamp (mid-exposure + stamp error)
+    TimeNs arrival_ns = 0;   // on the host
+    TimeNs ready_ns = 0;     // taken up by the tracker (arrival, or the STATUS it waits for)
     int cycle = 0;
     std::vector<tob_tracker::PointObservation> points;
     std::int64_t compute_ns = 0;
   };
-  std::optional<PendingFrame> pending;
+  std::optional<PendingFrame> pending;  // the newest frame that has reached the host
+  std::deque<PendingFrame> in_transfer;  // exposed, not yet taken up (arrival order)
+  // Robot states sampled, not yet at the tracker (the STATUS line time).
+  std::deque<std::pair<TimeNs, Pose>> status_in_flight;
+  const TimeNs status_wait_ns = SecondsToNs(config.status_wait_ms * 1e-3);
+  const bool aligned = config.tracker.flange_mode == tob_tracker::FlangeMode::kInterpolate;
+  const auto feed_status = [&](TimeNs until_ns) {
+    while (!status_in_flight.empty() && status_in_flight.front().first + status_arrival_ns <= until_ns) {
+      tracker.AddFlangePose(status_in_flight.front().first, status_in_flight.front().second);
+      status_in_flight.pop_front();
+    }
+  };
   std::deque<std::pair<int, pbvs_controller::Vector6d>> screws;  // (cycle to apply, screw)
   pbvs_controller::Vector6d current_screw = pbvs_controller::Vector6d::Zero();
   bool recording = false;
@@ -181,10 +219,16 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     // 1. STATUS.
     const Pose X_W_F_k = X_W_B * robot.X_W_F();
     const Pose X_W_F_reported = config.quantise_status ? X_W_B * QuantiseStatusPose(robot.X_W_F()) : X_W_F_k;
-    tracker.AddFlangePose(t_k, X_W_F_reported);
+    status_in_flight.emplace_back(t_k, X_W_F_reported);  // reaches the tracker at t_k + status_arrival_ms
     result.flange_trace.push_back(ToStateVector(X_W_F_k));
 
-    // 2. The previous cycle's image.
+    // Frames ready by now (on the host, and done waiting for a STATUS): the newest wins.
+    while (!in_transfer.empty() && in_transfer.front().ready_ns <= t_k) {
+      if (pending) ++result.frames_dropped;
+      pending = std::move(in_transfer.front());
+      in_transfer.pop_front();
+    }
+    // 2. The newest image on the host.
     pbvs_controller::ControllerInput in;
     in.now_ns = t_k;
     in.X_W_F = X_W_F_reported;
@@ -192,6 +236,8 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     std::optional<path_store::TobSample> sample;
     if (pending) {
       const auto c0 = std::chrono::steady_clock::now();
+      // The robot states the tracker has when it takes the frame up.
+      feed_status(pending->ready_ns);
       const tob_tracker::TobEstimate est = tracker.Process(pending->stamp_ns, pending->points);
       ++result.frames;
       if (est.status == tob_tracker::TobStatus::kFull) {
@@ -224,7 +270,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
       const auto c1 = std::chrono::steady_clock::now();
       result.compute_ns.push_back(pending->compute_ns +
                                   std::chrono::duration_cast<std::chrono::nanoseconds>(c1 - c0).count());
-      screws.emplace_back(pending->cycle + config.correction_delay_cycles, out.screw_f);
+      screws.emplace_back(k - 1 + config.correction_delay_cycles, out.screw_f);
       if (world.At(pending->stamp_ns).moving) {
         result.max_tracking_error_mm = std::max(result.max_tracking_error_mm, out.error_f.head<3>().norm());
       }
@@ -235,6 +281,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     } else {
       pbvs->Step(in);
     }
+    feed_status(t_k);
     if (recording) {
       if (!record_t0) record_t0 = t_k;
       if (auto p = recorder->AddCycle(t_k, sample)) {
@@ -270,21 +317,39 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     }
     const Pose X_B_F_after = robot.X_W_F();
 
-    // 4. Capture in this cycle.
-    if (k % config.frame_period_cycles == 0) {
-      const TimeNs t_c = t_k + exposure_ns;
-      const double f = static_cast<double>(exposure_ns) / static_cast<double>(T_ns);
-      const Pose X_W_F_true = X_W_B * InterpolatePose(X_B_F_before, X_B_F_after, f);
-      const sim_world::TruthSample truth = world.At(t_c);
-      twin->RenderFromWorld(truth.X_W_G, X_W_F_true, &image);
+    // 4. Captures whose mid-exposure falls in this cycle.
+    std::vector<TimeNs> mids;
+    if (free_run) {
+      while (next_free_mid_ns < t_k + T_ns) {
+        if (next_free_mid_ns >= t_k) mids.push_back(next_free_mid_ns);
+        next_free_mid_ns += frame_period_ns;
+      }
+    } else if (k % config.frame_period_cycles == 0) {
+      mids.push_back(t_k + status_arrival_ns + mid_after_trigger_ns);
+    }
+    for (const TimeNs t_c : mids) {
+      const auto X_W_F_true = [&](TimeNs t) {
+        return X_W_B * AlongCycle(X_B_F_before, X_B_F_after, static_cast<double>(t - t_k) / static_cast<double>(T_ns));
+      };
+      const Pose X_C_G_mid = (X_W_F_true(t_c) * X_F_C).inverse() * world.At(t_c).X_W_G;
+      for (std::size_t i = 0; i < sub_offsets.size(); ++i) {
+        const TimeNs t = t_c + sub_offsets[i];
+        sub_poses[i] = (X_W_F_true(t) * X_F_C).inverse() * world.At(t).X_W_G;
+      }
+      twin->RenderExposure(sub_poses, X_C_G_mid, &image);
       const auto c0 = std::chrono::steady_clock::now();
       blob_extractor::ImageView view{image.ptr<std::uint8_t>(0), image.cols, image.rows, static_cast<int>(image.step[0])};
       PendingFrame pf;
-      pf.stamp_ns = t_c;
+      pf.stamp_ns = t_c + (cam.stamp_jitter_ms > 0.0 ? SecondsToNs(stamp_noise(stamp_rng)) : 0);
+      pf.arrival_ns = t_c + arrival_after_mid_ns;
+      // With time alignment a frame that the next STATUS follows closely waits for it.
+      const TimeNs next_status_ns = CeilDiv(pf.arrival_ns - status_arrival_ns, T_ns) * T_ns + status_arrival_ns;
+      pf.ready_ns = aligned && next_status_ns - pf.arrival_ns <= status_wait_ns ? next_status_ns
+                                                                                               : pf.arrival_ns;
       pf.cycle = k;
       pf.points = internal::ObservePoints(*extractor, tri, view, &blobs, &centroids);
       pf.compute_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - c0).count();
-      pending = std::move(pf);
+      in_transfer.push_back(std::move(pf));
     }
   }
   result.completed = !result.stopped_safely;

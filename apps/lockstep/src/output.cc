@@ -144,7 +144,18 @@ std::string FormatReport(const LockstepConfig& config, const LockstepResult& r) 
        std::to_string(r.cycles) + " cycles, " + std::to_string(r.frames) + " frames (" +
        std::to_string(r.frames_full) + " with three sources, " + std::to_string(r.frames_position_only) +
        " position only, " + std::to_string(r.frames_lost) + " lost), flange pose " +
-       (config.tracker.flange_mode == tob_tracker::FlangeMode::kLatest ? "latest" : "time-aligned") + "\n";
+       (config.tracker.flange_mode == tob_tracker::FlangeMode::kLatest ? "latest (zero-order hold)"
+                                                                        : "time-aligned") +
+       "\n";
+  const auto& cam = config.camera_timing;
+  s += "Camera: " +
+       std::string(cam.trigger == psvs_grabber::CameraTrigger::kFreeRun
+                       ? "free-running at " + ValueToString(cam.frame_rate_hz) + " Hz"
+                       : "triggered at STATUS arrival (" + ValueToString(config.status_arrival_ms) + " ms)") +
+       ", exposure " + ValueToString(cam.exposure_ms) + " ms (" + std::to_string(cam.blur_samples) +
+       " sub-exposures), transfer " + ValueToString(cam.transfer_ms) + " ms, stamp error " +
+       ValueToString(cam.stamp_jitter_ms) + " ms; operator " + ValueToString(config.world.speed.speed_mm_s) +
+       " mm/s; " + std::to_string(r.frames_dropped) + " frames superseded\n";
   if (!r.stop_reason.empty()) s += "STOPPED: " + r.stop_reason + "\n";
   if (r.taught_errors) {
     s += path_store::FormatErrorTable(*r.taught_errors, "Taught vs true (mm, deg), this run", frame, 4) + "\n";

@@ -117,6 +117,38 @@ TEST(TeachLockstepTest, TrapeziumTipIsTaughtWithinTheTargetsWithTheTobInViewThro
   EXPECT_EQ(back->points.size(), r.aligned.path.points.size());
 }
 
+// The camera as it really is (docs/architecture.md, "Camera timing"): exposure with motion
+// blur, transfer, stamp error, the STATUS line time before a robot state reaches the tracker.
+// The targets hold at 50 mm/s, triggered and free-running; at 100 mm/s the time alignment (the
+// flange pose at the mid-exposure stamp) beats the zero-order hold of the newest robot state.
+TEST(TeachLockstepTest, TrapeziumTipTargetsHoldAt50MmPerSecondAndAlignmentPaysAt100) {
+  const auto run = [](double speed_mm_s, psvs_grabber::CameraTrigger trigger, bool aligned) {
+    LockstepConfig c = *ExperimentConfig("trapezium");
+    c.world.speed.speed_mm_s = speed_mm_s;
+    c.camera_timing.trigger = trigger;
+    if (!aligned) c.tracker.flange_mode = tob_tracker::FlangeMode::kLatest;
+    c.play_back = false;
+    auto r = RunLockstep(c);
+    EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().message);
+    if (r) std::cout << FormatReport(c, *r);
+    return r ? *r : LockstepResult{};
+  };
+  using psvs_grabber::CameraTrigger;
+  for (const CameraTrigger trigger : {CameraTrigger::kStatus, CameraTrigger::kFreeRun}) {
+    const LockstepResult r = run(50.0, trigger, true);
+    ASSERT_TRUE(r.completed && r.taught_errors) << r.stop_reason;
+    EXPECT_EQ(r.frames_full, r.frames);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(r.taught_errors->axes[static_cast<std::size_t>(i)].mae, kTipMaeMm) << "axis " << i;
+      EXPECT_LE(r.taught_errors->axes[static_cast<std::size_t>(i)].max_e, kTipMaxMm) << "axis " << i;
+    }
+  }
+  const LockstepResult on = run(100.0, CameraTrigger::kStatus, true);
+  const LockstepResult off = run(100.0, CameraTrigger::kStatus, false);
+  ASSERT_TRUE(on.taught_errors && off.taught_errors);
+  EXPECT_GT(WorstMae(*off.taught_errors, 0, 3), 3.0 * WorstMae(*on.taught_errors, 0, 3));
+}
+
 TEST(TeachLockstepTest, StationaryTobPrecisionAndAccuracyAreReported) {
   const Runs r = RunBoth("stationary");
   ASSERT_TRUE(r.aligned.completed) << r.aligned.stop_reason;

@@ -7,20 +7,29 @@
 ///
 /// Timeline of robot cycle k (t_k = k * cycle_ms; W world, B robot base, X_W_F = X_W_B * X_B_F):
 ///  1. STATUS: the arm's flange pose X_B_F(t_k) (rounded to the ALTER STATUS resolution, 0.01 mm
-///     and 0.001 deg, when quantise_status) enters the tracker's flange history.
-///  2. The image captured in cycle k-1 (exposure mid-point t_c = t_{k-1} + exposure_mid_ms) is
-///     processed: blobs, triangulation (eq. 4), tracker (eqs. 7-9, the flange pose interpolated at
-///     t_c from the history, or the latest one in FlangeMode::kLatest), PBVS (V_F = K E_F) and the
-///     path recorder (one vector every N cycles, filtered over the window's frames). The screw
-///     moves the arm in cycle (k - 1) + correction_delay_cycles (so the default 1 applies it in
-///     this same cycle, as ALTER does with a correction that arrives before its deadline).
+///     and 0.001 deg, when quantise_status), stamped with its sampling instant t_k, reaches the
+///     tracker's flange history status_arrival_ms later (the STATUS line time).
+///  2. The newest image that the tracker took up by t_k (at its arrival on the host, mid-exposure
+///     + exposure / 2 + transfer, or, with time alignment, at the next STATUS arrival when that
+///     follows within status_wait_ms; older ones are dropped, as the live "latest wins") is
+///     processed with the robot states that had reached the tracker then: blobs, triangulation
+///     (eq. 4), tracker (eqs. 7-9; time alignment: the flange pose at the image's capture stamp,
+///     interpolated, or extrapolated at most max_flange_extrapolation_ms; FlangeMode::kLatest:
+///     the newest one, a zero-order hold), PBVS (V_F = K E_F) and the path recorder (one
+///     vector every N cycles, filtered over the window's frames). The screw moves the arm in
+///     cycle (k - 1) + correction_delay_cycles (so the default 1 applies it in this same cycle,
+///     as ALTER does with a correction that arrives before its deadline).
 ///  3. CORRECTION: the cycle's screw as a tool-mode increment d = v T, r = w T (rounded to the
 ///     wire resolution), applied by the ALTER controller core with its per-cycle limits (100 mm/s,
 ///     60 deg/s), joint limits and singularity refusal; the arm moves from X(t_k) to X(t_{k+1})
 ///     during the cycle, linearly in position and by slerp in rotation.
-///  4. Capture: the twin renders the true TOB pose at t_c = t_k + exposure_mid_ms seen from the
-///     true flange pose at t_c (interpolated inside the cycle), through X_F_C, every
-///     frame_period_cycles cycles.
+///  4. Capture (camera_timing): triggered, an exposure starts trigger_delay_ms after the STATUS
+///     arrives (t_k + status_arrival_ms), every frame_period_cycles cycles; free-running, one
+///     exposure every 1 / frame_rate_hz from free_run_phase_ms on, whatever the cycle. The twin
+///     renders the exposure with motion blur: the true TOB pose and the true flange pose
+///     (interpolated inside the cycle, extrapolated at the cycle's velocity past its end) at each
+///     sub-exposure instant, averaged. The image's stamp is its mid-exposure time plus the
+///     camera's stamp error (Gaussian, seeded).
 /// A refused correction (the operator's path leaves the robot's reach, a joint limit or a
 /// singularity) stops the session: the arm holds where it is and the result says why.
 ///
@@ -46,6 +55,7 @@
 #include "hpt/path_store/path_player.h"
 #include "hpt/path_store/path_recorder.h"
 #include "hpt/pbvs_controller/pbvs_config.h"
+#include "hpt/psvs_grabber/camera_timing.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/puma_alter/alter_controller.h"
 #include "hpt/sim_world/sim_world.h"
@@ -70,9 +80,17 @@ struct LockstepConfig {
   /// X_W_B: the robot base in W (translation only), mm. The default puts the paper's world
   /// coordinates within the PUMA 761's reach with the camera above the TOB.
   Eigen::Vector3d base_in_world_mm{0.0, 650.0, 650.0};
-  /// Exposure mid-point after the start of the cycle, ms in [0, cycle_ms).
-  double exposure_mid_ms = 14.0;
-  /// One image every this many robot cycles, >= 1.
+  /// The camera's timing (trigger, exposure with motion blur, transfer, stamp error).
+  psvs_grabber::CameraTimingConfig camera_timing;
+  /// STATUS arrival (the camera's trigger in CameraTrigger::kStatus) after the arm's sampling
+  /// instant t_k, ms in [0, cycle_ms): the STATUS line time (16.15 ms at 38 400 bps).
+  double status_arrival_ms = 16.15;
+  /// With time alignment (tracker.flange_mode kInterpolate; kLatest is the zero-order hold of
+  /// the newest robot state the tracker has when it takes the frame up), a frame that reaches the host at most this long before the next
+  /// STATUS reaches the tracker waits for it (its flange pose is then interpolated rather than
+  /// extrapolated), ms >= 0; 0: never wait.
+  double status_wait_ms = 6.0;
+  /// Triggered mode: one image every this many robot cycles, >= 1.
   int frame_period_cycles = 1;
   /// Cycles from the capture's cycle to the cycle whose motion the resulting screw drives, >= 1.
   int correction_delay_cycles = 1;
@@ -122,6 +140,7 @@ struct LockstepResult {
   int frames_full = 0;           ///< images with all three sources (full pose)
   int frames_position_only = 0;  ///< one or two sources
   int frames_lost = 0;           ///< none, or not identified
+  int frames_dropped = 0;        ///< arrived but superseded by a newer frame before a STATUS
   int recorded_window_frames = 0;  ///< frames combined into the path's vectors
   int clamped_cycles = 0;        ///< corrections limited by ALTER
   int playback_cycles = 0;
