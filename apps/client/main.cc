@@ -195,6 +195,8 @@ struct Client {
     hpt::psvs_grabber::PsvsGrabberComponentConfig gc;
     gc.twin = cfg.twin;
     gc.trigger = hpt::psvs_grabber::GrabberTrigger::kSimTruth;
+    gc.timing_enabled = cfg.camera_timing_enabled;
+    gc.timing = cfg.camera_timing;
     gc.source_id = 1;
     HPT_ASSIGN_OR_RETURN(auto g, hpt::psvs_grabber::PsvsGrabberComponent::Create(gc, participant));
     hpt::blob_extractor::BlobExtractorComponentConfig ec;

@@ -17,6 +17,7 @@
 #include "hpt/core/config.h"
 #include "hpt/path_store/path_store_component.h"
 #include "hpt/pbvs_controller/pbvs_config.h"
+#include "hpt/psvs_grabber/camera_timing.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/sim_world/sim_world.h"
 #include "hpt/tob_tracker/tob_tracker.h"
@@ -129,6 +130,10 @@ struct ClockSyncSettings {
 /// The whole session file.
 struct SessionConfig {
   psvs_grabber::TwinConfig twin;                 ///< the simulated PSVS, TOB and hand-eye (truth)
+  /// The twin camera's timing (trigger, exposure with motion blur, transfer, stamp error;
+  /// docs/architecture.md section 3); false: an instantaneous exposure at each STATUS arrival.
+  bool camera_timing_enabled = true;
+  psvs_grabber::CameraTimingConfig camera_timing;
   blob_extractor::BlobExtractorConfig extractor; ///< its width/height must match twin.camera
   triangulator::TriangulatorConfig triangulator; ///< camera and tob are taken from twin
   tob_tracker::TobTrackerConfig tracker;         ///< camera, tob and x_f_c are taken from twin
@@ -141,6 +146,8 @@ struct SessionConfig {
   template <typename A>
   void Serialize(A* a) {
     a->Visit("twin", &twin);
+    a->Visit("camera_timing_enabled", &camera_timing_enabled);
+    a->Visit("camera_timing", &camera_timing);
     a->Visit("extractor", &extractor);
     a->Visit("triangulator", &triangulator);
     a->Visit("tracker", &tracker);
@@ -167,6 +174,7 @@ struct SessionConfig {
   Status Validate() const {
     ConfigProblems p;
     p.Merge("twin", twin.Validate());
+    p.Merge("camera_timing", camera_timing.Validate());
     p.Merge("extractor", extractor.Validate());
     p.Check(extractor.width_px == twin.camera.image_width_px && extractor.height_px == twin.camera.image_height_px,
             "extractor.width_px", ValueToString(extractor.width_px) + "x" + ValueToString(extractor.height_px) +

@@ -1,5 +1,6 @@
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 
+#include <chrono>
 #include <cstring>
 #include <utility>
 
@@ -18,6 +19,7 @@ std::span<const EnumName<GrabberTrigger>> EnumNames(GrabberTrigger) {
 Status PsvsGrabberComponentConfig::Validate() const {
   ConfigProblems p;
   p.Merge("twin", twin.Validate());
+  p.Merge("timing", timing.Validate());
   const int w = twin.camera.image_width_px, h = twin.camera.image_height_px;
   p.Check((w == 640 && h == 480) || (w == 1280 && h == 1024), "twin.camera.image_width_px",
           ValueToString(w) + "x" + ValueToString(h) + " is neither 640x480 nor 1280x1024");
@@ -49,7 +51,8 @@ Status PsvsGrabberComponent::Configure() {
       std::lock_guard<std::mutex> lock(truth_mutex_);
       stop_ = false;
     }
-    render_thread_ = std::thread([this] { RenderLoop(); });
+    render_thread_ = config_.timing_enabled ? std::thread([this] { TimedRenderLoop(); })
+                                            : std::thread([this] { RenderLoop(); });
     HPT_TRY(open.Reader(framework::topics::kSimTruth, &truth_sub_, this, &PsvsGrabberComponent::OnTruth));
   }
   return Ok();
@@ -58,8 +61,108 @@ Status PsvsGrabberComponent::Configure() {
 void PsvsGrabberComponent::OnTruth(const msg::SimTruth& t) {
   if (!active_) return;
   std::lock_guard<std::mutex> lock(truth_mutex_);
-  pending_truth_ = t;  // the latest wins
+  if (config_.timing_enabled) {
+    const TruthPoses p{static_cast<TimeNs>(t.header().stamp_ns()), framework::PoseFromMsg(t.w_g()),
+                       framework::PoseFromMsg(t.w_f())};
+    if (last_truth_ && p.stamp_ns <= last_truth_->stamp_ns) return;  // out of order
+    prev_truth_ = last_truth_;
+    last_truth_ = p;
+    ++truths_seen_;
+  } else {
+    pending_truth_ = t;  // the latest wins
+  }
   truth_cv_.notify_one();
+}
+
+namespace {
+// The pose at parameter s of the constant-velocity motion through a (s = 0) and b (s = 1).
+Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s) {
+  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
+  return MakePose(a.linear() * RotationExp(s * w), a.translation() + s * (b.translation() - a.translation()));
+}
+
+void SleepUntil(TimeNs t_ns) {
+  const TimeNs d = t_ns - MonotonicNowNs();
+  if (d > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(d));
+}
+
+// Two truths further apart than this give no velocity: the newest poses are held.
+constexpr TimeNs kMaxVelocityBaseNs = 100'000'000;
+}  // namespace
+
+void PsvsGrabberComponent::TimedRenderLoop() {
+  const CameraTimingConfig& tc = config_.timing;
+  sub_offsets_ = SubExposureOffsetsNs(tc);
+  sub_poses_.resize(sub_offsets_.size());
+  stamp_rng_.seed(tc.seed);
+  const bool free_run = tc.trigger == CameraTrigger::kFreeRun;
+  const TimeNs half_exposure_ns = SecondsToNs(0.5 * tc.exposure_ms * 1e-3);
+  const TimeNs period_ns = tc.FramePeriodNs();
+  std::uint64_t handled = 0;
+  std::optional<TimeNs> next_mid_ns;
+  while (true) {
+    TimeNs mid_ns = 0;
+    {
+      std::unique_lock<std::mutex> lock(truth_mutex_);
+      if (free_run) {
+        truth_cv_.wait(lock, [this] { return stop_ || last_truth_.has_value(); });
+        if (stop_) return;
+        const TimeNs now = MonotonicNowNs();
+        // The first exposure after the first truth; after a stall, the next one from now.
+        if (!next_mid_ns) next_mid_ns = last_truth_->stamp_ns + SecondsToNs(tc.free_run_phase_ms * 1e-3) + half_exposure_ns;
+        if (*next_mid_ns + period_ns < now) *next_mid_ns += ((now - *next_mid_ns) / period_ns) * period_ns;
+        mid_ns = *next_mid_ns;
+        *next_mid_ns += period_ns;
+      } else {
+        truth_cv_.wait(lock, [&] { return stop_ || truths_seen_ != handled; });
+        if (stop_) return;
+        handled = truths_seen_;
+        mid_ns = last_truth_->stamp_ns + tc.MidAfterTriggerNs();
+      }
+    }
+    SleepUntil(mid_ns + half_exposure_ns);  // the exposure has ended
+    {
+      std::lock_guard<std::mutex> lock(truth_mutex_);
+      if (stop_) return;
+    }
+    if (active_) ExposeTimed(mid_ns);
+    std::lock_guard<std::mutex> lock(mutex_);
+    twin_->PrepareNextFrame();
+  }
+}
+
+void PsvsGrabberComponent::ExposeTimed(TimeNs mid_ns) {
+  TruthPoses a, b;
+  bool moving = false;
+  {
+    std::lock_guard<std::mutex> lock(truth_mutex_);
+    b = *last_truth_;
+    if (prev_truth_) {
+      a = *prev_truth_;
+      moving = b.stamp_ns - a.stamp_ns <= kMaxVelocityBaseNs;
+    }
+  }
+  const Pose& X_F_C = twin_->X_F_C();
+  const auto relative = [&](TimeNs t) {
+    if (!moving) return Pose((b.X_W_F * X_F_C).inverse() * b.X_W_G);
+    const double s = static_cast<double>(t - a.stamp_ns) / static_cast<double>(b.stamp_ns - a.stamp_ns);
+    return Pose((ConstantVelocityPose(a.X_W_F, b.X_W_F, s) * X_F_C).inverse() * ConstantVelocityPose(a.X_W_G, b.X_W_G, s));
+  };
+  for (std::size_t i = 0; i < sub_offsets_.size(); ++i) sub_poses_[i] = relative(mid_ns + sub_offsets_[i]);
+  const Pose X_C_G_mid = relative(mid_ns);
+  const CameraTimingConfig& tc = config_.timing;
+  TimeNs stamp_ns = mid_ns;
+  if (tc.stamp_jitter_ms > 0.0) {
+    std::normal_distribution<double> noise(0.0, tc.stamp_jitter_ms * 1e-3);
+    stamp_ns += SecondsToNs(noise(stamp_rng_));
+  }
+  const TimeNs arrival_ns = mid_ns + tc.ArrivalAfterMidNs();
+  const Status st = Publish(stamp_ns, [&](cv::Mat* view) {
+    twin_->RenderExposure(sub_poses_, X_C_G_mid, view);
+    SleepUntil(arrival_ns);  // the frame reaches the host a transfer time after the exposure
+    return Ok();
+  });
+  if (!st) ++failed_;
 }
 
 void PsvsGrabberComponent::RenderLoop() {

@@ -123,6 +123,41 @@ TEST(PsvsGrabberComponentTest, SimTruthTriggerRendersOneExposurePerTruthSample) 
   h.ShutdownComponents();
 }
 
+TEST(PsvsGrabberComponentTest, TimedExposureIsStampedAtMidExposureAndArrivesAfterTheTransfer) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  psvs_grabber::PsvsGrabberComponentConfig cfg;
+  cfg.trigger = psvs_grabber::GrabberTrigger::kSimTruth;
+  cfg.timing_enabled = true;
+  cfg.timing.stamp_jitter_ms = 0.0;  // the stamp is then exactly the mid-exposure time
+  auto* comp = h.Start<psvs_grabber::PsvsGrabberComponent>(cfg);
+  ASSERT_NE(comp, nullptr);
+  auto got = std::make_shared<Collector<std::pair<std::int64_t, TimeNs>>>();
+  auto sub = h.rig->CreateSubscriber<msg::ComplexImageVga>(
+      h.T(framework::topics::kComplexImageVga), [got](const msg::ComplexImageVga& m, const framework::SampleMeta&) {
+        got->Add({static_cast<std::int64_t>(m.header().stamp_ns()), MonotonicNowNs()});
+      });
+  auto truth_pub = h.Writer<msg::SimTruth>(framework::topics::kSimTruth);
+  ASSERT_TRUE(AllMatched(sub, truth_pub));
+  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
+  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
+  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
+  msg::SimTruth truth;
+  const TimeNs trigger_ns = MonotonicNowNs();
+  truth.header().stamp_ns(trigger_ns);
+  truth.w_f(PoseToMsg(X_W_F));
+  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  // Repeats of the same truth are one trigger (a stamp not after the newest is ignored).
+  ASSERT_TRUE(PublishUntil(**truth_pub, truth, [&] { return got->size() >= 1; }));
+  const auto [stamp, received] = got->samples()[0];
+  EXPECT_EQ(stamp, trigger_ns + cfg.timing.MidAfterTriggerNs());  // 0.1 ms delay + half of 1 ms
+  // Not on the host before the exposure has ended and the transfer is over.
+  EXPECT_GE(received, stamp + cfg.timing.ArrivalAfterMidNs());
+  EXPECT_EQ(comp->failed(), 0u);
+  EXPECT_EQ(comp->published(), 1u);
+  h.ShutdownComponents();
+}
+
 TEST(TriangulatorComponentTest, BlobSetInGivesThreePointsOut) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());

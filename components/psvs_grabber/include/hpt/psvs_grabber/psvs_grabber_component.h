@@ -18,6 +18,14 @@
 /// thread prepares the next one's noise and background (ComplexImageTwin::PrepareNextFrame), so
 /// an exposure renders only the windows around the discs. Truths arriving while not active are
 /// dropped.
+/// Camera timing (`timing`, docs/architecture.md section 3) with trigger sim_truth: each truth
+/// sample is a STATUS arrival. Triggered (`timing.trigger` status), the exposure starts
+/// trigger_delay_ms after the truth's stamp; free-running, every 1 / frame_rate_hz on the
+/// thread's own clock. The poses over the exposure continue the motion of the two newest truth
+/// samples at constant velocity (X_W_G and X_W_F each, by their stamps); the image is rendered
+/// with motion blur (ComplexImageTwin::RenderExposure) once the exposure has ended and published
+/// when the transfer time has passed, stamped with its mid-exposure time plus the stamp error.
+/// `timing_enabled` false keeps the instantaneous exposure at the truth's stamp.
 /// Nothing is published before the first call. Images of another size or encoding are refused
 /// with an error naming the origin and the wrong property.
 
@@ -26,14 +34,17 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <span>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/sim.h"
 #include "hpt/msg/vision.h"
+#include "hpt/psvs_grabber/camera_timing.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 
 namespace hpt::psvs_grabber {
@@ -51,10 +62,14 @@ struct PsvsGrabberComponentConfig {
   GrabberTrigger trigger = GrabberTrigger::kCall;  ///< call | sim_truth
   std::uint32_t source_id = 0;  ///< camera id written into every header
   std::string topic_suffix;   ///< appended to every topic name (test isolation); usually empty
+  bool timing_enabled = false;  ///< apply `timing` to trigger sim_truth exposures
+  CameraTimingConfig timing;    ///< the camera's timing (trigger sim_truth only)
 
   template <typename A>
   void Serialize(A* a) {
     a->Visit("twin", &twin);
+    a->Visit("timing_enabled", &timing_enabled);
+    a->Visit("timing", &timing);
     a->Visit("trigger", &trigger);
     a->Visit("source_id", &source_id);
     a->Visit("topic_suffix", &topic_suffix);
@@ -100,6 +115,9 @@ class PsvsGrabberComponent final : public framework::Component {
   Status Publish(TimeNs stamp_ns, Fill&& fill);
   void OnTruth(const msg::SimTruth& t);
   void RenderLoop();
+  void TimedRenderLoop();
+  // The timed exposure with its mid-exposure at `mid_ns` from the two newest truths.
+  void ExposeTimed(TimeNs mid_ns);
   void StopRenderThread();
 
   PsvsGrabberComponentConfig config_;
@@ -122,6 +140,17 @@ class PsvsGrabberComponent final : public framework::Component {
   std::optional<msg::SimTruth> pending_truth_;
   bool stop_ = false;
   std::thread render_thread_;
+  // Timed exposures: the two newest truths (guarded by truth_mutex_), sub-exposure scratch.
+  struct TruthPoses {
+    TimeNs stamp_ns = 0;
+    Pose X_W_G = Pose::Identity();
+    Pose X_W_F = Pose::Identity();
+  };
+  std::optional<TruthPoses> prev_truth_, last_truth_;
+  std::uint64_t truths_seen_ = 0;  // guarded by truth_mutex_
+  std::vector<Pose> sub_poses_;
+  std::vector<TimeNs> sub_offsets_;
+  std::mt19937_64 stamp_rng_{7};
 };
 
 }  // namespace hpt::psvs_grabber
