@@ -92,7 +92,7 @@ struct LockstepConfig {
   double status_wait_ms = 6.0;
   /// Triggered mode: one image every this many robot cycles, >= 1.
   int frame_period_cycles = 1;
-  /// Cycles from the capture's cycle to the cycle whose motion the resulting screw drives, >= 1.
+  /// The screw of an image processed at cycle k drives the motion of cycle (k - 1) + this, >= 1.
   int correction_delay_cycles = 1;
   /// Round the STATUS pose and the corrections to the ALTER wire resolution.
   bool quantise_status = true;
