@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
-                 "           [--speed MM_S] [--free-run] [--no-align] [--exposure MS] [--blur-samples N]\n"
+                 "           [--speed MM_S] [--free-run] [--no-align] [--exposure MS] [--blur-samples N] [--status-wait MS]\n"
                  "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
                  "  --free-run    the camera free-runs at its frame rate (default: triggered at STATUS arrival)\n"
                  "  --no-align    the same as --latest: the newest robot state the tracker has (zero-order hold)\n"
                  "  --exposure MS exposure time (motion blur), ms; --blur-samples N sub-exposure instants\n"
+                 "  --status-wait MS  a frame the next STATUS follows within MS waits for it (default 6)\n"
                  "  --recording   run the vision chain and the path store over a recorded session's images and\n"
                  "                robot states (hpt_record), against its truth (hpt/sim/truth) and live path\n"
                  "  --session     the session file of the rig (default config/deploy/teach_demo_session.yaml)\n"
@@ -107,7 +108,7 @@ int main(int argc, char** argv) {
   std::string out = "lockstep_" + name;
   double scale = 1.0;
   bool latest = false, free_run = false;
-  double speed = 0.0, exposure_ms = -1.0;
+  double speed = 0.0, exposure_ms = -1.0, status_wait_ms = -1.0;
   int blur_samples = 0;
   for (; i < args.size(); ++i) {
     if (args[i] == "--out" && i + 1 < args.size()) {
@@ -124,6 +125,8 @@ int main(int argc, char** argv) {
       speed = std::atof(args[++i].c_str());
     } else if (args[i] == "--exposure" && i + 1 < args.size()) {
       exposure_ms = std::atof(args[++i].c_str());
+    } else if (args[i] == "--status-wait" && i + 1 < args.size()) {
+      status_wait_ms = std::atof(args[++i].c_str());
     } else if (args[i] == "--blur-samples" && i + 1 < args.size()) {
       blur_samples = std::atoi(args[++i].c_str());
     } else {
@@ -141,6 +144,7 @@ int main(int argc, char** argv) {
   if (free_run) config->camera_timing.trigger = hpt::psvs_grabber::CameraTrigger::kFreeRun;
   if (exposure_ms >= 0.0) config->camera_timing.exposure_ms = exposure_ms;
   if (blur_samples != 0) config->camera_timing.blur_samples = blur_samples;
+  if (status_wait_ms >= 0.0) config->status_wait_ms = status_wait_ms;
   auto result = hpt::lockstep::RunLockstep(*config);
   if (!result) {
     std::fprintf(stderr, "hpt_lockstep: %s\n", result.error().message.c_str());
