@@ -68,6 +68,40 @@ void BM_RenderPreparedFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderPreparedFrame)->Arg(640)->Arg(1280)->Unit(benchmark::kMicrosecond);
 
+// The live grabber's exposure with motion blur (ComplexImageTwin::RenderExposure, the poses of
+// `blur_samples` sub-exposure instants, 0.1 mm apart: 100 mm/s over 1 ms), the next frame
+// prepared off the clock; the peer in the same run is the prepared single-pose render.
+void BM_RenderExposureWithMotionBlur(benchmark::State& state) {
+  auto twin = *psvs_grabber::ComplexImageTwin::Create(psvs_grabber::TwinConfig{});
+  const int n = static_cast<int>(state.range(0));
+  cv::Mat img;
+  std::vector<Pose> sub(static_cast<std::size_t>(n));
+  int i = 0;
+  double blur_s = 0.0, still_s = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const Pose X = FramePose(i++);
+    for (int k = 0; k < n; ++k) {
+      const double d = 0.1 * ((k + 0.5) / n - 0.5);
+      sub[static_cast<std::size_t>(k)] = MakeTranslation(d, 0.0, 0.0) * X;
+    }
+    twin->PrepareNextFrame();
+    const auto t0 = std::chrono::steady_clock::now();
+    twin->Render(X, &img);
+    const auto t1 = std::chrono::steady_clock::now();
+    twin->PrepareNextFrame();
+    state.ResumeTiming();
+    const auto t2 = std::chrono::steady_clock::now();
+    twin->RenderExposure(sub, X, &img);
+    const auto t3 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(img.data);
+    still_s += std::chrono::duration<double>(t1 - t0).count();
+    blur_s += std::chrono::duration<double>(t3 - t2).count();
+  }
+  state.counters["blur_over_still"] = still_s > 0 ? blur_s / still_s : 0.0;
+}
+BENCHMARK(BM_RenderExposureWithMotionBlur)->Arg(1)->Arg(4)->Arg(8)->Unit(benchmark::kMicrosecond);
+
 struct Chain {
   std::unique_ptr<blob_extractor::BlobExtractor> extractor;
   triangulator::Triangulator tri;
