@@ -45,7 +45,7 @@ else()
 endif()
 
 # The tests look for the target hpt_aravis_dep to know whether this build has Aravis.
-set(_grabber_sources src/complex_image_twin.cc src/frame_source.cc src/device_clock.cc src/gige_vision_config.cc)
+set(_grabber_sources src/camera_timing.cc src/complex_image_twin.cc src/frame_source.cc src/device_clock.cc src/gige_vision_config.cc)
 set(_grabber_aravis)
 if(HPT_HAVE_ARAVIS)
   list(APPEND _grabber_sources src/gige_vision_source_aravis.cc)

@@ -75,12 +75,18 @@ int main(int argc, char** argv) {
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
-                 "                    [--hide-tob FROM TO]...\n"
+                 "           [--speed MM_S] [--free-run] [--no-align] [--exposure MS] [--blur-samples N] [--status-wait MS]\n"
+                 "           [--hide-tob FROM TO]...\n"
                  "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
-                 "  --latest      compose with the latest flange pose instead of the one at capture time\n"
                  "  --hide-tob    hide the TOB's three sources from FROM to TO s of session time (repeatable)\n"
+                 "  --latest      compose with the newest flange pose instead of the one at capture time\n"
+                 "  --speed V     the operator's speed, mm/s (arc, trapezium)\n"
+                 "  --free-run    the camera free-runs at its frame rate (default: triggered at STATUS arrival)\n"
+                 "  --no-align    the same as --latest: the newest robot state the tracker has (zero-order hold)\n"
+                 "  --exposure MS exposure time (motion blur), ms; --blur-samples N sub-exposure instants\n"
+                 "  --status-wait MS  a frame the next STATUS follows within MS waits for it (default 6)\n"
                  "  --recording   run the vision chain and the path store over a recorded session's images and\n"
                  "                robot states (hpt_record), against its truth (hpt/sim/truth) and live path\n"
                  "  --session     the session file of the rig (default config/deploy/teach_demo_session.yaml)\n"
@@ -103,7 +109,9 @@ int main(int argc, char** argv) {
   }
   std::string out = "lockstep_" + name;
   double scale = 1.0;
-  bool latest = false;
+  bool latest = false, free_run = false;
+  double speed = 0.0, exposure_ms = -1.0, status_wait_ms = -1.0;
+  int blur_samples = 0;
   std::vector<Eigen::Vector2d> hidden;
   for (; i < args.size(); ++i) {
     if (args[i] == "--out" && i + 1 < args.size()) {
@@ -124,6 +132,18 @@ int main(int argc, char** argv) {
         }
       }
       hidden.emplace_back(w[0], w[1]);
+    } else if (args[i] == "--free-run") {
+      free_run = true;
+    } else if (args[i] == "--no-align") {
+      latest = true;
+    } else if (args[i] == "--speed" && i + 1 < args.size()) {
+      speed = std::atof(args[++i].c_str());
+    } else if (args[i] == "--exposure" && i + 1 < args.size()) {
+      exposure_ms = std::atof(args[++i].c_str());
+    } else if (args[i] == "--status-wait" && i + 1 < args.size()) {
+      status_wait_ms = std::atof(args[++i].c_str());
+    } else if (args[i] == "--blur-samples" && i + 1 < args.size()) {
+      blur_samples = std::atoi(args[++i].c_str());
     } else {
       std::fprintf(stderr, "hpt_lockstep: unknown argument '%s'\n", args[i].c_str());
       return 2;
@@ -136,6 +156,11 @@ int main(int argc, char** argv) {
   }
   if (latest) config->tracker.flange_mode = hpt::tob_tracker::FlangeMode::kLatest;
   config->tob_hidden_s = hidden;
+  if (speed != 0.0) config->world.speed.speed_mm_s = speed;
+  if (free_run) config->camera_timing.trigger = hpt::psvs_grabber::CameraTrigger::kFreeRun;
+  if (exposure_ms >= 0.0) config->camera_timing.exposure_ms = exposure_ms;
+  if (blur_samples != 0) config->camera_timing.blur_samples = blur_samples;
+  if (status_wait_ms >= 0.0) config->status_wait_ms = status_wait_ms;
   auto result = hpt::lockstep::RunLockstep(*config);
   if (!result) {
     std::fprintf(stderr, "hpt_lockstep: %s\n", result.error().message.c_str());

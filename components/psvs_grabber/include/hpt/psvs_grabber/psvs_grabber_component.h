@@ -23,6 +23,14 @@
 /// thread prepares the next one's noise and background (ComplexImageTwin::PrepareNextFrame), so
 /// an exposure renders only the windows around the discs. Truths arriving while not active are
 /// dropped.
+/// Camera timing (`timing`, docs/architecture.md section 3) with trigger sim_truth: each truth
+/// sample is a STATUS arrival. Triggered (`timing.trigger` status), the exposure starts
+/// trigger_delay_ms after the truth's stamp; free-running, every 1 / frame_rate_hz on the
+/// thread's own clock. The poses over the exposure continue the motion of the two newest truth
+/// samples at constant velocity (X_W_G and X_W_F each, by their stamps); the image is rendered
+/// with motion blur (ComplexImageTwin::RenderExposure) once the exposure has ended and published
+/// when the transfer time has passed, stamped with its mid-exposure time plus the stamp error.
+/// `timing_enabled` false keeps the instantaneous exposure at the truth's stamp.
 /// Nothing is published before the first call. Images of another size or encoding are refused
 /// with an error naming the origin and the wrong property.
 
@@ -31,14 +39,17 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <span>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "hpt/framework/component.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/sim.h"
 #include "hpt/msg/vision.h"
+#include "hpt/psvs_grabber/camera_timing.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/psvs_grabber/gige_vision_source.h"
 
@@ -67,10 +78,14 @@ struct PsvsGrabberComponentConfig {
   GigeVisionConfig gige;
   std::uint32_t source_id = 0;  ///< camera id written into every header
   std::string topic_suffix;   ///< appended to every topic name (test isolation); usually empty
+  bool timing_enabled = false;  ///< apply `timing` to trigger sim_truth exposures
+  CameraTimingConfig timing;    ///< the camera's timing (trigger sim_truth only)
 
   template <typename A>
   void Serialize(A* a) {
     a->Visit("twin", &twin);
+    a->Visit("timing_enabled", &timing_enabled);
+    a->Visit("timing", &timing);
     a->Visit("trigger", &trigger);
     a->Visit("source", &source);
     a->Visit("gige", &gige);
@@ -129,6 +144,9 @@ class PsvsGrabberComponent final : public framework::Component {
   Status Publish(TimeNs stamp_ns, std::uint32_t exposure_us, Fill&& fill);
   void OnTruth(const msg::SimTruth& t);
   void RenderLoop();
+  void TimedRenderLoop();
+  // The timed exposure with its mid-exposure at `mid_ns` from the two newest truths.
+  void ExposeTimed(TimeNs mid_ns);
   void StopRenderThread();
   void CaptureLoop();
   void StopCaptureThread();
@@ -160,6 +178,17 @@ class PsvsGrabberComponent final : public framework::Component {
   std::atomic<std::uint64_t> camera_errors_{0};
   mutable std::mutex camera_error_mutex_;
   std::string last_camera_error_;
+  // Timed exposures: the two newest truths (guarded by truth_mutex_), sub-exposure scratch.
+  struct TruthPoses {
+    TimeNs stamp_ns = 0;
+    Pose X_W_G = Pose::Identity();
+    Pose X_W_F = Pose::Identity();
+  };
+  std::optional<TruthPoses> prev_truth_, last_truth_;
+  std::uint64_t truths_seen_ = 0;  // guarded by truth_mutex_
+  std::vector<Pose> sub_poses_;
+  std::vector<TimeNs> sub_offsets_;
+  std::mt19937_64 stamp_rng_{7};
 };
 
 }  // namespace hpt::psvs_grabber
