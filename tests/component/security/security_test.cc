@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "hpt/framework/raw.h"
 #include "hpt/msg/robot.h"
 #include "hpt/msg/vision.h"
 #include "hpt/testing/dds.h"
@@ -218,6 +219,30 @@ class SecurityTest : public ::testing::Test {
   fs::path dir_;
   std::string keystore_;
 };
+
+// Every topic of the system is written by one of the roles: a topic that neither the client's
+// nor the server's permissions grant would make its writer fail in a secured session.
+TEST_F(SecurityTest, EveryTopicIsWrittenByTheClientOrTheServer) {
+  ASSERT_TRUE(Keys({"create-enclave", keystore_, "hpt_client", "client"}));
+  ASSERT_TRUE(Keys({"create-enclave", keystore_, "hpt_server", "server"}));
+  // The <publish> block of a permissions document (the first block of its one allow rule).
+  const auto published = [&](const std::string& enclave) {
+    std::ifstream in(Enclave(enclave, "permissions.xml"));
+    std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto begin = xml.find("<publish>");
+    const auto end = xml.find("</publish>");
+    return begin == std::string::npos || end == std::string::npos ? std::string() : xml.substr(begin, end - begin);
+  };
+  const std::string client = published("hpt_client");
+  const std::string server = published("hpt_server");
+  ASSERT_FALSE(client.empty());
+  ASSERT_FALSE(server.empty());
+  for (const framework::TopicInfo& t : framework::AllTopics()) {
+    const std::string tag = "<topic>" + std::string(t.topic.name) + "</topic>";
+    EXPECT_TRUE(client.find(tag) != std::string::npos || server.find(tag) != std::string::npos)
+        << t.topic.name << " is written by no role of tools/hpt_keys";
+  }
+}
 
 TEST_F(SecurityTest, ClientAndServerExchangeOverLoopback) {
   ASSERT_TRUE(Keys({"create-enclave", keystore_, "hpt_client", "client"}));
