@@ -25,6 +25,7 @@
 
 #include "hpt/core/realtime.h"
 #include "hpt/puma_alter/emulator.h"
+#include "hpt/testing/component_harness.h"
 #include "hpt/testing/env.h"
 
 namespace hpt::puma_alter {
@@ -254,13 +255,9 @@ class RefHost {
 
 // ---- The test --------------------------------------------------------------------------------
 
+// Polls `pred` until it holds or `timeout_ms` passes (the test helpers' WaitUntil).
 bool WaitFor(const std::function<bool()>& pred, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return pred();
+  return testing::WaitUntil(pred, std::chrono::milliseconds(timeout_ms));
 }
 
 // R = Rz(yaw) Ry(pitch) Rx(roll), its third column (the tool's z axis in the world).

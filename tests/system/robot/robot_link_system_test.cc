@@ -14,6 +14,7 @@
 
 #include "hpt/puma_alter/adapter_link.h"
 #include "hpt/puma_alter/emulator.h"
+#include "hpt/testing/component_harness.h"
 #include "hpt/testing/env.h"
 
 namespace hpt::puma_alter {
@@ -25,14 +26,9 @@ constexpr TimeNs kMs = kNsPerMs;
 // test, which counts such delays). The structural effects (NAKs, skips, holds) stay exact.
 constexpr std::uint64_t kOsMisses = 2;
 
-// Polls `pred` every 2 ms until it holds or `timeout_ms` passes.
+// Polls `pred` until it holds or `timeout_ms` passes (the test helpers' WaitUntil).
 bool WaitFor(const std::function<bool()>& pred, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return pred();
+  return testing::WaitUntil(pred, std::chrono::milliseconds(timeout_ms));
 }
 
 struct CycleLog {

@@ -16,7 +16,7 @@ TEST(GigeVisionConfigTest, DefaultsAreValid) { EXPECT_TRUE(GigeVisionConfig{}.Va
 TEST(GigeVisionConfigTest, BadValuesAreRejectedNamingFieldAndValue) {
   GigeVisionConfig c;
   c.address = "camera.local";
-  c.interface_address = "10.0.0.300";
+  c.interface_address = "127.0.0.300";
   c.width_px = 0;
   c.height_px = 20000;
   c.offset_x_px = -1;
@@ -33,7 +33,7 @@ TEST(GigeVisionConfigTest, BadValuesAreRejectedNamingFieldAndValue) {
   ASSERT_FALSE(st);
   EXPECT_EQ(st.error().code, ErrorCode::kInvalidConfig);
   const std::string& m = st.error().message;
-  for (const char* part : {"address: 'camera.local' is not a dotted IPv4 address", "interface_address: '10.0.0.300'",
+  for (const char* part : {"address: 'camera.local' is not a dotted IPv4 address", "interface_address: '127.0.0.300'",
                            "width_px: 0", "height_px: 20000", "offset_x_px: -1", "trigger_line: is empty",
                            "exposure_us: 0", "frame_rate_hz: 2000", "stamp_offset_us: 2e+06", "n_buffers: 1",
                            "frame_timeout_ms: 5", "reconnect_interval_ms: 100000", "clock.max_points: 0"}) {
