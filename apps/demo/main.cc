@@ -761,7 +761,7 @@ int main(int argc, char** argv) {
     return launch_code == 130 ? 130 : 1;
   }
   taught->of = session->path_store.recorder.record_of;  // the file does not say what it records
-  const auto report = hpt::demo::Analyse(data, *taught, tool.X_F_T(), session->path_store.recorder.recording_delay_cycles);
+  const auto report = hpt::demo::Analyse(data, *taught, tool.X_F_T());
   const std::string layout =
       two_pc ? std::string(" on two PCs (veth, ") + (use_discovery_server ? "discovery server" : "unicast peers") +
                    (secured ? ", DDS Security" : ", plain DDS") + ")"

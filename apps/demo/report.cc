@@ -67,7 +67,7 @@ std::vector<std::pair<std::string, int>> BreaksPerReason(const std::vector<path_
 
 }  // namespace
 
-DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles) {
+DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const Pose& X_F_T) {
   DemoReport r;
   r.of = taught.of;
   r.taught_points = taught.points.size();
@@ -99,10 +99,28 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       r.break_gap_mm.push_back(std::hypot(c.x_mm - a.x_mm, c.y_mm - a.y_mm, c.z_mm - a.z_mm));
     }
   }
-  // Truth of each taught vector: the combination of the truth of its window's frames, of the
-  // frame the path records (G, or P = G * X_G_P).
+  // Truth of each taught vector: the combination of the truth at its window's frames (the
+  // frame_used full-pose images up to the window's last, each at its capture time; the world's
+  // samples, one per STATUS, interpolated there), of the frame the path records (G, or
+  // P = G * X_G_P). A free-running camera's frames fall between the world's samples.
   std::vector<TruthSample> truth = d.truth;
   std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.stamp_ns < b.stamp_ns; });
+  std::vector<TimeNs> full_frames;
+  for (const auto& f : d.tob) {
+    if (f.status == msg::kTobFull) full_frames.push_back(f.stamp_ns);
+  }
+  std::sort(full_frames.begin(), full_frames.end());
+  const bool of_g = taught.of == path_store::PathOf::kG;
+  // The true pose at t between the world's samples; nullopt outside them.
+  const auto truth_at = [&](TimeNs t) -> std::optional<Pose> {
+    auto b = std::lower_bound(truth.begin(), truth.end(), t, [](const TruthSample& s, TimeNs v) { return s.stamp_ns < v; });
+    if (b == truth.end() || (b == truth.begin() && b->stamp_ns != t)) return std::nullopt;
+    const Pose& pb = of_g ? b->X_W_G : b->X_W_P;
+    if (b->stamp_ns == t) return pb;
+    const auto a = b - 1;
+    const double f = static_cast<double>(t - a->stamp_ns) / static_cast<double>(b->stamp_ns - a->stamp_ns);
+    return InterpolatePose(of_g ? a->X_W_G : a->X_W_P, pb, f);
+  };
   path_store::PathRecorderConfig mean_cfg;
   mean_cfg.filter = path_store::PathFilter::kMean;
   // The monitor's readers may match a moment after the world and the client start publishing:
@@ -117,17 +135,13 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       if (static_cast<int>(m.index) == p.index) msg = &m;
     }
     if (msg == nullptr) continue;
-    auto end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,
-                                [](TimeNs t, const TruthSample& s) { return t < s.stamp_ns; });
-    // A window closed early by a break (the vector right before it) holds fewer cycles.
-    const bool before_break = std::any_of(taught.breaks.begin(), taught.breaks.end(), [&](const auto& b) {
-      return b.before_index == static_cast<int>(k) + 1;
-    });
-    const int window = before_break ? std::clamp(p.frames_used, 1, delay_cycles) : delay_cycles;
-    const auto n = std::min<std::ptrdiff_t>(window, end - truth.begin());
-    if (n <= 0) continue;
+    const auto end = std::upper_bound(full_frames.begin(), full_frames.end(), msg->stamp_ns);
+    const auto n = std::min<std::ptrdiff_t>(std::max(p.frames_used, 1), end - full_frames.begin());
     std::vector<Pose> poses;
-    for (auto it = end - n; it != end; ++it) poses.push_back(taught.of == path_store::PathOf::kG ? it->X_W_G : it->X_W_P);
+    for (auto it = end - n; it != end; ++it) {
+      if (auto x = truth_at(*it)) poses.push_back(*x);
+    }
+    if (poses.empty() || static_cast<std::ptrdiff_t>(poses.size()) != n) continue;
     truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
     taught_with_truth.push_back(r.taught[k]);
     arc_with_truth.push_back(r.taught_arc_mm[k]);

@@ -115,7 +115,7 @@ struct DemoReport {
 
 /// Analyses a session. `taught` is the saved path, its `of` set to what the session recorded
 /// (the file does not say); `delay_cycles` the recording delay N.
-DemoReport Analyse(const MonitorData& data, const path_store::Path& taught, const Pose& X_F_T, int delay_cycles);
+DemoReport Analyse(const MonitorData& data, const path_store::Path& taught, const Pose& X_F_T);
 
 /// The error tables of errors.txt: the taught vectors against the truth of the frame they
 /// record (captioned with its name), then the played-back tool path against the taught path.

@@ -2,8 +2,9 @@
 // section) moves the TOB or its driver tip along a scripted path (stationary, the section 6 arc
 // or trapezium, a line, or a CSV of poses) with a speed profile and hand jitter, and the world
 // publishes the ground truth hpt::msg::SimTruth once per robot cycle:
-// it is also the camera trigger of the client's grabber twin (one exposure per truth sample, at
-// the robot state's STATUS instant, with the arm's flange pose of that instant).
+// it is also the camera trigger of the client's grabber twin (one exposure per truth sample,
+// triggered at the robot state's arrival; with the session's camera_timing the exposure starts
+// after the trigger delay and the grabber continues the truths' motion over it).
 //
 //   hpt_world --config config/deploy/teach_demo_session.yaml [--participant p.yaml] [--rt-priority 10]
 //
@@ -12,6 +13,15 @@
 // its image), as a real camera on the client PC stamps its frames: not with the robot state's
 // stamp, which is on the robot host's clock. The client puts the robot states on this clock
 // (docs/architecture.md section 10, "Time across hosts"); the script's clock runs on it too.
+//
+// The flange pose of a truth is the arm's at the truth's stamp. A robot state carries the pose
+// sampled before its STATUS went on the line (its stamp, the sampling instant on the robot
+// host's clock), about 17 ms before it arrives here: the world puts that stamp on its own clock
+// with the session's clock_sync (as the client does) and continues the motion of the two newest
+// robot states at constant velocity to the truth's stamp, at most kMaxFlangeLeadNs beyond the
+// newest (further, or with states too far apart for a velocity, it holds the newest pose). The
+// arm's true step in that cycle is the next correction's, which the image of this very truth
+// decides; the lockstep stepper, which knows it, moves the arm along it.
 //
 // At the first robot state the script is placed rigidly (SimWorld::Place) so that the TOB
 // starts at the controller's desired point D in front of the camera (the operator holds it where
@@ -35,6 +45,7 @@
 #include "hpt/core/realtime.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/core/time.h"
+#include "hpt/framework/clock_sync.h"
 #include "hpt/framework/msg_conversions.h"
 #include "hpt/framework/topics.h"
 #include "hpt/msg/robot.h"
@@ -51,6 +62,23 @@ hpt::msg::StateVector ToMsg(const hpt::Pose& X) { return hpt::framework::PoseToM
 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
+
+// The flange pose is continued at most this far beyond the newest robot state's sampling instant,
+// and only from two states at most this far apart.
+constexpr hpt::TimeNs kMaxFlangeLeadNs = 100'000'000;
+
+// A robot state's flange pose at its sampling instant, on this host's clock.
+struct FlangeSample {
+  hpt::TimeNs stamp_ns = 0;
+  hpt::Pose X_W_F;
+};
+
+// The flange pose at t from the two newest samples (b the newest), continued at constant velocity.
+hpt::Pose FlangeAt(const std::optional<FlangeSample>& a, const FlangeSample& b, hpt::TimeNs t) {
+  const hpt::TimeNs base = a ? b.stamp_ns - a->stamp_ns : 0;
+  if (!a || base <= 0 || base > kMaxFlangeLeadNs || t < b.stamp_ns || t - b.stamp_ns > kMaxFlangeLeadNs) return b.X_W_F;
+  return hpt::ConstantVelocityPose(a->X_W_F, b.X_W_F, static_cast<double>(t - a->stamp_ns) / static_cast<double>(base));
+}
 
 
 }  // namespace
@@ -107,6 +135,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "world: %s\n", truth_pub.error().ToString().c_str());
     return 4;
   }
+  // The robot host's clock, to put the robot states' sampling instants on this host's.
+  std::unique_ptr<hpt::framework::ClockSyncClient> clock;
+  if (cfg->clock_sync.enabled && cfg->clock_sync.map_stamps) {
+    hpt::framework::ClockSyncClientConfig cc;
+    cc.period_ms = cfg->clock_sync.period_ms;
+    cc.server_id = static_cast<std::uint32_t>(cfg->clock_sync.server_id);
+    auto k = hpt::framework::ClockSyncClient::Create(*participant, cc);
+    if (!k) {
+      std::fprintf(stderr, "world: %s\n", k.error().ToString().c_str());
+      return 4;
+    }
+    clock = std::move(*k);
+  }
+  std::optional<FlangeSample> flange_prev, flange_last;
   std::mutex mu;
   bool anchored = false;
   std::optional<hpt::TimeNs> script_start_ns;
@@ -133,8 +175,17 @@ int main(int argc, char** argv) {
         cv.notify_one();
       });
   auto handle = [&](const hpt::msg::RobotState& r, hpt::TimeNs exposure_ns) {
-        const hpt::Pose X_W_F = FromMsg(r.w_f());
         const hpt::TimeNs t = exposure_ns;
+        // Until the robot host's clock is measured the stamps cannot be compared with this
+        // host's: the pose is held, and no sample is kept.
+        const auto remote_ns = static_cast<hpt::TimeNs>(r.header().stamp_ns());
+        const bool on_this_clock = !clock || clock->Estimate().has_value();
+        const FlangeSample sample{clock ? clock->mapping()->RemoteToLocal(remote_ns) : remote_ns, FromMsg(r.w_f())};
+        if (on_this_clock && (!flange_last || sample.stamp_ns > flange_last->stamp_ns)) {
+          flange_prev = flange_last;
+          flange_last = sample;
+        }
+        const hpt::Pose X_W_F = on_this_clock && flange_last ? FlangeAt(flange_prev, *flange_last, t) : sample.X_W_F;
         if (!anchored) {
           const hpt::Pose X_W_C = X_W_F * X_F_C;
           oper.Place(X_W_C * X_C_D);
@@ -159,7 +210,7 @@ int main(int argc, char** argv) {
         m.header().frame_id(1);
         m.w_g(ToMsg(s.X_W_G));
         m.w_p(ToMsg(s.X_W_P));
-        m.w_f(r.w_f());
+        m.w_f(ToMsg(X_W_F));
         m.segment(static_cast<std::uint32_t>(s.segment));
         m.done(s.done);
         (void)(*truth_pub)->Publish(m);

@@ -35,9 +35,7 @@ TimeNs CeilDiv(TimeNs a, TimeNs b) { return a >= 0 ? (a + b - 1) / b : -((-a) / 
 // The pose at parameter f of the constant-velocity motion from a (f = 0) to b (f = 1); f > 1
 // continues it (the arm in the next cycle, before its correction is known).
 Pose AlongCycle(const Pose& a, const Pose& b, double f) {
-  if (f <= 1.0) return InterpolatePose(a, b, f);
-  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
-  return MakePose(a.linear() * RotationExp(f * w), a.translation() + f * (b.translation() - a.translation()));
+  return f <= 1.0 ? InterpolatePose(a, b, f) : ConstantVelocityPose(a, b, f);
 }
 
 }  // namespace

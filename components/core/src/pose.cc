@@ -66,6 +66,11 @@ Pose InterpolatePose(const Pose& a, const Pose& b, double t) {
                   (1.0 - t) * a.translation() + t * b.translation());
 }
 
+Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s) {
+  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
+  return MakePose(a.linear() * RotationExp(s * w), a.translation() + s * (b.translation() - a.translation()));
+}
+
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& M) {
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d D = Eigen::Matrix3d::Identity();

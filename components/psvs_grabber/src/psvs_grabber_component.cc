@@ -95,12 +95,6 @@ void PsvsGrabberComponent::OnTruth(const msg::SimTruth& t) {
 }
 
 namespace {
-// The pose at parameter s of the constant-velocity motion through a (s = 0) and b (s = 1).
-Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s) {
-  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
-  return MakePose(a.linear() * RotationExp(s * w), a.translation() + s * (b.translation() - a.translation()));
-}
-
 void SleepUntil(TimeNs t_ns) {
   const TimeNs d = t_ns - MonotonicNowNs();
   if (d > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(d));

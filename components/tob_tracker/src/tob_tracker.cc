@@ -19,15 +19,6 @@ bool FlangePoseHistory::Add(TimeNs stamp_ns, const Pose& X_W_F) {
   return true;
 }
 
-namespace {
-// The pose at parameter s on the constant-velocity motion through a (s = 0) and b (s = 1):
-// translation a + s (b - a), rotation R_a Exp(s Log(R_a^T R_b)); s outside [0, 1] extrapolates.
-Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s) {
-  const Eigen::Vector3d w = RotationLog(a.linear().transpose() * b.linear());
-  return MakePose(a.linear() * RotationExp(s * w), a.translation() + s * (b.translation() - a.translation()));
-}
-}  // namespace
-
 std::optional<Pose> FlangePoseHistory::At(TimeNs t, TimeNs max_extrapolation_ns) const {
   if (samples_.empty()) return std::nullopt;
   const std::size_t n = samples_.size();

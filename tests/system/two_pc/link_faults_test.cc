@@ -96,19 +96,18 @@ struct FaultRun {
   pid_t pid = -1;
 };
 
-// `faults` for hpt_link_fault; `clock_uncertainty_ms` > 0: the session's clock_sync bound (the
-// offset to the robot host is known within half the round trip, 2 ms with 2 ms each way, above
-// the shipped 1 ms).
-FaultRun RunThroughFaults(const std::string& faults, double clock_uncertainty_ms = 0) {
+// `faults` for hpt_link_fault; `session_extra`: YAML appended to the shipped session (empty:
+// the shipped one).
+FaultRun RunThroughFaults(const std::string& faults, const std::string& session_extra = "") {
   const std::filesystem::path out = testing::MakeTempDir();
   // Plain DDS (--insecure): the bounds here are the plain deployment's (the secured one, the
   // default, adds its encryption's latency: two_pc_security_test.cc).
   std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--insecure", "--link-fault", faults, "--out", out.string(),
                                 "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"};
-  if (clock_uncertainty_ms > 0) {
+  if (!session_extra.empty()) {
     std::ifstream shipped(testing::SourceDir() / "config/deploy/teach_demo_session.yaml");
     std::stringstream session;
-    session << shipped.rdbuf() << "\nclock_sync: {max_uncertainty_ms: " << clock_uncertainty_ms << "}\n";
+    session << shipped.rdbuf() << "\n" << session_extra << "\n";
     std::ofstream(out / "session.in.yaml") << session.str();
     argv.insert(argv.end(), {"--session", (out / "session.in.yaml").string()});
   }
@@ -177,7 +176,13 @@ TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOw
 
 TEST(LinkFaultsTest, TwoMillisecondsEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
-  const FaultRun r = RunThroughFaults("--delay-ms 2 --seed 7", /*clock_uncertainty_ms=*/3.0);
+  // The offset to the robot host is known within half the round trip, 2 ms with 2 ms each way:
+  // above the shipped 1 ms bound. The camera is the instantaneous one (an image at each STATUS
+  // arrival): with the rig's camera (4.1 ms from the trigger to the host) the loop needs 2 + 4.1
+  // + 0.9 + 2 = 9 ms, beyond the 9.10 ms the 38 400 bps line leaves less its guard, and every
+  // screw lands one cycle late (docs/architecture.md section 10, "The loop's budget").
+  const FaultRun r =
+      RunThroughFaults("--delay-ms 2 --seed 7", "clock_sync: {max_uncertainty_ms: 3.0}\ncamera_timing_enabled: false");
   ExpectTaughtThroughFaults(r, "2 ms each way", kDelayBounds);
   ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
   for (const char* dir : {"a_to_b", "b_to_a"}) {

@@ -12,6 +12,7 @@
 #include "hpt/core/config.h"
 #include "hpt/core/pose.h"
 #include "hpt/core/state_vector.h"
+#include "hpt/msg/vision.h"
 #include "hpt/path_store/path_recorder.h"
 #include "hpt/testing/env.h"
 #include "plot.h"
@@ -26,27 +27,37 @@ constexpr TimeNs kCycleNs = 28'000'000;  // one truth sample (camera frame) per 
 constexpr double kTipMm = -120.0;        // X_G_P: the driver tip 120 mm along -z of G
 constexpr double kBiasXMm = 0.02;        // what the synthetic "vision" adds to x
 
-// The TOB moves 1 mm a frame along W's y, turned half a turn about x (facing the camera), with a
-// small wobble of its angles; P follows through X_G_P. Each vector is the mean of its window's
-// truth of `of`, plus kBiasXMm on x.
+// The TOB moves 1 mm a cycle along W's y, turned half a turn about x (facing the camera), with a
+// small wobble of its angles; P follows through X_G_P. The camera's frames come `frame_phase`
+// of a cycle after the world's samples (0: triggered with them; 0.5: free-running between them),
+// all full poses. Each vector is the mean of its window's frames' truth of `of`, plus kBiasXMm
+// on x.
 struct Synthetic {
   MonitorData data;
   path_store::Path path;
 };
 
-Synthetic MakeSession(path_store::PathOf of) {
-  Synthetic s;
+// The pose at `u` cycles of the synthetic motion (u real: between the world's samples).
+TruthSample SyntheticTruth(double u) {
   const Pose X_G_P = MakeTranslation(0, 0, kTipMm);
+  const double wobble = 0.5 * std::sin(0.3 * u);
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(wobble * M_PI / 180, Eigen::Vector3d::UnitY()))
+                                .toRotationMatrix();
+  TruthSample t;
+  t.stamp_ns = static_cast<TimeNs>(std::llround((u + 1) * static_cast<double>(kCycleNs)));
+  t.X_W_G = MakePose(R, {300.0, 1000.0 + u, 80.0});
+  t.X_W_P = t.X_W_G * X_G_P;
+  return t;
+}
+
+Synthetic MakeSession(path_store::PathOf of, double frame_phase = 0.0) {
+  Synthetic s;
+  std::vector<TruthSample> frames;  // the truth at each frame
   for (int k = 0; k < kWindow * kVectors; ++k) {
-    TruthSample t;
-    t.stamp_ns = (k + 1) * kCycleNs;
-    const double wobble = 0.5 * std::sin(0.3 * k);
-    const Eigen::Matrix3d R = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
-                               Eigen::AngleAxisd(wobble * M_PI / 180, Eigen::Vector3d::UnitY()))
-                                  .toRotationMatrix();
-    t.X_W_G = MakePose(R, {300.0, 1000.0 + k, 80.0});
-    t.X_W_P = t.X_W_G * X_G_P;
-    s.data.truth.push_back(t);
+    s.data.truth.push_back(SyntheticTruth(k));
+    frames.push_back(SyntheticTruth(k + frame_phase));
+    s.data.tob.push_back({frames.back().stamp_ns, frames.back().stamp_ns, msg::kTobFull, 3});
   }
   path_store::PathRecorderConfig mean;
   mean.filter = path_store::PathFilter::kMean;
@@ -54,7 +65,7 @@ Synthetic MakeSession(path_store::PathOf of) {
   for (int m = 0; m < kVectors; ++m) {
     std::vector<Pose> window;
     for (int k = m * kWindow; k < (m + 1) * kWindow; ++k) {
-      const auto& t = s.data.truth[static_cast<std::size_t>(k)];
+      const auto& t = frames[static_cast<std::size_t>(k)];
       window.push_back(of == path_store::PathOf::kG ? t.X_W_G : t.X_W_P);
     }
     path_store::PathPoint p;
@@ -66,7 +77,7 @@ Synthetic MakeSession(path_store::PathOf of) {
     s.path.points.push_back(p);
     PathPointSample msg;
     msg.index = static_cast<std::uint32_t>(m);
-    msg.stamp_ns = s.data.truth[static_cast<std::size_t>((m + 1) * kWindow - 1)].stamp_ns;
+    msg.stamp_ns = frames[static_cast<std::size_t>((m + 1) * kWindow - 1)].stamp_ns;
     msg.sources = 3;
     msg.frames = kWindow;
     s.data.points.push_back(msg);
@@ -76,7 +87,7 @@ Synthetic MakeSession(path_store::PathOf of) {
 
 TEST(DemoReportTest, APathOfGIsComparedWithTheTrueGAndTheTableSaysSo) {
   const Synthetic s = MakeSession(path_store::PathOf::kG);
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   ASSERT_TRUE(r.have_truth);
   EXPECT_EQ(r.taught_vs_truth.count, kVectors);
   EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
@@ -86,9 +97,23 @@ TEST(DemoReportTest, APathOfGIsComparedWithTheTrueGAndTheTableSaysSo) {
   EXPECT_EQ(tables.find("driver tip P"), std::string::npos) << tables;
 }
 
+// A free-running camera's frames fall between the world's samples (half a cycle here, 0.5 mm of
+// motion): the truth is taken at the frames' capture times, not from the samples around them.
+TEST(DemoReportTest, FramesBetweenTheWorldsSamplesAreComparedWithTheTruthAtTheirCaptureTimes) {
+  const Synthetic s = MakeSession(path_store::PathOf::kG, /*frame_phase=*/0.5);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
+  ASSERT_TRUE(r.have_truth);
+  EXPECT_EQ(r.taught_vs_truth.count, kVectors - 1) << "the last frame follows the world's last sample";
+  EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
+  EXPECT_LT(r.taught_vs_truth.axes[1].mae, 1e-6) << "y: the motion between two samples";
+  EXPECT_LT(r.taught_vs_truth.axes[2].mae, 1e-6);
+  // The angles' wobble is not linear between samples: slerp between them is off by its curvature.
+  for (std::size_t i = 3; i < 6; ++i) EXPECT_LT(r.taught_vs_truth.axes[i].mae, 0.01) << "axis " << i;
+}
+
 TEST(DemoReportTest, APathOfPIsComparedWithTheTruePAndTheTableSaysSo) {
   const Synthetic s = MakeSession(path_store::PathOf::kP);
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   ASSERT_TRUE(r.have_truth);
   EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
   for (std::size_t i = 1; i < 6; ++i) EXPECT_LT(r.taught_vs_truth.axes[i].mae, 1e-6) << "axis " << i;
@@ -101,14 +126,14 @@ TEST(DemoReportTest, ThePathMustSayWhatItRecordsOrTheComparisonMissesByTheTipOff
   // turned half a turn about x) from its "truth". The report cannot tell; the path's `of` must.
   Synthetic s = MakeSession(path_store::PathOf::kG);
   s.path.of = path_store::PathOf::kP;
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   ASSERT_TRUE(r.have_truth);
   EXPECT_GT(r.taught_vs_truth.axes[2].mae, 119.0);
 }
 
 TEST(DemoReportTest, ArcLengthRunsAlongTheTaughtPath) {
   const Synthetic s = MakeSession(path_store::PathOf::kG);
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   ASSERT_EQ(r.taught_arc_mm.size(), static_cast<std::size_t>(kVectors));
   ASSERT_EQ(r.truth_arc_mm.size(), static_cast<std::size_t>(kVectors));
   EXPECT_DOUBLE_EQ(r.taught_arc_mm.front(), 0.0);
@@ -138,19 +163,19 @@ TEST(DemoReportTest, LatenciesRunFromTheStatusReceptionNotTheSamplingStamp) {
   }
   s.data.screws.push_back({45 * kCycleNs, 45 * kCycleNs});  // teaching ends after the corrections
   s.data.robot_stamp_lead_ns = kLead;
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   EXPECT_EQ(r.screw_corrections, 40u);
   EXPECT_EQ(r.same_cycle_corrections, 40u);
   EXPECT_NEAR(r.capture_to_correction.p50, 3.0, 1e-6);
   EXPECT_NEAR(r.robot_cycle.p50, 28.0, 1e-6);
   // Without the lead no image finds its trigger (it follows the stamp by more than a delivery).
   s.data.robot_stamp_lead_ns = 0;
-  EXPECT_EQ(Analyse(s.data, s.path, Pose::Identity(), kWindow).screw_corrections, 0u);
+  EXPECT_EQ(Analyse(s.data, s.path, Pose::Identity()).screw_corrections, 0u);
 }
 
 TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
   const Synthetic s = MakeSession(path_store::PathOf::kG);
-  const DemoReport r = Analyse(s.data, s.path, Pose::Identity(), kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
   const std::filesystem::path out = testing::MakeTempDir();
   auto summary = WriteReport(out, r, "headline");
   ASSERT_TRUE(summary) << summary.error().ToString();

@@ -33,6 +33,11 @@ double RotationAngleBetween(const Eigen::Matrix3d& Ra, const Eigen::Matrix3d& Rb
 /// Interpolates between two poses at t in [0, 1]: linear in translation, slerp in rotation.
 Pose InterpolatePose(const Pose& a, const Pose& b, double t);
 
+/// The pose at parameter s on the constant-velocity motion through a (s = 0) and b (s = 1):
+/// translation a + s (b - a), rotation R_a Exp(s Log(R_a^T R_b)) (the relative rotation taken
+/// in a's frame). s outside [0, 1] extrapolates; inside it equals InterpolatePose.
+Pose ConstantVelocityPose(const Pose& a, const Pose& b, double s);
+
 /// Re-orthonormalises a rotation matrix that drifted (nearest rotation, via SVD).
 Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& M);
 
