@@ -48,6 +48,18 @@ msg::StereoPoints SourcesAtTheTruth(const models::TobModelConfig& tob_config) {
   return in;
 }
 
+// The TOB at kXCG in front of the twin's camera, seen from a flange pose away from the origin.
+msg::SimTruth TruthInFrontOfTheCamera(const psvs_grabber::PsvsGrabberComponentConfig& cfg, TimeNs stamp_ns) {
+  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
+  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
+  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
+  msg::SimTruth truth;
+  truth.header().stamp_ns(stamp_ns);
+  truth.w_f(PoseToMsg(X_W_F));
+  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  return truth;
+}
+
 TEST(PsvsGrabberComponentTest, SyntheticFrameArrivesWithItsStampAndDiscs) {
   ComponentHarness h("vision");
   ASSERT_TRUE(h.ok());
@@ -95,14 +107,7 @@ TEST(PsvsGrabberComponentTest, SimTruthTriggerRendersOneExposurePerTruthSample) 
       [got](const msg::ComplexImageVga& m, const framework::SampleMeta&) { got->Add(std::make_shared<msg::ComplexImageVga>(m)); });
   auto truth_pub = h.Writer<msg::SimTruth>(framework::topics::kSimTruth);
   ASSERT_TRUE(AllMatched(sub, truth_pub));
-  // The TOB at kXCG in front of the camera, seen from a flange pose away from the origin.
-  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
-  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
-  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
-  msg::SimTruth truth;
-  truth.header().stamp_ns(4'242);
-  truth.w_f(PoseToMsg(X_W_F));
-  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  const msg::SimTruth truth = TruthInFrontOfTheCamera(cfg, 4'242);
   ASSERT_TRUE(PublishUntil(**truth_pub, truth, [&] { return got->size() >= 1; }));
   const auto img = got->samples()[0];
   EXPECT_EQ(img->header().stamp_ns(), 4'242);  // the exposure instant is the truth's
@@ -139,14 +144,8 @@ TEST(PsvsGrabberComponentTest, TimedExposureIsStampedAtMidExposureAndArrivesAfte
       });
   auto truth_pub = h.Writer<msg::SimTruth>(framework::topics::kSimTruth);
   ASSERT_TRUE(AllMatched(sub, truth_pub));
-  const Pose X_W_F = MakePose(RotationExp({0.0, 0.0, 0.4}), {700.0, 200.0, 600.0});
-  const Eigen::Vector3d ypr = cfg.twin.x_f_c_ypr_deg * (kPi / 180.0);
-  const Pose X_F_C = MakePose(RotationFromEulerZYX(ypr.x(), ypr.y(), ypr.z()), cfg.twin.x_f_c_mm);
-  msg::SimTruth truth;
   const TimeNs trigger_ns = MonotonicNowNs();
-  truth.header().stamp_ns(trigger_ns);
-  truth.w_f(PoseToMsg(X_W_F));
-  truth.w_g(PoseToMsg(X_W_F * X_F_C * kXCG));
+  const msg::SimTruth truth = TruthInFrontOfTheCamera(cfg, trigger_ns);
   // Repeats of the same truth are one trigger (a stamp not after the newest is ignored).
   ASSERT_TRUE(PublishUntil(**truth_pub, truth, [&] { return got->size() >= 1; }));
   const auto [stamp, received] = got->samples()[0];
