@@ -337,7 +337,8 @@ void ConsoleBridge::Poll() {
   }
   json conns = json::array();
   for (const auto& c : server_->Connections()) {
-    conns.push_back({{"id", c.id}, {"dropped_images", c.dropped_images}, {"sent_messages", c.sent_messages}});
+    conns.push_back({{"id", c.id}, {"remote", c.remote}, {"controls", c.controls}, {"dropped_images", c.dropped_images},
+                     {"sent_messages", c.sent_messages}});
   }
   state["connections"] = conns;
   state["dropped_images"] = server_->total_dropped_images();

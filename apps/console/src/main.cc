@@ -2,6 +2,8 @@
 // Foxglove WebSocket connection (foxglove.websocket.v1), on one port.
 //   hpt_console                                  shared memory, domain 0, http://127.0.0.1:8765/
 //   hpt_console --domain 181 --port 8080 --participant config/participant_loopback.yaml
+// The start line prints the page's address with the session token (?token=...): the page, every
+// WebSocket and /api/stats must present it (--token fixes it, else 32 random hex digits).
 // One DDS participant of its own, outside the real-time chain: it only reads, and writes
 // settings requests, recorder commands and nothing else. Signals: SIGINT/SIGTERM stop.
 // Exit codes: 0 stopped, 1 runtime error (the port in use), 2 bad command line.
@@ -44,10 +46,25 @@ int main(int argc, char** argv) {
   app.add_option("--set-timeout-s", bridge.set_timeout_s, "wait for the components' report of a setting, s")
       ->check(hpt::cli::Positive());
   app.add_option("--topic-suffix", bridge.topic_suffix, "appended to every topic name (tests)");
+  app.add_option("--token", server.token, "session token (8-128 of [A-Za-z0-9._~-]; default: 32 random hex digits)");
+  app.add_option("--allow-origin", server.allowed_origins,
+                 "a browser origin allowed besides the console's own page (e.g. https://app.foxglove.dev); repeatable");
   app.add_option("--duration-s", duration_s, "stop after this many seconds (0: until a signal)")
       ->check(hpt::cli::NonNegative());
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
+  if (server.token.empty()) {
+    auto token = hpt::console::RandomToken();
+    if (!token) {
+      std::fprintf(stderr, "hpt_console: %s\n", token.error().ToString().c_str());
+      return 1;
+    }
+    server.token = *token;
+  }
+  if (hpt::Status st = server.Validate(); !st) {
+    std::fprintf(stderr, "hpt_console: %s\n", st.error().ToString().c_str());
+    return 2;
+  }
   auto loaded = hpt::framework::ParticipantFromOptions({participant_path, domain, transport}, "hpt_console");
   if (!loaded) {
     std::fprintf(stderr, "hpt_console: %s\n", loaded.error().ToString().c_str());
@@ -74,8 +91,9 @@ int main(int argc, char** argv) {
   (*b)->Attach(s->get());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  std::printf("hpt_console: domain %d, http://%s:%d/ (Foxglove: ws://%s:%d/)\n", pcfg.domain_id,
-              server.address.c_str(), (*s)->port(), server.address.c_str(), (*s)->port());
+  std::printf("hpt_console: domain %d, http://%s:%d/?token=%s (Foxglove: ws://%s:%d/?token=%s)\n", pcfg.domain_id,
+              server.address.c_str(), (*s)->port(), server.token.c_str(), server.address.c_str(), (*s)->port(),
+              server.token.c_str());
   std::fflush(stdout);
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop) {
@@ -86,8 +104,9 @@ int main(int argc, char** argv) {
   const auto topics = (*b)->forwarded_topics();
   (*b)->Detach();  // no DDS handler runs past here
   const std::uint64_t dropped = (*s)->total_dropped_images();
+  const std::uint64_t refused = (*s)->refused_connections();
   s->reset();
-  std::printf("hpt_console: stopped; %zu topics forwarded, %llu images dropped for slow browsers\n", topics.size(),
-              static_cast<unsigned long long>(dropped));
+  std::printf("hpt_console: stopped; %zu topics forwarded, %llu images dropped for slow browsers, %llu connections refused\n",
+              topics.size(), static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(refused));
   return 0;
 }

@@ -2,14 +2,20 @@
 
 #include <civetweb.h>
 
+#include <cstring>
+
+#include <algorithm>
+#include <cctype>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <thread>
 #include <utility>
 
+#include "hpt/core/config.h"
 #include "hpt/core/time.h"
 
 namespace hpt::console {
@@ -21,7 +27,64 @@ namespace {
 constexpr unsigned kFeatureWebSocket = 16;
 // After this many queued messages in a row the sender sends a waiting image (and vice versa).
 constexpr int kQueueBurst = 8;
+// WebSocket close code for a refused token (RFC 6455: policy violation).
+constexpr int kClosePolicyViolation = 1008;
+
+bool TokenCharsOk(const std::string& t) {
+  return std::all_of(t.begin(), t.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '.' || ch == '_' || ch == '~' || ch == '-';
+  });
+}
+
+std::string Lower(std::string s) {
+  for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return s;
+}
+
+// Constant-time comparison (the time taken does not tell how much of a guess was right).
+bool SameToken(const std::string& a, const std::string& b) {
+  if (a.size() != b.size() || b.empty()) return false;
+  unsigned diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned>(static_cast<unsigned char>(a[i] ^ b[i]));
+  return diff == 0;
+}
+
+bool IsWebSocketUpgrade(const mg_connection* conn) {
+  const char* upgrade = mg_get_header(conn, "Upgrade");
+  return upgrade != nullptr && Lower(upgrade) == "websocket";
+}
+
+const char* kControlId = "hpt.control";
 }  // namespace
+
+Status ServerOptions::Validate() const {
+  ConfigProblems p;
+  p.Check(token.size() >= 8 && token.size() <= 128 && TokenCharsOk(token), "token",
+          "'" + token + "' is not 8 to 128 characters of [A-Za-z0-9._~-]");
+  p.Check(port >= 0 && port <= 65535, "port", std::to_string(port) + " is outside [0, 65535]");
+  p.Check(threads >= 2, "threads", std::to_string(threads) + " is below 2");
+  for (std::size_t i = 0; i < allowed_origins.size(); ++i) {
+    const std::string& o = allowed_origins[i];
+    p.Check((o.rfind("http://", 0) == 0 || o.rfind("https://", 0) == 0) && o.find('/', o.find("//") + 2) == std::string::npos,
+            "allowed_origins[" + std::to_string(i) + "]", "'" + o + "' is not an origin (http[s]://host[:port])");
+  }
+  return p.ToStatus("console server options");
+}
+
+Expected<std::string> RandomToken() {
+  std::ifstream in("/dev/urandom", std::ios::binary);
+  unsigned char bytes[16];
+  if (!in.read(reinterpret_cast<char*>(bytes), sizeof bytes)) {
+    return MakeError(ErrorCode::kIoError, "cannot read 16 bytes from /dev/urandom for the session token");
+  }
+  static const char* kHex = "0123456789abcdef";
+  std::string t;
+  for (unsigned char b : bytes) {
+    t += kHex[b >> 4];
+    t += kHex[b & 15];
+  }
+  return t;
+}
 
 struct ConsoleServer::Connection {
   struct Item {
@@ -135,6 +198,7 @@ ConsoleServer::ConsoleServer(const ServerOptions& options, ConsoleHandler* handl
 
 Expected<std::unique_ptr<ConsoleServer>> ConsoleServer::Start(const ServerOptions& options, ConsoleHandler* handler) {
   HPT_DEMAND(handler != nullptr, "ConsoleServer needs a handler");
+  HPT_TRY(options.Validate());
   if (!std::filesystem::is_regular_file(std::filesystem::path(options.web_root) / "index.html")) {
     return MakeError(ErrorCode::kNotFound, "web root '" + options.web_root + "' has no index.html");
   }
@@ -154,6 +218,7 @@ Expected<std::unique_ptr<ConsoleServer>> ConsoleServer::Start(const ServerOption
                         nullptr};
   mg_callbacks callbacks{};
   callbacks.log_message = [](const mg_connection*, const char*) { return 1; };  // errors come back as a null context
+  callbacks.begin_request = &ConsoleServer::OnBeginRequest;
   s->ctx_ = mg_start(&callbacks, s.get(), opts);
   if (s->ctx_ == nullptr) {
     return MakeError(ErrorCode::kIoError, "cannot listen on " + ports + " (address not local, or the port in use)");
@@ -183,8 +248,65 @@ int ConsoleServer::OnWsConnect(const mg_connection* conn, void*) {
   return 0;
 }
 
+std::string ConsoleServer::OriginRefusal(const mg_connection* conn) const {
+  const char* origin = mg_get_header(conn, "Origin");
+  if (origin == nullptr) return "";  // not a browser
+  const std::string o = Lower(origin);
+  const char* host = mg_get_header(conn, "Host");
+  if (host != nullptr && (o == "http://" + Lower(host) || o == "https://" + Lower(host))) return "";
+  for (const auto& a : options_.allowed_origins) {
+    if (o == Lower(a)) return "";
+  }
+  return "Origin '" + std::string(origin) + "' is not allowed: only the console's own page (http://" +
+         (host != nullptr ? std::string(host) : std::string("<host>")) + ") and --allow-origin values may connect";
+}
+
+std::string ConsoleServer::TokenRefusal(const mg_connection* conn) const {
+  const mg_request_info* ri = mg_get_request_info(conn);
+  char given[256];
+  const int n = ri->query_string == nullptr
+                    ? -1
+                    : mg_get_var(ri->query_string, std::strlen(ri->query_string), "token", given, sizeof given);
+  if (n < 0) return "session token missing: open the address hpt_console printed at start (with ?token=...)";
+  if (!SameToken(std::string(given, static_cast<std::size_t>(n)), options_.token)) {
+    return "session token wrong: open the address hpt_console printed at start (with ?token=...)";
+  }
+  return "";
+}
+
+int ConsoleServer::OnBeginRequest(mg_connection* conn) {
+  auto* self = static_cast<ConsoleServer*>(mg_get_user_data(mg_get_context(conn)));
+  const mg_request_info* ri = mg_get_request_info(conn);
+  const bool stats = ri->local_uri != nullptr && std::string_view(ri->local_uri) == "/api/stats";
+  if (!stats && !IsWebSocketUpgrade(conn)) return 0;  // the page's static files
+  std::string why = self->OriginRefusal(conn);
+  // A WebSocket with a wrong token is admitted and told (OnWsReady); /api/stats is refused here.
+  if (why.empty() && stats) why = self->TokenRefusal(conn);
+  if (why.empty()) return 0;
+  ++self->refused_connections_;
+  const std::string body = json{{"error", why}}.dump();
+  mg_printf(conn,
+            "HTTP/1.1 403 Forbidden\r\nContent-Type: application/json\r\nContent-Length: %zu\r\n"
+            "Connection: close\r\n\r\n",
+            body.size());
+  mg_write(conn, body.data(), body.size());
+  return 403;
+}
+
 void ConsoleServer::OnWsReady(mg_connection* conn, void* self_ptr) {
   auto* self = static_cast<ConsoleServer*>(self_ptr);
+  if (const std::string why = self->TokenRefusal(conn); !why.empty()) {
+    // Told, then closed: no advertisement, no data. (No user data: OnWsData ends the connection.)
+    ++self->refused_connections_;
+    const std::string status = StatusJson(2, "refused: " + why);
+    mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_TEXT, status.data(), status.size());
+    std::string close;
+    close += static_cast<char>(kClosePolicyViolation >> 8);
+    close += static_cast<char>(kClosePolicyViolation & 0xff);
+    close += why.substr(0, 120);  // a close frame's payload is at most 125 bytes
+    mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE, close.data(), close.size());
+    return;
+  }
   auto c = std::make_shared<Connection>();
   c->conn = conn;
   const mg_request_info* ri = mg_get_request_info(conn);
@@ -200,6 +322,11 @@ void ConsoleServer::OnWsReady(mg_connection* conn, void* self_ptr) {
     c->EnqueueText(AdvertiseJson(self->channels_), self->options_.queue_bytes);
     if (!self->services_.empty()) c->EnqueueText(AdvertiseServicesJson(self->services_), self->options_.queue_bytes);
     self->connections_.push_back(c);
+  }
+  {
+    std::lock_guard<std::mutex> lock(self->mutex_);
+    if (self->controller_ == 0) self->controller_ = c->id;
+    self->TellControl(*c);
   }
   mg_set_user_connection_data(conn, c.get());
   c->sender = std::thread([c] { c->SendLoop(); });
@@ -253,6 +380,11 @@ void ConsoleServer::OnWsClose(const mg_connection* conn, void* self_ptr) {
         break;
       }
     }
+    if (keep && self->controller_ == keep->id) {
+      // The oldest remaining connection takes over, and everyone is told.
+      self->controller_ = self->connections_.empty() ? 0 : self->connections_.front()->id;
+      for (auto& other : self->connections_) self->TellControl(*other);
+    }
   }
   if (!keep) return;
   {
@@ -272,9 +404,14 @@ int ConsoleServer::OnStats(mg_connection* conn, void* self_ptr) {
     list.push_back({{"id", s.id}, {"remote", s.remote}, {"sent_messages", s.sent_messages},
                     {"sent_bytes", s.sent_bytes}, {"dropped_images", s.dropped_images},
                     {"dropped_queued", s.dropped_queued}, {"refused_requests", s.refused_requests},
-                    {"subscriptions", s.subscriptions}});
+                    {"subscriptions", s.subscriptions}, {"controls", s.controls}});
+  }
+  if (const std::string why = self->TokenRefusal(conn); !why.empty()) {  // as OnBeginRequest; not reached
+    mg_send_http_error(conn, 403, "%s", why.c_str());
+    return 403;
   }
   const json body = {{"connections", list},
+                     {"refused_connections", self->refused_connections()},
                      {"total_dropped_images", self->total_dropped_images()},
                      {"bridge", self->handler_->StatsJson()}};
   const std::string text = body.dump();
@@ -344,7 +481,14 @@ void ConsoleServer::HandleText(Connection& c, const std::string& text) {
     return;
   }
   if (auto* set = std::get_if<SetParametersOp>(&*op)) {
-    auto values = handler_->SetParameters(set->parameters);
+    std::string read_only;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (controller_ != c.id) read_only = ReadOnlyReason();
+    }
+    Expected<std::vector<Parameter>> values =
+        read_only.empty() ? handler_->SetParameters(set->parameters)
+                          : Expected<std::vector<Parameter>>(Unexpected(Error{ErrorCode::kUnavailable, read_only}));
     if (!values) {
       Refuse(c, "setParameters: " + values.error().message);
       // The values in effect, so that a client shows what stayed.
@@ -393,6 +537,24 @@ void ConsoleServer::HandleBinary(Connection& c, const std::vector<std::uint8_t>&
   };
   if (!known) return fail("service " + std::to_string(call->service_id) + " is not advertised");
   if (call->encoding != "json") return fail("encoding '" + call->encoding + "' is not supported (only json)");
+  if (call->service_id == kTakeControlServiceId) {
+    TakeControl(c);
+    Connection::Item item;
+    item.binary = ServiceCallResponseFrame(
+        call->service_id, call->call_id, "json",
+        json{{"ok", true}, {"message", "this connection (" + std::to_string(c.id) + ") controls the console"}}.dump());
+    std::lock_guard<std::mutex> cl(c.m);
+    c.EnqueueControl(std::move(item));
+    return;
+  }
+  {
+    std::string read_only;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (controller_ != c.id) read_only = ReadOnlyReason();
+    }
+    if (!read_only.empty()) return fail(read_only);
+  }
   auto response = handler_->CallService(call->service_id, call->payload);
   if (!response) return fail(response.error().message);
   Connection::Item item;
@@ -422,12 +584,16 @@ std::uint32_t ConsoleServer::AddChannel(Channel channel) {
 
 void ConsoleServer::SetServices(std::vector<Service> services) {
   std::vector<std::shared_ptr<Connection>> conns;
+  services.push_back({kTakeControlServiceId, kTakeControlService, "hpt_console/Trigger",
+                      R"({"type":"object","properties":{}})",
+                      R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})"});
+  std::string advert;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     services_ = std::move(services);
     conns = connections_;
+    advert = AdvertiseServicesJson(services_);
   }
-  const std::string advert = AdvertiseServicesJson(services_);
   for (auto& c : conns) {
     std::lock_guard<std::mutex> cl(c->m);
     c->EnqueueText(advert, options_.queue_bytes);
@@ -495,18 +661,47 @@ void ConsoleServer::NotifyParameters(const std::vector<Parameter>& parameters) {
 
 std::vector<ConnectionStats> ConsoleServer::Connections() const {
   std::vector<std::shared_ptr<Connection>> conns;
+  std::uint64_t controller = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     conns = connections_;
+    controller = controller_;
   }
   std::vector<ConnectionStats> out;
   for (auto& c : conns) {
     std::lock_guard<std::mutex> cl(c->m);
     ConnectionStats s = c->stats;
     s.subscriptions = static_cast<int>(c->subs.size());
+    s.controls = c->id == controller;
     out.push_back(s);
   }
   return out;
+}
+
+std::string ConsoleServer::ReadOnlyReason() const {
+  std::string who = "no connection";
+  for (const auto& o : connections_) {
+    if (o->id == controller_) who = "connection " + std::to_string(o->id) + " (" + o->remote + ")";
+  }
+  return "this connection is read-only: " + who + " controls the console; call " + kTakeControlService +
+         " to take over";
+}
+
+void ConsoleServer::TellControl(Connection& c) {
+  const bool controls = controller_ == c.id;
+  json j = json::parse(StatusJson(controls ? 0 : 1, controls ? "control: this connection (" + std::to_string(c.id) +
+                                                                    ") controls the console (settings and services)"
+                                                              : ReadOnlyReason()));
+  j["id"] = kControlId;
+  std::lock_guard<std::mutex> cl(c.m);
+  c.EnqueueText(j.dump(), options_.queue_bytes);
+}
+
+void ConsoleServer::TakeControl(Connection& c) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (controller_ == c.id) return;
+  controller_ = c.id;
+  for (auto& o : connections_) TellControl(*o);
 }
 
 std::uint64_t ConsoleServer::total_dropped_images() const {

@@ -11,7 +11,11 @@ const state = {
   image: null, blobs: null, path: [], callId: 1, reqId: 1,
   reported: {},
   shown: [],                // times the page drew an image (the last 2 s)
+  controls: false,          // this page may set parameters and call services
+  refused: "",              // why the console refused this page ("" admitted)
 };
+// The session token hpt_console printed at start (its address carries it as ?token=...).
+const token = new URLSearchParams(location.search).get("token") || "";
 const $ = (id) => document.getElementById(id);
 
 function log(text, error) {
@@ -22,11 +26,21 @@ function log(text, error) {
 }
 
 function connect() {
-  const ws = new WebSocket(`ws://${location.host}/`, ["foxglove.websocket.v1"]);
+  const ws = new WebSocket(`ws://${location.host}/?token=${encodeURIComponent(token)}`, ["foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
   state.ws = ws;
   ws.onopen = () => { $("link").textContent = "connected"; };
-  ws.onclose = () => { $("link").textContent = "disconnected, retrying"; setTimeout(connect, 1000); };
+  ws.onclose = (ev) => {
+    showControl(false, "");
+    if (ev.code === 1008) {  // refused (the session token): retrying would not help
+      state.refused = ev.reason || "refused by the console";
+      $("link").textContent = `refused: ${state.refused}`;
+      $("link").className = "refused";
+      return;
+    }
+    $("link").textContent = "disconnected, retrying";
+    setTimeout(connect, 1000);
+  };
   ws.onmessage = (ev) => (typeof ev.data === "string" ? onJson(JSON.parse(ev.data)) : onBinary(ev.data));
 }
 
@@ -61,6 +75,7 @@ function onJson(m) {
       for (const p of m.parameters) showReported(p.name, p.value);
       break;
     case "status":
+      if (m.id === "hpt.control") showControl(m.level === 0, m.message);
       log(m.message, m.level >= 2);
       break;
     case "serviceCallFailure":
@@ -133,6 +148,17 @@ function drawImage() {
   }
   $("blob-count").textContent = b.circles.length;
   $("blob-labels").textContent = b.texts.map((t) => t.text).sort().join(" ");
+}
+
+// Control: one page at a time sets and calls services; the others watch (read-only).
+function showControl(controls, message) {
+  state.controls = controls;
+  const el = $("control");
+  el.textContent = controls ? "in control" : (message ? "read-only" : "");
+  el.title = message;
+  el.className = controls ? "control" : "read-only";
+  for (const x of document.querySelectorAll("[data-param], #start, #stop, #save")) x.disabled = !controls;
+  $("take").hidden = controls || !message;
 }
 
 function fmt(x, d = 2) { return typeof x === "number" ? x.toFixed(d) : String(x); }
@@ -228,6 +254,7 @@ function callService(name, request = {}) {
 $("start").onclick = () => callService("recording/start");
 $("stop").onclick = () => callService("recording/stop");
 $("save").onclick = () => callService("path/save");
+$("take").onclick = () => callService("console/take_control");
 
 drawPath();
 connect();

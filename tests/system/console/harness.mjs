@@ -65,8 +65,10 @@ export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []
     consoleBin,
     ["--domain", String(domain), "--port", String(port), "--set-timeout-s", "5", ...extraConsoleArgs],
     "console");
-  await waitFor(() => consoleProc.out.includes(`http://127.0.0.1:${port}/`), "hpt_console's start line");
-  return { domain, port, session, consoleProc };
+  await waitFor(() => consoleProc.out.includes(`http://127.0.0.1:${port}/?token=`), "hpt_console's start line");
+  // The session token, as printed on the start line (the page and every WebSocket need it).
+  const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
+  return { domain, port, token, session, consoleProc };
 }
 
 export async function stopSession({ session, consoleProc }) {
@@ -79,8 +81,8 @@ export async function stopSession({ session, consoleProc }) {
 
 // A protocol client: collects JSON messages and binary message data per subscription.
 export class Client {
-  constructor(WebSocket, url) {
-    this.ws = new WebSocket(url, ["foxglove.websocket.v1"]);
+  constructor(WebSocket, url, options = {}) {
+    this.ws = new WebSocket(url, ["foxglove.websocket.v1"], options);
     this.ws.binaryType = "nodebuffer";
     this.json = [];
     this.channels = new Map();  // id -> channel
@@ -116,6 +118,7 @@ export class Client {
       this.ws.on("open", resolve);
       this.ws.on("error", reject);
     });
+    this.closed = new Promise((resolve) => this.ws.on("close", (code, reason) => resolve({ code, reason: reason.toString() })));
   }
   send(obj) { this.ws.send(typeof obj === "string" ? obj : JSON.stringify(obj)); }
   channel(topic) { for (const c of this.channels.values()) if (c.topic === topic) return c; return undefined; }
@@ -136,6 +139,8 @@ export class Client {
     return list && list.length ? list[list.length - 1] : undefined;
   }
   find(pred) { return this.json.find(pred); }
+  // The latest control status (id hpt.control): level 0 controls, 1 read-only.
+  control() { return this.json.filter((j) => j.op === "status" && j.id === "hpt.control").at(-1); }
   callService(serviceId, callId, request) {
     const enc = Buffer.from("json");
     const body = Buffer.from(JSON.stringify(request));
@@ -148,7 +153,11 @@ export class Client {
   }
 }
 
-export async function httpJson(port, path) {
-  const r = await fetch(`http://127.0.0.1:${port}${path}`);
-  return r.json();
+// GET `path` with the session token; the JSON body (a refusal's too), with the HTTP status.
+export async function httpJson(port, path, token, headers = {}) {
+  const sep = path.includes("?") ? "&" : "?";
+  const r = await fetch(`http://127.0.0.1:${port}${path}${token === undefined ? "" : `${sep}token=${token}`}`, { headers });
+  const body = await r.json();
+  Object.defineProperty(body, "httpStatus", { value: r.status });
+  return body;
 }

@@ -2,7 +2,9 @@
 // session (hpt_console_test_session over shared memory): the image arrives with its six blobs
 // circled and labelled; moving the threshold slider changes the blob extractor's threshold (the
 // field shows the value the component reports) and the blob count responds (none at 255); start
-// recording and the path points appear in the plot. A screenshot is kept in the artifacts.
+// recording and the path points appear in the plot. A second browser page is read-only (told so,
+// its controls disabled, a setParameters it sends refused) until it takes control; a page with a
+// wrong session token is refused and says why. A screenshot is kept in the artifacts.
 // Usage: node page_test.mjs <hpt_console> <hpt_console_test_session> <artifacts dir>
 // Exit 0 pass, 1 fail, 77 skip (playwright-core or chromium not installed).
 import fs from "node:fs";
@@ -33,7 +35,7 @@ try {
   const page = context.pages()[0] ?? (await context.newPage());
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
-  await page.goto(`http://127.0.0.1:${s.port}/`);
+  await page.goto(`http://127.0.0.1:${s.port}/?token=${s.token}`);
   const text = (sel) => page.locator(sel).first().textContent();
   const until = (fn, what) => page.waitForFunction(fn, null, { timeout: 20000 }).catch(() => check(false, `page: ${what}`));
 
@@ -74,10 +76,41 @@ try {
     return n;
   });
   check(drawn > 20, `the path plot has ${drawn} path-coloured pixels`);
+  await until(() => document.getElementById("control").textContent === "in control", "the first page in control");
+
+  // A second browser page: read-only, told so, its settings disabled; what it sends is refused.
+  const page2 = await context.newPage();
+  page2.on("pageerror", (e) => errors.push(String(e)));
+  await page2.goto(`http://127.0.0.1:${s.port}/?token=${s.token}`);
+  const until2 = (fn, what) => page2.waitForFunction(fn, null, { timeout: 20000 }).catch(() => check(false, `page 2: ${what}`));
+  await until2(() => document.getElementById("control").textContent === "read-only", "the second page read-only");
+  await until2(() => document.getElementById("p-threshold").disabled && document.getElementById("start").disabled &&
+                     !document.getElementById("take").hidden, "the second page's controls disabled, Take control offered");
+  await page2.evaluate(() => send({ op: "setParameters", id: "ro", parameters: [{ name: "extractor.threshold_dn", value: 200 }] }));
+  await until2(() => [...document.querySelectorAll("#log li.error")].some((li) => /read-only/.test(li.textContent)),
+               "the refusal of its setParameters in the alerts");
+  check(await text('[data-rep="extractor.threshold_dn"]') === "128", "the read-only page's request changed the threshold");
+  // It takes control; the first page becomes read-only.
+  await page2.locator("#take").click();
+  await until2(() => document.getElementById("control").textContent === "in control", "the second page in control");
+  await until(() => document.getElementById("control").textContent === "read-only" &&
+                    document.getElementById("p-threshold").disabled, "the first page read-only");
+  await page2.close();
+  await until(() => document.getElementById("control").textContent === "in control", "control back to the first page");
+
+  // A wrong token: refused, and the page says why.
+  const page3 = await context.newPage();
+  await page3.goto(`http://127.0.0.1:${s.port}/?token=wrong${s.token}`);
+  await page3.waitForFunction(() => /refused: session token wrong/.test(document.getElementById("link").textContent),
+                              null, { timeout: 20000 }).catch(() => check(false, "page 3: the wrong token's refusal"));
+  check(await page3.locator("#blob-count").textContent() === "0", "a refused page shows blobs");
+  const refusedText = await page3.locator("#link").textContent();
+  await page3.close();
   await page.screenshot({ path: path.join(artifacts, "console.png"), fullPage: true });
   check(errors.length === 0, `page errors: ${errors.join("; ")}`);
   console.log(`page: 6 blobs labelled ${await text("#blob-labels")}, mode '${mode}', threshold 255 -> 0 blobs, ` +
-              `${await text("#points")} path points, ${await text("#fps")} fps, dropped ${await text("#dropped")}`);
+              `${await text("#points")} path points, ${await text("#fps")} fps, dropped ${await text("#dropped")}; ` +
+              `a second page read-only until it took control; wrong token: '${refusedText}'`);
   ok = true;
 } finally {
   if (context) await context.close();

@@ -5,7 +5,11 @@
 // CDR message decodes from that schema; the derived Foxglove channels; parameters set through the
 // protocol reach the components and come back as what they report (the threshold's effect on
 // the blob count included); bad input refused with a status, nothing applied; the services; a
-// slow client drops images while another keeps receiving; a client killed mid-frame.
+// slow client drops images while another keeps receiving; a client killed mid-frame. Access: a
+// foreign Origin is refused with 403 before the upgrade, a missing or wrong session token is told
+// and closed (1008) before any advertisement, /api/stats needs the token; one connection controls,
+// a second is read-only (its setParameters and service calls refused) until it takes control, and
+// control returns when it goes.
 // Usage: node protocol_test.mjs <hpt_console> <hpt_console_test_session> <artifacts dir>
 // Exit 0 pass, 1 fail, 77 skip (npm packages not installed).
 import fs from "node:fs";
@@ -19,11 +23,48 @@ const omgidlSer = (await importOrSkip("@foxglove/omgidl-serialization")).default
 const [consoleBin, sessionBin, artifacts] = process.argv.slice(2);
 fs.mkdirSync(artifacts, { recursive: true });
 const s = await startSession(consoleBin, sessionBin, ["--save-dir", path.join(artifacts, "saved")]);
-const url = `ws://127.0.0.1:${s.port}/`;
+const url = `ws://127.0.0.1:${s.port}/?token=${s.token}`;
 let ok = false;
 try {
+  // A foreign Origin (a web page elsewhere): refused before the upgrade, with the reason.
+  const evil = new WebSocket(url, ["foxglove.websocket.v1"], { origin: "http://evil.example" });
+  const evilResult = await new Promise((resolve) => {
+    evil.on("open", () => resolve({ status: "open" }));
+    evil.on("error", () => {});
+    evil.on("unexpected-response", (req, res) => {
+      let body = "";
+      res.on("data", (d) => (body += d));
+      res.on("end", () => resolve({ status: res.statusCode, body }));
+    });
+  });
+  check(evilResult.status === 403 && /Origin 'http:\/\/evil\.example' is not allowed/.test(evilResult.body),
+        `a foreign Origin: ${JSON.stringify(evilResult)}`);
+  // The console's own page's Origin is admitted.
+  const own = new Client(WebSocket, url, { origin: `http://127.0.0.1:${s.port}` });
+  await own.opened;
+  await waitFor(() => own.find((j) => j.op === "serverInfo"), "serverInfo for the console's own Origin");
+  own.ws.close();
+  await own.closed;
+  // A missing and a wrong token: one error status, then closed with 1008; nothing advertised.
+  for (const [u, why] of [[`ws://127.0.0.1:${s.port}/`, /session token missing/],
+                          [`ws://127.0.0.1:${s.port}/?token=${s.token}x`, /session token wrong/]]) {
+    const t = new Client(WebSocket, u);
+    await t.opened;
+    const closed = await t.closed;
+    check(closed.code === 1008 && why.test(closed.reason), `closed ${closed.code} '${closed.reason}' for ${u}`);
+    check(t.json.length === 1 && t.json[0].op === "status" && t.json[0].level === 2 && why.test(t.json[0].message),
+          `a refused connection got ${JSON.stringify(t.json)}`);
+  }
+  const statsNoToken = await httpJson(s.port, "/api/stats");
+  check(statsNoToken.httpStatus === 403 && /session token missing/.test(statsNoToken.error),
+        `/api/stats without the token: ${statsNoToken.httpStatus} ${JSON.stringify(statsNoToken)}`);
+  const statsEvil = await httpJson(s.port, "/api/stats", s.token, { Origin: "http://evil.example" });
+  check(statsEvil.httpStatus === 403 && /is not allowed/.test(statsEvil.error), `/api/stats from a foreign Origin: ${statsEvil.httpStatus}`);
+  console.log("access: foreign Origin 403, missing and wrong token closed 1008, /api/stats 403 without the token");
+
   // A client that offers no foxglove subprotocol is refused.
   const bare = new WebSocket(url);
+  bare.on("error", () => {});
   const bareResult = await new Promise((resolve) => {
     bare.on("open", () => resolve("open"));
     bare.on("error", () => resolve("refused"));
@@ -35,6 +76,8 @@ try {
   await a.opened;
   check(a.ws.protocol === "foxglove.websocket.v1", `subprotocol selected: '${a.ws.protocol}'`);
   await waitFor(() => a.find((j) => j.op === "serverInfo"), "serverInfo");
+  await waitFor(() => a.control()?.level === 0, "A's control status (the first connection controls)");
+  check(a.control().level === 0 && /controls the console/.test(a.control().message), `A: ${a.control().message}`);
   const info = a.json[0];
   check(info.op === "serverInfo", `the first message is ${info.op}, not serverInfo`);
   for (const cap of ["parameters", "parametersSubscribe", "services"]) {
@@ -45,7 +88,7 @@ try {
     return a.find((j) => j.op === "advertiseServices").services;
   })();
   const serviceId = (name) => services.find((x) => x.name === name)?.id;
-  for (const n of ["recording/start", "recording/stop", "path/save", "mcap/start", "mcap/stop"]) {
+  for (const n of ["recording/start", "recording/stop", "path/save", "mcap/start", "mcap/stop", "console/take_control"]) {
     check(serviceId(n) !== undefined, `service ${n} not advertised`);
   }
 
@@ -197,15 +240,37 @@ try {
   const b = new Client(WebSocket, url);
   await b.opened;
   await waitFor(() => b.channel("hpt/vision/complex_image_vga") && b.channel("hpt_console/image"), "B's advertisements");
+  // B is read-only while A controls: its setParameters and service calls are refused.
+  await waitFor(() => b.control(), "B's control status");
+  check(b.control().level === 1 && /read-only/.test(b.control().message), `B: ${b.control().message}`);
+  b.send({ op: "setParameters", id: "ro", parameters: [{ name: "extractor.threshold_dn", value: 200 }] });
+  await waitFor(() => b.find((j) => j.op === "status" && j.level === 2), "B's refusal of setParameters");
+  check(/setParameters: this connection is read-only/.test(b.find((j) => j.op === "status" && j.level === 2).message),
+        `B's refusal: ${b.find((j) => j.op === "status" && j.level === 2).message}`);
+  p = await paramReply({ op: "getParameters", parameterNames: ["extractor.threshold_dn"], id: "g4" });
+  check(p["extractor.threshold_dn"] === 128, `B's refused request changed the threshold to ${p["extractor.threshold_dn"]}`);
+  b.callService(serviceId("recording/start"), 50, {});
+  await waitFor(() => b.find((j) => j.op === "serviceCallFailure" && j.callId === 50), "B's refused service call");
+  check(/read-only/.test(b.find((j) => j.op === "serviceCallFailure" && j.callId === 50).message), "B's service refusal");
+  // B takes control; A is told it is read-only now.
+  b.callService(serviceId("console/take_control"), 51, {});
+  await waitFor(() => b.serviceResponses.some((r) => r.callId === 51), "take_control's answer");
+  await waitFor(() => b.control().level === 0 && a.control().level === 1, "control passing from A to B");
+  const aRefusals = a.json.filter((j) => j.op === "status" && j.level === 2).length;
+  a.send({ op: "setParameters", id: "ro2", parameters: [{ name: "extractor.threshold_dn", value: 200 }] });
+  await waitFor(() => a.json.filter((j) => j.op === "status" && j.level === 2).length > aRefusals, "A's refusal once read-only");
+  const roStats = await httpJson(s.port, "/api/stats", s.token);
+  check(roStats.connections.filter((c) => c.controls).length === 1, `controlling connections: ${JSON.stringify(roStats.connections)}`);
+  console.log("control: A controls, B read-only (setParameters and recording/start refused), B takes control, A read-only");
   b.subscribe(b.channel("hpt/vision/complex_image_vga").id);
   b.subscribe(b.channel("hpt_console/image").id);
   await waitFor(() => b.count("hpt/vision/complex_image_vga") >= 2, "B's first images");
   b.ws._socket.pause();
-  const statsBefore = await httpJson(s.port, "/api/stats");
+  const statsBefore = await httpJson(s.port, "/api/stats", s.token);
   const aBefore = a.count("hpt/vision/complex_image_vga");
   const sentBefore = statsBefore.bridge.images;
   await waitFor(() => a.count("hpt/vision/complex_image_vga") >= aBefore + 60, "A's images while B is stalled", 30000);
-  const statsDuring = await httpJson(s.port, "/api/stats");
+  const statsDuring = await httpJson(s.port, "/api/stats", s.token);
   const bStats = statsDuring.connections.find((c) => c.subscriptions === 2);
   check(bStats && bStats.dropped_images > 0, `the stalled client dropped no image: ${JSON.stringify(statsDuring.connections)}`);
   const aGot = a.count("hpt/vision/complex_image_vga") - aBefore;
@@ -222,9 +287,10 @@ try {
   await waitFor(() => true, "");
   const aAfterKill = a.count("hpt/vision/complex_image_vga");
   await waitFor(() => a.count("hpt/vision/complex_image_vga") > aAfterKill + 10, "A's images after B was killed");
-  const statsAfter = await httpJson(s.port, "/api/stats");
-  await waitFor(() => true, "");
+  const statsAfter = await httpJson(s.port, "/api/stats", s.token);
   check(statsAfter.connections.length >= 1, "A's connection is gone");
+  // B went away: control returns to A.
+  await waitFor(() => a.control().level === 0, "control back to A after B was killed");
   a.ws.close();
   ok = true;
 } finally {

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hpt/console/foxglove.h"
+#include "hpt/console/server.h"
 
 namespace hpt::console {
 namespace {
@@ -108,6 +109,37 @@ TEST(FoxgloveProtocolTest, MalformedClientMessagesAreRefusedNamingTheField) {
     EXPECT_EQ(op.error().code, ErrorCode::kProtocolError);
     EXPECT_NE(op.error().message.find(expected), std::string::npos) << text << " -> " << op.error().message;
   }
+}
+
+// The session token and the allowed origins are checked before the server listens.
+TEST(ConsoleServerOptionsTest, TokenAndOriginsAreValidatedNamingTheValue) {
+  ServerOptions o;
+  o.token = "0123456789abcdef";
+  EXPECT_TRUE(o.Validate());
+  o.token = "short";
+  auto st = o.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("token"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("'short'"), std::string::npos) << st.error().message;
+  o.token = "has space in it";
+  EXPECT_FALSE(o.Validate());
+  o.token = "0123456789abcdef";
+  o.allowed_origins = {"https://app.foxglove.dev", "app.foxglove.dev/path"};
+  st = o.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("allowed_origins[1]"), std::string::npos) << st.error().message;
+  EXPECT_EQ(st.error().message.find("allowed_origins[0]"), std::string::npos) << st.error().message;
+}
+
+TEST(ConsoleServerOptionsTest, RandomTokensAreValidAndDiffer) {
+  auto a = RandomToken();
+  auto b = RandomToken();
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->size(), 32u);
+  EXPECT_NE(*a, *b);
+  ServerOptions o;
+  o.token = *a;
+  EXPECT_TRUE(o.Validate());
 }
 
 }  // namespace

@@ -16,6 +16,21 @@
 /// Errors: a malformed client message gets a status message (level 2) naming what is wrong and
 /// changes nothing; the connection stays open. A subscription to an unknown channel or with an
 /// id already in use is refused the same way.
+///
+/// Access. Every WebSocket and GET /api/stats must carry the session token (`?token=...`, see
+/// ServerOptions::token): a WebSocket without it or with another one is answered with one status
+/// message (level 2, "session token ...") and closed (code 1008, policy violation) before any
+/// advertisement; /api/stats answers 403. A WebSocket upgrade or /api/stats whose `Origin`
+/// header is neither the console's own page (`http://` + the request's Host) nor one of
+/// ServerOptions::allowed_origins is refused with HTTP 403 naming the Origin; a client that sends
+/// no Origin (not a browser: the Foxglove desktop app, scripts) is not checked.
+///
+/// Control. One connection at a time controls: the first one admitted, or the one that calls
+/// the service `console/take_control`; when it closes, the oldest remaining connection takes
+/// over. Each connection is told by a status message with id `hpt.control` (level 0 "control:
+/// ...", level 1 "read-only: ..."). A read-only connection may subscribe and read parameters;
+/// its setParameters is refused with a status (level 2, "... read-only ...") and its service
+/// calls (except console/take_control) with a serviceCallFailure.
 
 #include <atomic>
 #include <cstdint>
@@ -61,7 +76,22 @@ struct ServerOptions {
   std::size_t max_client_message_bytes = 1u << 20;
   /// civetweb worker threads (each open WebSocket holds one).
   int threads = 16;
+  /// The session token every WebSocket and /api/stats must present as `?token=`; 8 to 128
+  /// characters of [A-Za-z0-9._~-] (hpt_console draws 32 hex digits from /dev/urandom).
+  std::string token;
+  /// Browser origins allowed besides the console's own page, e.g. "https://app.foxglove.dev".
+  std::vector<std::string> allowed_origins;
+  /// Every invalid field (kInvalidConfig), each named with its value.
+  Status Validate() const;
 };
+
+/// The service every connection may call to take control (server.h "Control").
+inline constexpr const char* kTakeControlService = "console/take_control";
+/// Its id (the bridge's services use small ids).
+inline constexpr std::uint32_t kTakeControlServiceId = 1000;
+
+/// 32 hex digits from /dev/urandom. Errors: kIoError when it cannot be read.
+Expected<std::string> RandomToken();
 
 /// One connection's counts (GET /api/stats, and the console's own status channel).
 struct ConnectionStats {
@@ -73,12 +103,14 @@ struct ConnectionStats {
   std::uint64_t dropped_queued = 0;   ///< other messages dropped at the queue limit
   std::uint64_t refused_requests = 0; ///< client messages answered with an error status
   int subscriptions = 0;
+  bool controls = false;              ///< this connection may set parameters and call services
 };
 
 class ConsoleServer {
  public:
-  /// Starts listening. Errors: civetweb without WebSocket support, the port in use or the
-  /// address not local (kIoError naming address and port), a missing web root (kNotFound).
+  /// Starts listening. Errors: invalid options (kInvalidConfig), civetweb without WebSocket
+  /// support, the port in use or the address not local (kIoError naming address and port), a
+  /// missing web root (kNotFound).
   static Expected<std::unique_ptr<ConsoleServer>> Start(const ServerOptions& options, ConsoleHandler* handler);
   ~ConsoleServer();
   ConsoleServer(const ConsoleServer&) = delete;
@@ -102,6 +134,8 @@ class ConsoleServer {
   std::vector<ConnectionStats> Connections() const;
   /// Sum of dropped images over every connection, closed ones included.
   std::uint64_t total_dropped_images() const;
+  /// Connections refused for a missing or wrong token, or a foreign Origin, so far.
+  std::uint64_t refused_connections() const { return refused_connections_.load(); }
 
   struct Connection;  // defined in server.cc
 
@@ -112,6 +146,14 @@ class ConsoleServer {
   static int OnWsData(mg_connection* conn, int bits, char* data, std::size_t len, void* self);
   static void OnWsClose(const mg_connection* conn, void* self);
   static int OnStats(mg_connection* conn, void* self);
+  static int OnBeginRequest(mg_connection* conn);
+  // Why `conn`'s request may not proceed ("" when it may): the Origin, then the token.
+  std::string OriginRefusal(const mg_connection* conn) const;
+  std::string TokenRefusal(const mg_connection* conn) const;
+  // Sends the control status to `c` (mutex_ held).
+  void TellControl(Connection& c);
+  void TakeControl(Connection& c);
+  std::string ReadOnlyReason() const;  // mutex_ held
   void HandleText(Connection& c, const std::string& text);
   void HandleBinary(Connection& c, const std::vector<std::uint8_t>& frame);
   void Refuse(Connection& c, const std::string& message);
@@ -127,7 +169,9 @@ class ConsoleServer {
   std::vector<Service> services_;
   std::uint32_t next_channel_id_ = 1;
   std::uint64_t next_connection_id_ = 1;
+  std::uint64_t controller_ = 0;  // id of the controlling connection, 0 none
   std::atomic<std::uint64_t> closed_dropped_images_{0};
+  std::atomic<std::uint64_t> refused_connections_{0};
 };
 
 }  // namespace hpt::console
