@@ -88,7 +88,7 @@ const char* kFrameTransformsSchema =
 const char* kSceneUpdateSchema =
     R"({"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array"}}})";
 const char* kStateSchema =
-    R"({"title":"hpt_console.State","type":"object","description":"hpt_console's summary for its page: mode, TOB, robot, path, image rate, loop latency, dropped frames","properties":{"mode":{"type":"integer"},"mode_name":{"type":"string"},"tob":{"type":"object"},"controller":{"type":"object"},"robot":{"type":"object"},"path_points":{"type":"integer"},"image_fps":{"type":"number"},"loop_latency_ms":{"type":"object"},"dropped_images":{"type":"integer"},"connections":{"type":"array"}}})";
+    R"({"title":"hpt_console.State","type":"object","description":"hpt_console's summary for its page: mode, TOB, robot, path, image rate, loop latency, dropped frames","properties":{"mode":{"type":"integer"},"mode_name":{"type":"string"},"tob":{"type":"object"},"controller":{"type":"object"},"robot":{"type":"object"},"path_points":{"type":"integer"},"image_fps":{"type":"number"},"image_seq_gaps":{"type":"integer"},"loop_latency_ms":{"type":"object"},"dropped_images":{"type":"integer"},"connections":{"type":"array"}}})";
 
 const char* ModeName(std::uint32_t mode) {
   switch (mode) {
@@ -199,6 +199,10 @@ Expected<std::unique_ptr<ConsoleBridge>> ConsoleBridge::Create(std::shared_ptr<f
   HPT_TRY(config.Validate());
   HPT_DEMAND(participant != nullptr, "ConsoleBridge needs a participant");
   std::unique_ptr<ConsoleBridge> b(new ConsoleBridge(participant, config));
+  HPT_ASSIGN_OR_RETURN(auto camera, models::PsvsCamera::Create(config.camera));
+  HPT_ASSIGN_OR_RETURN(auto tob, models::TobModel::Create(config.tob));
+  b->camera_ = camera;
+  b->tob_model_ = tob;
   const auto settings = framework::RawQos::FromKind(framework::QosKind::kSettings);
   HPT_ASSIGN_OR_RETURN(b->extractor_request_,
                        framework::RawPublisher::Create(participant, t::kExtractorSettings.name + config.topic_suffix,
@@ -302,6 +306,7 @@ void ConsoleBridge::Poll() {
     }
     state["path_points"] = path_.size();
     state["images"] = images_;
+    state["image_seq_gaps"] = image_seq_gaps_;
     state["image_fps"] = image_times_ns_.size() < 2 ? 0.0
                                                     : static_cast<double>(image_times_ns_.size() - 1) /
                                                           (static_cast<double>(image_times_ns_.back() -
@@ -468,6 +473,9 @@ void ConsoleBridge::OnImage(const msg::ComplexImageVga& image, std::uint64_t now
     std::lock_guard<std::mutex> lock(mutex_);
     ++images_;
     image_times_ns_.push_back(now_ns);
+    const std::uint64_t seq = image.header().seq();
+    if (last_image_seq_ && seq > *last_image_seq_ + 1) image_seq_gaps_ += seq - *last_image_seq_ - 1;
+    last_image_seq_ = seq;
   }
   if (!server_->HasSubscribers(ch_image_)) return;
   const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(image.width()) * image.height(),
@@ -483,18 +491,96 @@ void ConsoleBridge::OnImage(const msg::ComplexImageVga& image, std::uint64_t now
 }
 
 void ConsoleBridge::OnBlobs(const msg::BlobSet& blobs, std::uint64_t now_ns) {
+  std::optional<msg::BlobSet> unanswered;
+  std::optional<msg::TobState> tob;
+  bool now = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ++blob_sets_;
+    // The tracker answers each blob set with a TOB state of the same stamp; a set still waiting
+    // when the next one comes got none (lost, or no tracker): it is annotated without.
+    // The two topics have their own readers, so the state may also come first.
+    if (pending_blobs_) unanswered = std::move(pending_blobs_);
+    pending_blobs_.reset();
+    for (const auto& t : recent_tobs_) {
+      if (t.header().stamp_ns() == blobs.header().stamp_ns()) tob = t;
+    }
+    if (tob_seen_ && !tob) {
+      pending_blobs_ = blobs;
+    } else {
+      now = true;  // answered already, or no tracker (yet): no reason to wait
+    }
   }
+  if (unanswered) PublishBlobs(*unanswered, std::nullopt, now_ns);
+  if (now) PublishBlobs(blobs, tob, now_ns);
+}
+
+void ConsoleBridge::PublishBlobs(const msg::BlobSet& blobs, const std::optional<msg::TobState>& tob,
+                                 std::uint64_t now_ns) {
   if (!server_->HasSubscribers(ch_blobs_)) return;
-  // Labels by scan line: blobs within 3 px of rows are the two views of one source; the view at
-  // larger u is the left virtual camera's (docs/architecture.md section 3). Unpaired blobs get "?".
+  std::optional<Eigen::Vector3d> desired;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (pbvs_applied_) {
+      const auto& c = *pbvs_applied_;
+      desired = Eigen::Vector3d(c.offset_mm()[0], c.offset_mm()[1], c.zcamera_offset_mm() + c.offset_mm()[2]);
+    }
+  }
+  PublishJson(ch_blobs_, now_ns, BlobAnnotations(blobs, tob ? &*tob : nullptr, *camera_, *tob_model_, desired));
+}
+
+json BlobAnnotations(const msg::BlobSet& blobs, const msg::TobState* tob, const models::PsvsCamera& camera,
+                     const models::TobModel& tob_model, const std::optional<Eigen::Vector3d>& desired_C_mm) {
   const auto& b = blobs.blobs();
-  std::vector<std::size_t> order(b.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return b[x].v_grey_px() < b[y].v_grey_px(); });
   std::vector<std::string> label(b.size(), "?");
+  std::vector<json> outline(b.size(), Color(0.1, 0.9, 0.2, 1.0));
+  std::vector<double> diameter(b.size());
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    diameter[i] = 2.0 * std::sqrt(static_cast<double>(b[i].area_px()) / M_PI) + 6.0;
+  }
+  // The tracker's identification: A, B, C placed by its pose and projected into both views.
+  std::vector<bool> named(b.size(), false);
+  if (tob != nullptr && tob->status() == msg::kTobFull) {
+    const Pose X_C_G = framework::PoseFromMsg(tob->c_g());
+    static const char* kSource[3] = {"A", "B", "C"};
+    const json kColour[3] = {Color(1.0, 0.3, 0.3, 1.0), Color(0.3, 1.0, 0.3, 1.0), Color(0.4, 0.6, 1.0, 1.0)};
+    struct Candidate {
+      double distance;
+      std::size_t blob;
+      int source;
+      bool left;
+    };
+    std::vector<Candidate> candidates;
+    for (int s = 0; s < 3; ++s) {
+      const auto px = camera.ProjectDistorted(X_C_G * tob_model.sources_G()[static_cast<std::size_t>(s)]);
+      if (!px) continue;
+      for (std::size_t i = 0; i < b.size(); ++i) {
+        const Eigen::Vector2d at(b[i].u_grey_px(), b[i].v_grey_px());
+        const double gate = std::max(5.0, diameter[i]);
+        const double dr = (at - px->right_px).norm();
+        const double dl = (at - px->left_px).norm();
+        if (dr <= gate) candidates.push_back({dr, i, s, false});
+        if (dl <= gate) candidates.push_back({dl, i, s, true});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const Candidate& x, const Candidate& y) { return x.distance < y.distance; });
+    bool taken[3][2] = {};
+    for (const Candidate& c : candidates) {
+      if (named[c.blob] || taken[c.source][c.left ? 1 : 0]) continue;
+      named[c.blob] = true;
+      taken[c.source][c.left ? 1 : 0] = true;
+      label[c.blob] = std::string(kSource[c.source]) + (c.left ? "-L" : "-R");
+      outline[c.blob] = kColour[c.source];
+    }
+  }
+  // The rest by scan line: blobs within 3 px of rows are the two views of one source; the view
+  // at larger u is the left virtual camera's (docs/architecture.md section 3).
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!named[i]) order.push_back(i);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return b[x].v_grey_px() < b[y].v_grey_px(); });
   std::vector<bool> used(b.size(), false);
   int pair = 0;
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -517,24 +603,50 @@ void ConsoleBridge::OnBlobs(const msg::BlobSet& blobs, std::uint64_t now_ns) {
   }
   json circles = json::array();
   json texts = json::array();
+  json points = json::array();
   const json ts = Time(blobs.header().stamp_ns());
   for (std::size_t i = 0; i < b.size(); ++i) {
-    const double d = 2.0 * std::sqrt(static_cast<double>(b[i].area_px()) / M_PI) + 6.0;
+    const double d = diameter[i];
     circles.push_back({{"timestamp", ts}, {"position", {{"x", b[i].u_grey_px()}, {"y", b[i].v_grey_px()}}},
                        {"diameter", d}, {"thickness", 2.0}, {"fill_color", Color(0, 0, 0, 0)},
-                       {"outline_color", Color(0.1, 0.9, 0.2, 1.0)}});
+                       {"outline_color", outline[i]}});
     texts.push_back({{"timestamp", ts}, {"position", {{"x", b[i].u_grey_px() + d / 2 + 2}, {"y", b[i].v_grey_px()}}},
                      {"text", label[i]}, {"font_size", 14.0}, {"text_color", Color(1, 1, 0.2, 1)},
                      {"background_color", Color(0, 0, 0, 0.6)}});
   }
-  PublishJson(ch_blobs_, now_ns, {{"circles", circles}, {"points", json::array()}, {"texts", texts}});
+  if (desired_C_mm) {
+    if (const auto px = camera.ProjectDistorted(*desired_C_mm)) {
+      constexpr double kArm = 8.0;  // px
+      for (const auto& [at, name] : {std::pair{px->right_px, "D-R"}, std::pair{px->left_px, "D-L"}}) {
+        points.push_back({{"timestamp", ts},
+                          {"type", 4},  // LINE_LIST: two segments, a cross
+                          {"points", json::array({{{"x", at.x() - kArm}, {"y", at.y()}}, {{"x", at.x() + kArm}, {"y", at.y()}},
+                                                  {{"x", at.x()}, {"y", at.y() - kArm}}, {{"x", at.x()}, {"y", at.y() + kArm}}})},
+                          {"outline_color", Color(1.0, 0.4, 1.0, 1.0)}, {"outline_colors", json::array()},
+                          {"fill_color", Color(0, 0, 0, 0)}, {"thickness", 2.0}});
+        texts.push_back({{"timestamp", ts}, {"position", {{"x", at.x() + kArm + 2}, {"y", at.y() - kArm}}},
+                         {"text", name}, {"font_size", 12.0}, {"text_color", Color(1.0, 0.4, 1.0, 1.0)},
+                         {"background_color", Color(0, 0, 0, 0.6)}});
+      }
+    }
+  }
+  return {{"circles", circles}, {"points", points}, {"texts", texts}};
 }
 
 void ConsoleBridge::OnTob(const msg::TobState& tob, std::uint64_t now_ns) {
+  std::optional<msg::BlobSet> answered;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     tob_ = tob;
+    tob_seen_ = true;
+    recent_tobs_.push_back(tob);
+    if (recent_tobs_.size() > 4) recent_tobs_.pop_front();
+    if (pending_blobs_ && pending_blobs_->header().stamp_ns() == tob.header().stamp_ns()) {
+      answered = std::move(pending_blobs_);
+      pending_blobs_.reset();
+    }
   }
+  if (answered) PublishBlobs(*answered, tob, now_ns);
   if (!server_->HasSubscribers(ch_frames_)) return;
   json transforms = json::array();
   const std::int64_t ts = tob.header().stamp_ns();

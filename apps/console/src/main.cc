@@ -17,6 +17,7 @@
 
 #include "hpt/console/bridge.h"
 #include "hpt/console/server.h"
+#include "hpt/core/config.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/participant_options.h"
 
@@ -36,6 +37,8 @@ int main(int argc, char** argv) {
   server.web_root = HPT_CONSOLE_WEB_ROOT;
   hpt::console::BridgeConfig bridge;
   double duration_s = 0.0;
+  std::string calibration_path;
+  std::string tob_path;
   app.add_option("--participant", participant_path, "ParticipantConfig YAML");
   app.add_option("--domain", domain, "DDS domain id (overrides the participant config)")->check(hpt::cli::Range(0, 232));
   app.add_option("--transport", transport, "shm, loopback or lan (overrides the participant config)");
@@ -46,6 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--set-timeout-s", bridge.set_timeout_s, "wait for the components' report of a setting, s")
       ->check(hpt::cli::Positive());
   app.add_option("--topic-suffix", bridge.topic_suffix, "appended to every topic name (tests)");
+  app.add_option("--calibration", calibration_path, "PSVS calibration file (the blob labels and D on the image)");
+  app.add_option("--tob", tob_path, "TOB model YAML (models::TobModelConfig; the blob labels A, B, C)");
   app.add_option("--token", server.token, "session token (8-128 of [A-Za-z0-9._~-]; default: 32 random hex digits)");
   app.add_option("--allow-origin", server.allowed_origins,
                  "a browser origin allowed besides the console's own page (e.g. https://app.foxglove.dev); repeatable");
@@ -53,6 +58,22 @@ int main(int argc, char** argv) {
       ->check(hpt::cli::NonNegative());
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
+  if (!calibration_path.empty()) {
+    auto c = hpt::models::LoadPsvsCalibration(calibration_path);
+    if (!c) {
+      std::fprintf(stderr, "hpt_console: %s\n", c.error().ToString().c_str());
+      return 2;
+    }
+    bridge.camera = *c;
+  }
+  if (!tob_path.empty()) {
+    auto t = hpt::LoadConfig<hpt::models::TobModelConfig>(tob_path);
+    if (!t) {
+      std::fprintf(stderr, "hpt_console: %s\n", t.error().ToString().c_str());
+      return 2;
+    }
+    bridge.tob = *t;
+  }
   if (server.token.empty()) {
     auto token = hpt::console::RandomToken();
     if (!token) {

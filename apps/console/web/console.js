@@ -134,20 +134,31 @@ function drawImage() {
   }
   const b = state.blobs;
   if (!b) return;
-  g.lineWidth = 2; g.strokeStyle = "#2e4"; g.font = "14px sans-serif";
+  const css = (c) => `rgba(${Math.round(c.r * 255)},${Math.round(c.g * 255)},${Math.round(c.b * 255)},${c.a})`;
+  g.lineWidth = 2; g.font = "14px sans-serif";
   for (const circle of b.circles) {
+    g.strokeStyle = css(circle.outline_color);
     g.beginPath();
     g.arc(circle.position.x, circle.position.y, circle.diameter / 2, 0, 2 * Math.PI);
     g.stroke();
   }
+  for (const p of b.points || []) {  // LINE_LIST (type 4): the desired point D's crosses
+    g.strokeStyle = css(p.outline_color);
+    g.beginPath();
+    for (let i = 0; i + 1 < p.points.length; i += 2) {
+      g.moveTo(p.points[i].x, p.points[i].y); g.lineTo(p.points[i + 1].x, p.points[i + 1].y);
+    }
+    g.stroke();
+  }
   for (const t of b.texts) {
     g.fillStyle = "rgba(0,0,0,0.6)";
-    g.fillRect(t.position.x, t.position.y - 12, 24, 15);
-    g.fillStyle = "#ff4";
+    g.fillRect(t.position.x, t.position.y - 12, 8 * t.text.length + 4, 15);
+    g.fillStyle = css(t.text_color);
     g.fillText(t.text, t.position.x + 2, t.position.y);
   }
   $("blob-count").textContent = b.circles.length;
-  $("blob-labels").textContent = b.texts.map((t) => t.text).sort().join(" ");
+  $("blob-labels").textContent = b.texts.map((t) => t.text).filter((x) => !x.startsWith("D-")).sort().join(" ");
+  $("desired").textContent = b.texts.some((t) => t.text.startsWith("D-")) ? "drawn" : "-";
 }
 
 // Control: one page at a time sets and calls services; the others watch (read-only).
@@ -179,6 +190,7 @@ function showState(s) {
   $("shown-fps").textContent = state.shown.length < 2 ? "0.0" :
     fmt((state.shown.length - 1) / ((state.shown.at(-1) - state.shown[0]) / 1000), 1);
   $("dropped").textContent = s.dropped_images;
+  $("gaps").textContent = s.image_seq_gaps;
   $("points").textContent = s.path_points;
   if (s.loop_latency_ms) { $("lat50").textContent = fmt(s.loop_latency_ms.p50); $("lat99").textContent = fmt(s.loop_latency_ms.p99); }
   if (s.tob) {

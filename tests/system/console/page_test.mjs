@@ -1,6 +1,6 @@
 // The console's page in Debian's chromium (playwright-core, no browser download) against a live
 // session (hpt_console_test_session over shared memory): the image arrives with its six blobs
-// circled and labelled; moving the threshold slider changes the blob extractor's threshold (the
+// circled and labelled A-L ... C-R and D drawn; moving the threshold slider changes the blob extractor's threshold (the
 // field shows the value the component reports) and the blob count responds (none at 255); start
 // recording and the path points appear in the plot. A second browser page is read-only (told so,
 // its controls disabled, a setParameters it sends refused) until it takes control; a page with a
@@ -40,7 +40,8 @@ try {
   const until = (fn, what) => page.waitForFunction(fn, null, { timeout: 20000 }).catch(() => check(false, `page: ${what}`));
 
   await until(() => document.getElementById("blob-count").textContent === "6", "six blobs");
-  await until(() => document.getElementById("blob-labels").textContent === "L1 L2 L3 R1 R2 R3", "the blob labels");
+  await until(() => document.getElementById("blob-labels").textContent === "A-L A-R B-L B-R C-L C-R", "the blob labels A, B, C");
+  await until(() => document.getElementById("desired").textContent === "drawn", "the desired point D");
   const lit = await page.evaluate(() => {
     const c = document.getElementById("image");
     const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;

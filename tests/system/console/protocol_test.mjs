@@ -4,7 +4,7 @@
 // topic advertised as cdr/omgidl with an IDL schema the upstream parser reads; every subscribed
 // CDR message decodes from that schema; the derived Foxglove channels; parameters set through the
 // protocol reach the components and come back as what they report (the threshold's effect on
-// the blob count included); bad input refused with a status, nothing applied; the services; a
+// the blob count included); the blobs named A, B, C, left and right, D drawn; bad input refused with a status, nothing applied; the services; a
 // slow client drops images while another keeps receiving; a client killed mid-frame. Access: a
 // foreign Origin is refused with 403 before the upgrade, a missing or wrong session token is told
 // and closed (1008) before any advertisement, /api/stats needs the token; one connection controls,
@@ -159,12 +159,30 @@ try {
   const raw = JSON.parse(a.last("hpt_console/image").payload.toString());
   check(raw.encoding === "mono8" && raw.width === 640 && Buffer.from(raw.data, "base64").length === 307200,
         "foxglove.RawImage: mono8 640x480 with 307200 bytes");
-  const ann = JSON.parse(a.last("hpt_console/blobs").payload.toString());
-  check(ann.circles.length === 6 && ann.texts.map((x) => x.text).sort().join() === "L1,L2,L3,R1,R2,R3",
-        `annotations: ${ann.circles.length} circles, labels ${ann.texts.map((x) => x.text)}`);
+  // The annotations name the blobs A, B, C and left/right from the tracker's pose, and draw D.
+  const annList = a.data.get(a.subOf.get(a.channel("hpt_console/blobs").id)).map((m) => JSON.parse(m.payload.toString()));
+  const blobLabels = (x) => x.texts.map((t) => t.text).filter((t) => !t.startsWith("D-")).sort().join();
+  const ann = annList.filter((x) => blobLabels(x) === "A-L,A-R,B-L,B-R,C-L,C-R").at(-1);
+  check(ann && ann.circles.length === 6, `annotations: ${annList.map(blobLabels).join(" | ")}`);
+  const at = Object.fromEntries(ann.texts.map((t, i) => [t.text, i < ann.circles.length ? ann.circles[i].position : t.position]));
+  const dist = (p, q) => Math.hypot(p.x - q.x, p.y - q.y);
+  for (const src of ["A", "B", "C"]) {
+    // The two views of one source lie on one scan line, the left view at larger u.
+    check(Math.abs(at[`${src}-L`].y - at[`${src}-R`].y) < 3 && at[`${src}-L`].x > at[`${src}-R`].x,
+          `${src}: left ${JSON.stringify(at[`${src}-L`])}, right ${JSON.stringify(at[`${src}-R`])}`);
+  }
+  // A is the apex opposite the TOB's short side BC (the default model: |AB| = |AC| = 47 mm, |BC| = 30 mm).
+  check(dist(at["A-R"], at["B-R"]) > dist(at["B-R"], at["C-R"]) && dist(at["A-R"], at["C-R"]) > dist(at["B-R"], at["C-R"]),
+        "A is not the apex of the imaged triangle");
+  const crosses = ann.points.filter((p) => p.type === 4 && p.points.length === 4);
+  check(crosses.length === 2 && ann.texts.some((t) => t.text === "D-L") && ann.texts.some((t) => t.text === "D-R"),
+        `D: ${JSON.stringify(ann.points)}`);
   const frames = JSON.parse(a.last("hpt_console/frames").payload.toString());
   check(frames.transforms.some((x) => x.parent_frame_id === "W" && x.child_frame_id === "G"), "no W->G transform");
-  console.log(`decoded ${decoded} CDR messages on ${readers.size} channels; image 640x480, 6 blobs, TOB z ${tob.c_g.z_mm.toFixed(2)} mm`);
+  const st = JSON.parse(a.last("hpt_console/state").payload.toString());
+  check(st.image_seq_gaps === 0 && st.image_fps > 0, `state: fps ${st.image_fps}, ${st.image_seq_gaps} frames lost upstream`);
+  console.log(`decoded ${decoded} CDR messages on ${readers.size} channels; image 640x480, 6 blobs labelled A-L..C-R, ` +
+              `D drawn, TOB z ${tob.c_g.z_mm.toFixed(2)} mm; ${st.image_fps.toFixed(1)} fps, ${st.image_seq_gaps} frames lost`);
 
   // Parameters: read back from the components.
   const paramReply = async (msg) => {

@@ -7,7 +7,7 @@
 /// Foxglove channel with encoding `cdr`, schemaEncoding `omgidl` and the IDL text the recorder
 /// stores (recorder::IdlSchemaFor). Decoded for the derived channels (JSON, Foxglove's
 /// well-known schemas): the complex image (foxglove.RawImage, mono8), the blobs
-/// (foxglove.ImageAnnotations: circles, labels R1/L1 ... by scan line), the frames W->F, W->G,
+/// (foxglove.ImageAnnotations, see BlobAnnotations), the frames W->F, W->G,
 /// W->P (foxglove.FrameTransforms, m and quaternions), the taught path (foxglove.SceneUpdate, a
 /// line strip in W, m), and `hpt_console/state` (the console's own summary for its page).
 ///
@@ -39,10 +39,26 @@
 #include "hpt/msg/robot.h"
 #include "hpt/msg/settings.h"
 #include "hpt/msg/teach.h"
+#include "hpt/models/psvs_camera.h"
+#include "hpt/models/tob_model.h"
 #include "hpt/msg/vision.h"
 #include "hpt/recorder/topic_filter.h"
 
 namespace hpt::console {
+
+/// The ImageAnnotations of one blob set (complex-image pixels). Each blob is circled and
+/// labelled. With a full TOB state of the same image (`tob`, status kTobFull) the sources A, B, C
+/// of `tob_model` are placed by the tracker's pose c_g (X_C_G, eq. 8) and projected with lens
+/// distortion into both virtual views (`camera`, PsvsCamera::ProjectDistorted); each blob takes
+/// the label of the nearest projection within max(5 px, its diameter), each projection at most
+/// once: "A-L" (source A, left view) ... "C-R", outlined red (A), green (B), blue (C). A blob left
+/// over, or every blob without such a state, is labelled by scan line as before: the two blobs of
+/// one row (within 3 px) are the two views of one source, the left view at larger u ("L1", "R1"
+/// ...), an unpaired one "?". With `desired_C_mm` (the PBVS's desired point D in C, mm: (offset
+/// x, offset y, zcamera_offset + offset z)), D is drawn in both views as a cross (LINE_LIST
+/// points) labelled "D-L" and "D-R". Nothing throws; a point behind a view is left out.
+nlohmann::json BlobAnnotations(const msg::BlobSet& blobs, const msg::TobState* tob, const models::PsvsCamera& camera,
+                               const models::TobModel& tob_model, const std::optional<Eigen::Vector3d>& desired_C_mm);
 
 struct BridgeConfig {
   /// Topic patterns to forward (fnmatch), as the recorder's.
@@ -56,6 +72,10 @@ struct BridgeConfig {
   std::string save_directory = "out/console";
   /// header.source_id of the console's requests.
   std::uint32_t requester_id = 7;
+  /// The PSVS calibration and the TOB model the blob labels and D are projected with
+  /// (BlobAnnotations); the session's own (`--calibration`, `--tob`), defaults otherwise.
+  models::PsvsCameraConfig camera;
+  models::TobModelConfig tob;
   Status Validate() const;
 };
 
@@ -105,8 +125,12 @@ class ConsoleBridge final : public ConsoleHandler {
   Status RequestController(const std::vector<Parameter>& changes, std::unique_lock<std::mutex>& lock);
   Expected<std::string> SavePath(const std::string& directory);
 
+  void PublishBlobs(const msg::BlobSet& blobs, const std::optional<msg::TobState>& tob, std::uint64_t now_ns);
+
   std::shared_ptr<framework::Participant> participant_;
   const BridgeConfig config_;
+  std::optional<models::PsvsCamera> camera_;
+  std::optional<models::TobModel> tob_model_;
   recorder::TopicFilter filter_;
   ConsoleServer* server_ = nullptr;
   std::unique_ptr<framework::RawPublisher> extractor_request_;
@@ -129,7 +153,12 @@ class ConsoleBridge final : public ConsoleHandler {
   std::optional<msg::RobotState> robot_;
   std::map<std::uint32_t, msg::PathPoint> path_;  // by index
   bool path_changed_ = false;
+  std::optional<msg::BlobSet> pending_blobs_;  // the newest blob set, until its TOB state comes
+  std::deque<msg::TobState> recent_tobs_;     // the last 4, for a blob set that comes after its state
+  bool tob_seen_ = false;
   std::uint64_t images_ = 0;
+  std::optional<std::uint64_t> last_image_seq_;
+  std::uint64_t image_seq_gaps_ = 0;  // images missing between received ones (header seq)
   std::uint64_t blob_sets_ = 0;
   std::deque<std::uint64_t> image_times_ns_;                      // arrivals of the last 2 s
   std::deque<std::pair<std::uint64_t, double>> loop_latency_ms_;  // (arrival, capture -> CORRECTION) of the last 60 s
