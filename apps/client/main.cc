@@ -58,6 +58,7 @@
 #include "hpt/pbvs_controller/pbvs_component.h"
 #include "hpt/psvs_grabber/psvs_grabber_component.h"
 #include "hpt/tob_tracker/tob_tracker_component.h"
+#include "operator_settings.h"
 #include "session_config.h"
 
 namespace {
@@ -169,10 +170,13 @@ struct Client {
   hpt::path_store::PathStoreComponent* store = nullptr;
   SessionWatch watch;
   std::unique_ptr<hpt::framework::Publisher<hpt::msg::ControllerSettings>> settings_pub;
+  // What the components report: an operator's value (hpt_console) survives the phase changes.
+  hpt::client::OperatorSettings operator_settings;
 
+  // The phase's `record`, the other fields as the components last reported them (the session
+  // file's values before their first report).
   void PublishSettings(bool record) {
     hpt::msg::ControllerSettings s;
-    s.header().stamp_ns(hpt::MonotonicNowNs());
     s.zcamera_offset_mm(cfg.pbvs.zcamera_offset_mm);
     s.offset_mm({cfg.pbvs.offset_mm.x(), cfg.pbvs.offset_mm.y(), cfg.pbvs.offset_mm.z()});
     s.offset_deg({cfg.pbvs.offset_deg.x(), cfg.pbvs.offset_deg.y(), cfg.pbvs.offset_deg.z()});
@@ -180,6 +184,8 @@ struct Client {
     s.record(record);
     s.record_of(cfg.path_store.recorder.record_of == hpt::path_store::PathOf::kP ? hpt::msg::kPathOfP : hpt::msg::kPathOfG);
     s.recording_delay_cycles(static_cast<std::uint32_t>(cfg.path_store.recorder.recording_delay_cycles));
+    s = operator_settings.Compose(s, record);
+    s.header().stamp_ns(hpt::MonotonicNowNs());
     (void)settings_pub->Publish(s);
   }
 
@@ -226,6 +232,7 @@ struct Client {
     executor.Add(std::move(t));
     executor.Add(std::move(b));
     executor.Add(std::move(s));
+    HPT_TRY(operator_settings.Open(*participant));
     return watch.Open(*participant, cfg.session.resume_error_mm);
   }
 };
