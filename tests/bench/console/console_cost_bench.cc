@@ -1,0 +1,53 @@
+// The console's cost to the chain: runs tests/bench/console/console_cost.mjs (one live demo run
+// with hpt_console and 0, 1, then 3 browser pages) and reports capture -> CORRECTION per phase,
+// the console's CPU and the image stream at a WebSocket client (docs/benchmarks.md).
+//   build/<dir>/bench/console_cost_bench                    (9 s per phase)
+//   HPT_CONSOLE_PHASE_S=20 build/<dir>/bench/console_cost_bench
+// Needs node, the npm test tools (tools/setup.sh --with-test-tools) and /usr/bin/chromium.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include "hpt/core/config.h"
+#include "hpt/testing/env.h"
+#include "hpt/testing/process.h"
+
+namespace {
+
+void BM_ConsoleCostToTheChain(benchmark::State& state) {
+  const char* phase = std::getenv("HPT_CONSOLE_PHASE_S");
+  const std::filesystem::path out = hpt::testing::BinaryDir() / "bench_output" / "console_cost";
+  const std::filesystem::path script = hpt::testing::SourceDir() / "tests" / "bench" / "console" / "console_cost.mjs";
+  std::filesystem::create_directories(out);
+  std::map<std::string, double> m;
+  for (auto _ : state) {
+    const auto r = hpt::testing::RunProcess({"/usr/bin/node", script.string(), hpt::testing::AppPath("demo"),
+                                             hpt::testing::AppPath("console"), out.string(), phase ? phase : "9"},
+                                            std::chrono::seconds(400));
+    if (r.exit_code != 0) {
+      state.SkipWithError(("console_cost.mjs failed (" + std::to_string(r.exit_code) + "): " +
+                           r.output.substr(r.output.size() > 2000 ? r.output.size() - 2000 : 0))
+                              .c_str());
+      return;
+    }
+    m = hpt::testing::ReadMetrics(out / "metrics.txt");
+  }
+  for (const char* n : {"0", "1", "3"}) {
+    const std::string k = std::string("browsers_") + n;
+    state.counters[k + "_corr_p99_ms"] = m[k + "_corr_p99_ms"];
+    state.counters[k + "_console_cpu_pct"] = m[k + "_console_cpu_pct"];
+    state.counters[k + "_link_lost"] = m[k + "_link_lost"];
+  }
+  state.counters["image_fps_1"] = m["browsers_1_image_fps"];
+  state.counters["image_p99_ms_1"] = m["browsers_1_image_latency_p99_ms"];
+  std::cout << "\n" << hpt::ReadTextFile(out / "console_cost.txt").value_or("(no table)") << std::flush;
+}
+BENCHMARK(BM_ConsoleCostToTheChain)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
