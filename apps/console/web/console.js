@@ -11,7 +11,11 @@ const state = {
   image: null, blobs: null, path: [], callId: 1, reqId: 1,
   reported: {},
   shown: [],                // times the page drew an image (the last 2 s)
+  controls: false,          // this page may set parameters and call services
+  refused: "",              // why the console refused this page ("" admitted)
 };
+// The session token hpt_console printed at start (its address carries it as ?token=...).
+const token = new URLSearchParams(location.search).get("token") || "";
 const $ = (id) => document.getElementById(id);
 
 function log(text, error) {
@@ -22,11 +26,21 @@ function log(text, error) {
 }
 
 function connect() {
-  const ws = new WebSocket(`ws://${location.host}/`, ["foxglove.websocket.v1"]);
+  const ws = new WebSocket(`ws://${location.host}/?token=${encodeURIComponent(token)}`, ["foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
   state.ws = ws;
   ws.onopen = () => { $("link").textContent = "connected"; };
-  ws.onclose = () => { $("link").textContent = "disconnected, retrying"; setTimeout(connect, 1000); };
+  ws.onclose = (ev) => {
+    showControl(false, "");
+    if (ev.code === 1008) {  // refused (the session token): retrying would not help
+      state.refused = ev.reason || "refused by the console";
+      $("link").textContent = `refused: ${state.refused}`;
+      $("link").className = "refused";
+      return;
+    }
+    $("link").textContent = "disconnected, retrying";
+    setTimeout(connect, 1000);
+  };
   ws.onmessage = (ev) => (typeof ev.data === "string" ? onJson(JSON.parse(ev.data)) : onBinary(ev.data));
 }
 
@@ -61,6 +75,7 @@ function onJson(m) {
       for (const p of m.parameters) showReported(p.name, p.value);
       break;
     case "status":
+      if (m.id === "hpt.control") showControl(m.level === 0, m.message);
       log(m.message, m.level >= 2);
       break;
     case "serviceCallFailure":
@@ -119,20 +134,42 @@ function drawImage() {
   }
   const b = state.blobs;
   if (!b) return;
-  g.lineWidth = 2; g.strokeStyle = "#2e4"; g.font = "14px sans-serif";
+  const css = (c) => `rgba(${Math.round(c.r * 255)},${Math.round(c.g * 255)},${Math.round(c.b * 255)},${c.a})`;
+  g.lineWidth = 2; g.font = "14px sans-serif";
   for (const circle of b.circles) {
+    g.strokeStyle = css(circle.outline_color);
     g.beginPath();
     g.arc(circle.position.x, circle.position.y, circle.diameter / 2, 0, 2 * Math.PI);
     g.stroke();
   }
+  for (const p of b.points || []) {  // LINE_LIST (type 4): the desired point D's crosses
+    g.strokeStyle = css(p.outline_color);
+    g.beginPath();
+    for (let i = 0; i + 1 < p.points.length; i += 2) {
+      g.moveTo(p.points[i].x, p.points[i].y); g.lineTo(p.points[i + 1].x, p.points[i + 1].y);
+    }
+    g.stroke();
+  }
   for (const t of b.texts) {
     g.fillStyle = "rgba(0,0,0,0.6)";
-    g.fillRect(t.position.x, t.position.y - 12, 24, 15);
-    g.fillStyle = "#ff4";
+    g.fillRect(t.position.x, t.position.y - 12, 8 * t.text.length + 4, 15);
+    g.fillStyle = css(t.text_color);
     g.fillText(t.text, t.position.x + 2, t.position.y);
   }
   $("blob-count").textContent = b.circles.length;
-  $("blob-labels").textContent = b.texts.map((t) => t.text).sort().join(" ");
+  $("blob-labels").textContent = b.texts.map((t) => t.text).filter((x) => !x.startsWith("D-")).sort().join(" ");
+  $("desired").textContent = b.texts.some((t) => t.text.startsWith("D-")) ? "drawn" : "-";
+}
+
+// Control: one page at a time sets and calls services; the others watch (read-only).
+function showControl(controls, message) {
+  state.controls = controls;
+  const el = $("control");
+  el.textContent = controls ? "in control" : (message ? "read-only" : "");
+  el.title = message;
+  el.className = controls ? "control" : "read-only";
+  for (const x of document.querySelectorAll("[data-param], #start, #stop, #save")) x.disabled = !controls;
+  $("take").hidden = controls || !message;
 }
 
 function fmt(x, d = 2) { return typeof x === "number" ? x.toFixed(d) : String(x); }
@@ -153,6 +190,7 @@ function showState(s) {
   $("shown-fps").textContent = state.shown.length < 2 ? "0.0" :
     fmt((state.shown.length - 1) / ((state.shown.at(-1) - state.shown[0]) / 1000), 1);
   $("dropped").textContent = s.dropped_images;
+  $("gaps").textContent = s.image_seq_gaps;
   $("points").textContent = s.path_points;
   if (s.loop_latency_ms) { $("lat50").textContent = fmt(s.loop_latency_ms.p50); $("lat99").textContent = fmt(s.loop_latency_ms.p99); }
   if (s.tob) {
@@ -228,6 +266,7 @@ function callService(name, request = {}) {
 $("start").onclick = () => callService("recording/start");
 $("stop").onclick = () => callService("recording/stop");
 $("save").onclick = () => callService("path/save");
+$("take").onclick = () => callService("console/take_control");
 
 drawPath();
 connect();
