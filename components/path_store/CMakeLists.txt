@@ -1,6 +1,6 @@
 # The path store's algorithms (recording, path files, playback, error statistics; no DDS).
 hpt_add_library(NAME path_store
-  SOURCES src/path.cc src/path_recorder.cc src/path_player.cc src/path_errors.cc
+  SOURCES src/path.cc src/path_recorder.cc src/path_player.cc src/path_errors.cc src/uncertainty.cc
   PUBLIC_DEPS hpt::core)
 # The path file readers again, instrumented for libFuzzer (tests/fuzz/CMakeLists.txt:
 # fuzz_path_files).

@@ -267,6 +267,9 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
           s.X_W_P = est.X_W_P;
           s.sources_seen = est.sources_seen;
           s.position_only = m.position_only;
+          s.cov_G_W = path_store::FrameCovarianceInW((est.X_W_F * X_F_C).linear(), est.position_cov_C_mm2,
+                                                     est.angle_cov_C_rad2);
+          s.p_W_F_mm = est.X_W_F.translation();
           sample = s;
         }
       }
@@ -373,6 +376,9 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     for (const auto& p : result.path.points) taught.push_back(p.w);
     auto table = path_store::ComputeErrors(taught, result.truth);
     if (table) result.taught_errors = *table;
+    if (auto z = path_store::ComputeErrorOverSigma(result.path.points, result.truth); z && z->count > 0) {
+      result.taught_error_over_sigma = *z;
+    }
   }
 
   // Playback of the taught path with the torch.

@@ -168,6 +168,7 @@ std::string FormatReport(const LockstepConfig& config, const LockstepResult& r) 
   if (r.taught_errors) {
     s += path_store::FormatErrorTable(*r.taught_errors, "Taught vs true (mm, deg), this run", frame, 4) + "\n";
   }
+  if (r.taught_error_over_sigma) s += "Taught vs true, " + path_store::FormatErrorOverSigma(*r.taught_error_over_sigma) + "\n\n";
   if (const auto paper = PaperTable(config.name)) {
     const char* cap = config.name == "stationary" ? "Paper, Table 1 (stationary TOB)" : "Paper, Table 2 (circular path; no SD published, shown as 0)";
     s += path_store::FormatErrorTable(*paper, cap, "G", 4) + "\n";

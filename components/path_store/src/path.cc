@@ -6,13 +6,23 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "hpt/core/config.h"
+#include "hpt/core/pose.h"
 
 namespace hpt::path_store {
 namespace {
 
 constexpr std::array<const char*, 6> kStateNames = {"x_mm", "y_mm", "z_mm", "yaw_deg", "pitch_deg", "roll_deg"};
+
+// A covariance field: 7 significant digits (a sigma of 0.0057 deg keeps its precision).
+void AppendSignificant(std::string* out, double v) {
+  char buf[32];
+  const int n = std::snprintf(buf, sizeof(buf), "%.7g", v);
+  out->append(buf, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof(buf)) - 1)));
+}
 
 void AppendFixed(std::string* out, double v) {
   // The largest double in %.6f is 309 digits, a sign, a point and 6 decimals.
@@ -196,6 +206,70 @@ void AssignSegments(Path* path) {
   }
 }
 
+namespace {
+
+// The covariance as the files write it: six sigmas (mm, deg) and the 15 correlations of the
+// upper triangle, row by row.
+std::array<double, 21> CovarianceFields(const Matrix6d& cov) {
+  std::array<double, 21> f{};
+  const Eigen::Matrix<double, 6, 1> sd = SigmasMmDeg(cov);
+  for (int i = 0; i < 6; ++i) f[static_cast<std::size_t>(i)] = sd[i];
+  std::size_t k = 6;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = i + 1; j < 6; ++j) {
+      const double d = std::sqrt(cov(i, i) * cov(j, j));
+      f[k++] = d > 0.0 ? std::clamp(cov(i, j) / d, -1.0, 1.0) : 0.0;
+    }
+  }
+  return f;
+}
+
+// The covariance (mm, rad) from the files' 21 fields.
+Matrix6d CovarianceFromFields(const std::array<double, 21>& f) {
+  Eigen::Matrix<double, 6, 1> sd;
+  for (int i = 0; i < 6; ++i) sd[i] = f[static_cast<std::size_t>(i)] * (i < 3 ? 1.0 : DegToRad(1.0));
+  Matrix6d cov = Matrix6d::Zero();
+  for (int i = 0; i < 6; ++i) cov(i, i) = sd[i] * sd[i];
+  std::size_t k = 6;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = i + 1; j < 6; ++j) cov(i, j) = cov(j, i) = f[k++] * sd[i] * sd[j];
+  }
+  return cov;
+}
+
+// The names of the 21 covariance fields, as kCsvHeader has them.
+const char* CovarianceFieldName(std::size_t k) {
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> n;
+    std::string_view rest = kCsvHeader.substr(kCsvHeaderV2.size() + 1);
+    while (!rest.empty()) {
+      const auto comma = rest.find(',');
+      n.emplace_back(rest.substr(0, comma));
+      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+    }
+    return n;
+  }();
+  return kNames[k].c_str();
+}
+
+// Parses the 21 covariance fields of one line.
+template <typename Fields>
+Expected<Matrix6d> ParseCovariance(const Fields& fields, std::size_t first, std::string_view source, std::size_t line) {
+  std::array<double, 21> f{};
+  for (std::size_t k = 0; k < 21; ++k) {
+    const char* name = CovarianceFieldName(k);
+    HPT_ASSIGN_OR_RETURN(f[k], ParseDouble(fields[first + k], source, line, name));
+    const bool ok = k < 6 ? f[k] >= 0.0 : std::abs(f[k]) <= 1.0;
+    if (!ok) {
+      return LineError(source, line, std::string(name) + ": " + Quoted(fields[first + k]) +
+                                         (k < 6 ? " is negative" : " is outside [-1, 1]"));
+    }
+  }
+  return CovarianceFromFields(f);
+}
+
+}  // namespace
+
 std::string FormatPathText(const Path& path) {
   std::string out;
   out.reserve(path.points.size() * 80);
@@ -218,6 +292,14 @@ std::string FormatPathText(const Path& path) {
       AppendFixed(&out, a[i]);
     }
     out += '\n';
+    if (!path.points[k].cov.isZero(0.0)) {
+      out += "# cov";
+      for (double v : CovarianceFields(path.points[k].cov)) {
+        out += ' ';
+        AppendSignificant(&out, v);
+      }
+      out += '\n';
+    }
   }
   EmitBreaksAt(path, std::numeric_limits<int>::max(), &next, emit);
   return out;
@@ -255,6 +337,10 @@ std::string FormatPathCsv(const Path& path) {
     out += std::to_string(p.frames_used);
     out += ',';
     out += std::to_string(segment);
+    for (double v : CovarianceFields(p.cov)) {
+      out += ',';
+      AppendSignificant(&out, v);
+    }
     out += '\n';
   }
   EmitBreaksAt(path, std::numeric_limits<int>::max(), &next, emit);
@@ -280,6 +366,13 @@ Expected<Path> ParsePathText(std::string_view text, std::string_view source) {
       } else if (!f.empty() && f[0] == "origin_ns") {
         if (f.size() != 2) return LineError(source, ln + 1, "expected '# origin_ns <integer>'");
         HPT_ASSIGN_OR_RETURN(path.origin_ns, ParseNs(f[1], source, ln + 1));
+      } else if (!f.empty() && f[0] == "cov") {
+        if (f.size() != 22) {
+          return LineError(source, ln + 1, "expected '# cov' and 21 numbers (6 sigmas, 15 correlations), got " +
+                                               std::to_string(f.size() - 1));
+        }
+        if (path.points.empty()) return LineError(source, ln + 1, "'# cov' before the first vector");
+        HPT_ASSIGN_OR_RETURN(path.points.back().cov, ParseCovariance(f, 1, source, ln + 1));
       }
       continue;  // any other '#' line is a comment
     }
@@ -305,12 +398,14 @@ Expected<Path> ParsePathText(std::string_view text, std::string_view source) {
 Expected<Path> ParsePathCsv(std::string_view text, std::string_view source) {
   const auto lines = Lines(text);
   const bool v1 = !lines.empty() && lines[0] == kCsvHeaderV1;
-  if (lines.empty() || (lines[0] != kCsvHeader && !v1)) {
+  const bool v2 = !lines.empty() && lines[0] == kCsvHeaderV2;
+  if (lines.empty() || (lines[0] != kCsvHeader && !v1 && !v2)) {
     return LineError(source, 1,
                      "header " + Quoted(lines.empty() ? std::string_view() : lines[0]) + " is not " +
-                         Quoted(kCsvHeader) + " (or the older " + Quoted(kCsvHeaderV1) + ")");
+                         Quoted(kCsvHeader) + " (or an older one, " + Quoted(kCsvHeaderV2) + " or " +
+                         Quoted(kCsvHeaderV1) + ")");
   }
-  const std::size_t columns = v1 ? 10 : 11;
+  const std::size_t columns = v1 ? 10 : v2 ? 11 : 32;
   Path path;
   int segment_now = 0;  // the breaks between points so far
   for (std::size_t ln = 1; ln < lines.size(); ++ln) {
@@ -351,6 +446,9 @@ Expected<Path> ParsePathCsv(std::string_view text, std::string_view source) {
     p.w = StateVector::FromArray(a);
     HPT_ASSIGN_OR_RETURN(p.sources_seen, ParseInt(f[8], source, ln + 1, "sources_seen", 0, 3));
     HPT_ASSIGN_OR_RETURN(p.frames_used, ParseInt(f[9], source, ln + 1, "frames_used", 0, 1 << 30));
+    if (columns == 32) {
+      HPT_ASSIGN_OR_RETURN(p.cov, ParseCovariance(f, 11, source, ln + 1));
+    }
     path.points.push_back(p);
     if (!v1) {
       HPT_ASSIGN_OR_RETURN(const int segment, ParseInt(f[10], source, ln + 1, "segment", 0, 1 << 30));

@@ -66,4 +66,34 @@ std::string FormatErrorTable(const ErrorTable& table, std::string_view caption, 
   return out;
 }
 
+Expected<ErrorOverSigma> ComputeErrorOverSigma(const std::vector<PathPoint>& taught, const std::vector<StateVector>& truth) {
+  if (taught.size() != truth.size()) {
+    return MakeError(ErrorCode::kInvalidArgument, "error / sigma: " + std::to_string(taught.size()) + " taught vectors but " +
+                                                      std::to_string(truth.size()) + " true ones");
+  }
+  ErrorOverSigma out;
+  std::array<double, 6> sum{};
+  for (std::size_t k = 0; k < taught.size(); ++k) {
+    const Matrix6d& cov = taught[k].cov;
+    if (cov.isZero(0.0)) continue;
+    const Pose X = ToPose(taught[k].w), T = ToPose(truth[k]);
+    Eigen::Matrix<double, 6, 1> e;
+    e << T.translation() - X.translation(), RotationLog(T.linear() * X.linear().transpose());
+    for (int i = 0; i < 6; ++i) {
+      if (cov(i, i) <= 0.0) continue;
+      sum[static_cast<std::size_t>(i)] += e[i] * e[i] / cov(i, i);
+    }
+    ++out.count;
+  }
+  for (std::size_t i = 0; i < 6; ++i) out.rms[i] = out.count > 0 ? std::sqrt(sum[i] / out.count) : 0.0;
+  return out;
+}
+
+std::string FormatErrorOverSigma(const ErrorOverSigma& e) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "error / sigma RMS (%d vectors): x %.2f y %.2f z %.2f rx %.2f ry %.2f rz %.2f", e.count,
+                e.rms[0], e.rms[1], e.rms[2], e.rms[3], e.rms[4], e.rms[5]);
+  return buf;
+}
+
 }  // namespace hpt::path_store

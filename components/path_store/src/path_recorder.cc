@@ -51,6 +51,7 @@ Status PathRecorderConfig::Validate() const {
   p.Check(tob_lost_break_cycles >= 1, "tob_lost_break_cycles", ValueToString(tob_lost_break_cycles) + " must be >= 1");
   p.Check(reach_limit_break_cycles >= 1, "reach_limit_break_cycles",
           ValueToString(reach_limit_break_cycles) + " must be >= 1");
+  p.Merge("uncertainty", uncertainty.Validate());
   return p.ToStatus("path recorder config");
 }
 
@@ -237,6 +238,36 @@ std::optional<PathPoint> PathRecorder::AddCycle(TimeNs now_ns, const std::option
   return p ? p : closed;
 }
 
+Matrix6d PathRecorder::VectorCovariance(const std::vector<const TobSample*>& use, const std::vector<int>& kept,
+                                        const Pose& X) const {
+  const bool of_tip = config_.record_of == PathOf::kP;
+  std::vector<Matrix6d> covs;
+  std::vector<Eigen::Vector3d> positions;
+  Eigen::Vector3d p_F = Eigen::Vector3d::Zero();
+  for (int i : kept) {
+    const TobSample& s = *use[static_cast<std::size_t>(i)];
+    if (s.cov_G_W.isZero(0.0)) return Matrix6d::Zero();  // one frame unknown: the vector's too
+    const Pose& at = of_tip ? s.X_W_P : s.X_W_G;
+    covs.push_back(of_tip ? MoveCovarianceTo(s.cov_G_W, s.X_W_G.translation(), s.X_W_P.translation()) : s.cov_G_W);
+    positions.push_back(at.translation());
+    p_F += s.p_W_F_mm;
+  }
+  p_F /= static_cast<double>(kept.size());
+  // The vector's velocity over its window: from its first to its last frame kept.
+  Eigen::Vector3d v = Eigen::Vector3d::Zero(), w = Eigen::Vector3d::Zero();
+  const TobSample& a = *use[static_cast<std::size_t>(kept.front())];
+  const TobSample& b = *use[static_cast<std::size_t>(kept.back())];
+  if (b.stamp_ns > a.stamp_ns) {
+    const double dt = NsToSeconds(b.stamp_ns - a.stamp_ns);
+    const Pose& pa = of_tip ? a.X_W_P : a.X_W_G;
+    const Pose& pb = of_tip ? b.X_W_P : b.X_W_G;
+    v = (pb.translation() - pa.translation()) / dt;
+    w = RotationLog(pb.linear() * pa.linear().transpose()) / dt;
+  }
+  return WindowMeanCovariance(covs, positions, config_.uncertainty) +
+         SharedCovariance(X.translation(), p_F, of_tip, v, w, config_.uncertainty);
+}
+
 std::optional<PathPoint> PathRecorder::CloseWindow() {
   // Usable frames: full-pose ones; position-only ones only for G, when allowed and when the
   // window has no full frame.
@@ -275,6 +306,7 @@ std::optional<PathPoint> PathRecorder::CloseWindow() {
   p.w = ToStateVector(X);
   p.sources_seen = fewest;
   p.frames_used = static_cast<int>(kept.size());
+  if (!position_only) p.cov = VectorCovariance(use, kept, X);
   path_.points.push_back(p);
   return p;
 }

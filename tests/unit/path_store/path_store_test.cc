@@ -166,7 +166,9 @@ TEST(PathFileTest, BreaksAndSegmentsRoundTripThroughBothFormats) {
   EXPECT_NE(text.find("\n# break reach_limit 2.900000 3.100000\n"), std::string::npos) << text;
   EXPECT_NE(text.find("\n# break end 3.300000 3.300000\n"), std::string::npos) << text;
   const std::string table = FormatPathCsv(p);
-  EXPECT_NE(table.find(",2,9,0\n#break,link_lost,0.500000,2.750000\n2,"), std::string::npos) << table;
+  // (the row of vector 1 ends with its segment and its unknown covariance, all zero)
+  EXPECT_NE(table.find(",2,9,0,"), std::string::npos) << table;
+  EXPECT_NE(table.find(",0\n#break,link_lost,0.500000,2.750000\n2,"), std::string::npos) << table;
   // Without breaks or origin the text file is the paper's plain list.
   EXPECT_EQ(FormatPathText(SamplePath()).find('#'), std::string::npos);
 }
@@ -196,7 +198,7 @@ TEST(PathFileTest, OldSingleListFilesStillReadAsOneSegment) {
 }
 
 TEST(PathFileTest, MalformedBreaksNameTheFileLineFieldAndValue) {
-  const std::string header = std::string(kCsvHeader) + "\n";
+  const std::string header = std::string(kCsvHeaderV2) + "\n";
   const std::string good = "0,0.1,1,2,3,4,5,6,3,10,0\n";
   struct Case {
     std::string text;

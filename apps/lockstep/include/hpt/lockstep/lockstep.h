@@ -140,6 +140,8 @@ struct LockstepResult {
   std::vector<StateVector> played;     ///< the tool pose reached at each path point in playback
   std::vector<double> played_time_s;   ///< playback time of each played point
   std::optional<path_store::ErrorTable> taught_errors;  ///< taught vs truth
+  /// taught vs truth against each vector's reported covariance
+  std::optional<path_store::ErrorOverSigma> taught_error_over_sigma;
   std::optional<path_store::ErrorTable> played_errors;  ///< played back vs taught
   int cycles = 0;                ///< robot cycles of teaching
   int frames = 0;                ///< images processed

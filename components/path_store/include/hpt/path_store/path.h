@@ -17,19 +17,27 @@
 /// numpy.loadtxt) skip as comments:
 ///     # origin_ns <integer ns>                  (first line, when the origin is known)
 ///     # break <reason> <start_time_s> <end_time_s>   (where the gap lies, between the vectors)
+///     # cov <6 sigmas> <15 correlations>       (after a vector whose covariance is known: the
+///                                               CSV's sd_* and rho_* columns, space separated)
 /// reason one of link_lost, tob_lost, operator_stop, end, reach_limit; times "%.6f" s from the
 /// origin. Reading accepts any run of spaces or tabs between fields, a trailing '\r', skips empty
 /// lines and other '#' lines; a file without '#' lines (the old single-list file) is one segment.
 /// Times, sources and frame counts of the vectors are unknown there (0).
 ///
 /// CSV: a header line, then one row per vector, comma separated, no quoting:
-///     index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment
+///     index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment,
+///     sd_x_mm,sd_y_mm,sd_z_mm,sd_rx_deg,sd_ry_deg,sd_rz_deg,rho_x_y,...,rho_ry_rz
 /// index an integer >= 0; time_s "%.6f" seconds from the origin; the six state components "%.6f";
 /// sources_seen an integer in [0, 3]; frames_used an integer >= 0; segment an integer >= 0 (0, 1,
-/// ... in order). Breaks and the origin are '#' rows where they lie (pandas: comment='#'):
+/// ... in order). The vector's covariance (PathPoint::cov, uncertainty.h) follows as the 1-sigma
+/// of its position (mm, W's axes) and of its rotation error about W's x, y, z (deg), then the 15
+/// correlation coefficients of those six, in the order of kCsvHeader ("%.7g"; sd >= 0, rho in
+/// [-1, 1]); all zero: unknown. Breaks and the origin are '#' rows where they lie (pandas:
+/// comment='#'):
 ///     #origin_ns,<integer ns>
 ///     #break,<reason>,<start_time_s>,<end_time_s>
-/// The old header without `segment` (kCsvHeaderV1, one segment, no '#' rows) still reads.
+/// The header without the covariance (kCsvHeaderV2) and the old one without `segment`
+/// (kCsvHeaderV1, one segment, no '#' rows) still read, with unknown covariances.
 ///
 /// Both are written atomically (WriteFileAtomically: a reader never sees half a file). Read
 /// errors are kProtocolError naming the file, the line number, the field and the bad value
@@ -50,6 +58,7 @@
 #include "hpt/core/config.h"
 #include "hpt/core/state_vector.h"
 #include "hpt/core/time.h"
+#include "hpt/path_store/uncertainty.h"
 
 namespace hpt::path_store {
 
@@ -67,6 +76,9 @@ struct PathPoint {
   int sources_seen = 0;   ///< Fewest sources seen among the frames used (0..3).
   int frames_used = 0;    ///< Frames combined into this vector.
   int segment = 0;        ///< The segment it belongs to: the number of breaks before it.
+  /// Covariance of the vector: [position mm; rotation error rad] in W (uncertainty.h); zero:
+  /// unknown (a file without the columns, a frame without a covariance).
+  Matrix6d cov = Matrix6d::Zero();
   /// Stamp of the last cycle of its window (the stamping host's monotonic clock, ns), as the
   /// recorder saw it; not in the files (0 when read from one).
   TimeNs last_cycle_ns = 0;
@@ -125,6 +137,12 @@ inline constexpr double kMaxAngleDeg = 360.0;
 
 /// The CSV header line (without line end).
 inline constexpr std::string_view kCsvHeader =
+    "index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment,"
+    "sd_x_mm,sd_y_mm,sd_z_mm,sd_rx_deg,sd_ry_deg,sd_rz_deg,"
+    "rho_x_y,rho_x_z,rho_x_rx,rho_x_ry,rho_x_rz,rho_y_z,rho_y_rx,rho_y_ry,rho_y_rz,"
+    "rho_z_rx,rho_z_ry,rho_z_rz,rho_rx_ry,rho_rx_rz,rho_ry_rz";
+/// The header before the covariance columns (still read: no covariance).
+inline constexpr std::string_view kCsvHeaderV2 =
     "index,time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,sources_seen,frames_used,segment";
 /// The header of the old single-segment CSV (still read).
 inline constexpr std::string_view kCsvHeaderV1 =

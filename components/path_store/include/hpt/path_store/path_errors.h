@@ -15,6 +15,7 @@
 
 #include "hpt/core/expected.h"
 #include "hpt/core/state_vector.h"
+#include "hpt/path_store/path.h"
 
 namespace hpt::path_store {
 
@@ -41,5 +42,19 @@ Expected<ErrorTable> ComputeErrors(const std::vector<StateVector>& taught, const
 /// `decimals` digits after the point; the caption line above it when not empty.
 std::string FormatErrorTable(const ErrorTable& table, std::string_view caption, std::string_view frame = "G",
                              int decimals = 4);
+
+/// How the taught vectors' errors compare with their reported uncertainty: per component of
+/// the error (position x, y, z in W, mm; rotation error about W's x, y, z, the rotation vector
+/// of R_true R_taught^T), the RMS over the vectors of error / sigma (sigma from PathPoint::cov).
+/// Near 1: the covariance is honest; below: too cautious; above: overconfident.
+struct ErrorOverSigma {
+  std::array<double, 6> rms{};  ///< x, y, z, rx, ry, rz
+  int count = 0;                ///< vectors with a known covariance
+};
+/// Over the points with a covariance; `truth` holds one state per point of `taught` (same order).
+/// kInvalidArgument when the sizes differ; count 0 when no point has a covariance.
+Expected<ErrorOverSigma> ComputeErrorOverSigma(const std::vector<PathPoint>& taught, const std::vector<StateVector>& truth);
+/// One line: "error / sigma RMS (N vectors): x 0.98 y 1.02 z 1.10 rx ... ry ... rz ...".
+std::string FormatErrorOverSigma(const ErrorOverSigma& e);
 
 }  // namespace hpt::path_store

@@ -47,6 +47,7 @@
 #include "hpt/core/pose.h"
 #include "hpt/core/time.h"
 #include "hpt/path_store/path.h"
+#include "hpt/path_store/uncertainty.h"
 
 namespace hpt::path_store {
 
@@ -85,6 +86,8 @@ struct PathRecorderConfig {
   /// (reach_limit), >= 1. A single clamped step is no break; five in a row (0.14 s) is an arm
   /// that cannot follow the operator.
   int reach_limit_break_cycles = 5;
+  /// How each vector's covariance is made from its frames' (uncertainty.h).
+  UncertaintyConfig uncertainty;
 
   template <typename A>
   void Serialize(A* a) {
@@ -98,6 +101,7 @@ struct PathRecorderConfig {
     a->Visit("max_cycle_gap_ms", &max_cycle_gap_ms);
     a->Visit("tob_lost_break_cycles", &tob_lost_break_cycles);
     a->Visit("reach_limit_break_cycles", &reach_limit_break_cycles);
+    a->Visit("uncertainty", &uncertainty);
   }
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
@@ -110,6 +114,12 @@ struct TobSample {
   Pose X_W_P = Pose::Identity();   ///< The driver tip in W (eq. 9).
   int sources_seen = 3;            ///< 0..3.
   bool position_only = false;      ///< One or two sources: only the position is meaningful.
+  /// Covariance of G's pose in W from this image (uncertainty.h, steps 1-2 make P's from it);
+  /// zero: unknown, and the vector it enters gets none.
+  Matrix6d cov_G_W = Matrix6d::Zero();
+  /// The flange's position in W when the image was captured (the lever of the arm's
+  /// repeatability), mm.
+  Eigen::Vector3d p_W_F_mm = Eigen::Vector3d::Zero();
 };
 
 /// Records a path. Built only through Create(). Not thread-safe.
@@ -159,6 +169,9 @@ class PathRecorder {
  private:
   explicit PathRecorder(const PathRecorderConfig& config);
   std::optional<PathPoint> CloseWindow();
+  // The covariance of the vector X combined from the frames `kept` of `use` (uncertainty.h);
+  // zero when a frame has none.
+  Matrix6d VectorCovariance(const std::vector<const TobSample*>& use, const std::vector<int>& kept, const Pose& X) const;
   bool Usable(const std::optional<TobSample>& sample) const;
   // Opens a break at `start_ns` (closing the window so far); returns the vector it closed, if any.
   std::optional<PathPoint> OpenBreak(BreakReason reason, TimeNs start_ns);
