@@ -4,7 +4,7 @@ hpt_add_library(NAME path_store
   PUBLIC_DEPS hpt::core)
 # The path file readers again, instrumented for libFuzzer (tests/fuzz/CMakeLists.txt:
 # fuzz_path_files).
-hpt_add_fuzzable(NAME path_files SOURCES src/path.cc PUBLIC_DEPS hpt::core)
+hpt_add_fuzzable(NAME path_files SOURCES src/path.cc src/uncertainty.cc PUBLIC_DEPS hpt::core)
 # Its DDS shell.
 hpt_add_component(NAME path_store_component
   SOURCES src/path_store_component.cc
