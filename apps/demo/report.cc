@@ -127,6 +127,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   // a vector whose path point or truth was not seen is left out of the comparison (and counted).
   std::vector<StateVector> truth_of_taught;
   std::vector<StateVector> taught_with_truth;
+  std::vector<path_store::PathPoint> points_with_truth;
   std::vector<double> arc_with_truth;
   for (std::size_t k = 0; k < taught.points.size(); ++k) {
     const auto& p = taught.points[k];
@@ -143,6 +144,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     }
     if (poses.empty() || static_cast<std::ptrdiff_t>(poses.size()) != n) continue;
     truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
+    points_with_truth.push_back(p);
     taught_with_truth.push_back(r.taught[k]);
     arc_with_truth.push_back(r.taught_arc_mm[k]);
   }
@@ -154,6 +156,9 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       r.truth = truth_of_taught;
       r.taught_with_truth = taught_with_truth;
       r.truth_arc_mm = arc_with_truth;
+    }
+    if (auto z = path_store::ComputeErrorOverSigma(points_with_truth, truth_of_taught); z && z->count > 0) {
+      r.error_over_sigma = *z;
     }
   }
   for (const auto& sp : d.set_points) {
@@ -492,6 +497,10 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     }
   };
   m.precision(9);
+  if (r.error_over_sigma) {
+    static constexpr const char* kAxes[] = {"x", "y", "z", "rx", "ry", "rz"};
+    for (std::size_t i = 0; i < 6; ++i) m << "error_over_sigma_" << kAxes[i] << " " << r.error_over_sigma->rms[i] << "\n";
+  }
   m << "taught_points " << r.taught_points << "\n"
     << "points_with_three_sources " << r.points_with_three_sources << "\n"
     << "path_of_g " << (r.of == path_store::PathOf::kG ? 1 : 0) << "\n"
@@ -556,6 +565,7 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                   short_name.c_str(), short_name.c_str(), a[0].mae, a[1].mae, a[2].mae, a[0].max_e, a[1].max_e, a[2].max_e, a[3].mae, a[4].mae, a[5].mae);
     s << buf;
   }
+  if (r.error_over_sigma) s << "taught vs true, " << path_store::FormatErrorOverSigma(*r.error_over_sigma) << "\n";
   if (r.have_playback) {
     std::snprintf(buf, sizeof(buf),
                   "played back vs taught: position deviation RMS %.3f mm, max %.3f mm; set points: %zu weld, %zu transit, "

@@ -70,6 +70,8 @@ struct DemoReport {
   std::size_t taught_points = 0;
   std::size_t points_with_three_sources = 0;
   path_store::ErrorTable taught_vs_truth;
+  /// Taught vs true against each vector's reported covariance (when the vectors carry one).
+  std::optional<path_store::ErrorOverSigma> error_over_sigma;
   bool have_truth = false;
   path_store::ErrorTable played_vs_taught;
   bool have_playback = false;

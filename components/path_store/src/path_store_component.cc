@@ -120,6 +120,10 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
     t.X_W_P = PoseFromMsg(s.w_p());
     t.sources_seen = static_cast<int>(s.sources_seen());
     t.position_only = s.status() != msg::kTobFull;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) t.cov_G_W(i, j) = s.cov_g_w()[static_cast<std::size_t>(6 * i + j)];
+    }
+    t.p_W_F_mm = PoseFromMsg(s.w_f()).translation();
     sample = t;
   }
   (void)recorder_->AddCycle(s.header().stamp_ns(), sample);
@@ -189,6 +193,9 @@ void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
     m.frames_used(static_cast<std::uint32_t>(p.frames_used));
     m.w(ToMsg(p.w));
     m.segment(static_cast<std::uint32_t>(p.segment));
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) m.cov_w()[static_cast<std::size_t>(6 * i + j)] = p.cov(i, j);
+    }
     (void)point_pub_->Publish(m);
   }
   PublishChangedBreaks(stamp_ns);

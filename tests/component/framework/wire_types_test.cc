@@ -65,6 +65,7 @@ class Filler {
   void Fill(msg::TobState& m) {
     Fill(m.header()); m.status() = U(); m.sources_seen() = U(); m.source_mask() = U();
     Fill(m.c_g()); Fill(m.w_g()); Fill(m.w_p()); Fill(m.w_f()); Fill(m.position_sigma_mm());
+    Fill(m.cov_g_w());
   }
   void Fill(msg::RobotState& m) {
     Fill(m.header()); m.cycle() = U(); m.flags() = U(); m.missed_cycles() = U(); m.total_missed() = U();
@@ -80,7 +81,7 @@ class Filler {
   }
   void Fill(msg::PathPoint& m) {
     Fill(m.header()); m.index() = U(); m.of() = U(); m.sources_seen() = U(); m.frames_used() = U(); Fill(m.w());
-    m.segment() = U();
+    m.segment() = U(); Fill(m.cov_w());
   }
   void Fill(msg::PathBreak& m) {
     Fill(m.header()); m.number() = U(); m.before_index() = U(); m.reason() = U(); m.open() = B();
