@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/blob_extractor/centroids.h"
 #include "hpt/cli/command_line.h"
 #include "hpt/core/config.h"
 #include "hpt/core/state_vector.h"
@@ -186,13 +187,10 @@ int main(int argc, char** argv) {
                                               static_cast<int>(frame.image.step[0])};
     if (auto s = (*extractor)->Extract(view, &blobs); !s) return Fail(3, frame.origin + ": " + s.error().ToString());
     std::vector<hpt::triangulator::BlobCentroid> centroids;
-    for (int i = 0; i < blobs.count; ++i) {
-      const auto& b = blobs.blobs[static_cast<std::size_t>(i)];
-      centroids.push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-    }
+    hpt::blob_extractor::ToCentroids(blobs, &centroids);
     const auto points = tri->Process(centroids);
     std::vector<hpt::tob_tracker::PointObservation> obs;
-    for (const auto& p : points.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified});
+    for (const auto& p : points.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified, p.sigma_scale});
     const auto est = tracker->Process(frame.stamp_ns, obs);
     const char* status = est.status == hpt::tob_tracker::TobStatus::kFull           ? "full"
                          : est.status == hpt::tob_tracker::TobStatus::kPositionOnly ? "position_only"

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/blob_extractor/centroids.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
 
@@ -34,16 +35,13 @@ inline std::vector<tob_tracker::PointObservation> ObservePoints(blob_extractor::
                                                                 std::vector<triangulator::BlobCentroid>* centroids) {
   std::vector<tob_tracker::PointObservation> points;
   if (!extractor.Extract(view, blobs).has_value()) return points;
-  centroids->clear();
-  for (int i = 0; i < blobs->count; ++i) {
-    const auto& b = blobs->blobs[static_cast<std::size_t>(i)];
-    centroids->push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-  }
+  blob_extractor::ToCentroids(*blobs, centroids);
   for (const auto& sp : tri.Process(*centroids).points) {
     tob_tracker::PointObservation o;
     o.p_C_mm = sp.p_C_mm;
     o.cov_mm2 = sp.cov_mm2;
     o.rectified = sp.rectified;
+    o.sigma_scale = sp.sigma_scale;
     points.push_back(o);
   }
   return points;

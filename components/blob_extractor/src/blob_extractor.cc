@@ -15,6 +15,8 @@ namespace {
 // Grey value after the optional inversion.
 inline int Grey(std::uint8_t g, bool invert) { return invert ? 255 - g : g; }
 
+constexpr double kPi = 3.14159265358979323846;
+
 }  // namespace
 
 Expected<std::unique_ptr<BlobExtractor>> BlobExtractor::Create(const BlobExtractorConfig& config) {
@@ -29,7 +31,8 @@ BlobExtractor::BlobExtractor(const BlobExtractorConfig& config)
       // With inversion "on" means 255 - g >= T, i.e. g <= 255 - T.
       on_level_(static_cast<std::uint8_t>(config.invert ? 255 - config.threshold_dn : config.threshold_dn)),
       visited_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px), 0),
-      stack_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px)) {}
+      stack_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px)),
+      pixels_(static_cast<std::size_t>(config.width_px) * static_cast<std::size_t>(config.height_px)) {}
 
 void BlobExtractor::ResetTracking() {
   previous_.count = 0;
@@ -75,7 +78,7 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
   const bool invert = config_.invert;
   const int level = config_.threshold_dn;
 
-  std::int64_t n = 0, su = 0, sv = 0;
+  std::int64_t n = 0, su = 0, sv = 0, suu = 0, svv = 0, suv = 0;
   double sw = 0.0, swu = 0.0, swv = 0.0;
   int peak = 0, umin = u_start, umax = u_start, vmin = v_start, vmax = v_start;
   bool truncated = false, seeded = false;
@@ -89,9 +92,13 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
     const std::int32_t p = stack_[--top];
     const int v = p / w, u = p - v * w;
     const int g = Grey(img.data[static_cast<std::ptrdiff_t>(v) * img.stride_bytes + u], invert);
+    pixels_[static_cast<std::size_t>(n)] = p;
     ++n;
     su += u;
     sv += v;
+    suu += static_cast<std::int64_t>(u) * u;
+    svv += static_cast<std::int64_t>(v) * v;
+    suv += static_cast<std::int64_t>(u) * v;
     // Grey weights for GreyBackground::kThreshold: w = g - T >= 0 on the shape.
     const double wgt = static_cast<double>(g - level);
     sw += wgt;
@@ -162,7 +169,11 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
   blob->seed_u_px = seed_u;
   blob->seed_v_px = seed_v;
   blob->tracked = false;
-  if (config_.grey_background == GreyBackground::kThreshold && sw > 0.0) {
+  ShapeMoments(w, su, sv, suu, svv, suv, static_cast<int>(n), blob);
+  const int m = config_.grey_margin_px;
+  blob->touches_border = umin - m < 0 || umax + m > w - 1 || vmin - m < row_low_ || vmax + m > row_high_ - 1;
+  if (sw > 0.0 && (config_.grey_background == GreyBackground::kThreshold || blob->touches_border)) {
+    // A border-cut support: the shape's own pixels (all inside the image), weighted by g - T.
     blob->u_grey_px = swu / sw;
     blob->v_grey_px = swv / sw;
   } else {
@@ -170,7 +181,44 @@ bool BlobExtractor::FillShape(const ImageView& img, int u_start, int v_start, Bl
     blob->v_grey_px = blob->v_px;
     if (config_.grey_background == GreyBackground::kLocalBorderMean) GreyCentroid(img, blob);
   }
+  if (blob->grey_skew > config_.disc_skew_tolerance) blob->not_disc = true;
   return true;
+}
+
+void BlobExtractor::ShapeMoments(int w, std::int64_t su, std::int64_t sv, std::int64_t suu, std::int64_t svv,
+                                 std::int64_t suv, int n, Blob* blob) const {
+  // Central moments of the pixel centres, plus 1/12 for each pixel's own extent: a filled
+  // ellipse of semi-axes a, b has eigenvalues a^2/4, b^2/4 and area pi a b = 4 pi sqrt(det M).
+  const double nd = static_cast<double>(n);
+  const double mu = static_cast<double>(su) / nd, mv = static_cast<double>(sv) / nd;
+  const double m20 = static_cast<double>(suu) / nd - mu * mu + 1.0 / 12.0;
+  const double m02 = static_cast<double>(svv) / nd - mv * mv + 1.0 / 12.0;
+  const double m11 = static_cast<double>(suv) / nd - mu * mv;
+  blob->mu20_px2 = m20;
+  blob->mu02_px2 = m02;
+  blob->mu11_px2 = m11;
+  const double det = m20 * m02 - m11 * m11;
+  if (!(det > 0.0)) {
+    blob->ellipse_area_ratio = 0.0;
+    blob->ellipse_extent = std::numeric_limits<double>::infinity();
+    blob->not_disc = true;
+    return;
+  }
+  blob->ellipse_area_ratio = nd / (4.0 * kPi * std::sqrt(det));
+  // The farthest pixel centre in the Mahalanobis metric of M; the ellipse's edge is at 2. A
+  // pixel centre on the edge of a discretised ellipse lies up to half a pixel inside it, so the
+  // extent of an imaged disc is slightly below 1.
+  const double i20 = m02 / det, i02 = m20 / det, i11 = -m11 / det;
+  double d2max = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const std::int32_t p = pixels_[static_cast<std::size_t>(k)];
+    const int v = p / w, u = p - v * w;
+    const double du = u - mu, dv = v - mv;
+    d2max = std::max(d2max, i20 * du * du + 2.0 * i11 * du * dv + i02 * dv * dv);
+  }
+  blob->ellipse_extent = std::sqrt(d2max) / 2.0;
+  blob->not_disc = std::abs(blob->ellipse_area_ratio - 1.0) > config_.disc_area_tolerance ||
+                   blob->ellipse_extent > config_.disc_extent_tolerance;
 }
 
 void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
@@ -193,19 +241,41 @@ void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
     count += 2;
   }
   const double b = border / count + config_.grey_floor_dn;
-  double sw = 0.0, swu = 0.0, swv = 0.0;
+  // Weighted moments up to the third, about the box's corner (small numbers).
+  double sw = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0, sxxx = 0.0, sxxy = 0.0, sxyy = 0.0,
+         syyy = 0.0;
   for (int v = v0; v <= v1; ++v) {
     for (int u = u0; u <= u1; ++u) {
       const double wgt = at(u, v) - b;
       if (wgt <= 0.0) continue;
+      const double x = u - u0, y = v - v0;
       sw += wgt;
-      swu += wgt * u;
-      swv += wgt * v;
+      sx += wgt * x;
+      sy += wgt * y;
+      sxx += wgt * x * x;
+      sxy += wgt * x * y;
+      syy += wgt * y * y;
+      sxxx += wgt * x * x * x;
+      sxxy += wgt * x * x * y;
+      sxyy += wgt * x * y * y;
+      syyy += wgt * y * y * y;
     }
   }
   if (sw > 0.0) {
-    blob->u_grey_px = swu / sw;
-    blob->v_grey_px = swv / sw;
+    const double mx = sx / sw, my = sy / sw;
+    blob->u_grey_px = u0 + mx;
+    blob->v_grey_px = v0 + my;
+    // Skewness of the grey distribution: an imaged disc (an ellipse, blurred) is centrally
+    // symmetric, so its third central moments vanish; a glint at distance R from the centre
+    // with a fraction f of the flux adds about f R^3 along its direction.
+    const double c20 = sxx / sw - mx * mx, c02 = syy / sw - my * my, c11 = sxy / sw - mx * my;
+    const double c30 = sxxx / sw - 3.0 * mx * sxx / sw + 2.0 * mx * mx * mx;
+    const double c03 = syyy / sw - 3.0 * my * syy / sw + 2.0 * my * my * my;
+    const double c21 = sxxy / sw - 2.0 * mx * sxy / sw - my * sxx / sw + 2.0 * mx * mx * my;
+    const double c12 = sxyy / sw - 2.0 * my * sxy / sw - mx * syy / sw + 2.0 * mx * my * my;
+    (void)c11;
+    const double spread = c20 + c02;
+    if (spread > 0.0) blob->grey_skew = std::hypot(c30 + c12, c21 + c03) / (spread * std::sqrt(spread));
   }
 }
 

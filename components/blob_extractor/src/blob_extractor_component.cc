@@ -153,6 +153,10 @@ void BlobExtractorComponent::OnImage(const Image& image) {
       m.area_px(static_cast<std::uint32_t>(b.area_px));
       m.peak_dn(static_cast<std::uint32_t>(b.peak_dn));
       m.tracked(b.tracked ? 1u : 0u);
+      m.flags((b.touches_border ? msg::kBlobTouchesBorder : 0u) | (b.not_disc ? msg::kBlobNotDisc : 0u));
+      m.mu20_px2(b.mu20_px2);
+      m.mu11_px2(b.mu11_px2);
+      m.mu02_px2(b.mu02_px2);
       out_.blobs().push_back(m);
     }
   }

@@ -41,6 +41,12 @@ Status BlobExtractorConfig::Validate() const {
   p.Check(in(track_margin_px, 2, 512), "track_margin_px", ValueToString(track_margin_px) + " is outside [2, 512]");
   p.Check(in(full_search_period, 0, 100000), "full_search_period",
           ValueToString(full_search_period) + " is outside [0, 100000]");
+  p.Check(disc_area_tolerance >= 0.01 && disc_area_tolerance <= 1.0, "disc_area_tolerance",
+          ValueToString(disc_area_tolerance) + " is outside [0.01, 1]");
+  p.Check(disc_extent_tolerance >= 1.0 && disc_extent_tolerance <= 4.0, "disc_extent_tolerance",
+          ValueToString(disc_extent_tolerance) + " is outside [1, 4]");
+  p.Check(disc_skew_tolerance > 0.0 && disc_skew_tolerance <= 10.0, "disc_skew_tolerance",
+          ValueToString(disc_skew_tolerance) + " is outside (0, 10]");
   return p.ToStatus("blob extractor config");
 }
 

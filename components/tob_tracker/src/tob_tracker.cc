@@ -1,5 +1,6 @@
 #include "hpt/tob_tracker/tob_tracker.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hpt/models/disc_imaging.h"
@@ -235,7 +236,8 @@ TobEstimate TobTracker::Process(TimeNs stamp_ns, std::span<const PointObservatio
         }
         // The corrected point's covariance from this tracker's centroid noise.
         Eigen::Matrix3d cov;
-        const auto p = camera_.Triangulate(models::StereoPixels{*r, *l}, config_.centroid_sigma_px, &cov);
+        const double sigma = config_.centroid_sigma_px * std::max(1.0, abc[static_cast<std::size_t>(s)].sigma_scale);
+        const auto p = camera_.Triangulate(models::StereoPixels{*r, *l}, sigma, &cov);
         if (!p) {
           ok = false;
           break;

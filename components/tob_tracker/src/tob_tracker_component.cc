@@ -87,6 +87,7 @@ void TobTrackerComponent::OnPoints(const msg::StereoPoints& pts) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) o.cov_mm2(i, j) = p.cov_mm2()[static_cast<std::size_t>(3 * i + j)];
     o.rectified = models::StereoPixels{{p.u_right_px(), p.v_right_px()}, {p.u_left_px(), p.v_left_px()}};
+    o.sigma_scale = p.sigma_scale() >= 1.0 ? p.sigma_scale() : 1.0;
     obs_.push_back(o);
   }
   TrackAndPublish(pts.header(), obs_);
@@ -105,6 +106,7 @@ void TobTrackerComponent::OnBlobs(const msg::BlobSet& blobs) {
       o.p_C_mm = p.p_C_mm;
       o.cov_mm2 = p.cov_mm2;
       o.rectified = p.rectified;
+      o.sigma_scale = p.sigma_scale;
       obs_.push_back(o);
     }
   }

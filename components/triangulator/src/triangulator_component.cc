@@ -10,8 +10,20 @@ namespace hpt::triangulator {
 std::vector<BlobCentroid> CentroidsFromMsg(const msg::BlobSet& blobs) {
   std::vector<BlobCentroid> c;
   c.reserve(blobs.blobs().size());
-  for (const msg::Blob& b : blobs.blobs())
-    c.push_back({b.u_px(), b.v_px(), static_cast<double>(b.area_px()), b.u_grey_px(), b.v_grey_px()});
+  for (const msg::Blob& b : blobs.blobs()) {
+    BlobCentroid x;
+    x.u_px = b.u_px();
+    x.v_px = b.v_px();
+    x.area_px = static_cast<double>(b.area_px());
+    x.u_grey_px = b.u_grey_px();
+    x.v_grey_px = b.v_grey_px();
+    x.mu20_px2 = b.mu20_px2();
+    x.mu11_px2 = b.mu11_px2();
+    x.mu02_px2 = b.mu02_px2();
+    x.touches_border = (b.flags() & msg::kBlobTouchesBorder) != 0;
+    x.not_disc = (b.flags() & msg::kBlobNotDisc) != 0;
+    c.push_back(x);
+  }
   return c;
 }
 
@@ -79,6 +91,7 @@ void TriangulatorComponent::OnBlobs(const msg::BlobSet& blobs) {
       m.v_right_px(p.rectified.right_px.y());
       m.u_left_px(p.rectified.left_px.x());
       m.v_left_px(p.rectified.left_px.y());
+      m.sigma_scale(p.sigma_scale);
       out_.points().push_back(m);
     }
   }

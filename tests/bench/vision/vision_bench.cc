@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/blob_extractor/centroids.h"
 #include "hpt/psvs_grabber/complex_image_twin.h"
 #include "hpt/psvs_grabber/device_clock.h"
 #include "hpt/tob_tracker/tob_tracker.h"
@@ -109,13 +110,10 @@ void BM_ImageToTobState(benchmark::State& state) {
     const blob_extractor::ImageView view{img.data, img.cols, img.rows, static_cast<int>(img.step[0])};
     (void)chain.extractor->Extract(view, &blobs);
     std::vector<triangulator::BlobCentroid> c;
-    for (int k = 0; k < blobs.count; ++k) {
-      const auto& b = blobs.blobs[static_cast<std::size_t>(k)];
-      c.push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-    }
+    blob_extractor::ToCentroids(blobs, &c);
     const auto pts = chain.tri.Process(c);
     std::vector<tob_tracker::PointObservation> obs;
-    for (const auto& p : pts.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified});
+    for (const auto& p : pts.points) obs.push_back({p.p_C_mm, p.cov_mm2, p.rectified, p.sigma_scale});
     const auto est = chain.tracker.Process(0, obs);
     full += est.status == tob_tracker::TobStatus::kFull;
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

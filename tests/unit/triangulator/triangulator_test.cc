@@ -89,14 +89,42 @@ TEST(TriangulatorTest, TwoSourcesOnOneScanLineArePairedByTheTobModel) {
   EXPECT_GE(tested, 6);
 }
 
-TEST(TriangulatorTest, MoreThanSixBlobsIsFlaggedWithoutPoints) {
+TEST(TriangulatorTest, MoreThanMaxBlobsIsFlaggedWithoutPoints) {
   const Triangulator tri = Default();
+  ASSERT_EQ(tri.config().max_blobs, 12);
   std::vector<BlobCentroid> blobs;
-  for (int i = 0; i < 7; ++i) blobs.push_back(At({100.0 + 40 * i, 240.0}));
+  for (int i = 0; i < 13; ++i) blobs.push_back(At({20.0 + 45 * i, 240.0}));
   const TriangulationResult r = tri.Process(blobs);
   EXPECT_TRUE(r.too_many_blobs);
   EXPECT_TRUE(r.points.empty());
-  EXPECT_EQ(r.unpaired_blobs, 7);
+  EXPECT_EQ(r.unpaired_blobs, 13);
+}
+
+TEST(TriangulatorTest, AtMostThreePairsAreChosenAndSuspectOnesDropped) {
+  // Seven pairs on separate scan lines at one depth: the choice keeps three (one per source).
+  const Triangulator tri = Default();
+  std::vector<BlobCentroid> blobs;
+  for (int i = 0; i < 4; ++i) {
+    blobs.push_back(At({200.0, 100.0 + 60 * i}));
+    blobs.push_back(At({360.0, 100.0 + 60 * i}));
+  }
+  TriangulationResult r = tri.Process(blobs);
+  EXPECT_EQ(r.points.size(), 3u);
+  EXPECT_EQ(r.unpaired_blobs, 2);
+  // A blob flagged not_disc: its pair is taken and dropped; one touching the border: its
+  // point's sigma is inflated by border_sigma_factor.
+  blobs.resize(4);
+  blobs[0].not_disc = true;
+  blobs[2].touches_border = true;
+  r = tri.Process(blobs);
+  ASSERT_EQ(r.points.size(), 1u);
+  EXPECT_EQ(r.merged_pairs, 1);
+  EXPECT_EQ(r.border_pairs, 1);
+  EXPECT_DOUBLE_EQ(r.points[0].sigma_scale, tri.config().border_sigma_factor);
+  const auto plain = tri.TriangulatePair(r.points[0].measured.right_px, r.points[0].measured.left_px);
+  ASSERT_TRUE(plain);
+  EXPECT_NEAR(r.points[0].cov_mm2(2, 2), plain->cov_mm2(2, 2) * std::pow(tri.config().border_sigma_factor, 2),
+              1e-9 * plain->cov_mm2(2, 2));
 }
 
 TEST(TriangulatorTest, PairOffTheScanLineGivesNoPointAndCountsTheBlobs) {

@@ -19,7 +19,10 @@
 ///     it) and shapes reaching the image border or a masked row are rejected. A rejected shape
 ///     is still filled to its end, so that no remnant of a large bright area is taken for a blob.
 ///  3. Binary centroid = mean of the shape's pixel coordinates (the paper's). Grey-weighted
-///     centroid = weighted mean with w = max(0, g - b), b per GreyBackground.
+///     centroid = weighted mean with w = max(0, g - b), b per GreyBackground. The shape's second
+///     moments test it against an imaged disc (an ellipse: Blob::not_disc), and a shape whose
+///     grey support is cut by the border is flagged (Blob::touches_border) and measured on its
+///     own pixels only.
 ///  4. Tracking: if the previous image gave >= expected_blobs blobs, only windows around their
 ///     predicted centres are searched; the blob nearest the prediction is kept. If any expected
 ///     blob is missing, the whole image is searched again (fallback) and its result returned.
@@ -65,6 +68,24 @@ struct Blob {
   int seed_u_px = 0;       ///< The seed (a pixel centred on a full cross).
   int seed_v_px = 0;
   bool tracked = false;    ///< Found in its tracking window (false: from a full search).
+  /// Second central moments of the shape's pixel centres plus 1/12 (each pixel a unit square),
+  /// px^2: for a filled ellipse of semi-axes a, b the eigenvalues are a^2/4, b^2/4.
+  double mu20_px2 = 0.0;
+  double mu11_px2 = 0.0;
+  double mu02_px2 = 0.0;
+  /// The grey centroid's support (the box grown by grey_margin_px) reaches the image border or
+  /// a masked row: the blur tail beyond it is cut off, so the grey centroid is biased. Such a
+  /// blob's centroids are the threshold-weighted one (the shape's own pixels, all inside).
+  bool touches_border = false;
+  /// The shape is not an imaged disc (an ellipse): its area against 4 pi sqrt(det M) (M the
+  /// moments above) or its farthest pixel's Mahalanobis radius against the ellipse's edge is
+  /// off by more than the tolerances; typically a glint or another light merged with it.
+  bool not_disc = false;
+  double ellipse_area_ratio = 1.0;  ///< area / (4 pi sqrt(det M)); 1 for a filled ellipse
+  double ellipse_extent = 1.0;      ///< max over pixels of sqrt(d^T M^-1 d) / 2; ~1 for an ellipse
+  /// |(m30 + m12, m21 + m03)| / (m20 + m02)^1.5 of the grey weights (kLocalBorderMean, blobs
+  /// inside the border; else 0): 0 for a centrally symmetric disc image.
+  double grey_skew = 0.0;
 };
 
 /// Capacity of a BlobSet (as the wire type's sequence<Blob, 16>).
@@ -117,6 +138,9 @@ class BlobExtractor {
   /// Fills the shape containing (u, v); false when rejected (reason counted in `stats`).
   bool FillShape(const ImageView& img, int u, int v, BlobSet* stats, Blob* blob);
   void GreyCentroid(const ImageView& img, Blob* blob) const;
+  /// Moments, ellipse ratio and extent, not_disc of an accepted shape (its pixels in pixels_).
+  void ShapeMoments(int w, std::int64_t su, std::int64_t sv, std::int64_t suu, std::int64_t svv, std::int64_t suv,
+                    int n, Blob* blob) const;
   void EstimateVelocityAfterFullSearch(const BlobSet& now);
   bool IsOn(const ImageView& img, int u, int v) const;
   void NextStamp();
@@ -128,6 +152,7 @@ class BlobExtractor {
   std::vector<std::uint16_t> visited_;   // stamp per pixel
   std::uint16_t stamp_ = 0;
   std::vector<std::int32_t> stack_;      // fill stack of pixel indices (one image's worth)
+  std::vector<std::int32_t> pixels_;     // the current shape's pixels, in fill order
   BlobSet previous_{};                   // last image's blobs (for tracking)
   std::array<Blob, 2 * kMaxBlobs> pool_{};       // tracking candidates of the current image
   std::array<bool, 2 * kMaxBlobs> pool_used_{};

@@ -87,6 +87,17 @@ struct BlobExtractorConfig {
   /// its window, and the source, back in view elsewhere, would never be found again. The default
   /// re-checks about once a second at the rig's 35 images per second.
   int full_search_period = 32;
+  /// Disc test (Blob::not_disc): a shape is not an imaged disc when its area / (4 pi sqrt(det M))
+  /// lies outside [1 - disc_area_tolerance, 1 + disc_area_tolerance] (in [0.01, 1]) or its
+  /// farthest pixel lies beyond disc_extent_tolerance (in [1, 4]) times the equivalent ellipse's
+  /// edge. On 1800 discs of the default rig (radius 5-9 px, tilts up to 45 deg, 450-750 mm, read
+  /// noise) |ratio - 1| stays below 0.023 and the extent below 1.035; a glint of sigma >= 1.5 px
+  /// touching a disc pushes the extent above 1.05 (tests/unit/tob_tracker/failure_modes_test.cc).
+  double disc_area_tolerance = 0.035;
+  double disc_extent_tolerance = 1.05;
+  /// The grey weights' skewness (Blob::grey_skew) beyond which a shape is not a disc, in (0, 10]:
+  /// a faint glint next to a disc barely changes the thresholded shape but skews its weights.
+  double disc_skew_tolerance = 0.02;
 
   template <typename A>
   void Serialize(A* a) {
@@ -108,6 +119,9 @@ struct BlobExtractorConfig {
     a->Visit("track_margin_px", &track_margin_px);
     a->Visit("predict_velocity", &predict_velocity);
     a->Visit("full_search_period", &full_search_period);
+    a->Visit("disc_area_tolerance", &disc_area_tolerance);
+    a->Visit("disc_extent_tolerance", &disc_extent_tolerance);
+    a->Visit("disc_skew_tolerance", &disc_skew_tolerance);
   }
 
   /// Every problem at once, each naming its field and value (kInvalidConfig).

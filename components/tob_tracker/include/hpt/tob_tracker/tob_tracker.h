@@ -81,7 +81,9 @@ struct TobTrackerConfig {
   double max_flange_extrapolation_ms = 48.0;
   double max_side_error_mm = 3.0;    ///< identification gate: RMS side mismatch, mm, > 0
   int bias_iterations = 2;           ///< tilted-disc bias correction passes, [0, 10] (0 = off)
-  double centroid_sigma_px = 0.02;   ///< centroid noise, sensor px, > 0: the covariance of the bias-corrected points (as the triangulator's)
+  /// Centroid noise, sensor px, > 0: the covariance of the bias-corrected points (times each
+  /// point's sigma_scale); the same calibrated value as the triangulator's.
+  double centroid_sigma_px = 0.0045;
 
   template <typename A>
   void Serialize(A* a) {
@@ -104,6 +106,9 @@ struct PointObservation {
   Eigen::Vector3d p_C_mm = Eigen::Vector3d::Zero();   ///< mm, in C
   Eigen::Matrix3d cov_mm2 = Eigen::Matrix3d::Identity() * 0.01;  ///< mm^2
   models::StereoPixels rectified;   ///< pixels fed to eq. (4) (undistorted when the switch is on)
+  /// The factor on the centroid sigma behind cov_mm2 (StereoPoint::sigma_scale, >= 1): the bias
+  /// correction re-propagates centroid_sigma_px * sigma_scale.
+  double sigma_scale = 1.0;
 };
 
 /// Outcome class (the TobState message's status).
