@@ -242,7 +242,7 @@ void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
   }
   const double b = border / count + config_.grey_floor_dn;
   // Weighted moments up to the third, about the box's corner (small numbers).
-  double sw = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0, sxxx = 0.0, sxxy = 0.0, sxyy = 0.0,
+  double sw = 0.0, swu = 0.0, swv = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0, sxxx = 0.0, sxxy = 0.0, sxyy = 0.0,
          syyy = 0.0;
   for (int v = v0; v <= v1; ++v) {
     for (int u = u0; u <= u1; ++u) {
@@ -250,6 +250,8 @@ void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
       if (wgt <= 0.0) continue;
       const double x = u - u0, y = v - v0;
       sw += wgt;
+      swu += wgt * u;
+      swv += wgt * v;
       sx += wgt * x;
       sy += wgt * y;
       sxx += wgt * x * x;
@@ -263,8 +265,8 @@ void BlobExtractor::GreyCentroid(const ImageView& img, Blob* blob) const {
   }
   if (sw > 0.0) {
     const double mx = sx / sw, my = sy / sw;
-    blob->u_grey_px = u0 + mx;
-    blob->v_grey_px = v0 + my;
+    blob->u_grey_px = swu / sw;  // absolute sums, as the centroid always was
+    blob->v_grey_px = swv / sw;
     // Skewness of the grey distribution: an imaged disc (an ellipse, blurred) is centrally
     // symmetric, so its third central moments vanish; a glint at distance R from the centre
     // with a fraction f of the flux adds about f R^3 along its direction.

@@ -625,5 +625,42 @@ TEST(BlobExtractorTest, TheWindowBoundsTheShapesExtentWhereverTheScanMeetsIt) {
   }
 }
 
+TEST(BlobExtractorTest, TheDiscTestFlagsMergedShapesAndBorderBlobsButNotTiltedDiscs) {
+  auto ex = MakeExtractor();
+  BlobSet s;
+  // Tilted discs (ellipses) of several sizes and orientations, with noise: discs.
+  RenderOptions opt;
+  std::vector<Disc> discs;
+  for (int i = 0; i < 12; ++i) {
+    discs.push_back(Disc{60.0 + 90.0 * (i % 6) + 0.37 * i, 120.0 + 200.0 * (i / 6) + 0.21 * i, 5.5 + 0.3 * i,
+                         1.0 - 0.05 * i, 0.4 * i});
+  }
+  auto img = RenderDiscs(discs, opt);
+  ASSERT_TRUE(ex->Extract(View(img, 640, 480), &s));
+  ASSERT_EQ(s.count, 12);
+  for (int i = 0; i < s.count; ++i) {
+    const Blob& b = s.blobs[static_cast<std::size_t>(i)];
+    EXPECT_FALSE(b.not_disc) << "disc " << i << ": area ratio " << b.ellipse_area_ratio << ", extent "
+                             << b.ellipse_extent << ", skew " << b.grey_skew;
+    EXPECT_FALSE(b.touches_border) << "disc " << i;
+    EXPECT_NEAR(b.ellipse_area_ratio, 1.0, 0.03) << "disc " << i;
+  }
+  // A disc with a small bright spot touching its edge (a glint): one shape, not a disc.
+  img = RenderDiscs({{300.3, 200.6, 7.0}, {309.0, 200.6, 2.0, 1.0, 0.0, 230.0}}, opt);
+  ASSERT_TRUE(ex->Extract(View(img, 640, 480), &s));
+  ASSERT_EQ(s.count, 1);
+  EXPECT_TRUE(s.blobs[0].not_disc) << "extent " << s.blobs[0].ellipse_extent << ", skew " << s.blobs[0].grey_skew;
+  // A disc whose edge is half a pixel from the right border: flagged, and its centroid is the
+  // threshold-weighted one over its own pixels (within 0.05 px of the centre).
+  const double u = 639.0 - 0.5 - 6.0;
+  img = RenderDiscs({{u, 240.3, 6.0}}, opt);
+  ASSERT_TRUE(ex->Extract(View(img, 640, 480), &s));
+  ASSERT_EQ(s.count, 1);
+  EXPECT_TRUE(s.blobs[0].touches_border);
+  EXPECT_FALSE(s.blobs[0].not_disc);
+  EXPECT_NEAR(s.blobs[0].u_grey_px, u, 0.05);
+  EXPECT_NEAR(s.blobs[0].v_grey_px, 240.3, 0.05);
+}
+
 }  // namespace
 }  // namespace hpt::blob_extractor
