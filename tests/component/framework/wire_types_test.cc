@@ -47,6 +47,7 @@ class Filler {
   void Fill(msg::Blob& b) {
     b.u_px() = D(); b.v_px() = D(); b.u_grey_px() = D(); b.v_grey_px() = D();
     b.area_px() = U(); b.peak_dn() = U(); b.tracked() = U();
+    b.flags() = U(); b.mu20_px2() = D(); b.mu11_px2() = D(); b.mu02_px2() = D();
   }
   void Fill(msg::BlobSet& m) {
     Fill(m.header()); m.width() = U(); m.height() = U(); m.overflow() = B();
@@ -56,6 +57,7 @@ class Filler {
   void Fill(msg::StereoPoint& p) {
     p.x_mm() = D(); p.y_mm() = D(); p.z_mm() = D(); Fill(p.cov_mm2());
     p.u_right_px() = D(); p.v_right_px() = D(); p.u_left_px() = D(); p.v_left_px() = D();
+    p.sigma_scale() = D();
   }
   void Fill(msg::StereoPoints& m) {
     Fill(m.header()); m.unpaired_blobs() = U();
