@@ -2,7 +2,8 @@
 // What the lockstep harness and its recording mode share: one calibration for every stage, and
 // the vision chain of one image (live, and over a recording):
 // blobs (blob_extractor), their stereo pairs triangulated in C (eq. 4), as the tracker's point
-// observations (p_C in mm with its covariance in mm^2). No blobs found: no observations.
+// observations (p_C in mm with its covariance in mm^2). No blobs found: no observations. When
+// tracked blobs do not triangulate to a TOB the extractor searches the next image in full.
 
 #include <vector>
 
@@ -36,7 +37,12 @@ inline std::vector<tob_tracker::PointObservation> ObservePoints(blob_extractor::
   std::vector<tob_tracker::PointObservation> points;
   if (!extractor.Extract(view, blobs).has_value()) return points;
   blob_extractor::ToCentroids(*blobs, centroids);
-  for (const auto& sp : tri.Process(*centroids).points) {
+  const triangulator::TriangulationResult r = tri.Process(*centroids);
+  // The tracked blobs do not make the TOB (a glint holds a source's window, a merged blob, a
+  // triangle off the model): search the next image in full.
+  if (blobs->tracking && (r.points.size() < 3 || r.merged_pairs > 0 || r.side_rms_mm > tri.config().side_tolerance_mm))
+    extractor.RequestFullSearch();
+  for (const auto& sp : r.points) {
     tob_tracker::PointObservation o;
     o.p_C_mm = sp.p_C_mm;
     o.cov_mm2 = sp.cov_mm2;

@@ -412,7 +412,9 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
   const bool can_track = config_.tracking && previous_.count >= config_.expected_blobs;
   const bool scheduled = can_track && config_.full_search_period > 0 &&
                          tracked_in_a_row_ + 1 >= config_.full_search_period;
-  if (can_track && !scheduled) {
+  const bool requested = can_track && full_search_requested_;
+  full_search_requested_ = false;
+  if (can_track && !scheduled && !requested) {
     tracked = TrackSearch(image, out);
     if (!tracked) {
       *out = BlobSet{};
@@ -432,6 +434,7 @@ Status BlobExtractor::Extract(const ImageView& image, BlobSet* out) {
   } else {
     tracked_in_a_row_ = 0;
     out->scheduled_full = scheduled;
+    out->requested_full = requested && !scheduled;
     FullSearch(image, out);
     EstimateVelocityAfterFullSearch(*out);
   }

@@ -462,6 +462,35 @@ TEST(BlobExtractorTest, AScheduledFullSearchFindsASourceWhoseWindowAGlintTook) {
   EXPECT_NE(st.error().ToString().find("full_search_period"), std::string::npos);
 }
 
+TEST(BlobExtractorTest, ARequestedFullSearchFindsASourceWhoseWindowAGlintTookAtOnce) {
+  BlobExtractorConfig cfg;
+  cfg.full_search_period = 0;  // no schedule: only the request ends the tracking
+  auto ex = MakeExtractor(cfg);
+  BlobSet s;
+  const auto discs = SixDiscs();
+  for (int f = 0; f < 8; ++f) {
+    auto shown = discs;
+    if (f >= 3) shown[2] = Disc{shown[2].u_px + 4.0, shown[2].v_px + 3.0, 6.0};  // the glint
+    if (f >= 5) shown.push_back(Disc{560.4, 400.6, 7.0});                       // the source, elsewhere
+    RenderOptions opt;
+    opt.seed = static_cast<std::uint32_t>(300 + f);
+    if (f == 6) ex->RequestFullSearch();  // a later stage found the triangle wrong in image 5
+    ASSERT_TRUE(ex->Extract(View(RenderDiscs(shown, opt), 640, 480), &s));
+    const Blob* b = Nearest(s, 560.4, 400.6);
+    const bool found = b != nullptr && std::hypot(b->u_grey_px - 560.4, b->v_grey_px - 400.6) < 0.1;
+    if (f == 5) {
+      EXPECT_TRUE(s.tracking);
+      EXPECT_FALSE(found) << "the glint holds the window";
+    }
+    if (f == 6) {
+      EXPECT_TRUE(s.requested_full);
+      EXPECT_FALSE(s.tracking);
+      EXPECT_TRUE(found);
+      EXPECT_EQ(s.count, 7);
+    }
+  }
+}
+
 TEST(BlobExtractorTest, MoreThanSixteenShapesFlagOverflow) {
   std::vector<Disc> discs;
   for (int i = 0; i < 20; ++i) discs.push_back({40.0 + 60.0 * (i % 10), 100.0 + 200.0 * (i / 10), 6.0});

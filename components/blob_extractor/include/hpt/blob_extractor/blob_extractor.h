@@ -99,6 +99,7 @@ struct BlobSet {
   bool tracking = false;   ///< The result came from tracking windows alone.
   bool fell_back = false;  ///< Tracking was tried, a blob was missing, a full search followed.
   bool scheduled_full = false;  ///< Tracking was possible; full_search_period asked for a full search.
+  bool requested_full = false;  ///< Tracking was possible; RequestFullSearch() asked for a full search.
   int rejected_no_seed = 0;    ///< Shapes without a full cross (specks, thin glints).
   int rejected_area = 0;       ///< Shapes outside [min_area_px, max_area_px].
   int rejected_truncated = 0;  ///< Shapes reaching the image border or a masked row (their
@@ -121,6 +122,10 @@ class BlobExtractor {
 
   /// Forgets the previous blobs: the next image gets a full search.
   void ResetTracking();
+  /// The next image is searched in full (flagged requested_full), the tracking state kept: for
+  /// a caller whose later stage found the tracked blobs wrong (the three sources' geometry does
+  /// not fit the TOB, a merged blob), so that a glint holding a source's window loses it at once.
+  void RequestFullSearch() { full_search_requested_ = true; }
 
   const BlobExtractorConfig& config() const { return config_; }
 
@@ -159,6 +164,7 @@ class BlobExtractor {
   std::array<double, kMaxBlobs * 2> velocity_{};  // per previous blob: du, dv per image, px
   bool has_velocity_ = false;
   int tracked_in_a_row_ = 0;  // images answered from the windows since the last full search
+  bool full_search_requested_ = false;
 };
 
 }  // namespace hpt::blob_extractor
