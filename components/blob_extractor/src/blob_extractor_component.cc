@@ -37,6 +37,7 @@ Status BlobExtractorComponent::Configure() {
   HPT_TRY(open.Writer(framework::topics::kExtractorSettingsApplied, &applied_publisher_));
   HPT_TRY(open.Reader(framework::topics::kExtractorSettings, &settings_subscriber_, this,
                       &BlobExtractorComponent::OnSettings));
+  HPT_TRY(open.Reader(framework::topics::kTobState, &tob_subscriber_, this, &BlobExtractorComponent::OnTobState));
   const bool sxga = config_.extractor.width_px == 1280 && config_.extractor.height_px == 1024;
   if (sxga) {
     return open.Reader(framework::topics::kComplexImageSxga, &sxga_subscriber_, this,
@@ -64,6 +65,7 @@ void BlobExtractorComponent::Shutdown() {
   vga_subscriber_.reset();
   sxga_subscriber_.reset();
   settings_subscriber_.reset();
+  tob_subscriber_.reset();
   publisher_.reset();
   applied_publisher_.reset();
 }
@@ -95,6 +97,18 @@ void BlobExtractorComponent::OnSettings(const msg::ExtractorSettings& request) {
   extractor_ = std::move(*extractor);
   config_.extractor = c;
   PublishApplied(request.header().seq(), "");
+}
+
+void BlobExtractorComponent::OnTobState(const msg::TobState& state) {
+  if (!active_) return;
+  const bool wrong = state.status() == msg::kTobPositionOnly || state.status() == msg::kTobLost ||
+                     (state.status() == msg::kTobNoWorldPose && state.sources_seen() < 3);
+  if (!wrong) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!last_tracked_ || state.header().seq() != last_seq_) return;  // not about the tracked image
+  extractor_->RequestFullSearch();
+  last_tracked_ = false;
+  ++full_searches_requested_;
 }
 
 void BlobExtractorComponent::PublishApplied(std::uint64_t seq, const std::string& refused) {
@@ -138,6 +152,8 @@ void BlobExtractorComponent::OnImage(const Image& image) {
                          static_cast<int>(image.width())};
     st = extractor_->Extract(view, &blobs_);
   }
+  last_seq_ = image.header().seq();
+  last_tracked_ = st.has_value() && blobs_.tracking;
   if (!st) {
     ++bad_images_;
     last_error_ = st.error().message;

@@ -283,6 +283,40 @@ void CheckChainRecoversTheTobInCamera(bool in_tracker, TimeNs stamp_ns) {
   h.ShutdownComponents();
 }
 
+// The tracker's verdict on a tracked image ends the tracking: a position-only TOB state for the
+// last image, answered from the windows, makes the next image a full search; a full one or a
+// state for another image does not.
+TEST(BlobExtractorComponentTest, APositionOnlyVerdictOnATrackedImageRequestsAFullSearch) {
+  ComponentHarness h("vision");
+  ASSERT_TRUE(h.ok());
+  auto* grabber = h.Start<psvs_grabber::PsvsGrabberComponent>(psvs_grabber::PsvsGrabberComponentConfig{}, h.rig);
+  ASSERT_NE(grabber, nullptr);
+  auto* extractor = h.Start<blob_extractor::BlobExtractorComponent>(blob_extractor::BlobExtractorComponentConfig{});
+  ASSERT_NE(extractor, nullptr);
+  Collector<msg::BlobSet> got;
+  auto sub = h.Collect(framework::topics::kBlobs, got);
+  auto tob = h.Writer<msg::TobState>(framework::topics::kTobState);
+  ASSERT_TRUE(AllMatched(sub, tob));
+  TimeNs stamp = 1000;
+  for (std::size_t n = 1; n <= 3; ++n) {  // the second and third images are tracked
+    ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, stamp += 1000)); },
+                          [&] { return got.size() >= n; }));
+  }
+  const std::uint64_t last = got.samples().back().header().seq();
+  msg::TobState state;
+  state.status(msg::kTobFull);
+  state.sources_seen(3);
+  state.header().seq(last);
+  ASSERT_TRUE((*tob)->Publish(state));
+  state.status(msg::kTobPositionOnly);
+  state.header().seq(last + 100);  // another image
+  ASSERT_TRUE((*tob)->Publish(state));
+  state.header().seq(last);
+  ASSERT_TRUE(PublishUntil(**tob, state, [&] { return extractor->full_searches_requested() > 0; }));
+  EXPECT_EQ(extractor->full_searches_requested(), 1u);
+  h.ShutdownComponents();
+}
+
 TEST(VisionChainComponentTest, GrabberToTrackerOverSharedMemoryRecoversTheTobPose) {
   CheckChainRecoversTheTobInCamera(false, 42);
 }

@@ -12,6 +12,12 @@
 ///   output: msg::ExtractorSettings on topics::kExtractorSettingsApplied: the settings in effect,
 ///           at Activate() (header seq 0) and after every request (header seq = the request's,
 ///           `refused` = why it was refused, nothing changed then)
+///   input:  msg::TobState on topics::kTobState: the tracker's verdict on an image. When the
+///           image with that header seq was the last one and was answered from the tracking
+///           windows, and the verdict is position-only or lost (fewer than three sources, a
+///           merged blob, a triangle off the TOB), the next image is searched in full
+///           (BlobExtractor::RequestFullSearch), so that a glint holding a source's window
+///           loses it at once
 /// @endsystem
 /// A request is validated as a whole config (BlobExtractorConfig::Validate: the threshold in
 /// [0, 255], masks >= 0 and leaving rows to scan); an accepted one replaces the extractor between
@@ -67,6 +73,8 @@ class BlobExtractorComponent final : public framework::Component {
   std::uint64_t images() const { return images_.load(); }
   /// Images refused (size, encoding).
   std::uint64_t bad_images() const { return bad_images_.load(); }
+  /// Full searches requested by a TOB state (see the @system block).
+  std::uint64_t full_searches_requested() const { return full_searches_requested_.load(); }
   /// The last refusal's message (empty if none).
   std::string last_error() const;
   /// The extractor's config in effect (after live settings).
@@ -78,6 +86,7 @@ class BlobExtractorComponent final : public framework::Component {
   template <typename Image>
   void OnImage(const Image& image);
   void OnSettings(const msg::ExtractorSettings& request);
+  void OnTobState(const msg::TobState& state);
   // Publishes the settings in effect answering request `seq` (0: none); mutex_ held.
   void PublishApplied(std::uint64_t seq, const std::string& refused);
 
@@ -88,10 +97,14 @@ class BlobExtractorComponent final : public framework::Component {
   std::unique_ptr<framework::Subscriber<msg::ComplexImageVga>> vga_subscriber_;
   std::unique_ptr<framework::Subscriber<msg::ComplexImageSxga>> sxga_subscriber_;
   std::unique_ptr<framework::Subscriber<msg::ExtractorSettings>> settings_subscriber_;
+  std::unique_ptr<framework::Subscriber<msg::TobState>> tob_subscriber_;
   std::unique_ptr<framework::Publisher<msg::ExtractorSettings>> applied_publisher_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> images_{0};
   std::atomic<std::uint64_t> bad_images_{0};
+  std::atomic<std::uint64_t> full_searches_requested_{0};
+  std::uint64_t last_seq_ = 0;   // header seq of the last image handled (mutex_)
+  bool last_tracked_ = false;    // it was answered from the tracking windows (mutex_)
   mutable std::mutex mutex_;  // the extractor, config_, the output sample, last_error_
   BlobSet blobs_;
   msg::BlobSet out_;
