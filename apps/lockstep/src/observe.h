@@ -2,11 +2,13 @@
 // What the lockstep harness and its recording mode share: one calibration for every stage, and
 // the vision chain of one image (live, and over a recording):
 // blobs (blob_extractor), their stereo pairs triangulated in C (eq. 4), as the tracker's point
-// observations (p_C in mm with its covariance in mm^2). No blobs found: no observations.
+// observations (p_C in mm with its covariance in mm^2). No blobs found: no observations. When
+// tracked blobs do not triangulate to a TOB the extractor searches the next image in full.
 
 #include <vector>
 
 #include "hpt/blob_extractor/blob_extractor.h"
+#include "hpt/blob_extractor/centroids.h"
 #include "hpt/tob_tracker/tob_tracker.h"
 #include "hpt/triangulator/triangulator.h"
 
@@ -34,16 +36,18 @@ inline std::vector<tob_tracker::PointObservation> ObservePoints(blob_extractor::
                                                                 std::vector<triangulator::BlobCentroid>* centroids) {
   std::vector<tob_tracker::PointObservation> points;
   if (!extractor.Extract(view, blobs).has_value()) return points;
-  centroids->clear();
-  for (int i = 0; i < blobs->count; ++i) {
-    const auto& b = blobs->blobs[static_cast<std::size_t>(i)];
-    centroids->push_back({b.u_px, b.v_px, static_cast<double>(b.area_px), b.u_grey_px, b.v_grey_px});
-  }
-  for (const auto& sp : tri.Process(*centroids).points) {
+  blob_extractor::ToCentroids(*blobs, centroids);
+  const triangulator::TriangulationResult r = tri.Process(*centroids);
+  // The tracked blobs do not make the TOB (a glint holds a source's window, a merged blob, a
+  // triangle off the model): search the next image in full.
+  if (blobs->tracking && (r.points.size() < 3 || r.merged_pairs > 0 || r.side_rms_mm > tri.config().side_tolerance_mm))
+    extractor.RequestFullSearch();
+  for (const auto& sp : r.points) {
     tob_tracker::PointObservation o;
     o.p_C_mm = sp.p_C_mm;
     o.cov_mm2 = sp.cov_mm2;
     o.rectified = sp.rectified;
+    o.sigma_scale = sp.sigma_scale;
     points.push_back(o);
   }
   return points;
