@@ -104,11 +104,10 @@ void BlobExtractorComponent::OnTobState(const msg::TobState& state) {
   const bool wrong = state.status() == msg::kTobPositionOnly || state.status() == msg::kTobLost ||
                      (state.status() == msg::kTobNoWorldPose && state.sources_seen() < 3);
   if (!wrong) return;
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!last_tracked_ || state.header().seq() != last_seq_) return;  // not about the tracked image
-  extractor_->RequestFullSearch();
-  last_tracked_ = false;
-  ++full_searches_requested_;
+  // No lock: in one process the verdict comes back inside this component's own publish (the
+  // tracker answers on the thread that delivers the blob set), with mutex_ held. The next image
+  // takes it up.
+  wrong_verdict_seq_.store(static_cast<std::int64_t>(state.header().seq()));
 }
 
 void BlobExtractorComponent::PublishApplied(std::uint64_t seq, const std::string& refused) {
@@ -150,6 +149,11 @@ void BlobExtractorComponent::OnImage(const Image& image) {
   } else {
     const ImageView view{image.data().data(), static_cast<int>(image.width()), static_cast<int>(image.height()),
                          static_cast<int>(image.width())};
+    // The tracker found the blobs tracked in the last image wrong: search this one in full.
+    if (wrong_verdict_seq_.exchange(-1) == static_cast<std::int64_t>(last_seq_) && last_tracked_) {
+      extractor_->RequestFullSearch();
+      ++full_searches_requested_;
+    }
     st = extractor_->Extract(view, &blobs_);
   }
   last_seq_ = image.header().seq();

@@ -346,7 +346,14 @@ TEST(BlobExtractorComponentTest, APositionOnlyVerdictOnATrackedImageRequestsAFul
   state.header().seq(last + 100);  // another image
   ASSERT_TRUE((*tob)->Publish(state));
   state.header().seq(last);
-  ASSERT_TRUE(PublishUntil(**tob, state, [&] { return extractor->full_searches_requested() > 0; }));
+  ASSERT_TRUE((*tob)->Publish(state));
+  // The next image takes the verdict up: it is searched in full. (The verdict is only noted
+  // where it arrives: in one process it comes back inside the extractor's own publish, with the
+  // extractor's lock held; the full demo's playback, where the TOB leaves the view, stalled on
+  // it.)
+  const std::size_t before = got.size();
+  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>(grabber->PublishSyntheticInCamera(kXCG, stamp += 1000)); },
+                        [&] { return got.size() > before; }));
   EXPECT_EQ(extractor->full_searches_requested(), 1u);
   h.ShutdownComponents();
 }

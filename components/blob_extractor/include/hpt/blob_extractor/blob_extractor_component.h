@@ -103,6 +103,7 @@ class BlobExtractorComponent final : public framework::Component {
   std::atomic<std::uint64_t> images_{0};
   std::atomic<std::uint64_t> bad_images_{0};
   std::atomic<std::uint64_t> full_searches_requested_{0};
+  std::atomic<std::int64_t> wrong_verdict_seq_{-1};  // seq of the latest image the tracker found wrong (-1: none)
   std::uint64_t last_seq_ = 0;   // header seq of the last image handled (mutex_)
   bool last_tracked_ = false;    // it was answered from the tracking windows (mutex_)
   mutable std::mutex mutex_;  // the extractor, config_, the output sample, last_error_
