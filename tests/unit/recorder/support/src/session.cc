@@ -94,7 +94,9 @@ std::string J(const msg::BlobSet& m) {
     const msg::Blob& b = m.blobs()[i];
     blobs += (i ? "," : "") + Obj().F("u_px", Num(b.u_px())).F("v_px", Num(b.v_px())).F("u_grey_px", Num(b.u_grey_px()))
                                   .F("v_grey_px", Num(b.v_grey_px())).F("area_px", Num(b.area_px()))
-                                  .F("peak_dn", Num(b.peak_dn())).F("tracked", Num(b.tracked())).str();
+                                  .F("peak_dn", Num(b.peak_dn())).F("tracked", Num(b.tracked()))
+                                  .F("flags", Num(b.flags())).F("mu20_px2", Num(b.mu20_px2()))
+                                  .F("mu11_px2", Num(b.mu11_px2())).F("mu02_px2", Num(b.mu02_px2())).str();
   }
   blobs += "]";
   return Obj().F("header", J(m.header())).F("width", Num(m.width())).F("height", Num(m.height()))
@@ -103,7 +105,8 @@ std::string J(const msg::BlobSet& m) {
 std::string J(const msg::TobState& m) {
   return Obj().F("header", J(m.header())).F("status", Num(m.status())).F("sources_seen", Num(m.sources_seen()))
       .F("source_mask", Num(m.source_mask())).F("c_g", J(m.c_g())).F("w_g", J(m.w_g())).F("w_p", J(m.w_p()))
-      .F("w_f", J(m.w_f())).F("position_sigma_mm", NumArray(m.position_sigma_mm())).str();
+      .F("w_f", J(m.w_f())).F("position_sigma_mm", NumArray(m.position_sigma_mm()))
+      .F("cov_g_w", NumArray(m.cov_g_w())).str();
 }
 std::string J(const msg::RobotState& m) {
   return Obj().F("header", J(m.header())).F("cycle", Num(m.cycle())).F("flags", Num(m.flags()))
@@ -207,6 +210,10 @@ SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
       b.v_grey_px(b.v_px() - 0.0625);
       b.area_px(20 + static_cast<uint32_t>(i));
       b.peak_dn(200 + static_cast<uint32_t>(c % 50));
+      b.flags(static_cast<uint32_t>(i % 2));
+      b.mu20_px2(7.5 + 0.01 * static_cast<double>(c));
+      b.mu11_px2(-0.25 * static_cast<double>(i));
+      b.mu02_px2(3.75);
       b.tracked(static_cast<uint32_t>(i % 2));
       blobs.blobs().push_back(b);
     }
@@ -222,6 +229,7 @@ SyntheticSession MakeSyntheticSession(uint32_t seed, int cycles) {
     tob.w_p(MakeVector(rng));
     tob.w_f(MakeVector(rng));
     tob.position_sigma_mm({0.1 * c, 0.2, 0.3});
+    for (std::size_t k = 0; k < 36; ++k) tob.cov_g_w()[k] = k % 7 == 0 ? 1e-4 * static_cast<double>(c + 1) : 0.0;
     Add(&s, "hpt/vision/tob_state", "hpt::msg::TobState", tob, t + 6'000'000, t + 5'950'000);
 
     msg::RobotState robot;
