@@ -18,8 +18,9 @@
 // sampled before its STATUS went on the line (its stamp, the sampling instant on the robot
 // host's clock), about 17 ms before it arrives here: the world puts that stamp on its own clock
 // with the session's clock_sync (as the client does) and continues the motion of the two newest
-// robot states at constant velocity to the truth's stamp, at most kMaxFlangeLeadNs beyond the
-// newest (further, or with states too far apart for a velocity, it holds the newest pose). The
+// robot states at constant velocity to the truth's stamp (tob_tracker::FlangePoseHistory, as the
+// tracker does), at most kMaxFlangeLeadNs beyond the newest (further, or with states too far
+// apart for a velocity, it holds the newest pose). The
 // arm's true step in that cycle is the next correction's, which the image of this very truth
 // decides; the lockstep stepper, which knows it, moves the arm along it.
 //
@@ -53,6 +54,7 @@
 #include "hpt/msg/teach.h"
 #include "hpt/pbvs_controller/pbvs_controller.h"
 #include "hpt/sim_world/sim_world.h"
+#include "hpt/tob_tracker/tob_tracker.h"
 #include "session_config.h"
 
 namespace {
@@ -63,22 +65,8 @@ hpt::msg::StateVector ToMsg(const hpt::Pose& X) { return hpt::framework::PoseToM
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-// The flange pose is continued at most this far beyond the newest robot state's sampling instant,
-// and only from two states at most this far apart.
+// The flange pose is continued at most this far beyond the newest robot state's sampling instant.
 constexpr hpt::TimeNs kMaxFlangeLeadNs = 100'000'000;
-
-// A robot state's flange pose at its sampling instant, on this host's clock.
-struct FlangeSample {
-  hpt::TimeNs stamp_ns = 0;
-  hpt::Pose X_W_F;
-};
-
-// The flange pose at t from the two newest samples (b the newest), continued at constant velocity.
-hpt::Pose FlangeAt(const std::optional<FlangeSample>& a, const FlangeSample& b, hpt::TimeNs t) {
-  const hpt::TimeNs base = a ? b.stamp_ns - a->stamp_ns : 0;
-  if (!a || base <= 0 || base > kMaxFlangeLeadNs || t < b.stamp_ns || t - b.stamp_ns > kMaxFlangeLeadNs) return b.X_W_F;
-  return hpt::ConstantVelocityPose(a->X_W_F, b.X_W_F, static_cast<double>(t - a->stamp_ns) / static_cast<double>(base));
-}
 
 
 }  // namespace
@@ -148,7 +136,7 @@ int main(int argc, char** argv) {
     }
     clock = std::move(*k);
   }
-  std::optional<FlangeSample> flange_prev, flange_last;
+  hpt::tob_tracker::FlangePoseHistory flange(2);  // the two newest robot states, on this host's clock
   std::mutex mu;
   bool anchored = false;
   std::optional<hpt::TimeNs> script_start_ns;
@@ -180,12 +168,10 @@ int main(int argc, char** argv) {
         // host's: the pose is held, and no sample is kept.
         const auto remote_ns = static_cast<hpt::TimeNs>(r.header().stamp_ns());
         const bool on_this_clock = !clock || clock->Estimate().has_value();
-        const FlangeSample sample{clock ? clock->mapping()->RemoteToLocal(remote_ns) : remote_ns, FromMsg(r.w_f())};
-        if (on_this_clock && (!flange_last || sample.stamp_ns > flange_last->stamp_ns)) {
-          flange_prev = flange_last;
-          flange_last = sample;
-        }
-        const hpt::Pose X_W_F = on_this_clock && flange_last ? FlangeAt(flange_prev, *flange_last, t) : sample.X_W_F;
+        const hpt::Pose X_W_F_sampled = FromMsg(r.w_f());
+        if (on_this_clock) (void)flange.Add(clock ? clock->mapping()->RemoteToLocal(remote_ns) : remote_ns, X_W_F_sampled);
+        const hpt::Pose X_W_F =
+            on_this_clock ? flange.At(t, kMaxFlangeLeadNs).value_or(flange.Latest().value_or(X_W_F_sampled)) : X_W_F_sampled;
         if (!anchored) {
           const hpt::Pose X_W_C = X_W_F * X_F_C;
           oper.Place(X_W_C * X_C_D);

@@ -267,8 +267,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
           s.X_W_P = est.X_W_P;
           s.sources_seen = est.sources_seen;
           s.position_only = m.position_only;
-          s.cov_G_W = path_store::FrameCovarianceInW((est.X_W_F * X_F_C).linear(), est.position_cov_C_mm2,
-                                                     est.angle_cov_C_rad2);
+          s.cov_G_W = tob_tracker::PoseCovarianceInW(est, X_F_C);
           s.p_W_F_mm = est.X_W_F.translation();
           sample = s;
         }

@@ -20,14 +20,6 @@ Status UncertaintyConfig::Validate() const {
   return p.ToStatus("uncertainty");
 }
 
-Matrix6d FrameCovarianceInW(const Eigen::Matrix3d& R_W_C, const Eigen::Matrix3d& position_cov_C_mm2,
-                            const Eigen::Matrix3d& angle_cov_C_rad2) {
-  Matrix6d c = Matrix6d::Zero();
-  c.topLeftCorner<3, 3>() = R_W_C * position_cov_C_mm2 * R_W_C.transpose();
-  c.bottomRightCorner<3, 3>() = R_W_C * angle_cov_C_rad2 * R_W_C.transpose();
-  return c;
-}
-
 Matrix6d MoveCovarianceTo(const Matrix6d& cov_at_origin, const Eigen::Vector3d& origin_W_mm, const Eigen::Vector3d& p_W_mm) {
   // dp = dp_o + d x (p - o) = dp_o - [p - o]x d; the rotation error is the same.
   Matrix6d J = Matrix6d::Identity();

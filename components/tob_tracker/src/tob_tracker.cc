@@ -49,6 +49,15 @@ std::optional<Pose> FlangePoseHistory::At(TimeNs t, TimeNs max_extrapolation_ns)
   return InterpolatePose(a.X_W_F, b.X_W_F, s);
 }
 
+Eigen::Matrix<double, 6, 6> PoseCovarianceInW(const TobEstimate& e, const Pose& X_F_C) {
+  Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Zero();
+  if (!e.world_valid) return c;
+  const Eigen::Matrix3d R = (e.X_W_F * X_F_C).linear();
+  c.topLeftCorner<3, 3>() = R * e.position_cov_C_mm2 * R.transpose();
+  c.bottomRightCorner<3, 3>() = R * e.angle_cov_C_rad2 * R.transpose();
+  return c;
+}
+
 std::optional<TimeNs> FlangePoseHistory::NewestStamp() const {
   if (samples_.empty()) return std::nullopt;
   return samples_.back().stamp_ns;

@@ -127,19 +127,9 @@ void TobTrackerComponent::TrackAndPublish(const msg::Header& header, std::span<c
   out_.w_p(e.world_valid ? ToMsg(e.w_p) : msg::StateVector{});
   out_.w_f(e.world_valid ? ToMsg(e.w_f) : msg::StateVector{});
   for (int k = 0; k < 3; ++k) out_.position_sigma_mm()[static_cast<std::size_t>(k)] = e.position_sigma_mm(k);
-  // G's covariance in W (path_store/uncertainty.h, step 1): the camera frame's position and
-  // angle covariances turned by R_W_C; position and rotation uncorrelated.
-  out_.cov_g_w().fill(0.0);
-  if (e.world_valid) {
-    const Eigen::Matrix3d R = (e.X_W_F * tracker_.X_F_C()).linear();
-    const Eigen::Matrix3d P = R * e.position_cov_C_mm2 * R.transpose();
-    const Eigen::Matrix3d A = R * e.angle_cov_C_rad2 * R.transpose();
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        out_.cov_g_w()[static_cast<std::size_t>(6 * i + j)] = P(i, j);
-        out_.cov_g_w()[static_cast<std::size_t>(6 * (i + 3) + j + 3)] = A(i, j);
-      }
-    }
+  const Eigen::Matrix<double, 6, 6> cov = PoseCovarianceInW(e, tracker_.X_F_C());
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) out_.cov_g_w()[static_cast<std::size_t>(6 * i + j)] = cov(i, j);
   }
   if (publisher_) (void)publisher_->Publish(out_);
 }

@@ -31,19 +31,6 @@ Matrix6d SomeCovariance() {
   return A * A.transpose();
 }
 
-TEST(UncertaintyTest, ACovarianceInTheCameraFrameTurnsWithTheCamera) {
-  const Eigen::Matrix3d R = RotationFromEulerZYX(0.3, -0.7, 2.0);
-  const Eigen::Matrix3d P = Eigen::Vector3d(1e-4, 4e-4, 9e-2).asDiagonal();  // depth the worst
-  const Eigen::Matrix3d A = Eigen::Vector3d(1e-6, 2e-6, 3e-6).asDiagonal();
-  const Matrix6d c = FrameCovarianceInW(R, P, A);
-  EXPECT_TRUE((c.topLeftCorner<3, 3>().isApprox(R * P * R.transpose(), 1e-12)));
-  EXPECT_TRUE((c.bottomRightCorner<3, 3>().isApprox(R * A * R.transpose(), 1e-12)));
-  EXPECT_TRUE((c.topRightCorner<3, 3>().isZero(0.0)));
-  // The depth's variance follows C's z into W.
-  const Eigen::Vector3d z_W = R.col(2);
-  EXPECT_NEAR(z_W.dot(c.topLeftCorner<3, 3>() * z_W), 9e-2, 1e-12);
-}
-
 // Eq. 9: the tip 120 mm from G takes G's angle noise times the lever. Checked against sampled
 // perturbations of G carried to the tip rigidly.
 TEST(UncertaintyTest, TheTipsCovarianceIsGsCarriedAlongTheLeverAsSampled) {

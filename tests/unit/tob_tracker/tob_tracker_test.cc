@@ -343,5 +343,24 @@ TEST(TobTrackerConfigTest, SaveThenLoadRoundTrips) {
   EXPECT_EQ(ConfigToString(*back), text);
 }
 
+// G's covariance in W: the camera frame's turned with the camera (X_W_F * X_F_C).
+TEST(PoseCovarianceInWTest, ACovarianceInTheCameraFrameTurnsWithTheCamera) {
+  TobEstimate e;
+  e.position_cov_C_mm2 = Eigen::Vector3d(1e-4, 4e-4, 9e-2).asDiagonal();  // depth the worst
+  e.angle_cov_C_rad2 = Eigen::Vector3d(1e-6, 2e-6, 3e-6).asDiagonal();
+  const Pose X_F_C = MakePose(RotationFromEulerZYX(0.1, 0.2, -0.3), {0.0, 80.0, 120.0});
+  e.X_W_F = MakePose(RotationFromEulerZYX(0.3, -0.7, 2.0), {700.0, 200.0, 600.0});
+  EXPECT_TRUE(PoseCovarianceInW(e, X_F_C).isZero(0.0)) << "no world pose, no covariance in W";
+  e.world_valid = true;
+  const Eigen::Matrix<double, 6, 6> c = PoseCovarianceInW(e, X_F_C);
+  const Eigen::Matrix3d R = (e.X_W_F * X_F_C).linear();
+  EXPECT_TRUE((c.topLeftCorner<3, 3>().isApprox(R * e.position_cov_C_mm2 * R.transpose(), 1e-12)));
+  EXPECT_TRUE((c.bottomRightCorner<3, 3>().isApprox(R * e.angle_cov_C_rad2 * R.transpose(), 1e-12)));
+  EXPECT_TRUE((c.topRightCorner<3, 3>().isZero(0.0)));
+  // The depth's variance follows C's z into W.
+  const Eigen::Vector3d z_W = R.col(2);
+  EXPECT_NEAR(z_W.dot(c.topLeftCorner<3, 3>() * z_W), 9e-2, 1e-12);
+}
+
 }  // namespace
 }  // namespace hpt::tob_tracker

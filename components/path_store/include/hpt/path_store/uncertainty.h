@@ -6,10 +6,9 @@
 /// and the position error is p_true - p_est.
 ///
 /// The chain, frame by frame and then per vector:
-///  1. One frame's G in W: the tracker's covariances in the camera frame C (its position from the
-///     three triangulated sources, eq. 4 and 5; its rotation error from eq. 7) turned into W with
-///     R_W_C (a perturbation in C is R_W_C times it in W). Position and rotation are taken as
-///     uncorrelated: G's origin is the centre of the three sources.
+///  1. One frame's G in W (TobSample::cov_G_W): the tracker's covariances in the camera frame C
+///     (its position from the three triangulated sources, eq. 4 and 5; its rotation error from
+///     eq. 7) turned into W (tob_tracker::PoseCovarianceInW; TobState.cov_g_w on the wire).
 ///  2. The driver tip P = G * X_G_P (eq. 9): p_P = p_G + R_W_G p_G_P, so
 ///     dp_P = dp_G - [r]x d with r = R_W_G p_G_P, and P's rotation error is G's. Its covariance
 ///     is J C_G J^T, J = [[I, -[r]x], [0, I]]: the 120 mm lever turns G's angle noise into tip
@@ -69,10 +68,6 @@ struct UncertaintyConfig {
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
 };
-
-/// Step 1: one frame's G in W from the tracker's covariances in C (mm^2, rad^2).
-Matrix6d FrameCovarianceInW(const Eigen::Matrix3d& R_W_C, const Eigen::Matrix3d& position_cov_C_mm2,
-                            const Eigen::Matrix3d& angle_cov_C_rad2);
 
 /// Step 2 (eq. 9): the covariance of the point `p_W_mm` rigidly attached to G, from G's
 /// covariance (the tip P: p_W_mm = p_W_P; also the flange's lever of step 4, reversed).

@@ -145,6 +145,12 @@ struct TobEstimate {
   std::string note;                     ///< why position-only or lost
 };
 
+/// The covariance of G's pose in W, [position mm; rotation error rad] with R_true = Exp(d) R
+/// (path_store/uncertainty.h): the estimate's camera-frame covariances turned by R_W_C, the
+/// rotation of X_W_F * X_F_C (a perturbation in C is R_W_C times it in W); position and rotation
+/// uncorrelated (G's origin is the sources' centre). Zero without a world pose.
+Eigen::Matrix<double, 6, 6> PoseCovarianceInW(const TobEstimate& e, const Pose& X_F_C);
+
 /// The algorithm: keeps the flange history; everything else is per frame.
 class TobTracker {
  public:
