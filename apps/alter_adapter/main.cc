@@ -72,9 +72,6 @@ int main(int argc, char** argv) {
                  "answer clock requests as this server id (the vision client's clock_sync.server_id; 0 = no clock server)")
       ->check(hpt::cli::Range(0, 1000000));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
-  // Before any thread exists, so that the middleware's threads inherit it (the link loop then
-  // takes its own priority).
-  if (process_rt_priority > 0) (void)hpt::EnterRealtime("alter_adapter", process_rt_priority, false);
 
   hpt::puma_alter::AdapterLinkConfig cfg;
   if (!config_path.empty()) {
@@ -149,6 +146,10 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  // The middleware's threads and the shell's publisher, once set up (a start under SCHED_FIFO
+  // would hold the CPUs from the serial line's kernel work: hpt/core/realtime.h,
+  // MakeProcessRealtime); the link loop then takes its own, higher priority.
+  (void)hpt::EnterRealtimeProcess("alter_adapter", process_rt_priority);
   hpt::puma_alter::AdapterLink* l = link->get();
   std::thread loop([l] { l->Run(); });
   const auto start = std::chrono::steady_clock::now();
@@ -193,7 +194,9 @@ int main(int argc, char** argv) {
     std::printf("alter_adapter: clock server answered %llu requests\n",
                 static_cast<unsigned long long>(clock_server->answered()));
   }
-  std::printf("alter_adapter: left ALTER, %llu states published\n",
-              static_cast<unsigned long long>(shell ? shell->published() : 0));
+  if (shell) shell->Flush();
+  std::printf("alter_adapter: left ALTER, %llu states published (%llu samples dropped behind the middleware)\n",
+              static_cast<unsigned long long>(shell ? shell->published() : 0),
+              static_cast<unsigned long long>(shell ? shell->dropped() : 0));
   return 0;
 }

@@ -522,9 +522,6 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
       ->check(hpt::cli::Range(0, 99));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
-  // Before any thread exists, so that all of them (the middleware's reception threads, the
-  // grabber's render thread: the whole image -> screw path) inherit it.
-  if (rt_priority > 0) (void)hpt::EnterRealtime("client", rt_priority, false);
 
   auto cfg = hpt::client::LoadSessionConfig(config_path);
   if (!cfg) {
@@ -601,6 +598,10 @@ int main(int argc, char** argv) {
     }
   }
   if (auto s = c.executor.Start(); !s) return fail(s.error());
+  // Every thread (the middleware's reception threads, the grabber's render thread: the whole
+  // image -> screw path) once the components are up: a start under SCHED_FIFO would hold the
+  // CPUs from the serial line's kernel work (hpt/core/realtime.h, MakeProcessRealtime).
+  (void)hpt::EnterRealtimeProcess("client", rt_priority);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   Say(c.cfg.session.loop_on_image

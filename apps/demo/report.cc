@@ -105,6 +105,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
   // P = G * X_G_P). A free-running camera's frames fall between the world's samples.
   std::vector<TruthSample> truth = d.truth;
   std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.stamp_ns < b.stamp_ns; });
+  r.truth_samples = truth.size();
   std::vector<TimeNs> full_frames;
   for (const auto& f : d.tob) {
     if (f.status == msg::kTobFull) full_frames.push_back(f.stamp_ns);
@@ -135,14 +136,21 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     for (const auto& m : d.points) {
       if (static_cast<int>(m.index) == p.index) msg = &m;
     }
-    if (msg == nullptr) continue;
+    if (msg == nullptr) {
+      ++r.vectors_without_message;
+      continue;
+    }
     const auto end = std::upper_bound(full_frames.begin(), full_frames.end(), msg->stamp_ns);
     const auto n = std::min<std::ptrdiff_t>(std::max(p.frames_used, 1), end - full_frames.begin());
     std::vector<Pose> poses;
     for (auto it = end - n; it != end; ++it) {
       if (auto x = truth_at(*it)) poses.push_back(*x);
     }
-    if (poses.empty() || static_cast<std::ptrdiff_t>(poses.size()) != n) continue;
+    if (poses.empty() || static_cast<std::ptrdiff_t>(poses.size()) != n) {
+      ++r.vectors_without_truth;
+      continue;
+    }
+    ++r.vectors_with_truth;
     truth_of_taught.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
     points_with_truth.push_back(p);
     taught_with_truth.push_back(r.taught[k]);
@@ -279,8 +287,28 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
     r.tracking_error_max_mm = std::max(r.tracking_error_max_mm, s.position_error_mm);
   }
   r.tracking_error_mean_mm = n ? sum / static_cast<double>(n) : 0;
+  const TimeNs first_state_ns = d.robot.empty() ? 0 : d.robot.front().stamp_ns;
+  std::size_t next_correction = 0;
+  std::uint32_t last_kind = msg::kCorrectionZero;
+  bool in_episode = false;
   for (const auto& s : d.robot) {
-    if (s.flags & (msg::kRobotLimitHit | msg::kRobotError)) ++r.limit_cycles;
+    while (next_correction < d.corrections.size() && d.corrections[next_correction].status_ns < s.stamp_ns) {
+      last_kind = d.corrections[next_correction++].kind;
+    }
+    const bool limit = (s.flags & msg::kRobotLimitHit) != 0, error = (s.flags & msg::kRobotError) != 0;
+    if (!limit && !error) {
+      in_episode = false;
+      continue;
+    }
+    ++r.limit_cycles;
+    const double t_s = NsToSeconds(s.stamp_ns - first_state_ns);
+    if (!in_episode) r.limit_episodes.push_back({s.cycle, s.cycle, t_s, t_s, false, false, last_kind});
+    in_episode = true;
+    auto& e = r.limit_episodes.back();
+    e.last_cycle = s.cycle;
+    e.end_s = t_s;
+    e.limit = e.limit || limit;
+    e.error = e.error || error;
   }
   return r;
 }
@@ -565,6 +593,14 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                   short_name.c_str(), short_name.c_str(), a[0].mae, a[1].mae, a[2].mae, a[0].max_e, a[1].max_e, a[2].max_e, a[3].mae, a[4].mae, a[5].mae);
     s << buf;
   }
+  if (!r.have_truth) {
+    std::snprintf(buf, sizeof(buf),
+                  "no comparison with the truth: %zu of %zu vectors have it (90 %% needed); %zu whose path point the "
+                  "monitor missed, %zu with a frame outside the world's truth samples (%zu samples)\n",
+                  r.vectors_with_truth, r.taught_points, r.vectors_without_message, r.vectors_without_truth,
+                  r.truth_samples);
+    s << buf;
+  }
   if (r.error_over_sigma) s << "taught vs true, " << path_store::FormatErrorOverSigma(*r.error_over_sigma) << "\n";
   if (r.have_playback) {
     std::snprintf(buf, sizeof(buf),
@@ -581,6 +617,14 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
                 r.capture_to_tob.p50, r.capture_to_tob.p99,
                 r.robot_cycle.p50, r.tracking_error_mean_mm, r.tracking_error_max_mm);
   s << buf;
+  for (const auto& e : r.limit_episodes) {
+    static constexpr const char* kKinds[] = {"no command", "a screw", "a set point", "a stale command", "enter", "leave"};
+    const char* kind = e.correction_kind < std::size(kKinds) ? kKinds[e.correction_kind] : "?";
+    std::snprintf(buf, sizeof(buf), "robot: %s%s%s in cycles %u-%u (%.2f-%.2f s after the first state), after a CORRECTION of %s\n",
+                  e.limit ? "limit" : "", e.limit && e.error ? " and " : "", e.error ? "error" : "", e.first_cycle,
+                  e.last_cycle, e.start_s, e.end_s, kind);
+    s << buf;
+  }
   if (r.robot_clock) {
     std::snprintf(buf, sizeof(buf), "clocks: the robot host's clock %+.6f s from this one, +- %.3f ms\n",
                   NsToSeconds(r.robot_clock->offset_ns), static_cast<double>(r.robot_clock->uncertainty_ns) * 1e-6);

@@ -88,6 +88,19 @@ struct DemoReport {
   std::size_t teach_cycles_own_screw = 0;  ///< of them, carrying the screw of their own cycle's image
   double tracking_error_mean_mm = 0, tracking_error_max_mm = 0;  ///< |E_F| position while teaching
   std::size_t limit_cycles = 0;          ///< robot states flagged limit or error
+  /// Taught vectors whose message and the truth of all their frames the monitor saw (the
+  /// comparison needs 90 % of them), and why the others were left out.
+  std::size_t vectors_with_truth = 0, vectors_without_message = 0, vectors_without_truth = 0;
+  std::size_t truth_samples = 0;  ///< the world's truth samples the monitor saw
+  /// A run of consecutive robot states flagged limit or error: its cycles, its time from the
+  /// first robot state (s), its flags, and what the CORRECTION before it carried.
+  struct LimitEpisode {
+    std::uint32_t first_cycle = 0, last_cycle = 0;
+    double start_s = 0, end_s = 0;
+    bool limit = false, error = false;
+    std::uint32_t correction_kind = 0;  ///< msg::kCorrection* of the last CORRECTION before it
+  };
+  std::vector<LimitEpisode> limit_episodes;
   std::size_t lost_states = 0, tob_states = 0;  ///< TOB states lost or without a world pose, all
   // Series for the plots (positions in W and angles of the recorded frame). `taught` and
   // `played` (the nearest point of the played path to each taught vector) are aligned, and

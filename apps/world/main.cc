@@ -81,9 +81,6 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of every thread of this process, the middleware's included (0 = normal scheduling)")
       ->check(hpt::cli::Range(0, 99));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
-  // Before any thread exists, so that all of them (the middleware's reception threads and the
-  // truth worker: the capture -> image path) inherit it.
-  if (rt_priority > 0) (void)hpt::EnterRealtime("world", rt_priority, false);
 
   auto cfg = hpt::client::LoadSessionConfig(config_path);
   if (!cfg) {
@@ -233,6 +230,10 @@ int main(int argc, char** argv) {
   for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
     if (e.value == cfg->operator_script.script) path_name = e.name;
   }
+  // Every thread (the middleware's reception threads and the truth worker: the capture -> image
+  // path) once everything is set up: a start under SCHED_FIFO would hold the CPUs from the
+  // serial line's kernel work (hpt/core/realtime.h, MakeProcessRealtime).
+  (void)hpt::EnterRealtimeProcess("world", rt_priority);
   std::printf("world: waiting for the robot; operator path %s\n", path_name.c_str());
   std::fflush(stdout);
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));

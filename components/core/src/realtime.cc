@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -51,6 +53,53 @@ Status MakeThreadRealtime(int priority) {
                          "(set realtime_priority to 0 to silence this)");
   }
   return Ok();
+}
+
+Status MakeProcessRealtime(int priority) {
+  if (priority < 1 || priority > 99) {
+    return MakeError(ErrorCode::kInvalidArgument, "realtime_priority " + std::to_string(priority) + " is outside 1..99");
+  }
+  sched_param p{};
+  p.sched_priority = priority;
+  // A thread that a normal thread creates during a pass is seen by the next one; the scans stop
+  // at the first pass that changes nothing.
+  for (int pass = 0; pass < 8; ++pass) {
+    bool changed = false;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+      const std::string name = entry.path().filename().string();
+      const pid_t tid = static_cast<pid_t>(std::strtol(name.c_str(), nullptr, 10));
+      if (tid <= 0) continue;
+      const int policy = ::sched_getscheduler(tid);
+      if (policy < 0 || policy == SCHED_FIFO || policy == SCHED_RR || policy == SCHED_DEADLINE) continue;
+      if (::sched_setscheduler(tid, SCHED_FIFO, &p) != 0) {
+        const int err = errno;
+        if (err == ESRCH) continue;  // the thread ended meanwhile
+        return MakeError(ErrorCode::kPermissionDenied,
+                         "SCHED_FIFO priority " + std::to_string(priority) + " for thread " + name + " refused (" +
+                             std::strerror(err) + "; needs CAP_SYS_NICE or an RLIMIT_RTPRIO >= " + std::to_string(priority) +
+                             "): running at normal priority, the cycle timing will follow the machine's load "
+                             "(set the priority to 0 to silence this)");
+      }
+      changed = true;
+      // The timer slack of another thread is only writable here (best effort: needs CAP_SYS_NICE).
+      std::ofstream("/proc/" + name + "/timerslack_ns") << 1;
+    }
+    if (ec) {
+      return MakeError(ErrorCode::kIoError, "/proc/self/task: " + ec.message());
+    }
+    if (!changed) break;
+  }
+  return Ok();
+}
+
+bool EnterRealtimeProcess(const char* who, int priority) {
+  if (priority <= 0) return true;
+  if (Status s = MakeProcessRealtime(priority); !s) {
+    std::fprintf(stderr, "%s: %s\n", who, s.error().message.c_str());
+    return false;
+  }
+  return true;
 }
 
 Status LockProcessMemory() {

@@ -136,12 +136,32 @@ Expected<std::unique_ptr<AlterDdsShell>> AlterDdsShell::Create(std::shared_ptr<f
         }
       },
       command_options));
-  AlterDdsShell* raw = self;
-  link->SetStateCallback([raw, source_id](const RobotStateSample& s) {
-    if (raw->state_pub_->Publish(ToMessage(s, source_id))) ++raw->published_;
+  shell->outbox_ = std::make_unique<OffThreadSink<Outgoing, kOutboxCapacity>>([self, source_id](const Outgoing& o) {
+    if (const auto* s = std::get_if<RobotStateSample>(&o)) {
+      if (self->state_pub_->Publish(ToMessage(*s, source_id))) ++self->published_;
+    } else {
+      (void)self->correction_pub_->Publish(ToMessage(std::get<CorrectionSample>(o), source_id));
+    }
   });
-  link->SetCorrectionCallback([raw, source_id](const CorrectionSample& c) { (void)raw->correction_pub_->Publish(ToMessage(c, source_id)); });
+  shell->link_ = link;
+  auto* outbox = shell->outbox_.get();
+  link->SetStateCallback([outbox](const RobotStateSample& s) { (void)outbox->Post(Outgoing(s)); });
+  link->SetCorrectionCallback([outbox](const CorrectionSample& c) { (void)outbox->Post(Outgoing(c)); });
   return shell;
 }
+
+AlterDdsShell::~AlterDdsShell() {
+  if (link_ != nullptr) {
+    link_->SetStateCallback({});
+    link_->SetCorrectionCallback({});
+  }
+  outbox_.reset();  // publishes what was posted, before the writers go
+}
+
+void AlterDdsShell::Flush() {
+  if (outbox_) outbox_->Drain();
+}
+
+std::uint64_t AlterDdsShell::dropped() const { return outbox_ ? outbox_->dropped() : 0; }
 
 }  // namespace hpt::puma_alter

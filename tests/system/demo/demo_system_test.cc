@@ -75,7 +75,7 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_EQ(m.at("have_playback"), 1.0) << r.output;
   EXPECT_LE(m.at("played_rms_deviation_mm"), 0.1) << r.output;
   EXPECT_LE(m.at("played_max_deviation_mm"), 0.5) << r.output;
-  EXPECT_EQ(m.at("limit_cycles"), 0.0);
+  EXPECT_EQ(m.at("limit_cycles"), 0.0) << r.output;
   // The saved files agree with each other.
   auto txt = path_store::ReadPathText(std::filesystem::path(out) / "taught_path.txt");
   auto csv = path_store::ReadPathCsv(std::filesystem::path(out) / "taught_path.csv");

@@ -1,4 +1,4 @@
-hpt_add_test(NAME core_unit_test SOURCES state_vector_test.cc config_test.cc clock_offset_test.cc DEPS hpt::core
+hpt_add_test(NAME core_unit_test SOURCES state_vector_test.cc config_test.cc clock_offset_test.cc off_thread_sink_test.cc realtime_test.cc DEPS hpt::core
   LABELS unit)
 
 # The remote end of clock_offset_test's exchanges, run in a time namespace.

@@ -189,6 +189,42 @@ TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
   EXPECT_NE(m->find("path_of_g 1\n"), std::string::npos) << *m;
 }
 
+// The robot's limit and error flags are counted, and each run of them is told with its cycles
+// and the CORRECTION that came before it, so that a flagged start is told from a flagged weld.
+TEST(DemoReportTest, FlaggedRobotCyclesAreToldAsRunsWithTheCorrectionBeforeThem) {
+  Synthetic s = MakeSession(path_store::PathOf::kP);
+  for (int k = 1; k <= 40; ++k) {
+    RobotSample r;
+    r.stamp_ns = k * kCycleNs;
+    r.cycle = static_cast<std::uint32_t>(100 + k);
+    if (k >= 10 && k <= 12) r.flags = msg::kRobotError;
+    if (k == 30) r.flags = msg::kRobotLimitHit;
+    s.data.robot.push_back(r);
+    CorrectionSample c;
+    c.status_ns = r.stamp_ns;
+    c.sent_ns = r.stamp_ns + 3'000'000;
+    c.kind = k < 20 ? msg::kCorrectionZero : msg::kCorrectionSetPoint;
+    s.data.corrections.push_back(c);
+  }
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
+  EXPECT_EQ(r.limit_cycles, 4u);
+  ASSERT_EQ(r.limit_episodes.size(), 2u);
+  EXPECT_EQ(r.limit_episodes[0].first_cycle, 110u);
+  EXPECT_EQ(r.limit_episodes[0].last_cycle, 112u);
+  EXPECT_TRUE(r.limit_episodes[0].error);
+  EXPECT_FALSE(r.limit_episodes[0].limit);
+  EXPECT_NEAR(r.limit_episodes[0].start_s, 9 * NsToSeconds(kCycleNs), 1e-9);
+  EXPECT_EQ(r.limit_episodes[1].first_cycle, 130u);
+  EXPECT_EQ(r.limit_episodes[1].correction_kind, msg::kCorrectionSetPoint);
+  auto summary = WriteReport(testing::MakeTempDir(), r, "headline");
+  ASSERT_TRUE(summary) << summary.error().ToString();
+  EXPECT_NE(summary->find("robot: error in cycles 110-112 (0.25-0.31 s after the first state), after a CORRECTION of no command"),
+            std::string::npos)
+      << *summary;
+  EXPECT_NE(summary->find("robot: limit in cycles 130-130"), std::string::npos) << *summary;
+  EXPECT_NE(summary->find("after a CORRECTION of a set point"), std::string::npos) << *summary;
+}
+
 Panel Points(double x_extent, double y_extent) {
   Panel p;
   p.equal_scale = true;

@@ -31,6 +31,20 @@ namespace hpt {
 /// missing).
 Status MakeThreadRealtime(int priority);
 
+/// Puts every thread of the calling process that runs under normal scheduling (SCHED_OTHER,
+/// SCHED_BATCH, SCHED_IDLE) under SCHED_FIFO at `priority` (1..99) with a 1 ns timer slack, and
+/// leaves the threads already real time as they are; threads created afterwards inherit their
+/// creator's policy. For a process that starts at normal priority and enters real time once it
+/// is ready: its start (the middleware's discovery, loading, the first renders) then never holds
+/// the CPUs at a real-time priority. A kernel thread at normal priority carries every byte of a
+/// serial line and a pseudo-terminal (the tty layer's flip-buffer work), so a start under
+/// SCHED_FIFO that fills every CPU stalls the ALTER link whose two ends run above it (measured:
+/// five missed cycles in a row, and the controller out of ALTER, while the world and the client
+/// started at priority 10 on two loaded CPUs). Errors: kInvalidArgument for a priority outside
+/// 1..99, kPermissionDenied without CAP_SYS_NICE (the threads keep their scheduling; the message
+/// says so and what is missing), kIoError when /proc/self/task cannot be read.
+Status MakeProcessRealtime(int priority);
+
 /// Locks the process's current and future pages in memory (mlockall). Only attempted with
 /// CAP_IPC_LOCK or an unlimited RLIMIT_MEMLOCK (under a finite limit MCL_FUTURE would make later
 /// allocations fail). Errors: kPermissionDenied when not attempted or refused (nothing is
@@ -54,6 +68,10 @@ Status RunWithRealtimeInheritance(int priority, const std::function<void()>& fn)
 /// ("puma_sim: ..."); the loop runs on either way. Returns true when everything asked for was
 /// granted.
 bool EnterRealtime(const char* who, int priority, bool lock_memory, int cpu = -1);
+
+/// MakeProcessRealtime(priority) when `priority` > 0, its refusal printed once on stderr prefixed
+/// by `who`. Returns true when granted.
+bool EnterRealtimeProcess(const char* who, int priority);
 
 /// One step of a busy-wait: the pause (x86) or yield (Arm) instruction, which lets the core's
 /// sibling thread run and saves power while polling.

@@ -19,12 +19,20 @@
 /// STATUS reception (frame_id 1 = W), published before the CORRECTION is written; and
 /// hpt::msg::CorrectionReport on topics::kRobotCorrection after each CORRECTION. Nothing is
 /// published before the first STATUS.
+///
+/// The link loop never writes to DDS itself: it posts each state and each correction report to
+/// the shell's publishing thread (hpt/core/off_thread_sink.h), which writes them in that order.
+/// A DataWriter's write can wait hundreds of milliseconds behind the middleware's own threads
+/// while a reader joins; the loop then still answers every STATUS in its cycle. The publishing
+/// thread runs at the priority of the thread that creates the shell (`--process-rt-priority`).
 
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <variant>
 
+#include "hpt/core/off_thread_sink.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 #include "hpt/puma_alter/adapter_link.h"
@@ -46,7 +54,8 @@ constexpr TimeNs kRefusalLogIntervalNs = kNsPerSecond;
 /// Where refusal lines go (one line, no newline); the default writes them to stderr.
 using LogSink = std::function<void(const std::string& line)>;
 
-/// The shell. Owns its endpoints; `link` must outlive it.
+/// The shell. Owns its endpoints; `link` must outlive it, and its Run() must have returned (or
+/// not begun) when the shell is destroyed.
 class AlterDdsShell {
  public:
   /// Creates the endpoints (topic names get `topic_suffix`) and installs the state callback on
@@ -56,8 +65,20 @@ class AlterDdsShell {
                                                          AdapterLink* link, const std::string& topic_suffix = "",
                                                          std::uint32_t source_id = 1, LogSink log = {});
 
+  /// Publishes the samples already posted, then removes its callbacks from the link.
+  ~AlterDdsShell();
+
+  /// Blocks until every sample the link posted so far is published.
+  void Flush();
+
   /// Robot states published so far.
   std::uint64_t published() const { return published_; }
+  /// Samples not published because the publishing thread was kOutboxCapacity behind.
+  std::uint64_t dropped() const;
+
+  /// Samples the publishing thread may be behind the link loop: 64 cycles of a state and a
+  /// report, 0.9 s at 28 ms.
+  static constexpr std::uint32_t kOutboxCapacity = 128;
 
  private:
   AlterDdsShell() = default;
@@ -78,6 +99,10 @@ class AlterDdsShell {
   std::unique_ptr<framework::Subscriber<msg::FlangeScrew>> screw_sub_;
   std::unique_ptr<framework::Subscriber<msg::PathSetPoint>> set_point_sub_;
   std::atomic<std::uint64_t> published_{0};
+  // What the link loop posts: a state, or a CORRECTION's report.
+  using Outgoing = std::variant<RobotStateSample, CorrectionSample>;
+  std::unique_ptr<OffThreadSink<Outgoing, kOutboxCapacity>> outbox_;
+  AdapterLink* link_ = nullptr;
 };
 
 }  // namespace hpt::puma_alter
