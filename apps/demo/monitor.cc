@@ -20,11 +20,15 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
                                         std::lock_guard<std::mutex> lock(self->mu_);
                                         self->data_.robot.push_back({s.header().stamp_ns(), s.cycle(), s.flags(), PoseFromMsg(s.w_f())});
                                       }));
+  // The truth's history too: the monitor may match the world after the session began.
+  framework::EndpointOptions history;
+  history.transient_local = true;
+  history.depth = t::kSimTruthHistory;
   HPT_ASSIGN_OR_RETURN(m->truth_, participant->CreateSubscriber<msg::SimTruth>(
                                       t::kSimTruth, [self](const msg::SimTruth& s, const SampleMeta&) {
                                         std::lock_guard<std::mutex> lock(self->mu_);
                                         self->data_.truth.push_back({s.header().stamp_ns(), PoseFromMsg(s.w_g()), PoseFromMsg(s.w_p()), s.done()});
-                                      }));
+                                      }, history));
   HPT_ASSIGN_OR_RETURN(m->tob_, participant->CreateSubscriber<msg::TobState>(
                                     t::kTobState, [self](const msg::TobState& s, const SampleMeta&) {
                                       const TimeNs rx = MonotonicNowNs();

@@ -161,6 +161,7 @@ void DrawPanel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
   const int lx = plot.x + plot.width + 14;
   int ly = plot.y + 14;
   for (const auto& s : p.series) {
+    if (s.name.empty()) continue;
     const cv::Scalar c(s.b, s.g, s.r);
     DrawStyled(img, {{static_cast<double>(lx), ly - 4.0}, {lx + 34.0, ly - 4.0}}, c, std::max(s.thickness, 1), s.style);
     if (s.marker_radius_px > 0) cv::circle(img, {lx + 17, ly - 4}, s.marker_radius_px, c, cv::FILLED, cv::LINE_AA);

@@ -28,7 +28,7 @@ enum class LineStyle {
 /// One curve: points (x[i], y[i]) joined by lines; colour as B, G, R (0-255). A non-finite
 /// point is not drawn and breaks the line there (a gap: a break between path segments).
 struct Series {
-  std::string name;
+  std::string name;  ///< legend text; empty: not in the legend (the second edge of an envelope)
   std::vector<double> x, y;
   int b = 0, g = 0, r = 0;
   int thickness = 1;  ///< line width, px

@@ -1,6 +1,7 @@
 #include "report.h"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -140,11 +141,26 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       ++r.vectors_without_message;
       continue;
     }
+    // The vector's frames: its last frames_used full frames. When the monitor saw fewer TOB
+    // states than that before the vector (it matched the client after the session began), the
+    // world's truth samples stand for them: the world samples the truth at every exposure, and
+    // its truth writer keeps its history for a late reader (topics.h, kSimTruthHistory).
+    const std::ptrdiff_t want = std::max(p.frames_used, 1);
+    std::vector<TimeNs> frames;
     const auto end = std::upper_bound(full_frames.begin(), full_frames.end(), msg->stamp_ns);
-    const auto n = std::min<std::ptrdiff_t>(std::max(p.frames_used, 1), end - full_frames.begin());
+    if (end - full_frames.begin() >= want) {
+      frames.assign(end - want, end);
+    } else {
+      const auto t_end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,
+                                          [](TimeNs v, const TruthSample& s) { return v < s.stamp_ns; });
+      for (auto it = t_end - std::min<std::ptrdiff_t>(want, t_end - truth.begin()); it != t_end; ++it) {
+        frames.push_back(it->stamp_ns);
+      }
+    }
+    const auto n = static_cast<std::ptrdiff_t>(frames.size());
     std::vector<Pose> poses;
-    for (auto it = end - n; it != end; ++it) {
-      if (auto x = truth_at(*it)) poses.push_back(*x);
+    for (const TimeNs f : frames) {
+      if (auto x = truth_at(f)) poses.push_back(*x);
     }
     if (poses.empty() || static_cast<std::ptrdiff_t>(poses.size()) != n) {
       ++r.vectors_without_truth;
@@ -163,6 +179,7 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       r.have_truth = true;
       r.truth = truth_of_taught;
       r.taught_with_truth = taught_with_truth;
+      for (const auto& p : points_with_truth) r.sigma_with_truth_mm.push_back(path_store::SigmasMmDeg(p.cov).head<3>());
       r.truth_arc_mm = arc_with_truth;
     }
     if (auto z = path_store::ComputeErrorOverSigma(points_with_truth, truth_of_taught); z && z->count > 0) {
@@ -500,6 +517,25 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
     if (r.have_truth) {
       err[0].series.push_back(Difference(std::string(axes[i]) + " taught - true", r.taught_with_truth, r.truth,
                                          r.truth_arc_mm, i, c[0], c[1], c[2]));
+      // The vector's own +-2 sigma: an honest covariance keeps about 95 % of the errors inside.
+      Series lo, hi;
+      for (Series* e : {&lo, &hi}) {
+        e->b = c[0], e->g = c[1], e->r = c[2];
+        e->style = LineStyle::kDotted;
+      }
+      hi.name = std::string(axes[i]) + " +-2 sigma";
+      for (std::size_t k = 0; k < r.sigma_with_truth_mm.size() && k < r.truth_arc_mm.size(); ++k) {
+        const double s2 = 2.0 * r.sigma_with_truth_mm[k][i];
+        const double y = s2 > 0.0 ? s2 : std::numeric_limits<double>::quiet_NaN();  // unknown: a gap
+        lo.x.push_back(r.truth_arc_mm[k]);
+        hi.x.push_back(r.truth_arc_mm[k]);
+        lo.y.push_back(-y);
+        hi.y.push_back(y);
+      }
+      if (!hi.x.empty()) {
+        err[0].series.push_back(hi);
+        err[0].series.push_back(lo);
+      }
     }
     if (r.have_playback) {
       err[1].series.push_back(Difference(std::string(axes[i]) + " played - taught", r.played, r.taught, r.taught_arc_mm, i,

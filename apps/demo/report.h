@@ -108,6 +108,9 @@ struct DemoReport {
   // `truth` pairs with `taught_with_truth` (the taught vectors whose truth was observed), and
   // truth_arc_mm is their arc length along the taught path.
   std::vector<StateVector> taught, played, truth, taught_with_truth;
+  /// The 1-sigma of x, y, z (mm) of each of taught_with_truth (path_store/uncertainty.h; 0:
+  /// unknown): the error plot's +-2 sigma envelope.
+  std::vector<Eigen::Vector3d> sigma_with_truth_mm;
   std::vector<double> taught_arc_mm, truth_arc_mm;
   /// The played-back tool path: every robot state from the first set point on (played_path.csv).
   struct PlayedState {

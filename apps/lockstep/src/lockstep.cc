@@ -365,10 +365,25 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   result.completed = !result.stopped_safely;
   recorder->Finish(result.stopped_safely ? path_store::BreakReason::kReachLimit : path_store::BreakReason::kEnd);
   result.path = recorder->path();
+  // The truth of a vector: the mean of the true poses at the capture times of the frames it
+  // kept, as the vector is the mean over its window. The pose at the vector's mean time differs
+  // from it by the window's smoothing (the hand's 4.5 Hz jitter over a 0.28 s window, a curve's
+  // sag s^2 / 24R), which is the filter's doing, not the measurement's error.
   const TimeNs t0 = record_t0.value_or(0);
-  for (const auto& p : result.path.points) {
-    const sim_world::TruthSample truth = world.At(t0 + SecondsToNs(p.time_s));
-    result.truth.push_back(ToStateVector(result.path.of == path_store::PathOf::kP ? truth.X_W_P : truth.X_W_G));
+  path_store::PathRecorderConfig mean_cfg;
+  mean_cfg.filter = path_store::PathFilter::kMean;
+  const bool of_tip = result.path.of == path_store::PathOf::kP;
+  for (std::size_t k = 0; k < result.path.points.size(); ++k) {
+    std::vector<Pose> poses;
+    for (const TimeNs t : recorder->kept_frame_stamps(k)) {
+      const sim_world::TruthSample truth = world.At(t);
+      poses.push_back(of_tip ? truth.X_W_P : truth.X_W_G);
+    }
+    if (poses.empty()) {
+      const sim_world::TruthSample truth = world.At(t0 + SecondsToNs(result.path.points[k].time_s));
+      poses.push_back(of_tip ? truth.X_W_P : truth.X_W_G);
+    }
+    result.truth.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));
   }
   if (!result.path.points.empty()) {
     std::vector<StateVector> taught;

@@ -76,11 +76,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
                  "           [--speed MM_S] [--free-run] [--no-align] [--exposure MS] [--blur-samples N] [--status-wait MS]\n"
-                 "           [--hide-tob FROM TO]...\n"
+                 "           [--hide-tob FROM TO]... [--seed N]\n"
                  "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
                  "  --hide-tob    hide the TOB's three sources from FROM to TO s of session time (repeatable)\n"
+                 "  --seed N      draw the image noise, the hand's jitter and the stamp error from seed N > 0\n"
                  "  --latest      compose with the newest flange pose instead of the one at capture time\n"
                  "  --speed V     the operator's speed, mm/s (arc, trapezium)\n"
                  "  --free-run    the camera free-runs at its frame rate (default: triggered at STATUS arrival)\n"
@@ -112,6 +113,7 @@ int main(int argc, char** argv) {
   bool latest = false, free_run = false;
   double speed = 0.0, exposure_ms = -1.0, status_wait_ms = -1.0;
   int blur_samples = 0;
+  std::uint64_t seed = 0;
   std::vector<Eigen::Vector2d> hidden;
   for (; i < args.size(); ++i) {
     if (args[i] == "--out" && i + 1 < args.size()) {
@@ -144,6 +146,14 @@ int main(int argc, char** argv) {
       status_wait_ms = std::atof(args[++i].c_str());
     } else if (args[i] == "--blur-samples" && i + 1 < args.size()) {
       blur_samples = std::atoi(args[++i].c_str());
+    } else if (args[i] == "--seed" && i + 1 < args.size()) {
+      const std::string& a = args[++i];
+      char* end = nullptr;
+      seed = std::strtoull(a.c_str(), &end, 10);
+      if (a.empty() || *end != '\0' || seed == 0) {
+        std::fprintf(stderr, "hpt_lockstep: --seed: '%s' is not a positive integer\n", a.c_str());
+        return 2;
+      }
     } else {
       std::fprintf(stderr, "hpt_lockstep: unknown argument '%s'\n", args[i].c_str());
       return 2;
@@ -161,6 +171,12 @@ int main(int argc, char** argv) {
   if (exposure_ms >= 0.0) config->camera_timing.exposure_ms = exposure_ms;
   if (blur_samples != 0) config->camera_timing.blur_samples = blur_samples;
   if (status_wait_ms >= 0.0) config->status_wait_ms = status_wait_ms;
+  if (seed != 0) {
+    // Another draw of everything random: the image noise, the hand's jitter, the stamp error.
+    config->twin.seed = seed;
+    config->world.jitter.seed = seed;
+    config->camera_timing.seed = seed;
+  }
   auto result = hpt::lockstep::RunLockstep(*config);
   if (!result) {
     std::fprintf(stderr, "hpt_lockstep: %s\n", result.error().message.c_str());

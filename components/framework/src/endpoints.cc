@@ -30,6 +30,12 @@ RawQos RawQos::FromKind(QosKind kind) {
 
 namespace internal {
 
+RawQos QosOf(const Topic& topic, const EndpointOptions& options) {
+  RawQos q = RawQos::FromKind(topic.qos);
+  if (options.transient_local) q.transient_local = *options.transient_local;
+  return q;
+}
+
 namespace {
 
 // An element type for untyped loans: take() hands out pointers to samples of the topic's type.

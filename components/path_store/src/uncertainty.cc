@@ -16,6 +16,8 @@ Status UncertaintyConfig::Validate() const {
   p.Check(tip_sigma_mm >= 0.0, "tip_sigma_mm", ValueToString(tip_sigma_mm) + " must be >= 0");
   p.Check(flange_sigma_mm >= 0.0, "flange_sigma_mm", ValueToString(flange_sigma_mm) + " must be >= 0");
   p.Check(flange_sigma_deg >= 0.0, "flange_sigma_deg", ValueToString(flange_sigma_deg) + " must be >= 0");
+  p.Check(flange_resolution_mm >= 0.0, "flange_resolution_mm", ValueToString(flange_resolution_mm) + " must be >= 0");
+  p.Check(flange_resolution_deg >= 0.0, "flange_resolution_deg", ValueToString(flange_resolution_deg) + " must be >= 0");
   p.Check(alignment_sigma_ms >= 0.0, "alignment_sigma_ms", ValueToString(alignment_sigma_ms) + " must be >= 0");
   return p.ToStatus("uncertainty");
 }
@@ -46,11 +48,15 @@ Matrix6d SharedCovariance(const Eigen::Vector3d& p_W_mm, const Eigen::Vector3d& 
   Matrix6d c = Matrix6d::Zero();
   // The tip calibration: isotropic in G, so in W too.
   if (of_tip) c.topLeftCorner<3, 3>() += config.tip_sigma_mm * config.tip_sigma_mm * Eigen::Matrix3d::Identity();
-  // The arm's repeatability moves the camera, and the TOB measured from it, with the flange.
+  // The arm's repeatability moves the camera, and the TOB measured from it, with the flange; so
+  // does the rounding of the flange pose the robot state reports (uniform within its
+  // resolution q: variance q^2 / 12 per axis).
   Matrix6d flange = Matrix6d::Zero();
-  flange.topLeftCorner<3, 3>() = config.flange_sigma_mm * config.flange_sigma_mm * Eigen::Matrix3d::Identity();
+  const double q_mm = config.flange_resolution_mm, q_rad = DegToRad(config.flange_resolution_deg);
   const double s_rad = DegToRad(config.flange_sigma_deg);
-  flange.bottomRightCorner<3, 3>() = s_rad * s_rad * Eigen::Matrix3d::Identity();
+  flange.topLeftCorner<3, 3>() =
+      (config.flange_sigma_mm * config.flange_sigma_mm + q_mm * q_mm / 12.0) * Eigen::Matrix3d::Identity();
+  flange.bottomRightCorner<3, 3>() = (s_rad * s_rad + q_rad * q_rad / 12.0) * Eigen::Matrix3d::Identity();
   c += MoveCovarianceTo(flange, p_W_F_mm, p_W_mm);
   // A capture stamp off by dt pairs the image with the flange pose of another instant: the
   // recorded pose moves by its velocity times dt.

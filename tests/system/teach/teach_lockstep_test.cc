@@ -29,6 +29,9 @@ constexpr double kTipMaxMm = 0.5;
 // The played-back torch tip reaches each taught point to the ALTER wire resolution.
 constexpr double kPlaybackMaxMm = 0.02;
 constexpr double kPlaybackMaxDeg = 0.01;
+// The honest band of one run's RMS of error / sigma (ExpectHonestSigmas).
+constexpr double kErrorOverSigmaLo = 0.7;
+constexpr double kErrorOverSigmaHi = 1.6;
 
 struct Runs {
   LockstepConfig aligned_config, latest_config;
@@ -66,6 +69,19 @@ void ExpectPlaybackFollowsTheTaughtPath(const LockstepResult& r) {
   for (int i = 3; i < 6; ++i) EXPECT_LE(r.played_errors->axes[static_cast<std::size_t>(i)].max_e, kPlaybackMaxDeg) << i;
 }
 
+// Each vector's reported covariance against its true error (path_store/uncertainty.h): the RMS
+// of error / sigma per component within the spread of one run's 65-134 vectors (measured
+// 0.86-1.50; 4-23 across G's position before the flange's rounding and the window-mean truth).
+void ExpectHonestSigmas(const LockstepResult& r, const std::string& what) {
+  ASSERT_TRUE(r.taught_error_over_sigma.has_value()) << what;
+  const auto& z = *r.taught_error_over_sigma;
+  EXPECT_EQ(z.count, static_cast<int>(r.path.points.size())) << what << ": every vector has a covariance";
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_GE(z.rms[i], kErrorOverSigmaLo) << what << ": component " << i << " too cautious";
+    EXPECT_LE(z.rms[i], kErrorOverSigmaHi) << what << ": component " << i << " overconfident";
+  }
+}
+
 TEST(TeachLockstepTest, ArcIsTaughtWithinTheAccuracyTargetsAndTimeAlignmentMatters) {
   const Runs r = RunBoth("arc");
   ASSERT_TRUE(r.aligned.completed) << r.aligned.stop_reason;
@@ -81,6 +97,7 @@ TEST(TeachLockstepTest, ArcIsTaughtWithinTheAccuracyTargetsAndTimeAlignmentMatte
     EXPECT_LE(t.axes[static_cast<std::size_t>(i)].max_e, kArcAngleMaxDeg) << "axis " << i;
   }
   EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
+  ExpectHonestSigmas(r.aligned, "arc, G");
   // The flange moves about 25 mm/s; the latest pose is 14 ms newer than the capture.
   ASSERT_TRUE(r.latest.taught_errors.has_value());
   EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
@@ -104,6 +121,7 @@ TEST(TeachLockstepTest, TrapeziumTipIsTaughtWithinTheTargetsWithTheTobInViewThro
             << r.aligned.max_tracking_error_mm << " mm\n";
   EXPECT_GT(r.aligned.frames, 1000);
   EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
+  ExpectHonestSigmas(r.aligned, "trapezium, tip P");
   ASSERT_TRUE(r.latest.taught_errors.has_value());
   EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
   ExpectPlaybackFollowsTheTaughtPath(r.aligned);
@@ -164,6 +182,7 @@ TEST(TeachLockstepTest, StationaryTobPrecisionAndAccuracyAreReported) {
     EXPECT_LE(t.axes[static_cast<std::size_t>(i)].sd, paper.axes[static_cast<std::size_t>(i)].sd + 0.01) << i;
   }
   for (int i = 3; i < 6; ++i) EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, 0.05) << i;
+  ExpectHonestSigmas(r.aligned, "stationary, G");
   ExpectPlaybackFollowsTheTaughtPath(r.aligned);
 }
 

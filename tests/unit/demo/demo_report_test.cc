@@ -189,6 +189,36 @@ TEST(DemoReportTest, TheReportWritesItsTablesPlotsAndMetrics) {
   EXPECT_NE(m->find("path_of_g 1\n"), std::string::npos) << *m;
 }
 
+// A monitor that matched the client late saw no TOB state of the first vectors: the world's
+// truth samples (one per exposure, kept for late readers) stand for their frames.
+TEST(DemoReportTest, VectorsWhoseTobStatesTheMonitorMissedAreComparedAtTheTruthsSamples) {
+  Synthetic s = MakeSession(path_store::PathOf::kP);
+  s.data.tob.erase(s.data.tob.begin(), s.data.tob.begin() + 3 * kWindow);
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
+  ASSERT_TRUE(r.have_truth);
+  EXPECT_EQ(r.vectors_with_truth, static_cast<std::size_t>(kVectors));
+  EXPECT_NEAR(r.taught_vs_truth.axes[0].mae, kBiasXMm, 1e-6);
+  for (std::size_t i = 1; i < 3; ++i) EXPECT_LT(r.taught_vs_truth.axes[i].mae, 1e-6) << "axis " << i;
+}
+
+// Each compared vector's sigmas go to the error plot's +-2 sigma envelope; a vector of unknown
+// covariance has none (a gap in the envelope).
+TEST(DemoReportTest, TheErrorPlotGetsEachVectorsSigmas) {
+  Synthetic s = MakeSession(path_store::PathOf::kP);
+  for (std::size_t m = 0; m < s.path.points.size(); ++m) {
+    if (m == 1) continue;  // unknown
+    s.path.points[m].cov.diagonal() << 4e-4, 9e-4, 1e-4, 1e-8, 1e-8, 1e-8;
+  }
+  const DemoReport r = Analyse(s.data, s.path, Pose::Identity());
+  ASSERT_TRUE(r.have_truth);
+  ASSERT_EQ(r.sigma_with_truth_mm.size(), r.taught_with_truth.size());
+  EXPECT_NEAR(r.sigma_with_truth_mm[0][0], 0.02, 1e-12);
+  EXPECT_NEAR(r.sigma_with_truth_mm[0][1], 0.03, 1e-12);
+  EXPECT_NEAR(r.sigma_with_truth_mm[0][2], 0.01, 1e-12);
+  EXPECT_EQ(r.sigma_with_truth_mm[1], Eigen::Vector3d::Zero());
+  ASSERT_TRUE(WriteReport(testing::MakeTempDir(), r, "headline"));
+}
+
 // The robot's limit and error flags are counted, and each run of them is told with its cycles
 // and the CORRECTION that came before it, so that a flagged start is told from a flagged weld.
 TEST(DemoReportTest, FlaggedRobotCyclesAreToldAsRunsWithTheCorrectionBeforeThem) {

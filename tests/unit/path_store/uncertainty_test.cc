@@ -90,6 +90,7 @@ TEST(UncertaintyTest, AWindowAveragesIndependentFramesAndNotTheErrorTheyShare) {
 TEST(UncertaintyTest, WhatAVectorsFramesShareIsTheTipTheArmAndTheTimeAlignment) {
   UncertaintyConfig cfg;
   cfg.alignment_sigma_ms = 0.0;
+  cfg.flange_resolution_mm = cfg.flange_resolution_deg = 0.0;
   const Eigen::Vector3d p(300, 1200, 80), p_F(300, 1200, 600), v(100, 0, 0), w(0, 0, 0.5);
   EXPECT_TRUE(SharedCovariance(p, p_F, true, v, w, cfg).isZero(0.0)) << "the twin's exact tip and arm";
   cfg.tip_sigma_mm = 0.1;
@@ -105,6 +106,16 @@ TEST(UncertaintyTest, WhatAVectorsFramesShareIsTheTipTheArmAndTheTimeAlignment) 
   EXPECT_NEAR(std::sqrt(arm(1, 1)), lever, 1e-9);
   EXPECT_NEAR(arm(2, 2), 0.0, 1e-12) << "along the lever, a rotation moves nothing";
   cfg.flange_sigma_deg = 0.0;
+  // The robot state's rounding of the flange pose: uniform within 0.01 mm and 0.001 deg, the
+  // latter through the 520 mm lever.
+  cfg.flange_resolution_mm = 0.01;
+  cfg.flange_resolution_deg = 0.001;
+  const Matrix6d rounding = SharedCovariance(p, p_F, false, v, w, cfg);
+  const double q_lever = DegToRad(0.001) * 520.0;
+  EXPECT_NEAR(rounding(0, 0), (0.01 * 0.01 + q_lever * q_lever) / 12.0, 1e-15);
+  EXPECT_NEAR(rounding(2, 2), 0.01 * 0.01 / 12.0, 1e-15);
+  EXPECT_NEAR(rounding(5, 5), DegToRad(0.001) * DegToRad(0.001) / 12.0, 1e-20);
+  cfg.flange_resolution_mm = cfg.flange_resolution_deg = 0.0;
   // 0.05 ms of stamp error at 100 mm/s and 0.5 rad/s: 0.005 mm along x, 25 urad about z.
   cfg.alignment_sigma_ms = 0.05;
   const Matrix6d align = SharedCovariance(p, p_F, false, v, w, cfg);
@@ -145,6 +156,8 @@ TEST(PathRecorderTest, EachVectorCarriesItsWindowsCovarianceAndNoneWhenAFrameHas
   PathRecorderConfig cfg;
   cfg.record_of = PathOf::kP;
   cfg.uncertainty.alignment_sigma_ms = 0.0;
+  cfg.uncertainty.flange_resolution_mm = cfg.uncertainty.flange_resolution_deg = 0.0;
+  cfg.uncertainty.static_correlation = 0.5;  // a camera whose still frames share half their error
   auto rec = std::move(PathRecorder::Create(cfg)).value();
   const Matrix6d C = SomeCovariance();
   const Pose X_W_G = MakePose(RotationFromEulerZYX(0.1, 0.2, 3.0), {300.0, 1200.0, 80.0});

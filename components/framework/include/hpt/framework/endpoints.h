@@ -24,6 +24,9 @@ namespace internal {
 
 struct TypeEntry;
 
+/// The QoS of `topic`'s kind with the overrides of `options`.
+RawQos QosOf(const Topic& topic, const EndpointOptions& options);
+
 /// A DataWriter of one topic (type-erased; samples are passed as pointers to the wire type).
 class WriterHandle {
  public:
@@ -147,7 +150,7 @@ class Subscriber {
 
 template <typename T>
 Expected<std::unique_ptr<Publisher<T>>> Participant::CreatePublisher(const Topic& topic, const EndpointOptions& options) {
-  auto h = internal::WriterHandle::Create(shared_from_this(), topic.name, RawQos::FromKind(topic.qos),
+  auto h = internal::WriterHandle::Create(shared_from_this(), topic.name, internal::QosOf(topic, options),
                                           internal::LookupType(typeid(T)), options);
   if (!h) return Unexpected(h.error());
   return std::make_unique<Publisher<T>>(std::move(*h));
@@ -157,7 +160,7 @@ template <typename T>
 Expected<std::unique_ptr<Subscriber<T>>> Participant::CreateSubscriber(
     const Topic& topic, std::function<void(const T&, const SampleMeta&)> handler, const EndpointOptions& options) {
   auto h = internal::ReaderHandle::Create(
-      shared_from_this(), topic.name, RawQos::FromKind(topic.qos), internal::LookupType(typeid(T)), options,
+      shared_from_this(), topic.name, internal::QosOf(topic, options), internal::LookupType(typeid(T)), options,
       [handler = std::move(handler)](const void* sample, const SampleMeta& meta) {
         handler(*static_cast<const T*>(sample), meta);
       });

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <typeindex>
@@ -153,6 +154,10 @@ struct EndpointOptions {
   DataSharing data_sharing = DataSharing::kProfileDefault;
   /// History depth override (0 = the QoS kind's default).
   int depth = 0;
+  /// Durability override: TRANSIENT_LOCAL (true) or VOLATILE (false) instead of the kind's. A
+  /// writer that keeps its history for late readers, a reader that asks for it (a volatile reader
+  /// of that writer still gets only what is published after it matched). Empty: the kind's.
+  std::optional<bool> transient_local;
   /// Readers only: called on a Fast DDS thread with the GUID of each writer that stops matching
   /// the reader (it was deleted, or its participant left or its lease expired). Empty: no call.
   std::function<void(const WriterGuid&)> on_writer_lost;

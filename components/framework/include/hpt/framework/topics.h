@@ -72,6 +72,11 @@ inline const Topic kControllerSettingsApplied{"hpt/teach/controller_settings_app
                                               QosKind::kSettings};  ///< msg::ControllerSettings
 // Simulation and tools.
 inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                           ///< msg::SimTruth
+/// The truth writer's history for late readers (EndpointOptions::transient_local): an observer
+/// that matches after the session began (discovery and the DDS Security handshake can take
+/// seconds on two PCs) still gets the truth of its first frames; about 9 min at 35 Hz. Readers
+/// that render or act on the truth stay volatile and get only what follows their match.
+inline constexpr int kSimTruthHistory = 20000;
 /// The emulated arm's true flange pose every ALTER cycle (msg::SimTruth; only w_f and the
 /// header are set: stamp_ns = the cycle's instant, seq = the cycle), from apps/puma_sim.
 inline const Topic kSimFlange{"hpt/sim/flange", QosKind::kState};

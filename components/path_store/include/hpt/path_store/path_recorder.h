@@ -163,6 +163,14 @@ class PathRecorder {
   /// Frames rejected as outliers so far.
   int rejected_frames() const { return rejected_; }
 
+  /// The capture times of the frames that made vector `index` of path() (the ones its robust
+  /// mean kept), ns: what its truth is the mean of, when compared with a truth known at any
+  /// instant (the vector is the mean pose over its window, not the pose at its time_s).
+  /// Empty for an index out of range.
+  std::span<const TimeNs> kept_frame_stamps(std::size_t index) const {
+    return index < kept_stamps_.size() ? std::span<const TimeNs>(kept_stamps_[index]) : std::span<const TimeNs>();
+  }
+
   /// Starts a new, empty path (the time origin is set again by the next cycle).
   void Clear();
 
@@ -186,6 +194,7 @@ class PathRecorder {
   std::optional<TimeNs> t0_ns_;
   std::optional<Eigen::Matrix3d> last_rotation_;
   int rejected_ = 0;
+  std::vector<std::vector<TimeNs>> kept_stamps_;  // per vector of path_, kept_frame_stamps()
   std::optional<TimeNs> last_cycle_ns_;  // the latest cycle's stamp
   TimeNs window_last_ns_ = 0;            // the latest cycle counted into the window
   std::optional<TimeNs> last_frame_ns_;  // the latest cycle with a usable frame

@@ -22,7 +22,8 @@
 ///  4. What all frames of a vector share, added once: the tip calibration's position covariance
 ///     (tip_sigma_mm, isotropic in G, through R_W_G), the arm's repeatability at the flange
 ///     (flange_sigma_mm and flange_sigma_deg, isotropic in W, through the lever from the flange
-///     to the recorded point), and the time alignment's error (alignment_sigma_ms times the
+///     to the recorded point) and the rounding of the flange pose in the robot states
+///     (flange_resolution_mm and _deg, the same way), and the time alignment's error (alignment_sigma_ms times the
 ///     vector's speed and angular rate over its window).
 ///
 /// Units: mm, rad and mm/s, rad/s in the code; the path files write mm and deg (path.h).
@@ -43,7 +44,7 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /// Settings of the per-vector uncertainty (PathRecorderConfig::uncertainty).
 struct UncertaintyConfig {
   /// The share of one frame's error that repeats in another frame at the same place, [0, 1].
-  double static_correlation = 0.5;
+  double static_correlation = 0.0;
   /// How far the TOB moves before that shared part has decorrelated by 1/e, mm, > 0.
   double correlation_length_mm = 0.5;
   /// The driver tip calibration's 1-sigma, per axis of G, mm, >= 0 (0: the twin's exact tip).
@@ -52,6 +53,12 @@ struct UncertaintyConfig {
   /// twin's exact arm; a PUMA 761 is specified at +-0.2 mm).
   double flange_sigma_mm = 0.0;
   double flange_sigma_deg = 0.0;
+  /// The resolution of the flange pose in the robot states, mm and deg, >= 0 (the ALTER STATUS
+  /// carries 0.01 mm and 0.001 deg, puma_alter/alter.h): each frame's pose is rounded within it,
+  /// a uniform error of sigma q / sqrt(12) per axis (2.9 um; 0.001 deg turns into 3.4 um at the
+  /// demo's 665 mm from the flange to the TOB), which the frames of a vector at rest share.
+  double flange_resolution_mm = 0.01;
+  double flange_resolution_deg = 0.001;
   /// The error of an image's capture stamp against the flange poses it is paired with, 1-sigma,
   /// ms, >= 0 (the camera stamp's error; the robot state's sampling-instant estimate).
   double alignment_sigma_ms = 0.05;
@@ -63,6 +70,8 @@ struct UncertaintyConfig {
     a->Visit("tip_sigma_mm", &tip_sigma_mm);
     a->Visit("flange_sigma_mm", &flange_sigma_mm);
     a->Visit("flange_sigma_deg", &flange_sigma_deg);
+    a->Visit("flange_resolution_mm", &flange_resolution_mm);
+    a->Visit("flange_resolution_deg", &flange_resolution_deg);
     a->Visit("alignment_sigma_ms", &alignment_sigma_ms);
   }
   /// Every problem at once, each naming its field and value.
