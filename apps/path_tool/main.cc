@@ -588,14 +588,17 @@ int main(int argc, char** argv) {
   cfg.playback.tool_xyz_mm = {tool_xyz[0], tool_xyz[1], tool_xyz[2]};
   cfg.playback.tool_ypr_deg = {tool_ypr[0], tool_ypr[1], tool_ypr[2]};
   cfg.playback.speed_fraction = speed_fraction;
+  // A weld job is played at its own speeds (its times); a taught path within the limits.
+  const bool job_file = std::filesystem::path(in).extension() == ".json";
+  cfg.playback.follow_path_times = job_file;
   if (auto s = cfg.Validate(); !s) return Fail(s.error());
   if (auto plan = hpt::path_store::PathPlayer::Create(*p, cfg.playback)) {
     // Between segments the player makes transit moves (no welding) with holds at both ends.
     const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
     std::printf("path_tool: %d segment%s: %d cycles, of them %d of transit and %d of hold between segments "
-                "(plus the approach from where the tool is)\n",
+                "(plus the approach from where the tool is)%s\n",
                 segments, segments == 1 ? "" : "s", (*plan)->total_cycles(), (*plan)->transit_cycles(),
-                (*plan)->hold_cycles());
+                (*plan)->hold_cycles(), job_file ? "; welds at the job's speeds" : "");
   }
   hpt::framework::ParticipantConfig pcfg;
   if (!participant_path.empty()) {

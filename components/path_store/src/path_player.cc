@@ -64,16 +64,30 @@ PathPlayer::PathPlayer(const PlaybackConfig& config, std::vector<Pose> poses, co
     legs_.push_back({from, to, cycles, move, index, path.points[to - off].segment});
   };
   if (has_start) add(0, 1, CyclesBetween(poses_[0], poses_[1]), Move::kTransit);
+  std::size_t segment_start = 0;  // the index in path.points of the current segment's first point
+  long segment_cycles = 0;        // cycles from that point on
   for (std::size_t i = 1; i < path.points.size(); ++i) {
     const std::size_t a = i - 1 + off, b = i + off;
     if (path.points[i].segment != path.points[i - 1].segment) {
+      segment_start = i;
+      segment_cycles = 0;
       add(a, a, config_.hold_cycles, Move::kHold);
       // At least one cycle, so that the next segment's first point is a set point of its own
       // (at_point) even where the TOB was seen again where it was lost.
       add(a, b, std::max(1, CyclesBetween(poses_[a], poses_[b])), Move::kTransit);
       add(b, b, config_.hold_cycles, Move::kHold);
     } else {
-      add(a, b, CyclesBetween(poses_[a], poses_[b]), Move::kWeld);
+      int cycles = CyclesBetween(poses_[a], poses_[b]);
+      if (config_.follow_path_times) {
+        // Point i is due at its time from the segment's first point, rounded to a cycle; the
+        // move takes the cycles left until then. A move the limits make longer (two points
+        // closer in time than a cycle) is caught up by the next ones.
+        const double T = config_.cycle_ms * 1e-3;
+        const long due = std::lround((path.points[i].time_s - path.points[segment_start].time_s) / T);
+        cycles = std::max(cycles, static_cast<int>(due - segment_cycles));
+      }
+      segment_cycles += cycles;
+      add(a, b, cycles, Move::kWeld);
     }
   }
   // A hold belongs to the point it rests at: its index and segment.

@@ -672,6 +672,32 @@ TEST(PathPlayerTest, SegmentsAreTimedByTheirLengthOrTheirTurn) {
   EXPECT_EQ(at, 3);
 }
 
+// A weld job's times (follow_path_times): each point is due at its time from the segment's
+// first point, rounded to a cycle; where the limits need longer, the next move catches up.
+TEST(PathPlayerTest, FollowingThePathsTimesKeepsThemWhereTheLimitsAllow) {
+  Path p;
+  PathPoint a, b, c, d;
+  b.w = {10.0, 0, 0, 0, 0, 0};  // 10 mm: 0.2 s at 50 mm/s, 8 cycles (7.1 rounded up)
+  c.w = {20.0, 0, 0, 0, 0, 0};
+  d.w = {30.0, 0, 0, 0, 0, 0};
+  a.time_s = 0.0;
+  b.time_s = 1.0;   // due at cycle 36 (35.7): slower than the limits, the path's time wins
+  c.time_s = 1.05;  // due at 38: the limits need 8 cycles, so 44
+  d.time_s = 2.0;   // due at 71 (71.4): caught up
+  p.points = {a, b, c, d};
+  PlaybackConfig cfg;
+  cfg.tool_xyz_mm = Eigen::Vector3d::Zero();
+  EXPECT_EQ(std::move(PathPlayer::Create(p, cfg)).value()->total_cycles(), 1 + 8 + 8 + 8) << "the limits alone";
+  cfg.follow_path_times = true;
+  auto sps = PlanPlayback(p, cfg);
+  ASSERT_TRUE(sps) << sps.error().ToString();
+  std::vector<int> at;
+  for (const SetPoint& s : *sps) {
+    if (s.at_point) at.push_back(s.cycle);
+  }
+  EXPECT_EQ(at, (std::vector<int>{0, 36, 44, 71}));
+}
+
 TEST(PathPlayerTest, MovesBetweenSegmentsAreTransitsWithHoldsAndNeverWelds) {
   // Two segments along x (points 0-2 and 3-4), a break between them 100 mm away.
   Path p;

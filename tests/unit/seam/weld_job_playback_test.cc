@@ -35,7 +35,9 @@ TEST(WeldJobPlaybackTest, TheRobotPlaysAJobWithinFiveHundredthsOfAMillimetre) {
   path_store::PlaybackConfig play;
   play.tool_xyz_mm = {0.0, 0.0, 250.0};
   play.tool_ypr_deg = {0.0, 0.0, 180.0};  // the torch axis u (T's z) points back up the tool
-  play.speed_fraction = 0.3;
+  // The job's travel speed and acceleration, within the full limits (100 mm/s, 60 deg/s).
+  play.speed_fraction = 1.0;
+  play.follow_path_times = true;
   const Pose X_F_T = play.X_F_T();
   // Robot frame: the controller's world is the robot base.
   const Pose X_B_T0 = robot->X_W_F() * X_F_T;
@@ -109,6 +111,7 @@ TEST(WeldJobPlaybackTest, TheRobotPlaysAJobWithinFiveHundredthsOfAMillimetre) {
   const double taught_rms = std::sqrt(taught2 / static_cast<double>(xyz.size()));
 
   std::vector<double> error_mm(path.points.size(), -1.0);
+  std::vector<double> reached_s(path.points.size(), -1.0);
   double truth2 = 0.0;
   double worst_turn_deg = 0.0;
   while (auto sp = (*player)->Next()) {
@@ -121,6 +124,7 @@ TEST(WeldJobPlaybackTest, TheRobotPlaysAJobWithinFiveHundredthsOfAMillimetre) {
       const Pose X_B_T = robot->X_W_F() * X_F_T;
       const auto i = static_cast<std::size_t>(sp->index);
       error_mm[i] = (X_B_T.translation() - job->points[i].position_mm).norm();
+      reached_s[i] = sp->time_s;
       truth2 += std::pow(distance_to_truth(X_B_T.translation()), 2);
       worst_turn_deg = std::max(worst_turn_deg, RotationAngleBetween(X_B_T.rotation(), job->points[i].R_W_T) * 180.0 / 3.14159265358979);
     }
@@ -138,6 +142,19 @@ TEST(WeldJobPlaybackTest, TheRobotPlaysAJobWithinFiveHundredthsOfAMillimetre) {
   std::printf("distance to the true seam: taught %.4f mm RMS, played job %.4f mm RMS\n", taught_rms, truth_rms);
   EXPECT_LT(rms, 0.05);
   EXPECT_LT(worst_turn_deg, 0.05);
+  // The torch keeps the job's times (its travel speed, 10 mm/s, with its acceleration limit)
+  // after the approach: each point within half a cycle of its time, or one more where it follows
+  // the point before by less than a cycle (at a corner's stop; the next move catches up).
+  const double T = play.cycle_ms * 1e-3;
+  const double approach = reached_s[0] - job->points[0].time_s;
+  double worst_lag = 0.0;
+  for (std::size_t i = 0; i < reached_s.size(); ++i) {
+    worst_lag = std::max(worst_lag, std::abs(reached_s[i] - approach - job->points[i].time_s));
+  }
+  std::printf("job times kept within %.4f s (a cycle is %.3f s); the job took %.2f s\n", worst_lag, T,
+              reached_s.back() - reached_s.front());
+  EXPECT_LE(worst_lag, 1.5 * T + 1e-9);
+  EXPECT_NEAR(reached_s.back() - reached_s.front(), job->points.back().time_s - job->points.front().time_s, 0.5 * T + 1e-9);
   // The played torch follows the true seam more closely than the taught points lie on it.
   EXPECT_LT(truth_rms, taught_rms);
 }

@@ -53,6 +53,13 @@ struct PlaybackConfig {
   /// Cycles at rest at a segment's last point before a transit and at the next segment's first
   /// point after it, in [0, 10000] (5: 0.14 s, time for the arc to stop and to strike again).
   int hold_cycles = 5;
+  /// Weld moves keep the path's own times where the limits allow: point B is due round((t_B -
+  /// t_0) / T) cycles after its segment's first point (T the cycle), and the move to it takes the
+  /// cycles left until then, or more when the limits need more (the next moves then catch up).
+  /// So every point is reached within half a cycle of its time unless the limits forbid it. For
+  /// a weld job (seam/weld_job.h), whose times are its travel speed with its acceleration
+  /// limits; a taught path's times are the operator's, dwells included. Off: the limits alone.
+  bool follow_path_times = false;
 
   template <typename A>
   void Serialize(A* a) {
@@ -63,6 +70,7 @@ struct PlaybackConfig {
     a->Visit("speed_fraction", &speed_fraction);
     a->Visit("cycle_ms", &cycle_ms);
     a->Visit("hold_cycles", &hold_cycles);
+    a->Visit("follow_path_times", &follow_path_times);
   }
   /// Every problem at once, each naming its field and value.
   Status Validate() const;
