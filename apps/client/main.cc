@@ -3,7 +3,10 @@
 // complex-image twin triggered by the simulated world's truth), the blob extractor, the TOB
 // tracker (running the triangulator in its handler), the PBVS controller (stepped on each image
 // or on each robot state) and the path store; runs the teaching session's phases, saves the
-// taught path (paper text and CSV), then plays it back by publishing set points.
+// taught path (paper text and CSV), then plays it back by publishing set points. Teaching ends
+// when the simulated operator is done, or when the operator asks to play back
+// (hpt/teach/session_command kSessionPlayBack, the console's "play back" button): the path so far
+// is saved and played back, whatever the session's `playback` and --no-playback say.
 //
 //   hpt_client --config config/deploy/teach_demo_session.yaml --out out/demo
 //   hpt_client --config ... --play out/demo/taught_path.csv     (playback only)
@@ -101,6 +104,12 @@ class SessionWatch {
             tracked_streak_ = 0;
           }
         }));
+    // The operator's requests (the console's "play back").
+    HPT_TRY(open.Reader<hpt::msg::SessionCommand>(
+        hpt::framework::topics::kSessionCommand, &session_sub_,
+        [this](const hpt::msg::SessionCommand& m, const hpt::framework::SampleMeta&) {
+          if (m.command() == hpt::msg::kSessionPlayBack) play_requested_ = true;
+        }));
     HPT_TRY(open.Reader<hpt::msg::SimTruth>(hpt::framework::topics::kSimTruth, &truth_sub_,
                                             [this](const hpt::msg::SimTruth& t, const hpt::framework::SampleMeta&) {
                                               std::lock_guard<std::mutex> lock(mutex_);
@@ -115,6 +124,7 @@ class SessionWatch {
                                            });
   }
   void Close() {
+    session_sub_.reset();
     status_sub_.reset();
     tob_sub_.reset();
     truth_sub_.reset();
@@ -128,6 +138,8 @@ class SessionWatch {
     std::lock_guard<std::mutex> lock(mutex_);
     return truth_;
   }
+  /// The operator asked (hpt/teach/session_command) to end teaching and play the path back.
+  bool play_requested() const { return play_requested_.load(); }
   std::uint64_t states() const { return states_.load(); }
   std::uint64_t full_states() const { return full_.load(); }
   /// TOB states seen without a flange pose at their capture time (kTobNoWorldPose).
@@ -157,6 +169,8 @@ class SessionWatch {
   std::atomic<std::uint32_t> latest_status_{0};
   std::unique_ptr<hpt::framework::Subscriber<hpt::msg::RobotState>> robot_sub_;
   std::unique_ptr<hpt::framework::Subscriber<hpt::msg::SimTruth>> truth_sub_;
+  std::unique_ptr<hpt::framework::Subscriber<hpt::msg::SessionCommand>> session_sub_;
+  std::atomic<bool> play_requested_{false};
   std::unique_ptr<hpt::framework::Subscriber<hpt::msg::TobState>> tob_sub_;
 };
 
@@ -459,6 +473,11 @@ int Teach(Client& c, const std::filesystem::path& out) {
     }
     const auto truth = c.watch.truth();
     if (truth && truth->done()) break;
+    if (c.watch.play_requested()) {
+      std::printf("client: the operator asked to play the path back: teaching ends here\n");
+      std::fflush(stdout);
+      break;
+    }
     if (watch.Tripped(c)) {
       std::printf("client: the robot reported its %s: %s. Session stopped safely: the loop no longer moves the arm, "
                   "the path so far is saved.\n",
@@ -620,7 +639,9 @@ int main(int argc, char** argv) {
     code = Playback(c, play_file);
   } else {
     code = Teach(c, out_dir);
-    if (code == 0 && c.cfg.session.playback && !no_playback) code = Playback(c, std::filesystem::path(out_dir) / "taught_path.csv");
+    // The operator's "play back" plays even where the session file or --no-playback says not to.
+    const bool play = c.cfg.session.playback && !no_playback;
+    if (code == 0 && (play || c.watch.play_requested())) code = Playback(c, std::filesystem::path(out_dir) / "taught_path.csv");
   }
   c.watch.Close();
   c.executor.Stop();

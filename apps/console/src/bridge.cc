@@ -163,6 +163,7 @@ constexpr std::uint32_t kStopRecording = 2;
 constexpr std::uint32_t kSavePath = 3;
 constexpr std::uint32_t kMcapStart = 4;
 constexpr std::uint32_t kMcapStop = 5;
+constexpr std::uint32_t kPlayBack = 6;
 
 // As recorder::DecodeCdr, into a heap object (for the large image types).
 template <typename T>
@@ -214,6 +215,10 @@ Expected<std::unique_ptr<ConsoleBridge>> ConsoleBridge::Create(std::shared_ptr<f
                        framework::RawPublisher::Create(participant, t::kRecorderCommand.name + config.topic_suffix,
                                                        "hpt::msg::RecorderCommand",
                                                        framework::RawQos::FromKind(t::kRecorderCommand.qos)));
+  HPT_ASSIGN_OR_RETURN(b->session_command_,
+                       framework::RawPublisher::Create(participant, t::kSessionCommand.name + config.topic_suffix,
+                                                       "hpt::msg::SessionCommand",
+                                                       framework::RawQos::FromKind(t::kSessionCommand.qos)));
   return b;
 }
 
@@ -248,6 +253,7 @@ void ConsoleBridge::Attach(ConsoleServer* server) {
       {kMcapStart, "mcap/start", "hpt_console/McapStart",
        R"({"type":"object","properties":{"path":{"type":"string"}}})", trigger_response},
       {kMcapStop, "mcap/stop", "hpt_console/Trigger", trigger_request, trigger_response},
+      {kPlayBack, "session/play_back", "hpt_console/Trigger", trigger_request, trigger_response},
   });
   participant_->SetEndpointObserver([this](const framework::DiscoveredEndpoint& e) {
     if (!e.is_writer) return;
@@ -922,12 +928,7 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
       c.header().source_id(config_.requester_id);
       c.command(service_id == kMcapStart ? msg::kRecorderStart : msg::kRecorderStop);
       c.argument(path);
-      int own_readers = 0;  // the console's own reader of the topic, when another writer made it subscribe
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        for (const auto& f : forwards_) own_readers += f->base == t::kRecorderCommand.name && f->reader ? 1 : 0;
-      }
-      if (recorder_command_->matched() <= own_readers) {
+      if (!HasListener(*recorder_command_, t::kRecorderCommand.name)) {
         return MakeError(ErrorCode::kUnavailable, "no recorder listens on " + t::kRecorderCommand.name +
                                                       config_.topic_suffix + " (start hpt_record --wait-for-command)");
       }
@@ -935,9 +936,35 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
       return json{{"ok", true}, {"message", std::string("recorder ") + (service_id == kMcapStart ? "start" : "stop") + " sent"}}
           .dump();
     }
+    case kPlayBack: {
+      // Teaching ends, the path is saved, and the client plays it back on the robot.
+      if (!HasListener(*session_command_, t::kSessionCommand.name)) {
+        return MakeError(ErrorCode::kUnavailable, "no teaching session listens on " + t::kSessionCommand.name +
+                                                      config_.topic_suffix + " (is hpt_client running on this domain?)");
+      }
+      msg::SessionCommand c;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        c.header().seq(++command_seq_);
+      }
+      c.header().stamp_ns(MonotonicNowNs());
+      c.header().source_id(config_.requester_id);
+      c.command(msg::kSessionPlayBack);
+      HPT_TRY(session_command_->Publish(recorder::EncodeCdr(c)));
+      return json{{"ok", true}, {"message", "play back sent: teaching ends, the path is saved and played back"}}.dump();
+    }
     default:
       return MakeError(ErrorCode::kNotFound, "no service " + std::to_string(service_id));
   }
+}
+
+bool ConsoleBridge::HasListener(const framework::RawPublisher& writer, const std::string& base) {
+  int own_readers = 0;  // the console's own reader of the topic, when another writer made it subscribe
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& f : forwards_) own_readers += f->base == base && f->reader ? 1 : 0;
+  }
+  return writer.matched() > own_readers;
 }
 
 json ConsoleBridge::StatsJson() {

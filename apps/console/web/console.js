@@ -168,7 +168,7 @@ function showControl(controls, message) {
   el.textContent = controls ? "in control" : (message ? "read-only" : "");
   el.title = message;
   el.className = controls ? "control" : "read-only";
-  for (const x of document.querySelectorAll("[data-param], #start, #stop, #save")) x.disabled = !controls;
+  for (const x of document.querySelectorAll("[data-param], #start, #stop, #save, #play")) x.disabled = !controls;
   $("take").hidden = controls || !message;
 }
 
@@ -266,6 +266,7 @@ function callService(name, request = {}) {
 $("start").onclick = () => callService("recording/start");
 $("stop").onclick = () => callService("recording/stop");
 $("save").onclick = () => callService("path/save");
+$("play").onclick = () => callService("session/play_back");
 $("take").onclick = () => callService("console/take_control");
 
 drawPath();

@@ -57,6 +57,7 @@ struct Registry {
     Add<msg::ControllerSettings, msg::ControllerSettingsPubSubType>();
     Add<msg::SimTruth, msg::SimTruthPubSubType>();
     Add<msg::RecorderCommand, msg::RecorderCommandPubSubType>();
+    Add<msg::SessionCommand, msg::SessionCommandPubSubType>();
     Add<msg::FrameReport, msg::FrameReportPubSubType>();
     Add<msg::ClockRequest, msg::ClockRequestPubSubType>();
     Add<msg::ClockReply, msg::ClockReplyPubSubType>();
@@ -124,6 +125,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {topics::kSimTruth, "hpt::msg::SimTruth"},
       {topics::kSimFlange, "hpt::msg::SimTruth"},
       {topics::kRecorderCommand, "hpt::msg::RecorderCommand"},
+      {topics::kSessionCommand, "hpt::msg::SessionCommand"},
       {topics::kFrameReport, "hpt::msg::FrameReport"},
       {topics::kClockRequest, "hpt::msg::ClockRequest"},
       {topics::kClockReply, "hpt::msg::ClockReply"},

@@ -10,7 +10,7 @@
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
-import { importOrSkip, check, startSession, stopSession, SKIP } from "./harness.mjs";
+import { importOrSkip, check, startSession, stopSession, waitFor, SKIP } from "./harness.mjs";
 
 const { chromium } = await importOrSkip("playwright-core");
 const browserPath = "/usr/bin/chromium";
@@ -78,6 +78,9 @@ try {
   });
   check(drawn > 20, `the path plot has ${drawn} path-coloured pixels`);
   await until(() => document.getElementById("control").textContent === "in control", "the first page in control");
+  // Play back: the button sends the session command, which the session (as hpt_client) gets.
+  await page.locator("#play").click();
+  await waitFor(() => /session command 1 \(seq [0-9]+\): play back/.test(s.session.out), "the session's play-back command");
 
   // A second browser page: read-only, told so, its settings disabled; what it sends is refused.
   const page2 = await context.newPage();

@@ -88,7 +88,8 @@ try {
     return a.find((j) => j.op === "advertiseServices").services;
   })();
   const serviceId = (name) => services.find((x) => x.name === name)?.id;
-  for (const n of ["recording/start", "recording/stop", "path/save", "mcap/start", "mcap/stop", "console/take_control"]) {
+  for (const n of ["recording/start", "recording/stop", "path/save", "mcap/start", "mcap/stop", "session/play_back",
+                   "console/take_control"]) {
     check(serviceId(n) !== undefined, `service ${n} not advertised`);
   }
 
@@ -253,6 +254,15 @@ try {
   check(/no recorder listens/.test(a.find((j) => j.op === "serviceCallFailure" && j.callId === 4).message),
         "mcap/start without a recorder");
   console.log(`recording: ${a.count("hpt/teach/path_point")} path points; saved ${csv.length - 1} CSV lines`);
+  // Play back: the console sends the session command, and the session (as hpt_client) gets it.
+  a.callService(serviceId("session/play_back"), 5, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 5) ||
+                      a.find((j) => j.op === "serviceCallFailure" && j.callId === 5), "session/play_back's answer");
+  const played = a.serviceResponses.find((r) => r.callId === 5);
+  check(played && JSON.parse(played.payload).ok,
+        `session/play_back: ${JSON.stringify(a.find((j) => j.op === "serviceCallFailure" && j.callId === 5))}`);
+  await waitFor(() => /session command 1 \(seq [0-9]+\): play back/.test(s.session.out), "the session's play-back command");
+  console.log("play back: the session got the console's command");
 
   // A slow client: B subscribes to the images and stops reading; A keeps receiving.
   const b = new Client(WebSocket, url);

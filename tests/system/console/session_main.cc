@@ -79,6 +79,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "session: %s\n", robot.error().ToString().c_str());
     return 1;
   }
+  // The operator's session commands, as hpt_client takes them (it ends teaching and plays back);
+  // this session only says that it got one.
+  auto session_commands = (*participant)->CreateSubscriber<hpt::msg::SessionCommand>(
+      hpt::framework::topics::kSessionCommand.WithSuffix(suffix),
+      [](const hpt::msg::SessionCommand& m, const hpt::framework::SampleMeta&) {
+        std::printf("session: session command %u (seq %llu)%s\n", m.command(),
+                    static_cast<unsigned long long>(m.header().seq()),
+                    m.command() == hpt::msg::kSessionPlayBack ? ": play back" : "");
+        std::fflush(stdout);
+      });
+  if (!session_commands) {
+    std::fprintf(stderr, "session: %s\n", session_commands.error().ToString().c_str());
+    return 1;
+  }
   hpt::framework::Executor executor;
   executor.Add(std::move(*g));
   executor.Add(std::move(*e));

@@ -124,6 +124,9 @@ class ConsoleBridge final : public ConsoleHandler {
   Status RequestExtractor(const std::vector<Parameter>& changes, std::unique_lock<std::mutex>& lock);
   Status RequestController(const std::vector<Parameter>& changes, std::unique_lock<std::mutex>& lock);
   Expected<std::string> SavePath(const std::string& directory);
+  // True when a reader other than the console's own forwarding reader matches `writer` (of the
+  // topic `base`, without the suffix).
+  bool HasListener(const framework::RawPublisher& writer, const std::string& base);
 
   void PublishBlobs(const msg::BlobSet& blobs, const std::optional<msg::TobState>& tob, std::uint64_t now_ns);
 
@@ -136,6 +139,7 @@ class ConsoleBridge final : public ConsoleHandler {
   std::unique_ptr<framework::RawPublisher> extractor_request_;
   std::unique_ptr<framework::RawPublisher> controller_request_;
   std::unique_ptr<framework::RawPublisher> recorder_command_;
+  std::unique_ptr<framework::RawPublisher> session_command_;
   std::uint32_t ch_image_ = 0, ch_blobs_ = 0, ch_frames_ = 0, ch_path_ = 0, ch_state_ = 0;
 
   mutable std::mutex mutex_;  // everything below

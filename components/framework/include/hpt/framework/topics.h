@@ -70,6 +70,8 @@ inline const Topic kControllerSettings{"hpt/teach/controller_settings", QosKind:
 /// (msg::kSettingsFromPathStore) apply of ControllerSettings, each its own fields.
 inline const Topic kControllerSettingsApplied{"hpt/teach/controller_settings_applied",
                                               QosKind::kSettings};  ///< msg::ControllerSettings
+/// The operator's requests to the teaching session (hpt_client), e.g. play back.
+inline const Topic kSessionCommand{"hpt/teach/session_command", QosKind::kCommand};  ///< msg::SessionCommand
 // Simulation and tools.
 inline const Topic kSimTruth{"hpt/sim/truth", QosKind::kEvent};                           ///< msg::SimTruth
 /// The truth writer's history for late readers (EndpointOptions::transient_local): an observer
