@@ -44,12 +44,13 @@ rtps::Locator_t UdpLocator(const std::string& ip, std::uint32_t port) {
   return l;
 }
 
-// Unicast discovery: a participant announces itself (SPDP) to its peers every 100 ms for its
-// first 2 s, then every 3 s. With Fast DDS's default five initial announcements (0.5 s) a
-// participant that started before another on its host sometimes first found it at the next
-// periodic announcement: the demo's monitor met the world or the client 2.2 s late, after the
-// session had begun, in 4 of 7 runs on two PCs; none in 6 with 2 s of announcements, which
-// cover a cell's staggered start (the client starts 0.7 s after the others).
+// Every profile: a participant announces itself (SPDP) every 100 ms for its first 2 s, then
+// every 3 s. With Fast DDS's default five initial announcements (0.5 s) a participant that
+// started before another sometimes first found it at the next periodic announcement: the demo's
+// monitor met the world or the client 2.2 s late on two PCs, after the session had begun (4 of
+// 7 runs; none in 6 with 2 s of announcements), and on shared memory a recorder matched the
+// adapter's robot states 1.5 s late while the cell's processes started. The 2 s cover a cell's
+// staggered start (the client starts 0.7 s after the others).
 void AnnounceThroughTheStart(rtps::BuiltinAttributes* builtin) {
   builtin->discovery_config.initial_announcements.count = 20;
   builtin->discovery_config.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 100'000'000);
@@ -224,6 +225,7 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
   auto& builtin = qos.wire_protocol().builtin;
   builtin.metatrafficMulticastLocatorList.clear();
   builtin.avoid_builtin_multicast = true;
+  AnnounceThroughTheStart(&builtin);
   const char* profile = "shm";
 
   switch (config.transport) {
@@ -244,7 +246,6 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
       // participant ids 0..N are probed when no port is given), and the default locator.
       builtin.metatrafficUnicastLocatorList.push_back(UdpLocator("127.0.0.1", 0));
       builtin.initialPeersList.push_back(UdpLocator("127.0.0.1", 0));
-      AnnounceThroughTheStart(&builtin);
       qos.wire_protocol().default_unicast_locator_list.push_back(UdpLocator("127.0.0.1", 0));
       break;
     }
@@ -268,7 +269,6 @@ Status ParticipantImpl::Init(const ParticipantConfig& config) {
         for (const auto& ip : config.lan.interfaces) builtin.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
       }
       for (const auto& ip : config.lan.peers) builtin.initialPeersList.push_back(UdpLocator(ip, 0));
-      AnnounceThroughTheStart(&builtin);
       if (!config.lan.discovery_server.empty()) {
         const auto colon = config.lan.discovery_server.rfind(':');
         eprosima::fastdds::rtps::RemoteServerAttributes server;
