@@ -191,8 +191,10 @@ TEST(PbvsComponentTest, TobAndRobotStatesInGiveTheScrewOfTheAlgorithmOut) {
   msg::RobotState robot;
   robot.header().stamp_ns(1'010'000'000);
   robot.w_f(PoseToMsg(X_W_F));
-  // The component's readers and writers may complete their side of a match a moment after ours:
-  // resend the (idempotent) robot state until the first screw and status arrive.
+  // The component's writers may complete their side of a match a moment after ours: the one
+  // cycle is stepped only once they have matched our readers, so that its screw is the first
+  // we get (a resend would step again, without the image).
+  ASSERT_TRUE(WaitUntil([&] { return comp->screw_readers() >= 1 && comp->status_readers() >= 1; }));
   ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
 
   // The same cycle through the algorithm directly (the message round trip of the poses is exact

@@ -129,6 +129,10 @@ class PbvsComponent final : public framework::Component {
   std::uint64_t robot_samples() const { return robot_samples_.load(); }
   /// Control cycles stepped so far.
   std::uint64_t steps() const { return steps_.load(); }
+  /// Readers the screw and status writers have matched (0 before Configure): a volatile writer
+  /// sends nothing to a reader it has not matched yet, whatever that reader has seen.
+  int screw_readers() const { return screw_pub_ ? screw_pub_->matched() : 0; }
+  int status_readers() const { return status_pub_ ? status_pub_->matched() : 0; }
   /// The initial flange pose the return policy goes back to, once latched.
   std::optional<Pose> initial_flange_pose() const;
   /// Settings samples applied so far (a refused one is not counted; see last_error()).
