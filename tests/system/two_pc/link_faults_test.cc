@@ -98,17 +98,25 @@ struct FaultRun {
 
 // `faults` for hpt_link_fault; `session_extra`: YAML appended to the shipped session (empty:
 // the shipped one).
-FaultRun RunThroughFaults(const std::string& faults, const std::string& session_extra = "") {
+FaultRun RunThroughFaults(const std::string& faults, const std::string& session_extra = "",
+                          const std::string& session_settings = "") {
   const std::filesystem::path out = testing::MakeTempDir();
   // Plain DDS (--insecure): the bounds here are the plain deployment's (the secured one, the
   // default, adds its encryption's latency: two_pc_security_test.cc).
   std::vector<std::string> argv{AppPath("demo"), "--two-pc", "--insecure", "--link-fault", faults, "--out", out.string(),
                                 "--length-mm", kLengthMm, "--no-playback", "--timeout-s", "90"};
-  if (!session_extra.empty()) {
+  if (!session_extra.empty() || !session_settings.empty()) {
     std::ifstream shipped(testing::SourceDir() / "config/deploy/teach_demo_session.yaml");
-    std::stringstream session;
-    session << shipped.rdbuf() << "\n" << session_extra << "\n";
-    std::ofstream(out / "session.in.yaml") << session.str();
+    std::stringstream text;
+    text << shipped.rdbuf();
+    std::string session = text.str();
+    // `session_settings`: one line of the shipped file's `session:` section.
+    if (!session_settings.empty()) {
+      const auto at = session.find("\nsession:\n");
+      if (at == std::string::npos) ADD_FAILURE() << "the shipped session file has no session: section";
+      else session.insert(at + 10, "  " + session_settings + "\n");
+    }
+    std::ofstream(out / "session.in.yaml") << session << "\n" << session_extra << "\n";
     argv.insert(argv.end(), {"--session", (out / "session.in.yaml").string()});
   }
   auto p = testing::Process::Start(argv);
@@ -162,7 +170,12 @@ void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what, const
 
 TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
-  const FaultRun r = RunThroughFaults("--loss 0.05 --seed 7");
+  // The robot-state watchdog at 5 cycles, not the shipped 3: through 5 % loss each way a robot
+  // state was once 105 ms (3.7 cycles) late in half the CI runs, a link_lost break. The reliable
+  // state topic repairs a loss within a few ms; likely the veth's softirq work, at normal
+  // priority behind the chain's SCHED_FIFO threads on two cores, held the repair
+  // (docs/two-pc.md). A lossy link's cell sets the watchdog so.
+  const FaultRun r = RunThroughFaults("--loss 0.05 --seed 7", "", "robot_state_timeout_ms: 140");
   ExpectTaughtThroughFaults(r, "5 % loss each way", kLossBounds);
   // The wire really lost frames, in both directions, and no more than it was asked to.
   ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
