@@ -171,7 +171,7 @@ void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what, const
 TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
   HPT_SPLIT_OR_SKIP();
   // The robot-state watchdog at 5 cycles, not the shipped 3: through 5 % loss each way a robot
-  // state was once 105 ms (3.7 cycles) late in half the CI runs, a link_lost break. The reliable
+  // state was once 105 ms (3.7 cycles) late in 3 of 7 CI runs, a link_lost break. The reliable
   // state topic repairs a loss within a few ms; likely the veth's softirq work, at normal
   // priority behind the chain's SCHED_FIFO threads on two cores, held the repair
   // (docs/two-pc.md). A lossy link's cell sets the watchdog so.
