@@ -21,9 +21,7 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
                                         self->data_.robot.push_back({s.header().stamp_ns(), s.cycle(), s.flags(), PoseFromMsg(s.w_f())});
                                       }));
   // The truth's history too: the monitor may match the world after the session began.
-  framework::EndpointOptions history;
-  history.transient_local = true;
-  history.depth = t::kSimTruthHistory;
+  const framework::EndpointOptions history = framework::LateReaderHistory(t::kSimTruthHistory);
   HPT_ASSIGN_OR_RETURN(m->truth_, participant->CreateSubscriber<msg::SimTruth>(
                                       t::kSimTruth, [self](const msg::SimTruth& s, const SampleMeta&) {
                                         std::lock_guard<std::mutex> lock(self->mu_);

@@ -115,10 +115,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "world: %s\n", participant.error().ToString().c_str());
     return 4;
   }
-  hpt::framework::EndpointOptions truth_options;
-  truth_options.transient_local = true;
-  truth_options.depth = hpt::framework::topics::kSimTruthHistory;
-  auto truth_pub = (*participant)->CreatePublisher<hpt::msg::SimTruth>(hpt::framework::topics::kSimTruth, truth_options);
+  auto truth_pub = (*participant)->CreatePublisher<hpt::msg::SimTruth>(
+      hpt::framework::topics::kSimTruth, hpt::framework::LateReaderHistory(hpt::framework::topics::kSimTruthHistory));
   if (!truth_pub) {
     std::fprintf(stderr, "world: %s\n", truth_pub.error().ToString().c_str());
     return 4;

@@ -920,12 +920,7 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
       HPT_ASSIGN_OR_RETURN(std::string path, string_field("path"));
       if (path.size() > 255) return MakeError(ErrorCode::kInvalidArgument, "path: longer than 255 characters");
       msg::RecorderCommand c;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        c.header().seq(++command_seq_);
-      }
-      c.header().stamp_ns(MonotonicNowNs());
-      c.header().source_id(config_.requester_id);
+      c.header(CommandHeader());
       c.command(service_id == kMcapStart ? msg::kRecorderStart : msg::kRecorderStop);
       c.argument(path);
       if (!HasListener(*recorder_command_, t::kRecorderCommand.name)) {
@@ -943,12 +938,7 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
                                                       config_.topic_suffix + " (is hpt_client running on this domain?)");
       }
       msg::SessionCommand c;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        c.header().seq(++command_seq_);
-      }
-      c.header().stamp_ns(MonotonicNowNs());
-      c.header().source_id(config_.requester_id);
+      c.header(CommandHeader());
       c.command(msg::kSessionPlayBack);
       HPT_TRY(session_command_->Publish(recorder::EncodeCdr(c)));
       return json{{"ok", true}, {"message", "play back sent: teaching ends, the path is saved and played back"}}.dump();
@@ -956,6 +946,17 @@ Expected<std::string> ConsoleBridge::CallService(std::uint32_t service_id, const
     default:
       return MakeError(ErrorCode::kNotFound, "no service " + std::to_string(service_id));
   }
+}
+
+msg::Header ConsoleBridge::CommandHeader() {
+  msg::Header h;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    h.seq(++command_seq_);
+  }
+  h.stamp_ns(MonotonicNowNs());
+  h.source_id(config_.requester_id);
+  return h;
 }
 
 bool ConsoleBridge::HasListener(const framework::RawPublisher& writer, const std::string& base) {

@@ -211,7 +211,6 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   std::deque<std::pair<int, pbvs_controller::Vector6d>> screws;  // (cycle to apply, screw)
   pbvs_controller::Vector6d current_screw = pbvs_controller::Vector6d::Zero();
   bool recording = false;
-  std::optional<TimeNs> record_t0;
   cv::Mat image;
   blob_extractor::BlobSet blobs;
   std::vector<triangulator::BlobCentroid> centroids;
@@ -289,7 +288,6 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     }
     feed_status(t_k);
     if (recording) {
-      if (!record_t0) record_t0 = t_k;
       if (auto p = recorder->AddCycle(t_k, sample)) {
         result.recorded_window_frames += p->frames_used;
       }
@@ -369,7 +367,6 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   // kept, as the vector is the mean over its window. The pose at the vector's mean time differs
   // from it by the window's smoothing (the hand's 4.5 Hz jitter over a 0.28 s window, a curve's
   // sag s^2 / 24R), which is the filter's doing, not the measurement's error.
-  const TimeNs t0 = record_t0.value_or(0);
   path_store::PathRecorderConfig mean_cfg;
   mean_cfg.filter = path_store::PathFilter::kMean;
   const bool of_tip = result.path.of == path_store::PathOf::kP;
@@ -377,10 +374,6 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
     std::vector<Pose> poses;
     for (const TimeNs t : recorder->kept_frame_stamps(k)) {
       const sim_world::TruthSample truth = world.At(t);
-      poses.push_back(of_tip ? truth.X_W_P : truth.X_W_G);
-    }
-    if (poses.empty()) {
-      const sim_world::TruthSample truth = world.At(t0 + SecondsToNs(result.path.points[k].time_s));
       poses.push_back(of_tip ? truth.X_W_P : truth.X_W_G);
     }
     result.truth.push_back(ToStateVector(path_store::CombinePoses(poses, mean_cfg)));

@@ -107,6 +107,7 @@ PathRecorder::PathRecorder(const PathRecorderConfig& config) : config_(config) {
 void PathRecorder::Clear() {
   path_.points.clear();
   kept_stamps_.clear();
+  kept_begin_.assign(1, 0);
   path_.breaks.clear();
   path_.origin_ns = 0;
   window_.clear();
@@ -294,10 +295,9 @@ std::optional<PathPoint> PathRecorder::CloseWindow() {
   // Time and sources over the frames kept.
   double t_sum = 0.0;
   int fewest = 3;
-  std::vector<TimeNs>& stamps = kept_stamps_.emplace_back();
   for (int i : kept) {
     const TobSample* s = use[static_cast<std::size_t>(i)];
-    stamps.push_back(s->stamp_ns);
+    kept_stamps_.push_back(s->stamp_ns);
     t_sum += NsToSeconds(s->stamp_ns - *t0_ns_);
     fewest = std::min(fewest, s->sources_seen);
   }
@@ -311,6 +311,7 @@ std::optional<PathPoint> PathRecorder::CloseWindow() {
   p.frames_used = static_cast<int>(kept.size());
   if (!position_only) p.cov = VectorCovariance(use, kept, X);
   path_.points.push_back(p);
+  kept_begin_.push_back(kept_stamps_.size());
   return p;
 }
 

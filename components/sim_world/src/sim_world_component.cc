@@ -29,10 +29,9 @@ Expected<std::unique_ptr<SimWorldComponent>> SimWorldComponent::Create(
 
 Status SimWorldComponent::Configure() {
   framework::EndpointOpener open(*participant_, config_.topic_suffix);
-  framework::EndpointOptions history;  // for late observers (topics.h, kSimTruthHistory)
-  history.transient_local = true;
-  history.depth = framework::topics::kSimTruthHistory;
-  HPT_TRY(open.Writer(framework::topics::kSimTruth, &truth_pub_, history));
+  // For late observers (topics.h, kSimTruthHistory).
+  HPT_TRY(open.Writer(framework::topics::kSimTruth, &truth_pub_,
+                      framework::LateReaderHistory(framework::topics::kSimTruthHistory)));
   if (config_.subscribe_robot_state) {
     HPT_TRY(open.Reader(framework::topics::kRobotState, &robot_sub_,
                         [this](const msg::RobotState& s, const framework::SampleMeta&) {

@@ -124,6 +124,9 @@ class ConsoleBridge final : public ConsoleHandler {
   Status RequestExtractor(const std::vector<Parameter>& changes, std::unique_lock<std::mutex>& lock);
   Status RequestController(const std::vector<Parameter>& changes, std::unique_lock<std::mutex>& lock);
   Expected<std::string> SavePath(const std::string& directory);
+  // The header of a command the console sends (recorder, session): its own sequence, now, the
+  // console's requester id.
+  msg::Header CommandHeader();
   // True when a reader other than the console's own forwarding reader matches `writer` (of the
   // topic `base`, without the suffix).
   bool HasListener(const framework::RawPublisher& writer, const std::string& base);

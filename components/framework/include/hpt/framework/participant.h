@@ -163,6 +163,15 @@ struct EndpointOptions {
   std::function<void(const WriterGuid&)> on_writer_lost;
 };
 
+/// Options of an endpoint that keeps (writer) or asks for (reader) the last `depth` samples for
+/// readers that match late: TRANSIENT_LOCAL with that history.
+inline EndpointOptions LateReaderHistory(int depth) {
+  EndpointOptions o;
+  o.transient_local = true;
+  o.depth = depth;
+  return o;
+}
+
 /// A remote endpoint seen by discovery (for tools: recorder, doctor).
 struct DiscoveredEndpoint {
   std::string topic_name;

@@ -168,7 +168,8 @@ class PathRecorder {
   /// instant (the vector is the mean pose over its window, not the pose at its time_s).
   /// Empty for an index out of range.
   std::span<const TimeNs> kept_frame_stamps(std::size_t index) const {
-    return index < kept_stamps_.size() ? std::span<const TimeNs>(kept_stamps_[index]) : std::span<const TimeNs>();
+    if (index + 1 >= kept_begin_.size()) return {};
+    return std::span<const TimeNs>(kept_stamps_).subspan(kept_begin_[index], kept_begin_[index + 1] - kept_begin_[index]);
   }
 
   /// Starts a new, empty path (the time origin is set again by the next cycle).
@@ -194,7 +195,10 @@ class PathRecorder {
   std::optional<TimeNs> t0_ns_;
   std::optional<Eigen::Matrix3d> last_rotation_;
   int rejected_ = 0;
-  std::vector<std::vector<TimeNs>> kept_stamps_;  // per vector of path_, kept_frame_stamps()
+  // kept_frame_stamps(): every vector's stamps in one array, vector k's from kept_begin_[k] to
+  // kept_begin_[k + 1] (amortised growth, no allocation per vector).
+  std::vector<TimeNs> kept_stamps_;
+  std::vector<std::size_t> kept_begin_{0};
   std::optional<TimeNs> last_cycle_ns_;  // the latest cycle's stamp
   TimeNs window_last_ns_ = 0;            // the latest cycle counted into the window
   std::optional<TimeNs> last_frame_ns_;  // the latest cycle with a usable frame
