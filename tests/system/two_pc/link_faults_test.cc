@@ -133,39 +133,72 @@ FaultRun RunThroughFaults(const std::string& faults, const std::string& session_
 
 void ExpectNamespacesDeleted(pid_t demo) { testing::ExpectDemoNamespacesDeleted(demo); }
 
+// The metric `name`, or -1 when the demo wrote none.
+double Metric(const FaultRun& r, const std::string& name) {
+  const auto it = r.metrics.find(name);
+  return it == r.metrics.end() ? -1.0 : it->second;
+}
+
+// The last `n` lines of `text`.
+std::string Tail(const std::string& text, int n) {
+  std::size_t at = text.size();
+  for (; n > 0 && at > 0; --n) {
+    const std::size_t newline = text.rfind('\n', at - 1);
+    at = newline == std::string::npos ? 0 : newline;
+  }
+  return text.substr(at);
+}
+
+// What the run measured, on one line.
+std::string Summary(const FaultRun& r, const std::string& what) {
+  const AdapterCounts a = LastAdapterLine(r.result.output);
+  char line[1024];
+  std::snprintf(line, sizeof line,
+                "%s: exit %d; %.0f vectors, %.0f link-lost breaks; taught x/y/z MAE %.4f/%.4f/%.4f mm MaxE "
+                "%.4f/%.4f/%.4f mm; %.0f of %.0f screws in their own cycle, %.0f of %.0f cycles; adapter: %.0f own, "
+                "%.0f waits expired, %.0f late, wait %.2f ms; capture -> CORRECTION p50 %.2f p99 %.2f ms",
+                what.c_str(), r.result.exit_code, Metric(r, "taught_points"), Metric(r, "link_lost_breaks"),
+                Metric(r, "taught_x_mae"), Metric(r, "taught_y_mae"), Metric(r, "taught_z_mae"),
+                Metric(r, "taught_x_maxe"), Metric(r, "taught_y_maxe"), Metric(r, "taught_z_maxe"),
+                Metric(r, "same_cycle_corrections"), Metric(r, "screw_corrections"),
+                Metric(r, "teach_cycles_own_screw"), Metric(r, "teach_cycles"), a.same_cycle, a.waits_expired, a.late,
+                a.wait_ms, Metric(r, "latency_correction_p50_ms"), Metric(r, "latency_correction_p99_ms"));
+  return line;
+}
+
 // The taught path meets the targets, nothing broke the link, and the screws made their cycles.
 void ExpectTaughtThroughFaults(const FaultRun& r, const std::string& what, const OwnCycleBounds& bounds) {
-  ASSERT_FALSE(r.result.timed_out) << what << "\n" << r.result.output;
-  ASSERT_EQ(r.result.exit_code, 0) << what << "\n" << r.result.output;
-  ASSERT_NE(r.result.output.find("joined through hpt_link_fault"), std::string::npos) << r.result.output;
-  ASSERT_GE(r.metrics.at("taught_points"), 10.0) << what << "\n" << r.result.output;
-  ASSERT_EQ(r.metrics.at("have_truth"), 1.0) << what;
-  EXPECT_EQ(r.metrics.at("link_lost_breaks"), 0.0) << what << "\n" << r.result.output;
+  const std::string summary = Summary(r, what);
+  std::printf("%s\n", summary.c_str());
+  ASSERT_FALSE(r.result.timed_out) << summary;
+  ASSERT_EQ(r.result.exit_code, 0) << summary << "\nthe demo's last lines:" << Tail(r.result.output, 8);
+  ASSERT_NE(r.result.output.find("joined through hpt_link_fault"), std::string::npos) << summary;
+  ASSERT_GE(Metric(r, "taught_points"), 10.0) << summary;
+  ASSERT_EQ(Metric(r, "have_truth"), 1.0) << summary;
+  EXPECT_EQ(Metric(r, "link_lost_breaks"), 0.0) << summary;
   for (const char* axis : {"x", "y", "z"}) {
-    EXPECT_LE(r.metrics.at(std::string("taught_") + axis + "_mae"), kTargetMaeMm) << what << ": " << axis;
-    EXPECT_LE(r.metrics.at(std::string("taught_") + axis + "_maxe"), kTargetMaxEMm) << what << ": " << axis;
+    EXPECT_LE(Metric(r, std::string("taught_") + axis + "_mae"), kTargetMaeMm) << what << ": " << axis;
+    EXPECT_LE(Metric(r, std::string("taught_") + axis + "_maxe"), kTargetMaxEMm) << what << ": " << axis;
   }
   // The adapter's reports: of the images whose screw reached a CORRECTION, the share that reached
   // their own cycle's.
-  const double screws = r.metrics.at("screw_corrections"), own = r.metrics.at("same_cycle_corrections");
+  const double screws = Metric(r, "screw_corrections"), own = Metric(r, "same_cycle_corrections");
   ASSERT_GT(screws, 200.0) << what;
-  EXPECT_GE(own, bounds.of_answered_images * screws) << what << ": " << own << " of " << screws << " in their own cycle";
+  EXPECT_GE(own, bounds.of_answered_images * screws)
+      << what << ": " << own << " of " << screws << " in their own cycle";
   // Every cycle from the first to the last image screw: one whose screw came too late or never
   // (the count above cannot see it, the image reached no CORRECTION) counts against.
-  const double cycles = r.metrics.at("teach_cycles"), cycles_own = r.metrics.at("teach_cycles_own_screw");
+  const double cycles = Metric(r, "teach_cycles"), cycles_own = Metric(r, "teach_cycles_own_screw");
   ASSERT_GE(cycles, screws) << what;
-  EXPECT_GE(cycles_own, bounds.of_all_cycles * cycles) << what << ": " << cycles_own << " of " << cycles
-                                                    << " cycles carried the screw of their own image";
+  EXPECT_GE(cycles_own, bounds.of_all_cycles * cycles)
+      << what << ": " << cycles_own << " of " << cycles << " cycles carried the screw of their own image";
   // The adapter's own counters, for the record (they include the cycles before and after teaching).
-  const AdapterCounts a = LastAdapterLine(r.result.output);
-  EXPECT_GE(a.same_cycle, 0.0) << what << ": no adapter line with the counters\n" << r.result.output;
-  std::printf("%s: taught x/y/z MAE %.4f/%.4f/%.4f mm MaxE %.4f/%.4f/%.4f mm; %.0f of %.0f screws in their own cycle, "
-              "%.0f of %.0f cycles; adapter: %.0f own, %.0f waits expired, %.0f late, wait %.2f ms; capture -> CORRECTION "
-              "p50 %.2f p99 %.2f ms\n",
-              what.c_str(), r.metrics.at("taught_x_mae"), r.metrics.at("taught_y_mae"), r.metrics.at("taught_z_mae"),
-              r.metrics.at("taught_x_maxe"), r.metrics.at("taught_y_maxe"), r.metrics.at("taught_z_maxe"), own, screws,
-              cycles_own, cycles, a.same_cycle, a.waits_expired, a.late, a.wait_ms, r.metrics.at("latency_correction_p50_ms"),
-              r.metrics.at("latency_correction_p99_ms"));
+  EXPECT_GE(LastAdapterLine(r.result.output).same_cycle, 0.0) << what << ": no adapter line with the counters";
+}
+
+// The demo's whole output, once, after a failure.
+void PrintOutputOnFailure(const FaultRun& r) {
+  if (::testing::Test::HasFailure()) std::printf("the demo printed:\n%s\n", r.result.output.c_str());
 }
 
 TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOwnCycles) {
@@ -178,12 +211,13 @@ TEST(LinkFaultsTest, FivePercentLossEachWayStillTeachesToTheTargetsInTheScrewsOw
   const FaultRun r = RunThroughFaults("--loss 0.05 --seed 7", "", "robot_state_timeout_ms: 140");
   ExpectTaughtThroughFaults(r, "5 % loss each way", kLossBounds);
   // The wire really lost frames, in both directions, and no more than it was asked to.
-  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
+  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault";
   for (const char* dir : {"a_to_b", "b_to_a"}) {
     const double in = r.wire.at(std::string(dir) + ".frames_in"), lost = r.wire.at(std::string(dir) + ".dropped_loss");
     EXPECT_GT(lost, 0.03 * in) << dir;
     EXPECT_LT(lost, 0.07 * in) << dir;
   }
+  PrintOutputOnFailure(r);
   ExpectNamespacesDeleted(r.pid);
 }
 
@@ -197,14 +231,15 @@ TEST(LinkFaultsTest, TwoMillisecondsEachWayStillTeachesToTheTargetsInTheScrewsOw
   const FaultRun r =
       RunThroughFaults("--delay-ms 2 --seed 7", "clock_sync: {max_uncertainty_ms: 3.0}\ncamera_timing_enabled: false");
   ExpectTaughtThroughFaults(r, "2 ms each way", kDelayBounds);
-  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault\n" << r.result.output;
+  ASSERT_EQ(r.wire.count("final"), 1u) << "no final counters from hpt_link_fault";
   for (const char* dir : {"a_to_b", "b_to_a"}) {
     EXPECT_EQ(r.wire.at(std::string(dir) + ".dropped_loss"), 0.0) << dir;
     EXPECT_GT(r.wire.at(std::string(dir) + ".forwarded"), 1000.0) << dir;
   }
   // Each screw crossed the wire twice (the robot state out, the screw back): capture ->
   // CORRECTION cannot be shorter than the two delays.
-  EXPECT_GE(r.metrics.at("latency_correction_p50_ms"), 4.0);
+  EXPECT_GE(Metric(r, "latency_correction_p50_ms"), 4.0);
+  PrintOutputOnFailure(r);
   ExpectNamespacesDeleted(r.pid);
 }
 
