@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "hpt/core/config.h"
@@ -75,6 +77,41 @@ json Transform(std::int64_t stamp_ns, const char* parent, const char* child, con
 
 json Vector(const msg::StateVector& v) {
   return json::array({v.x_mm(), v.y_mm(), v.z_mm(), v.yaw_deg(), v.pitch_deg(), v.roll_deg()});
+}
+
+// A point or a size in mm as Foxglove's Vector3 (m).
+json Meters(const Eigen::Vector3d& mm) {
+  return {{"x", mm.x() / 1000.0}, {"y", mm.y() / 1000.0}, {"z", mm.z() / 1000.0}};
+}
+
+json PoseJson(const Eigen::Vector3d& position_mm, const Eigen::Quaterniond& q) {
+  return {{"position", Meters(position_mm)}, {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+
+// The file name of a PathBreak's reason (kBreak*, the values of path_store::BreakReason).
+// A PathBreak's reason as path_store's; one this build does not know is written as an operator stop.
+path_store::BreakReason ReasonOf(std::uint32_t reason) {
+  return reason <= static_cast<std::uint32_t>(path_store::BreakReason::kReachLimit)
+             ? static_cast<path_store::BreakReason>(reason)
+             : path_store::BreakReason::kOperatorStop;
+}
+
+std::string BreakName(std::uint32_t reason) {
+  if (reason <= static_cast<std::uint32_t>(path_store::BreakReason::kReachLimit)) {
+    return std::string(path_store::BreakReasonName(static_cast<path_store::BreakReason>(reason)));
+  }
+  return "reason " + std::to_string(reason);
+}
+
+json EmptyStrip() {
+  return {{"type", 0},  // LINE_STRIP
+          {"pose", PoseJson(Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity())},
+          {"thickness", 2.0},
+          {"scale_invariant", true},
+          {"points", json::array()},
+          {"color", Color(1.0, 0.55, 0.0, 1.0)},
+          {"colors", json::array()},
+          {"indices", json::array()}};
 }
 
 // Minimal JSON Schemas of the derived channels: the fields these messages carry. Foxglove knows
@@ -324,27 +361,17 @@ void ConsoleBridge::Poll() {
     if (path_changed_) {
       path_changed_ = false;
       send_path = true;
-      json points = json::array();
-      json segments = json::array();
-      std::int64_t stamp = 0;
-      for (const auto& [index, p] : path_) {
-        points.push_back({{"x", p.w().x_mm() / 1000.0}, {"y", p.w().y_mm() / 1000.0}, {"z", p.w().z_mm() / 1000.0}});
-        segments.push_back(p.segment());
-        stamp = p.header().stamp_ns();
-      }
-      json line = {{"type", 0}, {"pose", {{"position", {{"x", 0}, {"y", 0}, {"z", 0}}},
-                                          {"orientation", {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}}}},
-                   {"thickness", 2.0}, {"scale_invariant", true}, {"points", points},
-                   {"color", Color(1.0, 0.55, 0.0, 1.0)}, {"colors", json::array()}, {"indices", json::array()}};
-      path_scene = {{"deletions", json::array()},
-                    {"entities", json::array({{{"timestamp", Time(stamp)},
-                                               {"frame_id", "W"},
-                                               {"id", "taught_path"},
-                                               {"lifetime", {{"sec", 0}, {"nsec", 0}}},
-                                               {"frame_locked", false},
-                                               {"metadata", json::array({{{"key", "segments"}, {"value", segments.dump()}}})},
-                                               {"lines", json::array({line})}}})}};
+      path_scene = TaughtPathScene(path_, breaks_);
     }
+    std::set<std::uint32_t> segments;
+    for (const auto& [index, p] : path_) segments.insert(p.segment());
+    state["segments"] = segments.size();
+    json breaks = json::array();
+    for (const auto& [number, b] : breaks_) {
+      breaks.push_back({{"number", number}, {"reason", BreakName(b.reason())}, {"before_index", b.before_index()},
+                        {"open", b.open()}, {"start_time_s", b.start_time_s()}, {"end_time_s", b.end_time_s()}});
+    }
+    state["breaks"] = breaks;
   }
   json conns = json::array();
   for (const auto& c : server_->Connections()) {
@@ -464,6 +491,12 @@ void ConsoleBridge::OnSample(Forward* f, std::span<const std::uint8_t> cdr, cons
     std::lock_guard<std::mutex> lock(mutex_);
     path_[m->index()] = *m;
     path_changed_ = true;
+  } else if (type == "hpt::msg::PathBreak") {
+    auto m = recorder::DecodeCdr<msg::PathBreak>(cdr, type);
+    if (!m) return fail(m.error());
+    std::lock_guard<std::mutex> lock(mutex_);
+    breaks_[m->number()] = *m;
+    path_changed_ = true;
   } else if (type == "hpt::msg::CorrectionReport") {
     auto m = recorder::DecodeCdr<msg::CorrectionReport>(cdr, type);
     if (!m) return fail(m.error());
@@ -533,6 +566,66 @@ void ConsoleBridge::PublishBlobs(const msg::BlobSet& blobs, const std::optional<
     }
   }
   PublishJson(ch_blobs_, now_ns, BlobAnnotations(blobs, tob ? &*tob : nullptr, *camera_, *tob_model_, desired));
+}
+
+json TaughtPathScene(const std::map<std::uint32_t, msg::PathPoint>& path,
+                     const std::map<std::uint32_t, msg::PathBreak>& breaks) {
+  json lines = json::array(), spheres = json::array(), texts = json::array(), segments = json::array();
+  std::int64_t stamp = 0;
+  for (const auto& [index, p] : path) {
+    const Eigen::Vector3d at(p.w().x_mm(), p.w().y_mm(), p.w().z_mm());
+    if (lines.empty() || segments.back() != p.segment()) lines.push_back(EmptyStrip());
+    lines.back()["points"].push_back(Meters(at));
+    segments.push_back(p.segment());
+    stamp = std::max(stamp, p.header().stamp_ns());
+    Eigen::Matrix3d cov;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) cov(i, j) = p.cov_w()[static_cast<std::size_t>(6 * i + j)];
+    }
+    Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d diameters_mm = Eigen::Vector3d::Zero();  // unknown: an empty ellipsoid
+    if (cov.allFinite() && !cov.isZero(0.0)) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (cov + cov.transpose()));
+      const Eigen::Vector3d variances = eig.eigenvalues();  // ascending
+      if (eig.info() == Eigen::Success && variances(0) >= -1e-9 * variances(2)) {
+        axes = eig.eigenvectors();
+        if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+        diameters_mm = 4.0 * variances.cwiseMax(0.0).cwiseSqrt();
+      }
+    }
+    spheres.push_back({{"pose", PoseJson(at, Eigen::Quaterniond(axes))},
+                       {"size", Meters(diameters_mm)},
+                       {"color", Color(1.0, 0.55, 0.0, 0.3)}});
+  }
+  for (const auto& [number, b] : breaks) {
+    if (path.empty()) break;
+    auto after = path.lower_bound(b.before_index());
+    const msg::PathPoint& at = after == path.end() ? path.rbegin()->second : after->second;
+    texts.push_back({{"pose", PoseJson(Eigen::Vector3d(at.w().x_mm(), at.w().y_mm(), at.w().z_mm()),
+                                       Eigen::Quaterniond::Identity())},
+                     {"billboard", true},
+                     {"font_size", 12.0},
+                     {"scale_invariant", true},
+                     {"color", Color(0.9, 0.9, 0.9, 1.0)},
+                     {"text", "break " + std::to_string(number + 1) + ": " + BreakName(b.reason()) +
+                                  (b.open() ? " (open)" : "")}});
+  }
+  json entity = {{"timestamp", Time(stamp)},
+                 {"frame_id", "W"},
+                 {"id", "taught_path"},
+                 {"lifetime", {{"sec", 0}, {"nsec", 0}}},
+                 {"frame_locked", false},
+                 {"metadata", json::array({{{"key", "segments"}, {"value", segments.dump()}},
+                                           {{"key", "ellipsoids"}, {"value", "2 sigma"}}})},
+                 {"arrows", json::array()},
+                 {"cubes", json::array()},
+                 {"spheres", spheres},
+                 {"cylinders", json::array()},
+                 {"lines", lines},
+                 {"triangles", json::array()},
+                 {"texts", texts},
+                 {"models", json::array()}};
+  return {{"deletions", json::array()}, {"entities", json::array({entity})}};
 }
 
 json BlobAnnotations(const msg::BlobSet& blobs, const msg::TobState* tob, const models::PsvsCamera& camera,
@@ -858,7 +951,18 @@ Expected<std::string> ConsoleBridge::SavePath(const std::string& directory) {
     const std::int64_t origin = path_.begin()->second.header().stamp_ns();
     path.origin_ns = origin;
     path.of = path_.begin()->second.of() == msg::kPathOfP ? path_store::PathOf::kP : path_store::PathOf::kG;
-    int segment = static_cast<int>(path_.begin()->second.segment());
+    // A break's times on the saved path's origin (its first vector's stamp).
+    auto on_origin = [origin](const msg::PathBreak& b, double t_s) {
+      return t_s + static_cast<double>(b.origin_ns() - origin) / 1e9;
+    };
+    // The break the path store published before the vector of its `index`, if any.
+    auto break_before = [&](std::uint32_t index) -> const msg::PathBreak* {
+      for (const auto& [number, b] : breaks_) {
+        if (b.before_index() == index) return &b;
+      }
+      return nullptr;
+    };
+    std::uint32_t segment = path_.begin()->second.segment();
     for (const auto& [index, m] : path_) {
       path_store::PathPoint p;
       p.index = static_cast<int>(path.points.size());
@@ -866,13 +970,27 @@ Expected<std::string> ConsoleBridge::SavePath(const std::string& directory) {
       p.w = framework::FromMsg(m.w());
       p.sources_seen = static_cast<int>(m.sources_seen());
       p.frames_used = static_cast<int>(m.frames_used());
-      if (static_cast<int>(m.segment()) != segment && !path.points.empty()) {
-        // PathPoint does not carry a break's reason: the console writes each segment change as
-        // an operator stop between the two points' times.
-        path.breaks.push_back({p.index, path_store::BreakReason::kOperatorStop, path.points.back().time_s, p.time_s});
-        segment = static_cast<int>(m.segment());
+      for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) p.cov(i, j) = m.cov_w()[static_cast<std::size_t>(6 * i + j)];
+      }
+      if (m.segment() != segment && !path.points.empty()) {
+        // The path store's break, with its reason and times; without it (missed, or a console
+        // started late) an operator stop between the two vectors' times.
+        if (const msg::PathBreak* b = break_before(index)) {
+          path.breaks.push_back({p.index, ReasonOf(b->reason()),
+                                 on_origin(*b, b->start_time_s()), on_origin(*b, b->end_time_s())});
+        } else {
+          path.breaks.push_back({p.index, path_store::BreakReason::kOperatorStop, path.points.back().time_s, p.time_s});
+        }
+        segment = m.segment();
       }
       path.points.push_back(p);
+    }
+    // A break after the last vector (teaching ended, or stopped and not resumed).
+    if (const msg::PathBreak* b = break_before(path_.rbegin()->first + 1)) {
+      path.breaks.push_back({static_cast<int>(path.points.size()), ReasonOf(b->reason()),
+                             on_origin(*b, b->start_time_s()),
+                             std::max(on_origin(*b, b->start_time_s()), on_origin(*b, b->end_time_s()))});
     }
   }
   path_store::AssignSegments(&path);

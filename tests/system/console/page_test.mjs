@@ -2,7 +2,9 @@
 // session (hpt_console_test_session over shared memory): the image arrives with its six blobs
 // circled and labelled A-L ... C-R and D drawn; moving the threshold slider changes the blob extractor's threshold (the
 // field shows the value the component reports) and the blob count responds (none at 255); start
-// recording and the path points appear in the plot. A second browser page is read-only (told so,
+// recording and the path points appear in the plots, the 3D view (with its 2-sigma ellipses and
+// the frames F and G; a drag turns it) and the uncertainty band; stop and start, and the path has
+// a second segment, its break listed as an operator stop. A second browser page is read-only (told so,
 // its controls disabled, a setParameters it sends refused) until it takes control; a page with a
 // wrong session token is refused and says why. A screenshot is kept in the artifacts.
 // Usage: node page_test.mjs <hpt_console> <hpt_console_test_session> <artifacts dir>
@@ -23,6 +25,7 @@ fs.mkdirSync(artifacts, { recursive: true });
 const s = await startSession(consoleBin, sessionBin);
 const profile = fs.mkdtempSync(path.join(os.tmpdir(), "hpt_console_chromium_"));
 let context;
+let page;
 let ok = false;
 try {
   context = await chromium.launchPersistentContext(profile, {
@@ -32,7 +35,7 @@ try {
     args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
            "--disable-component-update", "--disable-sync"],
   });
-  const page = context.pages()[0] ?? (await context.newPage());
+  page = context.pages()[0] ?? (await context.newPage());
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(`http://127.0.0.1:${s.port}/?token=${s.token}`);
@@ -77,6 +80,53 @@ try {
     return n;
   });
   check(drawn > 20, `the path plot has ${drawn} path-coloured pixels`);
+  // The 3D view (the path, its 2-sigma ellipses, the frames F and G) and the uncertainty band.
+  await until(() => Number(document.getElementById("view3d").dataset.ellipses) >= 8 &&
+                    document.getElementById("view3d").dataset.frames.split(" ").sort().join(" ") === "F G",
+              "the 3D view with eight ellipses and the frames F and G");
+  const view = await page.evaluate(() => {
+    // Pixels that pass `test`, outside the bottom-left corner where W's axes are drawn.
+    const count = (id, test) => {
+      const c = document.getElementById(id);
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        const x = (i / 4) % c.width, y = Math.floor(i / 4 / c.width);
+        if ((x > 70 || y < c.height - 60) && test(d[i], d[i + 1], d[i + 2])) ++n;
+      }
+      return n;
+    };
+    const c = document.getElementById("view3d");
+    return {
+      path: count("view3d", (r, g, b) => r > 200 && g > 100 && g < 180 && b < 80),
+      red: count("view3d", (r, g, b) => r > 200 && g < 100 && b < 100),
+      blue: count("view3d", (r, g, b) => b > 200 && r < 120),
+      band: count("plot-sigma", (r, g, b) => r + g + b > 60),
+      k: Number(c.dataset.exaggeration), sigma: document.getElementById("sigma").textContent,
+    };
+  });
+  check(view.path > 20, `the 3D view has ${view.path} path-coloured pixels`);
+  check(view.red > 20 && view.blue > 20, `the frames' x and z axes: ${view.red} red, ${view.blue} blue pixels`);
+  check(view.band > 100, `the uncertainty plot has ${view.band} lit pixels`);
+  const sigmas = view.sigma.split(" / ").map(Number);
+  check(sigmas.length === 3 && sigmas.every((x) => x > 0 && x < 1000), `2 sigma x / y / z '${view.sigma}' um`);
+  check(view.k >= 1, `the ellipses' enlargement ${view.k}`);
+  // A drag turns the view about W's z.
+  await page.locator("#view3d").scrollIntoViewIfNeeded();
+  const box = await page.locator("#view3d").boundingBox();
+  await page.mouse.move(box.x + 100, box.y + 100);
+  await page.mouse.down();
+  await page.mouse.move(box.x + 220, box.y + 100, { steps: 6 });
+  await page.mouse.up();
+  const azimuth = Number(await page.locator("#view3d").getAttribute("data-azimuth"));
+  check(Math.abs(azimuth - (-2.2 - 1.2)) < 0.05, `the view's azimuth after a drag of 120 px: ${azimuth} rad`);
+  // Stop and start: the path gets a second segment, the break its reason.
+  await page.locator("#stop").click();
+  await until(() => document.querySelector('[data-rep="path.record"]').textContent === "false", "recording off");
+  await page.locator("#start").click();
+  await until(() => document.getElementById("segments").textContent === "2", "a second segment after stop and start");
+  await until(() => /^1: operator_stop before vector [0-9]+$/.test(document.getElementById("breaks").textContent),
+              "the break listed with its reason");
   await until(() => document.getElementById("control").textContent === "in control", "the first page in control");
   // Play back: the button sends the session command, which the session (as hpt_client) gets.
   await page.locator("#play").click();
@@ -117,6 +167,8 @@ try {
               `a second page read-only until it took control; wrong token: '${refusedText}'`);
   ok = true;
 } finally {
+  // A failure's screenshot, to see what the page showed.
+  if (!ok && page) await page.screenshot({ path: path.join(artifacts, "console_failed.png"), fullPage: true }).catch(() => {});
   if (context) await context.close();
   fs.rmSync(profile, { recursive: true, force: true });
   const c = await stopSession(s);

@@ -242,6 +242,9 @@ try {
   await waitFor(() => a.serviceResponses.some((r) => r.callId === 2), "recording/stop's answer");
   p = await paramReply({ op: "getParameters", parameterNames: ["path.record"], id: "g3" });
   check(p["path.record"] === false, "recording still on after recording/stop");
+  // The stop's break reaches the scene (from the path store's hpt/teach/path_break) before the save.
+  const lastScene = () => JSON.parse(a.last("hpt_console/taught_path").payload.toString()).entities[0];
+  await waitFor(() => lastScene().texts.some((x) => /^break 1: operator_stop/.test(x.text)), "the stop's break in the scene");
   a.callService(serviceId("path/save"), 3, {});
   await waitFor(() => a.serviceResponses.some((r) => r.callId === 3) ||
                       a.find((j) => j.op === "serviceCallFailure" && j.callId === 3), "path/save's answer");
@@ -249,6 +252,14 @@ try {
   check(saved && JSON.parse(saved.payload).ok, `path/save: ${JSON.stringify(a.find((j) => j.op === "serviceCallFailure"))}`);
   const csv = fs.readFileSync(path.join(artifacts, "saved", "taught_path.csv"), "utf8").trim().split("\n");
   check(csv.filter((l) => /^[0-9]/.test(l)).length >= 5, `saved CSV has ${csv.length} lines`);
+  // The stop is the path store's break (its reason, not a guess), after the last vector, and the
+  // vectors keep their covariance (sd_x_mm, the 12th column, above zero).
+  check(/^#break,operator_stop,/.test(csv.at(-1)), `the saved CSV ends with '${csv.at(-1)}', not the stop's break`);
+  check(csv.filter((l) => /^[0-9]/.test(l)).every((l) => Number(l.split(",")[11]) > 0), "a saved vector without its sigma");
+  const scene = lastScene();
+  const vectors = scene.lines.reduce((n, l) => n + l.points.length, 0);
+  check(scene.spheres.length === vectors && scene.spheres.every((x) => x.size.x > 0),
+        `${scene.spheres.length} ellipsoids for ${vectors} vectors`);
   a.callService(serviceId("mcap/start"), 4, { path: "/tmp/x.mcap" });
   await waitFor(() => a.find((j) => j.op === "serviceCallFailure" && j.callId === 4), "mcap/start's refusal");
   check(/no recorder listens/.test(a.find((j) => j.op === "serviceCallFailure" && j.callId === 4).message),

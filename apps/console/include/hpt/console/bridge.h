@@ -8,8 +8,9 @@
 /// stores (recorder::IdlSchemaFor). Decoded for the derived channels (JSON, Foxglove's
 /// well-known schemas): the complex image (foxglove.RawImage, mono8), the blobs
 /// (foxglove.ImageAnnotations, see BlobAnnotations), the frames W->F, W->G,
-/// W->P (foxglove.FrameTransforms, m and quaternions), the taught path (foxglove.SceneUpdate, a
-/// line strip in W, m), and `hpt_console/state` (the console's own summary for its page).
+/// W->P (foxglove.FrameTransforms, m and quaternions), the taught path (foxglove.SceneUpdate in W,
+/// m: TaughtPathScene, with the path's breaks from topics::kPathBreak), and `hpt_console/state`
+/// (the console's own summary for its page, with the segments and breaks).
 ///
 /// Outputs (only on request): msg::ExtractorSettings on topics::kExtractorSettings,
 /// msg::ControllerSettings on topics::kControllerSettings (composed from what the PBVS and the
@@ -59,6 +60,20 @@ namespace hpt::console {
 /// points) labelled "D-L" and "D-R". Nothing throws; a point behind a view is left out.
 nlohmann::json BlobAnnotations(const msg::BlobSet& blobs, const msg::TobState* tob, const models::PsvsCamera& camera,
                                const models::TobModel& tob_model, const std::optional<Eigen::Vector3d>& desired_C_mm);
+
+/// The taught path as a foxglove.SceneUpdate in W (m, Foxglove's unit), one entity "taught_path":
+/// - a line strip per segment (PathPoint.segment), in path order: a break shows as a gap;
+/// - per vector, in path order, a sphere primitive that is the 2-sigma ellipsoid of its position
+///   (PathPoint.cov_w, the position block in mm^2): oriented along the block's principal axes
+///   (the eigenvectors, a right-handed frame), `size` its diameters, 4 sigma along each axis, m;
+///   size zero where the block is zero (unknown) or not positive semi-definite;
+/// - per break (PathBreak, by number) a text at the first vector after it, or at the last one for
+///   a break at the end: "break N: <reason>" (path_store::BreakReasonName), "(open)" while open.
+/// The entity's metadata: "segments" (each vector's segment, a JSON array as text) and
+/// "ellipsoids" ("2 sigma"). Its timestamp is the newest vector's stamp. An empty path gives an
+/// entity with no primitives. Nothing throws.
+nlohmann::json TaughtPathScene(const std::map<std::uint32_t, msg::PathPoint>& path,
+                               const std::map<std::uint32_t, msg::PathBreak>& breaks);
 
 struct BridgeConfig {
   /// Topic patterns to forward (fnmatch), as the recorder's.
@@ -158,7 +173,8 @@ class ConsoleBridge final : public ConsoleHandler {
   std::optional<msg::TobState> tob_;
   std::optional<msg::ControllerStatus> status_;
   std::optional<msg::RobotState> robot_;
-  std::map<std::uint32_t, msg::PathPoint> path_;  // by index
+  std::map<std::uint32_t, msg::PathPoint> path_;    // by index
+  std::map<std::uint32_t, msg::PathBreak> breaks_;  // by number, the latest sample of each
   bool path_changed_ = false;
   std::optional<msg::BlobSet> pending_blobs_;  // the newest blob set, until its TOB state comes
   std::deque<msg::TobState> recent_tobs_;     // the last 4, for a blob set that comes after its state
