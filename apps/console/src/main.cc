@@ -2,11 +2,12 @@
 // Foxglove WebSocket connection (foxglove.websocket.v1), on one port.
 //   hpt_console                                  shared memory, domain 0, http://127.0.0.1:8765/
 //   hpt_console --domain 181 --port 8080 --participant config/participant_loopback.yaml
+//   hpt_console --address 10.77.0.1 --tls console.pem   https and wss (certificate, then key)
 // The start line prints the page's address with the session token (?token=...): the page, every
 // WebSocket and /api/stats must present it (--token fixes it, else 32 random hex digits).
 // One DDS participant of its own, outside the real-time chain: it only reads, and writes
 // settings requests, recorder commands and nothing else. Signals: SIGINT/SIGTERM stop.
-// Exit codes: 0 stopped, 1 runtime error (the port in use), 2 bad command line.
+// Exit codes: 0 stopped, 1 runtime error (the port in use), 2 bad command line or input file.
 #include "hpt/cli/command_line.h"
 
 #include <atomic>
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
   app.add_option("--token", server.token, "session token (8-128 of [A-Za-z0-9._~-]; default: 32 random hex digits)");
   app.add_option("--allow-origin", server.allowed_origins,
                  "a browser origin allowed besides the console's own page (e.g. https://app.foxglove.dev); repeatable");
+  app.add_option("--tls", server.tls_pem,
+                 "serve https and wss with this PEM file: the certificate (chain), then its unencrypted private key");
   app.add_option("--duration-s", duration_s, "stop after this many seconds (0: until a signal)")
       ->check(hpt::cli::NonNegative());
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
@@ -82,9 +85,16 @@ int main(int argc, char** argv) {
     }
     server.token = *token;
   }
+  server.openssl_compat_module = HPT_OPENSSL3_COMPAT;
   if (hpt::Status st = server.Validate(); !st) {
     std::fprintf(stderr, "hpt_console: %s\n", st.error().ToString().c_str());
     return 2;
+  }
+  if (!server.tls_pem.empty()) {
+    if (hpt::Status st = hpt::console::CheckTlsPem(server.tls_pem); !st) {
+      std::fprintf(stderr, "hpt_console: %s\n", st.error().ToString().c_str());
+      return 2;
+    }
   }
   auto loaded = hpt::framework::ParticipantFromOptions({participant_path, domain, transport}, "hpt_console");
   if (!loaded) {
@@ -107,14 +117,16 @@ int main(int argc, char** argv) {
   auto s = hpt::console::ConsoleServer::Start(server, b->get());
   if (!s) {
     std::fprintf(stderr, "hpt_console: %s\n", s.error().ToString().c_str());
-    return s.error().code == hpt::ErrorCode::kNotFound ? 2 : 1;
+    const auto code = s.error().code;
+    return code == hpt::ErrorCode::kNotFound || code == hpt::ErrorCode::kInvalidConfig ? 2 : 1;
   }
   (*b)->Attach(s->get());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  std::printf("hpt_console: domain %d, http://%s:%d/?token=%s (Foxglove: ws://%s:%d/?token=%s)\n", pcfg.domain_id,
-              server.address.c_str(), (*s)->port(), server.token.c_str(), server.address.c_str(), (*s)->port(),
-              server.token.c_str());
+  const bool tls = !server.tls_pem.empty();
+  std::printf("hpt_console: domain %d, %s://%s:%d/?token=%s (Foxglove: %s://%s:%d/?token=%s)\n", pcfg.domain_id,
+              tls ? "https" : "http", server.address.c_str(), (*s)->port(), server.token.c_str(), tls ? "wss" : "ws",
+              server.address.c_str(), (*s)->port(), server.token.c_str());
   std::fflush(stdout);
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop) {

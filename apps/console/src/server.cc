@@ -1,6 +1,11 @@
 #include "hpt/console/server.h"
 
 #include <civetweb.h>
+#include <dlfcn.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/ssl.h>
+#include <openssl/x509.h>
 
 #include <cstring>
 
@@ -23,8 +28,9 @@ namespace hpt::console {
 using nlohmann::json;
 
 namespace {
-// civetweb's feature bit for WebSocket support (mg_check_feature).
+// civetweb's feature bits (mg_check_feature): WebSocket and TLS.
 constexpr unsigned kFeatureWebSocket = 16;
+constexpr unsigned kFeatureTls = 2;
 // After this many queued messages in a row the sender sends a waiting image (and vice versa).
 constexpr int kQueueBurst = 8;
 // WebSocket close code for a refused token (RFC 6455: policy violation).
@@ -84,6 +90,54 @@ Expected<std::string> RandomToken() {
     t += kHex[b & 15];
   }
   return t;
+}
+
+namespace {
+
+// OpenSSL's reasons for the last failure (its error queue, emptied), "; "-separated.
+std::string OpenSslErrors() {
+  std::string out;
+  char text[256];
+  while (const unsigned long e = ERR_get_error()) {
+    ERR_error_string_n(e, text, sizeof text);
+    out += (out.empty() ? "" : "; ") + std::string(text);
+  }
+  return out.empty() ? "no reason given" : out;
+}
+
+}  // namespace
+
+Status CheckTlsPem(const std::string& pem_path) {
+  const std::string what = "tls_pem '" + pem_path + "'";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(pem_path, ec)) return MakeError(ErrorCode::kNotFound, what + ": no such file");
+  if (std::ifstream in(pem_path); !in) return MakeError(ErrorCode::kIoError, what + ": cannot be read");
+  ERR_clear_error();
+  std::unique_ptr<SSL_CTX, decltype(&SSL_CTX_free)> ctx(SSL_CTX_new(TLS_server_method()), &SSL_CTX_free);
+  if (!ctx) return MakeError(ErrorCode::kIoError, "OpenSSL cannot make a TLS context: " + OpenSslErrors());
+  if (SSL_CTX_use_certificate_chain_file(ctx.get(), pem_path.c_str()) != 1) {
+    return MakeError(ErrorCode::kInvalidConfig, what + ": no PEM certificate (" + OpenSslErrors() + ")");
+  }
+  // The key: read on its own (no passphrase callback: an encrypted key fails here), then paired.
+  std::unique_ptr<BIO, decltype(&BIO_free)> bio(BIO_new_file(pem_path.c_str(), "r"), &BIO_free);
+  std::unique_ptr<EVP_PKEY, decltype(&EVP_PKEY_free)> key(
+      bio ? PEM_read_bio_PrivateKey(bio.get(), nullptr, [](char*, int, int, void*) { return 0; }, nullptr) : nullptr,
+      &EVP_PKEY_free);
+  if (!key) {
+    return MakeError(ErrorCode::kInvalidConfig,
+                     what + ": no unencrypted PEM private key after the certificate (" + OpenSslErrors() + ")");
+  }
+  if (SSL_CTX_use_PrivateKey(ctx.get(), key.get()) != 1 || SSL_CTX_check_private_key(ctx.get()) != 1) {
+    return MakeError(ErrorCode::kInvalidConfig, what + ": the private key is not the certificate's (" + OpenSslErrors() + ")");
+  }
+  const X509* cert = SSL_CTX_get0_certificate(ctx.get());
+  if (X509_cmp_current_time(X509_get0_notAfter(cert)) < 0) {
+    return MakeError(ErrorCode::kInvalidConfig, what + ": the certificate has expired");
+  }
+  if (X509_cmp_current_time(X509_get0_notBefore(cert)) > 0) {
+    return MakeError(ErrorCode::kInvalidConfig, what + ": the certificate is not valid yet");
+  }
+  return Ok();
 }
 
 struct ConsoleServer::Connection {
@@ -202,24 +256,42 @@ Expected<std::unique_ptr<ConsoleServer>> ConsoleServer::Start(const ServerOption
   if (!std::filesystem::is_regular_file(std::filesystem::path(options.web_root) / "index.html")) {
     return MakeError(ErrorCode::kNotFound, "web root '" + options.web_root + "' has no index.html");
   }
-  mg_init_library(kFeatureWebSocket);
+  const bool tls = !options.tls_pem.empty();
+  if (tls) {
+    HPT_TRY(CheckTlsPem(options.tls_pem));
+    // Before civetweb loads OpenSSL (openssl3_compat.cc); loading it twice is harmless.
+    if (!options.openssl_compat_module.empty() &&
+        dlopen(options.openssl_compat_module.c_str(), RTLD_NOW | RTLD_GLOBAL) == nullptr) {
+      return MakeError(ErrorCode::kNotFound, "openssl_compat_module '" + options.openssl_compat_module +
+                                                 "' (for TLS with OpenSSL 3) does not load: " + dlerror());
+    }
+  }
+  mg_init_library(kFeatureWebSocket | (tls ? kFeatureTls : 0u));
   if (mg_check_feature(kFeatureWebSocket) == 0) {
     return MakeError(ErrorCode::kUnavailable, "this civetweb library was built without WebSocket support");
   }
+  if (tls && mg_check_feature(kFeatureTls) == 0) {
+    return MakeError(ErrorCode::kUnavailable, "this civetweb library was built without TLS support");
+  }
   std::unique_ptr<ConsoleServer> s(new ConsoleServer(options, handler));
-  const std::string ports = options.address + ":" + std::to_string(options.port);
+  // A port ending in "s" is civetweb's TLS port.
+  const std::string ports = options.address + ":" + std::to_string(options.port) + (tls ? "s" : "");
   const std::string threads = std::to_string(options.threads);
-  const char* opts[] = {"listening_ports", ports.c_str(),
-                        "document_root", options.web_root.c_str(),
-                        "enable_directory_listing", "no",
-                        "num_threads", threads.c_str(),
-                        "enable_websocket_ping_pong", "yes",
-                        "websocket_timeout_ms", "10000",
-                        nullptr};
+  std::vector<const char*> opts = {"listening_ports", ports.c_str(),
+                                   "document_root", options.web_root.c_str(),
+                                   "enable_directory_listing", "no",
+                                   "num_threads", threads.c_str(),
+                                   "enable_websocket_ping_pong", "yes",
+                                   "websocket_timeout_ms", "10000"};
+  if (tls) {
+    // TLS 1.2 and later (civetweb's ssl_protocol_version 4).
+    opts.insert(opts.end(), {"ssl_certificate", options.tls_pem.c_str(), "ssl_protocol_version", "4"});
+  }
+  opts.push_back(nullptr);
   mg_callbacks callbacks{};
   callbacks.log_message = [](const mg_connection*, const char*) { return 1; };  // errors come back as a null context
   callbacks.begin_request = &ConsoleServer::OnBeginRequest;
-  s->ctx_ = mg_start(&callbacks, s.get(), opts);
+  s->ctx_ = mg_start(&callbacks, s.get(), opts.data());
   if (s->ctx_ == nullptr) {
     return MakeError(ErrorCode::kIoError, "cannot listen on " + ports + " (address not local, or the port in use)");
   }

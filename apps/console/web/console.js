@@ -31,7 +31,8 @@ function log(text, error) {
 }
 
 function connect() {
-  const ws = new WebSocket(`ws://${location.host}/?token=${encodeURIComponent(token)}`, ["foxglove.websocket.v1"]);
+  const scheme = location.protocol === "https:" ? "wss" : "ws";
+  const ws = new WebSocket(`${scheme}://${location.host}/?token=${encodeURIComponent(token)}`, ["foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
   state.ws = ws;
   ws.onopen = () => { $("link").textContent = "connected"; };

@@ -2,7 +2,8 @@
 # (hpt_console_test_session: the real vision components, PBVS and path store), spoken to by
 # independent clients: Node's `ws` (the Foxglove protocol, the CDR payloads decoded with
 # @foxglove/omgidl-serialization from the advertised IDL) and playwright-core driving Debian's
-# chromium on the console's page. The npm packages are installed in this folder by
+# chromium on the console's page; tls_test serves both over TLS (a certificate the openssl command
+# makes for the run). The npm packages are installed in this folder by
 # `tools/setup.sh --with-test-tools`; without them, node or chromium the tests are skipped (77).
 hpt_add_app(NAME console_test_session SOURCES session_main.cc
   DEPS hpt::psvs_grabber_component hpt::blob_extractor_component hpt::tob_tracker_component
@@ -10,7 +11,7 @@ hpt_add_app(NAME console_test_session SOURCES session_main.cc
 
 find_program(HPT_NODE node)
 set(HPT_CONSOLE_JS_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
-foreach(script protocol page)
+foreach(script protocol page tls)
   if(HPT_NODE)
     add_test(NAME console_${script}_test
       COMMAND "${HPT_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.mjs"

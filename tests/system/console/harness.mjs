@@ -65,7 +65,8 @@ export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []
     consoleBin,
     ["--domain", String(domain), "--port", String(port), "--set-timeout-s", "5", ...extraConsoleArgs],
     "console");
-  await waitFor(() => consoleProc.out.includes(`http://127.0.0.1:${port}/?token=`), "hpt_console's start line");
+  await waitFor(() => consoleProc.out.includes(`http://127.0.0.1:${port}/?token=`) ||
+                      consoleProc.out.includes(`https://127.0.0.1:${port}/?token=`), "hpt_console's start line");
   // The session token, as printed on the start line (the page and every WebSocket need it).
   const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
   return { domain, port, token, session, consoleProc };

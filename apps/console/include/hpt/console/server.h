@@ -21,7 +21,7 @@
 /// ServerOptions::token): a WebSocket without it or with another one is answered with one status
 /// message (level 2, "session token ...") and closed (code 1008, policy violation) before any
 /// advertisement; /api/stats answers 403. A WebSocket upgrade or /api/stats whose `Origin`
-/// header is neither the console's own page (`http://` + the request's Host) nor one of
+/// header is neither the console's own page (`http://` or `https://` + the request's Host) nor one of
 /// ServerOptions::allowed_origins is refused with HTTP 403 naming the Origin; a client that sends
 /// no Origin (not a browser: the Foxglove desktop app, scripts) is not checked.
 ///
@@ -81,6 +81,13 @@ struct ServerOptions {
   std::string token;
   /// Browser origins allowed besides the console's own page, e.g. "https://app.foxglove.dev".
   std::vector<std::string> allowed_origins;
+  /// TLS: a PEM file with the server's certificate (chain) and then its unencrypted private key
+  /// (CheckTlsPem); the port then serves https and wss only, TLS 1.2 and later. Empty: http, ws.
+  std::string tls_pem;
+  /// With tls_pem: the path of the module hpt_openssl3_compat (apps/console/src/
+  /// openssl3_compat.cc), loaded before civetweb starts TLS: civetweb 1.15 needs it with OpenSSL
+  /// 3. hpt_console passes the one it was built with.
+  std::string openssl_compat_module;
   /// Every invalid field (kInvalidConfig), each named with its value.
   Status Validate() const;
 };
@@ -92,6 +99,13 @@ inline constexpr std::uint32_t kTakeControlServiceId = 1000;
 
 /// 32 hex digits from /dev/urandom. Errors: kIoError when it cannot be read.
 Expected<std::string> RandomToken();
+
+/// Checks a TLS PEM file (ServerOptions::tls_pem) with OpenSSL as the server would use it: a
+/// certificate chain, a private key that is the certificate's, and the certificate valid now.
+/// Errors name the file and the problem: kNotFound (no such file), kIoError (unreadable),
+/// kInvalidConfig (no certificate, no key or an encrypted one, a key of another certificate,
+/// expired or not yet valid; with OpenSSL's reason where it gives one).
+Status CheckTlsPem(const std::string& pem_path);
 
 /// One connection's counts (GET /api/stats, and the console's own status channel).
 struct ConnectionStats {
@@ -109,8 +123,9 @@ struct ConnectionStats {
 class ConsoleServer {
  public:
   /// Starts listening. Errors: invalid options (kInvalidConfig), civetweb without WebSocket
-  /// support, the port in use or the address not local (kIoError naming address and port), a
-  /// missing web root (kNotFound).
+  /// support (or TLS, with tls_pem), the port in use or the address not local (kIoError naming
+  /// address and port), a missing web root (kNotFound); with tls_pem, CheckTlsPem's errors and an
+  /// openssl_compat_module that does not load (kNotFound, with the loader's reason).
   static Expected<std::unique_ptr<ConsoleServer>> Start(const ServerOptions& options, ConsoleHandler* handler);
   ~ConsoleServer();
   ConsoleServer(const ConsoleServer&) = delete;
