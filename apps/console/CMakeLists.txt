@@ -3,7 +3,7 @@
 # hpt::console_lib: the protocol (no sockets), the civetweb server and the DDS bridge; the page
 # is web/ (plain JavaScript and canvas, no library), served from the source tree.
 hpt_add_library(NAME console_lib
-  SOURCES src/foxglove.cc src/server.cc src/bridge.cc
+  SOURCES src/foxglove.cc src/server.cc src/bridge.cc src/console.cc
   PUBLIC_DEPS hpt::core hpt::framework hpt::msgs hpt::recorder hpt::vision_models nlohmann_json::nlohmann_json
   PRIVATE_DEPS hpt::path_store hpt_civetweb fastcdr OpenSSL::SSL ${CMAKE_DL_LIBS})
 hpt_add_app(NAME console SOURCES src/main.cc DEPS hpt::console_lib hpt::cli)

@@ -45,6 +45,7 @@
 // (or for --two-pc, ip, fastdds or hpt_keys) is missing or the keystore could not be made,
 // 130 interrupted.
 #include <fcntl.h>
+#include <poll.h>
 #include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -61,6 +62,7 @@
 
 #include "../launch/launcher.h"
 #include "hpt/cli/command_line.h"
+#include "hpt/console/console.h"
 #include "hpt/core/config.h"
 #include "hpt/framework/participant.h"
 #include "hpt/path_store/path.h"
@@ -102,6 +104,15 @@ constexpr int kDiscoveryServerPort = 11811;
 
 std::atomic<int> g_setup_signal{0};
 extern "C" void OnSetupSignal(int sig) { g_setup_signal.store(sig); }
+
+/// SIGINT and SIGTERM set g_setup_signal (outside the launcher, which installs its own).
+void CatchStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSetupSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 /// Runs `argv` (argv[0] a path), waits; its exit code (127 not started), output into `output`.
 int RunProgram(const std::vector<std::string>& argv, std::string* output) {
@@ -293,6 +304,24 @@ class TwoPcNamespaces {
   int home_fd_ = -1;
 };
 
+/// Waits until a line arrives on standard input (Enter), a signal sets g_setup_signal, or the
+/// input ends; calls `tick` every 100 ms meanwhile. True on Enter.
+template <typename Tick>
+bool WaitForEnter(Tick tick) {
+  while (g_setup_signal.load() == 0) {
+    pollfd in{STDIN_FILENO, POLLIN, 0};
+    const int ready = poll(&in, 1, 100);
+    tick();
+    if (ready < 0 && errno != EINTR) return false;
+    if (ready > 0) {
+      char buf[256];
+      const ssize_t n = read(STDIN_FILENO, buf, sizeof buf);
+      return n > 0;
+    }
+  }
+  return false;
+}
+
 /// A process of the demo's deployments.
 hpt::apps::ProcessSpec MakeProcess(std::string name, std::string app, std::vector<std::string> args, bool wait,
                                    int start_delay_ms, std::string host, std::string command = "") {
@@ -415,6 +444,13 @@ int main(int argc, char** argv) {
   app.add_option("--robot-config", robot_config, "emulator config for hpt_puma_sim (YAML, keys of EmulatorConfig)");
   app.add_flag("--insecure", insecure, "with --two-pc: plain DDS, without DDS Security (the default is secured)");
   app.add_option("--hpt-keys", hpt_keys, "with --two-pc: the keystore tool (default: the source tree's tools/hpt_keys)");
+  bool with_console = false;
+  int console_port = 8765;
+  app.add_flag("--console", with_console,
+               "serve the operator's console (hpt_console's page and Foxglove WebSocket) on 127.0.0.1 during the "
+               "session; from a terminal the session starts on Enter and the console stays up until Enter after it");
+  app.add_option("--console-port", console_port, "with --console: its TCP port (0: any free one)")
+      ->check(hpt::cli::Range(0, 65535));
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   std::string ip;
@@ -438,6 +474,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "demo: --two-pc is secured and needs the keystore tool: %s is missing (--hpt-keys PATH, or "
                            "--insecure to run plain)\n", hpt_keys.c_str());
       return 3;
+    }
+    if (with_console) {
+      std::fprintf(stderr, "demo: --console: one host only (with --two-pc it would serve inside the client PC's "
+                           "network namespace; run hpt_console there)\n");
+      return 2;
     }
   } else if (discovery != "peers") {
     std::fprintf(stderr, "demo: --discovery %s: only with --two-pc\n", discovery.c_str());
@@ -625,11 +666,7 @@ int main(int argc, char** argv) {
       return 3;
     }
     // Ctrl-C from here on ends in the clean-up below; the launcher installs its own handler.
-    struct sigaction sa {};
-    sa.sa_handler = OnSetupSignal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
+    CatchStopSignals();
     std::string error;
     namespaces = TwoPcNamespaces::Create(ip, !fault_args.empty(), &error);
     if (!namespaces) {
@@ -706,6 +743,43 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "demo: %s\n", monitor.error().ToString().c_str());
     return 2;
   }
+  // --console: the operator's console on this host, a participant of its own on the session's
+  // domain, outside the real-time chain; up before the session starts.
+  std::unique_ptr<hpt::console::Console> console;
+  const bool interactive = isatty(STDIN_FILENO) != 0;
+  if (with_console) {
+    hpt::console::ConsoleOptions co;
+    co.participant = monitor_cfg;
+    co.participant.name = "hpt_console";
+    co.bridge.camera = session->twin.camera;
+    co.bridge.tob = session->twin.tob;
+    co.bridge.save_directory = (out / "console").string();
+    co.server.port = console_port;
+    co.server.web_root = HPT_CONSOLE_WEB_ROOT;
+    auto token = hpt::console::RandomToken();
+    if (!token) {
+      std::fprintf(stderr, "demo: --console: %s\n", token.error().ToString().c_str());
+      return 1;
+    }
+    co.server.token = *token;
+    auto c = hpt::console::Console::Start(std::move(co));
+    if (!c) {
+      std::fprintf(stderr, "demo: --console: %s\n", c.error().ToString().c_str());
+      return 1;
+    }
+    console = std::move(*c);
+    std::printf("demo: the console: %s (Foxglove: %s)\n", console->PageUrl().c_str(), console->WebSocketUrl().c_str());
+    if (interactive) {
+      std::printf("demo: open it in a browser, then press Enter to start the session\n");
+      std::fflush(stdout);
+      CatchStopSignals();
+      WaitForEnter([&] { console->Poll(); });
+      if (g_setup_signal.load() != 0) {
+        std::printf("demo: signal %d: stopping\n", g_setup_signal.load());
+        return 130;
+      }
+    }
+  }
   std::string script_name = "operator path";
   for (const auto& e : EnumNames(hpt::sim_world::Script{})) {
     if (e.value != script.script) continue;
@@ -724,9 +798,14 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   auto next = start + std::chrono::seconds(1);
   bool timed_out = false;
+  auto next_console_poll = start;
   while (!finished) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto now = std::chrono::steady_clock::now();
+    if (console && now >= next_console_poll) {
+      console->Poll();
+      next_console_poll = now + std::chrono::milliseconds(100);
+    }
     if (!timed_out && now - start > std::chrono::duration<double>(timeout_s)) {
       std::printf("demo: %.0f s passed: stopping the session\n", timeout_s);
       timed_out = true;
@@ -778,5 +857,20 @@ int main(int argc, char** argv) {
   std::printf("%s\n", hpt::ReadTextFile(out / "latency.txt").value_or("").c_str());
   std::printf("%s", summary->c_str());
   std::fflush(stdout);
+  if (console) {
+    console->Poll();  // the last points and breaks
+    if (interactive && launch_code != 130) {
+      std::printf("demo: the console keeps the session's last state at %s: press Enter to end it\n",
+                  console->PageUrl().c_str());
+      std::fflush(stdout);
+      g_setup_signal.store(0);
+      CatchStopSignals();
+      WaitForEnter([&] { console->Poll(); });
+    }
+    std::printf("demo: the console stopped (%zu topics forwarded, %llu images dropped for slow browsers)\n",
+                console->bridge().forwarded_topics().size(),
+                static_cast<unsigned long long>(console->server().total_dropped_images()));
+    console.reset();
+  }
   return launch_code == 0 ? 0 : (launch_code == 130 ? 130 : 1);
 }

@@ -16,8 +16,7 @@
 #include <cstdio>
 #include <thread>
 
-#include "hpt/console/bridge.h"
-#include "hpt/console/server.h"
+#include "hpt/console/console.h"
 #include "hpt/core/config.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/participant_options.h"
@@ -101,45 +100,28 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hpt_console: %s\n", loaded.error().ToString().c_str());
     return 2;
   }
-  hpt::framework::ParticipantConfig pcfg = *loaded;
-  // The console reads its own requests back like any other sample, across the transport.
-  pcfg.intraprocess = false;
-  auto participant = hpt::framework::Participant::Create(pcfg);
-  if (!participant) {
-    std::fprintf(stderr, "hpt_console: %s\n", participant.error().ToString().c_str());
-    return 1;
-  }
-  auto b = hpt::console::ConsoleBridge::Create(*participant, bridge);
-  if (!b) {
-    std::fprintf(stderr, "hpt_console: %s\n", b.error().ToString().c_str());
-    return b.error().code == hpt::ErrorCode::kInvalidConfig ? 2 : 1;
-  }
-  auto s = hpt::console::ConsoleServer::Start(server, b->get());
-  if (!s) {
-    std::fprintf(stderr, "hpt_console: %s\n", s.error().ToString().c_str());
-    const auto code = s.error().code;
+  auto console = hpt::console::Console::Start({*loaded, bridge, server});
+  if (!console) {
+    std::fprintf(stderr, "hpt_console: %s\n", console.error().ToString().c_str());
+    const auto code = console.error().code;
     return code == hpt::ErrorCode::kNotFound || code == hpt::ErrorCode::kInvalidConfig ? 2 : 1;
   }
-  (*b)->Attach(s->get());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  const bool tls = !server.tls_pem.empty();
-  std::printf("hpt_console: domain %d, %s://%s:%d/?token=%s (Foxglove: %s://%s:%d/?token=%s)\n", pcfg.domain_id,
-              tls ? "https" : "http", server.address.c_str(), (*s)->port(), server.token.c_str(), tls ? "wss" : "ws",
-              server.address.c_str(), (*s)->port(), server.token.c_str());
+  std::printf("hpt_console: domain %d, %s (Foxglove: %s)\n", (*console)->participant_config().domain_id,
+              (*console)->PageUrl().c_str(), (*console)->WebSocketUrl().c_str());
   std::fflush(stdout);
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop) {
-    (*b)->Poll();
+    (*console)->Poll();
     if (duration_s > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  const auto topics = (*b)->forwarded_topics();
-  (*b)->Detach();  // no DDS handler runs past here
-  const std::uint64_t dropped = (*s)->total_dropped_images();
-  const std::uint64_t refused = (*s)->refused_connections();
-  s->reset();
+  const std::size_t topics = (*console)->bridge().forwarded_topics().size();
+  const std::uint64_t dropped = (*console)->server().total_dropped_images();
+  const std::uint64_t refused = (*console)->server().refused_connections();
+  console->reset();
   std::printf("hpt_console: stopped; %zu topics forwarded, %llu images dropped for slow browsers, %llu connections refused\n",
-              topics.size(), static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(refused));
+              topics, static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(refused));
   return 0;
 }

@@ -404,8 +404,8 @@ function drawSigma() {
   const m = 24;
   const x = (i) => m + (n < 2 ? 0 : (i * (c.width - 2 * m)) / (n - 1));
   const y = (u) => c.height - 6 - (u / top) * (c.height - 22);
-  g.lineWidth = 1.5;
   for (let a = 0; a < 3; ++a) {
+    g.lineWidth = 3.5 - a;  // x widest: equal sigmas stay visible as nested lines
     g.strokeStyle = axisColours[a];
     g.beginPath();
     sigmas.forEach((sg, i) => (i === 0 ? g.moveTo(x(i), y(sg[a])) : g.lineTo(x(i), y(sg[a]))));

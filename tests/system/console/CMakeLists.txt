@@ -22,3 +22,16 @@ foreach(script protocol page tls)
   endif()
   set_tests_properties(console_${script}_test PROPERTIES LABELS system SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
+
+# hpt_demo --console: the live session (real time: the realtime label's lock) with the console the
+# demo serves, read by the same independent client.
+if(HPT_NODE)
+  add_test(NAME console_demo_test
+    COMMAND "${HPT_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/demo_test.mjs" "$<TARGET_FILE:hpt_demo>"
+            "${CMAKE_CURRENT_BINARY_DIR}/artifacts")
+else()
+  add_test(NAME console_demo_test COMMAND sh -c "echo 'SKIP: node is not installed (tools/setup.sh installs it)'; exit 77")
+endif()
+set_tests_properties(console_demo_test PROPERTIES LABELS realtime SKIP_RETURN_CODE 77 TIMEOUT 240
+                     RESOURCE_LOCK hpt_realtime COST 1000 ENVIRONMENT SKIP_DEFAULT_XML_FILE=1)
+add_dependencies(hpt_realtime_tests hpt_demo hpt_client hpt_world hpt_puma_sim hpt_alter_adapter hpt_launch)
