@@ -60,7 +60,8 @@ Expected<std::unique_ptr<SessionMonitor>> SessionMonitor::Create(std::shared_ptr
   HPT_ASSIGN_OR_RETURN(m->points_, participant->CreateSubscriber<msg::PathPoint>(
                                        t::kPathPoint, [self](const msg::PathPoint& s, const SampleMeta&) {
                                          std::lock_guard<std::mutex> lock(self->mu_);
-                                         self->data_.points.push_back({s.index(), s.header().stamp_ns(), s.sources_seen(), s.frames_used()});
+                                         self->data_.points.push_back({s.index(), s.header().stamp_ns(), s.sources_seen(), s.frames_used(),
+                                                                        {s.kept_stamps_ns().begin(), s.kept_stamps_ns().end()}});
                                        }));
   HPT_ASSIGN_OR_RETURN(m->set_points_, participant->CreateSubscriber<msg::PathSetPoint>(
                                            t::kPathSetPoint, [self](const msg::PathSetPoint& s, const SampleMeta&) {

@@ -69,6 +69,7 @@ struct PathPointSample {
   TimeNs stamp_ns = 0;   ///< capture time of the window's last image
   std::uint32_t sources = 0;
   std::uint32_t frames = 0;
+  std::vector<TimeNs> kept_stamps_ns;  ///< the frames the vector combines (empty: not sent)
 };
 struct SetPointSample {
   TimeNs rx_ns = 0;

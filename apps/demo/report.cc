@@ -141,14 +141,17 @@ DemoReport Analyse(const MonitorData& d, const path_store::Path& taught, const P
       ++r.vectors_without_message;
       continue;
     }
-    // The vector's frames: its last frames_used full frames. When the monitor saw fewer TOB
-    // states than that before the vector (it matched the client after the session began), the
-    // world's truth samples stand for them: the world samples the truth at every exposure, and
-    // its truth writer keeps its history for a late reader (topics.h, kSimTruthHistory).
+    // The vector's frames: the ones it combines, as the path store sent them (its robust mean's
+    // kept frames). Without them, its last frames_used full frames; when the monitor saw fewer
+    // TOB states than that before the vector (it matched the client after the session began),
+    // the world's truth samples stand for them: the world samples the truth at every exposure,
+    // and its truth writer keeps its history for a late reader (topics.h, kSimTruthHistory).
     const std::ptrdiff_t want = std::max(p.frames_used, 1);
     std::vector<TimeNs> frames;
     const auto end = std::upper_bound(full_frames.begin(), full_frames.end(), msg->stamp_ns);
-    if (end - full_frames.begin() >= want) {
+    if (!msg->kept_stamps_ns.empty()) {
+      frames = msg->kept_stamps_ns;
+    } else if (end - full_frames.begin() >= want) {
       frames.assign(end - want, end);
     } else {
       const auto t_end = std::upper_bound(truth.begin(), truth.end(), msg->stamp_ns,

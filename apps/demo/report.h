@@ -5,12 +5,12 @@
 /// output folder (tables, PNG plots, summary, metrics).
 ///
 /// Truth of a taught vector. The path store combines the frames of one window of N robot cycles
-/// (the recording delay) into one vector (path_recorder.h). Its truth is the same combination of
-/// the true tip poses of those frames: the N truth samples up to the window's last image (one
-/// truth sample per frame: the world triggers the camera), mean position and chordal mean
-/// rotation (CombinePoses, kMean); a window a break closed early (the vector right before the
-/// break) takes its frames_used samples. So the table measures the vision and recording error,
-/// not the averaging of a moving target.
+/// (the recording delay) into one vector (path_recorder.h), its robust mean dropping outliers.
+/// Its truth is the same combination of the true tip poses of the frames it kept (the path
+/// point's kept_stamps_ns; the truth interpolated at each), mean position and chordal mean
+/// rotation (CombinePoses, kMean). A point without them takes the frames_used full frames up to
+/// the window's last image, the world's truth samples where the monitor missed the TOB states.
+/// So the table measures the vision and recording error, not the averaging of a moving target.
 ///
 /// Played back. The robot's tool path is X_W_T = X_W_F * X_F_T of every robot state from the
 /// first set point on, as the polyline through consecutive states (poses interpolated along each

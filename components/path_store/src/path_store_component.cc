@@ -13,6 +13,11 @@ namespace hpt::path_store {
 using framework::PoseFromMsg;
 using framework::ToMsg;
 
+namespace {
+// PathPoint.kept_stamps_ns's bound (idl/teach.idl): a vector of more frames publishes none.
+constexpr std::size_t kKeptStampsBound = 128;
+}  // namespace
+
 Status PathStoreComponentConfig::Validate() const {
   ConfigProblems p;
   p.Merge("recorder", recorder.Validate());
@@ -195,6 +200,9 @@ void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
     m.segment(static_cast<std::uint32_t>(p.segment));
     for (int i = 0; i < 6; ++i) {
       for (int j = 0; j < 6; ++j) m.cov_w()[static_cast<std::size_t>(6 * i + j)] = p.cov(i, j);
+    }
+    if (const auto kept = recorder_->kept_frame_stamps(published_points_); kept.size() <= kKeptStampsBound) {
+      m.kept_stamps_ns().assign(kept.begin(), kept.end());
     }
     (void)point_pub_->Publish(m);
   }

@@ -23,6 +23,18 @@ foreach(script protocol page tls)
   set_tests_properties(console_${script}_test PROPERTIES LABELS system SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
 
+# The console on a replayed recording: hpt_record, then hpt_replay on another domain.
+if(HPT_NODE)
+  add_test(NAME console_replay_test
+    COMMAND "${HPT_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/replay_test.mjs" "$<TARGET_FILE:hpt_console>"
+            "$<TARGET_FILE:hpt_console_test_session>" "$<TARGET_FILE:hpt_record>" "$<TARGET_FILE:hpt_replay>"
+            "${CMAKE_CURRENT_BINARY_DIR}/artifacts")
+else()
+  add_test(NAME console_replay_test COMMAND sh -c "echo 'SKIP: node is not installed (tools/setup.sh installs it)'; exit 77")
+endif()
+set_tests_properties(console_replay_test PROPERTIES LABELS system SKIP_RETURN_CODE 77 TIMEOUT 120
+                     ENVIRONMENT SKIP_DEFAULT_XML_FILE=1)
+
 # hpt_demo --console: the live session (real time: the realtime label's lock) with the console the
 # demo serves, read by the same independent client.
 if(HPT_NODE)

@@ -46,7 +46,7 @@ export async function waitFor(cond, what, timeoutMs = 20000) {
   }
 }
 
-function startProcess(bin, args, name) {
+export function startProcess(bin, args, name) {
   const p = spawn(bin, args, { env: { ...process.env, SKIP_DEFAULT_XML_FILE: "1" }, stdio: ["ignore", "pipe", "pipe"] });
   p.out = "";
   p.stdout.on("data", (d) => (p.out += d.toString()));
@@ -56,11 +56,13 @@ function startProcess(bin, args, name) {
   return p;
 }
 
-// The session and the console; `session.out`, `consoleProc.out` hold their output.
-export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []) {
-  const domain = 150 + (process.pid % 60);
+// A domain of this test process's own (150-209; `offset` for a second one).
+export function testDomain(offset = 0) { return 150 + ((process.pid + offset) % 60); }
+
+// hpt_console on `domain`, on a free port, once it has printed its start line; `consoleProc.out`
+// holds its output.
+export async function startConsole(consoleBin, domain, extraConsoleArgs = []) {
   const port = await freePort();
-  const session = startProcess(sessionBin, ["--domain", String(domain), "--duration-s", "90"], "session");
   const consoleProc = startProcess(
     consoleBin,
     ["--domain", String(domain), "--port", String(port), "--set-timeout-s", "5", ...extraConsoleArgs],
@@ -69,7 +71,14 @@ export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []
                       consoleProc.out.includes(`https://127.0.0.1:${port}/?token=`), "hpt_console's start line");
   // The session token, as printed on the start line (the page and every WebSocket need it).
   const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
-  return { domain, port, token, session, consoleProc };
+  return { domain, port, token, consoleProc };
+}
+
+// The session and the console; `session.out`, `consoleProc.out` hold their output.
+export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []) {
+  const domain = testDomain();
+  const session = startProcess(sessionBin, ["--domain", String(domain), "--duration-s", "90"], "session");
+  return { session, ...(await startConsole(consoleBin, domain, extraConsoleArgs)) };
 }
 
 export async function stopSession({ session, consoleProc }) {

@@ -4,7 +4,7 @@
 // 1/rate s (the TOB circling 20 mm about 620 mm in front of the camera, the flange fixed).
 //   hpt_console_test_session --domain 190 --rate-hz 30 --duration-s 20
 // The components answer live settings as in hpt_client; the path store records once `record`
-// is switched on (e.g. by hpt_console). Exit codes: 0 done, 1 a component failed, 2 bad command line.
+// is switched on (e.g. by hpt_console), or from the start with --record. Exit codes: 0 done, 1 a component failed, 2 bad command line.
 #include "hpt/cli/command_line.h"
 
 #include <atomic>
@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   app.add_option("--rate-hz", rate_hz, "images per second")->check(hpt::cli::Positive());
   app.add_option("--duration-s", duration_s, "run time, s")->check(hpt::cli::Positive());
   app.add_option("--topic-suffix", suffix, "appended to every topic name");
+  bool record = false;
+  app.add_flag("--record", record, "the path store records from the start (else once `record` is switched on)");
   if (const auto exit_code = hpt::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   hpt::framework::ParticipantConfig pcfg;
@@ -63,6 +65,7 @@ int main(int argc, char** argv) {
   hpt::path_store::PathStoreComponentConfig sc;
   sc.topic_suffix = suffix;
   sc.recorder.recording_delay_cycles = 3;
+  sc.record_on_start = record;
   auto g = hpt::psvs_grabber::PsvsGrabberComponent::Create(gc, *participant);
   auto e = hpt::blob_extractor::BlobExtractorComponent::Create(ec, *participant);
   auto t = hpt::tob_tracker::TobTrackerComponent::Create(tc, *participant);
