@@ -144,7 +144,9 @@ bool WaitUntil(const std::function<bool()>& cond, std::chrono::seconds timeout) 
 // The demo's session, its processes, and the test's reader.
 class LiveSession {
  public:
-  explicit LiveSession(double length_mm) : out_(testing::MakeTempDir()), domain_(testing::UniqueDomainId()) {
+  // `domain`: the session's DDS domain (the test process's own by default).
+  explicit LiveSession(double length_mm, int domain = testing::UniqueDomainId())
+      : out_(testing::MakeTempDir()), domain_(domain) {
     // hpt_demo writes session.yaml, participant.yaml and adapter.yaml, then finds no app in the
     // empty --bin-dir and exits 3 before starting anything.
     std::filesystem::create_directories(out_ / "no_apps");
@@ -201,7 +203,7 @@ class LiveSession {
   bool ok_ = false;
   std::string setup_output_;
   Watch watch_;
-  // Destroyed in reverse order: the client first, the emulator last (each SIGKILLed if running).
+  // Destroyed in reverse order: the client first, the emulator last (each stopped if running).
   std::optional<Process> robot_, adapter_, world_, client_;
 };
 
@@ -315,7 +317,8 @@ TEST(LinkLossSystemTest, AStoppedAdapterBreaksThePathAndTheArmResumesWithoutAJum
 }
 
 TEST(LinkLossSystemTest, AKilledAdapterEndsTheSessionWithTheLinkLostCodeAndThePathSaved) {
-  LiveSession s(200.0);
+  // A domain of its own, wiped first: the kill may spoil its shared-memory ports (env.h).
+  LiveSession s(200.0, testing::ReservedDomainId(testing::ReservedDomain::kLinkLossKill));
   ASSERT_TRUE(s.Start());
   ASSERT_TRUE(WaitUntil([&] { return s.watch().points() >= 6; }, std::chrono::seconds(90))) << s.Logs();
   const TimeNs t_kill = MonotonicNowNs();

@@ -49,6 +49,23 @@ int RunAndWait(const std::vector<std::string>& args, const std::string& log) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// Stops the spawned process when the test leaves early (a failed assertion): SIGTERM, then
+// SIGKILL; nothing once it has been reaped (pid set to -1).
+struct StopOnExit {
+  pid_t pid = -1;
+  ~StopOnExit() {
+    if (pid <= 0) return;
+    ::kill(pid, SIGTERM);
+    for (int i = 0; i < 500 && ::waitpid(pid, nullptr, WNOHANG) == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (::waitpid(pid, nullptr, WNOHANG) == 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -62,12 +79,15 @@ TEST(RecordProcessTest, RecorderKilledWithSigkillLeavesAFileThatRecoverKeepsChun
   std::ofstream(config) << "recorder:\n  chunk_size_bytes: 8192\n  compression: lz4\n  compression_level: 0\n"
                         << "allow: [\"" << topic.name << "\"]\n";
   const std::string out = (dir / "killed.mcap").string();
-  const pid_t rec = Spawn({Bin("hpt_record"), "--config", config, "-o", out, "--domain",
-                           std::to_string(testing::UniqueDomainId()), "--status-period-s", "0"},
+  // A domain of its own, wiped first: the kill below may spoil its shared-memory ports.
+  const int domain = testing::ReservedDomainId(testing::ReservedDomain::kRecorderKill);
+  const pid_t rec = Spawn({Bin("hpt_record"), "--config", config, "-o", out, "--domain", std::to_string(domain),
+                           "--status-period-s", "0"},
                           (dir / "record.log").string());
   ASSERT_GT(rec, 0);
+  StopOnExit guard{rec};
 
-  auto p = testing::MakeTestParticipant("robot");
+  auto p = testing::MakeTestParticipant("robot", framework::TransportProfile::kShm, domain);
   ASSERT_TRUE(p);
   auto pub = p->CreatePublisher<msg::RobotState>(topic);
   ASSERT_TRUE(pub);
@@ -100,6 +120,7 @@ TEST(RecordProcessTest, RecorderKilledWithSigkillLeavesAFileThatRecoverKeepsChun
   ASSERT_EQ(::kill(rec, SIGKILL), 0);
   int status = 0;
   ::waitpid(rec, &status, 0);
+  guard.pid = -1;
   ASSERT_TRUE(WIFSIGNALED(status)) << "the recorder ended before the kill: " << ReadText((dir / "record.log").string());
   ASSERT_GE(fs::file_size(out), kBytesBeforeKill) << "publishing never filled the file";
 

@@ -42,6 +42,19 @@ std::filesystem::path MakeTempDir() {
 
 int UniqueDomainId() { return 10 + static_cast<int>(getpid() % 200); }
 
+int ReservedDomainId(ReservedDomain which) {
+  const int domain = 220 + static_cast<int>(which);
+  const int first = 7400 + 250 * domain;  // Fast DDS's PB + DG * domain: the domain's 250 ports
+  std::error_code ec;
+  for (int port = first; port < first + 250; ++port) {
+    const std::string name = "fastrtps_port" + std::to_string(port);
+    for (const std::string& f : {name, name + "_el", "sem." + name + "_mutex"}) {
+      std::filesystem::remove(std::filesystem::path("/dev/shm") / f, ec);
+    }
+  }
+  return domain;
+}
+
 std::string UniqueTopicSuffix() { return "_p" + std::to_string(getpid()); }
 
 }  // namespace hpt::testing

@@ -8,9 +8,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "hpt/testing/env.h"
 
@@ -65,11 +67,30 @@ Process::Process(Process&& other) noexcept
   other.out_fd_ = -1;
 }
 
-Process::~Process() {
-  if (pid_ > 0) {
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
+namespace {
+
+// SIGTERM, then SIGKILL if `pid` has not ended `grace` later; reaps it. Its wait status.
+int Stop(pid_t pid, std::chrono::milliseconds grace) {
+  int status = 0;
+  kill(pid, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + grace;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  return status;
+}
+
+constexpr std::chrono::milliseconds kStopGrace{5000};
+
+}  // namespace
+
+Process::~Process() {
+  if (pid_ > 0) Stop(pid_, kStopGrace);
   if (out_fd_ >= 0) close(out_fd_);
 }
 
@@ -100,8 +121,7 @@ ProcessResult Process::Wait(std::chrono::milliseconds timeout) {
     const pid_t w = waitpid(pid_, &status, WNOHANG);
     if (w == pid_) break;
     if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, &status, 0);
+      status = Stop(pid_, kStopGrace);
       r.timed_out = true;
       break;
     }

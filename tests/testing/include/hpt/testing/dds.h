@@ -18,12 +18,14 @@
 
 namespace hpt::testing {
 
-/// A participant on this process's test domain; intraprocess delivery off, so samples cross the
-/// chosen transport (shared memory by default) even between participants of one process.
+/// A participant on `domain` (this process's test domain by default); intraprocess delivery
+/// off, so samples cross the chosen transport (shared memory by default) even between
+/// participants of one process.
 inline std::shared_ptr<framework::Participant> MakeTestParticipant(
-    const std::string& name, framework::TransportProfile transport = framework::TransportProfile::kShm) {
+    const std::string& name, framework::TransportProfile transport = framework::TransportProfile::kShm,
+    int domain = UniqueDomainId()) {
   framework::ParticipantConfig c;
-  c.domain_id = UniqueDomainId();
+  c.domain_id = domain;
   c.name = name;
   c.transport = transport;
   c.intraprocess = false;

@@ -34,6 +34,25 @@ std::filesystem::path MakeTempDir();
 /// same time never see each other's participants.
 int UniqueDomainId();
 
+/// The tests that kill a DDS process on purpose (SIGKILL), each with a domain of its own.
+enum class ReservedDomain {
+  kRecorderKill = 0,  ///< record_process_test: hpt_record killed mid-session
+  kLinkLossKill = 1,  ///< link_loss_system_test: the ALTER adapter killed
+};
+
+/// The domain of `which` (220 + its number: outside UniqueDomainId's range, hpt_demo's 100..199
+/// and the console tests' 150..209), with this machine's shared-memory ports of that domain
+/// deleted first (Fast DDS's /dev/shm/fastrtps_port<N> files, their _el lock files and their
+/// sem.*_mutex semaphores, N in [7400 + 250 d, 7650 + 250 d)).
+///
+/// Why: a process killed while it writes to a shared-memory port can leave the port's segment
+/// so that Fast DDS 2.9 keeps reusing it and no participant of that domain discovers another
+/// again, on that machine, until the files go (seen: one domain dead for hours after a killed
+/// session; `fastdds shm clean` does not remove such a segment, which is not a zombie to it).
+/// Only the reserved test uses its domain, so deleting its ports before it starts harms no one;
+/// a kill then can at worst spoil its own domain, which its next run wipes again.
+int ReservedDomainId(ReservedDomain which);
+
 /// A suffix for topic names unique to this process ("_p12345").
 std::string UniqueTopicSuffix();
 

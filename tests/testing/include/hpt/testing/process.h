@@ -20,7 +20,10 @@ struct ProcessResult {
   std::string output;     ///< stdout and stderr, interleaved
 };
 
-/// A started child process. Destroying it kills the child (SIGKILL) if it still runs.
+/// A started child process. Destroying it stops the child if it still runs: SIGTERM, and SIGKILL
+/// only if it has not ended 5 s later (the apps stop on SIGTERM and close their DDS participants;
+/// a killed DDS process can spoil its domain's shared-memory ports, env.h ReservedDomainId, and a
+/// killed launcher or demo leaves its own children running).
 class Process {
  public:
   /// Starts `argv[0]` (a path) with the given arguments (posix_spawn); extra environment entries
@@ -31,7 +34,7 @@ class Process {
   Process& operator=(Process&&) = delete;
   ~Process();
 
-  /// Waits for the child to end, at most `timeout`; on timeout it is killed.
+  /// Waits for the child to end, at most `timeout`; on timeout it is stopped as by the destructor.
   ProcessResult Wait(std::chrono::milliseconds timeout);
   /// Sends a signal.
   void Signal(int sig);
