@@ -40,10 +40,12 @@ fi
 
 if [ "${1:-}" = "--with-test-tools" ]; then
   here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-  # Each JavaScript test folder installs its npm test tools once (package-lock.json pins them).
+  # Each JavaScript test folder installs its npm test tools (package-lock.json pins them): when
+  # they are missing, or the lock file is newer than what npm installed from it.
   for js in mcap_js:@mcap/core weld_job_js:ajv console:playwright-core; do
     dir="$here/tests/system/${js%%:*}"
-    if [ -f "$dir/package.json" ] && [ ! -d "$dir/node_modules/${js#*:}" ]; then
+    if [ -f "$dir/package.json" ] && { [ ! -d "$dir/node_modules/${js#*:}" ] ||
+         [ "$dir/package-lock.json" -nt "$dir/node_modules/.package-lock.json" ]; }; then
       echo "setup: installing the npm test tools in $dir"
       (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
     fi

@@ -1,6 +1,7 @@
 # tests/system/console: hpt_console against a small live session over shared memory
 # (hpt_console_test_session: the real vision components, PBVS and path store), spoken to by
-# independent clients: Node's `ws` (the Foxglove protocol, the CDR payloads decoded with
+# independent clients: Foxglove's own client (@foxglove/ws-protocol's FoxgloveClient:
+# foxglove_client_test), Node's `ws` (the Foxglove protocol, the CDR payloads decoded with
 # @foxglove/omgidl-serialization from the advertised IDL) and playwright-core driving Debian's
 # chromium on the console's page; tls_test serves both over TLS (a certificate the openssl command
 # makes for the run). The npm packages are installed in this folder by
@@ -11,7 +12,7 @@ hpt_add_app(NAME console_test_session SOURCES session_main.cc
 
 find_program(HPT_NODE node)
 set(HPT_CONSOLE_JS_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
-foreach(script protocol page tls)
+foreach(script protocol page tls foxglove_client)
   if(HPT_NODE)
     add_test(NAME console_${script}_test
       COMMAND "${HPT_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.mjs"

@@ -4,7 +4,8 @@
 // field shows the value the component reports) and the blob count responds (none at 255); start
 // recording and the path points appear in the plots, the 3D view (with its 2-sigma ellipses and
 // the frames F and G; a drag turns it) and the uncertainty band; stop and start, and the path has
-// a second segment, its break listed as an operator stop. A second browser page is read-only (told so,
+// a second segment, its break listed as an operator stop; Save path writes the files (the break in
+// them) where the console was told. A second browser page is read-only (told so,
 // its controls disabled, a setParameters it sends refused) until it takes control; a page with a
 // wrong session token is refused and says why. A screenshot is kept in the artifacts.
 // Usage: node page_test.mjs <hpt_console> <hpt_console_test_session> <artifacts dir>
@@ -22,7 +23,9 @@ if (!fs.existsSync(browserPath)) {
 }
 const [consoleBin, sessionBin, artifacts] = process.argv.slice(2);
 fs.mkdirSync(artifacts, { recursive: true });
-const s = await startSession(consoleBin, sessionBin);
+const savedDir = path.join(artifacts, "page_saved");
+fs.rmSync(savedDir, { recursive: true, force: true });
+const s = await startSession(consoleBin, sessionBin, ["--save-dir", savedDir]);
 const profile = fs.mkdtempSync(path.join(os.tmpdir(), "hpt_console_chromium_"));
 let context;
 let page;
@@ -127,6 +130,14 @@ try {
   await until(() => document.getElementById("segments").textContent === "2", "a second segment after stop and start");
   await until(() => /^1: operator_stop before vector [0-9]+$/.test(document.getElementById("breaks").textContent),
               "the break listed with its reason");
+  // Save: the console writes the path files where it was told, and the page says so.
+  await page.locator("#save").click();
+  await until(() => [...document.querySelectorAll("#log li")].some((li) => /saved [0-9]+ points to /.test(li.textContent)),
+              "the save's answer in the alerts");
+  const savedCsv = fs.readFileSync(path.join(savedDir, "taught_path.csv"), "utf8").trim().split("\n");
+  check(savedCsv.filter((l) => /^[0-9]/.test(l)).length >= 8 && savedCsv.some((l) => /^#break,operator_stop,/.test(l)),
+        `the saved CSV: ${savedCsv.length} lines, its break ${savedCsv.find((l) => l.startsWith("#break")) ?? "missing"}`);
+  check(fs.existsSync(path.join(savedDir, "taught_path.txt")), "no taught_path.txt saved");
   await until(() => document.getElementById("control").textContent === "in control", "the first page in control");
   // Play back: the button sends the session command, which the session (as hpt_client) gets.
   await page.locator("#play").click();
