@@ -1,7 +1,9 @@
 // The console's cost to the chain, in one live demo run: hpt_demo (robot emulator on a pty, ALTER
-// adapter, world, client over DDS shared memory) teaching, hpt_console on its domain, and three
-// phases of equal length: 0, 1 and 3 browser pages (Debian's chromium through playwright-core)
-// showing the console. Per phase: capture -> CORRECTION p50/p99 (the adapter's CorrectionReport,
+// adapter, world, client over DDS shared memory) teaching, hpt_console on its domain, and four
+// phases of equal length: no client, one WebSocket client taking the images (no browser), then
+// 1 and 3 browser pages (Debian's chromium through playwright-core) showing the console beside
+// it. The client-only phase tells the console's own image delivery from the browsers' share of
+// the two CPUs. Per phase: capture -> CORRECTION p50/p99 (the adapter's CorrectionReport,
 // header stamp minus command_stamp_ns, read by a probe client subscribed to that topic only), the
 // console's CPU (utime + stime of its process, % of one core), and with pages open the image
 // stream at 640x480 as a WebSocket client receives it (a second probe subscribed to the raw
@@ -82,14 +84,16 @@ const pages = [];
 let imageProbe = null;
 const rows = [];
 try {
-  for (const n of [0, 1, 3]) {
+  // "client": no page, the image probe alone.
+  for (const label of ["0", "client", "1", "3"]) {
+    const n = label === "client" ? 0 : Number(label);
     while (pages.length < n) {
       const page = await browser.newPage({ viewport: { width: 1280, height: 860 } });
       await page.goto(`http://127.0.0.1:${port}/?token=${token}`);
       await page.waitForFunction(() => Number(document.getElementById("blob-count").textContent) > 0, null, { timeout: 30000 });
       pages.push(page);
     }
-    if (n > 0 && !imageProbe) {
+    if (label !== "0" && !imageProbe) {
       imageProbe = new Client(WebSocket, url);
       await imageProbe.opened;
       await waitFor(() => imageProbe.channel("hpt/vision/complex_image_vga"), "the image channel");
@@ -111,10 +115,10 @@ try {
     const shown = [];
     for (const p of pages) shown.push(Number(await p.locator("#shown-fps").textContent()));
     const linkLost = (demo.out.slice(o0).match(/link lost:/g) || []).length;
-    rows.push({ n, linkLost, corrN: samples.corr.length, p50: pct(samples.corr, 0.5), p99: pct(samples.corr, 0.99),
+    rows.push({ n, label, linkLost, corrN: samples.corr.length, p50: pct(samples.corr, 0.5), p99: pct(samples.corr, 0.99),
                 cpu, fps: samples.imgCount / dt, imgP50: pct(samples.img, 0.5), imgP99: pct(samples.img, 0.99),
                 shown: shown.length ? Math.min(...shown) : NaN });
-    if (demo.exitCode !== null) throw new Error(`hpt_demo ended during phase ${n}: ${demo.out.slice(-2000)}`);
+    if (demo.exitCode !== null) throw new Error(`hpt_demo ended during phase ${label}: ${demo.out.slice(-2000)}`);
   }
 } finally {
   await browser.close();
@@ -133,11 +137,14 @@ const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50
                "|---|---|---|---|---|---|---|---|"];
 const metrics = [];
 for (const r of rows) {
-  lines.push(`| ${r.n} | ${r.corrN} | ${r.linkLost} | ${f(r.p50)} / ${f(r.p99)} | ${f(r.cpu, 1)} | ${r.n ? f(r.fps, 1) : "-"} | ` +
-             `${r.n ? `${f(r.imgP50)} / ${f(r.imgP99)}` : "-"} | ${r.n ? f(r.shown, 1) : "-"} |`);
-  metrics.push(`browsers_${r.n}_link_lost ${r.linkLost}`, `browsers_${r.n}_corr_p50_ms ${r.p50}`, `browsers_${r.n}_corr_p99_ms ${r.p99}`,
-               `browsers_${r.n}_console_cpu_pct ${r.cpu}`, `browsers_${r.n}_image_fps ${r.fps}`,
-               `browsers_${r.n}_image_latency_p50_ms ${r.imgP50}`, `browsers_${r.n}_image_latency_p99_ms ${r.imgP99}`);
+  const images = r.label !== "0";
+  lines.push(`| ${r.label === "client" ? "0, a ws client" : r.n} | ${r.corrN} | ${r.linkLost} | ${f(r.p50)} / ${f(r.p99)} | ` +
+             `${f(r.cpu, 1)} | ${images ? f(r.fps, 1) : "-"} | ${images ? `${f(r.imgP50)} / ${f(r.imgP99)}` : "-"} | ` +
+             `${r.n ? f(r.shown, 1) : "-"} |`);
+  const k = `browsers_${r.label}`;
+  metrics.push(`${k}_link_lost ${r.linkLost}`, `${k}_corr_p50_ms ${r.p50}`, `${k}_corr_p99_ms ${r.p99}`,
+               `${k}_console_cpu_pct ${r.cpu}`, `${k}_image_fps ${r.fps}`,
+               `${k}_image_latency_p50_ms ${r.imgP50}`, `${k}_image_latency_p99_ms ${r.imgP99}`);
 }
 const demoLoop = (/loop: [^\n]*/.exec(demo.out) || ["loop: (no summary)"])[0];
 const demoBreaks = (/segments: [^\n]*/.exec(demo.out) || ["segments: (no summary)"])[0];

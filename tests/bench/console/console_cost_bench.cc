@@ -1,6 +1,7 @@
 // The console's cost to the chain: runs tests/bench/console/console_cost.mjs (one live demo run
-// with hpt_console and 0, 1, then 3 browser pages) and reports capture -> CORRECTION per phase,
-// the console's CPU and the image stream at a WebSocket client (docs/benchmarks.md).
+// with hpt_console and no client, one WebSocket client, then 1 and 3 browser pages) and reports
+// capture -> CORRECTION per phase, the console's CPU and the image stream at a WebSocket client
+// (docs/benchmarks.md).
 //   build/<dir>/bench/console_cost_bench                    (9 s per phase)
 //   HPT_CONSOLE_PHASE_S=20 build/<dir>/bench/console_cost_bench
 // Needs node, the npm test tools (tools/setup.sh --with-test-tools) and /usr/bin/chromium.
@@ -36,12 +37,14 @@ void BM_ConsoleCostToTheChain(benchmark::State& state) {
     }
     m = hpt::testing::ReadMetrics(out / "metrics.txt");
   }
-  for (const char* n : {"0", "1", "3"}) {
+  for (const char* n : {"0", "client", "1", "3"}) {
     const std::string k = std::string("browsers_") + n;
     state.counters[k + "_corr_p99_ms"] = m[k + "_corr_p99_ms"];
     state.counters[k + "_console_cpu_pct"] = m[k + "_console_cpu_pct"];
     state.counters[k + "_link_lost"] = m[k + "_link_lost"];
   }
+  state.counters["image_fps_client"] = m["browsers_client_image_fps"];
+  state.counters["image_p99_ms_client"] = m["browsers_client_image_latency_p99_ms"];
   state.counters["image_fps_1"] = m["browsers_1_image_fps"];
   state.counters["image_p99_ms_1"] = m["browsers_1_image_latency_p99_ms"];
   std::cout << "\n" << hpt::ReadTextFile(out / "console_cost.txt").value_or("(no table)") << std::flush;

@@ -358,7 +358,9 @@ struct PbvsRig {
         status_sub(h.Collect(framework::topics::kControllerStatus, status)),
         tob_pub(h.Writer<msg::TobState>(framework::topics::kTobState)),
         robot_pub(h.Writer<msg::RobotState>(framework::topics::kRobotState)),
-        ok(h.ok() && comp != nullptr && AllMatched(tob_pub, robot_pub, screw_sub, status_sub)) {}
+        ok(h.ok() && comp != nullptr && AllMatched(tob_pub, robot_pub, screw_sub, status_sub) &&
+           // the component's writers complete their side of the match too (see the test above)
+           WaitUntil([this] { return comp->screw_readers() >= 1 && comp->status_readers() >= 1; })) {}
   ComponentHarness h{"teach"};
   pbvs_controller::PbvsComponent* comp;
   Collector<msg::FlangeScrew> screws;
@@ -689,6 +691,9 @@ TEST(PbvsComponentTest, WithAClockMappingRobotStampsComeInOnThisClockAndScrewSta
   msg::RobotState robot;
   robot.header().stamp_ns(1'010'000'000 + kRobotAheadNs);  // 10 ms later, on the robot's clock
   robot.w_f(PoseToMsg(X_W_F));
+  // As above: step once the component's writers have matched our readers, so that the screw of
+  // the image is the first we get (a resend steps again without it, stamped with the cycle).
+  ASSERT_TRUE(WaitUntil([&] { return comp->screw_readers() >= 1 && comp->status_readers() >= 1; }));
   ASSERT_TRUE(PublishUntil(**robot_pub, robot, [&] { return screws.size() >= 1 && status.size() >= 1; }));
   // The measurement is 10 ms old, not three hours (max_measurement_age_ms 100): it is tracked.
   EXPECT_EQ(status.samples()[0].mode(), msg::kControlTracking);
