@@ -63,9 +63,8 @@ json Time(std::int64_t ns) {
 
 json Color(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
 
-// A transform of frame `child` in `parent` from a state vector (mm, deg) in Foxglove's units (m).
-json Transform(std::int64_t stamp_ns, const char* parent, const char* child, const msg::StateVector& v) {
-  const Pose X = framework::PoseFromMsg(v);
+// A transform of frame `child` in `parent` (X_parent_child, mm) in Foxglove's units (m).
+json Transform(std::int64_t stamp_ns, const char* parent, const char* child, const Pose& X) {
   const Eigen::Quaterniond q(X.rotation());
   return {{"timestamp", Time(stamp_ns)},
           {"parent_frame_id", parent},
@@ -73,6 +72,11 @@ json Transform(std::int64_t stamp_ns, const char* parent, const char* child, con
           {"translation", {{"x", X.translation().x() / 1000.0}, {"y", X.translation().y() / 1000.0},
                            {"z", X.translation().z() / 1000.0}}},
           {"rotation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+
+// The same from a state vector (mm, deg).
+json Transform(std::int64_t stamp_ns, const char* parent, const char* child, const msg::StateVector& v) {
+  return Transform(stamp_ns, parent, child, framework::PoseFromMsg(v));
 }
 
 json Vector(const msg::StateVector& v) {
@@ -753,6 +757,13 @@ void ConsoleBridge::OnTob(const msg::TobState& tob, std::uint64_t now_ns) {
     transforms.push_back(Transform(ts, "W", "F", tob.w_f()));
     transforms.push_back(Transform(ts, "W", "G", tob.w_g()));
     transforms.push_back(Transform(ts, "W", "P", tob.w_p()));
+  }
+  if (tob.status() == msg::kTobFull) {
+    // The camera on the flange: X_F_C = X_W_F^-1 X_W_G X_C_G^-1 (the tracker's eq. 8 chain), so
+    // that the tree is W -> F -> C.
+    const Pose X_F_C = framework::PoseFromMsg(tob.w_f()).inverse() * framework::PoseFromMsg(tob.w_g()) *
+                       framework::PoseFromMsg(tob.c_g()).inverse();
+    transforms.push_back(Transform(ts, "F", "C", X_F_C));
   }
   if (tob.status() != msg::kTobLost) transforms.push_back(Transform(ts, "C", "G_in_C", tob.c_g()));
   PublishJson(ch_frames_, now_ns, {{"transforms", transforms}});

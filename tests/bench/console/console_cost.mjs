@@ -43,10 +43,12 @@ const start = (bin, args) => {
 const consoleProc = start(consoleBin, ["--domain", String(domain), "--port", String(port)]);
 await waitFor(() => /\?token=/.test(consoleProc.out), "hpt_console's start line");
 const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
-// A slow operator (10 mm/s over 900 mm): the teaching outlasts the start of the pages and the
-// three phases.
+// A slow operator over 900 mm (10 mm/s, slower for long phases): the teaching outlasts the start
+// of the pages and the four phases, with 40 s to spare.
+const speed = Math.min(10, 900 / (4 * phaseS + 40));
 const demo = start(demoBin, ["--domain", String(domain), "--out", path.join(out, "demo"), "--length-mm", "900",
-                             "--speed-mm-s", "10", "--no-playback", "--timeout-s", "300"]);
+                             "--speed-mm-s", speed.toFixed(2), "--no-playback",
+                             "--timeout-s", String(Math.ceil(900 / speed + 200))]);
 const url = `ws://127.0.0.1:${port}/?token=${token}`;
 const now = () => process.hrtime.bigint();  // CLOCK_MONOTONIC ns
 

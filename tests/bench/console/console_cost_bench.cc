@@ -25,10 +25,13 @@ void BM_ConsoleCostToTheChain(benchmark::State& state) {
   const std::filesystem::path script = hpt::testing::SourceDir() / "tests" / "bench" / "console" / "console_cost.mjs";
   std::filesystem::create_directories(out);
   std::map<std::string, double> m;
+  const std::string phase_s = phase ? phase : "9";
+  // The four phases, the demo's start and stop, and the pages' start (console_cost.mjs).
+  const auto budget = std::chrono::seconds(300 + 6 * static_cast<long>(std::stod(phase_s)));
   for (auto _ : state) {
     const auto r = hpt::testing::RunProcess({"/usr/bin/node", script.string(), hpt::testing::AppPath("demo"),
-                                             hpt::testing::AppPath("console"), out.string(), phase ? phase : "9"},
-                                            std::chrono::seconds(400));
+                                             hpt::testing::AppPath("console"), out.string(), phase_s},
+                                            budget);
     if (r.exit_code != 0) {
       state.SkipWithError(("console_cost.mjs failed (" + std::to_string(r.exit_code) + "): " +
                            r.output.substr(r.output.size() > 2000 ? r.output.size() - 2000 : 0))

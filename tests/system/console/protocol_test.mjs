@@ -180,6 +180,21 @@ try {
         `D: ${JSON.stringify(ann.points)}`);
   const frames = JSON.parse(a.last("hpt_console/frames").payload.toString());
   check(frames.transforms.some((x) => x.parent_frame_id === "W" && x.child_frame_id === "G"), "no W->G transform");
+  // The tree W -> F -> C -> G_in_C lands on W -> G: the composed transform equals the direct one.
+  const tf = (p, c) => frames.transforms.find((x) => x.parent_frame_id === p && x.child_frame_id === c);
+  const qmul = (a, b) => ({ w: a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, x: a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+                            y: a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, z: a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w });
+  const rotate = (q, v) => { const r = qmul(qmul(q, { w: 0, ...v }), { w: q.w, x: -q.x, y: -q.y, z: -q.z }); return { x: r.x, y: r.y, z: r.z }; };
+  const compose = (a, b) => { const t = rotate(a.rotation, b.translation);
+    return { translation: { x: a.translation.x + t.x, y: a.translation.y + t.y, z: a.translation.z + t.z },
+             rotation: qmul(a.rotation, b.rotation) }; };
+  check(tf("W", "F") && tf("F", "C") && tf("C", "G_in_C"), `the frames: ${frames.transforms.map((x) => `${x.parent_frame_id}->${x.child_frame_id}`)}`);
+  const wg = compose(compose(tf("W", "F"), tf("F", "C")), tf("C", "G_in_C")), direct = tf("W", "G");
+  const dq = Math.abs(wg.rotation.w * direct.rotation.w + wg.rotation.x * direct.rotation.x + wg.rotation.y * direct.rotation.y +
+                      wg.rotation.z * direct.rotation.z);
+  check(Math.hypot(wg.translation.x - direct.translation.x, wg.translation.y - direct.translation.y,
+                   wg.translation.z - direct.translation.z) < 1e-6 && dq > 1 - 1e-9,
+        `W->F->C->G_in_C ${JSON.stringify(wg)} is not W->G ${JSON.stringify(direct)}`);
   const st = JSON.parse(a.last("hpt_console/state").payload.toString());
   check(st.image_seq_gaps === 0 && st.image_fps > 0, `state: fps ${st.image_fps}, ${st.image_seq_gaps} frames lost upstream`);
   console.log(`decoded ${decoded} CDR messages on ${readers.size} channels; image 640x480, 6 blobs labelled A-L..C-R, ` +

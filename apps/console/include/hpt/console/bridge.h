@@ -7,8 +7,9 @@
 /// Foxglove channel with encoding `cdr`, schemaEncoding `omgidl` and the IDL text the recorder
 /// stores (recorder::IdlSchemaFor). Decoded for the derived channels (JSON, Foxglove's
 /// well-known schemas): the complex image (foxglove.RawImage, mono8), the blobs
-/// (foxglove.ImageAnnotations, see BlobAnnotations), the frames W->F, W->G,
-/// W->P (foxglove.FrameTransforms, m and quaternions), the taught path (foxglove.SceneUpdate in W,
+/// (foxglove.ImageAnnotations, see BlobAnnotations), the frames W->F, W->G, W->P, F->C (from a
+/// full TOB state: X_W_F^-1 X_W_G X_C_G^-1) and C->G_in_C (foxglove.FrameTransforms, m and
+/// quaternions), the taught path (foxglove.SceneUpdate in W,
 /// m: TaughtPathScene, with the path's breaks from topics::kPathBreak), and `hpt_console/state`
 /// (the console's own summary for its page, with the segments and breaks).
 ///
