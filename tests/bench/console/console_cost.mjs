@@ -28,6 +28,12 @@ if (!fs.existsSync("/usr/bin/chromium")) {
 }
 const [demoBin, consoleBin, out, phaseArg] = process.argv.slice(2);
 const phaseS = Number(phaseArg || 9);
+// The four phases and the pages' start must fit the client's longest teaching phase
+// (teach_timeout_s, 240 s in the demo's session file), which ends the session.
+if (!(phaseS > 0 && 4 * phaseS + 40 <= 230)) {
+  console.error(`console_cost.mjs: phase ${phaseArg} s: expected (0, 47.5] (the demo's teaching ends after 240 s)`);
+  process.exit(2);
+}
 fs.mkdirSync(out, { recursive: true });
 const domain = 100 + (process.pid % 50);
 const port = await freePort();
