@@ -32,6 +32,8 @@
 // script's horizontal plane is square to the camera's axis, and the trapezium's bases run along
 // the camera's y axis (for the default arm pose, sideways: the arm turns about J1 rather than
 // stretching out, which the 451 mm base would not allow), its height along the camera's x axis.
+// A play back asked for from the console (msg::SessionCommand, kSessionPlayBack) stops the
+// operator where the TOB is: the script's clock holds while the robot plays the path back.
 //
 // Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad command line or config, 4 DDS set-up failed.
 #include <atomic>
@@ -160,6 +162,14 @@ int main(int argc, char** argv) {
         pending_exposure_ns = exposure_ns;
         cv.notify_one();
       });
+  // A play back asked for from the console (msg::SessionCommand): the operator stops where the
+  // TOB is and holds it there, as one who puts the target down, while the robot plays the path.
+  std::atomic<bool> play_back{false};
+  std::optional<hpt::TimeNs> held_script_ns;  // the script's time it holds at
+  auto command_sub = (*participant)->CreateSubscriber<hpt::msg::SessionCommand>(
+      hpt::framework::topics::kSessionCommand, [&](const hpt::msg::SessionCommand& c, const hpt::framework::SampleMeta&) {
+        if (c.command() == hpt::msg::kSessionPlayBack) play_back = true;
+      });
   auto handle = [&](const hpt::msg::RobotState& r, hpt::TimeNs exposure_ns) {
         const hpt::TimeNs t = exposure_ns;
         // Until the robot host's clock is measured the stamps cannot be compared with this
@@ -185,7 +195,13 @@ int main(int argc, char** argv) {
           std::fflush(stdout);
         }
         // Before the operator starts, the script's start (its clock at -1 s).
-        const hpt::TimeNs ts = script_start_ns ? t - *script_start_ns : -hpt::SecondsToNs(1.0);
+        hpt::TimeNs ts = script_start_ns ? t - *script_start_ns : -hpt::SecondsToNs(1.0);
+        if (play_back && !held_script_ns) {
+          held_script_ns = ts;
+          std::printf("world: play back asked for: the operator holds the TOB where it is\n");
+          std::fflush(stdout);
+        }
+        if (held_script_ns) ts = *held_script_ns;
         const hpt::sim_world::TruthSample s = oper.At(ts);
         hpt::msg::SimTruth m;
         m.header().stamp_ns(t);
@@ -220,9 +236,9 @@ int main(int argc, char** argv) {
       handle(r, exposure_ns);
     }
   });
-  if (!robot_sub || !status_sub) {
+  if (!robot_sub || !status_sub || !command_sub) {
     std::fprintf(stderr, "world: cannot subscribe: %s\n",
-                 (!robot_sub ? robot_sub.error() : status_sub.error()).ToString().c_str());
+                 (!robot_sub ? robot_sub.error() : !status_sub ? status_sub.error() : command_sub.error()).ToString().c_str());
     return 4;
   }
   std::signal(SIGINT, OnSignal);

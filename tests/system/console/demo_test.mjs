@@ -2,7 +2,8 @@
 // world and the client) with the operator's console served by the demo itself. An independent
 // client (npm `ws`) connects to the address the demo prints, sees the controller tracking and the
 // taught path grow on the console's summary and scene, and the demo ends by itself (standard
-// input is no terminal: it neither waits to start nor keeps the console after). Debian's
+// input is no terminal: it neither waits to start nor keeps the console after), after the client
+// plays the path back on the console's Play back (the world's operator holding the TOB). Debian's
 // chromium (playwright-core), when installed, shows the page during the session: the screenshot
 // is kept in the artifacts (demo_console.png).
 // Usage: node demo_test.mjs <hpt_demo> <artifacts dir>
@@ -63,6 +64,20 @@ try {
     await context.close();
     context = undefined;
   }
+  // Play back from the console (the page is gone, so this client controls): the client ends
+  // teaching and plays the path back although the demo runs with --no-playback, and the world's
+  // operator stops where the TOB is.
+  await waitFor(() => a.control()?.level === 0, "control of the console for the ws client");
+  const services = a.find((j) => j.op === "advertiseServices");
+  const play = services?.services.find((x) => x.name === "session/play_back");
+  check(play, `the console offers no session/play_back: ${JSON.stringify(services)}`);
+  a.callService(play.id, 1, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 1) ||
+                      a.find((j) => j.op === "serviceCallFailure" && j.callId === 1), "session/play_back's answer");
+  check(a.serviceResponses.some((r) => r.callId === 1 && JSON.parse(r.payload).ok),
+        `session/play_back: ${JSON.stringify(a.find((j) => j.op === "serviceCallFailure"))}`);
+  await waitFor(() => /world: play back asked for: the operator holds the TOB where it is/.test(demo.out),
+                "the world's operator holding the TOB", 20000);
   const seen = state().path_points;
   const scene = JSON.parse(a.last("hpt_console/taught_path").payload.toString()).entities[0];
   const vectors = scene.lines.reduce((n, l) => n + l.points.length, 0);
@@ -73,6 +88,8 @@ try {
   check(/demo: the console stopped \([0-9]+ topics forwarded/.test(demo.out), "the demo's console did not say it stopped");
   const taught = Number(/taught: ([0-9]+) vectors/.exec(demo.out)?.[1] ?? -1);
   check(taught >= seen, `the demo taught ${taught} vectors, the console had seen ${seen}`);
+  check(/client: the operator asked to play the path back/.test(demo.out) && /played back vs taught: /.test(demo.out),
+        "the demo did not play the path back on the console's command");
   console.log(`demo --console: tracking and ${seen} vectors on the console during the session (${vectors} in the ` +
               `scene, each with its ellipsoid), ${taught} taught in all; ${shot}`);
   ok = true;
