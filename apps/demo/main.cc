@@ -305,21 +305,20 @@ class TwoPcNamespaces {
 };
 
 /// Waits until a line arrives on standard input (Enter), a signal sets g_setup_signal, or the
-/// input ends; calls `tick` every 100 ms meanwhile. True on Enter.
+/// input ends; calls `tick` every 100 ms meanwhile.
 template <typename Tick>
-bool WaitForEnter(Tick tick) {
+void WaitForEnter(Tick tick) {
   while (g_setup_signal.load() == 0) {
     pollfd in{STDIN_FILENO, POLLIN, 0};
     const int ready = poll(&in, 1, 100);
     tick();
-    if (ready < 0 && errno != EINTR) return false;
+    if (ready < 0 && errno != EINTR) return;
     if (ready > 0) {
       char buf[256];
-      const ssize_t n = read(STDIN_FILENO, buf, sizeof buf);
-      return n > 0;
+      (void)read(STDIN_FILENO, buf, sizeof buf);  // the line, or the input's end
+      return;
     }
   }
-  return false;
 }
 
 /// A process of the demo's deployments.

@@ -63,6 +63,8 @@ json Time(std::int64_t ns) {
 
 json Color(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
 
+json QuaternionJson(const Eigen::Quaterniond& q) { return {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}; }
+
 // A transform of frame `child` in `parent` (X_parent_child, mm) in Foxglove's units (m).
 json Transform(std::int64_t stamp_ns, const char* parent, const char* child, const Pose& X) {
   const Eigen::Quaterniond q(X.rotation());
@@ -71,7 +73,7 @@ json Transform(std::int64_t stamp_ns, const char* parent, const char* child, con
           {"child_frame_id", child},
           {"translation", {{"x", X.translation().x() / 1000.0}, {"y", X.translation().y() / 1000.0},
                            {"z", X.translation().z() / 1000.0}}},
-          {"rotation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+          {"rotation", QuaternionJson(q)}};
 }
 
 // The same from a state vector (mm, deg).
@@ -89,22 +91,24 @@ json Meters(const Eigen::Vector3d& mm) {
 }
 
 json PoseJson(const Eigen::Vector3d& position_mm, const Eigen::Quaterniond& q) {
-  return {{"position", Meters(position_mm)}, {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+  return {{"position", Meters(position_mm)}, {"orientation", QuaternionJson(q)}};
 }
 
-// The file name of a PathBreak's reason (kBreak*, the values of path_store::BreakReason).
-// A PathBreak's reason as path_store's; one this build does not know is written as an operator stop.
+// A PathBreak's reason (kBreak*, the values of path_store::BreakReason), if this build knows it.
+std::optional<path_store::BreakReason> KnownReason(std::uint32_t reason) {
+  if (reason > static_cast<std::uint32_t>(path_store::BreakReason::kReachLimit)) return std::nullopt;
+  return static_cast<path_store::BreakReason>(reason);
+}
+
+// The reason as path_store's; one this build does not know is written as an operator stop.
 path_store::BreakReason ReasonOf(std::uint32_t reason) {
-  return reason <= static_cast<std::uint32_t>(path_store::BreakReason::kReachLimit)
-             ? static_cast<path_store::BreakReason>(reason)
-             : path_store::BreakReason::kOperatorStop;
+  return KnownReason(reason).value_or(path_store::BreakReason::kOperatorStop);
 }
 
+// The reason's file name ("operator_stop", ...), or "reason N".
 std::string BreakName(std::uint32_t reason) {
-  if (reason <= static_cast<std::uint32_t>(path_store::BreakReason::kReachLimit)) {
-    return std::string(path_store::BreakReasonName(static_cast<path_store::BreakReason>(reason)));
-  }
-  return "reason " + std::to_string(reason);
+  const auto known = KnownReason(reason);
+  return known ? std::string(path_store::BreakReasonName(*known)) : "reason " + std::to_string(reason);
 }
 
 json EmptyStrip() {
@@ -582,10 +586,7 @@ json TaughtPathScene(const std::map<std::uint32_t, msg::PathPoint>& path,
     lines.back()["points"].push_back(Meters(at));
     segments.push_back(p.segment());
     stamp = std::max(stamp, p.header().stamp_ns());
-    Eigen::Matrix3d cov;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) cov(i, j) = p.cov_w()[static_cast<std::size_t>(6 * i + j)];
-    }
+    const Eigen::Matrix3d cov = framework::CovarianceFromMsg(p.cov_w()).topLeftCorner<3, 3>();
     Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
     Eigen::Vector3d diameters_mm = Eigen::Vector3d::Zero();  // unknown: an empty ellipsoid
     if (cov.allFinite() && !cov.isZero(0.0)) {
@@ -981,9 +982,7 @@ Expected<std::string> ConsoleBridge::SavePath(const std::string& directory) {
       p.w = framework::FromMsg(m.w());
       p.sources_seen = static_cast<int>(m.sources_seen());
       p.frames_used = static_cast<int>(m.frames_used());
-      for (int i = 0; i < 6; ++i) {
-        for (int j = 0; j < 6; ++j) p.cov(i, j) = m.cov_w()[static_cast<std::size_t>(6 * i + j)];
-      }
+      p.cov = framework::CovarianceFromMsg(m.cov_w());
       if (m.segment() != segment && !path.points.empty()) {
         // The path store's break, with its reason and times; without it (missed, or a console
         // started late) an operator stop between the two vectors' times.

@@ -21,4 +21,14 @@ StateVector FromMsg(const msg::StateVector& m) {
 
 Pose PoseFromMsg(const msg::StateVector& m) { return ToPose(FromMsg(m)); }
 
+Eigen::Matrix<double, 6, 6> CovarianceFromMsg(const std::array<double, 36>& m) {
+  return Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.data());
+}
+
+std::array<double, 36> CovarianceToMsg(const Eigen::Matrix<double, 6, 6>& c) {
+  std::array<double, 36> m;
+  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.data()) = c;
+  return m;
+}
+
 }  // namespace hpt::framework

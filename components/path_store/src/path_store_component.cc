@@ -125,9 +125,7 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
     t.X_W_P = PoseFromMsg(s.w_p());
     t.sources_seen = static_cast<int>(s.sources_seen());
     t.position_only = s.status() != msg::kTobFull;
-    for (int i = 0; i < 6; ++i) {
-      for (int j = 0; j < 6; ++j) t.cov_G_W(i, j) = s.cov_g_w()[static_cast<std::size_t>(6 * i + j)];
-    }
+    t.cov_G_W = framework::CovarianceFromMsg(s.cov_g_w());
     t.p_W_F_mm = PoseFromMsg(s.w_f()).translation();
     sample = t;
   }
@@ -198,9 +196,7 @@ void PathStoreComponent::PublishNewPoints(TimeNs stamp_ns) {
     m.frames_used(static_cast<std::uint32_t>(p.frames_used));
     m.w(ToMsg(p.w));
     m.segment(static_cast<std::uint32_t>(p.segment));
-    for (int i = 0; i < 6; ++i) {
-      for (int j = 0; j < 6; ++j) m.cov_w()[static_cast<std::size_t>(6 * i + j)] = p.cov(i, j);
-    }
+    m.cov_w(framework::CovarianceToMsg(p.cov));
     if (const auto kept = recorder_->kept_frame_stamps(published_points_); kept.size() <= kKeptStampsBound) {
       m.kept_stamps_ns().assign(kept.begin(), kept.end());
     }

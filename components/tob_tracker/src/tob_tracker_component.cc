@@ -127,10 +127,7 @@ void TobTrackerComponent::TrackAndPublish(const msg::Header& header, std::span<c
   out_.w_p(e.world_valid ? ToMsg(e.w_p) : msg::StateVector{});
   out_.w_f(e.world_valid ? ToMsg(e.w_f) : msg::StateVector{});
   for (int k = 0; k < 3; ++k) out_.position_sigma_mm()[static_cast<std::size_t>(k)] = e.position_sigma_mm(k);
-  const Eigen::Matrix<double, 6, 6> cov = PoseCovarianceInW(e, tracker_.X_F_C());
-  for (int i = 0; i < 6; ++i) {
-    for (int j = 0; j < 6; ++j) out_.cov_g_w()[static_cast<std::size_t>(6 * i + j)] = cov(i, j);
-  }
+  out_.cov_g_w(framework::CovarianceToMsg(PoseCovarianceInW(e, tracker_.X_F_C())));
   if (publisher_) (void)publisher_->Publish(out_);
 }
 
