@@ -346,7 +346,10 @@ TEST(BlobExtractorComponentTest, APositionOnlyVerdictOnATrackedImageRequestsAFul
   state.header().seq(last + 100);  // another image
   ASSERT_TRUE((*tob)->Publish(state));
   state.header().seq(last);
-  ASSERT_TRUE((*tob)->Publish(state));
+  // Until the extractor holds it: its reader may complete the match a moment after our writer,
+  // and the verdict must be there before the next image.
+  ASSERT_TRUE(SendUntil([&] { return static_cast<bool>((*tob)->Publish(state)); },
+                        [&] { return extractor->wrong_verdict_seq() == static_cast<std::int64_t>(last); }));
   // The next image takes the verdict up: it is searched in full. (The verdict is only noted
   // where it arrives: in one process it comes back inside the extractor's own publish, with the
   // extractor's lock held; the full demo's playback, where the TOB leaves the view, stalled on

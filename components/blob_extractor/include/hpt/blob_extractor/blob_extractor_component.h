@@ -75,6 +75,9 @@ class BlobExtractorComponent final : public framework::Component {
   std::uint64_t bad_images() const { return bad_images_.load(); }
   /// Full searches requested by a TOB state (see the @system block).
   std::uint64_t full_searches_requested() const { return full_searches_requested_.load(); }
+  /// The seq of the latest image the tracker found wrong, not yet taken up by the next image (-1:
+  /// none); tests wait on it.
+  std::int64_t wrong_verdict_seq() const { return wrong_verdict_seq_.load(); }
   /// The last refusal's message (empty if none).
   std::string last_error() const;
   /// The extractor's config in effect (after live settings).
