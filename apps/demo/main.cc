@@ -64,6 +64,7 @@
 #include "hpt/cli/command_line.h"
 #include "hpt/console/console.h"
 #include "hpt/core/config.h"
+#include "hpt/framework/domain_lease.h"
 #include "hpt/framework/participant.h"
 #include "hpt/path_store/path.h"
 #include "hpt/puma_alter/adapter_link.h"
@@ -421,7 +422,7 @@ int main(int argc, char** argv) {
   app.add_option("--length-mm", length_mm, "teach only the first L mm of the path (0 = all)");
   app.add_option("--speed-mm-s", speed_mm_s, "operator speed, mm/s");
   app.add_option("--scale", scale, "scale the operator's path (large values leave the robot's reach)");
-  app.add_option("--domain", domain, "DDS domain id (default: one derived from this process id)");
+  app.add_option("--domain", domain, "DDS domain id (default: a free one of 100..199, leased on this machine)");
   app.add_option("--timeout-s", timeout_s, "stop everything after this long, s");
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
   app.add_flag("--no-playback", no_playback, "teach only");
@@ -552,7 +553,11 @@ int main(int argc, char** argv) {
   }
 
   // The session's files: session, participant, adapter (its tool = the playback tool), deployment.
-  if (domain < 0) domain = 100 + static_cast<int>(getpid() % 100);
+  if (domain < 0) {
+    // A domain no other leasing process on this machine uses (another demo, a test), held until
+    // the demo and its children end (hpt/framework/domain_lease.h).
+    domain = hpt::framework::LeaseDomainOrPreferred({100, 100, 100 + static_cast<int>(getpid() % 100)}, "demo");
+  }
   hpt::framework::ParticipantConfig pcfg;
   pcfg.domain_id = domain;
   pcfg.transport = hpt::framework::TransportProfile::kShm;

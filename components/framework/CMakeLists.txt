@@ -3,7 +3,7 @@
 # beyond the plain types of hpt::msgs.
 hpt_add_library(NAME framework
   SOURCES src/participant.cc src/participant_options.cc src/endpoints.cc src/raw.cc src/type_registry.cc src/component.cc
-          src/msg_conversions.cc src/security.cc src/clock_sync.cc
+          src/msg_conversions.cc src/security.cc src/clock_sync.cc src/domain_lease.cc
   PUBLIC_DEPS hpt::core hpt::msgs Threads::Threads
   PRIVATE_DEPS fastrtps OpenSSL::Crypto)
 target_sources(hpt_framework PRIVATE $<TARGET_OBJECTS:hpt_msg_support>)

@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "hpt/core/realtime.h"
+#include "hpt/framework/domain_lease.h"
 #include "hpt/framework/participant.h"
 #include "hpt/framework/raw.h"
 #include "hpt/framework/topics.h"
@@ -64,7 +65,10 @@ using namespace hpt;  // NOLINT: a benchmark main
 
 int Domain() {
   const char* env = std::getenv("HPT_BENCH_DOMAIN");
-  return env ? std::atoi(env) : 200 + static_cast<int>(::getpid() % 30);
+  if (env) return std::atoi(env);
+  static const int leased =
+      framework::LeaseDomainOrPreferred({200, 30, 200 + static_cast<int>(::getpid() % 30)}, "replay_bench");
+  return leased;
 }
 
 std::shared_ptr<framework::Participant> MakeParticipant(const std::string& name, int fifo_priority = 0) {

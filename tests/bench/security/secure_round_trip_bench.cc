@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "hpt/framework/domain_lease.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 
@@ -138,7 +139,8 @@ int main(int argc, char** argv) {
     hpt::fs::remove_all(dir);
     return 1;
   }
-  const int domain = 160 + static_cast<int>(getpid() % 40);
+  const int domain =
+      hpt::framework::LeaseDomainOrPreferred({160, 40, 160 + static_cast<int>(getpid() % 40)}, "secure_round_trip_bench");
   std::printf("Round trip screw -> robot state on loopback, %d samples per case, one in flight (us)\n\n", samples);
   std::printf("| %-8s | %9s | %9s | %9s |\n", "case", "p50 us", "p99 us", "recv/sent");
   std::printf("|----------|-----------|-----------|-----------|\n");

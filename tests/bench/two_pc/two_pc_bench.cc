@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "hpt/core/config.h"
+#include "hpt/framework/domain_lease.h"
 #include "hpt/framework/participant.h"
 #include "hpt/msg/robot.h"
 
@@ -439,7 +440,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "two_pc_bench: could not make the namespaces and the veth pair\n");
       code = 1;
     } else {
-      const int domain = 120 + static_cast<int>(getpid() % 40);
+      const int domain =
+          hpt::framework::LeaseDomainOrPreferred({120, 40, 120 + static_cast<int>(getpid() % 40)}, "two_pc_bench");
       const std::string self = hpt::fs::canonical("/proc/self/exe").string();
       auto echo_file = [&](const std::string& name, const hpt::framework::ParticipantConfig& c) {
         const std::string f = (dir / name).string();

@@ -56,8 +56,32 @@ export function startProcess(bin, args, name) {
   return p;
 }
 
-// A domain of this test process's own (150-209; `offset` for a second one).
-export function testDomain(offset = 0) { return 150 + ((process.pid + offset) % 60); }
+// A DDS domain of this test's own: leased from 10..209 on this machine as the C++ tests and
+// hpt_demo lease theirs (components/framework/include/hpt/framework/domain_lease.h: an exclusive
+// flock on /dev/shm/hpt_domain_<id>.lock). Node has no flock, so util-linux's flock(1) holds the
+// lock in a helper that lives as long as this process (it polls our pid twice a second). Each
+// call leases another id.
+export async function leaseDomain() {
+  const start = process.pid % 200;
+  for (let i = 0; i < 200; ++i) {
+    const id = 10 + ((start + i) % 200);
+    const holder = spawn("flock", ["--nonblock", "--conflict-exit-code", "75", `/dev/shm/hpt_domain_${id}.lock`,
+                                   "sh", "-c", 'echo held; while kill -0 "$0" 2>/dev/null; do sleep 0.5; done',
+                                   String(process.pid)],
+                         { stdio: ["ignore", "pipe", "ignore"] });
+    const held = await new Promise((resolve) => {
+      holder.stdout.once("data", () => resolve(true));
+      holder.once("exit", () => resolve(false));
+      holder.once("error", (e) => fail(`flock(1) for the domain lease: ${e.message}`));
+    });
+    if (held) {
+      holder.stdout.destroy();
+      holder.unref();
+      return id;
+    }
+  }
+  fail("every DDS domain id in 10..209 is leased (/dev/shm/hpt_domain_*.lock)");
+}
 
 // hpt_console on `domain`, on a free port, once it has printed its start line; `consoleProc.out`
 // holds its output.
@@ -76,7 +100,7 @@ export async function startConsole(consoleBin, domain, extraConsoleArgs = []) {
 
 // The session and the console; `session.out`, `consoleProc.out` hold their output.
 export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []) {
-  const domain = testDomain();
+  const domain = await leaseDomain();
   const session = startProcess(sessionBin, ["--domain", String(domain), "--duration-s", "90"], "session");
   return { session, ...(await startConsole(consoleBin, domain, extraConsoleArgs)) };
 }

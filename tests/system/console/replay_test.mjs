@@ -10,14 +10,14 @@
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
-import { importOrSkip, check, waitFor, startConsole, startProcess, testDomain, Client } from "./harness.mjs";
+import { importOrSkip, check, waitFor, startConsole, startProcess, leaseDomain, Client } from "./harness.mjs";
 
 const { WebSocket } = await importOrSkip("ws");
 const [consoleBin, sessionBin, recordBin, replayBin, artifacts] = process.argv.slice(2);
 fs.mkdirSync(artifacts, { recursive: true });
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), "hpt_console_replay_"));
 const mcap = path.join(dir, "session.mcap");
-const live = testDomain(), played = testDomain(30);
+const live = await leaseDomain(), played = await leaseDomain();
 let ok = false;
 let context;
 const procs = [];

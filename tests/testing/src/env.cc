@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <string>
 
+#include "hpt/framework/domain_lease.h"
+
 namespace hpt::testing {
 
 namespace {
@@ -40,7 +42,11 @@ std::filesystem::path MakeTempDir() {
   return dir;
 }
 
-int UniqueDomainId() { return 10 + static_cast<int>(getpid() % 200); }
+int UniqueDomainId() {
+  static const int domain =
+      framework::LeaseDomainOrPreferred({10, 200, 10 + static_cast<int>(getpid() % 200)}, "UniqueDomainId");
+  return domain;
+}
 
 int ReservedDomainId(ReservedDomain which) {
   const int domain = 220 + static_cast<int>(which);

@@ -30,8 +30,11 @@ int MonteCarloCount(int quick, int full);
 /// A fresh, empty folder for this test (under the build tree), named after the running test.
 std::filesystem::path MakeTempDir();
 
-/// A DDS domain id for this test process (from its pid, 10..209), so that tests running at the
-/// same time never see each other's participants.
+/// A DDS domain id of this test process's own, the same at every call: leased (framework/
+/// domain_lease.h) from 10..209 for the process's life, so that no other process that leases
+/// (another test, a Node test, hpt_demo choosing its domain) uses it meanwhile. The first try is
+/// 10 + pid % 200. Without the lease registry (/dev/shm not writable) it is that id unleased, with
+/// a line on stderr.
 int UniqueDomainId();
 
 /// The tests that kill a DDS process on purpose (SIGKILL), each with a domain of its own.
@@ -40,8 +43,8 @@ enum class ReservedDomain {
   kLinkLossKill = 1,  ///< link_loss_system_test: the ALTER adapter killed
 };
 
-/// The domain of `which` (220 + its number: outside UniqueDomainId's range, hpt_demo's 100..199
-/// and the console tests' 150..209), with this machine's shared-memory ports of that domain
+/// The domain of `which` (220 + its number: outside the leased ids, UniqueDomainId's 10..209,
+/// hpt_demo's 100..199 and the console tests'), with this machine's shared-memory ports of that domain
 /// deleted first (Fast DDS's /dev/shm/fastrtps_port<N> files, their _el lock files and their
 /// sem.*_mutex semaphores, N in [7400 + 250 d, 7650 + 250 d)).
 ///
