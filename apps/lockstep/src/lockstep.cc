@@ -50,6 +50,7 @@ Status LockstepConfig::Validate() const {
   p.Merge("recorder", recorder.Validate());
   p.Merge("playback", playback.Validate());
   p.Check(base_in_world_mm.allFinite(), "base_in_world_mm", "must be finite");
+  p.Check(base_in_world_deg.allFinite(), "base_in_world_deg", "must be finite");
   p.Merge("camera_timing", camera_timing.Validate());
   p.Check(std::isfinite(status_wait_ms) && status_wait_ms >= 0, "status_wait_ms",
           ValueToString(status_wait_ms) + " must be >= 0");
@@ -66,6 +67,20 @@ Status LockstepConfig::Validate() const {
             "[" + ValueToString(w[0]) + ", " + ValueToString(w[1]) + ") must be finite with from < to");
   }
   return p.ToStatus("lockstep config");
+}
+
+void DrawSeed(std::uint64_t seed, LockstepConfig* config) {
+  config->twin.seed = seed;
+  config->world.jitter.seed = seed;
+  config->camera_timing.seed = seed;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int axis = 0; axis < 3; ++axis) {
+    config->base_in_world_mm[axis] += 0.5 * u(rng);
+    config->base_in_world_deg[axis] += 0.05 * u(rng);
+    config->pbvs.offset_mm[axis] += 1.0 * u(rng);
+    config->pbvs.offset_deg[axis] += 0.5 * u(rng);
+  }
 }
 
 Expected<LockstepConfig> ExperimentConfig(std::string_view name, double duration_scale, const std::string& csv_file) {
@@ -148,7 +163,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
   HPT_ASSIGN_OR_RETURN(auto pbvs, pbvs_controller::PbvsController::Create(config.pbvs));
   HPT_ASSIGN_OR_RETURN(auto recorder, path_store::PathRecorder::Create(config.recorder));
 
-  const Pose X_W_B = MakeTranslation(config.base_in_world_mm.x(), config.base_in_world_mm.y(), config.base_in_world_mm.z());
+  const Pose X_W_B = MakePose(RotationExp(config.base_in_world_deg * (kPi / 180.0)), config.base_in_world_mm);
   const Pose X_B_W = X_W_B.inverse();
   const Pose X_F_C = twin->X_F_C();
 
@@ -268,6 +283,7 @@ Expected<LockstepResult> RunLockstep(const LockstepConfig& config_in) {
           s.position_only = m.position_only;
           s.cov_G_W = tob_tracker::PoseCovarianceInW(est, X_F_C);
           s.p_W_F_mm = est.X_W_F.translation();
+          s.p_C_G_mm = est.X_C_G.translation();
           sample = s;
         }
       }

@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
                  "  --hide-tob    hide the TOB's three sources from FROM to TO s of session time (repeatable)\n"
-                 "  --seed N      draw the image noise, the hand's jitter and the stamp error from seed N > 0\n"
+                 "  --seed N      draw the image noise, the hand's jitter, the stamp error, where the arm's base\n"
+                 "                stands and the desired point's offset from seed N > 0\n"
                  "  --latest      compose with the newest flange pose instead of the one at capture time\n"
                  "  --speed V     the operator's speed, mm/s (arc, trapezium)\n"
                  "  --free-run    the camera free-runs at its frame rate (default: triggered at STATUS arrival)\n"
@@ -172,10 +173,7 @@ int main(int argc, char** argv) {
   if (blur_samples != 0) config->camera_timing.blur_samples = blur_samples;
   if (status_wait_ms >= 0.0) config->status_wait_ms = status_wait_ms;
   if (seed != 0) {
-    // Another draw of everything random: the image noise, the hand's jitter, the stamp error.
-    config->twin.seed = seed;
-    config->world.jitter.seed = seed;
-    config->camera_timing.seed = seed;
+    hpt::lockstep::DrawSeed(seed, &*config);
   }
   auto result = hpt::lockstep::RunLockstep(*config);
   if (!result) {

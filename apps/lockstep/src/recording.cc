@@ -125,6 +125,7 @@ Expected<RecordingResult> RunOnRecording(const std::string& mcap_path, const Rec
           t.X_W_P = est.X_W_P;
           t.sources_seen = est.sources_seen;
           t.position_only = est.status != tob_tracker::TobStatus::kFull;
+          t.p_C_G_mm = est.X_C_G.translation();
           sample = t;
         }
         ++result.recorded_frames;

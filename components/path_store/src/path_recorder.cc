@@ -244,14 +244,13 @@ Matrix6d PathRecorder::VectorCovariance(const std::vector<const TobSample*>& use
                                         const Pose& X) const {
   const bool of_tip = config_.record_of == PathOf::kP;
   std::vector<Matrix6d> covs;
-  std::vector<Eigen::Vector3d> positions;
+  std::vector<Eigen::Vector3d> in_camera;
   Eigen::Vector3d p_F = Eigen::Vector3d::Zero();
   for (int i : kept) {
     const TobSample& s = *use[static_cast<std::size_t>(i)];
     if (s.cov_G_W.isZero(0.0)) return Matrix6d::Zero();  // one frame unknown: the vector's too
-    const Pose& at = of_tip ? s.X_W_P : s.X_W_G;
     covs.push_back(of_tip ? MoveCovarianceTo(s.cov_G_W, s.X_W_G.translation(), s.X_W_P.translation()) : s.cov_G_W);
-    positions.push_back(at.translation());
+    in_camera.push_back(s.p_C_G_mm);
     p_F += s.p_W_F_mm;
   }
   p_F /= static_cast<double>(kept.size());
@@ -266,7 +265,7 @@ Matrix6d PathRecorder::VectorCovariance(const std::vector<const TobSample*>& use
     v = (pb.translation() - pa.translation()) / dt;
     w = RotationLog(pb.linear() * pa.linear().transpose()) / dt;
   }
-  return WindowMeanCovariance(covs, positions, config_.uncertainty) +
+  return WindowMeanCovariance(covs, in_camera, config_.uncertainty) +
          SharedCovariance(X.translation(), p_F, of_tip, v, w, config_.uncertainty);
 }
 

@@ -127,6 +127,7 @@ void PathStoreComponent::OnTob(const msg::TobState& s) {
     t.position_only = s.status() != msg::kTobFull;
     t.cov_G_W = framework::CovarianceFromMsg(s.cov_g_w());
     t.p_W_F_mm = PoseFromMsg(s.w_f()).translation();
+    t.p_C_G_mm = PoseFromMsg(s.c_g()).translation();
     sample = t;
   }
   (void)recorder_->AddCycle(s.header().stamp_ns(), sample);

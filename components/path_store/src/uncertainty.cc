@@ -29,14 +29,14 @@ Matrix6d MoveCovarianceTo(const Matrix6d& cov_at_origin, const Eigen::Vector3d& 
   return J * cov_at_origin * J.transpose();
 }
 
-Matrix6d WindowMeanCovariance(std::span<const Matrix6d> covs, std::span<const Eigen::Vector3d> p_W_mm,
+Matrix6d WindowMeanCovariance(std::span<const Matrix6d> covs, std::span<const Eigen::Vector3d> p_C_mm,
                               const UncertaintyConfig& config) {
   const std::size_t n = covs.size();
   Matrix6d sum = Matrix6d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     sum += covs[i];
     for (std::size_t j = i + 1; j < n; ++j) {
-      const double rho = config.static_correlation * std::exp(-(p_W_mm[i] - p_W_mm[j]).norm() / config.correlation_length_mm);
+      const double rho = config.static_correlation * std::exp(-(p_C_mm[i] - p_C_mm[j]).norm() / config.correlation_length_mm);
       sum += rho * (covs[i] + covs[j]);  // the pairs (i, j) and (j, i), each rho (C_i + C_j) / 2
     }
   }

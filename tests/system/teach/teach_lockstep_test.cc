@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,9 +30,9 @@ constexpr double kTipMaxMm = 0.5;
 // The played-back torch tip reaches each taught point to the ALTER wire resolution.
 constexpr double kPlaybackMaxMm = 0.02;
 constexpr double kPlaybackMaxDeg = 0.01;
-// The honest band of one run's RMS of error / sigma (ExpectHonestSigmas).
-constexpr double kErrorOverSigmaLo = 0.7;
-constexpr double kErrorOverSigmaHi = 1.6;
+// The honest band of the RMS of error / sigma pooled over EachVectorsSigmaIsHonest...'s runs.
+constexpr double kErrorOverSigmaLo = 0.75;
+constexpr double kErrorOverSigmaHi = 1.35;
 
 struct Runs {
   LockstepConfig aligned_config, latest_config;
@@ -69,17 +70,9 @@ void ExpectPlaybackFollowsTheTaughtPath(const LockstepResult& r) {
   for (int i = 3; i < 6; ++i) EXPECT_LE(r.played_errors->axes[static_cast<std::size_t>(i)].max_e, kPlaybackMaxDeg) << i;
 }
 
-// Each vector's reported covariance against its true error (path_store/uncertainty.h): the RMS
-// of error / sigma per component within the spread of one run's 65-134 vectors (measured
-// 0.86-1.50; 4-23 across G's position before the flange's rounding and the window-mean truth).
-void ExpectHonestSigmas(const LockstepResult& r, const std::string& what) {
+void ExpectEveryVectorHasASigma(const LockstepResult& r, const std::string& what) {
   ASSERT_TRUE(r.taught_error_over_sigma.has_value()) << what;
-  const auto& z = *r.taught_error_over_sigma;
-  EXPECT_EQ(z.count, static_cast<int>(r.path.points.size())) << what << ": every vector has a covariance";
-  for (std::size_t i = 0; i < 6; ++i) {
-    EXPECT_GE(z.rms[i], kErrorOverSigmaLo) << what << ": component " << i << " too cautious";
-    EXPECT_LE(z.rms[i], kErrorOverSigmaHi) << what << ": component " << i << " overconfident";
-  }
+  EXPECT_EQ(r.taught_error_over_sigma->count, static_cast<int>(r.path.points.size())) << what;
 }
 
 TEST(TeachLockstepTest, ArcIsTaughtWithinTheAccuracyTargetsAndTimeAlignmentMatters) {
@@ -97,7 +90,7 @@ TEST(TeachLockstepTest, ArcIsTaughtWithinTheAccuracyTargetsAndTimeAlignmentMatte
     EXPECT_LE(t.axes[static_cast<std::size_t>(i)].max_e, kArcAngleMaxDeg) << "axis " << i;
   }
   EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
-  ExpectHonestSigmas(r.aligned, "arc, G");
+  ExpectEveryVectorHasASigma(r.aligned, "arc, G");
   // The flange moves about 25 mm/s; the latest pose is 14 ms newer than the capture.
   ASSERT_TRUE(r.latest.taught_errors.has_value());
   EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
@@ -121,7 +114,7 @@ TEST(TeachLockstepTest, TrapeziumTipIsTaughtWithinTheTargetsWithTheTobInViewThro
             << r.aligned.max_tracking_error_mm << " mm\n";
   EXPECT_GT(r.aligned.frames, 1000);
   EXPECT_EQ(r.aligned.frames_full, r.aligned.frames);
-  ExpectHonestSigmas(r.aligned, "trapezium, tip P");
+  ExpectEveryVectorHasASigma(r.aligned, "trapezium, tip P");
   ASSERT_TRUE(r.latest.taught_errors.has_value());
   EXPECT_GT(WorstMae(*r.latest.taught_errors, 0, 3), 3.0 * WorstMae(t, 0, 3));
   ExpectPlaybackFollowsTheTaughtPath(r.aligned);
@@ -182,8 +175,44 @@ TEST(TeachLockstepTest, StationaryTobPrecisionAndAccuracyAreReported) {
     EXPECT_LE(t.axes[static_cast<std::size_t>(i)].sd, paper.axes[static_cast<std::size_t>(i)].sd + 0.01) << i;
   }
   for (int i = 3; i < 6; ++i) EXPECT_LE(t.axes[static_cast<std::size_t>(i)].mae, 0.05) << i;
-  ExpectHonestSigmas(r.aligned, "stationary, G");
+  ExpectEveryVectorHasASigma(r.aligned, "stationary, G");
   ExpectPlaybackFollowsTheTaughtPath(r.aligned);
+}
+
+// Each vector's reported covariance against its true error (path_store/uncertainty.h): the RMS
+// of error / sigma per component, pooled over the three experiments with four seeds each. A run
+// keeps the scene where it is in every frame, so one run is one draw of the flange pose's
+// rounding and of the centroids' pixel-phase bias at the TOB's place in the image (DrawSeed
+// moves both); 30 seeds each hold 0.8-1.25 (docs/validation.md), 12 runs are a rougher estimate.
+// With 12 seeds each, frames taken as independent (static_correlation 0) gave up to 1.48 in z
+// and 1.55 about W's z (stationary), half of each frame's error shared (0.5) down to 0.55.
+TEST(TeachLockstepTest, EachVectorsSigmaIsHonestOverSeededPlacesOfTheScene) {
+  std::array<double, 6> sum_sq{};
+  int count = 0;
+  for (const char* name : {"stationary", "arc", "trapezium"}) {
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      auto c = ExperimentConfig(name);
+      ASSERT_TRUE(c.has_value());
+      DrawSeed(seed, &*c);
+      c->play_back = false;
+      const auto r = RunLockstep(*c);
+      ASSERT_TRUE(r.has_value()) << r.error().message;
+      ASSERT_TRUE(r->completed) << name << " seed " << seed << ": " << r->stop_reason;
+      ASSERT_TRUE(r->taught_error_over_sigma.has_value()) << name << " seed " << seed;
+      const auto& z = *r->taught_error_over_sigma;
+      EXPECT_EQ(z.count, static_cast<int>(r->path.points.size())) << name << ": every vector has a covariance";
+      std::cout << name << " seed " << seed << ": " << path_store::FormatErrorOverSigma(z) << "\n";
+      for (std::size_t i = 0; i < 6; ++i) sum_sq[i] += z.count * z.rms[i] * z.rms[i];
+      count += z.count;
+    }
+  }
+  ASSERT_GT(count, 1000);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double pooled = std::sqrt(sum_sq[i] / count);
+    std::cout << "pooled component " << i << ": " << pooled << "\n";
+    EXPECT_GE(pooled, kErrorOverSigmaLo) << "component " << i << " too cautious";
+    EXPECT_LE(pooled, kErrorOverSigmaHi) << "component " << i << " overconfident";
+  }
 }
 
 TEST(TeachLockstepTest, WindowFilterHalvesTheErrorsAndBiasCorrectionRemovesTheDepthBias) {

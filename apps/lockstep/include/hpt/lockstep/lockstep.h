@@ -80,9 +80,10 @@ struct LockstepConfig {
   puma_alter::ControllerConfig robot;        ///< initial_joints_deg is computed (see initial_offset)
   path_store::PathRecorderConfig recorder;
   path_store::PlaybackConfig playback;
-  /// X_W_B: the robot base in W (translation only), mm. The default puts the paper's world
-  /// coordinates within the PUMA 761's reach with the camera above the TOB.
+  /// X_W_B: the robot base in W, mm, and its rotation vector, deg. The default puts the paper's
+  /// world coordinates within the PUMA 761's reach with the camera above the TOB.
   Eigen::Vector3d base_in_world_mm{0.0, 650.0, 650.0};
+  Eigen::Vector3d base_in_world_deg{0.0, 0.0, 0.0};
   /// The camera's timing (trigger, exposure with motion blur, transfer, stamp error).
   psvs_grabber::CameraTimingConfig camera_timing;
   /// STATUS arrival (the camera's trigger in CameraTrigger::kStatus) after the arm's sampling
@@ -119,6 +120,15 @@ struct LockstepConfig {
 /// kInvalidArgument for an unknown name.
 Expected<LockstepConfig> ExperimentConfig(std::string_view name, double duration_scale = 1.0,
                                           const std::string& csv_file = {});
+
+/// Another draw of everything random in `config`, from `seed` > 0: the image noise, the hand's
+/// jitter and the camera's stamp error (their seeds), and where the scene sits in the rig, which
+/// a fixed run keeps the same in every frame: the arm's base (within 0.5 mm and 0.05 deg per
+/// axis, so the flange poses round to the STATUS's 0.01 mm and 0.001 deg differently) and the
+/// desired point D in C (within 1 mm and 0.5 deg, so the servo holds the TOB at another place in
+/// the image, with another pixel-phase bias of its centroids). Without the last two, every seed
+/// of the stationary run would share one draw of the rounding and of the bias.
+void DrawSeed(std::uint64_t seed, LockstepConfig* config);
 
 /// The paper's published table of an experiment (Tables 1 and 2; Table 3's numbers are not in
 /// the text), or nullopt.

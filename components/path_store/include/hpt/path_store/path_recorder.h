@@ -120,6 +120,9 @@ struct TobSample {
   /// The flange's position in W when the image was captured (the lever of the arm's
   /// repeatability), mm.
   Eigen::Vector3d p_W_F_mm = Eigen::Vector3d::Zero();
+  /// G in the camera frame C (where the TOB is in the image), mm: frames that show the TOB at
+  /// the same place share part of their error (uncertainty.h, step 3).
+  Eigen::Vector3d p_C_G_mm = Eigen::Vector3d::Zero();
 };
 
 /// Records a path. Built only through Create(). Not thread-safe.

@@ -15,16 +15,19 @@
 ///     position noise, and correlates the two.
 ///  3. The window's combination (the recorder's mean of N frames): the covariance of the mean,
 ///     (1 / N^2) sum_ij rho_ij (C_i + C_j) / 2, with rho_ii = 1 and, between two frames,
-///     rho_ij = static_correlation * exp(-|p_i - p_j| / correlation_length_mm): a TOB that stays
-///     where it is shows the camera the same pixels, so part of the error (the centroid's
-///     pixel-phase bias, the rig's calibration) repeats from frame to frame and does not average
-///     out; as the hand moves the TOB across pixels it decorrelates.
+///     rho_ij = static_correlation * exp(-|c_i - c_j| / correlation_length_mm), c the TOB's
+///     position in the camera frame C (TobSample::p_C_G_mm): a TOB that stays at one place in
+///     the image shows the camera the same pixel phases, so part of the error (the centroids'
+///     pixel-phase bias) repeats from frame to frame and does not average out; as the TOB moves
+///     across pixels it decorrelates. The distance is in C, not W: the servo keeps the TOB near
+///     one place in the image while it moves in W (within a fraction of a millimetre of D, while
+///     a frame apart it has moved 0.7 mm in W at 25 mm/s).
 ///  4. What all frames of a vector share, added once: the tip calibration's position covariance
 ///     (tip_sigma_mm, isotropic in G, through R_W_G), the arm's repeatability at the flange
 ///     (flange_sigma_mm and flange_sigma_deg, isotropic in W, through the lever from the flange
 ///     to the recorded point) and the rounding of the flange pose in the robot states
-///     (flange_resolution_mm and _deg, the same way), and the time alignment's error (alignment_sigma_ms times the
-///     vector's speed and angular rate over its window).
+///     (flange_resolution_mm and _deg, the same way), and the time alignment's error
+///     (alignment_sigma_ms times the vector's speed and angular rate over its window).
 ///
 /// Units: mm, rad and mm/s, rad/s in the code; the path files write mm and deg (path.h).
 /// Errors: none; a zero matrix means "unknown" (a frame without a covariance makes its vector's
@@ -43,10 +46,14 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
 /// Settings of the per-vector uncertainty (PathRecorderConfig::uncertainty).
 struct UncertaintyConfig {
-  /// The share of one frame's error that repeats in another frame at the same place, [0, 1].
-  double static_correlation = 0.0;
-  /// How far the TOB moves before that shared part has decorrelated by 1/e, mm, > 0.
-  double correlation_length_mm = 0.5;
+  /// The share of one frame's error that repeats in another frame with the TOB at the same
+  /// place in the image, [0, 1]. The default is the twin's (docs/validation.md, "The uncertainty
+  /// of each taught vector": 30 seeds, each with the TOB at another place in the image); a rig
+  /// measures its own from a still TOB held at several places.
+  double static_correlation = 0.12;
+  /// How far the TOB moves in C (at its depth) before that shared part has decorrelated by 1/e,
+  /// mm, > 0 (the twin's: a tenth of a millimetre, a sixth of a pixel at 600 mm).
+  double correlation_length_mm = 0.1;
   /// The driver tip calibration's 1-sigma, per axis of G, mm, >= 0 (0: the twin's exact tip).
   double tip_sigma_mm = 0.0;
   /// The arm's repeatability at the flange, 1-sigma per axis of W, mm and deg, >= 0 (0: the
@@ -82,9 +89,9 @@ struct UncertaintyConfig {
 /// covariance (the tip P: p_W_mm = p_W_P; also the flange's lever of step 4, reversed).
 Matrix6d MoveCovarianceTo(const Matrix6d& cov_at_origin, const Eigen::Vector3d& origin_W_mm, const Eigen::Vector3d& p_W_mm);
 
-/// Step 3: the covariance of the mean of frames with covariances `covs` at positions `p_W_mm`
-/// (the same size, >= 1).
-Matrix6d WindowMeanCovariance(std::span<const Matrix6d> covs, std::span<const Eigen::Vector3d> p_W_mm,
+/// Step 3: the covariance of the mean of frames with covariances `covs` and the TOB at `p_C_mm`
+/// in the camera frame (the same size, >= 1).
+Matrix6d WindowMeanCovariance(std::span<const Matrix6d> covs, std::span<const Eigen::Vector3d> p_C_mm,
                               const UncertaintyConfig& config);
 
 /// Step 4: what the frames of one vector share: at the recorded point `p_W_mm` (G or, with
