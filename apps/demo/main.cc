@@ -69,6 +69,7 @@
 #include "hpt/path_store/path.h"
 #include "hpt/puma_alter/adapter_link.h"
 #include "monitor.h"
+#include "path_job.h"
 #include "report.h"
 #include "session_config.h"
 
@@ -548,7 +549,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "demo: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
     return 2;
   }
-  for (const char* f : {"taught_path.txt", "taught_path.csv", "played_path.csv", "summary.txt", "metrics.txt"}) {
+  for (const char* f : {"taught_path.txt", "taught_path.csv", "played_path.csv", "summary.txt", "metrics.txt", "weld_job.json"}) {
     std::filesystem::remove(out / f, ec);
   }
 
@@ -852,6 +853,24 @@ int main(int argc, char** argv) {
   const std::string headline = launch_code == 0 ? "demo: the session finished" + layout
                                                 : "demo: the session stopped early" + layout + " (launcher exit " +
                                                       std::to_string(launch_code) + "); see the client's last lines above";
+  // The seam's geometry and the weld job of the taught path, next to it (path_job.h; the same
+  // as `hpt_path_tool job taught_path.csv weld_job.json --calibration <session file>`).
+  hpt::apps::PathJobRequest job_request;
+  job_request.path_file = (out / "taught_path.csv").string();
+  job_request.of = taught->of == hpt::path_store::PathOf::kG ? "G" : "P";
+  job_request.calibration = {std::filesystem::absolute(session_path).string()};
+  std::vector<std::string> job_lines;
+  if (auto job = hpt::apps::MakePathJob(*taught, job_request, &job_lines)) {
+    const auto job_file = out / "weld_job.json";
+    if (auto w = hpt::seam::WriteWeldJob(job_file, *job); w) {
+      for (const auto& l : job_lines) std::printf("demo: weld job: %s\n", l.c_str());
+      std::printf("demo: weld job written to %s\n", job_file.c_str());
+    } else {
+      std::printf("demo: no weld job: %s\n", w.error().ToString().c_str());
+    }
+  } else {
+    std::printf("demo: no weld job: %s\n", job.error().message.c_str());
+  }
   auto summary = hpt::demo::WriteReport(out, report, headline);
   if (!summary) {
     std::fprintf(stderr, "demo: %s\n", summary.error().ToString().c_str());

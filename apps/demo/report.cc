@@ -4,6 +4,7 @@
 #include <limits>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <optional>
 #include <set>
@@ -671,7 +672,8 @@ Expected<std::string> WriteReport(const std::filesystem::path& out, const DemoRe
   }
   s << "files in " << out.string()
     << ": taught_path.txt taught_path.csv errors.txt latency.txt plot_y_vs_x.png plot_z_vs_y.png plot_angles.png plot_errors.png "
-    << (r.played_path.empty() ? "" : "played_path.csv ") << "metrics.txt summary.txt\n";
+    << (r.played_path.empty() ? "" : "played_path.csv ")
+    << (std::filesystem::exists(out / "weld_job.json") ? "weld_job.json " : "") << "metrics.txt summary.txt\n";
   HPT_TRY(WriteFileAtomically(out / "summary.txt", s.str()));
   return s.str();
 }

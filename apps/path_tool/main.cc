@@ -37,6 +37,7 @@
 #include "hpt/seam/smooth.h"
 #include "hpt/seam/weld_job.h"
 #include "hpt/seam/weld_job_file.h"
+#include "path_job.h"
 #include "plot.h"
 
 namespace {
@@ -468,59 +469,21 @@ int main(int argc, char** argv) {
     }
     auto p = Load(in);
     if (!p) return Fail(p.error());
-    hpt::seam::WeldJobFile file;
-    auto sha = hpt::seam::Sha256OfFile(in);
-    if (!sha) return Fail(sha.error());
-    file.source = {in, *sha};
-    file.of = job_of;  // a path file does not say which frame it holds
-    for (const auto& c : calibration) {
-      auto h = hpt::seam::Sha256OfFile(c);
-      if (!h) return Fail(h.error());
-      file.calibration.push_back({c, *h});
-    }
-    file.tolerance_mm = seam_cfg.tolerance_mm;
-    file.config = job_cfg;
-    const int segments = std::max(1, hpt::path_store::SegmentCount(*p));
-    if (job_segment > segments) {
-      std::fprintf(stderr, "path_tool: job: --segment %d: %s has segments 1-%d\n", job_segment, in.c_str(), segments);
+    hpt::apps::PathJobRequest request;
+    request.path_file = in;
+    request.of = job_of;
+    request.calibration = calibration;
+    request.seam = seam_cfg;
+    request.job = job_cfg;
+    request.segment = job_segment;
+    std::vector<std::string> lines;
+    auto made = hpt::apps::MakePathJob(*p, request, &lines);
+    for (const auto& l : lines) std::printf("path_tool: %s\n", l.c_str());
+    if (!made) {
+      std::fprintf(stderr, "path_tool: job: %s\n", made.error().message.c_str());
       return 2;
     }
-    for (int seg = 0; seg < segments; ++seg) {
-      if (job_segment > 0 && seg + 1 != job_segment) continue;
-      std::vector<hpt::seam::TaughtPose> poses;
-      for (const auto& q : p->points) {
-        if (q.segment != seg) continue;
-        const hpt::Pose X = hpt::ToPose(q.w);
-        poses.push_back({X.translation(), X.rotation(), q.time_s});
-      }
-      const std::string name = in + " segment " + std::to_string(seg + 1);
-      if (poses.size() < 2) {
-        std::printf("path_tool: %s: %zu point, no job\n", name.c_str(), poses.size());
-        continue;
-      }
-      const auto xyz = Positions(*p, seg);
-      auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
-      if (!seam) return Fail(hpt::MakeError(seam.error().code, name + ": " + seam.error().message));
-      auto j = hpt::seam::BuildWeldJob(poses, *seam, job_cfg, seam_cfg.tolerance_mm);
-      if (!j) return Fail(hpt::MakeError(j.error().code, name + ": " + j.error().message));
-      // The path's breaks after this segment.
-      const int job_index = static_cast<int>(file.segments.size());
-      for (const auto& b : p->breaks) {
-        if (b.before_index > 0 && p->points[static_cast<std::size_t>(b.before_index - 1)].segment == seg) {
-          file.breaks.push_back({job_index, std::string(hpt::path_store::BreakReasonName(b.reason)), b.start_time_s, b.end_time_s});
-        }
-      }
-      double top = 0.0;
-      for (const auto& w : j->points) top = std::max(top, w.speed_mm_s);
-      std::printf("path_tool: %s: %zu taught points -> %zu job points on %zu primitive%s, %.3f mm in %.2f s (top speed %.2f mm/s)\n",
-                  name.c_str(), poses.size(), j->points.size(), j->seam.primitives.size(),
-                  j->seam.primitives.size() == 1 ? "" : "s", j->length_mm, j->duration_s, top);
-      file.segments.push_back({seg, std::move(*j)});
-    }
-    if (file.segments.empty()) {
-      std::fprintf(stderr, "path_tool: job: %s: no segment of at least 2 points\n", in.c_str());
-      return 2;
-    }
+    const hpt::seam::WeldJobFile& file = *made;
     // What was written is what a reader gets: parse the text before writing it.
     const std::string text = hpt::seam::FormatWeldJob(file);
     if (auto back = hpt::seam::ParseWeldJob(text, job_out); !back) return Fail(back.error());

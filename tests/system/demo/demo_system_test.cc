@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -46,8 +47,26 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"taught_path.txt", "taught_path.csv", "errors.txt", "latency.txt", "plot_y_vs_x.png",
                         "plot_z_vs_y.png", "plot_angles.png", "plot_errors.png", "played_path.csv", "summary.txt",
-                        "metrics.txt"}) {
+                        "metrics.txt", "weld_job.json"}) {
     EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / f)) << f;
+  }
+  // The weld job next to the taught path: valid to the path tool (its checksums match the
+  // taught path and the session file), and to an independent validator of its JSON Schema
+  // (Ajv, npm; exit 77 when the test tools are not installed).
+  const std::string job = out + "/weld_job.json";
+  const auto check = RunProcess({AppPath("path_tool"), "check", job}, std::chrono::seconds(30));
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("is a valid weld job"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("teach_demo_session.yaml: SHA-256 matches"), std::string::npos) << check.output;
+  const std::string js = testing::SourceDir().string() + "/tests/system/weld_job_js";
+  const auto ajv = RunProcess({"/usr/bin/env", "node", js + "/check_weld_job.mjs",
+                               testing::SourceDir().string() + "/schema/weld_job.schema.json", job},
+                              std::chrono::seconds(60));
+  if (ajv.exit_code == 77) {
+    std::cout << "Ajv not installed: " << ajv.output;
+  } else {
+    EXPECT_EQ(ajv.exit_code, 0) << ajv.output;
+    EXPECT_NE(ajv.output.find("passed, 0 failed"), std::string::npos) << ajv.output;
   }
   const auto m = ReadMetrics(std::filesystem::path(out) / "metrics.txt");
   // 60 mm at 25 mm/s with stops, plus the holds: about 5 s of teaching, 10 cycles per vector.

@@ -2,8 +2,8 @@
 //   node check_weld_job.mjs <weld_job.schema.json> <job.json>...
 // Each job must be valid against the schema. To show that the validator rejects what the schema
 // forbids, a copy of the first job with one fault at a time (a missing member, a bad checksum,
-// an unknown member, a wrong type, an unknown break reason, an arc without its radius) must each
-// be refused.
+// an unknown member, a wrong type, an unknown break reason, an arc without its radius, when the
+// job has an arc) must each be refused.
 // Exit 0 pass, 1 fail, 77 skip (the npm packages are not installed).
 import fs from "node:fs";
 
@@ -51,14 +51,17 @@ const faults = {
   "a format of another name": (j) => (j.format = "weld_job"),
   "an arc without its radius": (j) => {
     const arc = j.segments.flatMap((s) => s.primitives).find((p) => p.kind === "arc");
-    if (!arc) throw new Error("the job holds no arc to take the radius from");
+    if (!arc) return false;  // a job of lines only (the demo's short segment)
     delete arc.radius_mm;
   },
   "a line with an arc's centre": (j) => (j.segments[0].primitives[0].centre_mm = [0, 0, 0]),
 };
 for (const [what, fault] of Object.entries(faults)) {
   const j = structuredClone(firstJob);
-  fault(j);
+  if (fault(j) === false) {
+    console.log(`not tried: ${what}: the first job has nothing to break so`);
+    continue;
+  }
   if (validate(j)) {
     console.error(`NOT REFUSED: ${what}`);
     failed++;
