@@ -7,7 +7,14 @@
 // the line) and an operator path beyond the robot's reach (the session stops safely and says so).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <regex>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,7 +24,14 @@
 #include <vector>
 
 #include "hpt/core/config.h"
+#include "hpt/core/pose.h"
+#include "hpt/core/state_vector.h"
+#include "hpt/framework/endpoint_opener.h"
+#include "hpt/framework/participant.h"
+#include "hpt/framework/topics.h"
+#include "hpt/msg/robot.h"
 #include "hpt/path_store/path.h"
+#include "hpt/seam/weld_job_file.h"
 #include "hpt/testing/env.h"
 #include "hpt/testing/process.h"
 
@@ -101,6 +115,111 @@ TEST(DemoSystemTest, AShortLiveSessionTeachesTheSegmentAndPlaysItBackOnTheRobot)
   ASSERT_TRUE(txt && csv);
   ASSERT_EQ(txt->points.size(), csv->points.size());
   std::cout << ReadTextFile(std::filesystem::path(out) / "summary.txt").value_or("") << std::endl;
+}
+
+// The tool pose of a session file's playback (path_store.playback.tool_xyz_mm / tool_ypr_deg):
+// "x y z" of the line that names `key`.
+std::vector<std::string> ToolValues(const std::string& session_text, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(session_text, m, std::regex(key + ":\\s*\\[([^\\]]*)\\]"))) return {};
+  std::vector<std::string> v;
+  std::stringstream ss(m[1].str());
+  for (std::string item; std::getline(ss, item, ',');) v.push_back(std::to_string(std::stod(item)));
+  return v;
+}
+
+// The demo's weld job welded on the robot: the emulator on a pty and the ALTER adapter as the
+// demo ran them (its adapter and participant files), `hpt_path_tool play weld_job.json` sending
+// the set points over DDS, and the test's reader of the robot states. Each job point against
+// the torch's path (the polyline through the robot states' X_W_F * X_F_T, the nearest point on
+// it): the job is welded within 0.05 mm RMS.
+TEST(DemoSystemTest, TheDemosWeldJobIsWeldedOnTheRobotWithin0p05MmRms) {
+  const std::filesystem::path out = testing::MakeTempDir();
+  const int domain = testing::UniqueDomainId();
+  const auto demo = RunProcess({AppPath("demo"), "--out", out.string(), "--length-mm", "60", "--no-playback",
+                                "--domain", std::to_string(domain), "--timeout-s", "150"},
+                               std::chrono::seconds(200));
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  const auto job = seam::ReadWeldJob(out / "weld_job.json");
+  ASSERT_TRUE(job.has_value()) << job.error().ToString();
+  const std::string session = ReadTextFile(out / "session.yaml").value_or("");
+  const auto tool_xyz = ToolValues(session, "tool_xyz_mm"), tool_ypr = ToolValues(session, "tool_ypr_deg");
+  ASSERT_EQ(tool_xyz.size(), 3u) << session;
+  ASSERT_EQ(tool_ypr.size(), 3u) << session;
+  const Pose X_F_T = ToPose(StateVector{std::stod(tool_xyz[0]), std::stod(tool_xyz[1]), std::stod(tool_xyz[2]),
+                                        std::stod(tool_ypr[0]), std::stod(tool_ypr[1]), std::stod(tool_ypr[2])});
+
+  // The robot states, from the test's own participant on the demo's domain.
+  framework::ParticipantConfig pc;
+  pc.domain_id = domain;
+  pc.name = "job_playback_test";
+  auto participant = framework::Participant::Create(pc);
+  ASSERT_TRUE(participant.has_value()) << participant.error().ToString();
+  std::mutex mutex;
+  std::vector<Pose> tool_path;
+  std::atomic<bool> playing{false};
+  std::atomic<int> states{0};
+  framework::EndpointOpener open(**participant);
+  std::unique_ptr<framework::Subscriber<msg::RobotState>> sub;
+  const Status opened = open.Reader<msg::RobotState>(framework::topics::kRobotState, &sub,
+                                           [&](const msg::RobotState& s, const framework::SampleMeta&) {
+                                             ++states;
+                                             if (!playing) return;
+                                             const auto& f = s.w_f();
+                                             const Pose X_W_F = ToPose(StateVector{f.x_mm(), f.y_mm(), f.z_mm(), f.yaw_deg(),
+                                                                                   f.pitch_deg(), f.roll_deg()});
+                                             std::lock_guard<std::mutex> lock(mutex);
+                                             tool_path.push_back(X_W_F * X_F_T);
+                                           });
+  ASSERT_TRUE(opened) << opened.error().ToString();
+  const std::string pty = (out / "job.pty").string();
+  auto robot = testing::Process::Start({AppPath("puma_sim"), "--link", pty});
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!std::filesystem::exists(pty) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(std::filesystem::exists(pty)) << "the emulator made no pty";
+  auto adapter = testing::Process::Start({AppPath("alter_adapter"), "--device", pty, "--config",
+                                          (out / "adapter.yaml").string(), "--participant",
+                                          (out / "participant.yaml").string()});
+  while (states < 10 && std::chrono::steady_clock::now() < deadline + std::chrono::seconds(10)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GE(states.load(), 10) << "no robot states from the adapter";
+  playing = true;
+  const auto play = RunProcess({AppPath("path_tool"), "play", (out / "weld_job.json").string(), "--participant",
+                                (out / "participant.yaml").string(), "--tool-xyz-mm", tool_xyz[0], tool_xyz[1],
+                                tool_xyz[2], "--tool-ypr-deg", tool_ypr[0], tool_ypr[1], tool_ypr[2]},
+                               std::chrono::seconds(120));
+  playing = false;
+  ASSERT_EQ(play.exit_code, 0) << play.output;
+  EXPECT_NE(play.output.find("welds at the job's speeds"), std::string::npos) << play.output;
+
+  std::vector<Pose> path;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    path = tool_path;
+  }
+  ASSERT_GE(path.size(), 100u);
+  double sum2 = 0.0, worst = 0.0;
+  int n = 0;
+  for (const auto& segment : job->segments) {
+    for (const auto& q : segment.job.points) {
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+        const Eigen::Vector3d a = path[i].translation(), b = path[i + 1].translation();
+        const double len2 = (b - a).squaredNorm();
+        const double u = len2 > 0 ? std::clamp((q.position_mm - a).dot(b - a) / len2, 0.0, 1.0) : 0.0;
+        best = std::min(best, (a + u * (b - a) - q.position_mm).norm());
+      }
+      sum2 += best * best, worst = std::max(worst, best), ++n;
+    }
+  }
+  ASSERT_GT(n, 10);
+  const double rms = std::sqrt(sum2 / n);
+  std::cout << "weld job of " << n << " points welded on the robot: deviation RMS " << rms << " mm, max " << worst
+            << " mm (" << path.size() << " robot states)\n";
+  EXPECT_LE(rms, 0.05);
 }
 
 TEST(DemoSystemTest, ASessionRecordingGComparesTheTaughtGWithTheTrueG) {
