@@ -9,6 +9,11 @@
 // stream at 640x480 as a WebSocket client receives it (a second probe subscribed to the raw
 // images: frames per second and capture -> arrival latency, both stamps on this host's
 // CLOCK_MONOTONIC, which Node's hrtime reads) and the rate the pages draw.
+// With HPT_CONSOLE_ROUNDS=R the phases are interleaved instead: R rounds of three blocks of
+// `phase seconds` each with 0, 1 and 3 pages shown (in the order 0 1 3, then 3 1 0, ...; pages
+// not shown wait on about:blank, 1 s to settle after each switch), so that the machine's drift
+// falls on every setting alike; each setting's p99 is pooled over its blocks, and its ratio to
+// no page comes with a 90 % interval from resampling the blocks (2000 draws, seeded).
 // Usage: node console_cost.mjs <hpt_demo> <hpt_console> <out dir> [phase seconds, default 9]
 // Writes <out>/console_cost.txt (the table) and <out>/metrics.txt (key value lines).
 // Exit 0 done, 1 failed, 77 the npm test tools or chromium missing.
@@ -16,7 +21,7 @@ import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
 import { spawn } from "node:child_process";
-import { importOrSkip, freePort, waitFor, Client, SKIP } from "../../system/console/harness.mjs";
+import { importOrSkip, freePort, waitFor, leaseDomain, Client, SKIP } from "../../system/console/harness.mjs";
 
 const { WebSocket } = await importOrSkip("ws");
 const { chromium } = await importOrSkip("playwright-core");
@@ -28,14 +33,18 @@ if (!fs.existsSync("/usr/bin/chromium")) {
 }
 const [demoBin, consoleBin, out, phaseArg] = process.argv.slice(2);
 const phaseS = Number(phaseArg || 9);
-// The four phases and the pages' start must fit the client's longest teaching phase
-// (teach_timeout_s, 240 s in the demo's session file), which ends the session.
-if (!(phaseS > 0 && 4 * phaseS + 40 <= 230)) {
-  console.error(`console_cost.mjs: phase ${phaseArg} s: expected (0, 47.5] (the demo's teaching ends after 240 s)`);
+const rounds = Number(process.env.HPT_CONSOLE_ROUNDS || 0);
+// The phases (or the rounds, each switch taking about 3 s with its page loads) and the pages'
+// start must fit the client's longest teaching phase (teach_timeout_s, 240 s in the demo's
+// session file), which ends the session.
+const runS = rounds > 0 ? rounds * 3 * (phaseS + 3) : 4 * phaseS;
+if (!(phaseS > 0 && Number.isInteger(rounds) && rounds >= 0 && runS + 40 <= 230)) {
+  console.error(`console_cost.mjs: phase ${phaseArg} s, ${rounds} rounds: the run (${runS} s) must end within the ` +
+                "demo's 240 s of teaching");
   process.exit(2);
 }
 fs.mkdirSync(out, { recursive: true });
-const domain = 100 + (process.pid % 50);
+const domain = await leaseDomain();
 const port = await freePort();
 const env = { ...process.env, SKIP_DEFAULT_XML_FILE: "1" };
 const start = (bin, args) => {
@@ -49,9 +58,9 @@ const start = (bin, args) => {
 const consoleProc = start(consoleBin, ["--domain", String(domain), "--port", String(port)]);
 await waitFor(() => /\?token=/.test(consoleProc.out), "hpt_console's start line");
 const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
-// A slow operator over 900 mm (10 mm/s, slower for long phases): the teaching outlasts the start
-// of the pages and the four phases, with 40 s to spare.
-const speed = Math.min(10, 900 / (4 * phaseS + 40));
+// A slow operator over 900 mm (10 mm/s, slower for long runs): the teaching outlasts the start
+// of the pages and the run, with 40 s to spare.
+const speed = Math.min(10, 900 / (runS + 40));
 const demo = start(demoBin, ["--domain", String(domain), "--out", path.join(out, "demo"), "--length-mm", "900",
                              "--speed-mm-s", speed.toFixed(2), "--no-playback",
                              "--timeout-s", String(Math.ceil(900 / speed + 200))]);
@@ -65,11 +74,16 @@ const corr = reports.channel("hpt/robot/correction");
 const corrReader = new omgidlSer.MessageReader(corr.schemaName, omgidlParser.parseIDL(corr.schema));
 let phase = null;
 const samples = { corr: [], img: [], imgCount: 0 };
+// Each command once: a cycle without a new screw repeats the last one with its old stamp (a
+// cycle later), which is not a latency (the demo's report counts each capture once, too).
+let lastCmd = 0;
 reports.ws.on("message", (m, isBinary) => {
-  if (!isBinary || m[0] !== 0x01 || phase === null) return;
+  if (!isBinary || m[0] !== 0x01) return;
   const r = corrReader.readMessage(m.subarray(13));
   const stamp = Number(r.header.stamp_ns), cmd = Number(r.command_stamp_ns);
-  if (cmd > 0 && stamp >= cmd) samples.corr.push((stamp - cmd) / 1e6);
+  const fresh = cmd !== lastCmd;
+  lastCmd = cmd;
+  if (phase !== null && fresh && cmd > 0 && stamp >= cmd) samples.corr.push((stamp - cmd) / 1e6);
 });
 reports.subscribe(corr.id);
 await waitFor(() => (reports.count("hpt/robot/correction") > 20), "the loop's first corrections", 120000);
@@ -91,9 +105,44 @@ const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", hea
 const pages = [];
 let imageProbe = null;
 const rows = [];
+const blocks = [];  // interleaved: {n, corr, cpu}
+const sleep = (s) => new Promise((r) => setTimeout(r, s * 1000));
 try {
+  if (rounds > 0) {
+    for (let i = 0; i < 3; ++i) {
+      const page = await browser.newPage({ viewport: { width: 1280, height: 860 } });
+      page.shown = false;
+      pages.push(page);
+    }
+    const show = async (n) => {
+      for (let i = 0; i < pages.length; ++i) {
+        if (i < n && !pages[i].shown) {
+          await pages[i].goto(`http://127.0.0.1:${port}/?token=${token}`);
+          await pages[i].waitForFunction(() => Number(document.getElementById("blob-count").textContent) > 0, null,
+                                         { timeout: 30000 });
+        } else if (i >= n && pages[i].shown) {
+          await pages[i].goto("about:blank");
+        }
+        pages[i].shown = i < n;
+      }
+    };
+    for (let r = 0; r < rounds; ++r) {
+      for (const n of r % 2 === 0 ? [0, 1, 3] : [3, 1, 0]) {
+        await show(n);
+        await sleep(1);
+        samples.corr = [];
+        const t0 = now(), c0 = cpuTicks();
+        phase = n;
+        await sleep(phaseS);
+        phase = null;
+        const dt = Number(now() - t0) / 1e9;
+        blocks.push({ n, corr: samples.corr, cpu: (cpuTicks() - c0) / ticksPerS / dt * 100 });
+        if (demo.exitCode !== null) throw new Error(`hpt_demo ended in round ${r + 1}: ${demo.out.slice(-2000)}`);
+      }
+    }
+  }
   // "client": no page, the image probe alone.
-  for (const label of ["0", "client", "1", "3"]) {
+  for (const label of rounds > 0 ? [] : ["0", "client", "1", "3"]) {
     const n = label === "client" ? 0 : Number(label);
     while (pages.length < n) {
       const page = await browser.newPage({ viewport: { width: 1280, height: 860 } });
@@ -141,6 +190,40 @@ try {
   fs.writeFileSync(path.join(out, "console_output.txt"), consoleProc.out);
 }
 const f = (x, d = 2) => (Number.isFinite(x) ? x.toFixed(d) : "-");
+if (rounds > 0) {
+  // Each setting's pooled p99 and its ratio to no page; the interval resamples each setting's
+  // blocks with replacement (a small LCG, seeded: the same draws in every run).
+  let seed = 12345;
+  const rand = () => ((seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648);
+  const of = (n) => blocks.filter((b) => b.n === n);
+  const pooled = (bs) => pct(bs.flatMap((b) => b.corr), 0.99);
+  const resample = (bs) => Array.from(bs, () => bs[Math.floor(rand() * bs.length)]);
+  const lines = ["| browsers | blocks | corrections | capture -> CORRECTION p50 / p99 ms (pooled) | p99 / p99 with no page (90 % interval) | console CPU % of a core |",
+                 "|---|---|---|---|---|---|"];
+  const metrics = [];
+  const base = of(0);
+  for (const n of [0, 1, 3]) {
+    const bs = of(n), all = bs.flatMap((b) => b.corr);
+    const ratio = pooled(bs) / pooled(base);
+    const draws = [];
+    for (let k = 0; k < 2000; ++k) draws.push(pooled(resample(bs)) / pooled(resample(base)));
+    const lo = pct(draws, 0.05), hi = pct(draws, 0.95);
+    const cpu = bs.reduce((a, b) => a + b.cpu, 0) / bs.length;
+    lines.push(`| ${n} | ${bs.length} | ${all.length} | ${f(pct(all, 0.5))} / ${f(pooled(bs))} | ` +
+               `${n === 0 ? "1" : `${f(ratio, 3)} (${f(lo, 3)}-${f(hi, 3)})`} | ${f(cpu, 1)} |`);
+    metrics.push(`browsers_${n}_corr_p99_ms ${pooled(bs)}`, `browsers_${n}_p99_ratio ${ratio}`,
+                 `browsers_${n}_p99_ratio_lo ${lo}`, `browsers_${n}_p99_ratio_hi ${hi}`, `browsers_${n}_console_cpu_pct ${cpu}`);
+  }
+  const demoLoop = (/loop: [^\n]*/.exec(demo.out) || ["loop: (no summary)"])[0];
+  const linkLost = (demo.out.match(/link lost:/g) || []).length;
+  const table = `${lines.join("\n")}\n(${os.cpus().length} cores, load ${os.loadavg()[0].toFixed(1)} at the end, ${rounds} rounds ` +
+                `of 0 / 1 / 3 pages, ${phaseS} s blocks, one demo run; ${linkLost} link-lost reports in the whole run)\n` +
+                `hpt_demo, whole run: ${demoLoop}\n`;
+  fs.writeFileSync(path.join(out, "console_cost.txt"), table);
+  fs.writeFileSync(path.join(out, "metrics.txt"), `${metrics.join("\n")}\n`);
+  console.log(table);
+  process.exit(0);
+}
 const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50 / p99 ms | console CPU % of a core | images at a client fps | capture -> client p50 / p99 ms | pages draw fps (slowest) |",
                "|---|---|---|---|---|---|---|---|"];
 const metrics = [];

@@ -4,6 +4,7 @@
 // (docs/benchmarks.md).
 //   build/<dir>/bench/console_cost_bench                    (9 s per phase)
 //   HPT_CONSOLE_PHASE_S=20 build/<dir>/bench/console_cost_bench
+//   HPT_CONSOLE_ROUNDS=6 HPT_CONSOLE_PHASE_S=5 build/<dir>/bench/console_cost_bench   (interleaved)
 // Needs node, the npm test tools (tools/setup.sh --with-test-tools) and /usr/bin/chromium.
 #include <benchmark/benchmark.h>
 
@@ -26,8 +27,10 @@ void BM_ConsoleCostToTheChain(benchmark::State& state) {
   std::filesystem::create_directories(out);
   std::map<std::string, double> m;
   const std::string phase_s = phase ? phase : "9";
-  // The four phases, the demo's start and stop, and the pages' start (console_cost.mjs).
-  const auto budget = std::chrono::seconds(300 + 6 * static_cast<long>(std::stod(phase_s)));
+  const char* rounds_env = std::getenv("HPT_CONSOLE_ROUNDS");
+  const long rounds = rounds_env ? std::atol(rounds_env) : 0;
+  // The phases (or rounds), the demo's start and stop, and the pages' start (console_cost.mjs).
+  const auto budget = std::chrono::seconds(300 + (rounds > 0 ? 12 * rounds : 6) * static_cast<long>(std::stod(phase_s)));
   for (auto _ : state) {
     const auto r = hpt::testing::RunProcess({"/usr/bin/node", script.string(), hpt::testing::AppPath("demo"),
                                              hpt::testing::AppPath("console"), out.string(), phase_s},
@@ -39,6 +42,16 @@ void BM_ConsoleCostToTheChain(benchmark::State& state) {
       return;
     }
     m = hpt::testing::ReadMetrics(out / "metrics.txt");
+  }
+  if (rounds > 0) {
+    for (const char* n : {"0", "1", "3"}) {
+      const std::string k = std::string("browsers_") + n;
+      for (const char* v : {"_corr_p99_ms", "_p99_ratio", "_p99_ratio_lo", "_p99_ratio_hi", "_console_cpu_pct"}) {
+        state.counters[k + v] = m[k + v];
+      }
+    }
+    std::cout << "\n" << hpt::ReadTextFile(out / "console_cost.txt").value_or("(no table)") << std::flush;
+    return;
   }
   for (const char* n : {"0", "client", "1", "3"}) {
     const std::string k = std::string("browsers_") + n;
