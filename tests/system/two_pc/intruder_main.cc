@@ -3,12 +3,14 @@
 // unstamped, so that no stamp check refuses them) and optionally path set points on the real
 // topics hpt/robot/screw and hpt/robot/set_point, at the adapter of the server PC.
 //
-//   intruder PARTICIPANT_FILE WAIT_S BURST_S V_MM_S [--set-points]
+//   intruder PARTICIPANT_FILE WAIT_S BURST_S V_MM_S [--set-points] [--until-matched]
 //
 // It waits up to WAIT_S s for a remote participant (discovery announcements are in clear, so
 // even a refused participant sees the secured ones), then publishes for BURST_S s at 100 Hz a
 // screw of V_MM_S mm/s along x (and with --set-points a set point 50 mm along x from the origin
-// pose of W). Prints "intruder: published N screws and M set points, K matched readers of the
+// pose of W). With --until-matched (the control, whose writer is to match) the burst starts once
+// a reader of the screws has matched, within WAIT_S s more: a secured match on a loaded machine
+// can take longer than the burst. Prints "intruder: published N screws and M set points, K matched readers of the
 // screws". Exit codes: 0 published, 1 no remote participant within WAIT_S, 2 bad command line
 // or participant file, 3 its own permissions refuse a writer (printed), 4 DDS set-up failed.
 #include <chrono>
@@ -35,9 +37,18 @@ double Number(const char* text) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool set_points = argc == 6 && std::strcmp(argv[5], "--set-points") == 0;
-  if (argc != 5 && !set_points) {
-    std::fprintf(stderr, "usage: intruder PARTICIPANT_FILE WAIT_S BURST_S V_MM_S [--set-points]\n");
+  bool set_points = false, until_matched = false, bad = argc < 5;
+  for (int i = 5; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--set-points") == 0) {
+      set_points = true;
+    } else if (std::strcmp(argv[i], "--until-matched") == 0) {
+      until_matched = true;
+    } else {
+      bad = true;
+    }
+  }
+  if (bad) {
+    std::fprintf(stderr, "usage: intruder PARTICIPANT_FILE WAIT_S BURST_S V_MM_S [--set-points] [--until-matched]\n");
     return 2;
   }
   const double wait_s = Number(argv[2]), burst_s = Number(argv[3]), v_mm_s = Number(argv[4]);
@@ -76,8 +87,14 @@ int main(int argc, char** argv) {
     std::printf("intruder: no remote participant within %.1f s\n", wait_s);
     return 1;
   }
-  // A writer that can match does so within a second or two of discovery; the burst is long
-  // enough for the adapter to take it (or refuse it) whatever the matching time.
+  // A writer that can match does so within a second or two of discovery on a quiet machine; the
+  // burst is long enough for the adapter to take it (or refuse it) whatever the matching time.
+  if (until_matched) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+    while ((*screws)->matched() == 0 && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
   long screws_sent = 0, set_points_sent = 0;
   const auto start = std::chrono::steady_clock::now();
   auto next = start;

@@ -625,9 +625,11 @@ TEST(TwoPcSecurityTest, IntrudersOnTheLanCannotMoveTheArmAndAreLogged) {
         << "the emulator never entered ALTER\n" << ReadFile(robot.log) << ReadFile(adapter.log);
 
     // A burst of screws (20 mm/s for 3 s) and set points from `file` in `ns`; its output.
-    auto burst = [&](const std::string& ns, const std::string& file, bool set_points, int expected_exit) {
+    auto burst = [&](const std::string& ns, const std::string& file, bool set_points, int expected_exit,
+                     bool until_matched = false) {
       std::vector<std::string> argv{ip, "netns", "exec", ns, HPT_INTRUDER_PATH, file, "20", "3", "20"};
       if (set_points) argv.push_back("--set-points");
+      if (until_matched) argv.push_back("--until-matched");
       const auto r = RunProcess(argv, seconds(60));
       EXPECT_EQ(r.exit_code, expected_exit) << file << "\n" << r.output;
       return r.output;
@@ -669,7 +671,7 @@ TEST(TwoPcSecurityTest, IntrudersOnTheLanCannotMoveTheArmAndAreLogged) {
     // Control: the project's client on the client PC, the same burst of screws: the arm moves.
     {
       const std::string before = NextPose(robot.log);
-      const std::string out = burst(pcs.client(), client_file, false, 0);
+      const std::string out = burst(pcs.client(), client_file, false, 0, /*until_matched=*/true);
       EXPECT_NE(out.find("1 matched readers"), std::string::npos) << out;
       const std::string after = NextPose(robot.log);
       EXPECT_NE(after, before) << "the client's screws did not move the arm\n" << ReadFile(adapter.log);
