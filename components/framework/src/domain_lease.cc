@@ -44,8 +44,6 @@ Expected<int> LeaseDomain(const DomainRange& range, const std::string& dir) {
                                                            DomainLeasePath(range.first, dir) + " and on)"));
 }
 
-
-
 int LeaseDomainOrPreferred(const DomainRange& range, const char* who) {
   const auto leased = LeaseDomain(range);
   if (leased) return *leased;

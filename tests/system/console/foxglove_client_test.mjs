@@ -11,7 +11,7 @@
 // Exit 0 pass, 1 fail, 77 skip (npm packages not installed).
 import fs from "node:fs";
 import path from "node:path";
-import { importOrSkip, check, waitFor, startSession, stopSession } from "./harness.mjs";
+import { importOrSkip, check, waitFor, startSession, endSession } from "./harness.mjs";
 
 const { WebSocket } = await importOrSkip("ws");
 const wsProtocol = await importOrSkip("@foxglove/ws-protocol");
@@ -101,12 +101,5 @@ try {
   ok = true;
 } finally {
   if (client) client.close();
-  const c = await stopSession(s);
-  fs.writeFileSync(path.join(artifacts, "foxglove_client_console.log"), s.consoleProc.out);
-  if (ok) {
-    check(c.code === 0, `hpt_console exited ${c.code} (${c.signal})`);
-    console.log("PASS");
-  } else {
-    console.error(s.consoleProc.out);
-  }
+  await endSession(s, ok, path.join(artifacts, "foxglove_client_console.log"));
 }

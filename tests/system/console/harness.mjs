@@ -2,6 +2,7 @@
 // domain and a free port, and speaks the Foxglove WebSocket protocol (foxglove.websocket.v1)
 // with the npm `ws` package, independently of the project's code.
 import { spawn } from "node:child_process";
+import fs from "node:fs";
 import net from "node:net";
 
 export const SKIP = 77;
@@ -111,6 +112,20 @@ export async function stopSession({ session, consoleProc }) {
   session.kill("SIGTERM");
   await session.exited;
   return c;
+}
+
+// The end of a test of a session: stops it, keeps hpt_console's output in `logFile`; when the
+// test's body passed (`ok`) hpt_console must have exited 0 and the test says PASS, else its
+// output goes to stderr beside the failure.
+export async function endSession(s, ok, logFile) {
+  const c = await stopSession(s);
+  fs.writeFileSync(logFile, s.consoleProc.out);
+  if (!ok) {
+    console.error(s.consoleProc.out);
+    return;
+  }
+  check(c.code === 0, `hpt_console exited ${c.code} (${c.signal})`);
+  console.log("PASS");
 }
 
 // A protocol client: collects JSON messages and binary message data per subscription.

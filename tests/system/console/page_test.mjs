@@ -13,7 +13,7 @@
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
-import { importOrSkip, check, startSession, stopSession, waitFor, SKIP } from "./harness.mjs";
+import { importOrSkip, check, startSession, endSession, waitFor, SKIP } from "./harness.mjs";
 
 const { chromium } = await importOrSkip("playwright-core");
 const browserPath = "/usr/bin/chromium";
@@ -182,12 +182,5 @@ try {
   if (!ok && page) await page.screenshot({ path: path.join(artifacts, "console_failed.png"), fullPage: true }).catch(() => {});
   if (context) await context.close();
   fs.rmSync(profile, { recursive: true, force: true });
-  const c = await stopSession(s);
-  fs.writeFileSync(path.join(artifacts, "page_console.log"), s.consoleProc.out);
-  if (ok) {
-    check(c.code === 0, `hpt_console exited ${c.code} (${c.signal})`);
-    console.log("PASS");
-  } else {
-    console.error(s.consoleProc.out);
-  }
+  await endSession(s, ok, path.join(artifacts, "page_console.log"));
 }

@@ -14,7 +14,7 @@ import fs from "node:fs";
 import https from "node:https";
 import os from "node:os";
 import path from "node:path";
-import { importOrSkip, check, waitFor, startSession, stopSession, Client, SKIP } from "./harness.mjs";
+import { importOrSkip, check, waitFor, startSession, endSession, Client, SKIP } from "./harness.mjs";
 
 const { WebSocket } = await importOrSkip("ws");
 const [consoleBin, sessionBin, artifacts] = process.argv.slice(2);
@@ -111,13 +111,6 @@ try {
   ok = true;
 } finally {
   if (context) await context.close();
-  const c = await stopSession(s);
-  fs.writeFileSync(path.join(artifacts, "tls_console.log"), s.consoleProc.out);
   fs.rmSync(dir, { recursive: true, force: true });
-  if (ok) {
-    check(c.code === 0, `hpt_console exited ${c.code} (${c.signal})`);
-    console.log("PASS");
-  } else {
-    console.error(s.consoleProc.out);
-  }
+  await endSession(s, ok, path.join(artifacts, "tls_console.log"));
 }
