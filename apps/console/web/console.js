@@ -111,19 +111,28 @@ function onBinary(buf) {
     }
     return;
   }
-  const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 13)));
-  if (topic === "hpt_console/image") return;
-  else if (topic === "hpt_console/blobs") { state.blobs = msg; }
-  else if (topic === "hpt_console/state") showState(msg);
+  const json = () => JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 13)));
+  if (topic === "hpt_console/blobs") state.blobs = json();
+  else if (topic === "hpt_console/state") showState(json());
   else if (topic === "hpt_console/taught_path") {
-    const e = msg.entities[0];
-    const mm = (v) => [v.x * 1000, v.y * 1000, v.z * 1000];
-    state.path.segments = e.lines.map((l) => l.points.map(mm));
-    state.path.ellipsoids = (e.spheres || []).map((s) => ({
-      R: quaternionMatrix(s.pose.orientation), a: mm(s.size).map((d) => d / 2),
-    }));
-    drawPath();
+    // The whole path comes each time: a page that falls behind parses and draws only the newest
+    // once per frame, so its work stays bounded however long the path grows.
+    state.pathMessage = buf;
+    if (!state.pathPending) {
+      state.pathPending = true;
+      requestAnimationFrame(() => { state.pathPending = false; showPath(state.pathMessage); });
+    }
   }
+}
+
+function showPath(buf) {
+  const e = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 13))).entities[0];
+  const mm = (v) => [v.x * 1000, v.y * 1000, v.z * 1000];
+  state.path.segments = e.lines.map((l) => l.points.map(mm));
+  state.path.ellipsoids = (e.spheres || []).map((s) => ({
+    R: quaternionMatrix(s.pose.orientation), a: mm(s.size).map((d) => d / 2),
+  }));
+  drawPath();
 }
 
 // The complex image (mono8) with the blobs circled and labelled.

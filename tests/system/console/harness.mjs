@@ -102,7 +102,7 @@ export async function startConsole(consoleBin, domain, extraConsoleArgs = []) {
 // The session and the console; `session.out`, `consoleProc.out` hold their output.
 export async function startSession(consoleBin, sessionBin, extraConsoleArgs = []) {
   const domain = await leaseDomain();
-  const session = startProcess(sessionBin, ["--domain", String(domain), "--duration-s", "90"], "session");
+  const session = startProcess(sessionBin, ["--domain", String(domain), "--duration-s", "300"], "session");
   return { session, ...(await startConsole(consoleBin, domain, extraConsoleArgs)) };
 }
 
