@@ -427,6 +427,10 @@ int main(int argc, char** argv) {
   app.add_option("--timeout-s", timeout_s, "stop everything after this long, s");
   app.add_option("--bin-dir", bin_dir, "folder of the hpt_* apps (default: this program's folder)");
   app.add_flag("--no-playback", no_playback, "teach only");
+  std::uint64_t seed = 0;
+  app.add_option("--seed", seed,
+                 "another draw of the run (> 0): the image noise, the hand's jitter and the camera's stamp error, and "
+                 "the desired point D within 1 mm and 0.5 deg (0: the session file's)");
   app.add_flag("--two-pc", two_pc,
                "split: the client PC (10.77.0.1) and the server PC (10.77.0.2) in two network namespaces joined "
                "by a veth pair (root only; deleted at the end)");
@@ -537,6 +541,16 @@ int main(int argc, char** argv) {
   if (speed_mm_s > 0) script.speed.speed_mm_s = speed_mm_s;
   if (scale > 0) script.scale = scale;
   if (no_playback) session->session.playback = false;
+  if (seed > 0) {
+    // One run is one draw of what every frame shares (the TOB's place in the image); the arm's
+    // base is the emulator's, and the path moves the flange through the rounding anyway.
+    session->twin.seed = seed;
+    session->operator_script.jitter.seed = seed;
+    session->camera_timing.seed = seed;
+    const auto placement = hpt::sim_world::DrawScenePlacement(seed);
+    session->pbvs.offset_mm += placement.desired_mm;
+    session->pbvs.offset_deg += placement.desired_deg;
+  }
   session->Complete();
   if (auto s = session->Validate(); !s) {
     std::fprintf(stderr, "demo: %s: %s\n", session_path.c_str(), s.error().ToString().c_str());

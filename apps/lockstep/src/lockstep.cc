@@ -73,14 +73,11 @@ void DrawSeed(std::uint64_t seed, LockstepConfig* config) {
   config->twin.seed = seed;
   config->world.jitter.seed = seed;
   config->camera_timing.seed = seed;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int axis = 0; axis < 3; ++axis) {
-    config->base_in_world_mm[axis] += 0.5 * u(rng);
-    config->base_in_world_deg[axis] += 0.05 * u(rng);
-    config->pbvs.offset_mm[axis] += 1.0 * u(rng);
-    config->pbvs.offset_deg[axis] += 0.5 * u(rng);
-  }
+  const sim_world::ScenePlacement d = sim_world::DrawScenePlacement(seed);
+  config->base_in_world_mm += d.base_mm;
+  config->base_in_world_deg += d.base_deg;
+  config->pbvs.offset_mm += d.desired_mm;
+  config->pbvs.offset_deg += d.desired_deg;
 }
 
 Expected<LockstepConfig> ExperimentConfig(std::string_view name, double duration_scale, const std::string& csv_file) {

@@ -475,4 +475,17 @@ TruthSample SimWorld::At(TimeNs t_ns) const {
   return out;
 }
 
+ScenePlacement DrawScenePlacement(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ScenePlacement p;
+  for (int axis = 0; axis < 3; ++axis) {
+    p.base_mm[axis] = 0.5 * u(rng);
+    p.base_deg[axis] = 0.05 * u(rng);
+    p.desired_mm[axis] = 1.0 * u(rng);
+    p.desired_deg[axis] = 0.5 * u(rng);
+  }
+  return p;
+}
+
 }  // namespace hpt::sim_world

@@ -396,5 +396,22 @@ TEST(SimWorldTest, TheLiveSessionsTrapeziumLiesSquareToTheCameraWithItsBasesAlon
   EXPECT_EIGEN_NEAR(w.At(SecondsToNs(t_v2)).X_W_G.linear(), (X_W_C * X_C_D).linear(), 1e-12);
 }
 
+TEST(SimWorldTest, ASeedPlacesTheSceneWithinItsBoundsTheSameEachTimeAndAnotherSeedElsewhere) {
+  const ScenePlacement a = DrawScenePlacement(3), again = DrawScenePlacement(3), b = DrawScenePlacement(4);
+  EXPECT_EIGEN_NEAR(a.desired_mm, again.desired_mm, 0.0);
+  EXPECT_EIGEN_NEAR(a.base_deg, again.base_deg, 0.0);
+  EXPECT_GT((a.desired_mm - b.desired_mm).norm(), 1e-3);
+  // Over many seeds each draw stays inside its box and fills it.
+  Eigen::Array<double, 12, 1> largest = Eigen::Array<double, 12, 1>::Zero();
+  for (std::uint64_t seed = 1; seed <= 400; ++seed) {
+    const ScenePlacement p = DrawScenePlacement(seed);
+    Eigen::Array<double, 12, 1> v;
+    v << p.base_mm / 0.5, p.base_deg / 0.05, p.desired_mm / 1.0, p.desired_deg / 0.5;
+    largest = largest.max(v.abs());
+  }
+  EXPECT_LE(largest.maxCoeff(), 1.0);
+  EXPECT_GT(largest.minCoeff(), 0.95) << largest.transpose();
+}
+
 }  // namespace
 }  // namespace hpt::sim_world

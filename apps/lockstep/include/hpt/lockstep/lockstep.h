@@ -122,12 +122,10 @@ Expected<LockstepConfig> ExperimentConfig(std::string_view name, double duration
                                           const std::string& csv_file = {});
 
 /// Another draw of everything random in `config`, from `seed` > 0: the image noise, the hand's
-/// jitter and the camera's stamp error (their seeds), and where the scene sits in the rig, which
-/// a fixed run keeps the same in every frame: the arm's base (within 0.5 mm and 0.05 deg per
-/// axis, so the flange poses round to the STATUS's 0.01 mm and 0.001 deg differently) and the
-/// desired point D in C (within 1 mm and 0.5 deg, so the servo holds the TOB at another place in
-/// the image, with another pixel-phase bias of its centroids). Without the last two, every seed
-/// of the stationary run would share one draw of the rounding and of the bias.
+/// jitter and the camera's stamp error (their seeds), and where the scene sits in the rig
+/// (sim_world::DrawScenePlacement: the arm's base and the desired point D), which a fixed run
+/// keeps the same in every frame. Without the placement every seed of the stationary run would
+/// share one draw of the flange poses' rounding and of the centroids' pixel-phase bias.
 void DrawSeed(std::uint64_t seed, LockstepConfig* config);
 
 /// The paper's published table of an experiment (Tables 1 and 2; Table 3's numbers are not in

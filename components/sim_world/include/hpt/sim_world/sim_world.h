@@ -218,6 +218,22 @@ struct TimedPose {
 /// column and the value.
 Expected<std::vector<TimedPose>> ParsePoseCsv(std::string_view text, std::string_view source);
 
+/// Where a seeded run places the scene in the rig, drawn uniformly from `seed`: what a run keeps
+/// the same in every frame, so that one run is one draw of it (the Monte Carlo of
+/// docs/validation.md draws it anew per seed). Offsets to add to the configured values:
+///  - the arm's base in W, within +-0.5 mm and +-0.05 deg per axis: the flange poses then round
+///    to the robot state's 0.01 mm and 0.001 deg differently;
+///  - the desired point D in C (PbvsConfig::offset_mm and offset_deg), within +-1 mm and
+///    +-0.5 deg: the servo holds the TOB at another place in the image, with another pixel-phase
+///    bias of its centroids.
+struct ScenePlacement {
+  Eigen::Vector3d base_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d desired_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d desired_deg = Eigen::Vector3d::Zero();
+};
+ScenePlacement DrawScenePlacement(std::uint64_t seed);
+
 /// The world's truth at one instant.
 struct TruthSample {
   TimeNs stamp_ns = 0;             ///< the simulated instant
