@@ -135,6 +135,16 @@ void PrintSeam(const hpt::seam::Seam& seam) {
     std::printf("; points %d-%d deviate %.3f RMS, %.3f max mm\n", p.first_point, p.last_point, p.rms_deviation_mm,
                 p.max_deviation_mm);
   }
+  if (seam.closes_inside_line && !seam.corners.empty()) {
+    // The side it was taught from: its whole length between its two corners (a job file keeps
+    // the corners, not that length's sigma).
+    const auto& side = seam.primitives.front().line;
+    auto along = [&](const Eigen::Vector3d& x) { return (x - side.point_mm).dot(side.direction); };
+    const double length = std::abs(along(seam.corners.front().position_mm) - along(seam.corners.back().position_mm));
+    std::printf("  %zu and 1 are one line, the side the seam closes inside: length %.3f", seam.primitives.size(), length);
+    if (seam.closing_line_length_sigma_mm > 0.0) std::printf(" +- %.3f", seam.closing_line_length_sigma_mm);
+    std::printf(" mm\n");
+  }
   for (const auto& c : seam.corners) {
     const std::size_t after = (static_cast<std::size_t>(c.before) + 1) % seam.primitives.size();
     std::printf("  corner %d-%zu at %s +- (%.3f, %.3f, %.3f) mm, turning %.1f deg\n", c.before + 1, after + 1,
@@ -397,7 +407,8 @@ int main(int argc, char** argv) {
       auto seam = hpt::seam::FitSeam(xyz, seam_cfg);
       if (!seam) return Fail(hpt::MakeError(seam.error().code, name + ": " + seam.error().message));
       std::printf("path_tool: %s: %zu points, %s, %zu primitive%s within %.3f mm (point sigma %.4f mm%s)\n",
-                  name.c_str(), xyz.size(), seam->closed ? "closed" : "open", seam->primitives.size(),
+                  name.c_str(), xyz.size(), seam->closed ? (seam->closes_inside_line ? "closed inside a line" : "closed") : "open",
+                  seam->primitives.size(),
                   seam->primitives.size() == 1 ? "" : "s", seam_cfg.tolerance_mm, seam->point_sigma_mm,
                   seam_cfg.point_sigma_mm > 0 ? ", given" : ", from the residuals");
       PrintSeam(*seam);
@@ -525,7 +536,8 @@ int main(int argc, char** argv) {
       }
       std::printf("path_tool: segment %d: %s seam, %zu primitive%s, %zu corner%s, %zu points, %.3f mm in %.2f s, top speed %.2f mm/s, "
                   "travel %.2f..%.2f deg, work %.2f..%.2f deg\n",
-                  s.segment + 1, w.seam.closed ? "closed" : "open", w.seam.primitives.size(), w.seam.primitives.size() == 1 ? "" : "s",
+                  s.segment + 1, w.seam.closed ? (w.seam.closes_inside_line ? "closed (inside a line)" : "closed") : "open",
+                  w.seam.primitives.size(), w.seam.primitives.size() == 1 ? "" : "s",
                   w.seam.corners.size(), w.seam.corners.size() == 1 ? "" : "s", w.points.size(), w.length_mm, w.duration_s, top,
                   tr[0], tr[1], wk[0], wk[1]);
       PrintSeam(w.seam);

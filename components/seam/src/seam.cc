@@ -265,12 +265,29 @@ Corner CornerOf(const Primitive& a, const Primitive& b, const Vector3d& shared) 
 struct Evaluated {
   std::vector<Primitive> primitives;
   std::vector<Corner> corners;
+  double closing_line_length_mm = 0.0;  // closing inside a line: that whole side's length
 };
 
-Evaluated Evaluate(Points all, const std::vector<Piece>& pieces, bool closed) {
+// The points of a closed seam's last piece followed by its first: the side it closes inside,
+// in the order of travel.
+std::vector<Vector3d> ClosingSide(Points all, const std::vector<Piece>& pieces) {
+  const Points last = Range(all, pieces.back().first, pieces.back().last);
+  const Points first = Range(all, pieces.front().first, pieces.front().last);
+  std::vector<Vector3d> side(last.begin(), last.end());
+  side.insert(side.end(), first.begin(), first.end());
+  return side;
+}
+
+// `closed`: the seam is closed; `inside_line`: it closes inside a line (its first and last
+// pieces are that line's parts).
+Evaluated Evaluate(Points all, const std::vector<Piece>& pieces, bool closed, bool inside_line) {
   Evaluated ev;
   for (const Piece& piece : pieces) ev.primitives.push_back(FitPiece(all, piece));
   const std::size_t n = ev.primitives.size();
+  if (inside_line) {
+    if (auto side = FitLine(ClosingSide(all, pieces))) ev.primitives.front().line = ev.primitives.back().line = *side;
+    closed = false;  // from here on its ends are the first and last points, as an open seam's
+  }
   const std::size_t n_corners = closed && n > 1 ? n : n - 1;
   for (std::size_t i = 0; i < n_corners; ++i) {
     const Primitive& a = ev.primitives[i];
@@ -315,13 +332,18 @@ Evaluated Evaluate(Points all, const std::vector<Piece>& pieces, bool closed) {
     pr.rms_deviation_mm = std::sqrt(sum2 / static_cast<double>(p.size()));
     pr.max_deviation_mm = worst;
   }
+  if (inside_line && n >= 3) {
+    const Line& side = ev.primitives.front().line;
+    ev.closing_line_length_mm =
+        (ProjectOnLine(side, ev.corners.front().position_mm) - ProjectOnLine(side, ev.corners.back().position_mm)).norm();
+  }
   return ev;
 }
 
 // The results whose covariance is propagated, flattened: per primitive its length, radius and
-// centre; per corner its position.
+// centre; per corner its position; the length of the side a closed seam closes inside.
 Eigen::VectorXd Flatten(const Evaluated& ev) {
-  Eigen::VectorXd v(static_cast<Eigen::Index>(5 * ev.primitives.size() + 3 * ev.corners.size()));
+  Eigen::VectorXd v(static_cast<Eigen::Index>(5 * ev.primitives.size() + 3 * ev.corners.size() + 1));
   Eigen::Index k = 0;
   for (const Primitive& pr : ev.primitives) {
     v(k++) = pr.length_mm;
@@ -334,6 +356,7 @@ Eigen::VectorXd Flatten(const Evaluated& ev) {
     v.segment<3>(k) = c.position_mm;
     k += 3;
   }
+  v(k) = ev.closing_line_length_mm;
   return v;
 }
 
@@ -484,10 +507,21 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
   std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
   const double closing = std::max(config.tolerance_mm, gaps[gaps.size() / 2]);
   const bool closed = n >= 4 && pieces.size() > 1 && (points.back() - points.front()).norm() <= closing;
+  bool inside_line = false;
+  if (closed && pieces.size() >= 3 && pieces.front().kind == Primitive::Kind::kLine &&
+      pieces.back().kind == Primitive::Kind::kLine) {
+    const std::vector<Vector3d> side = ClosingSide(points, pieces);
+    if (auto l = FitLine(side)) {
+      Primitive pr;
+      pr.line = *l;
+      inside_line = MaxDistance(pr, side) <= config.tolerance_mm;
+    }
+  }
 
-  Evaluated ev = Evaluate(points, pieces, closed);
+  Evaluated ev = Evaluate(points, pieces, closed, inside_line);
   Seam seam;
   seam.closed = closed;
+  seam.closes_inside_line = inside_line;
 
   // The point sigma: given, or pooled from the perpendicular residuals (two components per
   // point; a line has 4 parameters, an arc 6).
@@ -514,9 +548,9 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
     for (int axis = 0; axis < 3; ++axis) {
       const double keep = work[static_cast<std::size_t>(i)](axis);
       work[static_cast<std::size_t>(i)](axis) = keep + kStepMm;
-      const Eigen::VectorXd fp = Flatten(Evaluate(work, pieces, closed));
+      const Eigen::VectorXd fp = Flatten(Evaluate(work, pieces, closed, inside_line));
       work[static_cast<std::size_t>(i)](axis) = keep - kStepMm;
-      const Eigen::VectorXd fm = Flatten(Evaluate(work, pieces, closed));
+      const Eigen::VectorXd fm = Flatten(Evaluate(work, pieces, closed, inside_line));
       work[static_cast<std::size_t>(i)](axis) = keep;
       J.col(3 * i + axis) = (fp - fm) / (2.0 * kStepMm);
     }
@@ -535,6 +569,8 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
     c.position_cov_mm2 = cov.block<3, 3>(k, k);
     k += 3;
   }
+  seam.closing_line_length_mm = ev.closing_line_length_mm;
+  seam.closing_line_length_sigma_mm = inside_line ? std::sqrt(std::max(0.0, cov(k, k))) : 0.0;
   seam.primitives = std::move(ev.primitives);
   seam.corners = std::move(ev.corners);
   return seam;

@@ -160,8 +160,8 @@ Expected<SmoothedSegment> SmoothOnSeam(std::span<const Vector3d> points, const S
   for (std::size_t k = 0; k < np; ++k) {
     const Primitive& p = seam.primitives[k];
     const double len = PrimitiveLength(p);
-    const bool corner_before = k > 0 || (seam.closed && np > 1);
-    const bool corner_after = k + 1 < np || (seam.closed && np > 1);
+    const bool corner_before = k > 0 || seam.HasClosingCorner();
+    const bool corner_after = k + 1 < np || seam.HasClosingCorner();
     // Foot points and deviations of all the primitive's points (the fit of the deviations uses
     // every point of the primitive, also a shared one smoothed on its neighbour).
     std::vector<double> s, d[3];
@@ -212,7 +212,7 @@ Expected<SmoothedSegment> SmoothOnSeam(std::span<const Vector3d> points, const S
       out.corners.push_back({static_cast<int>(i), seam.corners[static_cast<std::size_t>(k)].position_mm});
     }
   }
-  if (seam.closed && np > 1) {
+  if (seam.HasClosingCorner()) {
     const Vector3d closing = seam.corners.back().position_mm;
     out.corners.insert(out.corners.begin(), {0, closing});
     out.corners.push_back({static_cast<int>(points.size()), closing});

@@ -168,8 +168,8 @@ Expected<WeldJob> BuildWeldJob(std::span<const TaughtPose> taught, const Seam& s
   for (std::size_t k = 0; k < np; ++k) {
     const Primitive& pr = seam.primitives[k];
     const double len = PrimitiveLength(pr);
-    const bool corner_before = k > 0 || (seam.closed && np > 1);
-    const bool corner_after = k + 1 < np || (seam.closed && np > 1);
+    const bool corner_before = k > 0 || seam.HasClosingCorner();
+    const bool corner_after = k + 1 < np || seam.HasClosingCorner();
     // The primitive's taught angles and smoothed deviations, by arc length.
     Series angles, dev;
     {

@@ -317,6 +317,7 @@ std::string FormatWeldJob(const WeldJobFile& f) {
   for (std::size_t s = 0; s < f.segments.size(); ++s) {
     const WeldJob& j = f.segments[s].job;
     o << (s ? ",\n" : "\n") << "    {\"segment\": " << f.segments[s].segment << ", \"closed\": " << (j.seam.closed ? "true" : "false")
+      << ", \"closes_inside_line\": " << (j.seam.closes_inside_line ? "true" : "false")
       << ", \"point_sigma_mm\": " << N(j.seam.point_sigma_mm) << ", \"surface_normal\": " << V(j.surface_normal)
       << ", \"length_mm\": " << N(j.length_mm) << ", \"duration_s\": " << N(j.duration_s)
       << ", \"smoothed_max_moved_mm\": " << N(j.smoothed_max_moved_mm) << ",\n     \"primitives\": [";
@@ -379,7 +380,7 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
   for (std::size_t si = 0; segs && si < segs->size() && r.ok(); ++si) {
     const std::string sp = Reader::Index("", "segments", si);
     const JsonValue& sv = (*segs)[si];
-    if (!r.Object(sv, sp, {"segment", "closed", "point_sigma_mm", "surface_normal", "length_mm", "duration_s",
+    if (!r.Object(sv, sp, {"segment", "closed", "closes_inside_line", "point_sigma_mm", "surface_normal", "length_mm", "duration_s",
                            "smoothed_max_moved_mm", "primitives", "corners", "points"})) {
       break;
     }
@@ -390,6 +391,11 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
       r.Fail(*sv.Find("segment"), sp + ".segment", std::to_string(seg.segment) + " does not follow segment " + std::to_string(f.segments.back().segment));
     }
     j.seam.closed = r.Bool(sv, sp, "closed");
+    // Absent in the files written before it existed: those seams closed at a corner.
+    j.seam.closes_inside_line = sv.Find("closes_inside_line") != nullptr && r.Bool(sv, sp, "closes_inside_line");
+    if (r.ok() && j.seam.closes_inside_line && !j.seam.closed) {
+      r.Fail(*sv.Find("closes_inside_line"), sp + ".closes_inside_line", "true for a seam that is not closed");
+    }
     j.seam.point_sigma_mm = r.Ranged(sv, sp, "point_sigma_mm", 0.0, 1e6);
     j.surface_normal = r.Unit(sv, sp, "surface_normal");
     j.length_mm = r.Ranged(sv, sp, "length_mm", 0.0, 1e9);
@@ -401,7 +407,7 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
     }
     const std::size_t np = j.seam.primitives.size();
     if (const auto* corners = r.Array(sv, sp, "corners")) {
-      const std::size_t want = np == 0 ? 0 : (j.seam.closed && np > 1 ? np : np - 1);
+      const std::size_t want = np == 0 ? 0 : (j.seam.HasClosingCorner() ? np : np - 1);
       if (r.ok() && corners->size() != want) {
         r.Fail(*sv.Find("corners"), sp + ".corners", std::to_string(corners->size()) + " corners for " + std::to_string(np) +
                                                          " primitives of a" + (j.seam.closed ? " closed" : "n open") + " seam, not " + std::to_string(want));

@@ -208,6 +208,62 @@ TEST(SeamTest, PropagatedSigmasMatchTheMonteCarloSpreadOfSidesCornersAndRadius) 
   EXPECT_LT(rms_radius, 1.3);
 }
 
+TEST(SeamTest, ATrapeziumTaughtFromMidSideClosesInsideItsLongSideWithFourCorners) {
+  // As the live demo teaches it: from the middle of b1 toward +x, round, and back to the
+  // middle; the last vector falls short of the first (the recorder samples at its own rate).
+  std::vector<Vector3d> corners;
+  (void)Trapezium(&corners);
+  const Vector3d mid = 0.5 * (corners[0] + corners[1]);
+  std::vector<Vector3d> p;
+  AddSide(mid, corners[1], 0, &p);
+  for (int i = 1; i < 4; ++i) AddSide(corners[static_cast<std::size_t>(i)], corners[static_cast<std::size_t>((i + 1) % 4)], 0, &p);
+  AddSide(corners[0], mid - Vector3d(3.0, 0.0, 0.0), 0, &p);
+  p.push_back(mid - Vector3d(3.0, 0.0, 0.0));
+  std::mt19937 rng(21);
+  auto seam = FitSeam(Noisy(p, &rng));
+  ASSERT_TRUE(seam.has_value()) << seam.error().message;
+  EXPECT_TRUE(seam->closed);
+  EXPECT_TRUE(seam->closes_inside_line);
+  EXPECT_FALSE(seam->HasClosingCorner());
+  ASSERT_EQ(seam->primitives.size(), 5u);
+  ASSERT_EQ(seam->corners.size(), 4u);  // the trapezium's four, none at the start
+  const Line& first = seam->primitives.front().line;
+  const Line& last = seam->primitives.back().line;
+  EXPECT_EQ(first.direction, last.direction);  // one line
+  EXPECT_EQ(first.point_mm, last.point_mm);
+  // The corners in the order of travel: (225.5, 1300), (180.5, 1345), (-180.5, 1345), (-225.5, 1300).
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_LT((seam->corners[k].position_mm - corners[(k + 1) % 4]).norm(), 0.3) << "corner " << k;
+    EXPECT_GT(seam->corners[k].turn_deg, 40.0) << "corner " << k;
+  }
+  EXPECT_NEAR(seam->closing_line_length_mm, 451.0, 0.1);
+  EXPECT_GT(seam->closing_line_length_sigma_mm, 0.0);
+  EXPECT_LT(seam->closing_line_length_sigma_mm, 0.1);
+  // The parts' lengths: from the first point to the first corner, from the last corner to the
+  // last point.
+  EXPECT_NEAR(seam->primitives.front().length_mm, 225.5, 0.2);
+  EXPECT_NEAR(seam->primitives.back().length_mm, 222.5, 0.2);
+}
+
+TEST(SeamTest, ASeamClosingAtACornerKeepsItsClosingCorner) {
+  // Two lines that do not continue each other at the start: an L closed by its hypotenuse.
+  std::vector<Vector3d> p;
+  AddSide({0, 0, 0}, {200, 0, 0}, 0, &p);
+  AddSide({200, 0, 0}, {200, 150, 0}, 0, &p);
+  AddSide({200, 150, 0}, {0, 0, 0}, 0, &p);
+  p.push_back({0, 0, 0});
+  std::mt19937 rng(22);
+  auto seam = FitSeam(Noisy(p, &rng));
+  ASSERT_TRUE(seam.has_value()) << seam.error().message;
+  EXPECT_TRUE(seam->closed);
+  EXPECT_FALSE(seam->closes_inside_line);
+  EXPECT_TRUE(seam->HasClosingCorner());
+  ASSERT_EQ(seam->primitives.size(), 3u);
+  ASSERT_EQ(seam->corners.size(), 3u);
+  EXPECT_NEAR(seam->corners.back().turn_deg, 180.0 - std::atan2(150.0, 200.0) * 180.0 / std::numbers::pi, 1.0);
+  EXPECT_EQ(seam->closing_line_length_mm, 0.0);
+}
+
 TEST(SeamTest, ALineThenAHalfCircleBackIsALineAndAnArcWithTwoCorners) {
   // A "D": 200 mm along +x, then a half circle of radius 100 mm from (200, 0) over (100, 100)
   // back to the start.

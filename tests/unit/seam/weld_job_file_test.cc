@@ -79,6 +79,52 @@ TEST(WeldJobFileTest, AWrittenJobReadsBackWithItsValues) {
   EXPECT_EQ(FormatWeldJob(*g), text);
 }
 
+TEST(WeldJobFileTest, AClosedSeamTaughtFromMidSideReadsBackClosingInsideItsLine) {
+  // A rectangle 120 x 60 mm from the middle of its first side, round and back.
+  std::vector<TaughtPose> taught;
+  const std::vector<Vector3d> c = {{60, 0, 0}, {120, 0, 0}, {120, 60, 0}, {0, 60, 0}, {0, 0, 0}, {57, 0, 0}};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+    const int n = static_cast<int>(std::ceil((c[k + 1] - c[k]).norm() / 5.0));
+    for (int i = 0; i < n + (k + 2 == c.size() ? 1 : 0); ++i) {
+      const Vector3d at = c[k] + (c[k + 1] - c[k]) * (static_cast<double>(i) / n);
+      taught.push_back({at + Vector3d(noise(rng), noise(rng), noise(rng)), Eigen::Matrix3d::Identity(), 0.28 * static_cast<double>(taught.size())});
+    }
+  }
+  std::vector<Vector3d> xyz;
+  for (const auto& t : taught) xyz.push_back(t.position_mm);
+  auto seam = FitSeam(xyz);
+  ASSERT_TRUE(seam.has_value()) << seam.error().message;
+  ASSERT_TRUE(seam->closes_inside_line);
+  WeldJobFile f;
+  f.source = {"taught_path.csv", std::string(64, 'a')};
+  auto job = BuildWeldJob(taught, *seam, f.config);
+  ASSERT_TRUE(job.has_value()) << job.error().message;
+  f.segments.push_back({0, *job});
+  const std::string text = FormatWeldJob(f);
+  auto g = ParseWeldJob(text, "job.json");
+  ASSERT_TRUE(g.has_value()) << g.error().message;
+  EXPECT_TRUE(g->segments[0].job.seam.closes_inside_line);
+  EXPECT_EQ(g->segments[0].job.seam.primitives.size(), 5u);
+  EXPECT_EQ(g->segments[0].job.seam.corners.size(), 4u);
+  // A file written before the member existed (no closes_inside_line) is a seam that closes at a
+  // corner, so these four corners are one too few for its five primitives.
+  std::string old = text;
+  old.erase(old.find(", \"closes_inside_line\": true"), std::string(", \"closes_inside_line\": true").size());
+  auto h = ParseWeldJob(old, "old.json");
+  ASSERT_FALSE(h.has_value());
+  EXPECT_NE(h.error().message.find("segments[0].corners: 4 corners for 5 primitives of a closed seam, not 5"), std::string::npos)
+      << h.error().message;
+  // An open seam cannot close inside a line.
+  std::string open = text;
+  open.replace(open.find("\"closed\": true"), std::string("\"closed\": true").size(), "\"closed\": false");
+  auto o = ParseWeldJob(open, "open.json");
+  ASSERT_FALSE(o.has_value());
+  EXPECT_NE(o.error().message.find("segments[0].closes_inside_line: true for a seam that is not closed"), std::string::npos)
+      << o.error().message;
+}
+
 // The text with the n-th (0-based) occurrence of `key` given `value` instead, and its line.
 std::string Edit(const std::string& text, const std::string& key, int n, const std::string& value, int* line) {
   std::size_t at = 0;

@@ -79,10 +79,24 @@ struct Corner {
 /// A seam split into primitives.
 struct Seam {
   std::vector<Primitive> primitives;
-  std::vector<Corner> corners;  ///< primitives.size() - 1, or primitives.size() when closed
+  /// primitives.size() when HasClosingCorner() (the last, `before` = size - 1, joins the last
+  /// primitive to the first), else primitives.size() - 1.
+  std::vector<Corner> corners;
   /// The seam ends where it started (within the tolerance or one median spacing of the points)
   /// and has at least two primitives.
   bool closed = false;
+  /// A closed seam taught from inside one of its straight sides (an operator who starts mid-side,
+  /// as a welder ties a closed seam in away from a corner): its last primitive runs on into its
+  /// first. The two are that side's two parts, fitted as one line (the same point and
+  /// direction; each its own end points and length), and no corner lies between them.
+  bool closes_inside_line = false;
+  /// When it does: that whole side's length between its two corners (the first corner, and the
+  /// one before the last primitive) and its standard deviation, mm.
+  double closing_line_length_mm = 0.0;
+  double closing_line_length_sigma_mm = 0.0;
+
+  /// Whether a corner joins the last primitive to the first.
+  bool HasClosingCorner() const { return closed && !closes_inside_line && primitives.size() > 1; }
   /// The point sigma used for the covariances, mm (given, or estimated from the residuals).
   double point_sigma_mm = 0.0;
 };
@@ -119,7 +133,9 @@ Expected<Arc> FitArc(std::span<const Eigen::Vector3d> points);
 /// (recursive split at the point farthest from the chord, then neighbours that fit as one
 /// primitive merged; a short piece between two lines whose points they can share out within the
 /// tolerance, where a corner fell between two taught points, is given to them by splitting them
-/// anew around it), finds the corners and propagates the points' noise to every result.
+/// anew around it), finds the corners and propagates the points' noise to every result. A closed
+/// seam whose last and first pieces are lines that are one line within the tolerance closes
+/// inside that line (Seam::closes_inside_line).
 /// Errors (kInvalidArgument): fewer than 2 points, a non-finite coordinate (names the index),
 /// or an invalid config.
 Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig& config = {});
