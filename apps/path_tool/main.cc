@@ -256,6 +256,10 @@ int main(int argc, char** argv) {
   fit->add_option("--point-sigma-mm", seam_cfg.point_sigma_mm,
                   "the points' standard deviation per axis, mm (0: from the residuals)")
       ->check(hpt::cli::NonNegative());
+  fit->add_option("--shared-sigma-mm", seam_cfg.shared_sigma_mm,
+                  "the part of the points' error all points of one line or arc share, per axis, mm (default 0.025, "
+                  "the twin's; 0: none)")
+      ->check(hpt::cli::NonNegative());
   auto* smooth = app.add_subcommand("smooth", "smooth each segment on its lines and arcs, keeping the corners");
   std::string smooth_out;
   hpt::seam::SmoothConfig smooth_cfg;

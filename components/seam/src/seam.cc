@@ -377,6 +377,10 @@ Status SeamConfig::Validate() const {
     return MakeError(ErrorCode::kInvalidConfig,
                      "seam: point_sigma_mm must be >= 0, got " + std::to_string(point_sigma_mm));
   }
+  if (!(shared_sigma_mm >= 0.0) || !std::isfinite(shared_sigma_mm)) {
+    return MakeError(ErrorCode::kInvalidConfig,
+                     "seam: shared_sigma_mm must be >= 0, got " + std::to_string(shared_sigma_mm));
+  }
   return Ok();
 }
 
@@ -555,7 +559,30 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
       J.col(3 * i + axis) = (fp - fm) / (2.0 * kStepMm);
     }
   }
-  const Eigen::MatrixXd cov = sigma * sigma * J * J.transpose();
+  Eigen::MatrixXd cov = sigma * sigma * J * J.transpose();
+  if (config.shared_sigma_mm > 0.0) {
+    // One offset per primitive, shared by its points (a point two primitives share goes with
+    // the first; a side a closed seam closes inside is one group): the results move by the sum
+    // of their sensitivities to its points, per axis.
+    const std::size_t np = pieces.size();
+    std::vector<int> group(static_cast<std::size_t>(n), -1);
+    for (std::size_t k = 0; k < np; ++k) {
+      const int g = inside_line && k + 1 == np ? 0 : static_cast<int>(k);
+      for (int i = pieces[k].first; i <= pieces[k].last; ++i) {
+        if (group[static_cast<std::size_t>(i)] < 0) group[static_cast<std::size_t>(i)] = g;
+      }
+    }
+    const double s2 = config.shared_sigma_mm * config.shared_sigma_mm;
+    for (std::size_t k = 0; k < np; ++k) {
+      for (int axis = 0; axis < 3; ++axis) {
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(f0.size());
+        for (int i = 0; i < n; ++i) {
+          if (group[static_cast<std::size_t>(i)] == static_cast<int>(k)) sum += J.col(3 * i + axis);
+        }
+        cov += s2 * sum * sum.transpose();
+      }
+    }
+  }
   Eigen::Index k = 0;
   for (Primitive& pr : ev.primitives) {
     pr.length_sigma_mm = std::sqrt(std::max(0.0, cov(k, k)));

@@ -154,7 +154,7 @@ TEST(SeamTest, PropagatedSigmasMatchTheMonteCarloSpreadOfSidesCornersAndRadius) 
   int in_len = 0, in_corner = 0, in_radius = 0;
   int n_len = 0, n_corner = 0, n_radius = 0;
   for (int t = 0; t < trials; ++t) {
-    auto trap = FitSeam(Noisy(clean_trapezium, &rng), SeamConfig{.point_sigma_mm = kNoiseMm});
+    auto trap = FitSeam(Noisy(clean_trapezium, &rng), SeamConfig{.point_sigma_mm = kNoiseMm, .shared_sigma_mm = 0.0});
     ASSERT_TRUE(trap.has_value());
     ASSERT_EQ(trap->primitives.size(), 4u) << "trial " << t;
     for (std::size_t i = 0; i < 4; ++i) {
@@ -174,7 +174,7 @@ TEST(SeamTest, PropagatedSigmasMatchTheMonteCarloSpreadOfSidesCornersAndRadius) 
         ++n_corner;
       }
     }
-    auto arc = FitSeam(Noisy(clean_arc, &rng), SeamConfig{.point_sigma_mm = kNoiseMm});
+    auto arc = FitSeam(Noisy(clean_arc, &rng), SeamConfig{.point_sigma_mm = kNoiseMm, .shared_sigma_mm = 0.0});
     ASSERT_TRUE(arc.has_value());
     ASSERT_EQ(arc->primitives.size(), 1u) << "trial " << t;
     const double er = arc->primitives[0].arc.radius_mm - 246.0;
@@ -206,6 +206,58 @@ TEST(SeamTest, PropagatedSigmasMatchTheMonteCarloSpreadOfSidesCornersAndRadius) 
   EXPECT_LT(rms_corner, 1.25);
   EXPECT_GT(rms_radius, 0.75);
   EXPECT_LT(rms_radius, 1.3);
+}
+
+TEST(SeamTest, WithAnOffsetEachSideSharesTheSigmasStillMatchTheSpreadOfSidesAndCorners) {
+  // As lockstep's taught tip paths show: besides independent noise, each side's points share an
+  // offset (a vision bias while the operator moves along it), which the fit cannot see in its
+  // residuals and which moves the neighbours' corners.
+  const int trials = testing::MonteCarloCount(60, 400);
+  std::mt19937 rng(2006);
+  std::normal_distribution<double> offset(0.0, 0.03);
+  std::vector<Vector3d> corners;
+  (void)Trapezium(&corners);
+  const SeamConfig config{.point_sigma_mm = kNoiseMm, .shared_sigma_mm = 0.03};
+  double z2_len = 0.0, z2_corner = 0.0, z2_len_independent = 0.0;
+  int n_len = 0, n_corner = 0;
+  for (int t = 0; t < trials; ++t) {
+    std::vector<Vector3d> p;
+    for (std::size_t i = 0; i < 4; ++i) {
+      std::vector<Vector3d> side;
+      AddSide(corners[i], corners[(i + 1) % 4], 3, &side);
+      const Vector3d o(offset(rng), offset(rng), offset(rng));
+      for (const Vector3d& q : side) p.push_back(q + o);
+    }
+    p.push_back(corners.front());
+    p = Noisy(p, &rng);
+    auto seam = FitSeam(p, config);
+    ASSERT_TRUE(seam.has_value());
+    ASSERT_EQ(seam->primitives.size(), 4u) << "trial " << t;
+    SeamConfig independent = config;
+    independent.shared_sigma_mm = 0.0;
+    auto naive = FitSeam(p, independent);
+    ASSERT_TRUE(naive.has_value());
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double e = seam->primitives[i].length_mm - (corners[(i + 1) % 4] - corners[i]).norm();
+      z2_len += e * e / (seam->primitives[i].length_sigma_mm * seam->primitives[i].length_sigma_mm);
+      z2_len_independent += e * e / (naive->primitives[i].length_sigma_mm * naive->primitives[i].length_sigma_mm);
+      ++n_len;
+      const Vector3d ek = seam->corners[i].position_mm - corners[(i + 1) % 4];
+      for (int a = 0; a < 3; ++a) {
+        z2_corner += ek(a) * ek(a) / seam->corners[i].position_cov_mm2(a, a);
+        ++n_corner;
+      }
+    }
+  }
+  const double rms_len = std::sqrt(z2_len / n_len), rms_corner = std::sqrt(z2_corner / n_corner);
+  const double rms_naive = std::sqrt(z2_len_independent / n_len);
+  std::printf("error/sigma RMS over %d trials with shared offsets: side length %.3f (as if independent %.3f), corner %.3f\n",
+              trials, rms_len, rms_naive, rms_corner);
+  EXPECT_GT(rms_len, 0.8);
+  EXPECT_LT(rms_len, 1.25);
+  EXPECT_GT(rms_corner, 0.8);
+  EXPECT_LT(rms_corner, 1.25);
+  EXPECT_GT(rms_naive, 1.8);  // the independent model is overconfident here
 }
 
 TEST(SeamTest, ATrapeziumTaughtFromMidSideClosesInsideItsLongSideWithFourCorners) {
@@ -314,6 +366,9 @@ TEST(SeamTest, BadInputIsRefusedNamingWhatIsWrong) {
   auto cfg = FitSeam(std::vector<Vector3d>{{0, 0, 0}, {1, 0, 0}}, SeamConfig{.tolerance_mm = -1.0});
   ASSERT_FALSE(cfg.has_value());
   EXPECT_NE(cfg.error().message.find("tolerance_mm"), std::string::npos);
+  auto shared = FitSeam(std::vector<Vector3d>{{0, 0, 0}, {1, 0, 0}}, SeamConfig{.shared_sigma_mm = -0.5});
+  ASSERT_FALSE(shared.has_value());
+  EXPECT_NE(shared.error().message.find("shared_sigma_mm must be >= 0, got -0.5"), std::string::npos) << shared.error().message;
   EXPECT_FALSE(FitArc(std::vector<Vector3d>{{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}).has_value());
   EXPECT_FALSE(FitLine(std::vector<Vector3d>{{1, 1, 1}, {1, 1, 1}}).has_value());
 }

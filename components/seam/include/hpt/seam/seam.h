@@ -6,10 +6,12 @@
 ///
 /// Points are positions in W, mm, in the order they were taught. Every result's covariance is
 /// the taught points' noise propagated through the whole fit (the split, the fits and the
-/// intersections), to first order: each point is taken as independent and isotropic with the
-/// standard deviation `point_sigma_mm` (the taught vectors' position sigma), or, when that is 0,
-/// the one the fits' residuals show (RMS of the perpendicular deviations, corrected for the
-/// fitted parameters).
+/// intersections), to first order: each point's error is an independent, isotropic part with
+/// the standard deviation `point_sigma_mm` (the taught vectors' position sigma), or, when that
+/// is 0, the one the fits' residuals show (RMS of the perpendicular deviations, corrected for
+/// the fitted parameters), plus an isotropic offset of `shared_sigma_mm` that all points of a
+/// primitive share (one per primitive, independent between primitives; a closed seam's side
+/// in two parts has one).
 
 #include <optional>
 #include <span>
@@ -114,6 +116,14 @@ struct SeamConfig {
   /// The taught points' standard deviation per axis, mm (>= 0); 0: estimate it from the
   /// residuals.
   double point_sigma_mm = 0.0;
+  /// The part of the points' error that all points of one primitive share, per axis, mm (>= 0):
+  /// a bias of the vision that holds while the operator moves steadily along a side, which the
+  /// residuals cannot show (the fit absorbs it) and which does not average out over the side's
+  /// points. A side's offset moves the corners with its neighbours and so their lengths. The
+  /// default is the twin's (docs/validation.md, "The seam's geometry on lockstep's taught
+  /// paths": 0.032 mm RMS across the side at the tip, 48 sides of 12 seeded trapeziums); 0 for
+  /// independent points.
+  double shared_sigma_mm = 0.025;
 
   /// kInvalidConfig naming the field and value.
   Status Validate() const;
