@@ -153,6 +153,9 @@ TEST(PsvsGrabberComponentTest, TimedExposureIsStampedAtMidExposureAndArrivesAfte
   // Not on the host before the exposure has ended and the transfer is over.
   EXPECT_GE(received, stamp + cfg.timing.ArrivalAfterMidNs());
   EXPECT_EQ(comp->failed(), 0u);
+  // The component counts the image once its write has returned, which can be after the reader
+  // has it.
+  EXPECT_TRUE(testing::WaitUntil([&] { return comp->published() >= 1u; })) << "published " << comp->published();
   EXPECT_EQ(comp->published(), 1u);
   h.ShutdownComponents();
 }
