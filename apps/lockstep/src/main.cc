@@ -76,13 +76,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: hpt_lockstep stationary|arc|trapezium|csv FILE [--out DIR] [--scale S] [--latest]\n"
                  "           [--speed MM_S] [--free-run] [--no-align] [--exposure MS] [--blur-samples N] [--status-wait MS]\n"
-                 "           [--hide-tob FROM TO]... [--seed N]\n"
+                 "           [--hide-tob FROM TO]... [--seed N] [--dither MM]\n"
                  "       hpt_lockstep --recording FILE.mcap [--session FILE] [--out DIR] [--record-all]\n"
                  "  --out DIR     output folder (default lockstep_<experiment>, lockstep_recording)\n"
                  "  --scale S     shorten the run by S in (0, 1] (the shapes stay whole)\n"
                  "  --hide-tob    hide the TOB's three sources from FROM to TO s of session time (repeatable)\n"
                  "  --seed N      draw the image noise, the hand's jitter, the stamp error, where the arm's base\n"
                  "                stands and the desired point's offset from seed N > 0\n"
+                 "  --dither MM   the desired point D circles MM in C once a recording window (PbvsConfig::dither_mm)\n"
                  "  --latest      compose with the newest flange pose instead of the one at capture time\n"
                  "  --speed V     the operator's speed, mm/s (arc, trapezium)\n"
                  "  --free-run    the camera free-runs at its frame rate (default: triggered at STATUS arrival)\n"
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
   std::string out = "lockstep_" + name;
   double scale = 1.0;
   bool latest = false, free_run = false;
-  double speed = 0.0, exposure_ms = -1.0, status_wait_ms = -1.0;
+  double speed = 0.0, exposure_ms = -1.0, status_wait_ms = -1.0, dither_mm = 0.0;
   int blur_samples = 0;
   std::uint64_t seed = 0;
   std::vector<Eigen::Vector2d> hidden;
@@ -145,6 +146,8 @@ int main(int argc, char** argv) {
       exposure_ms = std::atof(args[++i].c_str());
     } else if (args[i] == "--status-wait" && i + 1 < args.size()) {
       status_wait_ms = std::atof(args[++i].c_str());
+    } else if (args[i] == "--dither" && i + 1 < args.size()) {
+      dither_mm = std::atof(args[++i].c_str());
     } else if (args[i] == "--blur-samples" && i + 1 < args.size()) {
       blur_samples = std::atoi(args[++i].c_str());
     } else if (args[i] == "--seed" && i + 1 < args.size()) {
@@ -172,6 +175,7 @@ int main(int argc, char** argv) {
   if (exposure_ms >= 0.0) config->camera_timing.exposure_ms = exposure_ms;
   if (blur_samples != 0) config->camera_timing.blur_samples = blur_samples;
   if (status_wait_ms >= 0.0) config->status_wait_ms = status_wait_ms;
+  if (dither_mm > 0.0) config->pbvs.dither_mm = dither_mm;
   if (seed != 0) {
     hpt::lockstep::DrawSeed(seed, &*config);
   }

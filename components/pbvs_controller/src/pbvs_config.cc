@@ -38,6 +38,10 @@ Status PbvsConfig::Validate() const {
           ValueToString(resume_accel_mm_s2) + " must be > 0");
   p.Check(std::isfinite(resume_accel_deg_s2) && resume_accel_deg_s2 > 0.0, "resume_accel_deg_s2",
           ValueToString(resume_accel_deg_s2) + " must be > 0");
+  p.Check(std::isfinite(dither_mm) && dither_mm >= 0.0 && dither_mm <= 2.0, "dither_mm",
+          ValueToString(dither_mm) + " must be in [0, 2]");
+  p.Check(std::isfinite(dither_period_ms) && dither_period_ms > 0.0, "dither_period_ms",
+          ValueToString(dither_period_ms) + " must be > 0");
   return p.ToStatus("pbvs controller config");
 }
 

@@ -89,7 +89,17 @@ void PbvsController::Limit(ControllerOutput* out) const {
 
 ControllerOutput PbvsController::Track(const ControllerInput& in, const Pose& X_F_G, bool position_only) {
   ControllerOutput out;
-  out.X_F_D = in.X_F_C * DesiredInCamera();  // X_F_D = X_F_C * X_C_D
+  // The dither: D on a circle in C, d(t) = r (cos wt, sin wt, 0), and its velocity d'(t).
+  Pose X_C_D = DesiredInCamera();
+  Eigen::Vector3d dither_velocity_C = Eigen::Vector3d::Zero();
+  if (config_.dither_mm > 0.0) {
+    const double w = 2.0 * kPi / (config_.dither_period_ms * 1e-3);
+    const double phase = w * std::fmod(NsToSeconds(in.now_ns), config_.dither_period_ms * 1e-3);
+    const double r = config_.dither_mm;
+    X_C_D.translation() += Eigen::Vector3d(r * std::cos(phase), r * std::sin(phase), 0.0);
+    dither_velocity_C = Eigen::Vector3d(-r * w * std::sin(phase), r * w * std::cos(phase), 0.0);
+  }
+  out.X_F_D = in.X_F_C * X_C_D;  // X_F_D = X_F_C * X_C_D
   const Eigen::Vector3d p_F_G = X_F_G.translation();
   const Eigen::Vector3d e_p = p_F_G - out.X_F_D.translation();
   Eigen::Vector3d theta_rad = Eigen::Vector3d::Zero();  // rotation vector in F
@@ -124,6 +134,9 @@ ControllerOutput PbvsController::Track(const ControllerInput& in, const Pose& X_
     const Eigen::Vector3d w_rad = out.screw_f.tail<3>() * (kPi / 180.0);
     out.screw_f.head<3>() += p_F_G.cross(w_rad);
   }
+  // D moving at d' in C keeps the error still when the flange moves at -R_F_C d' (G at rest:
+  // p_F_G' = -v).
+  out.screw_f.head<3>() -= in.X_F_C.rotation() * dither_velocity_C;
   Limit(&out);
   out.mode = position_only ? Mode::kPositionOnly : Mode::kTracking;
   return out;

@@ -90,12 +90,14 @@ TEST(PbvsConfigTest, EachInvalidValueIsNamed) {
   c.max_step_gap_cycles = 0;
   c.resume_accel_mm_s2 = -1;
   c.resume_accel_deg_s2 = 0;
+  c.dither_mm = 3.0;
+  c.dither_period_ms = 0.0;
   const Status s = c.Validate();
   ASSERT_FALSE(s);
   for (const char* needle :
        {"zcamera_offset_mm: -5", "gain_per_s: 0 on diagonal entry 4", "linear_limit_mm_s: 0", "offset_deg: 200",
         "reacquire_cycles: 0", "cycle_ms: 0", "max_step_gap_cycles: 0", "resume_accel_mm_s2: -1",
-        "resume_accel_deg_s2: 0"})
+        "resume_accel_deg_s2: 0", "dither_mm: 3 must be in [0, 2]", "dither_period_ms: 0 must be > 0"})
     EXPECT_NE(s.error().message.find(needle), std::string::npos) << s.error().message;
   EXPECT_FALSE(PbvsController::Create(c));
 }
@@ -479,6 +481,41 @@ TEST(PbvsControllerTest, OffsetsOfTheDesiredPointAreHonoured) {
   cfg.zcamera_offset_mm = 0.0;
   EXPECT_FALSE(c->Reconfigure(cfg));
   EXPECT_EQ(c->config().zcamera_offset_mm, 650.0);
+}
+
+TEST(PbvsControllerTest, ADitheredDesiredPointMovesTheTobOnItsCircleInTheImage) {
+  // D circles 0.3 mm in C once every 10 cycles; the velocity fed forward moves the flange so
+  // that the still TOB traces the circle as seen from the camera.
+  PbvsConfig cfg;
+  cfg.dither_mm = 0.3;
+  cfg.dither_period_ms = 10 * kCycleS * 1e3;
+  auto c = Make(cfg);
+  Cell cell;
+  cell.Settle(*c);
+  const Eigen::Vector3d centre = c->DesiredInCamera().translation();
+  for (int n = 0; n < 40; ++n) cell.Cycle(*c);  // past the first cycle's jump onto the circle
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  double radius_min = 1e9, radius_max = 0.0;
+  for (int n = 0; n < 20; ++n) {
+    const ControllerOutput out = cell.Cycle(*c);
+    ASSERT_EQ(out.mode, Mode::kTracking);
+    const Eigen::Vector3d d = cell.MeasuredX_C_G().translation() - centre;
+    lo = lo.cwiseMin(d);
+    hi = hi.cwiseMax(d);
+    radius_min = std::min(radius_min, d.head<2>().norm());
+    radius_max = std::max(radius_max, d.head<2>().norm());
+  }
+  EXPECT_GT(hi.x() - lo.x(), 0.5);
+  EXPECT_GT(hi.y() - lo.y(), 0.5);
+  EXPECT_LT(hi.z() - lo.z(), 0.01);  // on C's x-y plane
+  EXPECT_GT(radius_min, 0.2);
+  EXPECT_LT(radius_max, 0.4);
+  // Without the dither the settled TOB stays where it is.
+  auto still = Make();
+  Cell rest;
+  rest.Settle(*still);
+  for (int n = 0; n < 20; ++n) rest.Cycle(*still);
+  EXPECT_LT((rest.MeasuredX_C_G().translation() - centre).norm(), 1e-9);
 }
 
 TEST(PbvsControllerTest, IdleBeforeTheFirstMeasurement) {

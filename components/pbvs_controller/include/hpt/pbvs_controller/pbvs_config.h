@@ -76,6 +76,14 @@ struct PbvsConfig {
   /// reached. The defaults take a screw from 0 to the 100 mm/s limit in 0.4 s (15 cycles).
   double resume_accel_mm_s2 = 250.0;
   double resume_accel_deg_s2 = 150.0;
+  /// Dither: while tracking, D moves on a circle of this radius in C's x-y plane, mm in
+  /// [0, 2] (0: D stays), once every dither_period_ms (> 0), and the circle's velocity is fed
+  /// forward to the flange, so that the TOB traces it in the image. A TOB held at one place in
+  /// the image shows the camera the same pixel phases frame after frame, and their centroids'
+  /// bias does not average out over a recording window or along a side; on a circle of a
+  /// fraction of a pixel it does (docs/validation.md, "Dithering the desired point").
+  double dither_mm = 0.0;
+  double dither_period_ms = 280.0;
 
   template <typename A>
   void Serialize(A* a) {
@@ -100,6 +108,8 @@ struct PbvsConfig {
     a->Visit("max_step_gap_cycles", &max_step_gap_cycles);
     a->Visit("resume_accel_mm_s2", &resume_accel_mm_s2);
     a->Visit("resume_accel_deg_s2", &resume_accel_deg_s2);
+    a->Visit("dither_mm", &dither_mm);
+    a->Visit("dither_period_ms", &dither_period_ms);
   }
 
   /// Every problem at once, each naming its field and value (kInvalidConfig).
