@@ -541,6 +541,7 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
     sigma = dof > 0.0 ? std::sqrt(sum2 / dof) : 0.0;
   }
   seam.point_sigma_mm = sigma;
+  seam.shared_sigma_mm = config.shared_sigma_mm;
 
   // First-order propagation of the points' noise: the Jacobian of every result with respect to
   // every coordinate, by central differences, the split held fixed.

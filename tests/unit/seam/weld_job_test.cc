@@ -227,42 +227,48 @@ TEST(WeldJobTest, TheSpeedProfileKeepsItsLimitsAndStopsAtCorners) {
 
 TEST(WeldJobTest, PointCovariancesMatchTheMonteCarloSpreadAcrossTheSeam) {
   // A straight seam along x: the job point at the middle of the seam, across the seam (y and
-  // z), over seeded noise.
+  // z), over seeded noise; independent only, then with an offset all its points share.
   const int trials = 300;
   const double sigma = 0.05;
-  std::mt19937 rng(77);
-  std::normal_distribution<double> noise(0.0, sigma);
-  std::vector<double> ys, zs;
-  Matrix3d cov = Matrix3d::Zero();
-  for (int trial = 0; trial < trials; ++trial) {
-    std::vector<TaughtPose> taught;
-    for (int i = 0; i <= 40; ++i) {
-      taught.push_back({Vector3d(5.0 * i + noise(rng), noise(rng), noise(rng)), Matrix3d::Identity(), 0.1 * i});
+  for (const double shared : {0.0, 0.03}) {
+    SCOPED_TRACE("shared offset " + std::to_string(shared) + " mm");
+    std::mt19937 rng(77);
+    std::normal_distribution<double> noise(0.0, sigma), offset(0.0, 1.0);
+    std::vector<double> ys, zs;
+    Matrix3d cov = Matrix3d::Zero();
+    for (int trial = 0; trial < trials; ++trial) {
+      const Vector3d o = shared * Vector3d(offset(rng), offset(rng), offset(rng));
+      std::vector<TaughtPose> taught;
+      for (int i = 0; i <= 40; ++i) {
+        taught.push_back({Vector3d(5.0 * i + noise(rng), noise(rng), noise(rng)) + o, Matrix3d::Identity(), 0.1 * i});
+      }
+      SeamConfig sc;
+      sc.point_sigma_mm = sigma;
+      sc.shared_sigma_mm = shared;
+      auto seam = FitSeam(Positions(taught), sc);
+      ASSERT_TRUE(seam.has_value());
+      ASSERT_EQ(seam->primitives.size(), 1u);
+      WeldJobConfig cfg;
+      cfg.surface_normal = Vector3d::UnitZ();
+      auto job = BuildWeldJob(taught, *seam, cfg);
+      ASSERT_TRUE(job.has_value());
+      const WeldPoint& mid = job->points[job->points.size() / 2];
+      ys.push_back(mid.position_mm.y()), zs.push_back(mid.position_mm.z());
+      cov = mid.position_cov_mm2;
     }
-    SeamConfig sc;
-    sc.point_sigma_mm = sigma;
-    auto seam = FitSeam(Positions(taught), sc);
-    ASSERT_TRUE(seam.has_value());
-    ASSERT_EQ(seam->primitives.size(), 1u);
-    WeldJobConfig cfg;
-    cfg.surface_normal = Vector3d::UnitZ();
-    auto job = BuildWeldJob(taught, *seam, cfg);
-    ASSERT_TRUE(job.has_value());
-    const WeldPoint& mid = job->points[job->points.size() / 2];
-    ys.push_back(mid.position_mm.y()), zs.push_back(mid.position_mm.z());
-    cov = mid.position_cov_mm2;
+    const auto spread = [](const std::vector<double>& v) {
+      double m = 0, s = 0;
+      for (double x : v) m += x;
+      m /= static_cast<double>(v.size());
+      for (double x : v) s += (x - m) * (x - m);
+      return std::sqrt(s / static_cast<double>(v.size() - 1));
+    };
+    // sigma / sqrt(41) at the middle of a line fitted to 41 points, and the shared offset.
+    const double expected = std::hypot(sigma / std::sqrt(41.0), shared);
+    EXPECT_NEAR(std::sqrt(cov(1, 1)), expected, 0.1 * expected);
+    EXPECT_NEAR(spread(ys) / std::sqrt(cov(1, 1)), 1.0, 0.15);
+    EXPECT_NEAR(spread(zs) / std::sqrt(cov(2, 2)), 1.0, 0.15);
   }
-  const auto spread = [](const std::vector<double>& v) {
-    double m = 0, s = 0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    for (double x : v) s += (x - m) * (x - m);
-    return std::sqrt(s / static_cast<double>(v.size() - 1));
-  };
-  // sigma / sqrt(41) at the middle of a line fitted to 41 points.
-  EXPECT_NEAR(std::sqrt(cov(1, 1)), sigma / std::sqrt(41.0), 0.1 * sigma / std::sqrt(41.0));
-  EXPECT_NEAR(spread(ys) / std::sqrt(cov(1, 1)), 1.0, 0.15);
-  EXPECT_NEAR(spread(zs) / std::sqrt(cov(2, 2)), 1.0, 0.15);
 }
 
 TEST(WeldJobTest, BadInputIsRefusedNamingTheFieldOrPose) {

@@ -101,6 +101,8 @@ struct Seam {
   bool HasClosingCorner() const { return closed && !closes_inside_line && primitives.size() > 1; }
   /// The point sigma used for the covariances, mm (given, or estimated from the residuals).
   double point_sigma_mm = 0.0;
+  /// The shared offset's sigma used for them, mm (SeamConfig::shared_sigma_mm).
+  double shared_sigma_mm = 0.0;
 };
 
 /// Settings of the split.

@@ -46,7 +46,9 @@
 /// Covariances. A job point's 3x3 position covariance is the taught points' noise (isotropic,
 /// the seam's point_sigma_mm) propagated to first order by a central-difference Jacobian through
 /// the fit of its primitive (the foot point of the point on the refitted primitive), plus the
-/// kept deviation's variance across the seam; a corner's is FitSeam's corner covariance.
+/// primitive's shared offset across the seam (the seam's shared_sigma_mm, isotropic in the plane
+/// normal to the tangent) and the kept deviation's variance across the seam; a corner's is
+/// FitSeam's corner covariance.
 
 #include <optional>
 #include <span>
