@@ -2,7 +2,7 @@
 # the client as processes over DDS shared memory. REALTIME: they run in real time.
 hpt_add_test(NAME demo_system_test
   SOURCES demo_system_test.cc
-  DEPS hpt::path_store hpt::seam hpt::framework
+  DEPS hpt::path_store hpt::seam hpt::sim_world hpt::framework
   LABELS system
   TIMEOUT 600
   REALTIME)

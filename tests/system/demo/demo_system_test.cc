@@ -28,6 +28,7 @@
 #include "hpt/core/state_vector.h"
 #include "hpt/framework/endpoint_opener.h"
 #include "hpt/framework/participant.h"
+#include "hpt/sim_world/sim_world.h"
 #include "hpt/framework/topics.h"
 #include "hpt/msg/robot.h"
 #include "hpt/path_store/path.h"
@@ -136,13 +137,19 @@ std::vector<std::string> ToolValues(const std::string& session_text, const std::
 TEST(DemoSystemTest, TheDemosWeldJobIsWeldedOnTheRobotWithin0p05MmRms) {
   const std::filesystem::path out = testing::MakeTempDir();
   const int domain = testing::UniqueDomainId();
+  // Another draw of the run (--seed): the session file it wrote has D where the seed put it.
   const auto demo = RunProcess({AppPath("demo"), "--out", out.string(), "--length-mm", "60", "--no-playback",
-                                "--domain", std::to_string(domain), "--timeout-s", "150"},
+                                "--domain", std::to_string(domain), "--timeout-s", "150", "--seed", "3"},
                                std::chrono::seconds(200));
   ASSERT_EQ(demo.exit_code, 0) << demo.output;
   const auto job = seam::ReadWeldJob(out / "weld_job.json");
   ASSERT_TRUE(job.has_value()) << job.error().ToString();
   const std::string session = ReadTextFile(out / "session.yaml").value_or("");
+  const auto desired = ToolValues(session, "\\n  offset_mm");
+  ASSERT_EQ(desired.size(), 3u) << session;
+  const Eigen::Vector3d drawn = sim_world::DrawScenePlacement(3).desired_mm;
+  for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(std::stod(desired[static_cast<std::size_t>(axis)]), drawn[axis], 1e-6);
+  EXPECT_GT(drawn.norm(), 0.1);
   const auto tool_xyz = ToolValues(session, "tool_xyz_mm"), tool_ypr = ToolValues(session, "tool_ypr_deg");
   ASSERT_EQ(tool_xyz.size(), 3u) << session;
   ASSERT_EQ(tool_ypr.size(), 3u) << session;
