@@ -135,15 +135,9 @@ void PrintSeam(const hpt::seam::Seam& seam) {
     std::printf("; points %d-%d deviate %.3f RMS, %.3f max mm\n", p.first_point, p.last_point, p.rms_deviation_mm,
                 p.max_deviation_mm);
   }
-  if (seam.closes_inside_line && !seam.corners.empty()) {
-    // The side it was taught from: its whole length between its two corners (a job file keeps
-    // the corners, not that length's sigma).
-    const auto& side = seam.primitives.front().line;
-    auto along = [&](const Eigen::Vector3d& x) { return (x - side.point_mm).dot(side.direction); };
-    const double length = std::abs(along(seam.corners.front().position_mm) - along(seam.corners.back().position_mm));
-    std::printf("  %zu and 1 are one line, the side the seam closes inside: length %.3f", seam.primitives.size(), length);
-    if (seam.closing_line_length_sigma_mm > 0.0) std::printf(" +- %.3f", seam.closing_line_length_sigma_mm);
-    std::printf(" mm\n");
+  if (seam.closes_inside_line) {
+    std::printf("  %zu and 1 are one line, the side the seam closes inside: length %.3f +- %.3f mm\n",
+                seam.primitives.size(), seam.closing_line_length_mm, seam.closing_line_length_sigma_mm);
   }
   for (const auto& c : seam.corners) {
     const std::size_t after = (static_cast<std::size_t>(c.before) + 1) % seam.primitives.size();

@@ -119,15 +119,20 @@ Primitive FitPiece(Points all, const Piece& piece) {
   return pr;
 }
 
+// Whether `p` is one line within the tolerance.
+bool IsLineWithin(Points p, const SeamConfig& c) {
+  auto l = FitLine(p);
+  if (!l) return false;
+  Primitive pr;
+  pr.line = *l;
+  return MaxDistance(pr, p) <= c.tolerance_mm;
+}
+
 // The kind that fits points [first, last] within the tolerance, if any: a line first, then an
 // arc of enough sweep.
 std::optional<Primitive::Kind> KindWithin(Points all, int first, int last, const SeamConfig& c) {
   const Points p = Range(all, first, last);
-  if (auto l = FitLine(p)) {
-    Primitive pr;
-    pr.line = *l;
-    if (MaxDistance(pr, p) <= c.tolerance_mm) return Primitive::Kind::kLine;
-  }
+  if (IsLineWithin(p, c)) return Primitive::Kind::kLine;
   if (p.size() >= 3) {
     if (auto a = FitArc(p)) {
       Primitive pr;
@@ -511,16 +516,9 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
   std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
   const double closing = std::max(config.tolerance_mm, gaps[gaps.size() / 2]);
   const bool closed = n >= 4 && pieces.size() > 1 && (points.back() - points.front()).norm() <= closing;
-  bool inside_line = false;
-  if (closed && pieces.size() >= 3 && pieces.front().kind == Primitive::Kind::kLine &&
-      pieces.back().kind == Primitive::Kind::kLine) {
-    const std::vector<Vector3d> side = ClosingSide(points, pieces);
-    if (auto l = FitLine(side)) {
-      Primitive pr;
-      pr.line = *l;
-      inside_line = MaxDistance(pr, side) <= config.tolerance_mm;
-    }
-  }
+  const bool inside_line = closed && pieces.size() >= 3 && pieces.front().kind == Primitive::Kind::kLine &&
+                           pieces.back().kind == Primitive::Kind::kLine &&
+                           IsLineWithin(ClosingSide(points, pieces), config);
 
   Evaluated ev = Evaluate(points, pieces, closed, inside_line);
   Seam seam;
@@ -565,24 +563,18 @@ Expected<Seam> FitSeam(std::span<const Eigen::Vector3d> points, const SeamConfig
     // One offset per primitive, shared by its points (a point two primitives share goes with
     // the first; a side a closed seam closes inside is one group): the results move by the sum
     // of their sensitivities to its points, per axis.
-    const std::size_t np = pieces.size();
-    std::vector<int> group(static_cast<std::size_t>(n), -1);
-    for (std::size_t k = 0; k < np; ++k) {
-      const int g = inside_line && k + 1 == np ? 0 : static_cast<int>(k);
-      for (int i = pieces[k].first; i <= pieces[k].last; ++i) {
-        if (group[static_cast<std::size_t>(i)] < 0) group[static_cast<std::size_t>(i)] = g;
+    const int np = static_cast<int>(pieces.size());
+    std::vector<bool> taken(static_cast<std::size_t>(n), false);
+    Eigen::MatrixXd by_offset = Eigen::MatrixXd::Zero(f0.size(), 3 * np);  // per group and axis
+    for (int k = 0; k < np; ++k) {
+      const int g = inside_line && k + 1 == np ? 0 : k;
+      for (int i = pieces[static_cast<std::size_t>(k)].first; i <= pieces[static_cast<std::size_t>(k)].last; ++i) {
+        if (taken[static_cast<std::size_t>(i)]) continue;
+        taken[static_cast<std::size_t>(i)] = true;
+        by_offset.middleCols<3>(3 * g) += J.middleCols<3>(3 * i);
       }
     }
-    const double s2 = config.shared_sigma_mm * config.shared_sigma_mm;
-    for (std::size_t k = 0; k < np; ++k) {
-      for (int axis = 0; axis < 3; ++axis) {
-        Eigen::VectorXd sum = Eigen::VectorXd::Zero(f0.size());
-        for (int i = 0; i < n; ++i) {
-          if (group[static_cast<std::size_t>(i)] == static_cast<int>(k)) sum += J.col(3 * i + axis);
-        }
-        cov += s2 * sum * sum.transpose();
-      }
-    }
+    cov += config.shared_sigma_mm * config.shared_sigma_mm * by_offset * by_offset.transpose();
   }
   Eigen::Index k = 0;
   for (Primitive& pr : ev.primitives) {

@@ -253,12 +253,11 @@ Expected<WeldJob> BuildWeldJob(std::span<const TaughtPose> taught, const Seam& s
       } else {
         // The primitive's shared offset moves the fitted line or circle, and so the point's foot
         // on it, across the seam.
-        const double shared2 = seam.shared_sigma_mm * seam.shared_sigma_mm;
-        w.position_cov_mm2 = cov[static_cast<std::size_t>(j)] +
-                             shared2 * (Matrix3d::Identity() - TangentAt(pr, s) * TangentAt(pr, s).transpose());
+        const Matrix3d across = Matrix3d::Identity() - w.tangent * w.tangent.transpose();
+        w.position_cov_mm2 = cov[static_cast<std::size_t>(j)] + seam.shared_sigma_mm * seam.shared_sigma_mm * across;
         if (config.smooth.keep_window_mm > 0.0) {
           const double w2 = LocalLinear(dev.s, dev.y[0], s, config.smooth.keep_window_mm).sum_w2;
-          w.position_cov_mm2 += sigma * sigma * w2 * (Matrix3d::Identity() - w.tangent * w.tangent.transpose());
+          w.position_cov_mm2 += sigma * sigma * w2 * across;
         }
       }
       w.angles.travel_deg = LocalLinear(angles.s, angles.y[0], s, config.angle_window_mm).value;

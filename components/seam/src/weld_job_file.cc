@@ -318,6 +318,8 @@ std::string FormatWeldJob(const WeldJobFile& f) {
     const WeldJob& j = f.segments[s].job;
     o << (s ? ",\n" : "\n") << "    {\"segment\": " << f.segments[s].segment << ", \"closed\": " << (j.seam.closed ? "true" : "false")
       << ", \"closes_inside_line\": " << (j.seam.closes_inside_line ? "true" : "false")
+      << ", \"closing_line_length_mm\": " << N(j.seam.closing_line_length_mm)
+      << ", \"closing_line_length_sigma_mm\": " << N(j.seam.closing_line_length_sigma_mm)
       << ", \"point_sigma_mm\": " << N(j.seam.point_sigma_mm) << ", \"surface_normal\": " << V(j.surface_normal)
       << ", \"length_mm\": " << N(j.length_mm) << ", \"duration_s\": " << N(j.duration_s)
       << ", \"smoothed_max_moved_mm\": " << N(j.smoothed_max_moved_mm) << ",\n     \"primitives\": [";
@@ -380,7 +382,7 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
   for (std::size_t si = 0; segs && si < segs->size() && r.ok(); ++si) {
     const std::string sp = Reader::Index("", "segments", si);
     const JsonValue& sv = (*segs)[si];
-    if (!r.Object(sv, sp, {"segment", "closed", "closes_inside_line", "point_sigma_mm", "surface_normal", "length_mm", "duration_s",
+    if (!r.Object(sv, sp, {"segment", "closed", "closes_inside_line", "closing_line_length_mm", "closing_line_length_sigma_mm", "point_sigma_mm", "surface_normal", "length_mm", "duration_s",
                            "smoothed_max_moved_mm", "primitives", "corners", "points"})) {
       break;
     }
@@ -395,6 +397,10 @@ Expected<WeldJobFile> ParseWeldJob(std::string_view text, std::string_view sourc
     j.seam.closes_inside_line = sv.Find("closes_inside_line") != nullptr && r.Bool(sv, sp, "closes_inside_line");
     if (r.ok() && j.seam.closes_inside_line && !j.seam.closed) {
       r.Fail(*sv.Find("closes_inside_line"), sp + ".closes_inside_line", "true for a seam that is not closed");
+    }
+    for (auto [key, value] : {std::pair{"closing_line_length_mm", &j.seam.closing_line_length_mm},
+                              std::pair{"closing_line_length_sigma_mm", &j.seam.closing_line_length_sigma_mm}}) {
+      if (sv.Find(key) != nullptr) *value = r.Ranged(sv, sp, key, 0.0, 1e9);
     }
     j.seam.point_sigma_mm = r.Ranged(sv, sp, "point_sigma_mm", 0.0, 1e6);
     j.surface_normal = r.Unit(sv, sp, "surface_normal");

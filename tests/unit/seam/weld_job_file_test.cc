@@ -106,6 +106,9 @@ TEST(WeldJobFileTest, AClosedSeamTaughtFromMidSideReadsBackClosingInsideItsLine)
   auto g = ParseWeldJob(text, "job.json");
   ASSERT_TRUE(g.has_value()) << g.error().message;
   EXPECT_TRUE(g->segments[0].job.seam.closes_inside_line);
+  EXPECT_NEAR(g->segments[0].job.seam.closing_line_length_mm, seam->closing_line_length_mm, 1e-6);
+  EXPECT_NEAR(g->segments[0].job.seam.closing_line_length_sigma_mm, seam->closing_line_length_sigma_mm, 1e-6);
+  EXPECT_GT(seam->closing_line_length_mm, 119.0);  // the 120 mm side it started in
   EXPECT_EQ(g->segments[0].job.seam.primitives.size(), 5u);
   EXPECT_EQ(g->segments[0].job.seam.corners.size(), 4u);
   // A file written before the member existed (no closes_inside_line) is a seam that closes at a

@@ -96,13 +96,13 @@ struct Seam {
   /// one before the last primitive) and its standard deviation, mm.
   double closing_line_length_mm = 0.0;
   double closing_line_length_sigma_mm = 0.0;
-
-  /// Whether a corner joins the last primitive to the first.
-  bool HasClosingCorner() const { return closed && !closes_inside_line && primitives.size() > 1; }
   /// The point sigma used for the covariances, mm (given, or estimated from the residuals).
   double point_sigma_mm = 0.0;
   /// The shared offset's sigma used for them, mm (SeamConfig::shared_sigma_mm).
   double shared_sigma_mm = 0.0;
+
+  /// Whether a corner joins the last primitive to the first.
+  bool HasClosingCorner() const { return closed && !closes_inside_line && primitives.size() > 1; }
 };
 
 /// Settings of the split.
