@@ -39,6 +39,18 @@ Expected<const json*> Field(const json& o, const char* key, const std::string& o
   return &*it;
 }
 
+// The array `subscriptionIds` of op `op` (unsubscribe, hpt.ready).
+Expected<std::vector<std::uint32_t>> SubscriptionIds(const json& o, const std::string& op) {
+  HPT_ASSIGN_OR_RETURN(const json* ids, Field(o, "subscriptionIds", op));
+  if (!ids->is_array()) return Unexpected(Bad(op + ": subscriptionIds: not an array"));
+  std::vector<std::uint32_t> out;
+  for (std::size_t i = 0; i < ids->size(); ++i) {
+    HPT_ASSIGN_OR_RETURN(auto v, U32((*ids)[i], op + ": subscriptionIds[" + std::to_string(i) + "]"));
+    out.push_back(v);
+  }
+  return out;
+}
+
 Expected<std::vector<std::string>> Names(const json& o, const std::string& op) {
   std::vector<std::string> names;
   auto it = o.find("parameterNames");
@@ -165,14 +177,14 @@ Expected<ClientOp> ParseClientOp(std::string_view text) {
     return ClientOp{s};
   }
   if (op == "unsubscribe") {
-    HPT_ASSIGN_OR_RETURN(const json* ids, Field(j, "subscriptionIds", op));
-    if (!ids->is_array()) return Unexpected(Bad("unsubscribe: subscriptionIds: not an array"));
     UnsubscribeOp u;
-    for (std::size_t i = 0; i < ids->size(); ++i) {
-      HPT_ASSIGN_OR_RETURN(auto v, U32((*ids)[i], "unsubscribe: subscriptionIds[" + std::to_string(i) + "]"));
-      u.subscription_ids.push_back(v);
-    }
+    HPT_ASSIGN_OR_RETURN(u.subscription_ids, SubscriptionIds(j, op));
     return ClientOp{u};
+  }
+  if (op == "hpt.ready") {
+    ReadyOp r;
+    HPT_ASSIGN_OR_RETURN(r.subscription_ids, SubscriptionIds(j, op));
+    return ClientOp{r};
   }
   if (op == "getParameters") {
     GetParametersOp g;

@@ -33,6 +33,8 @@ constexpr unsigned kFeatureWebSocket = 16;
 constexpr unsigned kFeatureTls = 2;
 // After this many queued messages in a row the sender sends a waiting image (and vice versa).
 constexpr int kQueueBurst = 8;
+// A paced subscription's most messages in flight, however many hpt.ready a client sends.
+constexpr int kMaxReadyCredits = 4;
 // WebSocket close code for a refused token (RFC 6455: policy violation).
 constexpr int kClosePolicyViolation = 1008;
 
@@ -162,6 +164,8 @@ struct ConsoleServer::Connection {
   std::size_t queued_bytes = 0;
   std::map<std::uint32_t, Item> latest;  // by channel
   std::uint32_t last_latest_channel = 0;
+  // Paced latest-only channels (hpt.ready): channel -> messages the client still takes.
+  std::map<std::uint32_t, int> credits;
   std::map<std::uint32_t, std::uint32_t> subs;        // subscription id -> channel
   std::map<std::uint32_t, std::uint32_t> by_channel;  // channel -> subscription id
   bool all_parameters = false;
@@ -193,24 +197,40 @@ struct ConsoleServer::Connection {
     EnqueueControl(std::move(i));
   }
 
+  // m held. The next latest-only channel (round robin) whose message may go now: unpaced, or
+  // paced with a credit left; latest.end() if none.
+  std::map<std::uint32_t, Item>::iterator NextLatest() {
+    auto sendable = [&](std::uint32_t channel) {
+      auto c = credits.find(channel);
+      return c == credits.end() || c->second > 0;
+    };
+    for (auto it = latest.upper_bound(last_latest_channel); it != latest.end(); ++it) {
+      if (sendable(it->first)) return it;
+    }
+    for (auto it = latest.begin(); it != latest.end() && it->first <= last_latest_channel; ++it) {
+      if (sendable(it->first)) return it;
+    }
+    return latest.end();
+  }
+
   void SendLoop() {
     int burst = 0;
     for (;;) {
       Item item;
       {
         std::unique_lock<std::mutex> lock(m);
-        cv.wait(lock, [&] { return closed || !control.empty() || !queue.empty() || !latest.empty(); });
+        cv.wait(lock, [&] { return closed || !control.empty() || !queue.empty() || NextLatest() != latest.end(); });
         if (closed) return;
-        const bool take_latest = !latest.empty() && (queue.empty() || burst >= kQueueBurst);
+        const auto next_latest = NextLatest();
+        const bool take_latest = next_latest != latest.end() && (queue.empty() || burst >= kQueueBurst);
         if (!control.empty()) {
           item = std::move(control.front());
           control.pop_front();
         } else if (take_latest) {
-          auto it = latest.upper_bound(last_latest_channel);
-          if (it == latest.end()) it = latest.begin();
-          last_latest_channel = it->first;
-          item = std::move(it->second);
-          latest.erase(it);
+          last_latest_channel = next_latest->first;
+          item = std::move(next_latest->second);
+          latest.erase(next_latest);
+          if (auto c = credits.find(item.channel); c != credits.end()) --c->second;
           burst = 0;
         } else {
           item = std::move(queue.front());
@@ -542,8 +562,31 @@ void ConsoleServer::HandleText(Connection& c, const std::string& text) {
       }
       c.by_channel.erase(it->second);
       c.latest.erase(it->second);
+      c.credits.erase(it->second);
       c.subs.erase(it);
     }
+    return;
+  }
+  if (auto* ready = std::get_if<ReadyOp>(&*op)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> cl(c.m);
+    for (std::uint32_t id : ready->subscription_ids) {
+      auto it = c.subs.find(id);
+      const bool latest_only =
+          it != c.subs.end() && std::any_of(channels_.begin(), channels_.end(), [&](const Channel& ch) {
+            return ch.id == it->second && ch.latest_only;
+          });
+      if (!latest_only) {
+        const std::string why = it == c.subs.end() ? "no subscription " + std::to_string(id)
+                                                   : "subscription " + std::to_string(id) + " is not of a latest-only channel";
+        ++c.stats.refused_requests;
+        c.EnqueueText(StatusJson(2, "hpt.ready: " + why), options_.queue_bytes);
+        continue;
+      }
+      int& credit = c.credits[it->second];
+      credit = std::min(credit + 1, kMaxReadyCredits);
+    }
+    c.cv.notify_one();
     return;
   }
   if (auto* get = std::get_if<GetParametersOp>(&*op)) {

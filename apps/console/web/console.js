@@ -9,6 +9,7 @@ const state = {
   subs: new Map(),          // subscription id -> topic
   services: new Map(),      // name -> id
   image: null, blobs: null, callId: 1, reqId: 1,
+  imageSub: 0, imagesUndrawn: 0,  // the image subscription, and images received since the last draw
   // The taught path (hpt_console/taught_path): its segments (lists of [x, y, z], mm, in W) and,
   // per vector in path order, the 2-sigma ellipsoid of its position ({ R: axes as columns,
   // a: semi-axes, mm }; a zero where unknown).
@@ -51,16 +52,23 @@ function connect() {
 }
 
 function send(obj) { state.ws.send(JSON.stringify(obj)); }
+// Asks for `n` more images (hpt.ready); nothing while the link is down (the next connection
+// starts its own count).
+function takeImages(n) {
+  if (n > 0 && state.ws.readyState === WebSocket.OPEN) send({ op: "hpt.ready", subscriptionIds: new Array(n).fill(state.imageSub) });
+}
 
 // The image comes as the grabber's own CDR bytes (no JSON, no base64): ComplexImageVga is plain,
 // so its pixels sit at a fixed place (4-byte encapsulation, Header 24 bytes, width, height,
 // encoding, exposure_us: 16 bytes, then width * height bytes), little endian.
-const wanted = ["hpt/vision/complex_image_vga", "hpt_console/blobs", "hpt_console/state", "hpt_console/taught_path"];
+const imageTopic = "hpt/vision/complex_image_vga";
+const wanted = [imageTopic, "hpt_console/blobs", "hpt_console/state", "hpt_console/taught_path"];
 
 function onJson(m) {
   switch (m.op) {
     case "serverInfo":
       state.subs.clear();
+      state.imagesUndrawn = 0;
       send({ op: "subscribeParameterUpdates", parameterNames: [] });
       send({ op: "getParameters", parameterNames: [], id: "initial" });
       break;
@@ -71,6 +79,11 @@ function onJson(m) {
           const id = state.subs.size + 1;
           state.subs.set(id, c.topic);
           send({ op: "subscribe", subscriptions: [{ id, channelId: c.id }] });
+          // Images are paced (server.h "Pacing"): two in flight, one more for each drawn.
+          if (c.topic === imageTopic) {
+            state.imageSub = id;
+            takeImages(2);
+          }
         }
       }
       break;
@@ -101,13 +114,20 @@ function onBinary(buf) {
   }
   if (op !== 0x01) return;
   const topic = state.subs.get(v.getUint32(1, true));
-  if (topic === "hpt/vision/complex_image_vga") {
-    if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); return; }
+  if (topic === imageTopic) {
+    if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); takeImages(1); return; }
+    ++state.imagesUndrawn;
     const width = v.getUint32(13 + 28, true), height = v.getUint32(13 + 32, true);
     state.image = { width, height, pixels: new Uint8Array(buf, 13 + 44, width * height) };
     if (!state.drawPending) {
       state.drawPending = true;
-      requestAnimationFrame(() => { state.drawPending = false; drawImage(); state.shown.push(performance.now()); });
+      requestAnimationFrame(() => {
+        state.drawPending = false;
+        drawImage();
+        state.shown.push(performance.now());
+        takeImages(state.imagesUndrawn);
+        state.imagesUndrawn = 0;
+      });
     }
     return;
   }
@@ -145,11 +165,10 @@ function drawImage() {
       c.width = im.width; c.height = im.height;
       imageData = g.createImageData(im.width, im.height);
     }
-    const src = im.pixels, px = imageData.data;
-    for (let i = 0, j = 0; i < src.length; ++i, j += 4) {
-      const y = src[i];
-      px[j] = px[j + 1] = px[j + 2] = y; px[j + 3] = 255;
-    }
+    // One 32-bit store a pixel: opaque grey, R = G = B = y (ImageData is RGBA in memory, and
+    // every platform a browser runs on is little endian).
+    const src = im.pixels, px = new Uint32Array(imageData.data.buffer);
+    for (let i = 0; i < src.length; ++i) px[i] = 0xff000000 | (src[i] * 0x010101);
     g.putImageData(imageData, 0, 0);
   }
   const b = state.blobs;

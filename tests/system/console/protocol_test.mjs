@@ -5,7 +5,8 @@
 // CDR message decodes from that schema; the derived Foxglove channels; parameters set through the
 // protocol reach the components and come back as what they report (the threshold's effect on
 // the blob count included); the blobs named A, B, C, left and right, D drawn; bad input refused with a status, nothing applied; the services; a
-// slow client drops images while another keeps receiving; a client killed mid-frame. Access: a
+// slow client drops images while another keeps receiving; a client killed mid-frame; a paced
+// client (hpt.ready) is sent images only against its credits. Access: a
 // foreign Origin is refused with 403 before the upgrade, a missing or wrong session token is told
 // and closed (1008) before any advertisement, /api/stats needs the token; one connection controls,
 // a second is read-only (its setParameters and service calls refused) until it takes control, and
@@ -345,6 +346,41 @@ try {
   check(statsAfter.connections.length >= 1, "A's connection is gone");
   // B went away: control returns to A.
   await waitFor(() => a.control().level === 0, "control back to A after B was killed");
+
+  // A paced client (hpt.ready, server.h "Pacing"): C is sent an image only against a credit,
+  // however many the camera publishes meanwhile; A, unpaced, keeps getting every one.
+  const pc = new Client(WebSocket, url);
+  await pc.opened;
+  await waitFor(() => pc.channel("hpt/vision/complex_image_vga") && pc.channel("hpt/vision/blobs"), "C's advertisements");
+  const cImages = pc.subscribe(pc.channel("hpt/vision/complex_image_vga").id);
+  const cBlobs = pc.subscribe(pc.channel("hpt/vision/blobs").id);
+  pc.send({ op: "hpt.ready", subscriptionIds: [cImages] });
+  await waitFor(() => pc.count("hpt/vision/complex_image_vga") >= 1, "C's first image");
+  const imagesPublished = async () => (await httpJson(s.port, "/api/stats", s.token)).bridge.images;
+  const publishedAtC = await imagesPublished();
+  const aAtC = a.count("hpt/vision/complex_image_vga");
+  await waitFor(() => a.count("hpt/vision/complex_image_vga") >= aAtC + 20, "A's images while C holds its credits", 30000);
+  const cHeld = pc.count("hpt/vision/complex_image_vga");
+  const publishedHeld = (await imagesPublished()) - publishedAtC;
+  // Before its hpt.ready arrived C was unpaced: at most the one or two images sent meanwhile.
+  check(cHeld <= 3, `C, with one credit, got ${cHeld} images while ${publishedHeld} were published`);
+  check(pc.count("hpt/vision/blobs") >= 10, `C's unpaced blobs: ${pc.count("hpt/vision/blobs")}`);
+  pc.send({ op: "hpt.ready", subscriptionIds: [cImages, cImages, cImages] });
+  await waitFor(() => pc.count("hpt/vision/complex_image_vga") >= cHeld + 3, "C's three images for three credits");
+  const aAtThree = a.count("hpt/vision/complex_image_vga");
+  await waitFor(() => a.count("hpt/vision/complex_image_vga") >= aAtThree + 20, "A's images after C's three", 30000);
+  check(pc.count("hpt/vision/complex_image_vga") === cHeld + 3,
+        `C got ${pc.count("hpt/vision/complex_image_vga") - cHeld} images for three credits`);
+  // An hpt.ready that names no subscription of C's, or one of a channel that is not latest-only.
+  pc.send({ op: "hpt.ready", subscriptionIds: [99] });
+  await waitFor(() => pc.find((j) => j.op === "status" && /hpt.ready: no subscription 99/.test(j.message)),
+                "the refusal of an hpt.ready for subscription 99");
+  pc.send({ op: "hpt.ready", subscriptionIds: [cBlobs] });
+  await waitFor(() => pc.find((j) => j.op === "status" && j.level === 2 &&
+                                    j.message === `hpt.ready: subscription ${cBlobs} is not of a latest-only channel`),
+                "the refusal of an hpt.ready for the blobs' subscription");
+  console.log(`paced client: ${cHeld} images on one credit while ${publishedHeld} were published, 3 more for 3 credits`);
+  pc.ws.close();
   a.ws.close();
   ok = true;
 } finally {

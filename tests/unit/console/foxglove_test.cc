@@ -86,6 +86,10 @@ TEST(FoxgloveProtocolTest, ClientOperationsParse) {
   auto get = ParseClientOp(R"({"op":"getParameters","parameterNames":[]})");
   ASSERT_TRUE(get);
   EXPECT_TRUE(std::get<GetParametersOp>(*get).names.empty());
+  // HumanPT's pacing extension: an id named twice takes two messages.
+  auto ready = ParseClientOp(R"({"op":"hpt.ready","subscriptionIds":[4,4,7]})");
+  ASSERT_TRUE(ready) << ready.error().message;
+  EXPECT_EQ(std::get<ReadyOp>(*ready).subscription_ids, (std::vector<std::uint32_t>{4, 4, 7}));
 }
 
 TEST(FoxgloveProtocolTest, MalformedClientMessagesAreRefusedNamingTheField) {
@@ -99,6 +103,9 @@ TEST(FoxgloveProtocolTest, MalformedClientMessagesAreRefusedNamingTheField) {
        "subscriptions[0].channelId: 4294967296 is not an unsigned 32-bit integer"},
       {R"({"op":"subscribe","subscriptions":[{"id":"a","channelId":1}]})", "subscriptions[0].id: \"a\""},
       {R"({"op":"unsubscribe","subscriptionIds":[1,-2]})", "subscriptionIds[1]: -2"},
+      {R"({"op":"hpt.ready"})", "hpt.ready: missing field 'subscriptionIds'"},
+      {R"({"op":"hpt.ready","subscriptionIds":3})", "hpt.ready: subscriptionIds: not an array"},
+      {R"({"op":"hpt.ready","subscriptionIds":[1.5]})", "hpt.ready: subscriptionIds[0]: 1.5 is not an unsigned"},
       {R"({"op":"setParameters","parameters":[{"name":"x"}]})", "parameters[0]: no value"},
       {R"({"op":"getParameters","parameterNames":[1]})", "parameterNames[0]: 1 is not a string"},
       {R"({"op":"getParameters","id":5})", "id: 5 is not a string"},

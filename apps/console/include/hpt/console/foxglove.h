@@ -101,8 +101,16 @@ struct SubscribeParameterUpdatesOp {
 struct UnsubscribeParameterUpdatesOp {
   std::vector<std::string> names;  ///< empty: all
 };
+/// HumanPT's one extension of the protocol, `{"op": "hpt.ready", "subscriptionIds": [...]}`:
+/// the client has consumed (shown) a message of each named subscription of a latest-only
+/// channel and takes one more per id (an id named twice takes two). From a subscription's first
+/// hpt.ready on, the server paces it (server.h "Pacing"). Clients that never send it (the
+/// Foxglove app) are served as before.
+struct ReadyOp {
+  std::vector<std::uint32_t> subscription_ids;
+};
 using ClientOp = std::variant<SubscribeOp, UnsubscribeOp, GetParametersOp, SetParametersOp,
-                              SubscribeParameterUpdatesOp, UnsubscribeParameterUpdatesOp>;
+                              SubscribeParameterUpdatesOp, UnsubscribeParameterUpdatesOp, ReadyOp>;
 
 /// Parses one text frame. Errors: kProtocolError ("not JSON at byte N", "op 'x' is not
 /// supported", "subscribe: subscriptions[1].channelId: not an unsigned 32-bit integer").
