@@ -133,7 +133,7 @@ const char* kFrameTransformsSchema =
 const char* kSceneUpdateSchema =
     R"({"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array"}}})";
 const char* kStateSchema =
-    R"({"title":"hpt_console.State","type":"object","description":"hpt_console's summary for its page: mode, TOB, robot, path, image rate, loop latency, dropped frames","properties":{"mode":{"type":"integer"},"mode_name":{"type":"string"},"tob":{"type":"object"},"controller":{"type":"object"},"robot":{"type":"object"},"path_points":{"type":"integer"},"image_fps":{"type":"number"},"image_seq_gaps":{"type":"integer"},"loop_latency_ms":{"type":"object"},"dropped_images":{"type":"integer"},"connections":{"type":"array"}}})";
+    R"({"title":"hpt_console.State","type":"object","description":"hpt_console's summary for its page: mode, TOB, robot, path, image rate, loop latency, dropped frames","properties":{"mode":{"type":"integer"},"mode_name":{"type":"string"},"tob":{"type":"object"},"controller":{"type":"object"},"robot":{"type":"object"},"path_points":{"type":"integer"},"image_fps":{"type":"number"},"image_seq_gaps":{"type":"integer"},"loop_latency_ms":{"type":"object"},"dropped_images":{"type":"integer"},"clock_offset_ns":{"type":"integer","description":"CLOCK_REALTIME minus CLOCK_MONOTONIC of the console's host, ns"},"connections":{"type":"array"}}})";
 
 const char* ModeName(std::uint32_t mode) {
   switch (mode) {
@@ -366,6 +366,9 @@ void ConsoleBridge::Poll() {
       state["loop_latency_ms"] = {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"n", lat.size()}};
     }
     state["decode_errors"] = decode_errors_;
+    // For the page's image age (capture -> drawn): the images' stamps are this host's monotonic
+    // clock, a browser has the wall clock.
+    state["clock_offset_ns"] = WallClockOffsetNs();
     if (path_changed_) {
       path_changed_ = false;
       send_path = true;

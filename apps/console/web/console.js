@@ -17,6 +17,11 @@ const state = {
   frames: {},               // "F", "G": { p: [mm], R: 3x3 } from hpt_console/state
   reported: {},
   shown: [],                // times the page drew an image (the last 2 s)
+  // Per drawn image in the last minute: [performance.now(), capture -> drawn ms]. The capture
+  // stamp is the console host's CLOCK_MONOTONIC, put on the wall clock with the console's
+  // clock_offset_ns (hpt_console/state): exact on the console's host, off by the two wall
+  // clocks' difference on another.
+  ages: [], clockOffsetMs: null,
   controls: false,          // this page may set parameters and call services
   refused: "",              // why the console refused this page ("" admitted)
 };
@@ -118,13 +123,18 @@ function onBinary(buf) {
     if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); takeImages(1); return; }
     ++state.imagesUndrawn;
     const width = v.getUint32(13 + 28, true), height = v.getUint32(13 + 32, true);
-    state.image = { width, height, pixels: new Uint8Array(buf, 13 + 44, width * height) };
+    const stampMs = Number(v.getBigInt64(13 + 4, true)) / 1e6;  // Header.stamp_ns, after the encapsulation
+    state.image = { width, height, stampMs, pixels: new Uint8Array(buf, 13 + 44, width * height) };
     if (!state.drawPending) {
       state.drawPending = true;
       requestAnimationFrame(() => {
         state.drawPending = false;
         drawImage();
-        state.shown.push(performance.now());
+        const now = performance.now();
+        state.shown.push(now);
+        if (state.clockOffsetMs !== null) {
+          state.ages.push([now, performance.timeOrigin + now - (state.image.stampMs + state.clockOffsetMs)]);
+        }
         takeImages(state.imagesUndrawn);
         state.imagesUndrawn = 0;
       });
@@ -232,6 +242,13 @@ function showState(s) {
   $("gaps").textContent = s.image_seq_gaps;
   $("points").textContent = s.path_points;
   if (s.loop_latency_ms) { $("lat50").textContent = fmt(s.loop_latency_ms.p50); $("lat99").textContent = fmt(s.loop_latency_ms.p99); }
+  if (s.clock_offset_ns !== undefined) state.clockOffsetMs = s.clock_offset_ns / 1e6;
+  state.ages = state.ages.filter((a) => now - a[0] < 60000);
+  if (state.ages.length > 0) {
+    const sorted = state.ages.map((a) => a[1]).sort((x, y) => x - y);
+    const q = (p) => sorted[Math.min(sorted.length - 1, Math.floor(p * (sorted.length - 1)))];
+    $("age50").textContent = fmt(q(0.5)); $("age99").textContent = fmt(q(0.99));
+  }
   if (s.tob) {
     showVector("v-w_g", s.tob.w_g); showVector("v-w_p", s.tob.w_p); showVector("v-c_g", s.tob.c_g);
     $("sources").textContent = s.tob.sources_seen;

@@ -8,7 +8,8 @@
 // console's CPU (utime + stime of its process, % of one core), and with pages open the image
 // stream at 640x480 as a WebSocket client receives it (a second probe subscribed to the raw
 // images: frames per second and capture -> arrival latency, both stamps on this host's
-// CLOCK_MONOTONIC, which Node's hrtime reads) and the rate the pages draw.
+// CLOCK_MONOTONIC, which Node's hrtime reads), the rate the pages draw and their images' age when
+// drawn (capture -> drawn, the page's own measure).
 // With HPT_CONSOLE_ROUNDS=R the phases are interleaved instead: R rounds of three blocks of
 // `phase seconds` each with 0, 1 and 3 pages shown (in the order 0 1 3, then 3 1 0, ...; pages
 // not shown wait on about:blank, 1 s to settle after each switch), so that the machine's drift
@@ -35,15 +36,18 @@ const [demoBin, consoleBin, out, phaseArg] = process.argv.slice(2);
 const phaseS = Number(phaseArg || 9);
 const rounds = Number(process.env.HPT_CONSOLE_ROUNDS || 0);
 // The phases (or the rounds, each switch taking about 3 s with its page loads) and the pages'
-// start must fit the client's longest teaching phase (teach_timeout_s, 240 s in the demo's
-// session file), which ends the session.
+// start must fit the client's longest teaching phase (teach_timeout_s), which ends the session:
+// the demo runs its own session file with that set to the run's length and 60 s to spare.
 const runS = rounds > 0 ? rounds * 3 * (phaseS + 3) : 4 * phaseS;
-if (!(phaseS > 0 && Number.isInteger(rounds) && rounds >= 0 && runS + 40 <= 230)) {
-  console.error(`console_cost.mjs: phase ${phaseArg} s, ${rounds} rounds: the run (${runS} s) must end within the ` +
-                "demo's 240 s of teaching");
+if (!(phaseS > 0 && Number.isInteger(rounds) && rounds >= 0 && runS <= 3600)) {
+  console.error(`console_cost.mjs: phase ${phaseArg} s, ${rounds} rounds: the run (${runS} s) must be within 1 h`);
   process.exit(2);
 }
 fs.mkdirSync(out, { recursive: true });
+const demoSession = fs.readFileSync(new URL("../../../config/deploy/teach_demo_session.yaml", import.meta.url), "utf8");
+if (!/^session:\n/m.test(demoSession)) throw new Error("teach_demo_session.yaml has no 'session:' block");
+const sessionFile = path.join(out, "session.yaml");
+fs.writeFileSync(sessionFile, demoSession.replace(/^session:\n/m, `session:\n  teach_timeout_s: ${runS + 100}\n`));
 const domain = await leaseDomain();
 const port = await freePort();
 const env = { ...process.env, SKIP_DEFAULT_XML_FILE: "1" };
@@ -61,7 +65,8 @@ const token = /\?token=([A-Za-z0-9._~-]+)/.exec(consoleProc.out)[1];
 // A slow operator over 900 mm (10 mm/s, slower for long runs): the teaching outlasts the start
 // of the pages and the run, with 40 s to spare.
 const speed = Math.min(10, 900 / (runS + 40));
-const demo = start(demoBin, ["--domain", String(domain), "--out", path.join(out, "demo"), "--length-mm", "900",
+const demo = start(demoBin, ["--domain", String(domain), "--session", sessionFile, "--out", path.join(out, "demo"),
+                             "--length-mm", "900",
                              "--speed-mm-s", speed.toFixed(2), "--no-playback",
                              "--timeout-s", String(Math.ceil(900 / speed + 200))]);
 const url = `ws://127.0.0.1:${port}/?token=${token}`;
@@ -164,17 +169,24 @@ try {
       imageProbe.subscribe(imageProbe.channel("hpt/vision/complex_image_vga").id);
     }
     samples.corr = []; samples.img = []; samples.imgCount = 0;
+    const pageT0 = [];
+    for (const p of pages) pageT0.push(await p.evaluate(() => performance.now()));
     const t0 = now(), c0 = cpuTicks(), o0 = demo.out.length;
     phase = n;
     await new Promise((r) => setTimeout(r, phaseS * 1000));
     phase = null;
     const dt = Number(now() - t0) / 1e9, cpu = (cpuTicks() - c0) / ticksPerS / dt * 100;
-    const shown = [];
-    for (const p of pages) shown.push(Number(await p.locator("#shown-fps").textContent()));
+    const shown = [], drawnAges = [];
+    for (const [i, p] of pages.entries()) {
+      shown.push(Number(await p.locator("#shown-fps").textContent()));
+      // The page's own capture -> drawn ages (console.js state.ages) of this phase.
+      drawnAges.push(...await p.evaluate((t) => state.ages.filter((a) => a[0] >= t).map((a) => a[1]), pageT0[i]));
+    }
     const linkLost = (demo.out.slice(o0).match(/link lost:/g) || []).length;
     rows.push({ n, label, linkLost, corrN: samples.corr.length, p50: pct(samples.corr, 0.5), p99: pct(samples.corr, 0.99),
                 cpu, fps: samples.imgCount / dt, imgP50: pct(samples.img, 0.5), imgP99: pct(samples.img, 0.99),
-                shown: shown.length ? Math.min(...shown) : NaN });
+                shown: shown.length ? Math.min(...shown) : NaN, drawnN: drawnAges.length,
+                drawnP50: pct(drawnAges, 0.5), drawnP99: pct(drawnAges, 0.99) });
     if (demo.exitCode !== null) throw new Error(`hpt_demo ended during phase ${label}: ${demo.out.slice(-2000)}`);
   }
 } finally {
@@ -224,18 +236,19 @@ if (rounds > 0) {
   console.log(table);
   process.exit(0);
 }
-const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50 / p99 ms | console CPU % of a core | images at a client fps | capture -> client p50 / p99 ms | pages draw fps (slowest) |",
-               "|---|---|---|---|---|---|---|---|"];
+const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50 / p99 ms | console CPU % of a core | images at a client fps | capture -> client p50 / p99 ms | pages draw fps (slowest) | capture -> drawn p50 / p99 ms (images, all pages) |",
+               "|---|---|---|---|---|---|---|---|---|"];
 const metrics = [];
 for (const r of rows) {
   const images = r.label !== "0";
   lines.push(`| ${r.label === "client" ? "0, a ws client" : r.n} | ${r.corrN} | ${r.linkLost} | ${f(r.p50)} / ${f(r.p99)} | ` +
              `${f(r.cpu, 1)} | ${images ? f(r.fps, 1) : "-"} | ${images ? `${f(r.imgP50)} / ${f(r.imgP99)}` : "-"} | ` +
-             `${r.n ? f(r.shown, 1) : "-"} |`);
+             `${r.n ? f(r.shown, 1) : "-"} | ${r.n ? `${f(r.drawnP50)} / ${f(r.drawnP99)} (${r.drawnN})` : "-"} |`);
   const k = `browsers_${r.label}`;
   metrics.push(`${k}_link_lost ${r.linkLost}`, `${k}_corr_p50_ms ${r.p50}`, `${k}_corr_p99_ms ${r.p99}`,
                `${k}_console_cpu_pct ${r.cpu}`, `${k}_image_fps ${r.fps}`,
-               `${k}_image_latency_p50_ms ${r.imgP50}`, `${k}_image_latency_p99_ms ${r.imgP99}`);
+               `${k}_image_latency_p50_ms ${r.imgP50}`, `${k}_image_latency_p99_ms ${r.imgP99}`,
+               `${k}_drawn_latency_p50_ms ${r.drawnP50}`, `${k}_drawn_latency_p99_ms ${r.drawnP99}`);
 }
 const demoLoop = (/loop: [^\n]*/.exec(demo.out) || ["loop: (no summary)"])[0];
 const demoBreaks = (/segments: [^\n]*/.exec(demo.out) || ["segments: (no summary)"])[0];

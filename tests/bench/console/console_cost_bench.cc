@@ -63,6 +63,8 @@ void BM_ConsoleCostToTheChain(benchmark::State& state) {
   state.counters["image_p99_ms_client"] = m["browsers_client_image_latency_p99_ms"];
   state.counters["image_fps_1"] = m["browsers_1_image_fps"];
   state.counters["image_p99_ms_1"] = m["browsers_1_image_latency_p99_ms"];
+  state.counters["drawn_p99_ms_1"] = m["browsers_1_drawn_latency_p99_ms"];
+  state.counters["drawn_p99_ms_3"] = m["browsers_3_drawn_latency_p99_ms"];
   std::cout << "\n" << hpt::ReadTextFile(out / "console_cost.txt").value_or("(no table)") << std::flush;
 }
 BENCHMARK(BM_ConsoleCostToTheChain)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

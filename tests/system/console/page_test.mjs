@@ -56,6 +56,11 @@ try {
     return n;
   });
   check(lit > 200, `${lit} bright pixels on the image canvas`);
+  // The image's age when drawn, from its capture stamp (the console's monotonic clock) on the
+  // page's wall clock: positive, and not the clocks' whole difference (some 1.8e12 ms).
+  await until(() => document.getElementById("age99").textContent !== "-", "the image age");
+  const ages = [Number(await text("#age50")), Number(await text("#age99"))];
+  check(ages[0] > 0 && ages[0] <= ages[1] && ages[1] < 60000, `image capture -> drawn p50 / p99 ${ages.join(" / ")} ms`);
   await until(() => document.querySelector('[data-rep="extractor.threshold_dn"]').textContent === "128",
               "the reported threshold 128");
   await until(() => document.getElementById("mode").textContent !== "no controller", "the controller's mode");
@@ -174,6 +179,7 @@ try {
   await page.screenshot({ path: path.join(artifacts, "console.png"), fullPage: true });
   check(errors.length === 0, `page errors: ${errors.join("; ")}`);
   console.log(`page: 6 blobs labelled ${await text("#blob-labels")}, mode '${mode}', threshold 255 -> 0 blobs, ` +
+              `image capture -> drawn p50 ${await text("#age50")} p99 ${await text("#age99")} ms, ` +
               `${await text("#points")} path points, ${await text("#fps")} fps, dropped ${await text("#dropped")}; ` +
               `a second page read-only until it took control; wrong token: '${refusedText}'`);
   ok = true;
