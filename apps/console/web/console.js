@@ -17,7 +17,8 @@ const state = {
   frames: {},               // "F", "G": { p: [mm], R: 3x3 } from hpt_console/state
   reported: {},
   shown: [],                // times the page drew an image (the last 2 s)
-  // Per drawn image in the last minute: [performance.now(), capture -> drawn ms]. The capture
+  // Per drawn image in the last minute: [performance.now(), capture -> drawn ms, capture ->
+  // received ms (its message event)]. The capture
   // stamp is the console host's CLOCK_MONOTONIC, put on the wall clock with the console's
   // clock_offset_ns (hpt_console/state): exact on the console's host, off by the two wall
   // clocks' difference on another.
@@ -84,10 +85,10 @@ function onJson(m) {
           const id = state.subs.size + 1;
           state.subs.set(id, c.topic);
           send({ op: "subscribe", subscriptions: [{ id, channelId: c.id }] });
-          // Images are paced (server.h "Pacing"): two in flight, one more for each drawn.
+          // Images are paced (server.h "Pacing"): one in flight, the next once it is drawn.
           if (c.topic === imageTopic) {
             state.imageSub = id;
-            takeImages(2);
+            takeImages(1);
           }
         }
       }
@@ -124,7 +125,7 @@ function onBinary(buf) {
     ++state.imagesUndrawn;
     const width = v.getUint32(13 + 28, true), height = v.getUint32(13 + 32, true);
     const stampMs = Number(v.getBigInt64(13 + 4, true)) / 1e6;  // Header.stamp_ns, after the encapsulation
-    state.image = { width, height, stampMs, pixels: new Uint8Array(buf, 13 + 44, width * height) };
+    state.image = { width, height, stampMs, receivedMs: performance.now(), pixels: new Uint8Array(buf, 13 + 44, width * height) };
     if (!state.drawPending) {
       state.drawPending = true;
       requestAnimationFrame(() => {
@@ -133,7 +134,8 @@ function onBinary(buf) {
         const now = performance.now();
         state.shown.push(now);
         if (state.clockOffsetMs !== null) {
-          state.ages.push([now, performance.timeOrigin + now - (state.image.stampMs + state.clockOffsetMs)]);
+          const captured = state.image.stampMs + state.clockOffsetMs - performance.timeOrigin;
+          state.ages.push([now, now - captured, state.image.receivedMs - captured]);
         }
         takeImages(state.imagesUndrawn);
         state.imagesUndrawn = 0;

@@ -9,7 +9,7 @@
 // stream at 640x480 as a WebSocket client receives it (a second probe subscribed to the raw
 // images: frames per second and capture -> arrival latency, both stamps on this host's
 // CLOCK_MONOTONIC, which Node's hrtime reads), the rate the pages draw and their images' age when
-// drawn (capture -> drawn, the page's own measure).
+// their message event ran and when drawn (the page's own measures, of the images it drew).
 // With HPT_CONSOLE_ROUNDS=R the phases are interleaved instead: R rounds of three blocks of
 // `phase seconds` each with 0, 1 and 3 pages shown (in the order 0 1 3, then 3 1 0, ...; pages
 // not shown wait on about:blank, 1 s to settle after each switch), so that the machine's drift
@@ -176,17 +176,20 @@ try {
     await new Promise((r) => setTimeout(r, phaseS * 1000));
     phase = null;
     const dt = Number(now() - t0) / 1e9, cpu = (cpuTicks() - c0) / ticksPerS / dt * 100;
-    const shown = [], drawnAges = [];
+    const shown = [], drawnAges = [], receivedAges = [];
     for (const [i, p] of pages.entries()) {
       shown.push(Number(await p.locator("#shown-fps").textContent()));
       // The page's own capture -> drawn ages (console.js state.ages) of this phase.
-      drawnAges.push(...await p.evaluate((t) => state.ages.filter((a) => a[0] >= t).map((a) => a[1]), pageT0[i]));
+      const ages = await p.evaluate((t) => state.ages.filter((a) => a[0] >= t), pageT0[i]);
+      drawnAges.push(...ages.map((a) => a[1]));
+      receivedAges.push(...ages.map((a) => a[2]));
     }
     const linkLost = (demo.out.slice(o0).match(/link lost:/g) || []).length;
     rows.push({ n, label, linkLost, corrN: samples.corr.length, p50: pct(samples.corr, 0.5), p99: pct(samples.corr, 0.99),
                 cpu, fps: samples.imgCount / dt, imgP50: pct(samples.img, 0.5), imgP99: pct(samples.img, 0.99),
                 shown: shown.length ? Math.min(...shown) : NaN, drawnN: drawnAges.length,
-                drawnP50: pct(drawnAges, 0.5), drawnP99: pct(drawnAges, 0.99) });
+                drawnP50: pct(drawnAges, 0.5), drawnP99: pct(drawnAges, 0.99),
+                receivedP50: pct(receivedAges, 0.5), receivedP99: pct(receivedAges, 0.99) });
     if (demo.exitCode !== null) throw new Error(`hpt_demo ended during phase ${label}: ${demo.out.slice(-2000)}`);
   }
 } finally {
@@ -236,19 +239,21 @@ if (rounds > 0) {
   console.log(table);
   process.exit(0);
 }
-const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50 / p99 ms | console CPU % of a core | images at a client fps | capture -> client p50 / p99 ms | pages draw fps (slowest) | capture -> drawn p50 / p99 ms (images, all pages) |",
-               "|---|---|---|---|---|---|---|---|---|"];
+const lines = ["| browsers | corrections | link lost | capture -> CORRECTION p50 / p99 ms | console CPU % of a core | images at a client fps | capture -> client p50 / p99 ms | pages draw fps (slowest) | capture -> in the page p50 / p99 ms | capture -> drawn p50 / p99 ms (drawn images, all pages) |",
+               "|---|---|---|---|---|---|---|---|---|---|"];
 const metrics = [];
 for (const r of rows) {
   const images = r.label !== "0";
   lines.push(`| ${r.label === "client" ? "0, a ws client" : r.n} | ${r.corrN} | ${r.linkLost} | ${f(r.p50)} / ${f(r.p99)} | ` +
              `${f(r.cpu, 1)} | ${images ? f(r.fps, 1) : "-"} | ${images ? `${f(r.imgP50)} / ${f(r.imgP99)}` : "-"} | ` +
-             `${r.n ? f(r.shown, 1) : "-"} | ${r.n ? `${f(r.drawnP50)} / ${f(r.drawnP99)} (${r.drawnN})` : "-"} |`);
+             `${r.n ? f(r.shown, 1) : "-"} | ${r.n ? `${f(r.receivedP50)} / ${f(r.receivedP99)}` : "-"} | ` +
+             `${r.n ? `${f(r.drawnP50)} / ${f(r.drawnP99)} (${r.drawnN})` : "-"} |`);
   const k = `browsers_${r.label}`;
   metrics.push(`${k}_link_lost ${r.linkLost}`, `${k}_corr_p50_ms ${r.p50}`, `${k}_corr_p99_ms ${r.p99}`,
                `${k}_console_cpu_pct ${r.cpu}`, `${k}_image_fps ${r.fps}`,
                `${k}_image_latency_p50_ms ${r.imgP50}`, `${k}_image_latency_p99_ms ${r.imgP99}`,
-               `${k}_drawn_latency_p50_ms ${r.drawnP50}`, `${k}_drawn_latency_p99_ms ${r.drawnP99}`);
+               `${k}_drawn_latency_p50_ms ${r.drawnP50}`, `${k}_drawn_latency_p99_ms ${r.drawnP99}`,
+               `${k}_received_latency_p99_ms ${r.receivedP99}`);
 }
 const demoLoop = (/loop: [^\n]*/.exec(demo.out) || ["loop: (no summary)"])[0];
 const demoBreaks = (/segments: [^\n]*/.exec(demo.out) || ["segments: (no summary)"])[0];

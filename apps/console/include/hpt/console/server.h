@@ -18,9 +18,9 @@
 /// status and parameter answer waits when the page falls behind. A client that sends `hpt.ready`
 /// (foxglove.h ReadyOp) for a latest-only subscription is from then on sent that subscription's
 /// messages only against its hpt.ready credits (one per id named, at most 4 outstanding): the
-/// console's page grants two when it subscribes and one per image it has drawn, so a page that
+/// console's page grants one when it subscribes and one per image it has drawn, so a page that
 /// draws slowly (a loaded machine, a hidden tab) is sent images at the rate it draws them and
-/// its answers wait behind at most two. An hpt.ready for an unknown subscription or one of
+/// its answers wait behind at most one. An hpt.ready for an unknown subscription or one of
 /// another channel is refused with a status (level 2) naming it.
 ///
 /// Errors: a malformed client message gets a status message (level 2) naming what is wrong and
