@@ -272,7 +272,7 @@ ConsoleBridge::~ConsoleBridge() { Detach(); }
 void ConsoleBridge::Attach(ConsoleServer* server) {
   server_ = server;
   auto json_channel = [&](const std::string& topic, const std::string& schema_name, const char* schema,
-                          bool latest_only) {
+                          bool latest_only, bool image) {
     Channel c;
     c.topic = topic;
     c.encoding = "json";
@@ -280,13 +280,15 @@ void ConsoleBridge::Attach(ConsoleServer* server) {
     c.schema = schema;
     c.schema_encoding = "jsonschema";
     c.latest_only = latest_only;
+    c.image = image;
     return server_->AddChannel(c);
   };
-  ch_image_ = json_channel("hpt_console/image", "foxglove.RawImage", kRawImageSchema, true);
-  ch_blobs_ = json_channel("hpt_console/blobs", "foxglove.ImageAnnotations", kImageAnnotationsSchema, false);
-  ch_frames_ = json_channel("hpt_console/frames", "foxglove.FrameTransforms", kFrameTransformsSchema, false);
-  ch_path_ = json_channel("hpt_console/taught_path", "foxglove.SceneUpdate", kSceneUpdateSchema, false);
-  ch_state_ = json_channel("hpt_console/state", "hpt_console.State", kStateSchema, false);
+  ch_image_ = json_channel("hpt_console/image", "foxglove.RawImage", kRawImageSchema, true, true);
+  ch_blobs_ = json_channel("hpt_console/blobs", "foxglove.ImageAnnotations", kImageAnnotationsSchema, false, false);
+  ch_frames_ = json_channel("hpt_console/frames", "foxglove.FrameTransforms", kFrameTransformsSchema, false, false);
+  // Each scene is the whole path: a newer one makes an unsent one worthless.
+  ch_path_ = json_channel("hpt_console/taught_path", "foxglove.SceneUpdate", kSceneUpdateSchema, true, false);
+  ch_state_ = json_channel("hpt_console/state", "hpt_console.State", kStateSchema, false, false);
   const std::string trigger_request = R"({"type":"object","properties":{}})";
   const std::string trigger_response =
       R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})";
@@ -422,7 +424,7 @@ void ConsoleBridge::Subscribe(const framework::DiscoveredEndpoint& e) {
   auto idl = recorder::IdlSchemaFor(e.type_name);
   c.schema = idl ? *idl : "";
   c.schema_encoding = "omgidl";
-  c.latest_only = e.type_name.rfind("hpt::msg::ComplexImage", 0) == 0;
+  c.latest_only = c.image = e.type_name.rfind("hpt::msg::ComplexImage", 0) == 0;
   f->channel = server_->AddChannel(c);
   framework::RawQos q;
   q.reliable = e.reliable;

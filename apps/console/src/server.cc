@@ -495,7 +495,7 @@ int ConsoleServer::OnStats(mg_connection* conn, void* self_ptr) {
   for (const ConnectionStats& s : self->Connections()) {
     list.push_back({{"id", s.id}, {"remote", s.remote}, {"sent_messages", s.sent_messages},
                     {"sent_bytes", s.sent_bytes}, {"dropped_images", s.dropped_images},
-                    {"dropped_queued", s.dropped_queued}, {"refused_requests", s.refused_requests},
+                    {"superseded", s.superseded}, {"dropped_queued", s.dropped_queued}, {"refused_requests", s.refused_requests},
                     {"subscriptions", s.subscriptions}, {"controls", s.controls}});
   }
   if (const std::string why = self->TokenRefusal(conn); !why.empty()) {  // as OnBeginRequest; not reached
@@ -718,12 +718,12 @@ void ConsoleServer::SetServices(std::vector<Service> services) {
 void ConsoleServer::Publish(std::uint32_t channel_id, std::uint64_t receive_time_ns,
                             std::shared_ptr<const std::vector<std::uint8_t>> payload) {
   std::vector<std::shared_ptr<Connection>> conns;
-  bool latest_only = false;
+  bool latest_only = false, image = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     conns = connections_;
     for (const Channel& ch : channels_) {
-      if (ch.id == channel_id) latest_only = ch.latest_only;
+      if (ch.id == channel_id) latest_only = ch.latest_only, image = ch.image;
     }
   }
   for (auto& c : conns) {
@@ -737,7 +737,7 @@ void ConsoleServer::Publish(std::uint32_t channel_id, std::uint64_t receive_time
     item.payload = payload;
     if (latest_only) {
       auto [slot, inserted] = c->latest.insert_or_assign(channel_id, std::move(item));
-      if (!inserted) ++c->stats.dropped_images;
+      if (!inserted) ++(image ? c->stats.dropped_images : c->stats.superseded);
       c->cv.notify_one();
     } else {
       c->Enqueue(std::move(item), options_.queue_bytes);

@@ -9,7 +9,9 @@ const state = {
   subs: new Map(),          // subscription id -> topic
   services: new Map(),      // name -> id
   image: null, blobs: null, callId: 1, reqId: 1,
-  imageSub: 0, imagesUndrawn: 0,  // the image subscription, and images received since the last draw
+  // The paced subscriptions (server.h "Pacing"): images and the path's scenes, each one in
+  // flight and the next asked for once it is drawn; by topic: { sub, undrawn }.
+  paced: new Map(),
   // The taught path (hpt_console/taught_path): its segments (lists of [x, y, z], mm, in W) and,
   // per vector in path order, the 2-sigma ellipsoid of its position ({ R: axes as columns,
   // a: semi-axes, mm }; a zero where unknown).
@@ -58,23 +60,35 @@ function connect() {
 }
 
 function send(obj) { state.ws.send(JSON.stringify(obj)); }
-// Asks for `n` more images (hpt.ready); nothing while the link is down (the next connection
-// starts its own count).
-function takeImages(n) {
-  if (n > 0 && state.ws.readyState === WebSocket.OPEN) send({ op: "hpt.ready", subscriptionIds: new Array(n).fill(state.imageSub) });
+// Asks for `n` more messages of a paced topic (hpt.ready); nothing while the link is down (the
+// next connection starts its own count).
+function take(topic, n) {
+  const p = state.paced.get(topic);
+  if (p && n > 0 && state.ws.readyState === WebSocket.OPEN) send({ op: "hpt.ready", subscriptionIds: new Array(n).fill(p.sub) });
+}
+// A paced topic's message has arrived; `draw` runs in the next animation frame (once for all
+// that arrived before it), and then as many more are asked for.
+function drawPaced(topic, draw) {
+  const p = state.paced.get(topic);
+  if (++p.undrawn > 1) return;
+  requestAnimationFrame(() => {
+    draw();
+    take(topic, p.undrawn);
+    p.undrawn = 0;
+  });
 }
 
 // The image comes as the grabber's own CDR bytes (no JSON, no base64): ComplexImageVga is plain,
 // so its pixels sit at a fixed place (4-byte encapsulation, Header 24 bytes, width, height,
 // encoding, exposure_us: 16 bytes, then width * height bytes), little endian.
-const imageTopic = "hpt/vision/complex_image_vga";
-const wanted = [imageTopic, "hpt_console/blobs", "hpt_console/state", "hpt_console/taught_path"];
+const imageTopic = "hpt/vision/complex_image_vga", pathTopic = "hpt_console/taught_path";
+const wanted = [imageTopic, "hpt_console/blobs", "hpt_console/state", pathTopic];
 
 function onJson(m) {
   switch (m.op) {
     case "serverInfo":
       state.subs.clear();
-      state.imagesUndrawn = 0;
+      state.paced.clear();
       send({ op: "subscribeParameterUpdates", parameterNames: [] });
       send({ op: "getParameters", parameterNames: [], id: "initial" });
       break;
@@ -85,10 +99,9 @@ function onJson(m) {
           const id = state.subs.size + 1;
           state.subs.set(id, c.topic);
           send({ op: "subscribe", subscriptions: [{ id, channelId: c.id }] });
-          // Images are paced (server.h "Pacing"): one in flight, the next once it is drawn.
-          if (c.topic === imageTopic) {
-            state.imageSub = id;
-            takeImages(1);
+          if (c.topic === imageTopic || c.topic === pathTopic) {
+            state.paced.set(c.topic, { sub: id, undrawn: 0 });
+            take(c.topic, 1);
           }
         }
       }
@@ -121,39 +134,28 @@ function onBinary(buf) {
   if (op !== 0x01) return;
   const topic = state.subs.get(v.getUint32(1, true));
   if (topic === imageTopic) {
-    if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); takeImages(1); return; }
-    ++state.imagesUndrawn;
+    if (v.getUint8(13 + 1) !== 1) { log("a complex image not in little-endian CDR", true); take(imageTopic, 1); return; }
     const width = v.getUint32(13 + 28, true), height = v.getUint32(13 + 32, true);
     const stampMs = Number(v.getBigInt64(13 + 4, true)) / 1e6;  // Header.stamp_ns, after the encapsulation
     state.image = { width, height, stampMs, receivedMs: performance.now(), pixels: new Uint8Array(buf, 13 + 44, width * height) };
-    if (!state.drawPending) {
-      state.drawPending = true;
-      requestAnimationFrame(() => {
-        state.drawPending = false;
-        drawImage();
-        const now = performance.now();
-        state.shown.push(now);
-        if (state.clockOffsetMs !== null) {
-          const captured = state.image.stampMs + state.clockOffsetMs - performance.timeOrigin;
-          state.ages.push([now, now - captured, state.image.receivedMs - captured]);
-        }
-        takeImages(state.imagesUndrawn);
-        state.imagesUndrawn = 0;
-      });
-    }
+    drawPaced(imageTopic, () => {
+      drawImage();
+      const now = performance.now();
+      state.shown.push(now);
+      if (state.clockOffsetMs !== null) {
+        const captured = state.image.stampMs + state.clockOffsetMs - performance.timeOrigin;
+        state.ages.push([now, now - captured, state.image.receivedMs - captured]);
+      }
+    });
     return;
   }
   const json = () => JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 13)));
   if (topic === "hpt_console/blobs") state.blobs = json();
   else if (topic === "hpt_console/state") showState(json());
-  else if (topic === "hpt_console/taught_path") {
-    // The whole path comes each time: a page that falls behind parses and draws only the newest
-    // once per frame, so its work stays bounded however long the path grows.
+  else if (topic === pathTopic) {
+    // The whole path comes each time: the page parses and draws only the newest, once a frame.
     state.pathMessage = buf;
-    if (!state.pathPending) {
-      state.pathPending = true;
-      requestAnimationFrame(() => { state.pathPending = false; showPath(state.pathMessage); });
-    }
+    drawPaced(pathTopic, () => showPath(state.pathMessage));
   }
 }
 

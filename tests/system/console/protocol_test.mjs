@@ -379,7 +379,23 @@ try {
   await waitFor(() => pc.find((j) => j.op === "status" && j.level === 2 &&
                                     j.message === `hpt.ready: subscription ${cBlobs} is not of a latest-only channel`),
                 "the refusal of an hpt.ready for the blobs' subscription");
-  console.log(`paced client: ${cHeld} images on one credit while ${publishedHeld} were published, 3 more for 3 credits`);
+  // The path's scene (each the whole path) is latest-only too: while recording grows the path,
+  // C, paced, gets the one scene of its credit and the newer ones replace each other unsent.
+  const cPath = pc.subscribe(pc.channel("hpt_console/taught_path").id);
+  pc.send({ op: "hpt.ready", subscriptionIds: [cPath] });
+  a.callService(serviceId("recording/start"), 60, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 60), "recording/start's answer, with C paced");
+  const aScenes = a.count("hpt_console/taught_path");
+  await waitFor(() => a.count("hpt_console/taught_path") >= aScenes + 10, "A's scenes while C holds its credit", 30000);
+  const cScenes = pc.count("hpt_console/taught_path");
+  const cStats = (await httpJson(s.port, "/api/stats", s.token)).connections.find((x) => x.subscriptions === 3);
+  a.callService(serviceId("recording/stop"), 61, {});
+  await waitFor(() => a.serviceResponses.some((r) => r.callId === 61), "recording/stop's answer, with C paced");
+  check(cScenes <= 2, `C, with one credit, got ${cScenes} path scenes while A got ${a.count("hpt_console/taught_path") - aScenes}`);
+  check(cStats && cStats.superseded > 0 && cStats.dropped_images > 0,
+        `C's superseded scenes and dropped images: ${JSON.stringify(cStats)}`);
+  console.log(`paced client: ${cHeld} images on one credit while ${publishedHeld} were published, 3 more for 3 credits; ` +
+              `${cScenes} path scene(s) on one credit, ${cStats.superseded} superseded`);
   pc.ws.close();
   a.ws.close();
   ok = true;

@@ -38,9 +38,13 @@ struct Channel {
   std::string schema_name;      ///< "hpt::msg::TobState", "foxglove.RawImage", ...
   std::string schema;           ///< OMG IDL text, or a JSON Schema
   std::string schema_encoding;  ///< "omgidl" or "jsonschema"
-  /// Images: each connection keeps only the latest undelivered message of the channel, so a slow
-  /// browser drops frames (counted) instead of queueing them.
+  /// Each connection keeps only the latest undelivered message of the channel, so a slow browser
+  /// drops messages (counted) instead of queueing them: images, and the taught path's scene
+  /// (each message the whole path).
   bool latest_only = false;
+  /// An image channel: its replaced messages count as dropped images (ConnectionStats), those of
+  /// other latest-only channels as superseded.
+  bool image = false;
 };
 
 /// One advertised service (request and response are JSON objects).

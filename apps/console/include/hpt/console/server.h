@@ -7,8 +7,9 @@
 /// WebSocket connection has its own sender thread and queue, so that a slow browser only ever
 /// slows its own sender. Publish() (called on DDS listener threads) never blocks on a socket: it
 /// appends to each subscribed connection's queue under that connection's mutex and returns.
-/// Latest-only channels (images) keep one undelivered message per connection: a newer one
-/// replaces it and the replaced one is counted as dropped. Other message data queues up to
+/// Latest-only channels (images, the whole-path scene) keep one undelivered message per
+/// connection: a newer one replaces it and the replaced one is counted (dropped images,
+/// superseded others). Other message data queues up to
 /// `queue_bytes` per connection; beyond that the oldest is dropped and counted. JSON messages
 /// (status, parameter values, advertisements) and service responses go ahead of all data and are
 /// never dropped.
@@ -123,7 +124,8 @@ struct ConnectionStats {
   std::string remote;
   std::uint64_t sent_messages = 0;
   std::uint64_t sent_bytes = 0;
-  std::uint64_t dropped_images = 0;   ///< latest-only messages replaced before they were sent
+  std::uint64_t dropped_images = 0;   ///< images replaced before they were sent (latest-only)
+  std::uint64_t superseded = 0;       ///< other latest-only messages replaced before they were sent
   std::uint64_t dropped_queued = 0;   ///< other messages dropped at the queue limit
   std::uint64_t refused_requests = 0; ///< client messages answered with an error status
   int subscriptions = 0;
