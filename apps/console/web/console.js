@@ -67,14 +67,18 @@ function take(topic, n) {
   if (p && n > 0 && state.ws.readyState === WebSocket.OPEN) send({ op: "hpt.ready", subscriptionIds: new Array(n).fill(p.sub) });
 }
 // A paced topic's message has arrived; `draw` runs in the next animation frame (once for all
-// that arrived before it), and then as many more are asked for.
+// that arrived before it), and then as many more are asked for, even if it threw (a message the
+// page cannot show must not stop the stream).
 function drawPaced(topic, draw) {
   const p = state.paced.get(topic);
   if (++p.undrawn > 1) return;
   requestAnimationFrame(() => {
-    draw();
-    take(topic, p.undrawn);
-    p.undrawn = 0;
+    try {
+      draw();
+    } finally {
+      take(topic, p.undrawn);
+      p.undrawn = 0;
+    }
   });
 }
 
