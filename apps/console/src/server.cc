@@ -527,8 +527,7 @@ void ConsoleServer::HandleText(Connection& c, const std::string& text) {
   if (auto* sub = std::get_if<SubscribeOp>(&*op)) {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& s : sub->subscriptions) {
-      bool known = false;
-      for (const Channel& ch : channels_) known = known || ch.id == s.channel_id;
+      const bool known = FindChannel(s.channel_id) != nullptr;
       std::string refusal;
       {
         std::lock_guard<std::mutex> cl(c.m);
@@ -572,10 +571,8 @@ void ConsoleServer::HandleText(Connection& c, const std::string& text) {
     std::lock_guard<std::mutex> cl(c.m);
     for (std::uint32_t id : ready->subscription_ids) {
       auto it = c.subs.find(id);
-      const bool latest_only =
-          it != c.subs.end() && std::any_of(channels_.begin(), channels_.end(), [&](const Channel& ch) {
-            return ch.id == it->second && ch.latest_only;
-          });
+      const Channel* ch = it == c.subs.end() ? nullptr : FindChannel(it->second);
+      const bool latest_only = ch != nullptr && ch->latest_only;
       if (!latest_only) {
         const std::string why = it == c.subs.end() ? "no subscription " + std::to_string(id)
                                                    : "subscription " + std::to_string(id) + " is not of a latest-only channel";
@@ -715,6 +712,13 @@ void ConsoleServer::SetServices(std::vector<Service> services) {
   }
 }
 
+const Channel* ConsoleServer::FindChannel(std::uint32_t id) const {
+  for (const Channel& ch : channels_) {
+    if (ch.id == id) return &ch;
+  }
+  return nullptr;
+}
+
 void ConsoleServer::Publish(std::uint32_t channel_id, std::uint64_t receive_time_ns,
                             std::shared_ptr<const std::vector<std::uint8_t>> payload) {
   std::vector<std::shared_ptr<Connection>> conns;
@@ -722,9 +726,7 @@ void ConsoleServer::Publish(std::uint32_t channel_id, std::uint64_t receive_time
   {
     std::lock_guard<std::mutex> lock(mutex_);
     conns = connections_;
-    for (const Channel& ch : channels_) {
-      if (ch.id == channel_id) latest_only = ch.latest_only, image = ch.image;
-    }
+    if (const Channel* ch = FindChannel(channel_id)) latest_only = ch->latest_only, image = ch->image;
   }
   for (auto& c : conns) {
     std::lock_guard<std::mutex> cl(c->m);

@@ -177,6 +177,8 @@ class ConsoleServer {
   // Why `conn`'s request may not proceed ("" when it may): the Origin, then the token.
   std::string OriginRefusal(const mg_connection* conn) const;
   std::string TokenRefusal(const mg_connection* conn) const;
+  // The advertised channel `id`, or null (mutex_ held).
+  const Channel* FindChannel(std::uint32_t id) const;
   // Sends the control status to `c` (mutex_ held).
   void TellControl(Connection& c);
   void TakeControl(Connection& c);
